@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from modbot.genome.operators import random_genome
-from modbot.search.repertoire import feasible_cells
+from modbot.repertoire import Elite, feasible_cells
 from modbot.storage import GenerationRecord, RunStore
 
 ALGS = {"ea": (1.2, 0.15, 0.35), "nsga2": (0.9, 0.35, 0.6), "map-elites": (1.0, 0.97, 0.9)}
@@ -44,10 +44,11 @@ def write_run(run_dir: Path, alg: str, seed: int) -> None:
         for m, j in zip(ms.tolist(), js.tolist()):
             pop[(m, j)] = pop.get((m, j), 0) + 1
         batch_max = float(best[g] * (0.9 + 0.1 * rng.random()))
-        elites = []
+        elites: list[Elite] = []
         if g % 100 == 0:  # a handful of elites over the run
             m, j = cells[int(rng.integers(len(cells)))]
-            elites = [(m, j, float(best[g]), genomes[g // 100 % len(genomes)])]
+            elites = [Elite(cell=(m, j), fitness=float(best[g]), generation=g,
+                            genome=genomes[g // 100 % len(genomes)])]
         store.commit_generation(GenerationRecord(
             gen=g, evaluations=(g + 1) * BATCH, max_fitness=batch_max, mean_fitness=batch_max / 3,
             qd_score=float(filled * best[g] * 0.4), coverage=filled / len(cells), filled=filled, invalid=0,

@@ -52,7 +52,7 @@ def main() -> None:
             sizes = []
             while not run.done:
                 run.step(StandInEvaluator())
-                store.conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+                store.truncate_wal()
                 sizes.append((run.evaluations, (out / "run.sqlite").stat().st_size))
             store.mark_finished()
         elapsed = time.perf_counter() - t0

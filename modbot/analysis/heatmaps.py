@@ -3,18 +3,20 @@
 Three rows per algorithm, as the paper's Fig. 4: the repertoire of a representative run
 (the run whose final best fitness is closest to the median final best of its algorithm,
 ties to the lower seed), the number of runs that filled each cell, and the mean best
-fitness per cell over the runs that filled it. Arrays are indexed [m - 1, j]; cells with
-m + j > max_modules are infeasible and masked (hatched grey), empty feasible cells are nan.
+fitness per cell over the runs that filled it. Arrays are indexed [m - 1, j] (the grid of
+`modbot.repertoire`); infeasible cells (m + j > max_modules) are masked and hatched grey,
+empty feasible cells are nan.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from modbot.analysis.loading import RunData, display_name
+from modbot.repertoire import cell_array, feasible_mask
 
 
 @dataclass(frozen=True)
@@ -30,20 +32,6 @@ class HeatmapData:
     n_runs: int
 
 
-def feasible_mask(max_modules: int) -> np.ndarray:
-    m = np.arange(1, max_modules + 1)[:, None]
-    j = np.arange(0, max_modules)[None, :]
-    return (m + j) <= max_modules
-
-
-def grid_of(rep: Mapping[tuple[int, int], float], max_modules: int) -> np.ndarray:
-    out = np.full((max_modules, max_modules), np.nan)
-    for (m, j), f in rep.items():
-        if 1 <= m <= max_modules and 0 <= j < max_modules:
-            out[m - 1, j] = f
-    return out
-
-
 def representative_run(runs: Sequence[RunData], finals: Sequence[float]) -> RunData:
     """The run closest to the median of ``finals`` (ties: lowest seed, then path)."""
     med = float(np.nanmedian(finals))
@@ -56,7 +44,7 @@ def heatmap_data(algorithm: str, runs: Sequence[RunData], finals: Sequence[float
                  gens: Sequence[int | None]) -> HeatmapData:
     """Arrays of one algorithm; ``gens[i]`` is the generation whose repertoire counts for run i."""
     size = max(r.max_modules for r in runs)
-    grids = np.stack([grid_of(r.repertoire(g) if g is not None else {}, size) for r, g in zip(runs, gens)])
+    grids = np.stack([cell_array(r.repertoire(g) if g is not None else {}, size) for r, g in zip(runs, gens)])
     filled = (~np.isnan(grids)).sum(axis=0)
     with np.errstate(invalid="ignore"):
         mean = np.where(filled > 0, np.nansum(grids, axis=0) / np.maximum(filled, 1), np.nan)
@@ -66,12 +54,15 @@ def heatmap_data(algorithm: str, runs: Sequence[RunData], finals: Sequence[float
 
 
 def infeasible_patch(size: int):  # -> matplotlib Polygon
-    """One hatched grey staircase over the cells with m + j > size (cell centres at integers)."""
+    """One hatched grey staircase over the infeasible cells (cell centres at integers)."""
     from matplotlib.patches import Polygon
 
-    pts = [(size + 0.5, size - 0.5), (1.5, size - 0.5)]
-    for m in range(2, size + 1):  # column m is infeasible from j = size - m + 1 upwards
-        pts += [(m - 0.5, size - m + 0.5), (m + 0.5, size - m + 0.5)]
+    top = size - 0.5
+    pts = [(size + 0.5, top)]
+    # Column m is feasible for j below its count of feasible cells, infeasible above.
+    for m, feasible in enumerate(feasible_mask(size).sum(axis=1).tolist(), start=1):
+        edge = min(feasible - 0.5, top)
+        pts += [(m - 0.5, edge), (m + 0.5, edge)]
     return Polygon(pts, closed=True, facecolor="0.85", edgecolor="0.6", hatch="///", linewidth=0)
 
 

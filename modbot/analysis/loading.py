@@ -1,4 +1,4 @@
-"""Find run stores under the folders a user names and load each into numpy arrays.
+"""Load the run stores under the folders a user names, each into numpy arrays.
 
 A folder with no run, or a store that cannot be read (not a modbot run, newer schema,
 corrupted or truncated), is skipped with a warning so one bad run never costs the report.
@@ -9,7 +9,6 @@ generation, so a generation committed while we read is ignored consistently).
 
 from __future__ import annotations
 
-import sqlite3
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from modbot.errors import ModbotError, StoreError
-from modbot.search.repertoire import feasible_cells
-from modbot.storage.run_store import FINISHED, STORE_NAME, RunStore
+from modbot.repertoire import cell_count
+from modbot.storage import FINISHED, RunStore, Skipped, find_stores
 
 #: Algorithms in the order figures and tables list them; others follow alphabetically.
 ALGORITHM_ORDER = ("ea", "nsga2", "map-elites")
@@ -99,80 +98,27 @@ class RunData:
 
     @property
     def n_cells(self) -> int:
-        return len(feasible_cells(self.max_modules))
-
-
-@dataclass(frozen=True)
-class Skipped:
-    """A folder or store left out of the report, and why."""
-
-    path: Path
-    reason: str
-
-
-def find_stores(dirs: Sequence[str | Path]) -> tuple[list[Path], list[Skipped]]:
-    """Every run.sqlite under the given folders (a folder may be a run or an experiment)."""
-    found: list[Path] = []
-    skipped: list[Skipped] = []
-    seen: set[Path] = set()
-    for d in dirs:
-        p = Path(d)
-        if p.is_file():
-            hits = [p]
-        elif p.is_dir():
-            hits = sorted(p.rglob(STORE_NAME))
-        else:
-            skipped.append(Skipped(p, "no such file or folder"))
-            continue
-        hits = [h for h in hits if h.is_file()]
-        if not hits:
-            skipped.append(Skipped(p, f"no modbot run here (no {STORE_NAME} in it or below)"))
-        for h in hits:
-            key = h.resolve()
-            if key not in seen:
-                seen.add(key)
-                found.append(h)
-    return found, skipped
-
-
-def _rows(store: RunStore, sql: str) -> list[tuple[object, ...]]:
-    try:
-        return store.conn.execute(sql).fetchall()
-    except sqlite3.DatabaseError as exc:
-        raise StoreError(f"{store.path}: run store is corrupted ({exc})") from None
+        return cell_count(self.max_modules)
 
 
 def load_run(path: str | Path) -> RunData:
     """Read one store into a RunData (StoreError if it is unreadable or holds no generation)."""
-    store = RunStore.open(path, readonly=True)
-    try:
-        meta = store.meta()
-        try:
-            algorithm, seed, status, config = meta["algorithm"], store.seed, meta["status"], store.config()
-            budget = int(config["evaluations"])
-            max_modules = int(config.get("limits", {}).get("max_modules", 20))
-        except (KeyError, ValueError, TypeError) as exc:
-            raise StoreError(f"{store.path}: run store metadata is incomplete ({exc})") from None
-        gen_rows = _rows(store, "SELECT gen, evaluations, max_fitness, qd_score, coverage, filled "
-                                "FROM generations ORDER BY gen")
-        if not gen_rows:
+    with RunStore.open(path, readonly=True) as store:
+        info = store.info()
+        if info.budget is None:
+            raise StoreError(f"{store.path}: run store metadata is incomplete (no evaluation budget)")
+        g = store.generation_arrays()
+        if not len(g):
             raise StoreError(f"{store.path}: the run has not committed any generation yet")
-        g = np.array(gen_rows, dtype=float)  # None (all invalid) becomes nan
-        last = int(g[-1, 0])
-        pop = np.array(_rows(store, f"SELECT gen, m, j, count FROM population WHERE gen <= {last} "
-                                    "ORDER BY gen, m, j"), dtype=np.int64).reshape(-1, 4)
-        el = _rows(store, f"SELECT gen, m, j, fitness FROM elites WHERE gen <= {last} ORDER BY m, j, gen")
-        el_arr = np.array(el, dtype=float).reshape(-1, 4)
-    finally:
-        store.close()
-    batch_max = g[:, 2]
-    best = np.fmax.accumulate(batch_max)  # nan only until the first valid robot
+        last = int(g.gen[-1])
+        pop = store.population_array(up_to_gen=last)
+        elites = store.elite_arrays(up_to_gen=last)
+    best = np.fmax.accumulate(g.max_fitness)  # nan only until the first valid robot
     return RunData(
-        path=Path(path), algorithm=algorithm, seed=seed, status=status, budget=budget,
-        max_modules=max_modules, gens=g[:, 0].astype(np.int64), evaluations=g[:, 1].astype(np.int64),
-        batch_max=batch_max, best_so_far=best, qd_score=g[:, 3], coverage=g[:, 4],
-        filled=g[:, 5].astype(np.int64), population=pop,
-        elite_rows=el_arr[:, :3].astype(np.int64), elite_fitness=el_arr[:, 3],
+        path=Path(path), algorithm=info.algorithm, seed=info.seed, status=info.status, budget=info.budget,
+        max_modules=info.max_modules, gens=g.gen, evaluations=g.evaluations,
+        batch_max=g.max_fitness, best_so_far=best, qd_score=g.qd_score, coverage=g.coverage,
+        filled=g.filled, population=pop, elite_rows=elites.rows, elite_fitness=elites.fitness,
     )
 
 

@@ -11,6 +11,8 @@ import os
 from collections.abc import Mapping
 from typing import TextIO
 
+from modbot.repertoire import Cell, is_feasible
+
 # viridis at 10 evenly spaced points (matplotlib's values, as sRGB).
 VIRIDIS = [(68, 1, 84), (72, 40, 120), (62, 74, 137), (49, 104, 142), (38, 130, 142),
            (31, 158, 137), (53, 183, 121), (110, 206, 88), (181, 222, 43), (253, 231, 37)]
@@ -45,7 +47,7 @@ def level_of(value: float, lo: float, hi: float) -> int:
     return min(len(RAMP) - 1, max(0, int((value - lo) / (hi - lo) * len(RAMP))))
 
 
-def render_heatmap(cells: Mapping[tuple[int, int], float], max_modules: int, colour: bool,
+def render_heatmap(cells: Mapping[Cell, float], max_modules: int, colour: bool,
                    truecolour: bool = False) -> str:
     """Rows j (joints, top = most), columns m (non-movable); legend with the fitness scale."""
     vals = list(cells.values())
@@ -54,7 +56,7 @@ def render_heatmap(cells: Mapping[tuple[int, int], float], max_modules: int, col
     for j in range(max_modules - 1, -1, -1):
         row = [f"j={j:<2} "]
         for m in range(1, max_modules + 1):
-            if m + j > max_modules:
+            if not is_feasible((m, j), max_modules):
                 row.append("  ")
             elif (m, j) in cells:
                 lvl = level_of(cells[(m, j)], lo, hi)

@@ -1,16 +1,16 @@
-"""Errors of the repertoire-to-robot path; each is one line for the CLI (ModbotError)."""
+"""Errors of the repertoire-to-robot path; each is one line for the CLI (ModbotError).
+
+`CellError` (from `modbot.repertoire`) and `NoRunError` (from `modbot.storage`) are
+re-exported here, next to the robot file's own error.
+"""
 
 from __future__ import annotations
 
-from modbot.errors import ModbotError, StoreError
+from modbot.errors import ModbotError
+from modbot.repertoire import CellError
+from modbot.storage.discovery import NoRunError
 
-
-class NoRunError(StoreError):
-    """No run was given and none was found where runs are kept (./runs/)."""
-
-
-class CellError(ModbotError):
-    """A cell argument is malformed, infeasible, or names a cell the repertoire has not filled."""
+__all__ = ["CellError", "NoRunError", "RobotFileError"]
 
 
 class RobotFileError(ModbotError):

@@ -6,7 +6,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from modbot.assembly.archive import open_archive, parse_cell
 from modbot.assembly.errors import CellError
 from modbot.assembly.instructions import assembly_guide, guide_markdown, guide_text
 from modbot.assembly.render import Picture, render_pictures
@@ -18,7 +17,9 @@ from modbot.assembly.robot_file import (
 )
 from modbot.errors import ModbotError
 from modbot.hardware.control_tables import MODELS
+from modbot.repertoire import parse_cell
 from modbot.simulation.phenotype import realise
+from modbot.storage import open_archive
 
 ROBOT_FILE = "robot.yaml"
 GUIDE_FILE = "assembly.md"

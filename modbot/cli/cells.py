@@ -1,18 +1,21 @@
-"""`modbot cells`: the filled cells of a run's repertoire, with the fitness of each elite."""
+"""`modbot cells`: the filled cells of a run's repertoire, with the fitness of each elite.
+
+Cell counts follow the run's own grid (its stored max_modules), not the default 20.
+"""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
 
-from modbot.assembly.archive import Archive, open_archive
-from modbot.search.repertoire import feasible_cells
+from modbot.repertoire import RunArchive
+from modbot.storage import open_archive
 
 
-def cells_table(archive: Archive, sort: str = "cell") -> list[str]:
+def cells_table(archive: RunArchive, sort: str = "cell") -> list[str]:
     """Lines of the listing; the best cell is marked with '*'."""
     best = archive.best()
-    n = len(feasible_cells())
+    n = archive.n_cells
     title = (f"run {archive.run_dir} ({archive.algorithm}, seed {archive.seed}, {archive.status}): "
              f"{len(archive.entries)} of {n} cells filled")
     lines = [title]
@@ -23,7 +26,7 @@ def cells_table(archive: Archive, sort: str = "cell") -> list[str]:
     for cell in cells:
         e = archive.entries[cell]
         mark = "  * best" if cell == best else ""
-        lines.append(f"  {cell[0]:>2},{cell[1]:<3}  {e.fitness:>11.4f}  {e.gen:>10}{mark}")
+        lines.append(f"  {cell[0]:>2},{cell[1]:<3}  {e.fitness:>11.4f}  {e.generation:>10}{mark}")
     lines.append(f"build one with: modbot assemble M,J --run {archive.run_dir}")
     return lines
 

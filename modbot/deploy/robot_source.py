@@ -5,12 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from modbot.assembly.archive import open_archive, parse_cell
 from modbot.assembly.robot_file import Provenance, RobotFile, load_robot_file, robot_from_genome
 from modbot.config.schema import resolve_config
 from modbot.errors import ModbotError, StoreError
+from modbot.repertoire import parse_cell
 from modbot.simulation.evaluate import EvalSettings
-from modbot.storage.run_store import RunStore
+from modbot.storage import RunStore, open_archive
 
 
 @dataclass(frozen=True)

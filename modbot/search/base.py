@@ -13,7 +13,7 @@ from modbot.config.schema import RunConfig
 from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.operators import random_genome
 from modbot.genome.tree import Genome
-from modbot.search.repertoire import Repertoire
+from modbot.repertoire import Repertoire
 from modbot.search.variation import VariationRates, make_child
 from modbot.simulation.evaluate import EvaluationResult
 

@@ -15,12 +15,11 @@ import numpy as np
 
 from modbot.config.schema import RunConfig
 from modbot.errors import StoreError
-from modbot.genome.io import genome_from_dict, genome_to_dict
+from modbot.repertoire import IMPROVED, NEW, Cell, Elite, Repertoire
 from modbot.search import ALGORITHM_CLASSES
 from modbot.search.base import SearchAlgorithm
 from modbot.search.evaluators import Evaluator
-from modbot.search.repertoire import IMPROVED, NEW, Elite, Repertoire
-from modbot.storage.run_store import GenerationRecord, RunStore
+from modbot.storage import GenerationRecord, RunStore
 
 
 @dataclass(frozen=True)
@@ -37,6 +36,8 @@ class Progress:
 
 @dataclass(frozen=True)
 class RunSummary:
+    """How a run ended: its size, best fitness and repertoire, and where it resumed from."""
+
     generations: int
     evaluations: int
     best: float | None
@@ -44,22 +45,6 @@ class RunSummary:
     qd_score: float
     filled: int
     resumed_from: int | None
-
-
-def _repertoire_state(rep: Repertoire) -> list[list[Any]]:
-    return [[m, j, e.generation, e.fitness, genome_to_dict(e.genome)]
-            for (m, j), e in sorted(rep.cells.items())]
-
-
-def _restore_repertoire(rep: Repertoire, rows: list[list[Any]]) -> None:
-    for m, j, gen, fit, g in rows:
-        rep.cells[(int(m), int(j))] = Elite(genome_from_dict(g), float(fit), int(gen))
-
-
-def _rng_from_state(state: dict[str, Any]) -> np.random.Generator:
-    rng = np.random.default_rng()
-    rng.bit_generator.state = state
-    return rng
 
 
 class EvolutionRun:
@@ -83,7 +68,7 @@ class EvolutionRun:
         try:
             self.rng.bit_generator.state = state["rng"]
             self.algorithm.restore(state["algorithm"])
-            _restore_repertoire(self.repertoire, state["repertoire"])
+            self.repertoire.restore(state["repertoire"])
             self.evaluations = int(state["evaluations"])
         except (KeyError, TypeError, ValueError) as exc:
             raise StoreError(f"{self.store.path}: checkpoint of generation {gen} is unreadable ({exc})") from None
@@ -92,6 +77,7 @@ class EvolutionRun:
 
     @property
     def done(self) -> bool:
+        """True once the evaluation budget is spent."""
         return self.evaluations >= self.config.evaluations
 
     def step(self, evaluator: Evaluator) -> Progress:
@@ -104,12 +90,12 @@ class EvolutionRun:
         self.evaluations += len(batch)
         stats = self.repertoire.stats()
         valid = [r.fitness for r in results if r.fitness is not None]
-        new_elites = {}
-        for g, r, s in zip(batch, results, statuses):
-            if s in (NEW, IMPROVED):
-                new_elites[(r.m, r.j)] = (r.m, r.j, float(r.fitness), g)  # type: ignore[arg-type]
+        # The cells this batch improved, each with its final elite (a later robot of the
+        # batch may have beaten an earlier one in the same cell).
+        improved: set[Cell] = {(r.m, r.j) for r, s in zip(results, statuses) if s in (NEW, IMPROVED)}
+        new_elites: list[Elite] = [e for cell, e in sorted(self.repertoire.cells.items()) if cell in improved]
         checkpoint = {"rng": self.rng.bit_generator.state, "evaluations": self.evaluations,
-                      "algorithm": self.algorithm.state(), "repertoire": _repertoire_state(self.repertoire)}
+                      "algorithm": self.algorithm.state(), "repertoire": self.repertoire.state()}
         self.store.commit_generation(GenerationRecord(
             gen=self.gen, evaluations=self.evaluations,
             max_fitness=max(valid) if valid else None,
@@ -119,7 +105,7 @@ class EvolutionRun:
             wall_time=time.perf_counter() - t0,
             fitness_m_j=[(r.fitness, r.m, r.j) for r in results],
             population=dict(Counter(self.algorithm.population_descriptors())),
-            new_elites=list(new_elites.values()),
+            new_elites=new_elites,
             checkpoint=checkpoint,
         ))
         progress = Progress(self.gen, self.evaluations, self.config.evaluations,
@@ -137,6 +123,7 @@ class EvolutionRun:
         return self.summary()
 
     def summary(self) -> RunSummary:
+        """The run as it stands (after `run`, as it ended)."""
         stats = self.repertoire.stats()
         return RunSummary(self.gen, self.evaluations, stats.max_fitness, stats.coverage,
                           stats.qd_score, stats.filled, self.resumed_from)

@@ -1,13 +1,37 @@
-"""Run stores: one SQLite database per run."""
+"""Run stores (one SQLite database per run) and finding runs on disk.
 
-from modbot.storage.run_store import (
-    FINISHED,
-    RUNNING,
-    STORE_NAME,
-    GenerationRecord,
-    RunStore,
-    StoredElite,
-    store_path,
+All of modbot's SQL lives in this package: `RunStore` writes a generation at a time and
+reads through typed, checked methods; `discovery` finds runs and opens a run's repertoire.
+It imports `modbot.repertoire` and `modbot.genome`, nothing above them.
+"""
+
+from modbot.storage.discovery import (
+    DEFAULT_RUNS_ROOT,
+    NoRunError,
+    Skipped,
+    find_stores,
+    is_run,
+    newest_run,
+    open_archive,
+    resolve_run,
+    run_created,
+    run_name,
+    runs_under,
 )
+from modbot.storage.rows import (
+    EliteArrays,
+    EvaluationRow,
+    GenerationArrays,
+    GenerationRow,
+    PopulationRow,
+    RunInfo,
+)
+from modbot.storage.run_store import GenerationRecord, RunStore
+from modbot.storage.schema import FINISHED, RUNNING, STORE_NAME, store_path
 
-__all__ = ["FINISHED", "RUNNING", "STORE_NAME", "GenerationRecord", "RunStore", "StoredElite", "store_path"]
+__all__ = [
+    "DEFAULT_RUNS_ROOT", "FINISHED", "RUNNING", "STORE_NAME", "EliteArrays", "EvaluationRow", "GenerationArrays",
+    "GenerationRecord", "GenerationRow", "NoRunError", "PopulationRow", "RunInfo", "RunStore", "Skipped",
+    "find_stores", "is_run", "newest_run", "open_archive", "resolve_run", "run_created", "run_name", "runs_under",
+    "store_path",
+]

@@ -7,64 +7,65 @@ written in a single transaction, so a run killed at any instant loses at most th
 in flight. Genomes and checkpoints are zlib-compressed JSON: parsed and validated on the way
 back, never unpickled. Opening anything that is not a modbot run, is from a newer schema or
 is damaged raises StoreError and changes nothing on disk.
+
+All SQL of modbot is in this package: callers read through the typed methods below
+(dataclass/named-tuple rows, or numpy columns for analysis), and every value read is
+checked, so an edited or damaged row is a StoreError, never a crash further on.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import sqlite3
 import time
-import zlib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
+
+import numpy as np
 
 from modbot import __version__
-from modbot.errors import StoreError
+from modbot.errors import ModbotError, StoreError
 from modbot.genome.io import genome_from_dict, genome_to_dict
-from modbot.genome.tree import Genome
-
-STORE_NAME = "run.sqlite"
-FORMAT = "modbot-run"
-SCHEMA_VERSION = 1
-RUNNING, FINISHED = "running", "finished"
-
-_SCHEMA = """
-CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-CREATE TABLE generations (
-    gen INTEGER PRIMARY KEY, evaluations INTEGER NOT NULL, max_fitness REAL, mean_fitness REAL,
-    qd_score REAL NOT NULL, coverage REAL NOT NULL, filled INTEGER NOT NULL,
-    invalid INTEGER NOT NULL, batch INTEGER NOT NULL, wall_time REAL NOT NULL);
-CREATE TABLE evaluations (
-    gen INTEGER NOT NULL, idx INTEGER NOT NULL, fitness REAL, m INTEGER NOT NULL, j INTEGER NOT NULL,
-    PRIMARY KEY (gen, idx)) WITHOUT ROWID;
-CREATE TABLE population (
-    gen INTEGER NOT NULL, m INTEGER NOT NULL, j INTEGER NOT NULL, count INTEGER NOT NULL,
-    PRIMARY KEY (gen, m, j)) WITHOUT ROWID;
-CREATE TABLE elites (
-    m INTEGER NOT NULL, j INTEGER NOT NULL, gen INTEGER NOT NULL, fitness REAL NOT NULL,
-    genome BLOB NOT NULL, PRIMARY KEY (m, j, gen)) WITHOUT ROWID;
-CREATE TABLE checkpoint (id INTEGER PRIMARY KEY CHECK (id = 0), gen INTEGER NOT NULL, state BLOB NOT NULL);
-"""
-_TABLES = {"meta", "generations", "evaluations", "population", "elites", "checkpoint"}
-
-
-def pack(obj: Any) -> bytes:
-    """Compressed JSON (genomes and checkpoints)."""
-    return zlib.compress(json.dumps(obj, separators=(",", ":")).encode(), 6)
-
-
-def unpack(blob: bytes, what: str) -> Any:
-    try:
-        return json.loads(zlib.decompress(blob).decode())
-    except (zlib.error, UnicodeDecodeError, json.JSONDecodeError, TypeError):
-        raise StoreError(f"corrupted {what} in the run store") from None
+from modbot.genome.library import MAX_MODULES
+from modbot.repertoire import Cell, Elite, Repertoire
+from modbot.storage.rows import (
+    EliteArrays,
+    EvaluationRow,
+    GenerationArrays,
+    GenerationRow,
+    PopulationRow,
+    RunInfo,
+    as_fitness,
+    as_int,
+    columns,
+    damaged,
+)
+from modbot.storage.schema import (
+    FINISHED,
+    FORMAT,
+    GENERATION_COLUMNS,
+    RUNNING,
+    SCHEMA,
+    SCHEMA_VERSION,
+    STORE_NAME,
+    pack,
+    store_path,
+    unpack,
+    validate_store,
+)
 
 
 @dataclass(frozen=True)
 class GenerationRecord:
-    """Everything one generation adds to the store (written in one transaction)."""
+    """Everything one generation adds to the store (written in one transaction).
+
+    ``fitness_m_j`` holds (fitness or None, m, j) of each evaluation in batch order,
+    ``population`` the population's cell counts and ``new_elites`` the elites that entered
+    their cell this generation.
+    """
 
     gen: int
     evaluations: int
@@ -78,24 +79,12 @@ class GenerationRecord:
     wall_time: float
     fitness_m_j: Sequence[tuple[float | None, int, int]]
     population: dict[tuple[int, int], int]
-    new_elites: Sequence[tuple[int, int, float, Genome]]
+    new_elites: Sequence[Elite]
     checkpoint: dict[str, Any]
 
 
-@dataclass(frozen=True)
-class StoredElite:
-    m: int
-    j: int
-    gen: int
-    fitness: float
-    genome_blob: bytes
-
-    def genome(self) -> Genome:
-        return genome_from_dict(unpack(self.genome_blob, f"elite genome of cell ({self.m}, {self.j})"))
-
-
-def store_path(run_dir: str | Path) -> Path:
-    return Path(run_dir) / STORE_NAME
+def _none_if_nan(value: float) -> float | None:
+    return None if math.isnan(value) else value
 
 
 def _connect(path: Path, readonly: bool) -> sqlite3.Connection:
@@ -108,18 +97,24 @@ def _connect(path: Path, readonly: bool) -> sqlite3.Connection:
 
 
 class RunStore:
-    """One run's database. Use `create` for a new run, `open` for an existing one."""
+    """One run's database. Use `create` for a new run, `open` for an existing one; both are
+    context managers that close the store on exit."""
 
     def __init__(self, path: Path, conn: sqlite3.Connection, readonly: bool) -> None:
         self.path = path
-        self.conn = conn
+        self._conn = conn
         self.readonly = readonly
         self._meta_cache: dict[str, str] | None = None
 
     # ---- opening ---------------------------------------------------------------------
     @classmethod
-    def create(cls, run_dir: str | Path, *, algorithm: str, seed: int, config: dict[str, Any]) -> "RunStore":
-        """Create the folder and a fresh store; StoreError if the folder already holds a run."""
+    def create(cls, run_dir: str | Path, *, algorithm: str, seed: int, config: dict[str, Any],
+               created: float | None = None) -> RunStore:
+        """Create the folder and a fresh store; StoreError if the folder already holds a run.
+
+        ``created`` (seconds since the epoch, default now) is when the run counts as started:
+        the newest run is the one created last.
+        """
         d = Path(run_dir)
         path = store_path(d)
         if path.exists():
@@ -132,16 +127,17 @@ class RunStore:
         conn.execute("PRAGMA journal_mode=WAL")
         conn.execute("PRAGMA synchronous=NORMAL")
         with conn:
-            conn.executescript(_SCHEMA)
+            conn.executescript(SCHEMA)
             meta = {"format": FORMAT, "schema_version": str(SCHEMA_VERSION), "modbot_version": __version__,
                     "algorithm": algorithm, "seed": str(seed), "config": json.dumps(config, sort_keys=True),
-                    "status": RUNNING, "created": str(time.time())}
+                    "status": RUNNING, "created": str(time.time() if created is None else created)}
             conn.executemany("INSERT INTO meta VALUES (?, ?)", meta.items())
         return cls(path, conn, readonly=False)
 
     @classmethod
-    def open(cls, run_dir: str | Path, *, readonly: bool = True, check: bool = True) -> "RunStore":
-        """Open an existing store, validating that it is an intact modbot run of a known schema."""
+    def open(cls, run_dir: str | Path, *, readonly: bool = True, check: bool = True) -> RunStore:
+        """Open an existing store (a run folder or its `run.sqlite`), validating that it is an
+        intact modbot run of a known schema; ``check`` also runs SQLite's quick_check."""
         d = Path(run_dir)
         path = d if d.is_file() else store_path(d)
         if not path.exists():
@@ -151,22 +147,7 @@ class RunStore:
         except sqlite3.Error as exc:
             raise StoreError(f"{path}: cannot open the run store ({exc})") from None
         try:
-            tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
-            if "meta" not in tables:
-                raise StoreError(f"{path}: not a modbot run store")
-            meta = dict(conn.execute("SELECT key, value FROM meta").fetchall())
-            if meta.get("format") != FORMAT:
-                raise StoreError(f"{path}: not a modbot run store")
-            version = int(meta.get("schema_version", "0"))
-            if version > SCHEMA_VERSION:
-                raise StoreError(f"{path}: run store schema {version} is newer than this modbot "
-                                 f"reads ({SCHEMA_VERSION}); upgrade modbot")
-            if version < 1 or not _TABLES <= tables:
-                raise StoreError(f"{path}: incomplete or unknown run store (schema {version})")
-            if check:
-                ok = conn.execute("PRAGMA quick_check").fetchone()[0]
-                if ok != "ok":
-                    raise StoreError(f"{path}: run store is corrupted ({ok})")
+            meta = validate_store(conn, path, check)
         except sqlite3.DatabaseError as exc:
             conn.close()
             raise StoreError(f"{path}: run store is corrupted or not a database ({exc})") from None
@@ -181,9 +162,10 @@ class RunStore:
         return store
 
     def close(self) -> None:
-        self.conn.close()
+        """Close the connection (what is committed stays committed)."""
+        self._conn.close()
 
-    def __enter__(self) -> "RunStore":
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -191,36 +173,86 @@ class RunStore:
 
     # ---- metadata --------------------------------------------------------------------
     def meta(self) -> dict[str, str]:
+        """The raw key/value metadata (format, versions, algorithm, seed, config, status, created)."""
         if self._meta_cache is None:
-            self._meta_cache = dict(self._query("SELECT key, value FROM meta"))
+            self._meta_cache = {str(k): str(v) for k, v in self._query("SELECT key, value FROM meta")}
         return dict(self._meta_cache)
+
+    def _meta_value(self, key: str) -> str:
+        try:
+            return self.meta()[key]
+        except KeyError:
+            raise StoreError(f"{self.path}: run store metadata is incomplete (no {key!r})") from None
 
     @property
     def algorithm(self) -> str:
-        return self.meta()["algorithm"]
+        """The algorithm the run uses ("ea", "nsga2", "map-elites")."""
+        return self._meta_value("algorithm")
 
     @property
     def seed(self) -> int:
-        return int(self.meta()["seed"])
+        """The run's random seed."""
+        value = self._meta_value("seed")
+        try:
+            return int(value)
+        except ValueError:
+            raise damaged(str(self.path), f"seed is {value!r}, expected an integer") from None
 
     @property
     def status(self) -> str:
-        return self.meta()["status"]
+        """RUNNING until the budget is spent, then FINISHED."""
+        return self._meta_value("status")
+
+    @property
+    def created(self) -> float | None:
+        """When the run was created (seconds since the epoch), None if not recorded."""
+        try:
+            return float(self.meta()["created"])
+        except (KeyError, ValueError):
+            return None
 
     def config(self) -> dict[str, Any]:
-        return json.loads(self.meta()["config"])
+        """The resolved run configuration as it was stored (a plain dict)."""
+        try:
+            config = json.loads(self._meta_value("config"))
+        except json.JSONDecodeError:
+            raise damaged(str(self.path), "the stored config is not JSON") from None
+        if not isinstance(config, dict):
+            raise damaged(str(self.path), "the stored config is not a mapping")
+        return config
+
+    @property
+    def max_modules(self) -> int:
+        """The run's module limit (limits.max_modules of its config; 20 when absent)."""
+        limits = self.config().get("limits", {})
+        if not isinstance(limits, dict):
+            raise damaged(str(self.path), f"limits in the stored config is {limits!r}, expected a mapping")
+        value = limits.get("max_modules", MAX_MODULES)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise damaged(str(self.path), f"limits.max_modules is {value!r}, expected an integer >= 1")
+        return value
+
+    def info(self) -> RunInfo:
+        """Algorithm, seed, status, creation time, version, evaluation budget and module limit."""
+        budget = self.config().get("evaluations")
+        if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int)):
+            raise damaged(str(self.path), f"evaluations in the stored config is {budget!r}, expected an integer")
+        return RunInfo(algorithm=self.algorithm, seed=self.seed, status=self.status, created=self.created,
+                       modbot_version=self.meta().get("modbot_version"), budget=budget,
+                       max_modules=self.max_modules)
 
     def mark_finished(self) -> None:
-        with self.conn:
-            self.conn.execute("UPDATE meta SET value = ? WHERE key = 'status'", (FINISHED,))
+        """Record that the run spent its budget."""
+        with self._conn:
+            self._conn.execute("UPDATE meta SET value = ? WHERE key = 'status'", (FINISHED,))
         self._meta_cache = None
 
     # ---- writing ---------------------------------------------------------------------
     def commit_generation(self, rec: GenerationRecord) -> None:
         """Write one generation atomically (all of it or nothing)."""
         try:
-            with self.conn:
-                c = self.conn
+            with self._conn:
+                c = self._conn
                 c.execute("INSERT INTO generations VALUES (?,?,?,?,?,?,?,?,?,?)",
                           (rec.gen, rec.evaluations, rec.max_fitness, rec.mean_fitness, rec.qd_score,
                            rec.coverage, rec.filled, rec.invalid, rec.batch, rec.wall_time))
@@ -229,50 +261,119 @@ class RunStore:
                 c.executemany("INSERT INTO population VALUES (?,?,?,?)",
                               ((rec.gen, m, j, n) for (m, j), n in sorted(rec.population.items())))
                 c.executemany("INSERT INTO elites VALUES (?,?,?,?,?)",
-                              ((m, j, rec.gen, f, pack(genome_to_dict(g))) for m, j, f, g in rec.new_elites))
+                              ((e.m, e.j, rec.gen, e.fitness, pack(genome_to_dict(e.genome)))
+                               for e in rec.new_elites))
                 c.execute("INSERT OR REPLACE INTO checkpoint VALUES (0, ?, ?)", (rec.gen, pack(rec.checkpoint)))
         except sqlite3.Error as exc:
             raise StoreError(f"{self.path}: cannot write generation {rec.gen} ({exc})") from None
 
+    def truncate_wal(self) -> None:
+        """Fold the write-ahead log into the database file, so the file's size is the store's."""
+        self._query("PRAGMA wal_checkpoint(TRUNCATE)")
+
     # ---- reading ---------------------------------------------------------------------
     def _query(self, sql: str, params: Iterable[Any] = ()) -> list[tuple[Any, ...]]:
         try:
-            return self.conn.execute(sql, tuple(params)).fetchall()
+            return self._conn.execute(sql, tuple(params)).fetchall()
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.path}: run store is corrupted ({exc})") from None
 
+    @staticmethod
+    def _up_to(up_to_gen: int | None) -> tuple[str, tuple[Any, ...]]:
+        return ("", ()) if up_to_gen is None else (" WHERE gen <= ?", (int(up_to_gen),))
+
     def checkpoint(self) -> tuple[int, dict[str, Any]] | None:
+        """(generation, state) of the last committed generation, None before the first."""
         rows = self._query("SELECT gen, state FROM checkpoint WHERE id = 0")
         if not rows:
             return None
-        return int(rows[0][0]), unpack(rows[0][1], "checkpoint")
-
-    def generations(self) -> list[dict[str, Any]]:
-        cols = ["gen", "evaluations", "max_fitness", "mean_fitness", "qd_score", "coverage", "filled",
-                "invalid", "batch", "wall_time"]
-        return [dict(zip(cols, r)) for r in self._query(f"SELECT {', '.join(cols)} FROM generations ORDER BY gen")]
-
-    def evaluations(self) -> list[tuple[int, int, float | None, int, int]]:
-        return [tuple(r) for r in self._query("SELECT gen, idx, fitness, m, j FROM evaluations ORDER BY gen, idx")]  # type: ignore[misc]
-
-    def population(self) -> list[tuple[int, int, int, int]]:
-        return [tuple(r) for r in self._query("SELECT gen, m, j, count FROM population ORDER BY gen, m, j")]  # type: ignore[misc]
-
-    def elite_history(self) -> list[StoredElite]:
-        return [StoredElite(*r) for r in self._query("SELECT m, j, gen, fitness, genome FROM elites ORDER BY m, j, gen")]
-
-    def elites(self, up_to_gen: int | None = None) -> dict[tuple[int, int], StoredElite]:
-        """The repertoire: the latest (best) elite of every filled cell, optionally as of a generation."""
-        sql = "SELECT m, j, gen, fitness, genome FROM elites"
-        params: tuple[Any, ...] = ()
-        if up_to_gen is not None:
-            sql += " WHERE gen <= ?"
-            params = (up_to_gen,)
-        out: dict[tuple[int, int], StoredElite] = {}
-        for r in self._query(sql + " ORDER BY m, j, gen", params):
-            out[(r[0], r[1])] = StoredElite(*r)
-        return out
+        gen = as_int(rows[0][0], str(self.path), "checkpoint generation")
+        state = unpack(rows[0][1], "checkpoint", str(self.path))
+        if not isinstance(state, dict):
+            raise damaged(str(self.path), "the checkpoint is not a mapping")
+        return gen, state
 
     def last_generation(self) -> int | None:
+        """The last committed generation, None before the first."""
         row = self._query("SELECT MAX(gen) FROM generations")
-        return None if row[0][0] is None else int(row[0][0])
+        return None if row[0][0] is None else as_int(row[0][0], str(self.path), "last generation")
+
+    def generations(self) -> list[GenerationRow]:
+        """Every generation's statistics, in order."""
+        a = self.generation_arrays()
+        return [GenerationRow(gen=g, evaluations=e, max_fitness=_none_if_nan(mx), mean_fitness=_none_if_nan(mn),
+                              qd_score=qd, coverage=cov, filled=fl, invalid=inv, batch=b, wall_time=w)
+                for g, e, mx, mn, qd, cov, fl, inv, b, w in zip(*(getattr(a, c).tolist() for c in GENERATION_COLUMNS))]
+
+    def generation_arrays(self) -> GenerationArrays:
+        """The generations table as numpy columns (what the analysis reads)."""
+        rows = self._query(f"SELECT {', '.join(GENERATION_COLUMNS)} FROM generations ORDER BY gen")
+        cols = columns(rows, GENERATION_COLUMNS, ("gen", "evaluations", "filled", "invalid", "batch"),
+                       str(self.path), "generations", nullable=("max_fitness", "mean_fitness"))
+        return GenerationArrays(**cols)
+
+    def evaluations(self) -> list[EvaluationRow]:
+        """Every evaluation: (gen, idx, fitness or None, m, j), in order."""
+        names = ("gen", "idx", "fitness", "m", "j")
+        rows = self._query("SELECT gen, idx, fitness, m, j FROM evaluations ORDER BY gen, idx")
+        cols = columns(rows, names, ("gen", "idx", "m", "j"), str(self.path), "evaluations", nullable=("fitness",))
+        return [EvaluationRow(g, i, _none_if_nan(f), m, j) for g, i, f, m, j in zip(*(cols[c].tolist() for c in names))]
+
+    def population(self, up_to_gen: int | None = None) -> list[PopulationRow]:
+        """Cell counts of each generation's population, sorted by (gen, m, j)."""
+        return [PopulationRow(*(int(v) for v in r)) for r in self.population_array(up_to_gen).tolist()]
+
+    def population_array(self, up_to_gen: int | None = None) -> np.ndarray:
+        """(n, 4) int64 rows [gen, m, j, count], sorted, optionally up to a generation."""
+        cond, params = self._up_to(up_to_gen)
+        rows = self._query(f"SELECT gen, m, j, count FROM population{cond} ORDER BY gen, m, j", params)
+        cols = columns(rows, ("gen", "m", "j", "count"), ("gen", "m", "j", "count"), str(self.path), "population")
+        return np.stack([cols["gen"], cols["m"], cols["j"], cols["count"]], axis=1).reshape(-1, 4)
+
+    def elite_arrays(self, up_to_gen: int | None = None) -> EliteArrays:
+        """Every elite row's (gen, m, j) and fitness, sorted by (m, j, gen), without genomes."""
+        cond, params = self._up_to(up_to_gen)
+        rows = self._query(f"SELECT gen, m, j, fitness FROM elites{cond} ORDER BY m, j, gen", params)
+        cols = columns(rows, ("gen", "m", "j", "fitness"), ("gen", "m", "j"), str(self.path), "elites")
+        bad = np.flatnonzero(~np.isfinite(cols["fitness"]))
+        if bad.size:
+            raise damaged(str(self.path), f"elites row {int(bad[0]) + 1}: fitness is "
+                                          f"{float(cols['fitness'][bad[0]])!r}, expected a finite number")
+        return EliteArrays(rows=np.stack([cols["gen"], cols["m"], cols["j"]], axis=1).reshape(-1, 3),
+                           fitness=cols["fitness"])
+
+    def _elite_rows(self, up_to_gen: int | None) -> list[tuple[Cell, int, float, Any]]:
+        cond, params = self._up_to(up_to_gen)
+        where, out = str(self.path), []
+        for n, (m, j, gen, fit, blob) in enumerate(
+                self._query(f"SELECT m, j, gen, fitness, genome FROM elites{cond} ORDER BY m, j, gen", params), 1):
+            at = f"elites row {n}"
+            cell = (as_int(m, where, f"{at}: m"), as_int(j, where, f"{at}: j"))
+            out.append((cell, as_int(gen, where, f"{at}: gen"), as_fitness(fit, where, f"{at}: fitness"), blob))
+        return out
+
+    def _elite(self, cell: Cell, gen: int, fitness: float, blob: Any) -> Elite:
+        what = f"elite genome of cell ({cell[0]}, {cell[1]})"
+        try:
+            genome = genome_from_dict(unpack(blob, what, str(self.path)))
+        except StoreError:
+            raise
+        except ModbotError as exc:
+            raise damaged(str(self.path), f"{what}: {exc}") from None
+        return Elite(cell=cell, fitness=fitness, generation=gen, genome=genome)
+
+    def elite_history(self) -> list[Elite]:
+        """Every elite the repertoire ever took, sorted by (m, j, generation)."""
+        return [self._elite(*r) for r in self._elite_rows(None)]
+
+    def elites(self, up_to_gen: int | None = None) -> dict[Cell, Elite]:
+        """The repertoire: the latest (best) elite of every filled cell, optionally as of a generation."""
+        latest = {r[0]: r for r in self._elite_rows(up_to_gen)}  # rows are sorted by gen within a cell
+        return {cell: self._elite(*r) for cell, r in sorted(latest.items())}
+
+    def repertoire(self, up_to_gen: int | None = None) -> Repertoire:
+        """`elites` as a Repertoire over the run's own grid (its max_modules)."""
+        try:
+            return Repertoire.from_elites(self.elites(up_to_gen).values(), max_modules=self.max_modules)
+        except ValueError as exc:
+            raise damaged(str(self.path), f"elites: {exc}") from None

@@ -7,19 +7,11 @@ from pathlib import Path
 
 import pytest
 
-from modbot.assembly.archive import (
-    infeasible_reason,
-    nearest_cells,
-    newest_run,
-    open_archive,
-    parse_cell,
-    resolve_run,
-    run_name,
-)
 from modbot.assembly.errors import CellError, NoRunError
 from modbot.errors import StoreError
 from modbot.genome.tree import Genome
-from modbot.storage.run_store import RunStore
+from modbot.repertoire import Elite, infeasible_reason, nearest_cells, parse_cell
+from modbot.storage import GenerationRecord, RunStore, newest_run, open_archive, resolve_run, run_name
 
 
 @pytest.mark.parametrize("text, cell", [("3,2", (3, 2)), (" 3, 2 ", (3, 2)), ("(1,0)", (1, 0)),
@@ -47,14 +39,11 @@ def test_nearest_cells() -> None:
 
 
 def _store(run_dir: Path, genome: Genome | None = None, created: float | None = None) -> Path:
-    store = RunStore.create(run_dir, algorithm="map-elites", seed=3, config={})
-    if created is not None:
-        with store.conn:
-            store.conn.execute("UPDATE meta SET value = ? WHERE key = 'created'", (str(created),))
+    store = RunStore.create(run_dir, algorithm="map-elites", seed=3, config={}, created=created)
     if genome is not None:
-        from modbot.storage.run_store import GenerationRecord
+        elite = Elite(cell=(2, 2), fitness=0.5, generation=0, genome=genome)
         store.commit_generation(GenerationRecord(0, 1, 0.5, 0.5, 0.5, 1 / 210, 1, 0, 1, 0.0,
-                                                 [(0.5, 2, 2)], {(2, 2): 1}, [(2, 2, 0.5, genome)], {}))
+                                                 [(0.5, 2, 2)], {(2, 2): 1}, [elite], {}))
     store.close()
     return run_dir
 
@@ -102,7 +91,7 @@ def test_pick_elite_and_empty_cell(tmp_path: Path, genome: Genome) -> None:
     run = _store(tmp_path / "r", genome)
     archive = open_archive(run)
     elite = archive.elite((2, 2))
-    assert elite.fitness == 0.5 and elite.generation == 0 and elite.seed == 3
+    assert elite.fitness == 0.5 and elite.generation == 0 and archive.seed == 3
     assert elite.genome.size() == genome.size()
     with pytest.raises(CellError, match=r"cell 2,3 is empty in .*; nearest filled cells: 2,2"):
         archive.elite((2, 3))

@@ -11,10 +11,10 @@ import pytest
 from PIL import Image
 
 from modbot.assembly import render
-from modbot.assembly.archive import open_archive
 from modbot.assembly.robot_file import load_robot_file
 from modbot.cli.main import main
 from modbot.simulation.phenotype import realise
+from modbot.storage import open_archive
 
 
 def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:

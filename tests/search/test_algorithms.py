@@ -8,11 +8,11 @@ from scipy import stats
 
 from modbot.config import resolve_config
 from modbot.genome import Genome, rect, servo
+from modbot.repertoire import IMPROVED, NEW, NOT_ADDED
 from modbot.search import Repertoire, feasible_cells
 from modbot.search.base import Individual
 from modbot.search.map_elites import MapElites
 from modbot.search.nsga2 import diversity, objectives, rank_and_crowding, select_survivors
-from modbot.search.repertoire import IMPROVED, NEW, NOT_ADDED
 from modbot.search.selection import tournament
 from modbot.simulation.evaluate import EvaluationResult
 

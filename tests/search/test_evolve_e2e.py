@@ -64,7 +64,7 @@ def test_each_algorithm_through_the_cli(tmp_path: Path, algorithm: str) -> None:
         assert pops, "population descriptors are recorded"
         assert store.meta()["modbot_version"]
         for e in elites.values():
-            assert e.genome().size() >= e.m + e.j
+            assert e.genome.size() >= e.m + e.j
 
 
 def test_same_seed_same_store_with_one_and_two_workers(tmp_path: Path) -> None:

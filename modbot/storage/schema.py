@@ -1,0 +1,88 @@
+"""The on-disk schema of a run store (schema version 1) and how blobs are packed.
+
+Existing stores must keep opening: change this only additively, and bump SCHEMA_VERSION
+when a reader of the old version could no longer read the new one.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import zlib
+from pathlib import Path
+from typing import Any
+
+from modbot.errors import StoreError
+
+#: The file a run folder holds.
+STORE_NAME = "run.sqlite"
+FORMAT = "modbot-run"
+SCHEMA_VERSION = 1
+#: Values of the ``status`` meta key.
+RUNNING, FINISHED = "running", "finished"
+
+SCHEMA = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE generations (
+    gen INTEGER PRIMARY KEY, evaluations INTEGER NOT NULL, max_fitness REAL, mean_fitness REAL,
+    qd_score REAL NOT NULL, coverage REAL NOT NULL, filled INTEGER NOT NULL,
+    invalid INTEGER NOT NULL, batch INTEGER NOT NULL, wall_time REAL NOT NULL);
+CREATE TABLE evaluations (
+    gen INTEGER NOT NULL, idx INTEGER NOT NULL, fitness REAL, m INTEGER NOT NULL, j INTEGER NOT NULL,
+    PRIMARY KEY (gen, idx)) WITHOUT ROWID;
+CREATE TABLE population (
+    gen INTEGER NOT NULL, m INTEGER NOT NULL, j INTEGER NOT NULL, count INTEGER NOT NULL,
+    PRIMARY KEY (gen, m, j)) WITHOUT ROWID;
+CREATE TABLE elites (
+    m INTEGER NOT NULL, j INTEGER NOT NULL, gen INTEGER NOT NULL, fitness REAL NOT NULL,
+    genome BLOB NOT NULL, PRIMARY KEY (m, j, gen)) WITHOUT ROWID;
+CREATE TABLE checkpoint (id INTEGER PRIMARY KEY CHECK (id = 0), gen INTEGER NOT NULL, state BLOB NOT NULL);
+"""
+TABLES = frozenset({"meta", "generations", "evaluations", "population", "elites", "checkpoint"})
+
+#: Columns of the generations table, in order.
+GENERATION_COLUMNS = ("gen", "evaluations", "max_fitness", "mean_fitness", "qd_score", "coverage", "filled",
+                      "invalid", "batch", "wall_time")
+
+
+def store_path(run_dir: str | Path) -> Path:
+    """The store file of a run folder."""
+    return Path(run_dir) / STORE_NAME
+
+
+def pack(obj: Any) -> bytes:
+    """Compressed JSON (genomes and checkpoints)."""
+    return zlib.compress(json.dumps(obj, separators=(",", ":")).encode(), 6)
+
+
+def unpack(blob: Any, what: str, where: str) -> Any:
+    """The JSON value `pack` wrote; StoreError naming the store and ``what`` if the blob is damaged."""
+    try:
+        return json.loads(zlib.decompress(blob).decode())
+    except (zlib.error, UnicodeDecodeError, json.JSONDecodeError, TypeError):
+        raise StoreError(f"{where}: corrupted {what} in the run store") from None
+
+
+def validate_store(conn: sqlite3.Connection, path: Path, check: bool) -> dict[str, str]:
+    """The meta table of an intact store of a known schema; StoreError otherwise."""
+    tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+    if "meta" not in tables:
+        raise StoreError(f"{path}: not a modbot run store")
+    meta = dict(conn.execute("SELECT key, value FROM meta").fetchall())
+    if meta.get("format") != FORMAT:
+        raise StoreError(f"{path}: not a modbot run store")
+    try:
+        version = int(meta.get("schema_version", "0"))
+    except (TypeError, ValueError):
+        raise StoreError(f"{path}: incomplete or unknown run store "
+                         f"(schema {meta.get('schema_version')!r})") from None
+    if version > SCHEMA_VERSION:
+        raise StoreError(f"{path}: run store schema {version} is newer than this modbot "
+                         f"reads ({SCHEMA_VERSION}); upgrade modbot")
+    if version < 1 or not TABLES <= tables:
+        raise StoreError(f"{path}: incomplete or unknown run store (schema {version})")
+    if check:
+        ok = conn.execute("PRAGMA quick_check").fetchone()[0]
+        if ok != "ok":
+            raise StoreError(f"{path}: run store is corrupted ({ok})")
+    return meta
