@@ -83,6 +83,7 @@ def draw_heatmaps(data: Sequence[HeatmapData]):  # -> matplotlib Figure
     for r, (attr, label, cmap) in enumerate(rows):
         values = [getattr(d, attr).astype(float) for d in data]
         finite = np.concatenate([v[np.isfinite(v)] for v in values]) if values else np.array([])
+        norm: Normalize
         if attr == "runs_filled":
             top = max(d.n_runs for d in data)
             norm = BoundaryNorm(np.arange(0.5, top + 1.5), plt.get_cmap(cmap).N)
@@ -120,6 +121,6 @@ def draw_heatmaps(data: Sequence[HeatmapData]):  # -> matplotlib Figure
         cax = fig.add_axes((right + 0.15 / width, bottom_pos.y0, 0.12 / width, top_pos.y1 - bottom_pos.y0))
         cb = fig.colorbar(im, cax=cax)
         if attr == "runs_filled":
-            cb.set_ticks(np.unique(np.linspace(1, top, min(top, 6)).round().astype(int)))
+            cb.set_ticks(np.unique(np.linspace(1, top, min(top, 6)).round().astype(int)).tolist())
         cb.set_label(label, fontsize=8)
     return fig

@@ -37,11 +37,16 @@ class Evaluated(Protocol):
     """What the repertoire reads of an evaluation (`simulation.EvaluationResult` is one)."""
 
     @property
-    def fitness(self) -> float | None: ...
+    def fitness(self) -> float | None:
+        """The objective; None for an invalid (unstable) robot."""
+
     @property
-    def m(self) -> int: ...
+    def m(self) -> int:
+        """Non-movable modules of the realised body."""
+
     @property
-    def j(self) -> int: ...
+    def j(self) -> int:
+        """Joint modules of the realised body."""
 
 
 @dataclass(frozen=True)

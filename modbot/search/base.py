@@ -30,15 +30,18 @@ class Individual:
 
     @property
     def fitness(self) -> float:
+        """The fitness selection compares: the distance, or INVALID_FITNESS for an unstable robot."""
         return INVALID_FITNESS if self.result.fitness is None else self.result.fitness
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-able form for checkpoints."""
         r = self.result
         return {"genome": genome_to_dict(self.genome), "fitness": r.fitness, "m": r.m, "j": r.j,
                 "size": r.size, "reason": r.reason}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "Individual":
+        """Rebuild what `to_dict` wrote."""
         return cls(genome_from_dict(d["genome"]),
                    EvaluationResult(d["fitness"], int(d["m"]), int(d["j"]), int(d["size"]), d["reason"]))
 
@@ -92,6 +95,7 @@ class PopulationAlgorithm(SearchAlgorithm):
         """One parent drawn from the current population."""
 
     def ask(self, n_max: int) -> list[Genome]:
+        """A random first batch, then children of selected parents (at most n_max)."""
         if not self.population:
             n = min(n_max, int(self.config["initial_population"]))
             return [random_genome(self.rng, self.limits) for _ in range(n)]
@@ -100,10 +104,13 @@ class PopulationAlgorithm(SearchAlgorithm):
                 for _ in range(n)]
 
     def population_descriptors(self) -> list[tuple[int, int]]:
+        """(m, j) of every member of the current population."""
         return [(ind.result.m, ind.result.j) for ind in self.population]
 
     def state(self) -> dict[str, Any]:
+        """The population, for a checkpoint."""
         return {"population": [ind.to_dict() for ind in self.population]}
 
     def restore(self, state: dict[str, Any]) -> None:
+        """Load the population `state` returned."""
         self.population = [Individual.from_dict(d) for d in state["population"]]

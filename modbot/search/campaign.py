@@ -56,6 +56,7 @@ def split_config(user: dict[str, Any], algorithm: str) -> dict[str, Any]:
 
 
 def parse_algorithms(text: str) -> list[str]:
+    """`--algorithms ea,map-elites` -> the names; ConfigError for an unknown or empty list."""
     algos = [a.strip() for a in text.split(",") if a.strip()]
     bad = [a for a in algos if a not in ALGORITHMS]
     if bad or not algos:
@@ -90,11 +91,13 @@ def experiment_jobs(out: Path, user: dict[str, Any], algorithms: list[str], repe
 
 
 def sweep_settings() -> list[dict[str, float]]:
+    """Every combination of the sweep grid's variation rates."""
     keys = list(SWEEP_GRID)
     return [dict(zip(keys, values)) for values in itertools.product(*SWEEP_GRID.values())]
 
 
 def setting_name(setting: dict[str, float]) -> str:
+    """A short folder name for a sweep setting, e.g. `mm0.2-cx0.1-cm0.2-cs0.05`."""
     short = {"morphological_mutation": "mm", "crossover": "cx", "controller_mutation": "cm",
              "controller_sigma": "cs"}
     return "-".join(f"{short[k]}{v:g}" for k, v in setting.items())

@@ -19,4 +19,5 @@ class EvolutionaryAlgorithm(PopulationAlgorithm):
         return self.population[tournament(scores, self.tournament_size, self.rng)].genome
 
     def tell(self, genomes: list[Genome], results: list[EvaluationResult]) -> None:
+        """(mu, lambda): the batch replaces the population."""
         self.population = [Individual(g, r) for g, r in zip(genomes, results)]

@@ -55,6 +55,7 @@ class Evaluator(abc.ABC):
 
     @property
     def description(self) -> str:
+        """What a progress line says about the backend."""
         return f"{type(self).__name__}({self.workers})"
 
 
@@ -62,10 +63,12 @@ class SerialEvaluator(Evaluator):
     """Everything in this process (one worker): no start-up cost."""
 
     def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
+        """Evaluate in order, in this process."""
         return [evaluate(g, settings) for g in genomes]
 
     @property
     def description(self) -> str:
+        """What a progress line says about the backend."""
         return "1 local worker"
 
 
@@ -100,18 +103,21 @@ class LocalPoolEvaluator(Evaluator):
             self.workers, mp_context=ctx, initializer=_worker_init)
 
     def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
+        """Evaluate in the pool, largest robots first; results in batch order."""
         assert self._pool is not None, "evaluator is closed"
         order = _largest_first(genomes)
         chunks = _chunks([genome_to_dict(genomes[i]) for i in order], self.workers * 16)
         return _scatter_back(order, self._pool.map(_evaluate_chunk, chunks, [settings] * len(chunks)))
 
     def close(self) -> None:
+        """Shut the worker processes down (idempotent)."""
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
     @property
     def description(self) -> str:
+        """What a progress line says about the backend."""
         return f"{self.workers} local workers"
 
 
@@ -138,12 +144,14 @@ class DaskEvaluator(Evaluator):
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
     def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
+        """Evaluate on the cluster, largest robots first; results in batch order."""
         order = _largest_first(genomes)
         chunks = _chunks([genome_to_dict(genomes[i]) for i in order], self.workers * 16)
         futures = self._client.map(_evaluate_chunk, chunks, settings=settings, pure=False)
         return _scatter_back(order, self._client.gather(futures))
 
     def close(self) -> None:
+        """Close the client and, for 'local', the cluster (idempotent)."""
         if getattr(self, "_client", None) is not None:
             self._client.close()
             self._client = None
@@ -153,6 +161,7 @@ class DaskEvaluator(Evaluator):
 
     @property
     def description(self) -> str:
+        """What a progress line says about the backend."""
         return f"Dask cluster {self.address} ({self.workers} workers)"
 
 

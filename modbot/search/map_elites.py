@@ -26,6 +26,7 @@ class MapElites(SearchAlgorithm):
         return self.repertoire.cells[keys[int(self.rng.integers(len(keys)))]].genome
 
     def ask(self, n_max: int) -> list[Genome]:
+        """The random initial batch until the map has elites, then children of uniform elites."""
         if not self.started or not self.repertoire.cells:
             n = min(n_max, int(self.config["initial_population"]))
             return [random_genome(self.rng, self.limits) for _ in range(n)]
@@ -34,13 +35,17 @@ class MapElites(SearchAlgorithm):
                 for _ in range(n)]
 
     def tell(self, genomes: list[Genome], results: list[EvaluationResult]) -> None:
+        """Nothing to keep: the run loop has put the batch into the map."""
         self.started = True
 
     def population_descriptors(self) -> list[tuple[int, int]]:
+        """The filled cells of the map (its population)."""
         return sorted(self.repertoire.cells)
 
     def state(self) -> dict[str, Any]:
+        """Whether the initial batch has been asked (the map itself is checkpointed by the run)."""
         return {"started": self.started}
 
     def restore(self, state: dict[str, Any]) -> None:
+        """Load what `state` returned."""
         self.started = bool(state["started"])

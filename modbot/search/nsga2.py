@@ -89,6 +89,7 @@ class NSGA2(PopulationAlgorithm):
         return self.population[best].genome
 
     def tell(self, genomes: list[Genome], results: list[EvaluationResult]) -> None:
+        """Merge the batch with the population and keep the best fronts (crowding breaks ties)."""
         offspring = [Individual(g, r) for g, r in zip(genomes, results)]
         if not self.population:
             self.population = offspring
@@ -98,5 +99,6 @@ class NSGA2(PopulationAlgorithm):
         self._refresh()
 
     def restore(self, state: dict[str, Any]) -> None:
+        """Load the population and recompute ranks and crowding."""
         super().restore(state)
         self._refresh()

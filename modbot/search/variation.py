@@ -23,6 +23,7 @@ class VariationRates:
 
     @classmethod
     def from_config(cls, cfg: dict) -> "VariationRates":  # type: ignore[type-arg]
+        """The four rates of a run configuration."""
         return cls(float(cfg["crossover"]), float(cfg["morphological_mutation"]),
                    float(cfg["controller_mutation"]), float(cfg["controller_sigma"]))
 

@@ -53,13 +53,15 @@ def runs_under(root: Path, max_depth: int = 3) -> list[Path]:
 
 
 def run_created(run_dir: Path) -> float:
-    """When a run was created: the store's record, else the folder's mtime."""
+    """When a run was created: the store's record, else the folder's mtime (taken before the
+    store is opened, since opening a WAL store can touch the folder)."""
+    mtime = run_dir.stat().st_mtime
     try:
         with RunStore.open(run_dir, check=False) as store:
             created = store.created
     except StoreError:
         created = None
-    return run_dir.stat().st_mtime if created is None else created
+    return mtime if created is None else created
 
 
 def newest_run(root: Path = DEFAULT_RUNS_ROOT) -> Path:

@@ -42,7 +42,8 @@ class EvaluationRow(NamedTuple):
     j: int
 
 
-class PopulationRow(NamedTuple):
+@dataclass(frozen=True)
+class PopulationRow:
     """How many members of a generation's population fell in cell (m, j)."""
 
     gen: int
@@ -132,25 +133,32 @@ def as_fitness(value: Any, where: str, what: str) -> float:
     return f
 
 
+def row_label(table: str, names: Sequence[str], key: Sequence[str], row: Sequence[Any]) -> str:
+    """How a message names a row: by its key, e.g. ``elites row (m=3, j=2, gen=1)``."""
+    return f"{table} row (" + ", ".join(f"{k}={row[names.index(k)]!r}" for k in key) + ")"
+
+
 def columns(rows: Sequence[tuple[Any, ...]], names: Sequence[str], ints: Sequence[str], where: str,
-            table: str, nullable: Sequence[str] = ()) -> dict[str, np.ndarray]:
+            table: str, key: Sequence[str], nullable: Sequence[str] = ()) -> dict[str, np.ndarray]:
     """Rows as one numpy column per name: ints -> int64, the others -> float64 (NULL -> nan).
 
-    StoreError names the first value that is not a number, is NULL where it may not be, or
-    (for an integer column) is not a whole number.
+    StoreError names the row (by its ``key`` columns) and the first value that is not a
+    number, is NULL where it may not be, or (for an integer column) is not a whole number.
     """
     out: dict[str, np.ndarray] = {}
     for k, name in enumerate(names):
         col = [r[k] for r in rows]
         bad = next((i for i, v in enumerate(col) if not _numeric(v, name in nullable)), None)
         if bad is not None:
-            raise damaged(where, f"{table} row {bad + 1}: {name} is {col[bad]!r}, expected a number")
+            at = row_label(table, names, key, rows[bad])
+            raise damaged(where, f"{at}: {name} is {col[bad]!r}, expected a number")
         arr = np.array([np.nan if v is None else v for v in col], dtype=float)
         if name in ints:
             frac = np.flatnonzero(~np.isfinite(arr) | (arr != np.round(arr)))
             if frac.size:
                 i = int(frac[0])
-                raise damaged(where, f"{table} row {i + 1}: {name} is {col[i]!r}, expected an integer")
+                raise damaged(where, f"{row_label(table, names, key, rows[i])}: {name} is {col[i]!r}, "
+                                     "expected an integer")
             out[name] = arr.astype(np.int64)
         else:
             out[name] = arr

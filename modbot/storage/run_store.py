@@ -42,6 +42,7 @@ from modbot.storage.rows import (
     as_int,
     columns,
     damaged,
+    row_label,
 )
 from modbot.storage.schema import (
     FINISHED,
@@ -309,14 +310,15 @@ class RunStore:
         """The generations table as numpy columns (what the analysis reads)."""
         rows = self._query(f"SELECT {', '.join(GENERATION_COLUMNS)} FROM generations ORDER BY gen")
         cols = columns(rows, GENERATION_COLUMNS, ("gen", "evaluations", "filled", "invalid", "batch"),
-                       str(self.path), "generations", nullable=("max_fitness", "mean_fitness"))
+                       str(self.path), "generations", key=("gen",), nullable=("max_fitness", "mean_fitness"))
         return GenerationArrays(**cols)
 
     def evaluations(self) -> list[EvaluationRow]:
         """Every evaluation: (gen, idx, fitness or None, m, j), in order."""
         names = ("gen", "idx", "fitness", "m", "j")
         rows = self._query("SELECT gen, idx, fitness, m, j FROM evaluations ORDER BY gen, idx")
-        cols = columns(rows, names, ("gen", "idx", "m", "j"), str(self.path), "evaluations", nullable=("fitness",))
+        cols = columns(rows, names, ("gen", "idx", "m", "j"), str(self.path), "evaluations", key=("gen", "idx"),
+                       nullable=("fitness",))
         return [EvaluationRow(g, i, _none_if_nan(f), m, j) for g, i, f, m, j in zip(*(cols[c].tolist() for c in names))]
 
     def population(self, up_to_gen: int | None = None) -> list[PopulationRow]:
@@ -327,27 +329,29 @@ class RunStore:
         """(n, 4) int64 rows [gen, m, j, count], sorted, optionally up to a generation."""
         cond, params = self._up_to(up_to_gen)
         rows = self._query(f"SELECT gen, m, j, count FROM population{cond} ORDER BY gen, m, j", params)
-        cols = columns(rows, ("gen", "m", "j", "count"), ("gen", "m", "j", "count"), str(self.path), "population")
+        names = ("gen", "m", "j", "count")
+        cols = columns(rows, names, names, str(self.path), "population", key=("gen", "m", "j"))
         return np.stack([cols["gen"], cols["m"], cols["j"], cols["count"]], axis=1).reshape(-1, 4)
 
     def elite_arrays(self, up_to_gen: int | None = None) -> EliteArrays:
         """Every elite row's (gen, m, j) and fitness, sorted by (m, j, gen), without genomes."""
         cond, params = self._up_to(up_to_gen)
         rows = self._query(f"SELECT gen, m, j, fitness FROM elites{cond} ORDER BY m, j, gen", params)
-        cols = columns(rows, ("gen", "m", "j", "fitness"), ("gen", "m", "j"), str(self.path), "elites")
+        names = ("gen", "m", "j", "fitness")
+        cols = columns(rows, names, ("gen", "m", "j"), str(self.path), "elites", key=("m", "j", "gen"))
         bad = np.flatnonzero(~np.isfinite(cols["fitness"]))
         if bad.size:
-            raise damaged(str(self.path), f"elites row {int(bad[0]) + 1}: fitness is "
-                                          f"{float(cols['fitness'][bad[0]])!r}, expected a finite number")
+            at = row_label("elites", names, ("m", "j", "gen"), rows[int(bad[0])])
+            raise damaged(str(self.path), f"{at}: fitness is {rows[int(bad[0])][3]!r}, expected a finite number")
         return EliteArrays(rows=np.stack([cols["gen"], cols["m"], cols["j"]], axis=1).reshape(-1, 3),
                            fitness=cols["fitness"])
 
     def _elite_rows(self, up_to_gen: int | None) -> list[tuple[Cell, int, float, Any]]:
         cond, params = self._up_to(up_to_gen)
         where, out = str(self.path), []
-        for n, (m, j, gen, fit, blob) in enumerate(
-                self._query(f"SELECT m, j, gen, fitness, genome FROM elites{cond} ORDER BY m, j, gen", params), 1):
-            at = f"elites row {n}"
+        for m, j, gen, fit, blob in self._query(
+                f"SELECT m, j, gen, fitness, genome FROM elites{cond} ORDER BY m, j, gen", params):
+            at = f"elites row (m={m!r}, j={j!r}, gen={gen!r})"
             cell = (as_int(m, where, f"{at}: m"), as_int(j, where, f"{at}: j"))
             out.append((cell, as_int(gen, where, f"{at}: gen"), as_fitness(fit, where, f"{at}: fitness"), blob))
         return out
