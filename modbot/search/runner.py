@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from modbot.config.schema import RunConfig
-from modbot.errors import StoreError
+from modbot.errors import GenomeError, StoreError
 from modbot.repertoire import IMPROVED, NEW, Cell, Elite, Repertoire
 from modbot.search import ALGORITHM_CLASSES
 from modbot.search.base import SearchAlgorithm
@@ -70,7 +70,7 @@ class EvolutionRun:
             self.algorithm.restore(state["algorithm"])
             self.repertoire.restore(state["repertoire"])
             self.evaluations = int(state["evaluations"])
-        except (KeyError, TypeError, ValueError) as exc:
+        except (KeyError, TypeError, ValueError, GenomeError) as exc:
             raise StoreError(f"{self.store.path}: checkpoint of generation {gen} is unreadable ({exc})") from None
         self.gen = gen + 1
         self.resumed_from = gen

@@ -6,15 +6,20 @@ from __future__ import annotations
 import json
 import zlib
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from modbot.cli.main import main
+from modbot.config import resolve_config
 from modbot.errors import StoreError
+from modbot.genome.io import genome_to_dict
+from modbot.search.runner import EvolutionRun
 from modbot.storage import RunStore, open_archive
-from store_helpers import edit
+from store_helpers import RECORDS, edit, genome
 
 Read = Callable[[RunStore], Any]
 
@@ -133,3 +138,26 @@ def test_the_report_skips_a_damaged_run_with_a_warning(store_dir: Path, tmp_path
     err = capsys.readouterr().err
     assert "modbot: warning: skipped" in err and "Traceback" not in err
     assert "population row (gen=0, m='x', j=0): m is 'x', expected a number" in err
+
+
+@pytest.mark.parametrize("row, problem", [
+    ([9, 9, 0, 0.5, "GENOME"], "cell 9,9 is outside the repertoire"),
+    ([1, 0, 0, "fast", "GENOME"], "fitness: expected a number"),
+    ([1, 0, 0, 0.5, {"format": "other"}], "not a modbot genome"),
+])
+def test_a_damaged_checkpoint_repertoire_is_an_unreadable_checkpoint(tmp_path: Path, row: list,
+                                                                    problem: str) -> None:
+    cfg = resolve_config("map-elites", {"evaluations": 10, "limits": {"max_modules": 5}})
+    good = [1, 0, 0, 0.5, genome_to_dict(genome())]
+    state = {"rng": np.random.default_rng(1).bit_generator.state, "evaluations": 3,
+             "algorithm": {"started": True}, "repertoire": [good]}
+    bad = [genome_to_dict(genome()) if v == "GENOME" else v for v in row]
+    for name, rep in (("good", [good]), ("bad", [bad])):
+        with RunStore.create(tmp_path / name, algorithm="map-elites", seed=1, config=cfg.raw) as store:
+            store.commit_generation(replace(RECORDS[0], checkpoint={**state, "repertoire": rep}))
+    with RunStore.open(tmp_path / "good") as store:
+        run = EvolutionRun(cfg, 1, store)
+        assert run.resumed_from == 0 and run.repertoire.state() == [good] and run.repertoire.max_modules == 5
+    with RunStore.open(tmp_path / "bad") as store, pytest.raises(StoreError) as info:
+        EvolutionRun(cfg, 1, store)
+    assert "checkpoint of generation 0 is unreadable" in str(info.value) and problem in str(info.value)
