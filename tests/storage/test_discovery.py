@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 
 import pytest
+from store_helpers import edit, write_store
 
 from modbot.analysis.loading import load_runs
 from modbot.storage import (
@@ -19,7 +20,6 @@ from modbot.storage import (
     run_name,
     runs_under,
 )
-from store_helpers import edit, write_store
 
 
 def test_find_stores_at_any_depth_each_once(tmp_path: Path) -> None:

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from store_helpers import RECORDS, edit, genome
 
 from modbot.cli.main import main
 from modbot.config import resolve_config
@@ -19,7 +20,6 @@ from modbot.errors import StoreError
 from modbot.genome.io import genome_to_dict
 from modbot.search.runner import EvolutionRun
 from modbot.storage import RunStore, open_archive
-from store_helpers import RECORDS, edit, genome
 
 Read = Callable[[RunStore], Any]
 
