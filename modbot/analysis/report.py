@@ -22,7 +22,7 @@ from modbot.analysis.page import FigureEntry, write_html, write_markdown
 from modbot.analysis.statistics import Statistics, compute_statistics
 from modbot.analysis.tables import Table, runs_table, statistics_tables
 from modbot.errors import ModbotError
-from modbot.storage.run_store import STORE_NAME
+from modbot.storage import is_run
 
 
 class ReportOutputError(ModbotError):
@@ -47,7 +47,7 @@ class Report:
 def check_out_dir(out: Path) -> None:
     """Refuse to write into (or below) a run folder: run folders are never written to."""
     for d in [out, *out.resolve().parents]:
-        if (d / STORE_NAME).is_file():
+        if is_run(d):
             raise ReportOutputError(f"--out {out} is inside the run folder {d}; choose a folder outside the runs")
 
 
