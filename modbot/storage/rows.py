@@ -165,6 +165,15 @@ def columns(rows: Sequence[tuple[Any, ...]], names: Sequence[str], ints: Sequenc
     return out
 
 
+def trusted_columns(rows: Sequence[tuple[Any, ...]], names: Sequence[str], ints: Sequence[str]) -> dict[str, np.ndarray]:
+    """`columns` for rows already known to hold numbers of the right kind (checked in SQL)."""
+    if set(names) <= set(ints):
+        whole = np.array(rows, dtype=np.int64).reshape(-1, len(names))
+        return {name: whole[:, k] for k, name in enumerate(names)}
+    arr = np.array(rows, dtype=float).reshape(-1, len(names))  # NULL -> nan
+    return {name: arr[:, k].astype(np.int64) if name in ints else arr[:, k] for k, name in enumerate(names)}
+
+
 def _numeric(v: Any, nullable: bool) -> bool:
     if v is None:
         return nullable

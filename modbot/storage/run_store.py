@@ -43,6 +43,7 @@ from modbot.storage.rows import (
     columns,
     damaged,
     row_label,
+    trusted_columns,
 )
 from modbot.storage.schema import (
     FINISHED,
@@ -308,17 +309,15 @@ class RunStore:
 
     def generation_arrays(self) -> GenerationArrays:
         """The generations table as numpy columns (what the analysis reads)."""
-        rows = self._query(f"SELECT {', '.join(GENERATION_COLUMNS)} FROM generations ORDER BY gen")
-        cols = columns(rows, GENERATION_COLUMNS, ("gen", "evaluations", "filled", "invalid", "batch"),
-                       str(self.path), "generations", key=("gen",), nullable=("max_fitness", "mean_fitness"))
-        return GenerationArrays(**cols)
+        return GenerationArrays(**self._columns("generations", GENERATION_COLUMNS, key=("gen",), order="gen",
+                                                ints=("gen", "evaluations", "filled", "invalid", "batch"),
+                                                nullable=("max_fitness", "mean_fitness")))
 
     def evaluations(self) -> list[EvaluationRow]:
         """Every evaluation: (gen, idx, fitness or None, m, j), in order."""
         names = ("gen", "idx", "fitness", "m", "j")
-        rows = self._query("SELECT gen, idx, fitness, m, j FROM evaluations ORDER BY gen, idx")
-        cols = columns(rows, names, ("gen", "idx", "m", "j"), str(self.path), "evaluations", key=("gen", "idx"),
-                       nullable=("fitness",))
+        cols = self._columns("evaluations", names, ints=("gen", "idx", "m", "j"), key=("gen", "idx"),
+                             order="gen, idx", nullable=("fitness",))
         return [EvaluationRow(g, i, _none_if_nan(f), m, j) for g, i, f, m, j in zip(*(cols[c].tolist() for c in names))]
 
     def population(self, up_to_gen: int | None = None) -> list[PopulationRow]:
@@ -327,24 +326,40 @@ class RunStore:
 
     def population_array(self, up_to_gen: int | None = None) -> np.ndarray:
         """(n, 4) int64 rows [gen, m, j, count], sorted, optionally up to a generation."""
-        cond, params = self._up_to(up_to_gen)
-        rows = self._query(f"SELECT gen, m, j, count FROM population{cond} ORDER BY gen, m, j", params)
         names = ("gen", "m", "j", "count")
-        cols = columns(rows, names, names, str(self.path), "population", key=("gen", "m", "j"))
-        return np.stack([cols["gen"], cols["m"], cols["j"], cols["count"]], axis=1).reshape(-1, 4)
+        cols = self._columns("population", names, ints=names, key=("gen", "m", "j"), order="gen, m, j",
+                             up_to_gen=up_to_gen)
+        return np.stack([cols[c] for c in names], axis=1).reshape(-1, 4)
 
     def elite_arrays(self, up_to_gen: int | None = None) -> EliteArrays:
         """Every elite row's (gen, m, j) and fitness, sorted by (m, j, gen), without genomes."""
-        cond, params = self._up_to(up_to_gen)
-        rows = self._query(f"SELECT gen, m, j, fitness FROM elites{cond} ORDER BY m, j, gen", params)
         names = ("gen", "m", "j", "fitness")
-        cols = columns(rows, names, ("gen", "m", "j"), str(self.path), "elites", key=("m", "j", "gen"))
+        cols = self._columns("elites", names, ints=("gen", "m", "j"), key=("m", "j", "gen"), order="m, j, gen",
+                             up_to_gen=up_to_gen)
         bad = np.flatnonzero(~np.isfinite(cols["fitness"]))
         if bad.size:
-            at = row_label("elites", names, ("m", "j", "gen"), rows[int(bad[0])])
-            raise damaged(str(self.path), f"{at}: fitness is {rows[int(bad[0])][3]!r}, expected a finite number")
+            i = int(bad[0])
+            at = row_label("elites", names, ("m", "j", "gen"), [cols[c][i].item() for c in names])
+            raise damaged(str(self.path), f"{at}: fitness is {float(cols['fitness'][i])!r}, "
+                                          "expected a finite number")
         return EliteArrays(rows=np.stack([cols["gen"], cols["m"], cols["j"]], axis=1).reshape(-1, 3),
                            fitness=cols["fitness"])
+
+    def _columns(self, table: str, names: Sequence[str], *, ints: Sequence[str], key: Sequence[str], order: str,
+                 nullable: Sequence[str] = (), up_to_gen: int | None = None) -> dict[str, np.ndarray]:
+        """A table's numeric columns as numpy arrays. SQLite checks the value types (fast, in
+        C); only a row it flags is examined in Python, to say what is wrong with it."""
+        cond, params = self._up_to(up_to_gen)
+        select = f"SELECT {', '.join(names)} FROM {table}"
+        kinds = {n: ("'integer'" if n in ints else "'integer', 'real'") + (", 'null'" if n in nullable else "")
+                 for n in names}
+        odd = " OR ".join(f"typeof({n}) NOT IN ({k})" for n, k in kinds.items())
+        flagged = self._query(f"{select}{cond}{' AND' if cond else ' WHERE'} ({odd}) ORDER BY {order} LIMIT 1",
+                              params)
+        if flagged:
+            columns(flagged, names, ints, str(self.path), table, key, nullable)  # raises, naming the value
+            raise damaged(str(self.path), f"{row_label(table, names, key, flagged[0])}: unexpected value")
+        return trusted_columns(self._query(f"{select}{cond} ORDER BY {order}", params), names, ints)
 
     def _elite_rows(self, up_to_gen: int | None) -> list[tuple[Cell, int, float, Any]]:
         cond, params = self._up_to(up_to_gen)

@@ -29,6 +29,10 @@ CASES: dict[str, tuple[str, list[Read], str]] = {
         "UPDATE elites SET fitness = 'fast' WHERE m = 3",
         [lambda s: s.elites(), lambda s: s.elite_arrays(), lambda s: s.repertoire(), lambda s: s.elite_history()],
         "elites row (m=3, j=2, gen=1): fitness is 'fast', expected a number"),
+    "elite fitness is infinite": (
+        "UPDATE elites SET fitness = 9e999 WHERE m = 3",
+        [lambda s: s.elites(), lambda s: s.elite_arrays(), lambda s: s.repertoire()],
+        "elites row (m=3, j=2, gen=1): fitness is inf, expected a finite number"),
     "elite cell is fractional": (
         "UPDATE elites SET m = 2.5 WHERE m = 3",
         [lambda s: s.elites(), lambda s: s.elite_arrays()],
