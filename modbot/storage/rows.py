@@ -127,8 +127,7 @@ def as_float(value: Any, where: str, what: str, *, nullable: bool = False) -> fl
 def as_fitness(value: Any, where: str, what: str) -> float:
     """An elite's fitness: a finite number."""
     f = as_float(value, where, what)
-    assert f is not None
-    if not math.isfinite(f):
+    if f is None or not math.isfinite(f):
         raise damaged(where, f"{what} is {f!r}, expected a finite number")
     return f
 
@@ -165,7 +164,8 @@ def columns(rows: Sequence[tuple[Any, ...]], names: Sequence[str], ints: Sequenc
     return out
 
 
-def trusted_columns(rows: Sequence[tuple[Any, ...]], names: Sequence[str], ints: Sequence[str]) -> dict[str, np.ndarray]:
+def trusted_columns(rows: Sequence[tuple[Any, ...]], names: Sequence[str],
+                    ints: Sequence[str]) -> dict[str, np.ndarray]:
     """`columns` for rows already known to hold numbers of the right kind (checked in SQL)."""
     if set(names) <= set(ints):
         whole = np.array(rows, dtype=np.int64).reshape(-1, len(names))
