@@ -47,7 +47,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
         t0 = time.perf_counter()
-        with RunStore.create(out, algorithm=cfg.algorithm, seed=1, config=cfg.raw) as store:
+        with RunStore.create(out, algorithm=cfg.algorithm, seed=1, config=cfg.to_dict()) as store:
             run = EvolutionRun(cfg, 1, store)
             sizes = []
             while not run.done:

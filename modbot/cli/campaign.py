@@ -45,7 +45,7 @@ def _experiment(args: argparse.Namespace) -> int:
     algorithms = parse_algorithms(args.algorithms)
     jobs = experiment_jobs(args.out, user, algorithms, args.repetitions, args.seed, args.evaluations)
     check_manifest(args.out, {"kind": "experiment", "algorithms": algorithms, "repetitions": args.repetitions,
-                              "seed": args.seed, "configs": {j.config.algorithm: j.config.raw for j in jobs}})
+                              "seed": args.seed, "configs": {j.config.algorithm: j.config.to_dict() for j in jobs}})
     with make_evaluator(args.workers, args.cluster) as evaluator:
         run_jobs(jobs, evaluator, not args.quiet)
     print(f"experiment complete: {len(jobs)} runs in {args.out}  (analyse with: modbot report {args.out} --out report)")
@@ -57,7 +57,7 @@ def _sweep(args: argparse.Namespace) -> int:
     algorithms = parse_algorithms(args.algorithms)
     jobs = sweep_jobs(args.out, user, algorithms, args.seed, args.evaluations)
     check_manifest(args.out, {"kind": "sweep", "algorithms": algorithms, "seed": args.seed,
-                              "configs": {j.label: j.config.raw for j in jobs}})
+                              "configs": {j.label: j.config.to_dict() for j in jobs}})
     with make_evaluator(args.workers, args.cluster) as evaluator:
         run_jobs(jobs, evaluator, not args.quiet)
     rows = rank_sweep(jobs)

@@ -62,7 +62,7 @@ def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]
     if seed < 0:
         raise ConfigError(f"--seed must be >= 0, got {seed}")
     out = args.out or default_run_dir(config.algorithm, seed)
-    store = RunStore.create(out, algorithm=config.algorithm, seed=seed, config=config.raw)
+    store = RunStore.create(out, algorithm=config.algorithm, seed=seed, config=config.to_dict())
     return store, config, seed, out
 
 

@@ -1,5 +1,12 @@
 """Run configurations: shipped defaults (paper Table III) and strict validation."""
 
-from modbot.config.schema import ALGORITHMS, RunConfig, default_config, read_config_file, resolve_config
+from modbot.config.schema import (
+    ALGORITHMS,
+    EvaluationConfig,
+    RunConfig,
+    default_config,
+    read_config_file,
+    resolve_config,
+)
 
-__all__ = ["ALGORITHMS", "RunConfig", "default_config", "read_config_file", "resolve_config"]
+__all__ = ["ALGORITHMS", "EvaluationConfig", "RunConfig", "default_config", "read_config_file", "resolve_config"]

@@ -1,5 +1,6 @@
 """Run configurations: the paper's defaults per algorithm, user YAML merged on top, strictly
-validated. Every error names the key and what was expected, in one line."""
+validated into a typed, frozen :class:`RunConfig`. Every error names the key and what was
+expected, in one line."""
 
 from __future__ import annotations
 
@@ -12,93 +13,136 @@ from typing import Any
 import yaml
 
 from modbot.errors import ConfigError
-from modbot.userfiles import parse_yaml, read_user_file
 from modbot.genome.operators import Limits
 from modbot.simulation.evaluate import EvalSettings
 from modbot.simulation.physics import default_physics
+from modbot.userfiles import parse_yaml, read_user_file
+from modbot.validation import Section, Value, Wording, excerpt
 
 ALGORITHMS: tuple[str, ...] = ("ea", "nsga2", "map-elites")
+#: The algorithms with a fixed-size population (initial population = batch = population size).
+POPULATION_ALGORITHMS: tuple[str, ...] = ("ea", "nsga2")
 
-# key -> (type, min, max); nested sections are dicts of the same.
-_SCHEMA: dict[str, Any] = {
-    "algorithm": (str, None, None),
-    "evaluations": (int, 1, None),
-    "initial_population": (int, 1, None),
-    "batch_size": (int, 1, None),
-    "tournament_size": (int, 1, None),
-    "morphological_mutation": (float, 0.0, 1.0),
-    "crossover": (float, 0.0, 1.0),
-    "controller_mutation": (float, 0.0, 1.0),
-    "controller_sigma": (float, 0.0, 1.0),
-    "evaluation": {
-        "warmup": (float, 0.0, 60.0),
-        "duration": (float, 0.001, 3600.0),
-        "timestep": (float, 0.0001, 0.005),
-    },
-    "limits": {
-        "max_modules": (int, 1, 20),
-        "max_depth": (int, 0, 4),
-    },
-}
+_TOP_KEYS = ("algorithm", "evaluations", "initial_population", "batch_size", "tournament_size",
+             "morphological_mutation", "crossover", "controller_mutation", "controller_sigma",
+             "evaluation", "limits")
+_EVALUATION_KEYS = ("warmup", "duration", "timestep")
+_LIMITS_KEYS = ("max_modules", "max_depth")
+
+#: Config messages quote the key and use Python's type names, as they always have:
+#: ``c.yaml: 'crossover' = 1.5 is out of range [0, 1]``.
+WORDING = Wording(
+    top="config",
+    wrong_type="'{path}' must be {expected}, got {got}",
+    out_of_range="'{path}' = {value} is out of range {bounds}",
+    not_one_of="'{path}' must be one of {options}, got {got}",
+    unknown_key="unknown key '{key_path}' (allowed: {allowed})",
+    missing_key="'{key_path}' is missing",
+    problem="'{path}' {problem}",
+    integer="int", number="float", finite="a finite float", string="str", mapping="a mapping",
+)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
+class EvaluationConfig:
+    """How each robot is evaluated: warm-up and measured seconds, and the physics step (s)."""
+
+    warmup: float
+    duration: float
+    timestep: float
+
+    def settings(self) -> EvalSettings:
+        """The simulator's settings for these durations and this timestep."""
+        return EvalSettings(self.warmup, self.duration, default_physics().with_timestep(self.timestep))
+
+
+@dataclass(frozen=True, kw_only=True)
 class RunConfig:
-    """A resolved, validated configuration of one run (what the run store keeps)."""
+    """A resolved, validated configuration of one run; `to_dict()` is what the run store keeps.
 
-    raw: dict[str, Any]
+    `tournament_size` is None for MAP-Elites (its selection is uniform over the map).
+    """
 
-    @property
-    def algorithm(self) -> str:
-        return str(self.raw["algorithm"])
-
-    def __getitem__(self, key: str) -> Any:
-        return self.raw[key]
-
-    @property
-    def evaluations(self) -> int:
-        return int(self.raw["evaluations"])
-
-    @property
-    def limits(self) -> Limits:
-        lim = self.raw["limits"]
-        return Limits(int(lim["max_modules"]), int(lim["max_depth"]))
+    algorithm: str
+    evaluations: int
+    initial_population: int
+    batch_size: int
+    tournament_size: int | None
+    morphological_mutation: float
+    crossover: float
+    controller_mutation: float
+    controller_sigma: float
+    evaluation: EvaluationConfig
+    limits: Limits
 
     @property
     def eval_settings(self) -> EvalSettings:
-        ev = self.raw["evaluation"]
-        return EvalSettings(float(ev["warmup"]), float(ev["duration"]),
-                            default_physics().with_timestep(float(ev["timestep"])))
+        """The evaluation settings every robot of the run is simulated with."""
+        return self.evaluation.settings()
+
+    @classmethod
+    def from_mapping(cls, data: Any, source: str = "config") -> RunConfig:
+        """Validate a complete config mapping (every key present); ConfigError names the key."""
+        top = Value(data, source=source, error=ConfigError, wording=WORDING).mapping(allowed=_TOP_KEYS)
+        algorithm = top["algorithm"].choice(ALGORITHMS)
+        population = algorithm in POPULATION_ALGORITHMS
+        if not population and "tournament_size" in top:
+            raise top["tournament_size"].fail(f"does not apply to {algorithm} (selection is uniform)")
+        config = cls(
+            algorithm=algorithm,
+            evaluations=top["evaluations"].integer(lo=1),
+            initial_population=top["initial_population"].integer(lo=1),
+            batch_size=top["batch_size"].integer(lo=1),
+            tournament_size=top["tournament_size"].integer(lo=1) if population else None,
+            morphological_mutation=_rate(top, "morphological_mutation"),
+            crossover=_rate(top, "crossover"),
+            controller_mutation=_rate(top, "controller_mutation"),
+            controller_sigma=_rate(top, "controller_sigma"),
+            evaluation=_evaluation(top["evaluation"]),
+            limits=_limits(top["limits"]),
+        )
+        if population and config.initial_population != config.batch_size:
+            raise ConfigError(f"{source}: for {algorithm} 'initial_population' must equal 'batch_size' "
+                              f"(the population size), got {config.initial_population} and {config.batch_size}")
+        return config
+
+    def to_dict(self) -> dict[str, Any]:
+        """The plain mapping of this config (the run store's copy; `from_mapping` reads it back)."""
+        d: dict[str, Any] = {"algorithm": self.algorithm, "evaluations": self.evaluations,
+                             "initial_population": self.initial_population, "batch_size": self.batch_size}
+        if self.tournament_size is not None:
+            d["tournament_size"] = self.tournament_size
+        d.update(morphological_mutation=self.morphological_mutation, crossover=self.crossover,
+                 controller_mutation=self.controller_mutation, controller_sigma=self.controller_sigma)
+        ev = self.evaluation
+        d["evaluation"] = {"warmup": ev.warmup, "duration": ev.duration, "timestep": ev.timestep}
+        d["limits"] = {"max_modules": self.limits.max_modules, "max_depth": self.limits.max_depth}
+        return d
+
+
+def _rate(top: Section, key: str) -> float:
+    return top[key].number(lo=0.0, hi=1.0)
+
+
+def _evaluation(value: Value) -> EvaluationConfig:
+    s = value.mapping(allowed=_EVALUATION_KEYS)
+    return EvaluationConfig(warmup=s["warmup"].number(lo=0.0, hi=60.0),
+                            duration=s["duration"].number(lo=0.001, hi=3600.0),
+                            timestep=s["timestep"].number(lo=0.0001, hi=0.005))
+
+
+def _limits(value: Value) -> Limits:
+    s = value.mapping(allowed=_LIMITS_KEYS)
+    return Limits(max_modules=s["max_modules"].integer(lo=1, hi=20), max_depth=s["max_depth"].integer(lo=0, hi=4))
 
 
 def default_config(algorithm: str) -> dict[str, Any]:
     """The paper's parameters for an algorithm (a fresh copy)."""
     if algorithm not in ALGORITHMS:
-        raise ConfigError(f"unknown algorithm {algorithm!r} (choose from {', '.join(ALGORITHMS)})")
+        raise ConfigError(f"unknown algorithm {excerpt(algorithm)} (choose from {', '.join(ALGORITHMS)})")
     text = resources.files("modbot.config").joinpath(f"{algorithm}.yaml").read_text()
-    return yaml.safe_load(text)
-
-
-def _check(section: dict[str, Any], schema: dict[str, Any], prefix: str, source: str) -> None:
-    for key, value in section.items():
-        name = f"{prefix}{key}"
-        if key not in schema:
-            raise ConfigError(f"{source}: unknown key {name!r} (allowed: {', '.join(schema)})")
-        rule = schema[key]
-        if isinstance(rule, dict):
-            if not isinstance(value, dict):
-                raise ConfigError(f"{source}: {name!r} must be a mapping, got {type(value).__name__}")
-            _check(value, rule, f"{name}.", source)
-            continue
-        typ, lo, hi = rule
-        if typ is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-            section[key] = value
-        if isinstance(value, bool) or not isinstance(value, typ):
-            raise ConfigError(f"{source}: {name!r} must be {typ.__name__}, got {value!r}")
-        if lo is not None and value < lo or hi is not None and value > hi:
-            bounds = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
-            raise ConfigError(f"{source}: {name!r} = {value!r} is out of range {bounds}")
+    data: dict[str, Any] = yaml.safe_load(text)
+    return data
 
 
 def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
@@ -107,7 +151,7 @@ def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
         if isinstance(v, dict) and isinstance(out.get(k), dict):
             out[k] = _merge(out[k], v)
         else:
-            out[k] = v
+            out[k] = copy.deepcopy(v)
     return out
 
 
@@ -130,15 +174,8 @@ def resolve_config(algorithm: str | None, user: dict[str, Any] | None = None,
     if algo is None:
         raise ConfigError(f"{source}: no algorithm given (use --algorithm or an 'algorithm' key)")
     if user.get("algorithm", algo) != algo:
-        raise ConfigError(f"{source}: 'algorithm' is {user['algorithm']!r} but --algorithm is {algo!r}")
-    _check(copy.deepcopy(user), _SCHEMA, "", source)
+        raise ConfigError(f"{source}: 'algorithm' is {excerpt(user['algorithm'])} but --algorithm is {algo!r}")
     merged = _merge(default_config(algo), user)
     merged = _merge(merged, {k: v for k, v in (overrides or {}).items() if v is not None})
     merged["algorithm"] = algo
-    _check(merged, _SCHEMA, "", source)
-    if algo != "map-elites" and merged["initial_population"] != merged["batch_size"]:
-        raise ConfigError(f"{source}: for {algo} 'initial_population' must equal 'batch_size' "
-                          f"(the population size), got {merged['initial_population']} and {merged['batch_size']}")
-    if algo == "map-elites" and "tournament_size" in user:
-        raise ConfigError(f"{source}: 'tournament_size' does not apply to map-elites (selection is uniform)")
-    return RunConfig(merged)
+    return RunConfig.from_mapping(merged, source)

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from modbot.config.schema import RunConfig
+from modbot.errors import ConfigError
 from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.operators import random_genome
 from modbot.genome.tree import Genome
@@ -53,7 +54,7 @@ class SearchAlgorithm(abc.ABC):
         self.rng = rng
         self.repertoire = repertoire
         self.limits = config.limits
-        self.rates = VariationRates.from_config(config.raw)
+        self.rates = VariationRates.from_config(config)
 
     @abc.abstractmethod
     def ask(self, n_max: int) -> list[Genome]:
@@ -85,7 +86,9 @@ class PopulationAlgorithm(SearchAlgorithm):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.population: list[Individual] = []
-        self.tournament_size = int(self.config.raw.get("tournament_size", 2))
+        if self.config.tournament_size is None:
+            raise ConfigError(f"{self.name} needs a 'tournament_size' in its config")
+        self.tournament_size = self.config.tournament_size
 
     @abc.abstractmethod
     def _select(self) -> Genome:
@@ -93,9 +96,9 @@ class PopulationAlgorithm(SearchAlgorithm):
 
     def ask(self, n_max: int) -> list[Genome]:
         if not self.population:
-            n = min(n_max, int(self.config["initial_population"]))
+            n = min(n_max, self.config.initial_population)
             return [random_genome(self.rng, self.limits) for _ in range(n)]
-        n = min(n_max, int(self.config["batch_size"]))
+        n = min(n_max, self.config.batch_size)
         return [make_child(self._select(), self._select, self.rates, self.rng, self.limits)
                 for _ in range(n)]
 

@@ -116,11 +116,11 @@ def open_job(job: Job) -> RunStore:
     """The job's store: created if new, reopened (and checked to match) if it exists."""
     if store_path(job.out).exists():
         store = RunStore.open(job.out, readonly=False)
-        if store.config() != job.config.raw or store.seed != job.seed:
+        if store.config() != job.config.to_dict() or store.seed != job.seed:
             store.close()
             raise ConfigError(f"{job.out} holds a run with other settings; use another --out")
         return store
-    return RunStore.create(job.out, algorithm=job.config.algorithm, seed=job.seed, config=job.config.raw)
+    return RunStore.create(job.out, algorithm=job.config.algorithm, seed=job.seed, config=job.config.to_dict())
 
 
 def final_metrics(run_dir: Path) -> dict[str, float | None]:
@@ -139,7 +139,7 @@ def rank_sweep(jobs: Iterable[Job]) -> list[dict[str, Any]]:
     for job in jobs:
         metrics = final_metrics(job.out)
         rows.append({"algorithm": job.config.algorithm,
-                     **{k: job.config.raw[k] for k in SWEEP_GRID}, **metrics, "run": str(job.out)})
+                     **{k: getattr(job.config, k) for k in SWEEP_GRID}, **metrics, "run": str(job.out)})
     def key(r: dict[str, Any]) -> tuple[str, float, float]:
         return (r["algorithm"], -(r["max_fitness"] or -1.0), -(r["qd_score"] or 0.0))
     rows.sort(key=key)

@@ -27,9 +27,9 @@ class MapElites(SearchAlgorithm):
 
     def ask(self, n_max: int) -> list[Genome]:
         if not self.started or not self.repertoire.cells:
-            n = min(n_max, int(self.config["initial_population"]))
+            n = min(n_max, self.config.initial_population)
             return [random_genome(self.rng, self.limits) for _ in range(n)]
-        n = min(n_max, int(self.config["batch_size"]))
+        n = min(n_max, self.config.batch_size)
         return [make_child(self._uniform_elite(), self._uniform_elite, self.rates, self.rng, self.limits)
                 for _ in range(n)]
 

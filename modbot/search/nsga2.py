@@ -94,7 +94,7 @@ class NSGA2(PopulationAlgorithm):
             self.population = offspring
         else:
             merged = self.population + offspring
-            self.population = select_survivors(merged, int(self.config["batch_size"]))
+            self.population = select_survivors(merged, self.config.batch_size)
         self._refresh()
 
     def restore(self, state: dict[str, Any]) -> None:

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from modbot.config.schema import RunConfig
 from modbot.genome.operators import Limits, crossover, mutate_controller, mutate_morphology
 from modbot.genome.tree import Genome
 
@@ -22,9 +23,10 @@ class VariationRates:
     controller_sigma: float
 
     @classmethod
-    def from_config(cls, cfg: dict) -> "VariationRates":  # type: ignore[type-arg]
-        return cls(float(cfg["crossover"]), float(cfg["morphological_mutation"]),
-                   float(cfg["controller_mutation"]), float(cfg["controller_sigma"]))
+    def from_config(cls, config: RunConfig) -> VariationRates:
+        """The rates a run's configuration sets."""
+        return cls(crossover=config.crossover, morphological_mutation=config.morphological_mutation,
+                   controller_mutation=config.controller_mutation, controller_sigma=config.controller_sigma)
 
 
 def make_child(first: Genome, pick_mate: Callable[[], Genome], rates: VariationRates,

@@ -19,7 +19,7 @@ ALGORITHMS = ("ea", "nsga2", "map-elites")
 def make_run(run_dir: Path, algorithm: str, seed: int, generations: int | None = None) -> Path:
     """A real run; with ``generations`` it stops early and stays marked running."""
     cfg = resolve_config(algorithm, dict(TINY))
-    store = RunStore.create(run_dir, algorithm=cfg.algorithm, seed=seed, config=cfg.raw)
+    store = RunStore.create(run_dir, algorithm=cfg.algorithm, seed=seed, config=cfg.to_dict())
     try:
         run = EvolutionRun(cfg, seed, store)
         if generations is None:

@@ -57,8 +57,8 @@ def test_unknown_algorithm_and_tournament_for_map_elites() -> None:
 
 def test_ints_are_accepted_for_floats_and_merge_keeps_defaults() -> None:
     cfg = resolve_config("ea", {"crossover": 0, "evaluation": {"duration": 5}})
-    assert cfg["crossover"] == 0.0 and isinstance(cfg["crossover"], float)
-    assert cfg["evaluation"] == {"warmup": 2.0, "duration": 5.0, "timestep": 0.005}
+    assert cfg.crossover == 0.0 and isinstance(cfg.crossover, float)
+    assert cfg.to_dict()["evaluation"] == {"warmup": 2.0, "duration": 5.0, "timestep": 0.005}
     assert cfg.eval_settings.duration == 5.0
 
 
