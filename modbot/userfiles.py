@@ -33,3 +33,5 @@ def parse_yaml(text: str, source: str, error: type[ModbotError]) -> Any:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
         raise error(f"{source}: not valid YAML{where}") from None
+    except RecursionError:
+        raise error(f"{source}: not valid YAML (nested too deeply)") from None

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import InitVar, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -34,11 +34,13 @@ from modbot import __version__
 from modbot.assembly.errors import RobotFileError
 from modbot.control.wave import PARAM_NAMES, WaveParams
 from modbot.errors import GenomeError
+from modbot.genome.io import WORDING as GENOME_WORDING
 from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.tree import Genome
 from modbot.hardware.control_tables import MODELS
 from modbot.simulation.phenotype import Phenotype, realise
 from modbot.userfiles import read_user_file
+from modbot.validation import Value, excerpt
 
 FORMAT = "modbot-robot"
 VERSION = 1
@@ -83,16 +85,26 @@ class JointMapping:
     params: WaveParams
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RobotFile:
-    """A robot file in memory. `joints` is in phenotype joint order (the actuator order)."""
+    """A robot file in memory. `joints` is in phenotype joint order (the actuator order).
+
+    The genome is realised once, when the RobotFile is made (or handed over as `realised`
+    by a caller that has just realised it); the genome must not be changed afterwards.
+    """
 
     genome: Genome
     joints: tuple[JointMapping, ...]
     provenance: Provenance | None = None
+    realised: InitVar[Phenotype | None] = None
+    _phenotype: Phenotype = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self, realised: Phenotype | None) -> None:
+        object.__setattr__(self, "_phenotype", realise(self.genome) if realised is None else realised)
 
     def phenotype(self) -> Phenotype:
-        return realise(self.genome)
+        """The body the genome realises (computed once per robot file)."""
+        return self._phenotype
 
     @property
     def servo_ids(self) -> tuple[int, ...]:
@@ -120,13 +132,14 @@ def robot_from_genome(genome: Genome, provenance: Provenance | None = None, *,
     """The robot file of a genome with default mapping: IDs in joint order, not inverted, offset 0."""
     if model not in MODELS:
         raise RobotFileError(f"unknown servo model {model!r} (known: {', '.join(MODELS)})")
+    genome = genome.copy()
     phenotype = realise(genome)
     ids = assign_servo_ids(phenotype, first_id)
     joints = tuple(
         JointMapping(ids[pm.path], pm.path, model, False, 0.0, WaveParams.from_array(pm.wave))
         for pm in phenotype.joints if pm.wave is not None
     )
-    return RobotFile(genome.copy(), joints, provenance)
+    return RobotFile(genome=genome, joints=joints, provenance=provenance, realised=phenotype)
 
 
 # ---- writing --------------------------------------------------------------------------
@@ -195,6 +208,8 @@ def _parse_text(text: str, json_file: bool) -> Any:
             return json.loads(text)
         except json.JSONDecodeError as exc:
             raise RobotFileError(f"not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
+        except RecursionError:
+            raise RobotFileError("not valid JSON (nested too deeply)") from None
     try:
         return yaml.load(text, Loader=_StrictLoader)
     except yaml.MarkedYAMLError as exc:
@@ -203,103 +218,64 @@ def _parse_text(text: str, json_file: bool) -> Any:
         raise RobotFileError(f"not valid YAML ({exc.problem or exc.context}{where})") from None
     except yaml.YAMLError as exc:
         raise RobotFileError(f"not valid YAML ({str(exc).splitlines()[0]})") from None
+    except RecursionError:
+        raise RobotFileError("not valid YAML (nested too deeply)") from None
 
 
-def _type_name(v: Any) -> str:
-    return "null" if v is None else type(v).__name__
+#: Robot-file messages are worded like genome files' (a robot file holds one), top named.
+WORDING = replace(GENOME_WORDING, top="top level")
 
 
-def _check_keys(d: Any, where: str, allowed: tuple[str, ...], required: tuple[str, ...]) -> dict[str, Any]:
-    if not isinstance(d, dict):
-        raise RobotFileError(f"{where}: expected an object, got {_type_name(d)}")
-    unknown = [k for k in d if k not in allowed]
-    if unknown:
-        raise RobotFileError(f"{where}: unknown key {unknown[0]!r} (allowed: {', '.join(allowed)})")
-    for k in required:
-        if k not in d:
-            raise RobotFileError(f"{where}: missing {k!r}")
-    return d
-
-
-def _int(v: Any, where: str, lo: int | None = None, hi: int | None = None) -> int:
-    if isinstance(v, bool) or not isinstance(v, int):
-        raise RobotFileError(f"{where}: expected an integer, got {_type_name(v)} {v!r}")
-    if (lo is not None and v < lo) or (hi is not None and v > hi):
-        raise RobotFileError(f"{where}: {v} is outside {lo}..{hi}")
-    return v
-
-
-def _float(v: Any, where: str, lo: float = -math.inf, hi: float = math.inf) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise RobotFileError(f"{where}: expected a finite number, got {_type_name(v)} {v!r}")
-    if not lo <= v <= hi:
-        raise RobotFileError(f"{where}: {v} is outside [{lo:.6g}, {hi:.6g}]")
-    return float(v)
-
-
-def _str(v: Any, where: str) -> str:
-    if not isinstance(v, str):
-        raise RobotFileError(f"{where}: expected a string, got {_type_name(v)} {v!r}")
-    return v
-
-
-def _provenance(d: Any) -> Provenance | None:
-    if d is None:
+def _provenance(value: Value) -> Provenance | None:
+    if value.is_null:
         return None
-    d = _check_keys(d, "provenance", _PROVENANCE_KEYS, _PROVENANCE_KEYS[:6])
-    cell = d["cell"]
-    if not isinstance(cell, list) or len(cell) != 2:
-        raise RobotFileError(f"provenance.cell: expected [m, j], got {cell!r}")
+    d = value.mapping(allowed=_PROVENANCE_KEYS, required=_PROVENANCE_KEYS[:6])
+    m, j = d["cell"].items(min_len=2, max_len=2, expected="[m, j]")
     return Provenance(
-        run=_str(d["run"], "provenance.run"), algorithm=_str(d["algorithm"], "provenance.algorithm"),
-        seed=_int(d["seed"], "provenance.seed", 0),
-        cell=(_int(cell[0], "provenance.cell[0]", 1), _int(cell[1], "provenance.cell[1]", 0)),
-        fitness=_float(d["fitness"], "provenance.fitness"),
-        generation=_int(d["generation"], "provenance.generation", 0),
-        modbot_version=_str(d.get("modbot_version", "unknown"), "provenance.modbot_version"),
+        run=d["run"].string(), algorithm=d["algorithm"].string(),
+        seed=d["seed"].integer(lo=0),
+        cell=(m.integer(lo=1), j.integer(lo=0)),
+        fitness=d["fitness"].number(),
+        generation=d["generation"].integer(lo=0),
+        modbot_version=d.get("modbot_version", "unknown").string(),
     )
 
 
-def _joint(d: Any, where: str) -> JointMapping:
-    d = _check_keys(d, where, _JOINT_KEYS, ("servo_id", "path", "params"))
-    model = _str(d.get("model", DEFAULT_MODEL), f"{where}.model")
+def _joint(value: Value) -> JointMapping:
+    d = value.mapping(allowed=_JOINT_KEYS, required=("servo_id", "path", "params"))
+    model = d.get("model", DEFAULT_MODEL).string()
     if model not in MODELS:
-        raise RobotFileError(f"{where}.model: unknown servo model {model!r} (known: {', '.join(MODELS)})")
-    inverted = d.get("inverted", False)
-    if not isinstance(inverted, bool):
-        raise RobotFileError(f"{where}.inverted: expected true or false, got {inverted!r}")
-    params = _check_keys(d["params"], f"{where}.params", PARAM_NAMES, PARAM_NAMES)
+        raise d["model"].fail(f"unknown servo model {excerpt(model)} (known: {', '.join(MODELS)})")
+    inverted = d.get("inverted", False).boolean()
+    params = d["params"].mapping(allowed=PARAM_NAMES, required=PARAM_NAMES)
     return JointMapping(
-        servo_id=_int(d["servo_id"], f"{where}.servo_id", 0, MAX_ID),
-        path=_str(d["path"], f"{where}.path"),
+        servo_id=d["servo_id"].integer(lo=0, hi=MAX_ID),
+        path=d["path"].string(),
         model=model,
         inverted=inverted,
-        offset=_float(d.get("offset", 0.0), f"{where}.offset", -math.pi, math.pi),
-        params=WaveParams(*(_float(params[n], f"{where}.params.{n}") for n in PARAM_NAMES)),
+        offset=d.get("offset", 0.0).number(lo=-math.pi, hi=math.pi),
+        params=WaveParams(*(params[n].number() for n in PARAM_NAMES)),
     )
 
 
 def robot_from_dict(data: Any) -> RobotFile:
     """Validate a robot dictionary and build the RobotFile; RobotFileError names the key."""
-    d = _check_keys(data, "top level", _TOP_KEYS, ())
-    if d.get("format") != FORMAT:
-        raise RobotFileError(f"not a modbot robot file (format is {d.get('format')!r}, expected {FORMAT!r})")
-    version = _int(d.get("version"), "version")
+    top = Value(data, error=RobotFileError, wording=WORDING).mapping(allowed=_TOP_KEYS)
+    if top.get("format").raw != FORMAT:
+        raise RobotFileError(f"not a modbot robot file (format is {excerpt(top.get('format').raw)}, "
+                             f"expected {FORMAT!r})")
+    version = top.get("version").integer()
     if version > VERSION:
         raise RobotFileError(f"robot file version {version} is newer than this modbot reads ({VERSION}); upgrade modbot")
     if version < 1:
-        raise RobotFileError(f"version: unknown robot file version {version}")
-    for k in ("joints", "genome"):
-        if k not in d:
-            raise RobotFileError(f"top level: missing {k!r}")
+        raise top["version"].fail(f"unknown robot file version {version}")
+    top.require("joints", "genome")
     try:
-        genome = genome_from_dict(d["genome"])
+        genome = genome_from_dict(top["genome"].raw)
     except GenomeError as exc:
         raise RobotFileError(f"genome: {exc}") from None
-    if not isinstance(d["joints"], list):
-        raise RobotFileError(f"joints: expected a list, got {_type_name(d['joints'])}")
-    joints = tuple(_joint(j, f"joints[{k}]") for k, j in enumerate(d["joints"]))
-    robot = RobotFile(genome, joints, _provenance(d.get("provenance")))
+    joints = tuple(_joint(item) for item in top["joints"].items())
+    robot = RobotFile(genome=genome, joints=joints, provenance=_provenance(top.get("provenance")))
     _check_consistent(robot)
     return robot
 
@@ -314,7 +290,7 @@ def _check_consistent(robot: RobotFile) -> None:
     seen: dict[int, int] = {}
     for k, (jm, pm) in enumerate(zip(robot.joints, realised)):
         if jm.path != pm.path:
-            raise RobotFileError(f"joints[{k}].path: {jm.path!r} but joint {k} of the realised body is "
+            raise RobotFileError(f"joints[{k}].path: {excerpt(jm.path)} but joint {k} of the realised body is "
                                  f"{pm.path!r} (joints must follow realisation order: {', '.join(paths)})")
         if jm.servo_id in seen:
             raise RobotFileError(f"joints[{k}].servo_id: ID {jm.servo_id} is already used by joints[{seen[jm.servo_id]}]")

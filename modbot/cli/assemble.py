@@ -18,7 +18,6 @@ from modbot.assembly.robot_file import (
 )
 from modbot.errors import ModbotError
 from modbot.hardware.control_tables import MODELS
-from modbot.simulation.phenotype import realise
 
 ROBOT_FILE = "robot.yaml"
 GUIDE_FILE = "assembly.md"
@@ -36,13 +35,13 @@ def _assemble(args: argparse.Namespace) -> int:
     cell = parse_cell(args.cell)
     archive = open_archive(args.run)
     elite = archive.elite(cell)
-    realised = realise(elite.genome).descriptors
-    if realised != cell:
-        raise CellError(f"the stored elite of cell {cell[0]},{cell[1]} realises as {realised[0]},{realised[1]}; "
-                        f"the run store and this modbot disagree on the body")
     provenance = Provenance(str(archive.run_dir.resolve()), archive.algorithm, archive.seed, cell, elite.fitness,
                             elite.generation)
     robot = robot_from_genome(elite.genome, provenance, model=args.model)
+    realised = robot.phenotype().descriptors
+    if realised != cell:
+        raise CellError(f"the stored elite of cell {cell[0]},{cell[1]} realises as {realised[0]},{realised[1]}; "
+                        f"the run store and this modbot disagree on the body")
     out: Path = args.out or Path("assembly") / f"{archive.name}-cell-{cell[0]}-{cell[1]}"
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -7,18 +7,19 @@ import datetime as dt
 import sys
 from pathlib import Path
 
+from modbot.assembly.robot_file import DEFAULT_MODEL, RobotFile
 from modbot.deploy.robot_source import choose_robot
 from modbot.deploy.session import PlayOutcome, play_in_simulation, play_on_hardware
 from modbot.errors import ModbotError
-from modbot.hardware.control_tables import get_model
-from modbot.hardware.hardware_config import HardwareConfig, load_hardware_config
+from modbot.hardware.hardware_config import HardwareConfig, load_hardware_config, parse_hardware_config
 
 
-def default_config(port: str, model_name: str) -> HardwareConfig:
-    """A bus with the servos' factory settings (1 Mbps, 50 Hz), no per-servo calibration."""
-    model = get_model(model_name)
-    return HardwareConfig(port, 1_000_000, model.protocol, model.name, 50.0, None, None, 3, 16.0, (),
-                          "built-in defaults")
+def default_config(port: str, robot: RobotFile) -> HardwareConfig:
+    """The bus a hardware config with only a port would describe (the loader's defaults:
+    1 Mbps, 50 Hz, ...), with the robot file's own servo mapping and no bench calibration."""
+    model = robot.joints[0].model if robot.joints else DEFAULT_MODEL
+    servos = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
+    return parse_hardware_config({"port": port, "model": model, "servos": servos}, "built-in defaults")
 
 
 def _recording_path(args: argparse.Namespace, name: str, kind: str) -> Path:
@@ -61,14 +62,11 @@ def _play(args: argparse.Namespace) -> int:
                 line += f" (fitness in the run: {choice.recorded_fitness:.4f} m)"
             print(line)
         return 0
-    if args.hardware is not None:
-        config = load_hardware_config(args.hardware)
-    elif args.port:
-        config = default_config(args.port, robot.joints[0].model if robot.joints else "AX-18A")
-    else:
+    if args.hardware is None and not args.port:
         raise ModbotError("give --port /dev/ttyUSB0 (and/or --hardware CONFIG), or --sim to play in MuJoCo")
     if not robot.joints:
         raise ModbotError("this robot has no joints: there is nothing to play")
+    config = load_hardware_config(args.hardware) if args.hardware is not None else default_config(args.port, robot)
     port = args.port or config.port
     duration = 20.0 if args.duration is None else args.duration
     recording = _recording_path(args, choice.name, "real")

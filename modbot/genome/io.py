@@ -12,7 +12,6 @@ The same dictionaries (`genome_to_dict`/`genome_from_dict`) are how run stores k
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +22,7 @@ from modbot.errors import GenomeError
 from modbot.genome.library import MAX_DEPTH, MAX_MODULES, MODULE_TYPES, RECT, SERVO, sockets_of
 from modbot.genome.tree import Genome, ModuleNode
 from modbot.userfiles import read_user_file
+from modbot.validation import Value, Wording, excerpt
 
 FORMAT = "modbot-genome"
 VERSION = 1
@@ -46,86 +46,69 @@ def genome_to_json(genome: Genome) -> str:
     return json.dumps(genome_to_dict(genome), separators=(",", ":"))
 
 
-def _fail(where: str, msg: str) -> GenomeError:
-    return GenomeError(f"{where}: {msg}")
+#: Genome messages: ``robot.children[+x].controller.phase: 7.0 is outside [-6.28319, 6.28319]``;
+#: the robot file, which holds a genome, words its own problems the same way.
+WORDING = Wording(
+    top="",
+    unknown_key="{at}unknown key {key} (allowed: {allowed})",
+    missing_key="{at}missing {key}",
+    mapping="an object",
+    number="a finite number",
+)
+_MODULE_KEYS = ("children", "controller", "orientation", "type")
 
 
-def _node_from_dict(d: Any, where: str, depth: int, counter: list[int]) -> ModuleNode:
-    if not isinstance(d, dict):
-        raise _fail(where, f"expected a module object, got {type(d).__name__}")
-    allowed = {"type", "orientation", "children", "controller"}
-    unknown = sorted(set(d) - allowed)
-    if unknown:
-        raise _fail(where, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})")
-    kind = d.get("type")
-    if kind not in MODULE_TYPES:
-        raise _fail(f"{where}.type", f"expected one of {', '.join(MODULE_TYPES)}, got {kind!r}")
+def _node_from_dict(value: Value, depth: int, counter: list[int]) -> ModuleNode:
+    d = value.mapping(allowed=_MODULE_KEYS, expected="a module object")
+    kind = d.get("type").choice(MODULE_TYPES)
     if depth == 0 and kind != RECT:
-        raise _fail(f"{where}.type", f"the root module must be a {RECT!r}, got {kind!r}")
-    orientation = d.get("orientation", 0)
-    if isinstance(orientation, bool) or not isinstance(orientation, int) or not 0 <= orientation <= 3:
-        raise _fail(f"{where}.orientation", f"expected an integer 0..3, got {orientation!r}")
+        raise d["type"].fail(f"the root module must be a {RECT!r}, got {kind!r}")
+    orientation = d.get("orientation", 0).integer(lo=0, hi=3, expected="an integer 0..3")
     if depth > MAX_DEPTH:
-        raise _fail(where, f"module deeper than the depth limit {MAX_DEPTH}")
+        raise value.fail(f"module deeper than the depth limit {MAX_DEPTH}")
     counter[0] += 1
     if counter[0] > MAX_MODULES:
-        raise _fail(where, f"robot has more than {MAX_MODULES} modules")
+        raise value.fail(f"robot has more than {MAX_MODULES} modules")
     wave = None
     if kind == SERVO:
-        wave = _wave_from_dict(d.get("controller"), f"{where}.controller")
+        wave = _wave_from_dict(d.get("controller"))
     elif "controller" in d:
-        raise _fail(f"{where}.controller", f"a {kind!r} module has no joint to control")
-    children_raw = d.get("children", {})
-    if not isinstance(children_raw, dict):
-        raise _fail(f"{where}.children", f"expected an object of socket: module, got {type(children_raw).__name__}")
+        raise d["controller"].fail(f"a {kind!r} module has no joint to control")
+    sockets = d.get("children", {}).mapping(expected="an object of socket: module")
     valid = sockets_of(kind)
     children = {}
-    for sock, child in children_raw.items():
+    for sock, child in sockets.entries():
         if sock not in valid:
-            raise _fail(f"{where}.children", f"{kind!r} has no socket {sock!r} (sockets: {', '.join(valid)})")
-        children[sock] = _node_from_dict(child, f"{where}.children[{sock}]", depth + 1, counter)
+            raise sockets.fail(f"{kind!r} has no socket {excerpt(sock)} (sockets: {', '.join(valid)})")
+        children[sock] = _node_from_dict(child, depth + 1, counter)
     return ModuleNode(kind, orientation, children, wave)
 
 
-def _wave_from_dict(d: Any, where: str) -> np.ndarray:
-    if not isinstance(d, dict):
-        raise _fail(where, "a servo module needs a controller object with " + ", ".join(PARAM_NAMES))
-    unknown = sorted(set(d) - set(PARAM_NAMES))
-    if unknown:
-        raise _fail(where, f"unknown parameter {unknown[0]!r} (parameters: {', '.join(PARAM_NAMES)})")
+def _wave_from_dict(value: Value) -> np.ndarray:
+    if not isinstance(value.raw, dict):
+        raise value.fail("a servo module needs a controller object with " + ", ".join(PARAM_NAMES))
+    params = value.reworded(unknown_key="{at}unknown parameter {key} (parameters: {allowed})",
+                            missing_key="{at}missing parameter {key}").mapping(allowed=PARAM_NAMES)
     values = []
     for name in PARAM_NAMES:
-        if name not in d:
-            raise _fail(where, f"missing parameter {name!r}")
-        v = d[name]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise _fail(f"{where}.{name}", f"expected a finite number, got {v!r}")
         lo, hi = PARAM_RANGES[name]
-        if not lo <= v <= hi:
-            raise _fail(f"{where}.{name}", f"{v} is outside [{lo:.6g}, {hi:.6g}]")
-        values.append(float(v))
+        values.append(params[name].number(lo=lo, hi=hi))
     return np.array(values)
 
 
 def genome_from_dict(d: Any) -> Genome:
     """Validate a genome dictionary (file format) and build the Genome; GenomeError if bad."""
-    if not isinstance(d, dict):
-        raise GenomeError(f"expected a JSON object at the top, got {type(d).__name__}")
-    if d.get("format") != FORMAT:
-        raise GenomeError(f"not a modbot genome (format is {d.get('format')!r}, expected {FORMAT!r})")
-    version = d.get("version")
-    if isinstance(version, bool) or not isinstance(version, int):
-        raise GenomeError(f"version: expected an integer, got {version!r}")
+    top = Value(d, error=GenomeError, wording=WORDING).mapping(expected="a JSON object at the top")
+    if top.get("format").raw != FORMAT:
+        raise GenomeError(f"not a modbot genome (format is {excerpt(top.get('format').raw)}, expected {FORMAT!r})")
+    version = top.get("version").integer()
     if version > VERSION:
         raise GenomeError(f"genome format version {version} is newer than this modbot reads ({VERSION}); upgrade modbot")
     if version < 1:
-        raise GenomeError(f"version: unknown genome format version {version}")
-    unknown = sorted(set(d) - {"format", "version", "robot", "meta"})
-    if unknown:
-        raise GenomeError(f"unknown top-level key {unknown[0]!r}")
-    if "robot" not in d:
-        raise GenomeError("missing 'robot'")
-    return Genome(_node_from_dict(d["robot"], "robot", 0, [0]))
+        raise top["version"].fail(f"unknown genome format version {version}")
+    top.value.reworded(unknown_key="{at}unknown top-level key {key}").mapping(
+        allowed=("format", "version", "robot", "meta"))
+    return Genome(_node_from_dict(top["robot"], 0, [0]))
 
 
 def genome_from_json(text: str) -> Genome:
@@ -133,6 +116,8 @@ def genome_from_json(text: str) -> Genome:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise GenomeError(f"not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
+    except RecursionError:
+        raise GenomeError("not valid JSON (nested too deeply)") from None
     return genome_from_dict(data)
 
 

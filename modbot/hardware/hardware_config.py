@@ -9,8 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping
-
+from typing import TYPE_CHECKING, Any
 
 from modbot.control.wave import JOINT_LIMITS
 from modbot.hardware.channels import ServoChannel
@@ -18,15 +17,20 @@ from modbot.hardware.control_tables import MODELS, get_model
 from modbot.hardware.dynamixel_link import SUPPORTED_BAUDRATES, SerialFactory
 from modbot.hardware.errors import HardwareConfigError
 from modbot.userfiles import parse_yaml, read_user_file
+from modbot.validation import Value, excerpt
 
-_TOP_KEYS = {"port", "baudrate", "protocol", "model", "control_rate_hz", "speed_limit",
-             "torque_limit", "retries", "latency_ms", "joint_limits", "servos"}
-_SERVO_KEYS = {"id", "inverted", "offset", "limits"}
+_TOP_KEYS = ("baudrate", "control_rate_hz", "joint_limits", "latency_ms", "model", "port", "protocol",
+             "retries", "servos", "speed_limit", "torque_limit")
+_SERVO_KEYS = ("id", "inverted", "limits", "offset")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class HardwareConfig:
-    """A validated bus description; `servos` order is the robot's joint order."""
+    """A validated bus description; `channels` order is the robot's joint order.
+
+    Build it with :func:`parse_hardware_config` (or :func:`load_hardware_config`): the
+    defaults of every optional setting live there, once.
+    """
 
     port: str
     baudrate: int
@@ -55,104 +59,53 @@ if TYPE_CHECKING:
     from modbot.hardware.dynamixel_bus import DynamixelBus
 
 
-class _Checker:
-    def __init__(self, source: str) -> None:
-        self.source = source
-
-    def fail(self, key: str, message: str) -> HardwareConfigError:
-        return HardwareConfigError(f"{self.source}: {key}: {message}")
-
-    def number(self, value: Any, key: str, lo: float, hi: float, *, integer: bool = False,
-               lo_open: bool = False) -> float:
-        kinds = (int,) if integer else (int, float)
-        if isinstance(value, bool) or not isinstance(value, kinds):
-            raise self.fail(key, f"expected {'an integer' if integer else 'a number'}, "
-                                 f"got {type(value).__name__} {value!r}")
-        if not math.isfinite(value) or value < lo or value > hi or (lo_open and value == lo):
-            bound = f"({lo}, {hi}]" if lo_open else f"[{lo}, {hi}]"
-            raise self.fail(key, f"{value!r} is outside {bound}")
-        return value
-
-    def limits(self, value: Any, key: str) -> tuple[float, float]:
-        if not isinstance(value, list) or len(value) != 2:
-            raise self.fail(key, f"expected [low, high] in rad, got {value!r}")
-        lo = float(self.number(value[0], key, JOINT_LIMITS[0], JOINT_LIMITS[1]))
-        hi = float(self.number(value[1], key, JOINT_LIMITS[0], JOINT_LIMITS[1]))
-        if lo >= hi:
-            raise self.fail(key, f"low {lo} must be below high {hi}")
-        return lo, hi
-
-    def unknown(self, data: Mapping[str, Any], allowed: set[str], where: str) -> None:
-        extra = sorted(str(k) for k in data if k not in allowed)
-        if extra:
-            raise self.fail(f"{where}{extra[0]}", f"unknown key (allowed: {', '.join(sorted(allowed))})")
+def _joint_limits(value: Value) -> tuple[float, float]:
+    """[low, high] in rad, inside the joints' mechanical range and increasing."""
+    low, high = (item.number(lo=JOINT_LIMITS[0], hi=JOINT_LIMITS[1])
+                 for item in value.items(min_len=2, max_len=2, expected="[low, high] in rad"))
+    if low >= high:
+        raise value.fail(f"low {low} must be below high {high}")
+    return low, high
 
 
 def parse_hardware_config(data: Any, source: str = "<dict>") -> HardwareConfig:
-    """Validate a parsed YAML mapping into a HardwareConfig."""
-    c = _Checker(source)
-    if not isinstance(data, dict):
-        raise HardwareConfigError(f"{source}: expected a mapping at the top level")
-    c.unknown(data, _TOP_KEYS, "")
-    for key in ("port", "model", "servos"):
-        if key not in data:
-            raise c.fail(key, "required key is missing")
-    port = data["port"]
-    if not isinstance(port, str) or not port:
-        raise c.fail("port", f"expected a device path such as /dev/ttyUSB0, got {port!r}")
-    if not isinstance(data["model"], str):
-        raise c.fail("model", f"expected a model name, got {data['model']!r}")
+    """Validate a parsed YAML mapping into a HardwareConfig (every default is set here, once)."""
+    top = Value(data, source=source, error=HardwareConfigError).mapping(
+        allowed=_TOP_KEYS, required=("port", "model", "servos"))
+    port = top["port"].string(nonempty=True, expected="a device path such as /dev/ttyUSB0")
+    name = top["model"].string(expected="a model name")
     try:
-        model = get_model(data["model"])
+        model = get_model(name)
     except KeyError:
-        raise c.fail("model", f"unknown servo model {data['model']!r} "
-                              f"(known: {', '.join(MODELS)})") from None
-    protocol = int(c.number(data.get("protocol", model.protocol), "protocol", 1, 2, integer=True))
+        raise top["model"].fail(f"unknown servo model {excerpt(name)} (known: {', '.join(MODELS)})") from None
+    protocol = top.get("protocol", model.protocol).integer(lo=1, hi=2)
     if protocol != model.protocol:
-        raise c.fail("protocol", f"{model.name} speaks protocol {model.protocol}.0, not {protocol}")
-    baud = int(c.number(data.get("baudrate", 1_000_000), "baudrate", 9600, 4_500_000,
-                        integer=True))
+        raise top["protocol"].fail(f"{model.name} speaks protocol {model.protocol}.0, not {protocol}")
+    baud = top.get("baudrate", 1_000_000).integer(lo=9600, hi=4_500_000)
     if baud not in SUPPORTED_BAUDRATES:
-        raise c.fail("baudrate", f"{baud} is not a Dynamixel baud rate "
-                                 f"(e.g. 57600, 115200, 1000000)")
-    rate = float(c.number(data.get("control_rate_hz", 50.0), "control_rate_hz", 0.0, 1000.0,
-                          lo_open=True))
-    speed = data.get("speed_limit")
-    speed = None if speed is None else float(
-        c.number(speed, "speed_limit", 0.0, model.max_speed_rad_s, lo_open=True))
-    torque = data.get("torque_limit")
-    torque = None if torque is None else float(
-        c.number(torque, "torque_limit", 0.0, 1.0, lo_open=True))
-    retries = int(c.number(data.get("retries", 3), "retries", 1, 20, integer=True))
-    latency = float(c.number(data.get("latency_ms", 16.0), "latency_ms", 0.0, 100.0))
-    default_limits = c.limits(data["joint_limits"], "joint_limits") \
-        if "joint_limits" in data else JOINT_LIMITS
+        raise top["baudrate"].fail(f"{baud} is not a Dynamixel baud rate (e.g. 57600, 115200, 1000000)")
+    rate = top.get("control_rate_hz", 50.0).number(lo=0.0, hi=1000.0, lo_open=True)
+    speed = top.get("speed_limit")
+    speed_limit = None if speed.is_null else speed.number(lo=0.0, hi=model.max_speed_rad_s, lo_open=True)
+    torque = top.get("torque_limit")
+    torque_limit = None if torque.is_null else torque.number(lo=0.0, hi=1.0, lo_open=True)
+    retries = top.get("retries", 3).integer(lo=1, hi=20)
+    latency = top.get("latency_ms", 16.0).number(lo=0.0, hi=100.0)
+    default_limits = _joint_limits(top["joint_limits"]) if "joint_limits" in top else JOINT_LIMITS
 
-    servos = data["servos"]
-    if not isinstance(servos, list) or not servos:
-        raise c.fail("servos", "expected a non-empty list of {id, inverted, offset}")
     channels: list[ServoChannel] = []
-    seen: set[int] = set()
-    for n, entry in enumerate(servos):
-        where = f"servos[{n}]"
-        if not isinstance(entry, dict):
-            raise c.fail(where, f"expected a mapping with an id, got {entry!r}")
-        c.unknown(entry, _SERVO_KEYS, f"{where}.")
-        if "id" not in entry:
-            raise c.fail(f"{where}.id", "required key is missing")
-        sid = int(c.number(entry["id"], f"{where}.id", 0, 253, integer=True))
-        if sid in seen:
-            raise c.fail(f"{where}.id", f"ID {sid} is listed twice")
-        seen.add(sid)
-        inverted = entry.get("inverted", False)
-        if not isinstance(inverted, bool):
-            raise c.fail(f"{where}.inverted", f"expected true or false, got {inverted!r}")
-        offset = float(c.number(entry.get("offset", 0.0), f"{where}.offset", -math.pi, math.pi))
-        limits = c.limits(entry["limits"], f"{where}.limits") if "limits" in entry \
-            else default_limits
+    for item in top["servos"].items(min_len=1, expected="a non-empty list of {id, inverted, offset}"):
+        entry = item.mapping(allowed=_SERVO_KEYS, required=("id",), expected="a mapping with an id")
+        sid = entry["id"].integer(lo=0, hi=253)
+        if any(c.servo_id == sid for c in channels):
+            raise entry["id"].fail(f"ID {sid} is listed twice")
+        inverted = entry.get("inverted", False).boolean()
+        offset = entry.get("offset", 0.0).number(lo=-math.pi, hi=math.pi)
+        limits = _joint_limits(entry["limits"]) if "limits" in entry else default_limits
         channels.append(ServoChannel(sid, model, inverted, offset, limits))
-    return HardwareConfig(port, baud, protocol, model.name, rate, speed, torque, retries,
-                          latency, tuple(channels), source)
+    return HardwareConfig(port=port, baudrate=baud, protocol=protocol, model=model.name, control_rate_hz=rate,
+                          speed_limit=speed_limit, torque_limit=torque_limit, retries=retries,
+                          latency_ms=latency, channels=tuple(channels), source=source)
 
 
 def load_hardware_config(path: str | Path) -> HardwareConfig:

@@ -46,8 +46,8 @@ def test_edited_mapping_survives(genome: Genome, tmp_path: Path) -> None:
     """A user may re-address a servo, flip it or trim its zero: those edits load back."""
     robot = robot_from_genome(genome, None)
     j0 = robot.joints[0]
-    edited = RobotFile(robot.genome, (JointMapping(7, j0.path, "AX-12A", True, -0.05, j0.params),
-                                      robot.joints[1]), None)
+    edited = RobotFile(genome=robot.genome, joints=(JointMapping(7, j0.path, "AX-12A", True, -0.05, j0.params),
+                                                    robot.joints[1]), provenance=None)
     loaded = load_robot_file(save_robot_file(edited, tmp_path / "r.yaml"))
     assert loaded.joints[0] == JointMapping(7, "+x", "AX-12A", True, -0.05, j0.params)
     assert loaded.provenance is None
