@@ -10,7 +10,13 @@ from typing import Any
 
 import pytest
 
-from modbot.config import ALGORITHMS, EvaluationConfig, RunConfig, default_config, resolve_config
+from modbot.config import (
+    ALGORITHMS,
+    EvaluationConfig,
+    RunConfig,
+    default_config,
+    resolve_config,
+)
 from modbot.errors import ConfigError
 from modbot.genome.operators import Limits
 from modbot.storage.run_store import RunStore
@@ -30,10 +36,12 @@ def test_defaults_are_typed_and_to_dict_is_the_shipped_file(algorithm: str) -> N
 
 def test_frozen_and_keyword_only() -> None:
     cfg = resolve_config("ea")
+    frozen: Any = cfg
     with pytest.raises(dataclasses.FrozenInstanceError):
-        cfg.batch_size = 3  # type: ignore[misc]
+        frozen.batch_size = 3
     with pytest.raises(TypeError):
-        RunConfig("ea", 10)  # type: ignore[misc]
+        positional: Any = RunConfig
+        positional("ea", 10)
 
 
 def test_ints_become_floats_and_overrides_win() -> None:

@@ -9,7 +9,13 @@ from typing import Any
 import pytest
 
 from modbot.assembly import robot_file
-from modbot.assembly.robot_file import JointMapping, RobotFile, load_robot_file, robot_from_genome, save_robot_file
+from modbot.assembly.robot_file import (
+    JointMapping,
+    RobotFile,
+    load_robot_file,
+    robot_from_genome,
+    save_robot_file,
+)
 from modbot.cli.play import default_config
 from modbot.control.wave import JOINT_LIMITS
 from modbot.deploy.channels import robot_channels
@@ -25,10 +31,12 @@ def two_servos() -> Genome:
 
 def test_hardware_config_is_frozen_and_keyword_only() -> None:
     cfg = parse_hardware_config({"port": "/dev/x", "model": "AX-18A", "servos": [{"id": 1}]})
+    frozen: Any = cfg
     with pytest.raises(dataclasses.FrozenInstanceError):
-        cfg.port = "/dev/y"  # type: ignore[misc]
+        frozen.port = "/dev/y"
     with pytest.raises(TypeError):
-        HardwareConfig("/dev/x", 1_000_000)  # type: ignore[misc]
+        positional: Any = HardwareConfig
+        positional("/dev/x", 1_000_000)
 
 
 def test_loader_defaults() -> None:
@@ -66,10 +74,12 @@ def test_play_defaults_refuse_a_mixed_model_robot() -> None:
 
 def test_robot_file_is_frozen_and_keyword_only() -> None:
     robot = robot_from_genome(two_servos())
+    frozen: Any = robot
     with pytest.raises(dataclasses.FrozenInstanceError):
-        robot.joints = ()  # type: ignore[misc]
+        frozen.joints = ()
     with pytest.raises(TypeError):
-        RobotFile(robot.genome, robot.joints)  # type: ignore[misc]
+        positional: Any = RobotFile
+        positional(robot.genome, robot.joints)
 
 
 def _count_realise(monkeypatch: pytest.MonkeyPatch) -> list[Genome]:

@@ -10,7 +10,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from modbot.errors import ConfigError, GenomeError, ModbotError
-from modbot.validation import EXCERPT, MAX_SAFE_INT, Value, Wording, bounds_text, excerpt
+from modbot.validation import (
+    EXCERPT,
+    MAX_SAFE_INT,
+    Value,
+    Wording,
+    bounds_text,
+    excerpt,
+)
 
 
 class _Error(ModbotError):
