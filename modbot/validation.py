@@ -133,12 +133,12 @@ class Value:
         return self.raw is None
 
     # ---- failing --------------------------------------------------------------------
-    def _places(self, path: str) -> dict[str, str]:
-        shown = path or self.wording.top
+    def _places(self) -> dict[str, str]:
+        shown = self.path or self.wording.top
         return {"path": shown, "at": f"{shown}: " if shown else ""}
 
     def _error(self, template: str, **fields: str) -> ModbotError:
-        text = template.format(**self._places(self.path), **fields)
+        text = template.format(**self._places(), **fields)
         return self.error(f"{self.source}: {text}" if self.source else text)
 
     def fail(self, problem: str) -> ModbotError:
@@ -256,7 +256,7 @@ class Section:
         v = self.value
         key_path = v.child(None, _key_text(key)).path
         text = template.format(key_at=f"{key_path}: ", key_path=key_path, key=excerpt(key),
-                               allowed=allowed, **v._places(v.path))
+                               allowed=allowed, **v._places())
         return v.error(f"{v.source}: {text}" if v.source else text)
 
     def only(self, allowed: Iterable[str]) -> None:
