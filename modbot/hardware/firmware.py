@@ -6,6 +6,10 @@ joints (servo ID, wave parameters, calibration, limits) into the C header that t
 `modbot_player` sketch compiles in, and copies the sketches and the core next to each
 other, because the Arduino builder only compiles the files of the sketch's own folder.
 
+The sources are read as package data (`modbot.firmware_sources`, which pyproject.toml maps
+to the repository's top-level `firmware/` folder), so an installed wheel works as well as a
+checkout; nothing here looks for the repository around the package.
+
 Floats are written with ``repr`` (shortest text that reads back to the same double), so
 the board computes with exactly the parameters the evolved controller had.
 """
@@ -16,6 +20,7 @@ import math
 import numbers
 import shutil
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -29,14 +34,31 @@ __all__ = [
     "FirmwareJoint",
     "FirmwareServo",
     "firmware_servo",
+    "FIRMWARE_PACKAGE",
     "FIRMWARE_SOURCE_DIR",
     "bus_cycle_seconds",
     "render_header",
     "write_firmware",
 ]
 
-#: Where the C core and the sketches live in a source checkout.
-FIRMWARE_SOURCE_DIR: Path = Path(__file__).resolve().parents[2] / "firmware"
+#: The package the C core and the sketches are shipped in (pyproject.toml: firmware/).
+FIRMWARE_PACKAGE = "modbot.firmware_sources"
+
+
+def _installed_source_dir() -> Path:
+    """The folder of the shipped firmware sources, wherever modbot is installed.
+
+    An install that lacks the package (an editable install made before it existed) gets the
+    place a wheel puts it; write_firmware then says which file is missing and to reinstall.
+    """
+    try:
+        return Path(str(resources.files(FIRMWARE_PACKAGE)))
+    except ModuleNotFoundError:
+        return Path(__file__).resolve().parents[1] / "firmware_sources"
+
+
+#: Where the C core (wave_core/) and the sketch folders are read from.
+FIRMWARE_SOURCE_DIR: Path = _installed_source_dir()
 
 _CORE_FILES: tuple[str, ...] = ("modbot_wave.h", "modbot_wave.c")
 _PLAYER = "modbot_player"
@@ -309,10 +331,15 @@ def _bridge_config(baud: int, protocol: float) -> str:
     )
 
 
+def _missing(path: Path) -> FirmwareError:
+    return FirmwareError(f"firmware source file {path} is missing; reinstall modbot "
+                         "(in a checkout: pip install -e .)")
+
+
 def _copy(files: Iterable[Path], dest: Path) -> None:
     for src in files:
         if not src.is_file():
-            raise FirmwareError(f"firmware source file {src} is missing; reinstall modbot from a full checkout")
+            raise _missing(src)
         shutil.copyfile(src, dest / src.name)
 
 
@@ -351,7 +378,7 @@ def write_firmware(
     bridge_ino = src / _BRIDGE / f"{_BRIDGE}.ino"
     for path in (*core, player_ino, bridge_ino):
         if not path.is_file():
-            raise FirmwareError(f"firmware source file {path} is missing; reinstall modbot from a full checkout")
+            raise _missing(path)
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():

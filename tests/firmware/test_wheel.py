@@ -1,0 +1,104 @@
+"""`modbot firmware` from an installed wheel, far from any checkout (issue 9 item 3).
+
+The firmware sources are package data (`modbot.firmware_sources`, mapped from the top-level
+`firmware/` folder). This test builds a wheel from a copy of the sources, installs it into a
+fresh virtual environment and runs that environment's `modbot firmware` in a temporary
+folder. Everything stays offline: the wheel is built without build isolation and installed
+with --no-index --no-deps; the new environment finds the dependencies (numpy, mujoco, ...)
+in the current environment's site-packages through a .pth file. (A venv made from inside a
+venv with --system-site-packages would see the base interpreter's packages, not these.)
+
+A marker is appended to the copied C core before the build, so the sketch can only contain
+it if `modbot firmware` read the sources from the installed wheel, not from this checkout.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import site
+import subprocess
+import sys
+import uuid
+from pathlib import Path
+
+import pytest
+
+from modbot.assembly.robot_file import robot_from_genome, save_robot_file
+from modbot.genome.tree import Genome, rect, servo
+
+ROOT = Path(__file__).resolve().parents[2]
+#: What a wheel is built from: the project metadata and the three folders it maps.
+SOURCES = ("pyproject.toml", "README.md", "modbot", "sim_models", "firmware")
+
+
+def _run(cmd: list[str | Path], cwd: Path, env: dict[str, str]) -> str:
+    result = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True,
+                            timeout=120)
+    assert result.returncode == 0, f"{' '.join(map(str, cmd))} failed:\n{result.stdout}\n{result.stderr}"
+    return result.stdout
+
+
+def _offline_env() -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "PIP_", "VIRTUAL_ENV"))}
+    env.update(PIP_NO_INDEX="1", PIP_DISABLE_PIP_VERSION_CHECK="1", PIP_NO_INPUT="1",
+               PIP_NO_CACHE_DIR="1", RERUN_ANALYTICS="off")
+    return env
+
+
+def _copy_sources(dest: Path, marker: str) -> None:
+    dest.mkdir()
+    for name in SOURCES:
+        src = ROOT / name
+        if src.is_dir():
+            shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        else:
+            shutil.copyfile(src, dest / name)
+    core = dest / "firmware" / "wave_core" / "modbot_wave.c"
+    core.write_text(core.read_text() + f"/* {marker} */\n")
+
+
+@pytest.mark.slow
+def test_modbot_firmware_works_from_an_installed_wheel(tmp_path: Path) -> None:
+    env = _offline_env()
+    marker = f"wheel-test-{uuid.uuid4().hex}"
+    _copy_sources(tmp_path / "src", marker)
+
+    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-w",
+          tmp_path / "dist", "."], cwd=tmp_path / "src", env=env)
+    wheels = list((tmp_path / "dist").glob("modbot-*.whl"))
+    assert len(wheels) == 1, wheels
+
+    venv = tmp_path / "venv"
+    _run([sys.executable, "-m", "venv", "--without-pip", venv], cwd=tmp_path, env=env)
+    python = venv / "bin" / "python"
+    purelib = Path(_run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                        cwd=tmp_path, env=env).strip())
+    (purelib / "_modbot_test_dependencies.pth").write_text("\n".join(site.getsitepackages()) + "\n")
+    _run([sys.executable, "-m", "pip", "--python", python, "install", "--no-deps", "--no-index",
+          wheels[0]], cwd=tmp_path, env=env)
+
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    where = _run([python, "-c", "import modbot.hardware.firmware as f; print(f.FIRMWARE_SOURCE_DIR)"],
+                 cwd=work, env=env).strip()
+    assert Path(where).is_relative_to(purelib), where  # the wheel's copy, not the checkout's
+
+    genome = Genome(rect(**{"+x": servo((0.5, 1.0, 0.0, 0.1), **{"+x": servo((0.3, 1.0, 1.0, 0.0))})}))
+    save_robot_file(robot_from_genome(genome), work / "robot.yaml")
+    out = _run([venv / "bin" / "modbot", "firmware", "--robot", "robot.yaml", "--out", "fw"],
+               cwd=work, env=env)
+    assert "wrote" in out
+
+    player, bridge = work / "fw" / "modbot_player", work / "fw" / "modbot_bridge"
+    assert {p.name for p in player.iterdir()} == {"modbot_player.ino", "robot_params.h", "modbot_wave.h",
+                                                  "modbot_wave.c"}
+    assert {p.name for p in bridge.iterdir()} == {"modbot_bridge.ino", "bridge_config.h"}
+    core = (player / "modbot_wave.c").read_text()
+    assert marker in core and "modbot_wave_setpoint" in core
+    shipped = tmp_path / "src" / "firmware"
+    assert (player / "modbot_wave.h").read_bytes() == (shipped / "wave_core" / "modbot_wave.h").read_bytes()
+    assert (player / "modbot_player.ino").read_bytes() == (shipped / "modbot_player" / "modbot_player.ino"
+                                                           ).read_bytes()
+    header = (player / "robot_params.h").read_text()
+    assert "#define MODBOT_N_JOINTS 2" in header and "{1, 0.5, 1.0, 0.0, 0.1," in header
