@@ -32,7 +32,7 @@ def _firmware(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("firmware", help="write an Arduino sketch that plays a robot without a PC")
     p.add_argument("cell", nargs="?", default=None, help="the cell M,J whose elite to play")
     p.add_argument("--run", type=Path, default=None, help="run folder (default: the newest under ./runs/)")

@@ -17,7 +17,6 @@ from modbot.control.wave import WaveController
 from modbot.deploy.channels import expected_models, robot_channels
 from modbot.deploy.recording import PlayRecorder
 from modbot.hardware.bus import JointState
-from modbot.hardware.dynamixel_bus import DynamixelBus
 from modbot.hardware.hardware_config import HardwareConfig
 from modbot.hardware.mujoco_bus import MujocoBus
 from modbot.hardware.playback import PlaybackLog, play
@@ -37,11 +36,12 @@ class PlayOutcome:
 
 def play_on_hardware(robot: RobotFile, port: str, config: HardwareConfig, duration: float,
                      recording: Path, *, spawn: bool = False, ramp_speed: float = 0.5) -> PlayOutcome:
-    """Verify the bus against the robot, ramp, play, release torque; record to Rerun."""
-    channels = robot_channels(robot, config)
-    bus = DynamixelBus(port, channels, baudrate=config.baudrate, retries=config.retries,
-                       latency_ms=config.latency_ms, speed_limit=config.speed_limit,
-                       torque_limit=config.torque_limit)
+    """Verify the bus against the robot, ramp, play, release torque; record to Rerun.
+
+    The bus is the config's (make_bus: baud, retries, latency, speed and torque limits) on
+    `port`, driving the robot's joints with the bench's calibration.
+    """
+    bus = config.make_bus(port, channels=robot_channels(robot, config))
     recorder = PlayRecorder(robot, "real", recording, spawn=spawn)
     try:
         with bus:

@@ -4,18 +4,35 @@ Kept deliberately small and free of Dynamixel specifics: a backend opens and clo
 that the servos it drives are the robot's, switches torque, takes goal angles for all joints
 at once, reports the joints' state, and lets robot time pass. Joint order is always the
 order of the channels the bus was created with. Angles are radians in the controller's frame.
+
+Two public operations are template methods written once here, so no backend can differ:
+
+- ``write_goals(angles)`` is **the one clamp** of the hardware layer: it clamps the goals to
+  every joint's limits (:meth:`ServoBus.clamp`, through the shared ``clamp_setpoints``) and
+  hands exactly those goals to the backend's ``_send_goals``; callers (the playback loop,
+  bench tools) pass raw setpoints and never clamp again. A non-finite goal is refused with
+  :class:`~modbot.hardware.errors.InvalidGoalError` before anything is sent. The only other
+  check is the **final safety guard** where a Dynamixel goal becomes register ticks
+  (:meth:`~modbot.hardware.channels.TickConverter.to_ticks`): finite, and inside the tick
+  range of the joint's limits. On clamped goals the guard never changes a value; it exists so
+  that no caller, however it got its ticks, can write past a joint's limits or write garbage.
+- ``verify(expected)`` compares the expected ID -> model map with what the backend's
+  ``_probe(ids)`` finds (Dynamixel pings, MuJoCo reports its channels' models) and raises
+  :class:`~modbot.hardware.errors.BusMismatchError` naming every missing ID and wrong model.
 """
 
 from __future__ import annotations
 
 import abc
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import TracebackType
-from typing import Mapping, Sequence
+from typing import Self
 
 import numpy as np
 
 from modbot.hardware.channels import ServoChannel, TickConverter
+from modbot.hardware.errors import BusMismatchError
 
 
 @dataclass(frozen=True)
@@ -33,7 +50,8 @@ class JointState:
     time: float = float("nan")
 
     @classmethod
-    def unmeasured(cls, n: int, time: float = float("nan")) -> "JointState":
+    def unmeasured(cls, n: int, time: float = float("nan")) -> JointState:
+        """State of n joints of which nothing is measured (all NaN), e.g. after a failed read."""
         nan = np.full(n, np.nan)
         return cls(nan.copy(), nan.copy(), nan.copy(), nan.copy(), time)
 
@@ -58,6 +76,7 @@ class VerifyReport:
 
     @property
     def ok(self) -> bool:
+        """True when every expected servo answered with the expected model."""
         return not self.missing and not self.wrong_model
 
     def summary(self) -> str:
@@ -76,9 +95,10 @@ class VerifyReport:
 class ServoBus(abc.ABC):
     """A set of position-controlled joints, hardware or simulated.
 
-    Subclasses implement the abstract methods; everything else (clamping, torque helpers,
-    context manager) is shared. Use as ``with bus: ...``: entering opens the bus, leaving
-    always releases torque and closes, whatever happened inside.
+    A backend implements the abstract hooks (open, close, _probe, set_torque, _send_goals,
+    read_state, advance); everything else (the one clamp, verify, torque helpers, context
+    manager) is shared. Use as ``with bus: ...``: entering opens the bus, leaving always
+    releases torque and closes, whatever happened inside.
     """
 
     def __init__(self, channels: Sequence[ServoChannel]) -> None:
@@ -93,10 +113,12 @@ class ServoBus(abc.ABC):
     # --- shared, concrete -------------------------------------------------------------
     @property
     def n_joints(self) -> int:
+        """Number of joints (= channels) the bus drives."""
         return len(self.channels)
 
     @property
     def ids(self) -> tuple[int, ...]:
+        """Servo IDs in joint order."""
         return tuple(c.servo_id for c in self.channels)
 
     def expected_models(self) -> dict[int, str]:
@@ -104,16 +126,55 @@ class ServoBus(abc.ABC):
         return {c.servo_id: c.model.name for c in self.channels}
 
     def clamp(self, angles_rad: np.ndarray) -> np.ndarray:
-        """Goal angles clamped to every joint's limits; every backend must send these."""
+        """Goal angles clamped to every joint's limits: the clamp write_goals applies.
+
+        Public so a caller can plan inside the limits (the playback ramp's end points);
+        goals themselves are clamped by write_goals, never by the caller. Raises
+        InvalidGoalError on a non-finite angle (it has no nearest limit).
+        """
         return self.converter.clamp(angles_rad)
 
+    def write_goals(self, angles_rad: np.ndarray) -> np.ndarray:
+        """Command all joints at once; returns the goals actually sent (rad).
+
+        The one clamp: the goals are clamped to the joint limits here, once, and exactly
+        these go to the backend. A non-finite goal raises InvalidGoalError and nothing is
+        sent.
+        """
+        goals = self.clamp(angles_rad)
+        self._send_goals(goals)
+        return goals
+
+    def verify(self, expected: Mapping[int, str] | None = None) -> VerifyReport:
+        """Check every expected ID (default: the channels') is present with the right model.
+
+        Returns the report when all is well; raises BusMismatchError (carrying the report,
+        its one-line message listing every missing ID and every wrong model, by ID)
+        otherwise. Nothing moves: a backend only probes.
+        """
+        want = dict(expected) if expected is not None else self.expected_models()
+        probed = self._probe(tuple(want))
+        found = {i: name for i in want if (name := probed.get(i)) is not None}
+        missing = tuple(sorted(i for i in want if i not in found))
+        wrong = tuple(ServoMismatch(i, want[i], found[i]) for i in sorted(found) if found[i] != want[i])
+        report = VerifyReport(want, found, missing, wrong)
+        if not report.ok:
+            raise BusMismatchError(f"{self._mismatch_prefix()}: {report.summary()}", report)
+        return report
+
+    def _mismatch_prefix(self) -> str:
+        """Start of the BusMismatchError message: says which bus did not match."""
+        return "servos do not match the robot"
+
     def enable_torque(self) -> None:
+        """Switch torque on on every joint (see set_torque)."""
         self.set_torque(True)
 
     def release_torque(self) -> None:
+        """Switch torque off on every joint (see set_torque)."""
         self.set_torque(False)
 
-    def __enter__(self) -> "ServoBus":
+    def __enter__(self) -> Self:
         self.open()
         return self
 
@@ -138,11 +199,10 @@ class ServoBus(abc.ABC):
         """Release the bus; safe to call twice and after a failed open."""
 
     @abc.abstractmethod
-    def verify(self, expected: Mapping[int, str] | None = None) -> VerifyReport:
-        """Check every expected ID (default: the channels') is present with the right model.
+    def _probe(self, ids: Sequence[int]) -> Mapping[int, str | None]:
+        """Model name of the servo answering at each ID, None where none answers.
 
-        Returns the report when all is well; raises BusMismatchError (carrying the report,
-        message listing every missing ID and wrong model) otherwise.
+        Must not move anything; verify() builds the report from this.
         """
 
     @abc.abstractmethod
@@ -150,8 +210,8 @@ class ServoBus(abc.ABC):
         """Switch torque on or off on every joint of the bus."""
 
     @abc.abstractmethod
-    def write_goals(self, angles_rad: np.ndarray) -> np.ndarray:
-        """Command all joints at once; returns the clamped goals actually sent (rad)."""
+    def _send_goals(self, goals_rad: np.ndarray) -> None:
+        """Send these goals (rad, channel order), already clamped by write_goals, as they are."""
 
     @abc.abstractmethod
     def read_state(self) -> JointState:

@@ -9,15 +9,21 @@ servo so "torque off" is confirmed, never assumed.
 from __future__ import annotations
 
 import math
-from typing import Mapping, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
-from modbot.hardware.bus import JointState, ServoBus, ServoMismatch, VerifyReport
+from modbot.errors import HardwareError
+from modbot.hardware.bus import JointState, ServoBus
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import ServoModel, model_name
-from modbot.hardware.dynamixel_link import DynamixelLink, SerialFactory, from_le, to_signed
-from modbot.hardware.errors import BusMismatchError, CommError, HardwareError
+from modbot.hardware.dynamixel_link import (
+    DynamixelLink,
+    SerialFactory,
+    from_le,
+    to_signed,
+)
+from modbot.hardware.errors import CommError
 from modbot.hardware.pacing import RealTimePacer
 
 #: First and last field of the per-tick state block of each protocol.
@@ -70,24 +76,16 @@ class DynamixelBus(ServoBus):
         self.link.close()
 
     # --- checks ---------------------------------------------------------------------------
-    def verify(self, expected: Mapping[int, str] | None = None) -> VerifyReport:
-        want = dict(expected) if expected is not None else self.expected_models()
-        found: dict[int, str] = {}
-        missing: list[int] = []
-        wrong: list[ServoMismatch] = []
-        for servo_id, name in want.items():
+    def _probe(self, ids: Sequence[int]) -> dict[int, str | None]:
+        """Ping each ID (bounded retries): its model name, None where nothing answers."""
+        found: dict[int, str | None] = {}
+        for servo_id in ids:
             number = self.link.ping(servo_id)
-            if number is None:
-                missing.append(servo_id)
-                continue
-            found[servo_id] = model_name(number)
-            if found[servo_id] != name:
-                wrong.append(ServoMismatch(servo_id, name, found[servo_id]))
-        report = VerifyReport(want, found, tuple(missing), tuple(wrong))
-        if not report.ok:
-            raise BusMismatchError(f"{self.port}: servos do not match the robot: "
-                                   f"{report.summary()}", report)
-        return report
+            found[servo_id] = None if number is None else model_name(number)
+        return found
+
+    def _mismatch_prefix(self) -> str:
+        return f"{self.port}: servos do not match the robot"
 
     # --- torque ---------------------------------------------------------------------------
     def set_torque(self, enabled: bool) -> None:
@@ -122,16 +120,15 @@ class DynamixelBus(ServoBus):
                 self.link.write(sid, model, model.torque_field, units)
 
     # --- motion ---------------------------------------------------------------------------
-    def write_goals(self, angles_rad: np.ndarray) -> np.ndarray:
-        clamped = self.clamp(angles_rad)
-        ticks = self.converter.to_ticks(clamped)
+    def _send_goals(self, goals_rad: np.ndarray) -> None:
+        """One SYNC_WRITE of goal ticks per control-table layout; no reply to wait for."""
+        ticks = self.converter.to_ticks(goals_rad)  # the final guard: finite, inside the limits
         groups: dict[tuple[int, int], tuple[ServoModel, dict[int, int]]] = {}
         for channel, tick in zip(self.channels, ticks):
             key = channel.model.field("goal_position")
             groups.setdefault(key, (channel.model, {}))[1][channel.servo_id] = int(tick)
         for model, values in groups.values():
             self.link.sync_write(model, "goal_position", values)
-        return clamped
 
     def read_state(self) -> JointState:
         blocks = self._read_blocks()

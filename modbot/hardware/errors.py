@@ -35,6 +35,10 @@ class BusMismatchError(HardwareError):
         self.report = report
 
 
+class InvalidGoalError(HardwareError):
+    """A goal angle is not a finite number; it was refused and nothing was written."""
+
+
 class PlaybackStopped(HardwareError):
     """Playback was stopped from outside (SIGTERM); torque has been released."""
 

@@ -19,24 +19,24 @@ from __future__ import annotations
 import math
 import numbers
 import shutil
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Iterable, Sequence
 
 from modbot.control.wave import JOINT_LIMITS, PARAM_NAMES, PARAM_RANGES
 from modbot.errors import ModbotError
 from modbot.hardware.control_tables import MODELS, ServoModel, get_model
 
 __all__ = [
+    "FIRMWARE_PACKAGE",
+    "FIRMWARE_SOURCE_DIR",
     "FirmwareError",
     "FirmwareFiles",
     "FirmwareJoint",
     "FirmwareServo",
-    "firmware_servo",
-    "FIRMWARE_PACKAGE",
-    "FIRMWARE_SOURCE_DIR",
     "bus_cycle_seconds",
+    "firmware_servo",
     "render_header",
     "write_firmware",
 ]

@@ -40,18 +40,24 @@ class HardwareConfig:
     channels: tuple[ServoChannel, ...]
     source: str = "<dict>"
 
-    def make_bus(self, port: str | None = None, serial_factory: SerialFactory | None = None
-                 ) -> "DynamixelBus":
-        """A DynamixelBus for this set-up (port overridable, e.g. by `--port`)."""
+    def make_bus(self, port: str | None = None, serial_factory: SerialFactory | None = None, *,
+                 channels: Sequence[ServoChannel] | None = None) -> "DynamixelBus":
+        """A DynamixelBus for this set-up: the one place a bench's bus settings become a bus.
+
+        port overrides the config's (e.g. `--port`); channels override its servo list (e.g.
+        a robot's joints with this bench's calibration, from deploy.channels.robot_channels).
+        """
         from modbot.hardware.dynamixel_bus import DynamixelBus
 
-        return DynamixelBus(port or self.port, self.channels, baudrate=self.baudrate,
-                            retries=self.retries, latency_ms=self.latency_ms,
-                            speed_limit=self.speed_limit, torque_limit=self.torque_limit,
-                            serial_factory=serial_factory)
+        return DynamixelBus(port or self.port, self.channels if channels is None else channels,
+                            baudrate=self.baudrate, retries=self.retries,
+                            latency_ms=self.latency_ms, speed_limit=self.speed_limit,
+                            torque_limit=self.torque_limit, serial_factory=serial_factory)
 
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
     from modbot.hardware.dynamixel_bus import DynamixelBus
 
 

@@ -8,15 +8,14 @@ these, so a simulated and a real recording of one robot line up.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
 
-from modbot.hardware.bus import JointState, ServoBus, ServoMismatch, VerifyReport
+from modbot.hardware.bus import JointState, ServoBus
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import AX_18A
-from modbot.hardware.errors import BusMismatchError
 from modbot.simulation.builder import RobotModel
 
 
@@ -52,15 +51,13 @@ class MujocoBus(ServoBus):
             raise RuntimeError("the simulated bus is not open")
         return self.data
 
-    def verify(self, expected: Mapping[int, str] | None = None) -> VerifyReport:
-        found = self.expected_models()
-        want = dict(expected) if expected is not None else dict(found)
-        missing = tuple(sorted(i for i in want if i not in found))
-        wrong = tuple(ServoMismatch(i, want[i], found[i]) for i in sorted(want) if i in found and found[i] != want[i])
-        report = VerifyReport(want, found, missing, wrong)
-        if not report.ok:
-            raise BusMismatchError(f"simulated robot does not match: {report.summary()}", report)
-        return report
+    def _probe(self, ids: Sequence[int]) -> dict[int, str | None]:
+        """The simulated robot has exactly its channels' servos: their models, None elsewhere."""
+        models = self.expected_models()
+        return {i: models.get(i) for i in ids}
+
+    def _mismatch_prefix(self) -> str:
+        return "simulated robot does not match"
 
     def set_torque(self, enabled: bool) -> None:
         flag = int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
@@ -73,10 +70,9 @@ class MujocoBus(ServoBus):
     def torque_enabled(self) -> bool:
         return not self.model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
 
-    def write_goals(self, angles_rad: np.ndarray) -> np.ndarray:
-        goals = self.clamp(np.asarray(angles_rad, dtype=float))
-        self._d().ctrl[:] = goals
-        return goals
+    def _send_goals(self, goals_rad: np.ndarray) -> None:
+        """The clamped goals become the position actuators' controls."""
+        self._d().ctrl[:] = goals_rad
 
     def read_state(self) -> JointState:
         d = self._d()
@@ -97,7 +93,8 @@ class MujocoBus(ServoBus):
     # positions come from qpos (root) or from a fresh forward-kinematics pass (modules).
     def root_position(self) -> np.ndarray:
         """The root module's position now (its free joint's translation)."""
-        return self._d().qpos[0:3].copy()
+        position: np.ndarray = self._d().qpos[0:3].copy()
+        return position
 
     def module_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """(n_modules, 3) positions and (n_modules, 4) wxyz quaternions of every module body now."""

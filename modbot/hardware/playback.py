@@ -3,6 +3,8 @@
 The same clamped WaveController computes setpoints here as in the fitness evaluation; the
 bus decides what "a period passes" means (real-time pacing on hardware, physics steps in
 simulation). Torque is released on every way out: normal end, Ctrl-C, SIGTERM, any error.
+Goals are handed to ``bus.write_goals`` as they are: the bus clamps them to its joints'
+limits, once (see :mod:`modbot.hardware.bus`), and returns what it sent, which is logged.
 """
 
 from __future__ import annotations
@@ -10,9 +12,10 @@ from __future__ import annotations
 import math
 import signal
 import threading
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from types import FrameType
-from typing import Callable, Mapping
+from typing import Self
 
 import numpy as np
 
@@ -51,7 +54,7 @@ class _SigtermAsException:
         self._active = False
         self.fired = False
 
-    def __enter__(self) -> "_SigtermAsException":
+    def __enter__(self) -> Self:
         if threading.current_thread() is threading.main_thread():
             self._old = signal.signal(signal.SIGTERM, self._raise)
             self._active = True
@@ -114,17 +117,18 @@ def play(bus: ServoBus, controller: WaveController, duration: float, *,
     with _SigtermAsException() as sigterm:
         try:
             bus.enable_torque()
-            present = bus.read_state().position
+            # The ramp is planned between poses inside the joint limits (bus.clamp is the
+            # clamp write_goals applies), so its length is what the joints really travel.
+            present = bus.clamp(bus.read_state().position)
             start_pose = bus.clamp(controller.start_pose())
-            for pose in ramp_poses(bus.clamp(present), start_pose, ramp_speed, period):
+            for pose in ramp_poses(present, start_pose, ramp_speed, period):
                 bus.write_goals(pose)
                 bus.advance(period)
                 ramp_time += period
             for k in range(n_ticks):
                 t = float(times[k])
-                goals = bus.clamp(controller.setpoints(t))
                 try:
-                    commanded[k] = bus.write_goals(goals)
+                    commanded[k] = bus.write_goals(controller.setpoints(t))  # clamps, once
                     bus.advance(period)
                     state = bus.read_state()
                 except CommError as exc:

@@ -34,7 +34,7 @@ SOURCES = ("pyproject.toml", "README.md", "modbot", "sim_models", "firmware")
 
 def _run(cmd: list[str | Path], cwd: Path, env: dict[str, str]) -> str:
     result = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True,
-                            timeout=120)
+                            timeout=120, check=False)
     assert result.returncode == 0, f"{' '.join(map(str, cmd))} failed:\n{result.stdout}\n{result.stderr}"
     return result.stdout
 
@@ -84,7 +84,7 @@ def test_modbot_firmware_works_from_an_installed_wheel(tmp_path: Path) -> None:
                  cwd=work, env=env).strip()
     assert Path(where).is_relative_to(purelib), where  # the wheel's copy, not the checkout's
 
-    genome = Genome(rect(**{"+x": servo((0.5, 1.0, 0.0, 0.1), **{"+x": servo((0.3, 1.0, 1.0, 0.0))})}))
+    genome = Genome(rect(0, **{"+x": servo((0.5, 1.0, 0.0, 0.1), 0, **{"+x": servo((0.3, 1.0, 1.0, 0.0))})}))
     save_robot_file(robot_from_genome(genome), work / "robot.yaml")
     out = _run([venv / "bin" / "modbot", "firmware", "--robot", "robot.yaml", "--out", "fw"],
                cwd=work, env=env)

@@ -26,8 +26,10 @@ def wait_for(condition, timeout: float = 1.0) -> bool:
 def test_servo_bus_is_abstract() -> None:
     with pytest.raises(TypeError):
         ServoBus([])  # type: ignore[abstract]
-    assert {"open", "close", "verify", "set_torque", "write_goals", "read_state",
+    # write_goals (the one clamp) and verify are written once in the base, over two hooks
+    assert {"open", "close", "_probe", "set_torque", "_send_goals", "read_state",
             "advance"} <= ServoBus.__abstractmethods__
+    assert not {"write_goals", "verify"} & ServoBus.__abstractmethods__
 
 
 @pytest.mark.parametrize("model", ["AX-18A", "XL430-W250"])
