@@ -69,10 +69,12 @@ class DynamixelBus(ServoBus):
 
     # --- lifecycle ------------------------------------------------------------------------
     def open(self) -> None:
+        """Open the serial port and restart the pacing schedule (robot time 0 is now)."""
         self.link.open()
         self._pacer.reset()
 
     def close(self) -> None:
+        """Close the serial port (torque is the caller's: `with bus:` releases it first)."""
         self.link.close()
 
     # --- checks ---------------------------------------------------------------------------
@@ -89,6 +91,7 @@ class DynamixelBus(ServoBus):
 
     # --- torque ---------------------------------------------------------------------------
     def set_torque(self, enabled: bool) -> None:
+        """Acknowledged torque writes; releasing tries every servo and reports all failures."""
         if enabled:
             self._prepare_for_torque()
             for channel in self.channels:
@@ -131,6 +134,7 @@ class DynamixelBus(ServoBus):
             self.link.sync_write(model, "goal_position", values)
 
     def read_state(self) -> JointState:
+        """Position, load, voltage and temperature of every servo, in one block per servo."""
         blocks = self._read_blocks()
         n = self.n_joints
         ticks = np.empty(n)
@@ -161,4 +165,5 @@ class DynamixelBus(ServoBus):
         return _field_value(model, block, start, "present_load", signed=True) * model.load_unit
 
     def advance(self, dt: float) -> float:
+        """Sleep until the next slot of the absolute schedule; returns robot time."""
         return self._pacer.advance(dt)

@@ -86,6 +86,7 @@ class FirmwareServo:
 
     @property
     def name(self) -> str:
+        """The control-table model's name, e.g. AX-18A."""
         return self.model.name
 
     @property

@@ -39,11 +39,13 @@ class MujocoBus(ServoBus):
         self._stall = np.abs(self.model.actuator_forcerange[:, 1]).copy()
 
     def open(self) -> None:
+        """A fresh simulation state at the model's initial pose (robot time 0)."""
         if self.data is None:
             self.data = mujoco.MjData(self.model)
             mujoco.mj_forward(self.model, self.data)
 
     def close(self) -> None:
+        """Drop the simulation state."""
         self.data = None
 
     def _d(self) -> mujoco.MjData:
@@ -60,6 +62,7 @@ class MujocoBus(ServoBus):
         return "simulated robot does not match"
 
     def set_torque(self, enabled: bool) -> None:
+        """Torque off disables actuation; the joints keep their damping (a shorted motor)."""
         flag = int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
         if enabled:
             self.model.opt.disableflags &= ~flag
@@ -68,6 +71,7 @@ class MujocoBus(ServoBus):
 
     @property
     def torque_enabled(self) -> bool:
+        """Whether the actuators act (set_torque(True) since the last release)."""
         return not self.model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
 
     def _send_goals(self, goals_rad: np.ndarray) -> None:
@@ -75,6 +79,7 @@ class MujocoBus(ServoBus):
         self._d().ctrl[:] = goals_rad
 
     def read_state(self) -> JointState:
+        """Joint angles and actuator load (fraction of stall); voltage, temperature NaN."""
         d = self._d()
         n = self.n_joints
         load = d.actuator_force / self._stall if n else np.zeros(0)
@@ -82,6 +87,7 @@ class MujocoBus(ServoBus):
         return JointState(d.qpos[self._qadr].copy(), load, nan, nan.copy(), float(d.time))
 
     def advance(self, dt: float) -> float:
+        """Step the physics by dt in whole timesteps (at least one); returns simulation time."""
         d = self._d()
         steps = max(1, int(round(dt / self.model.opt.timestep)))
         for _ in range(steps):
