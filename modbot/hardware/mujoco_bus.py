@@ -8,15 +8,14 @@ these, so a simulated and a real recording of one robot line up.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
 
-from modbot.hardware.bus import JointState, ServoBus, ServoMismatch, VerifyReport
+from modbot.hardware.bus import JointState, ServoBus
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import AX_18A
-from modbot.hardware.errors import BusMismatchError
 from modbot.simulation.builder import RobotModel
 
 
@@ -40,11 +39,13 @@ class MujocoBus(ServoBus):
         self._stall = np.abs(self.model.actuator_forcerange[:, 1]).copy()
 
     def open(self) -> None:
+        """A fresh simulation state at the model's initial pose (robot time 0)."""
         if self.data is None:
             self.data = mujoco.MjData(self.model)
             mujoco.mj_forward(self.model, self.data)
 
     def close(self) -> None:
+        """Drop the simulation state."""
         self.data = None
 
     def _d(self) -> mujoco.MjData:
@@ -52,17 +53,16 @@ class MujocoBus(ServoBus):
             raise RuntimeError("the simulated bus is not open")
         return self.data
 
-    def verify(self, expected: Mapping[int, str] | None = None) -> VerifyReport:
-        found = self.expected_models()
-        want = dict(expected) if expected is not None else dict(found)
-        missing = tuple(sorted(i for i in want if i not in found))
-        wrong = tuple(ServoMismatch(i, want[i], found[i]) for i in sorted(want) if i in found and found[i] != want[i])
-        report = VerifyReport(want, found, missing, wrong)
-        if not report.ok:
-            raise BusMismatchError(f"simulated robot does not match: {report.summary()}", report)
-        return report
+    def _probe(self, ids: Sequence[int]) -> dict[int, str | None]:
+        """The simulated robot has exactly its channels' servos: their models, None elsewhere."""
+        models = self.expected_models()
+        return {i: models.get(i) for i in ids}
+
+    def _mismatch_prefix(self) -> str:
+        return "simulated robot does not match"
 
     def set_torque(self, enabled: bool) -> None:
+        """Torque off disables actuation; the joints keep their damping (a shorted motor)."""
         flag = int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
         if enabled:
             self.model.opt.disableflags &= ~flag
@@ -71,14 +71,15 @@ class MujocoBus(ServoBus):
 
     @property
     def torque_enabled(self) -> bool:
+        """Whether the actuators act (set_torque(True) since the last release)."""
         return not self.model.opt.disableflags & int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
 
-    def write_goals(self, angles_rad: np.ndarray) -> np.ndarray:
-        goals = self.clamp(np.asarray(angles_rad, dtype=float))
-        self._d().ctrl[:] = goals
-        return goals
+    def _send_goals(self, goals_rad: np.ndarray) -> None:
+        """The clamped goals become the position actuators' controls."""
+        self._d().ctrl[:] = goals_rad
 
     def read_state(self) -> JointState:
+        """Joint angles and actuator load (fraction of stall); voltage, temperature NaN."""
         d = self._d()
         n = self.n_joints
         load = d.actuator_force / self._stall if n else np.zeros(0)
@@ -86,6 +87,7 @@ class MujocoBus(ServoBus):
         return JointState(d.qpos[self._qadr].copy(), load, nan, nan.copy(), float(d.time))
 
     def advance(self, dt: float) -> float:
+        """Step the physics by dt in whole timesteps (at least one); returns simulation time."""
         d = self._d()
         steps = max(1, int(round(dt / self.model.opt.timestep)))
         for _ in range(steps):
@@ -97,7 +99,8 @@ class MujocoBus(ServoBus):
     # positions come from qpos (root) or from a fresh forward-kinematics pass (modules).
     def root_position(self) -> np.ndarray:
         """The root module's position now (its free joint's translation)."""
-        return self._d().qpos[0:3].copy()
+        position: np.ndarray = self._d().qpos[0:3].copy()
+        return position
 
     def module_poses(self) -> tuple[np.ndarray, np.ndarray]:
         """(n_modules, 3) positions and (n_modules, 4) wxyz quaternions of every module body now."""
