@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 
 from modbot.assembly import render
-from modbot.assembly.archive import open_archive
+from modbot.storage import open_archive
 from modbot.cli.main import main
 from modbot.genome.tree import Genome
 from modbot.simulation import phenotype as phenotype_module

@@ -157,7 +157,7 @@ def test_a_damaged_checkpoint_repertoire_is_an_unreadable_checkpoint(tmp_path: P
              "algorithm": {"started": True}, "repertoire": [good]}
     bad = [genome_to_dict(genome()) if v == "GENOME" else v for v in row]
     for name, rep in (("good", [good]), ("bad", [bad])):
-        with RunStore.create(tmp_path / name, algorithm="map-elites", seed=1, config=cfg.raw) as store:
+        with RunStore.create(tmp_path / name, algorithm="map-elites", seed=1, config=cfg.to_dict()) as store:
             store.commit_generation(replace(RECORDS[0], checkpoint={**state, "repertoire": rep}))
     with RunStore.open(tmp_path / "good") as store:
         run = EvolutionRun(cfg, 1, store)
