@@ -7,20 +7,13 @@ import hashlib
 import os
 import shutil
 import sqlite3
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
+from helpers import assert_one_line_error, run_cli, run_main
 from modbot.analysis.terminal import render_heatmap
-from modbot.cli.main import main
 from modbot.storage import RunStore
-
-
-def modbot(*args: str | Path, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "modbot", *map(str, args)], capture_output=True, text=True,
-                          env={**os.environ, **(env or {})}, timeout=120)
 
 
 def _digest(root: Path) -> dict[str, str]:
@@ -49,11 +42,12 @@ def messy(experiment: Path, tmp_path_factory: pytest.TempPathFactory, run_maker)
     return root
 
 
-def test_report_skips_bad_runs_with_warnings_and_marks_running(messy: Path, tmp_path: Path, capsys) -> None:
+def test_report_skips_bad_runs_with_warnings_and_marks_running(messy: Path, tmp_path: Path) -> None:
     before = _digest(messy)
     dirs = [messy / d for d in ("ea", "marked", "early", "empty", "random", "truncated")] + [messy / "nowhere"]
-    assert main(["report", *map(str, dirs), "--out", str(tmp_path / "rep")]) == 0  # in-process: no re-import
-    err = capsys.readouterr().err
+    r = run_main("report", *dirs, "--out", tmp_path / "rep")  # in-process: no re-import
+    assert r.returncode == 0, r.stderr
+    err = r.stderr
     warnings = [line for line in err.splitlines() if line]
     assert all(line.startswith("modbot: warning: skipped") for line in warnings), err
     for bad in ("empty", "random", "truncated", "nowhere"):
@@ -69,7 +63,7 @@ def test_report_skips_bad_runs_with_warnings_and_marks_running(messy: Path, tmp_
 
 
 def test_only_unusable_folders_is_a_one_line_error(messy: Path, tmp_path: Path) -> None:
-    res = modbot("report", messy / "empty", messy / "random", "--out", tmp_path / "rep")
+    res = run_cli("report", messy / "empty", messy / "random", "--out", tmp_path / "rep")
     assert res.returncode != 0
     errors = [line for line in res.stderr.splitlines() if line.startswith("modbot: error")]
     assert len(errors) == 1 and "no readable modbot run" in errors[0]
@@ -77,8 +71,9 @@ def test_only_unusable_folders_is_a_one_line_error(messy: Path, tmp_path: Path) 
 
 
 def test_report_refuses_to_write_into_a_run_folder(messy: Path) -> None:
-    res = modbot("report", messy / "ea", "--out", messy / "ea" / "rep-01" / "report")
-    assert res.returncode != 0 and res.stderr.count("\n") == 1 and "inside the run folder" in res.stderr
+    res = run_cli("report", messy / "ea", "--out", messy / "ea" / "rep-01" / "report")
+    assert res.stderr.count("\n") == 1
+    assert_one_line_error(res, "inside the run folder")
     assert not (messy / "ea" / "rep-01" / "report").exists()
 
 
@@ -88,7 +83,7 @@ def test_show_prints_the_numbers_of_the_store(experiment: Path) -> None:
         g = s.generations()[-1]
         best = max(e.fitness for e in s.elites().values())
         seed, n_cells = s.seed, len(s.elites())
-    res = modbot("show", run)
+    res = run_cli("show", run)
     assert res.returncode == 0, res.stderr
     out = res.stdout
     assert "MAP-Elites" in out and f"seed       {seed}" in out and "finished" in out
@@ -102,9 +97,9 @@ def test_show_prints_the_numbers_of_the_store(experiment: Path) -> None:
 
 
 def test_show_of_a_corrupted_run_is_one_line(messy: Path) -> None:
-    res = modbot("show", messy / "random" / "rep-01")
-    assert res.returncode != 0 and res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
-    assert "random" in res.stderr
+    res = run_cli("show", messy / "random" / "rep-01")
+    assert res.stderr.count("\n") == 1
+    assert_one_line_error(res, "random")
 
 
 def test_text_heatmap_colour_and_plain() -> None:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from modbot.cli.main import main
+from helpers import run_main
 from modbot.genome.tree import Genome, rect, servo
 
 TINY = "evaluations: 60\ninitial_population: 40\nbatch_size: 20\nevaluation: {warmup: 0.2, duration: 0.5}\n"
@@ -32,7 +32,7 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     cfg = base / "tiny.yaml"
     cfg.write_text(TINY)
     out = base / "run"
-    rc = main(["evolve", "--algorithm", "map-elites", "--config", str(cfg), "--seed", "1",
-               "--out", str(out), "--workers", "1", "--quiet"])
-    assert rc == 0
+    r = run_main("evolve", "--algorithm", "map-elites", "--config", cfg, "--seed", "1",
+                 "--out", out, "--workers", "1", "--quiet")
+    assert r.returncode == 0, r.stderr
     return out

@@ -2,33 +2,17 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
 
+from helpers import assert_one_line_error, run_cli, run_main
 from modbot.assembly import render
 from modbot.assembly.archive import open_archive
 from modbot.assembly.robot_file import load_robot_file
-from modbot.cli.main import main
 from modbot.simulation.phenotype import realise
-
-
-def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    rc = main(list(argv))
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
-def _one_line_error(rc: int, err: str) -> str:
-    assert rc != 0
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("modbot: error: "), err
-    assert "Traceback" not in err
-    return lines[0]
 
 
 def _filled_cell(run: Path) -> tuple[int, int]:
@@ -37,8 +21,8 @@ def _filled_cell(run: Path) -> tuple[int, int]:
     return max((c for c in archive.entries if c[1] >= 1), key=lambda c: (c[1], c))
 
 
-def test_cells_lists_the_store(tiny_run: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    rc, out, err = _run(capsys, "cells", "--run", str(tiny_run))
+def test_cells_lists_the_store(tiny_run: Path) -> None:
+    rc, out, err = run_main("cells", "--run", str(tiny_run))
     assert rc == 0 and err == ""
     archive = open_archive(tiny_run)
     lines = out.splitlines()
@@ -52,16 +36,15 @@ def test_cells_lists_the_store(tiny_run: Path, capsys: pytest.CaptureFixture[str
     for r in rows:
         m, j = (int(v) for v in r.split()[0].split(","))
         assert float(r.split()[1]) == pytest.approx(archive.entries[(m, j)].fitness, abs=1e-4)
-    rc, out, _ = _run(capsys, "cells", "--run", str(tiny_run), "--sort", "fitness")
+    rc, out, _ = run_main("cells", "--run", str(tiny_run), "--sort", "fitness")
     first = [ln for ln in out.splitlines() if ln.endswith("* best")]
     assert first and out.splitlines().index(first[0]) == 2  # right under the header
 
 
-def test_assemble_writes_text_robot_file_and_pictures(tiny_run: Path, tmp_path: Path,
-                                                      capsys: pytest.CaptureFixture[str]) -> None:
+def test_assemble_writes_text_robot_file_and_pictures(tiny_run: Path, tmp_path: Path) -> None:
     m, j = _filled_cell(tiny_run)
     out_dir = tmp_path / "out"
-    rc, out, err = _run(capsys, "assemble", f"{m},{j}", "--run", str(tiny_run), "--out", str(out_dir), "--steps")
+    rc, out, err = run_main("assemble", f"{m},{j}", "--run", str(tiny_run), "--out", str(out_dir), "--steps")
     assert rc == 0, err
     robot = load_robot_file(out_dir / "robot.yaml")
     assert robot.provenance is not None and robot.provenance.cell == (m, j)
@@ -90,48 +73,47 @@ def test_assemble_writes_text_robot_file_and_pictures(tiny_run: Path, tmp_path: 
     assert reddish(pixels) < reddish(np.asarray(Image.open(steps[0]).convert("RGB")))
 
 
-def test_assemble_default_out_and_newest_run(tiny_run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                             capsys: pytest.CaptureFixture[str]) -> None:
+def test_assemble_default_out_and_newest_run(tiny_run: Path, tmp_path: Path,
+                                             monkeypatch: pytest.MonkeyPatch) -> None:
     (tmp_path / "runs").mkdir()
     (tmp_path / "runs" / "map-elites-tiny").symlink_to(tiny_run, target_is_directory=True)
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(render, "BACKENDS", ("no-such-backend",))  # the no-OpenGL path
     monkeypatch.setenv("MUJOCO_GL", "no-such-backend")
     m, j = _filled_cell(tiny_run)
-    rc, out, err = _run(capsys, "assemble", f"{m},{j}")
+    rc, out, err = run_main("assemble", f"{m},{j}")
     assert rc == 0
     assert err.startswith("modbot: warning: no pictures") and len(err.strip().splitlines()) == 1
     out_dir = tmp_path / "assembly" / f"map-elites-tiny-cell-{m}-{j}"
     assert (out_dir / "robot.yaml").is_file() and (out_dir / "assembly.md").is_file()
     assert not list(out_dir.glob("*.png")) and "robot.png" not in (out_dir / "assembly.md").read_text()
-    rc, out, _ = _run(capsys, "cells")
+    rc, out, _ = run_main("cells")
     assert rc == 0 and "map-elites-tiny" in out
 
 
-def test_cli_errors_are_one_line(tiny_run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                 capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_errors_are_one_line(tiny_run: Path, tmp_path: Path,
+                                 monkeypatch: pytest.MonkeyPatch) -> None:
     archive = open_archive(tiny_run)
     empty = next(c for c in [(m, jj) for m in range(1, 21) for jj in range(21 - m)] if c not in archive.entries)
-    line = _one_line_error(*_run(capsys, "assemble", f"{empty[0]},{empty[1]}", "--run", str(tiny_run))[::2])
+    line = assert_one_line_error(run_main("assemble", f"{empty[0]},{empty[1]}", "--run", str(tiny_run)))
     assert f"cell {empty[0]},{empty[1]} is empty" in line and "nearest filled cells:" in line
     near = line.split("nearest filled cells: ")[1].split(" (")[0].split(", ")
     assert near and all(tuple(int(v) for v in c.split(",")) in archive.entries for c in near)
-    line = _one_line_error(*_run(capsys, "assemble", "0,3", "--run", str(tiny_run))[::2])
+    line = assert_one_line_error(run_main("assemble", "0,3", "--run", str(tiny_run)))
     assert "cell 0,3 is infeasible" in line and "m >= 1" in line
-    line = _one_line_error(*_run(capsys, "assemble", "12,9", "--run", str(tiny_run))[::2])
+    line = assert_one_line_error(run_main("assemble", "12,9", "--run", str(tiny_run)))
     assert "infeasible" in line and "m + j = 21" in line
-    line = _one_line_error(*_run(capsys, "assemble", "three,two", "--run", str(tiny_run))[::2])
+    line = assert_one_line_error(run_main("assemble", "three,two", "--run", str(tiny_run)))
     assert "write it as M,J" in line
     monkeypatch.chdir(tmp_path)
     for argv in (["cells"], ["assemble", "1,0"]):
-        line = _one_line_error(*_run(capsys, *argv)[::2])
+        line = assert_one_line_error(run_main(*argv))
         assert "no run found under ./runs/" in line
-    line = _one_line_error(*_run(capsys, "cells", "--run", str(tmp_path / "nowhere"))[::2])
+    line = assert_one_line_error(run_main("cells", "--run", str(tmp_path / "nowhere")))
     assert "no such run folder" in line
 
 
 def test_real_process_prints_no_traceback(tiny_run: Path) -> None:
-    proc = subprocess.run([sys.executable, "-m", "modbot", "assemble", "0,0", "--run", str(tiny_run)],
-                          check=False, capture_output=True, text=True, timeout=120)
-    assert proc.returncode != 0 and proc.stdout == ""
-    assert proc.stderr.strip().splitlines() == [proc.stderr.strip()] and "infeasible" in proc.stderr
+    proc = run_cli("assemble", "0,0", "--run", tiny_run)
+    assert proc.stdout == ""
+    assert_one_line_error(proc, "infeasible")

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 from pathlib import Path
 from typing import Iterator
 
@@ -13,6 +12,8 @@ import numpy as np
 import pytest
 import yaml
 
+from helpers import CliResult, assert_one_line_error, run_cli
+from helpers.hardware import CROSS_PROCESS_LATENCY_MS
 from modbot.assembly.robot_file import load_robot_file
 from modbot.deploy.recording import read_root_path
 from modbot.hardware.emulator import EmulatedBus, PtyEmulator
@@ -22,16 +23,8 @@ TINY = {"evaluations": 80, "initial_population": 40, "batch_size": 20,
         "evaluation": {"warmup": 0.2, "duration": 0.6}}
 
 
-def cli(*args: str, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "modbot", *args], capture_output=True, text=True, cwd=cwd,
-                          timeout=timeout, env={**os.environ, "RERUN_ANALYTICS": "off"})
-
-
-def one_line_error(r: subprocess.CompletedProcess[str], fragment: str) -> None:
-    assert r.returncode != 0, r.stdout
-    assert "Traceback" not in r.stderr
-    assert fragment in r.stderr, r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+def cli(*args: str, cwd: Path) -> CliResult:
+    return run_cli(*args, cwd=cwd)
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +73,7 @@ class _TorqueLog:
 def _hardware_config(path: Path, ids: list[int], model: str = "AX-18A") -> Path:
     path.write_text(yaml.safe_dump({
         "port": "/dev/null-replaced-by---port", "baudrate": 1000000, "protocol": 1, "model": model,
-        "control_rate_hz": 50, "retries": 2, "latency_ms": 2,
+        "control_rate_hz": 50, "retries": 2, "latency_ms": CROSS_PROCESS_LATENCY_MS,
         "servos": [{"id": i, "inverted": False, "offset": 0.0} for i in ids]}))
     return path
 
@@ -148,7 +141,7 @@ def test_missing_servo_nothing_moves(assembled, tmp_path: Path) -> None:  # type
         r = cli("play", "--robot", str(robot_path), "--port", emu.port, "--hardware",
                 str(_hardware_config(tmp_path / "b.yaml", ids)), "--duration", "0.5",
                 "--rerun", str(tmp_path / "m.rrd"), cwd=home)
-        one_line_error(r, f"missing ID {ids[-1]}")
+        assert_one_line_error(r, f"missing ID {ids[-1]}")
         assert not any(v == 1 for _, v in torque.writes), "torque must never come on"
         assert all(emu.bus.servo(i).get("goal_position") == 512 for i in ids[:-1])
 
@@ -161,20 +154,20 @@ def test_wrong_model_nothing_moves(assembled, tmp_path: Path) -> None:  # type: 
         r = cli("play", "--robot", str(robot_path), "--port", emu.port, "--hardware",
                 str(_hardware_config(tmp_path / "b.yaml", ids)), "--duration", "0.5",
                 "--rerun", str(tmp_path / "w.rrd"), cwd=home)
-        one_line_error(r, f"ID {ids[0]} is AX-12A, expected AX-18A")
+        assert_one_line_error(r, f"ID {ids[0]} is AX-12A, expected AX-18A")
         assert not any(v == 1 for _, v in torque.writes)
 
 
 def test_wrong_port_and_empty_cell(run: Path, assembled) -> None:  # type: ignore[no-untyped-def]
     _, robot_path = assembled
-    one_line_error(cli("play", "--robot", str(robot_path), "--port", "/dev/ttyDOESNOTEXIST", cwd=run),
+    assert_one_line_error(cli("play", "--robot", str(robot_path), "--port", "/dev/ttyDOESNOTEXIST", cwd=run),
                    "/dev/ttyDOESNOTEXIST")
     with RunStore.open(run / "runs/me") as store:
         filled = set(store.elites())
     empty = next((m, j) for m in range(1, 21) for j in range(0, 21 - m) if (m, j) not in filled)
     r = cli("play", f"{empty[0]},{empty[1]}", "--port", "/dev/ttyUSB0", cwd=run)
-    one_line_error(r, "nearest filled cells")
-    one_line_error(cli("play", "15,9", "--sim", cwd=run), "infeasible")
+    assert_one_line_error(r, "nearest filled cells")
+    assert_one_line_error(cli("play", "15,9", "--sim", cwd=run), "infeasible")
 
 
 def test_sim_recording_root_path_matches_the_fitness(run: Path, tmp_path: Path) -> None:

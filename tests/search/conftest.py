@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from search_helpers import write_config
+from helpers.search import write_config
 
 
 @pytest.fixture

@@ -7,15 +7,14 @@ import os
 import signal
 import sqlite3
 import subprocess
-import sys
-import time
 from pathlib import Path
 
 import pytest
 
+from helpers import assert_one_line_error, modbot_process, run_cli, wait_until
+from helpers.search import write_config
 from modbot.errors import StoreError
 from modbot.storage import RunStore
-from search_helpers import run_cli, write_config
 
 
 def contents(run_dir: Path) -> dict[str, list]:
@@ -108,15 +107,17 @@ def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
 
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "modbot", "evolve", "--algorithm", "ea", "--config", str(cfg),
-                             "--seed", "9", "--out", str(out), "--workers", "1", "--quiet"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 60
-    while _committed_generations(out) < 4 and time.time() < deadline and proc.poll() is None:
-        time.sleep(0.01)
-    time.sleep(0.05)  # land somewhere inside a generation
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    proc = modbot_process("evolve", "--algorithm", "ea", "--config", cfg, "--seed", "9", "--out", out,
+                          "--workers", "1", "--quiet", stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        # Kill as soon as the store shows 4 committed generations: the run is then inside the
+        # next one's evaluations (a generation is one transaction), wherever exactly.
+        wait_until(lambda: _committed_generations(out) >= 4 or proc.poll() is not None,
+                   "4 committed generations")
+        assert proc.poll() is None, "the run ended before it could be killed"
+    finally:
+        proc.send_signal(signal.SIGKILL)  # the crash under test (or the clean-up of a failed wait)
+        proc.wait()
     committed = _committed_generations(out)
     assert 4 <= committed < 15, "the kill must interrupt the run part-way"
     before = contents(out)
@@ -137,14 +138,18 @@ def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path: Path) -> None:
 def test_sigterm_keeps_committed_generations(tmp_path: Path) -> None:
     cfg = write_config(tmp_path / "c.yaml", evaluations=400, evaluation={"warmup": 0.2, "duration": 1.0})
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "modbot", "evolve", "--algorithm", "map-elites", "--config",
-                             str(cfg), "--seed", "2", "--out", str(out), "--workers", "1", "--quiet"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 60
-    while _committed_generations(out) < 2 and time.time() < deadline:
-        time.sleep(0.01)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
+    proc = modbot_process("evolve", "--algorithm", "map-elites", "--config", cfg, "--seed", "2", "--out", out,
+                          "--workers", "1", "--quiet")
+    try:
+        wait_until(lambda: _committed_generations(out) >= 2 or proc.poll() is not None,
+                   "2 committed generations")
+        assert proc.poll() is None, "the run ended before it could be stopped"
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
     assert proc.returncode == 130
     assert "modbot evolve --resume --out" in err and "Traceback" not in err
     assert _committed_generations(out) >= 2
@@ -162,23 +167,16 @@ def test_resume_refuses_changed_settings(tmp_path: Path, tiny_config: Path) -> N
     assert r.returncode != 0 and "already holds a run" in r.stderr
 
 
-def _one_line_error(r: subprocess.CompletedProcess[str], fragment: str) -> None:
-    assert r.returncode != 0
-    assert "Traceback" not in r.stderr
-    assert fragment in r.stderr, r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
-
-
 def test_bad_stores_each_get_their_own_error_and_stay_unchanged(tmp_path: Path, tiny_config: Path) -> None:
     empty = tmp_path / "empty"
     empty.mkdir()
-    _one_line_error(run_cli("evolve", "--resume", "--out", str(empty)), "no modbot run here")
+    assert_one_line_error(run_cli("evolve", "--resume", "--out", str(empty)), "no modbot run here")
 
     garbage = tmp_path / "garbage"
     garbage.mkdir()
     (garbage / "run.sqlite").write_bytes(os.urandom(4096))
     before = (garbage / "run.sqlite").read_bytes()
-    _one_line_error(run_cli("evolve", "--resume", "--out", str(garbage)), "corrupted or not a database")
+    assert_one_line_error(run_cli("evolve", "--resume", "--out", str(garbage)), "corrupted or not a database")
     assert (garbage / "run.sqlite").read_bytes() == before
 
     foreign = tmp_path / "foreign"
@@ -188,7 +186,7 @@ def test_bad_stores_each_get_their_own_error_and_stay_unchanged(tmp_path: Path, 
     c.commit()
     c.close()
     before = (foreign / "run.sqlite").read_bytes()
-    _one_line_error(run_cli("evolve", "--resume", "--out", str(foreign)), "not a modbot run store")
+    assert_one_line_error(run_cli("evolve", "--resume", "--out", str(foreign)), "not a modbot run store")
     assert (foreign / "run.sqlite").read_bytes() == before
 
     newer = tmp_path / "newer"
@@ -198,7 +196,7 @@ def test_bad_stores_each_get_their_own_error_and_stay_unchanged(tmp_path: Path, 
     c.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
     c.commit()
     c.close()
-    _one_line_error(run_cli("evolve", "--resume", "--out", str(newer)), "newer than this modbot reads")
+    assert_one_line_error(run_cli("evolve", "--resume", "--out", str(newer)), "newer than this modbot reads")
 
     truncated = tmp_path / "truncated"
     truncated.mkdir()

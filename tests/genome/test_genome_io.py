@@ -6,15 +6,13 @@ from __future__ import annotations
 
 import copy
 import json
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
-from modbot.cli.main import main
+from helpers import assert_one_line_error, run_cli, run_main
 from modbot.errors import GenomeError
 from modbot.genome.io import (
     genome_from_dict,
@@ -258,16 +256,16 @@ def test_loader_does_not_alter_the_dictionary() -> None:
 
 
 @pytest.mark.parametrize("name", sorted(CATALOGUE))
-def test_cli_reports_malformed_file_in_one_line(name: str, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+def test_cli_reports_malformed_file_in_one_line(name: str, tmp_path: Path) -> None:
     """In process (fast) for the whole catalogue: exit 2, one stderr line, nothing on stdout."""
     text, expected = CATALOGUE[name]
     path = tmp_path / "bad.json"
     path.write_text(text)
-    code = main(["evaluate", str(path)])
-    out, err = capsys.readouterr()
-    assert code == 2
-    assert out == ""
-    assert err.count("\n") == 1 and err.startswith("modbot: error: ") and expected in err
+    r = run_main("evaluate", path)
+    assert r.returncode == 2
+    assert r.stdout == ""
+    assert r.stderr.count("\n") == 1
+    assert_one_line_error(r, expected)
 
 
 # A subprocess costs ~0.4 s (importing MuJoCo): a representative subset goes the whole way.
@@ -280,10 +278,6 @@ def test_cli_subprocess_no_traceback(name: str, tmp_path: Path) -> None:
     text, expected = CATALOGUE[name]
     path = tmp_path / "bad.json"
     path.write_text(text)
-    proc = subprocess.run([sys.executable, "-m", "modbot", "evaluate", str(path)],
-                          check=False, capture_output=True, text=True, timeout=60)
-    assert proc.returncode != 0
-    assert "Traceback" not in proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and expected in lines[0], proc.stderr
+    proc = run_cli("evaluate", path)
+    assert_one_line_error(proc, expected)
     assert proc.stdout == ""

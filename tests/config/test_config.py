@@ -6,10 +6,9 @@ from pathlib import Path
 
 import pytest
 
+from helpers import assert_one_line_error, run_cli
 from modbot.config import default_config, read_config_file, resolve_config
 from modbot.errors import ConfigError
-
-from search_helpers import run_cli
 
 
 def test_defaults_are_table_iii() -> None:
@@ -83,9 +82,7 @@ def test_cli_bad_config_is_one_line(tmp_path: Path) -> None:
     p = tmp_path / "c.yaml"
     p.write_text("crossover: 7\n")
     r = run_cli("evolve", "--algorithm", "ea", "--config", str(p), "--out", str(tmp_path / "run"))
-    assert r.returncode != 0
-    assert "Traceback" not in r.stderr
-    assert r.stderr.strip().count("\n") == 0 and "'crossover' = 7" in r.stderr
+    assert_one_line_error(r, "'crossover' = 7")
     assert not (tmp_path / "run").exists()
 
 

@@ -5,13 +5,12 @@ from __future__ import annotations
 import json
 import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import mujoco
 import pytest
 
+from helpers import CliResult, assert_one_line_error, run_cli
 from modbot.genome.io import load_genome, save_genome
 from modbot.genome.tree import Genome, rect, servo
 from modbot.simulation.builder import build_model
@@ -19,9 +18,8 @@ from modbot.simulation.evaluate import evaluate
 from modbot.simulation.phenotype import realise
 
 
-def modbot(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "modbot", *args], check=False, capture_output=True, text=True,
-                          timeout=120, cwd=cwd)
+def modbot(*args: str, cwd: Path) -> CliResult:
+    return run_cli(*args, cwd=cwd)
 
 
 def test_random_then_evaluate(tmp_path: Path) -> None:
@@ -76,11 +74,8 @@ def test_export_mjcf_loads_with_the_same_model(tmp_path: Path) -> None:
     assert (loaded.actuator_forcerange == built.actuator_forcerange).all()
 
 
-def assert_cannot_write(p: subprocess.CompletedProcess[str]) -> None:
-    assert p.returncode != 0
-    assert "Traceback" not in p.stderr
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("modbot: error: cannot write"), p.stderr
+def assert_cannot_write(p: CliResult) -> None:
+    assert_one_line_error(p, "modbot: error: cannot write")
 
 
 def test_output_in_a_missing_directory_is_one_line_error(tmp_path: Path) -> None:
@@ -110,12 +105,10 @@ def test_unwritable_mjcf_output_is_one_line_error(tmp_path: Path) -> None:
 def test_export_of_a_malformed_file_is_one_line_error(tmp_path: Path) -> None:
     (tmp_path / "bad.json").write_text('{"format": "modbot-genome", "version": 9, "robot": {}}')
     p = modbot("export-mjcf", "bad.json", "-o", "robot.xml", cwd=tmp_path)
-    assert p.returncode != 0 and "Traceback" not in p.stderr
-    assert len(p.stderr.strip().splitlines()) == 1 and "newer" in p.stderr
+    assert_one_line_error(p, "newer")
     assert not (tmp_path / "robot.xml").exists()
 
 
 def test_missing_genome_file(tmp_path: Path) -> None:
     p = modbot("evaluate", "nope.json", cwd=tmp_path)
-    assert p.returncode != 0 and "Traceback" not in p.stderr
-    assert p.stderr.strip() == "modbot: error: nope.json: no such genome file"
+    assert assert_one_line_error(p) == "modbot: error: nope.json: no such genome file"

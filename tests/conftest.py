@@ -1,0 +1,26 @@
+"""Shared test set-up.
+
+Helpers live in the `helpers` package (tests/helpers/, on the path through pyproject's
+``pythonpath``) so any test or fixture can import them, xdist workers included:
+
+- ``helpers.run_cli`` / ``helpers.modbot_process``: `python -m modbot ...` as a user runs it;
+- ``helpers.run_main``: the same command in-process (no interpreter start-up);
+- ``helpers.assert_one_line_error``: one `modbot: error:` line on stderr, no traceback;
+- ``helpers.wait_until``: wait for a condition (a row, a line), never a guessed sleep;
+- ``helpers.FakeClock``: robot time for pacers and emulated servos without waiting.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+# Before anything imports `helpers`, so its asserts report like a test's own.
+pytest.register_assert_rewrite("helpers")
+
+
+@pytest.fixture
+def fake_clock():  # type: ignore[no-untyped-def]
+    """A fresh helpers.FakeClock (its `sleep` advances it)."""
+    from helpers.clock import FakeClock
+
+    return FakeClock()

@@ -1,0 +1,14 @@
+"""Helpers shared by the test folders (importable as `helpers`: pyproject puts tests/ on the path)."""
+
+from helpers.cli import (
+    CliResult,
+    assert_one_line_error,
+    modbot_process,
+    run_cli,
+    run_main,
+)
+from helpers.clock import FakeClock
+from helpers.waiting import wait_until
+
+__all__ = ["CliResult", "FakeClock", "assert_one_line_error", "modbot_process", "run_cli",
+           "run_main", "wait_until"]

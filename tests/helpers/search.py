@@ -1,0 +1,17 @@
+"""Tiny search configurations so every algorithm runs end to end in about a second."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+TINY = {"evaluations": 60, "initial_population": 20, "batch_size": 20,
+        "evaluation": {"warmup": 0.2, "duration": 0.5}}
+
+
+def write_config(path: Path, **overrides: object) -> Path:
+    """TINY with `overrides` as a YAML config file at `path`."""
+    cfg = {**TINY, **overrides}
+    path.write_text(yaml.safe_dump(cfg))
+    return path
