@@ -198,7 +198,14 @@ class DynamixelLink:
         self._require_open()
         for _ in range(tries or self.retries):
             self._handler.is_using = False
-            number, result, _error = self._packet.ping(self._handler, servo_id)
+            try:
+                number, result, _error = self._packet.ping(self._handler, servo_id)
+            except IndexError:
+                # Protocol 1.0: the SDK's ping reads the model number in a second transfer
+                # and indexes that reply unchecked. A reply that missed its timeout (a slow
+                # adapter, a stalled host) arrives during the next transfer, is taken for
+                # its reply, and is too short. That try failed; the next may not.
+                continue
             if result == sdk.COMM_SUCCESS:
                 return int(number)
         return None

@@ -1,25 +1,21 @@
-"""Shared fixtures: emulated buses on a pty (real SDK + pyserial path) and in-process."""
+"""Shared fixtures: emulated buses on a pty (real SDK + pyserial path) and in-process.
+
+No fixture here depends on how fast a thread is scheduled: pty buses talk to the emulator
+in lock step (``PtyEmulator.serial_factory``), and buses pace robot time on a FakeClock
+unless a test asks for another pacer.
+"""
 
 from __future__ import annotations
 
-import sys
 from typing import Iterator
 
 import pytest
 
+from helpers.hardware import fake_pacer
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import get_model
 from modbot.hardware.dynamixel_bus import DynamixelBus
 from modbot.hardware.emulator import EmulatedBus, FakeSerialFactory, PtyEmulator
-
-
-@pytest.fixture(autouse=True)
-def _fast_thread_switching() -> Iterator[None]:
-    """The pty emulator thread shares the GIL with the SDK's polling; switch often."""
-    old = sys.getswitchinterval()
-    sys.setswitchinterval(0.0002)
-    yield
-    sys.setswitchinterval(old)
 
 
 def _make_channels(ids: list[int], model: str = "AX-18A", **kw: object) -> list[ServoChannel]:
@@ -41,12 +37,14 @@ def xl_pty() -> Iterator[PtyEmulator]:
 
 def _pty_bus(emu: PtyEmulator, ids: list[int], model: str = "AX-18A", **kw: object
              ) -> DynamixelBus:
+    kw.setdefault("pacer", fake_pacer())
     return DynamixelBus(emu.port, _make_channels(ids, model), latency_ms=3.0,
-                        **kw)  # type: ignore[arg-type]
+                        serial_factory=emu.serial_factory(), **kw)  # type: ignore[arg-type]
 
 
 def _fake_bus(emulated: EmulatedBus, ids: list[int], model: str = "AX-18A", **kw: object
               ) -> DynamixelBus:
+    kw.setdefault("pacer", fake_pacer())
     return DynamixelBus("fake0", _make_channels(ids, model),
                         serial_factory=FakeSerialFactory(emulated), latency_ms=1.0,
                         **kw)  # type: ignore[arg-type]
@@ -59,9 +57,11 @@ def make_channels():  # type: ignore[no-untyped-def]
 
 @pytest.fixture
 def pty_bus():  # type: ignore[no-untyped-def]
+    """(emulator, ids, model="AX-18A", **DynamixelBus options) -> a lock-step bus on its pty."""
     return _pty_bus
 
 
 @pytest.fixture
 def fake_bus():  # type: ignore[no-untyped-def]
+    """(emulated bus, ids, model="AX-18A", **DynamixelBus options) -> an in-process bus."""
     return _fake_bus

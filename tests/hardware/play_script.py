@@ -1,5 +1,11 @@
-"""Run a long playback on an emulated port (used by the SIGINT/SIGTERM tests as a subprocess)."""
+"""Run a long playback on an emulated port (used by the SIGINT/SIGTERM tests as a subprocess).
 
+argv: PORT LATENCY_MS. Prints PLAYING once ten ticks have been played, so the test signals
+a process that is known to be inside the playback loop with torque on.
+"""
+
+import faulthandler
+import signal
 import sys
 
 import numpy as np
@@ -10,15 +16,16 @@ from modbot.hardware.control_tables import AX_18A
 from modbot.hardware.dynamixel_bus import DynamixelBus
 from modbot.hardware.playback import play
 
-port = sys.argv[1]
-bus = DynamixelBus(port, [ServoChannel(i, AX_18A) for i in (1, 2, 3)], latency_ms=3.0)
+faulthandler.register(signal.SIGUSR1)  # the test asks where a hung player is
+port, latency_ms = sys.argv[1], float(sys.argv[2])
+bus = DynamixelBus(port, [ServoChannel(i, AX_18A) for i in (1, 2, 3)], latency_ms=latency_ms)
 controller = WaveController(np.array([[0.5, 1.0, 0.0, 0.0]] * 3))
-announced = []
+played = []
 
 
 def on_tick(t, commanded, state):
-    if not announced:
-        announced.append(t)
+    played.append(t)
+    if len(played) == 10:
         print("PLAYING", flush=True)
 
 

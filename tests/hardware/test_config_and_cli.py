@@ -1,12 +1,12 @@
 """Hardware-config validation and one-line CLI errors (run as `python -m modbot` subprocesses)."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import yaml
 
+from helpers import assert_one_line_error, modbot_process, run_cli
+from helpers.hardware import CROSS_PROCESS_LATENCY_MS
 from modbot.errors import ModbotError
 from modbot.hardware.emulator import EmulatedBus, PtyEmulator
 from modbot.hardware.hardware_config import load_hardware_config, parse_hardware_config
@@ -60,18 +60,6 @@ def test_missing_key_and_bad_yaml(tmp_path) -> None:
         load_hardware_config(evil)
 
 
-def run_cli(*args: str, timeout: float = 30) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "modbot", *args], capture_output=True,
-                          text=True, timeout=timeout)
-
-
-def assert_one_line_error(proc: subprocess.CompletedProcess, fragment: str) -> None:
-    assert proc.returncode != 0
-    assert "Traceback" not in proc.stderr
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("modbot: error: ") and fragment in lines[0]
-
-
 def test_cli_missing_port_is_one_line(tmp_path) -> None:
     proc = run_cli("servos", "scan", "--port", str(tmp_path / "ttyUSB9"))
     assert_one_line_error(proc, "does not exist: is the U2D2/USB2Dynamixel plugged in?")
@@ -91,7 +79,7 @@ def test_cli_permission_denied_is_one_line(tmp_path) -> None:
 def test_cli_scan_set_id_move_against_the_emulator() -> None:
     emulated = EmulatedBus.with_ids([1, 2], "AX-18A")
     with PtyEmulator(emulated) as emu:
-        common = ("--port", emu.port, "--latency-ms", "3")
+        common = ("--port", emu.port, "--latency-ms", str(CROSS_PROCESS_LATENCY_MS))
         scan = run_cli("servos", "scan", *common, "--ids", "0-5")
         assert scan.returncode == 0, scan.stderr
         rows = [line.split() for line in scan.stdout.splitlines()[1:]]
@@ -112,15 +100,15 @@ def test_cli_scan_set_id_move_against_the_emulator() -> None:
 
 
 def test_emulator_command_prints_its_pty_and_serves() -> None:
-    proc = subprocess.Popen([sys.executable, "-m", "modbot", "emulator", "--ids", "4,5"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = modbot_process("emulator", "--ids", "4,5")
     try:
         assert proc.stdout is not None
         port = proc.stdout.readline().strip()
         assert port.startswith("/dev/")
-        scan = run_cli("servos", "scan", "--port", port, "--ids", "0-6", "--latency-ms", "3")
+        scan = run_cli("servos", "scan", "--port", port, "--ids", "0-6", "--latency-ms",
+                       str(CROSS_PROCESS_LATENCY_MS))
         assert [line.split()[0] for line in scan.stdout.splitlines()[1:]] == ["4", "5"]
     finally:
         proc.terminate()
-        proc.wait(timeout=5)
+        proc.wait(timeout=60)
     assert proc.returncode == 0

@@ -1,26 +1,22 @@
-"""DynamixelBus against the emulator on a pty: the real dynamixel_sdk + pyserial path."""
+"""DynamixelBus against the emulator on a pty: the real dynamixel_sdk + pyserial path.
 
+Every client here talks to the emulator in lock step (see PtyEmulator.serial_factory), so
+whether a servo answers never depends on how soon the emulator thread gets the CPU.
+"""
+
+import threading
 import time
 
 import numpy as np
 import pytest
 
+from helpers.hardware import fake_pacer
 from modbot.hardware.bus import ServoBus
+from modbot.hardware.control_tables import AX_12A, AX_18A
 from modbot.hardware.dynamixel_link import DynamixelLink
 from modbot.hardware.emulator import EmulatedBus, EmulatedServo, PtyEmulator
-from modbot.hardware.control_tables import AX_12A, AX_18A
 from modbot.hardware.errors import BusMismatchError, CommError, ServoFaultError
 from modbot.hardware.servo_tools import scan, set_id
-
-
-def wait_for(condition, timeout: float = 1.0) -> bool:
-    """SYNC_WRITE has no reply: give the emulator thread a moment to apply it."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.002)
-    return bool(condition())
 
 
 def test_servo_bus_is_abstract() -> None:
@@ -31,10 +27,10 @@ def test_servo_bus_is_abstract() -> None:
 
 
 @pytest.mark.parametrize("model", ["AX-18A", "XL430-W250"])
-def test_sync_write_readback_and_torque_release(model, pty_bus) -> None:
-    emulated = EmulatedBus.with_ids([1, 2, 3], model)
+def test_sync_write_readback_and_torque_release(model, pty_bus, fake_clock) -> None:
+    emulated = EmulatedBus.with_ids([1, 2, 3], model, clock=fake_clock)  # servos move in robot time
     with PtyEmulator(emulated) as emu:
-        bus = pty_bus(emu, [3, 1, 2], model)  # joint order differs from ID order
+        bus = pty_bus(emu, [3, 1, 2], model, pacer=fake_pacer(fake_clock))  # joint order != ID order
         goals = np.array([0.4, -0.6, 5.0])
         with bus:
             assert bus.verify().ok
@@ -42,10 +38,11 @@ def test_sync_write_readback_and_torque_release(model, pty_bus) -> None:
             assert all(emulated.torque_states().values())
             sent = bus.write_goals(goals)
             assert np.allclose(sent, [0.4, -0.6, 1.57])
-            # the goal ticks landed on the right servos
+            # the goal ticks landed on the right servos (SYNC_WRITE has no reply: let the
+            # emulator finish reading it)
             expected_ticks = bus.converter.to_ticks(goals)
-            assert wait_for(lambda: [emulated.servo(i).get("goal_position")
-                                     for i in (3, 1, 2)] == list(expected_ticks))
+            emu.settle()
+            assert [emulated.servo(i).get("goal_position") for i in (3, 1, 2)] == list(expected_ticks)
             for _ in range(25):  # 0.5 s: enough for 1.6 rad at the servo's speed
                 bus.advance(0.02)
             state = bus.read_state()
@@ -78,6 +75,39 @@ def test_missing_and_wrong_model_are_reported_together(pty_bus) -> None:
     msg = str(info.value)
     assert "missing ID 4, 5" in msg and "ID 2 is AX-12A, expected AX-18A" in msg
     assert "\n" not in msg
+
+
+class LateEmulatedBus(EmulatedBus):
+    """The emulator thread of a loaded machine that does not get the CPU in time: answers
+    only once `gate` is set, and then at least `delay` s after each instruction arrived."""
+
+    gate: threading.Event | None = None
+    delay = 0.05
+
+    def feed(self, data: bytes) -> bytes:
+        if self.gate is not None:
+            assert self.gate.wait(60)
+        time.sleep(self.delay)  # a lower bound on lateness, nothing waits for it to pass
+        return super().feed(data)
+
+
+def test_a_late_emulator_thread_cannot_make_a_present_servo_missing(pty_bus) -> None:
+    """The cause of the old flake: the link waits 2 x 3 + 2 ms for a reply, three tries, so
+    by port name a present servo is "missing" whenever the emulator thread answers later."""
+    held = LateEmulatedBus.with_ids([1], "AX-18A")
+    held.gate = threading.Event()
+    with PtyEmulator(held) as emu:
+        by_name = DynamixelLink(emu.port, latency_ms=3.0)
+        by_name.open()
+        try:
+            assert by_name.ping(1) is None  # no reply can come before the gate opens
+        finally:
+            held.gate.set()
+            by_name.close()
+    with PtyEmulator(LateEmulatedBus.with_ids([1, 2], "AX-18A")) as emu:
+        bus = pty_bus(emu, [1, 2])  # lock step: reads wait for the emulator, however late
+        with bus:
+            assert bus.verify().ok
 
 
 def test_corrupted_replies_are_retried_then_reported(ax_pty, pty_bus) -> None:
@@ -125,7 +155,7 @@ def test_error_bits_become_servo_faults(model, bits, words, pty_bus) -> None:
 
 
 def test_scan_and_set_id(ax_pty) -> None:
-    link = DynamixelLink(ax_pty.port, latency_ms=3.0)
+    link = DynamixelLink(ax_pty.port, latency_ms=3.0, serial_factory=ax_pty.serial_factory())
     link.open()
     try:
         found = scan(link, range(0, 8))
@@ -143,7 +173,7 @@ def test_scan_and_set_id(ax_pty) -> None:
 
 
 def test_protocol2_scan_uses_broadcast_ping(xl_pty) -> None:
-    link = DynamixelLink(xl_pty.port, protocol=2, latency_ms=3.0)
+    link = DynamixelLink(xl_pty.port, protocol=2, latency_ms=3.0, serial_factory=xl_pty.serial_factory())
     link.open()
     try:
         found = scan(link)  # all 254 IDs through one broadcast ping

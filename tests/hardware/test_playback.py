@@ -4,12 +4,12 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from helpers.hardware import CROSS_PROCESS_LATENCY_MS, fake_pacer
 from modbot.control.wave import WaveController
 from modbot.hardware.emulator import EmulatedBus, PtyEmulator
 from modbot.hardware.errors import BusMismatchError, CommError, ServoFaultError
@@ -30,14 +30,17 @@ def test_ramp_never_exceeds_the_speed_bound() -> None:
     assert ramp_poses(np.zeros(2), np.zeros(2), 0.5, 0.02).shape == (0, 2)
 
 
-def test_play_logs_clamped_setpoints_and_releases_torque(fake_bus) -> None:
+def test_play_logs_clamped_setpoints_and_releases_torque(fake_bus, fake_clock) -> None:
     emulated = EmulatedBus.with_ids([1, 2], "AX-18A")
-    bus = fake_bus(emulated, [1, 2])
+    pacer = fake_pacer(fake_clock)
+    bus = fake_bus(emulated, [1, 2], pacer=pacer)
     controller = WaveController(np.array([[1.5, 2.0, 0.0, 1.0], [0.3, 2.0, 0.0, 0.0]]))
     seen = []
     with bus:
+        opened = fake_clock()
         log = play(bus, controller, 0.3, control_rate_hz=50, ramp_speed=20.0,
                    on_tick=lambda t, c, s: seen.append((t, c.copy(), s.position.copy())))
+        played_for = fake_clock() - opened
     assert log.completed and log.commanded.shape == (15, 2) and len(seen) == 15
     assert np.nanmax(log.commanded) <= 1.57 and np.isclose(log.commanded[:, 0].max(), 1.57)
     assert np.allclose(log.commanded, controller.setpoints(log.times))
@@ -45,6 +48,8 @@ def test_play_logs_clamped_setpoints_and_releases_torque(fake_bus) -> None:
     assert emulated.torque_states() == {1: False, 2: False}
     # achieved period: the bus paced real time
     assert 0.29 <= log.times[-1] + 0.02 <= 0.31
+    assert pacer.overruns == 0 and pacer.elapsed == pytest.approx(log.ramp_duration + 0.3)
+    assert played_for == pytest.approx(log.ramp_duration + 0.3, abs=1e-3)  # slept to each deadline
 
 
 def test_ramp_moves_slowly_to_the_start_pose(fake_bus) -> None:
@@ -122,16 +127,23 @@ def test_overload_stops_playback_immediately(fake_bus) -> None:
 def test_signal_to_a_playing_process_releases_torque(sig) -> None:
     emulated = EmulatedBus.with_ids([1, 2, 3], "AX-18A")
     with PtyEmulator(emulated) as emu:
-        proc = subprocess.Popen([sys.executable, str(SCRIPT), emu.port], stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True)
+        proc = subprocess.Popen([sys.executable, str(SCRIPT), emu.port, str(CROSS_PROCESS_LATENCY_MS)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
             assert proc.stdout is not None
-            line = proc.stdout.readline()  # blocks until the first played tick
+            line = proc.stdout.readline()  # blocks until ten ticks have been played
             assert line.strip() == "PLAYING", proc.stderr.read() if proc.stderr else ""
             assert all(emulated.torque_states().values())
-            time.sleep(0.2)
-            os.kill(proc.pid, sig)
-            proc.wait(timeout=10)
+            os.kill(proc.pid, sig)  # lands somewhere in the playback loop
+            try:
+                proc.wait(timeout=120)  # a safety net only
+            except subprocess.TimeoutExpired:
+                os.kill(proc.pid, signal.SIGUSR1)  # the player prints where it is stuck
+                try:
+                    proc.communicate(timeout=5)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                pytest.fail(f"the player did not stop on {sig.name}:\n{proc.communicate()[1]}")
         finally:
             if proc.poll() is None:
                 proc.kill()

@@ -5,9 +5,13 @@ from __future__ import annotations
 import os
 import select
 import threading
+import time
 import tty
+from collections.abc import Callable
 from types import TracebackType
+from typing import Any
 
+from modbot.hardware.dynamixel_link import open_serial
 from modbot.hardware.emulator.bus import EmulatedBus
 
 
@@ -16,15 +20,26 @@ class PtyEmulator:
 
     The slave end is kept open by the emulator (so the pty never hangs up between clients)
     and both ends are raw: no echo, no line discipline, 8-bit clean.
+
+    A real servo answers within microseconds whatever the host is doing; this thread answers
+    when the OS and the GIL let it, which on a loaded machine can be later than the SDK's
+    reply timeout (a few ms). A client in the same process that must not depend on that
+    opens the port through :meth:`serial_factory`: same pyserial port, same bytes through
+    the pty, but each read first waits until the emulator has answered everything written.
     """
 
-    def __init__(self, bus: EmulatedBus) -> None:
+    def __init__(self, bus: EmulatedBus, settle_timeout: float = 60.0) -> None:
         self.bus = bus
+        self.settle_timeout = settle_timeout
         self._master = self._slave = -1
         self._thread: threading.Thread | None = None
         self._stop_r = self._stop_w = -1
         self.port = ""
         self.error: BaseException | None = None
+        # Byte counts for lock-step clients: written to the pty by clients, read and answered
+        # by the emulator, written back as replies, and read (or flushed) by clients.
+        self._traffic = threading.Condition()
+        self._sent = self._answered = self._replied = self._taken = 0
 
     def start(self) -> "PtyEmulator":
         self._master, self._slave = os.openpty()
@@ -47,11 +62,59 @@ class PtyEmulator:
                 except OSError:
                     return
                 reply = self.bus.feed(data)
-                if reply:
-                    os.write(self._master, reply)
+                view = memoryview(reply)
+                while view:
+                    view = view[os.write(self._master, view):]
+                with self._traffic:
+                    self._answered += len(data)
+                    self._replied += len(reply)
+                    self._traffic.notify_all()
         except BaseException as exc:  # surfaced to tests through .error
             self.error = exc
+        finally:
+            with self._traffic:
+                self._traffic.notify_all()
 
+    # --- lock-step clients ----------------------------------------------------------------
+    def serial_factory(self) -> Callable[[str, int], LockstepSerial]:
+        """A ``serial_factory`` for DynamixelLink/DynamixelBus: the real port, in lock step.
+
+        The port is opened with the link's own ``open_serial`` (same settings as by name).
+        One client at a time, and only in this process (the counts live here).
+        """
+        return lambda port, baudrate: LockstepSerial(self, open_serial(port, baudrate))
+
+    def settle(self, pending: Callable[[], int] | None = None) -> None:
+        """Wait until every byte lock-step clients wrote has been read and answered; with
+        `pending` (the client's bytes waiting to be read), also until the whole reply has
+        crossed the pty. Raises RuntimeError if the emulator stopped or hangs."""
+        deadline = time.monotonic() + self.settle_timeout
+        with self._traffic:
+            while self._answered < self._sent:
+                self._check_alive(deadline)
+                self._traffic.wait(max(0.0, min(0.1, deadline - time.monotonic())))
+            owed = self._replied - self._taken
+        if pending is None:
+            return
+        while pending() < owed:  # the kernel is still moving the reply to the slave side
+            self._check_alive(deadline)
+            time.sleep(0.0002)
+
+    def _check_alive(self, deadline: float) -> None:
+        if self.error is not None:
+            raise RuntimeError(f"the emulator on {self.port} failed: {self.error!r}")
+        if self._thread is None or not self._thread.is_alive():
+            raise RuntimeError(f"the emulator on {self.port} is not running")
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"the emulator on {self.port} did not answer within "
+                               f"{self.settle_timeout:.0f} s")
+
+    def _count(self, sent: int = 0, taken: int = 0) -> None:
+        with self._traffic:
+            self._sent += sent
+            self._taken += taken
+
+    # --- lifecycle ------------------------------------------------------------------------
     def stop(self) -> None:
         if self._thread is not None:
             os.write(self._stop_w, b"x")
@@ -71,3 +134,49 @@ class PtyEmulator:
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         self.stop()
+
+
+class LockstepSerial:
+    """A pyserial port on a PtyEmulator whose reads never run ahead of the emulator.
+
+    Everything goes through the real port; reads (and flushes) first wait for the
+    emulator to have answered all that was written, so a reply the SDK waits for is either
+    complete in the input buffer or never coming. Other attributes pass through.
+    """
+
+    def __init__(self, emulator: PtyEmulator, ser: Any) -> None:
+        self._emulator, self._ser = emulator, ser
+
+    def _settle(self) -> None:
+        self._emulator.settle(lambda: int(self._ser.in_waiting))
+
+    def write(self, data: bytes | list[int]) -> int:
+        written = int(self._ser.write(data))
+        self._emulator._count(sent=written)
+        return written
+
+    def read(self, size: int = 1) -> bytes:
+        self._settle()
+        data = bytes(self._ser.read(size))
+        self._emulator._count(taken=len(data))
+        return data
+
+    @property
+    def in_waiting(self) -> int:
+        self._settle()
+        return int(self._ser.in_waiting)
+
+    def reset_input_buffer(self) -> None:
+        self._settle()
+        self._emulator._count(taken=int(self._ser.in_waiting))
+        self._ser.reset_input_buffer()
+
+    def close(self) -> None:
+        try:  # leave nothing half-counted in the pty for the next client
+            self.reset_input_buffer()
+        except (RuntimeError, OSError):
+            pass
+        self._ser.close()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._ser, name)
