@@ -48,7 +48,7 @@ def twenty_module_robot() -> tuple[str, Genome]:
 
 
 def five_module_robot() -> tuple[str, Genome]:
-    """The two-legged walker of tests/test_timestep.py (3 rects, 2 servos)."""
+    """The two-legged walker of tests/simulation/test_timestep.py (3 rects, 2 servos)."""
     return "two-legged walker", Genome(rect(**{
         "+x": servo((1.2, 1.5, 0, 0), orientation=1, **{"+x": rect()}),
         "-x": servo((1.2, 1.5, 1.57, 0), orientation=1, **{"+x": rect()})}))
