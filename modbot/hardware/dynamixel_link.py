@@ -73,6 +73,7 @@ class _PortHandler(sdk.PortHandler):
         super().__init__(port_name)
         self._serial_factory = serial_factory
         self.latency_ms = latency_ms
+        self._read_after_timeout = False
 
     def setupPort(self, cflag_baud: int) -> bool:  # noqa: N802 (SDK name)
         if self.is_open:
@@ -86,6 +87,23 @@ class _PortHandler(sdk.PortHandler):
     def setPacketTimeout(self, packet_length: int) -> None:  # noqa: N802 (SDK name)
         self.packet_start_time = self.getCurrentTime()
         self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
+        self._read_after_timeout = False
+
+    def setPacketTimeoutMillis(self, msec: float) -> None:  # noqa: N802 (SDK name)
+        super().setPacketTimeoutMillis(msec)
+        self._read_after_timeout = False
+
+    def isPacketTimeout(self) -> bool:  # noqa: N802 (SDK name)
+        """The SDK looks at the clock after a read came back short. If this process was
+        stalled in between (a busy host), the reply may be complete in the input buffer by
+        now: read it once more before calling it a timeout (once per transfer, so a line
+        that never falls silent still times out)."""
+        if not super().isPacketTimeout():
+            return False
+        if self._read_after_timeout or not self.ser.in_waiting:
+            return True
+        self._read_after_timeout = True
+        return False
 
 
 def _le_bytes(value: int, size: int) -> list[int]:
