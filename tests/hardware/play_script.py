@@ -17,6 +17,10 @@ from modbot.hardware.dynamixel_bus import DynamixelBus
 from modbot.hardware.playback import play
 
 faulthandler.register(signal.SIGUSR1)  # the test asks where a hung player is
+# Ctrl-C raises KeyboardInterrupt, as in a terminal, whatever this process inherited: a
+# test run started in the background by a non-interactive shell ignores SIGINT, and so
+# would every process it starts.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 port, latency_ms = sys.argv[1], float(sys.argv[2])
 bus = DynamixelBus(port, [ServoChannel(i, AX_18A) for i in (1, 2, 3)], latency_ms=latency_ms)
 controller = WaveController(np.array([[0.5, 1.0, 0.0, 0.0]] * 3))
