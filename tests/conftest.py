@@ -12,6 +12,9 @@ Helpers live in the `helpers` package (tests/helpers/, on the path through pypro
 
 from __future__ import annotations
 
+import gc
+from collections.abc import Iterator
+
 import pytest
 
 # Before anything imports `helpers`, so its asserts report like a test's own.
@@ -24,3 +27,20 @@ def fake_clock():  # type: ignore[no-untyped-def]
     from helpers.clock import FakeClock
 
     return FakeClock()
+
+
+@pytest.fixture
+def no_gc_pauses() -> Iterator[None]:
+    """No garbage-collection pause in this process during the test.
+
+    For a pty emulator thread here that answers a `modbot` subprocess within its reply
+    window: a full collection of a test worker's heap takes 100-400 ms, and it runs in
+    whichever thread happens to allocate.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()

@@ -79,7 +79,8 @@ def _hardware_config(path: Path, ids: list[int], model: str = "AX-18A") -> Path:
 
 
 @pytest.fixture
-def emulator(assembled: tuple[Path, Path]) -> Iterator[tuple[PtyEmulator, _TorqueLog, list[int]]]:
+def emulator(assembled: tuple[Path, Path], no_gc_pauses: None
+             ) -> Iterator[tuple[PtyEmulator, _TorqueLog, list[int]]]:
     robot = load_robot_file(assembled[1])
     ids = list(robot.servo_ids)
     with PtyEmulator(EmulatedBus.with_ids(ids, "AX-18A")) as emu:
@@ -133,6 +134,7 @@ def test_play_on_the_emulated_bus_end_to_end(assembled, emulator, tmp_path: Path
     assert rows["/real/robot/structure"] == 1
 
 
+@pytest.mark.usefixtures("no_gc_pauses")
 def test_missing_servo_nothing_moves(assembled, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     home, robot_path = assembled
     ids = list(load_robot_file(robot_path).servo_ids)
@@ -146,6 +148,7 @@ def test_missing_servo_nothing_moves(assembled, tmp_path: Path) -> None:  # type
         assert all(emu.bus.servo(i).get("goal_position") == 512 for i in ids[:-1])
 
 
+@pytest.mark.usefixtures("no_gc_pauses")
 def test_wrong_model_nothing_moves(assembled, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     home, robot_path = assembled
     ids = list(load_robot_file(robot_path).servo_ids)

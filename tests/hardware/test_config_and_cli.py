@@ -76,6 +76,7 @@ def test_cli_permission_denied_is_one_line(tmp_path) -> None:
     assert_one_line_error(proc, "'dialout' group")
 
 
+@pytest.mark.usefixtures("no_gc_pauses")
 def test_cli_scan_set_id_move_against_the_emulator() -> None:
     emulated = EmulatedBus.with_ids([1, 2], "AX-18A")
     with PtyEmulator(emulated) as emu:

@@ -123,6 +123,7 @@ def test_overload_stops_playback_immediately(fake_bus) -> None:
     assert emulated.torque_states() == {1: False, 2: False}
 
 
+@pytest.mark.usefixtures("no_gc_pauses")
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_to_a_playing_process_releases_torque(sig) -> None:
     emulated = EmulatedBus.with_ids([1, 2, 3], "AX-18A")
