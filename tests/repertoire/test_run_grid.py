@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from helpers import assert_one_line_error, run_main
+
 from modbot.cli.main import main
 from modbot.genome import Genome, rect
 from modbot.repertoire import CellError, Elite, Repertoire, RunArchive, cell_count
@@ -27,11 +29,9 @@ def small_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _one_line_error(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:
-    assert main(argv) != 0
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("modbot: error: ") and "Traceback" not in err, err
-    return lines[0]
+    result = run_main(*argv)
+    assert result.returncode != 0
+    return assert_one_line_error(result)
 
 
 def test_the_store_keeps_the_runs_grid(small_run: Path) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from store_helpers import write_store
+from helpers.store import write_store
 
 
 @pytest.fixture

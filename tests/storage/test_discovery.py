@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 
 import pytest
-from store_helpers import edit, write_store
+from helpers.store import edit, write_store
 
 from modbot.analysis.loading import load_runs
 from modbot.storage import (

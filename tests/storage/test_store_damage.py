@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 import pytest
-from store_helpers import RECORDS, edit, genome
+from helpers import assert_one_line_error, run_main
+from helpers.store import RECORDS, edit, genome
 
 from modbot.cli.main import main
 from modbot.config import resolve_config
@@ -127,11 +128,9 @@ def test_the_cli_reports_a_damaged_row_in_one_line(store_dir: Path, capsys: pyte
         open_archive(store_dir)
     for argv in (["cells", "--run", str(store_dir)], ["show", str(store_dir)],
                  ["assemble", "1,0", "--run", str(store_dir)]):
-        assert main(argv) != 0
-        err = capsys.readouterr().err
-        lines = err.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("modbot: error: ") and "Traceback" not in err, err
-        assert "run store is damaged" in lines[0]
+        result = run_main(*argv)
+        assert result.returncode != 0
+        assert_one_line_error(result, "run store is damaged")
 
 
 def test_the_report_skips_a_damaged_run_with_a_warning(store_dir: Path, tmp_path: Path,

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from store_helpers import RECORDS, genome, write_store
+from helpers.store import RECORDS, genome, write_store
 
 from modbot.errors import StoreError
 from modbot.genome.io import genome_to_dict
