@@ -38,13 +38,15 @@ class _NoPacing:
 def run(model: str, rate: float | None, seconds: float) -> dict[str, float]:
     emulator = subprocess.Popen(
         [sys.executable, "-m", "modbot.hardware.emulator", "--ids", "1-10", "--model", model],
-        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
     try:
         assert emulator.stdout is not None
         port = emulator.stdout.readline().strip()
         channels = [ServoChannel(i, get_model(model)) for i in IDS]
-        bus = DynamixelBus(port, channels, latency_ms=3.0,
-                           pacer=_NoPacing() if rate is None else None)  # type: ignore[arg-type]
+        bus = DynamixelBus(port, channels, latency_ms=3.0, pacer=_NoPacing() if rate is None else None)  # type: ignore[arg-type]
         period = 1.0 / rate if rate else 0.0
         stamps = []
         with bus:
@@ -59,9 +61,13 @@ def run(model: str, rate: float | None, seconds: float) -> dict[str, float]:
                 stamps.append(time.monotonic())
                 k += 1
         periods = np.diff(stamps) * 1000.0
-        return {"ticks": len(stamps), "rate": 1000.0 / periods.mean(),
-                "p50": float(np.percentile(periods, 50)), "p99": float(np.percentile(periods, 99)),
-                "max": float(periods.max())}
+        return {
+            "ticks": len(stamps),
+            "rate": 1000.0 / periods.mean(),
+            "p50": float(np.percentile(periods, 50)),
+            "p99": float(np.percentile(periods, 99)),
+            "max": float(periods.max()),
+        }
     finally:
         emulator.terminate()
         emulator.wait(timeout=5)
@@ -71,14 +77,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=3.0)
     args = parser.parse_args()
-    print(f"{'model':<11} {'target':>7} {'ticks':>6} {'achieved Hz':>11} {'p50 ms':>7} "
-          f"{'p99 ms':>7} {'max ms':>7}")
+    print(f"{'model':<11} {'target':>7} {'ticks':>6} {'achieved Hz':>11} {'p50 ms':>7} {'p99 ms':>7} {'max ms':>7}")
     for model in ("AX-18A", "XL430-W250"):
         for rate in (50.0, None):
             r = run(model, rate, args.seconds)
             target = f"{rate:.0f} Hz" if rate else "max"
-            print(f"{model:<11} {target:>7} {r['ticks']:>6} {r['rate']:>11.1f} {r['p50']:>7.2f} "
-                  f"{r['p99']:>7.2f} {r['max']:>7.2f}")
+            print(
+                f"{model:<11} {target:>7} {r['ticks']:>6} {r['rate']:>11.1f} {r['p50']:>7.2f} "
+                f"{r['p99']:>7.2f} {r['max']:>7.2f}"
+            )
 
 
 if __name__ == "__main__":

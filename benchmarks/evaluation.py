@@ -49,9 +49,14 @@ def twenty_module_robot() -> tuple[str, Genome]:
 
 def five_module_robot() -> tuple[str, Genome]:
     """The two-legged walker of tests/simulation/test_timestep.py (3 rects, 2 servos)."""
-    return "two-legged walker", Genome(rect(**{
-        "+x": servo((1.2, 1.5, 0, 0), orientation=1, **{"+x": rect()}),
-        "-x": servo((1.2, 1.5, 1.57, 0), orientation=1, **{"+x": rect()})}))
+    return "two-legged walker", Genome(
+        rect(
+            **{
+                "+x": servo((1.2, 1.5, 0, 0), orientation=1, **{"+x": rect()}),
+                "-x": servo((1.2, 1.5, 1.57, 0), orientation=1, **{"+x": rect()}),
+            }
+        )
+    )
 
 
 def timed(fn: Callable[[], object]) -> float:
@@ -69,6 +74,7 @@ def raw_steps(model: mujoco.MjModel, nstep: int, ctrl: np.ndarray) -> Callable[[
         step = mujoco.mj_step
         for _ in range(nstep):
             step(model, data)
+
     return run
 
 
@@ -82,6 +88,7 @@ def naive_loop(model: mujoco.MjModel, nstep: int, controller: WaveController) ->
         for k in range(nstep):
             data.ctrl[:] = controller.setpoints(k * dt)
             mujoco.mj_step(model, data)
+
     return run
 
 
@@ -97,6 +104,7 @@ def rollout_constant(model: mujoco.MjModel, nstep: int, ctrl: np.ndarray) -> Cal
         mujoco.mj_getState(model, data, state0, _STATE)
         state = np.empty((1, nstep, state0.size))
         rollout.rollout(model, data, state0[None], control, nstep=nstep, state=state)
+
     return run
 
 
@@ -110,6 +118,7 @@ def replay_loop(model: mujoco.MjModel, control: np.ndarray) -> Callable[[], None
         for row in control:
             data.ctrl[:] = row
             mujoco.mj_step(model, data)
+
     return run
 
 
@@ -154,8 +163,7 @@ def breakdown(genome: Genome, settings: EvalSettings) -> dict[str, float]:
     steps = np.linalg.norm(np.diff(state[0, :, 1:4], axis=0), axis=1)
     steps.max()
     t6 = t()
-    out.update(realise=t1 - t0, build=t2 - t1, data_init=t3 - t2, setpoints=t4 - t3,
-               rollout=t5 - t4, post=t6 - t5)
+    out.update(realise=t1 - t0, build=t2 - t1, data_init=t3 - t2, setpoints=t4 - t3, rollout=t5 - t4, post=t6 - t5)
     return out
 
 
@@ -192,52 +200,71 @@ def main() -> None:
                 parts.setdefault(k, []).append(v)
         med = {k: statistics.median(v) for k, v in samples.items()}
         best = {k: min(v) for k, v in samples.items()}
-        stats = {"raw": step_stats(model, np.repeat(controller.start_pose()[None], nstep, axis=0)),
-                 "wave": step_stats(model, control)}
-        rows.append((label, ph, model, nstep, med, {k: statistics.median(v) for k, v in parts.items()},
-                     best, stats))
+        stats = {
+            "raw": step_stats(model, np.repeat(controller.start_pose()[None], nstep, axis=0)),
+            "wave": step_stats(model, control),
+        }
+        rows.append((label, ph, model, nstep, med, {k: statistics.median(v) for k, v in parts.items()}, best, stats))
 
-    print(f"mujoco {mujoco.__version__}, median of {args.repeats}, {settings.total:g} s at "
-          f"dt = {settings.resolved_physics().timestep * 1000:g} ms\n")
-    head = (f"{'robot':28s} {'mods':>4s} {'nu':>3s} {'steps':>5s} {'raw ms':>8s} {'eval ms':>8s} "
-            f"{'naive ms':>8s} {'eval/raw':>8s} {'naive/eval':>10s}")
+    print(
+        f"mujoco {mujoco.__version__}, median of {args.repeats}, {settings.total:g} s at "
+        f"dt = {settings.resolved_physics().timestep * 1000:g} ms\n"
+    )
+    head = (
+        f"{'robot':28s} {'mods':>4s} {'nu':>3s} {'steps':>5s} {'raw ms':>8s} {'eval ms':>8s} "
+        f"{'naive ms':>8s} {'eval/raw':>8s} {'naive/eval':>10s}"
+    )
     print("headline - raw: mj_step in a tight loop over the same model, steps and setpoints")
     print(head)
     print("-" * len(head))
     for label, ph, model, nstep, med, *_ in rows:
-        print(f"{label + f' ({ph.size} modules)':28s} {ph.size:4d} {model.nu:3d} {nstep:5d} "
-              f"{med['replay'] * 1e3:8.1f} {med['evaluate'] * 1e3:8.1f} "
-              f"{med['naive'] * 1e3:8.1f} {med['evaluate'] / med['replay']:8.3f} "
-              f"{med['naive'] / med['evaluate']:10.2f}")
+        print(
+            f"{label + f' ({ph.size} modules)':28s} {ph.size:4d} {model.nu:3d} {nstep:5d} "
+            f"{med['replay'] * 1e3:8.1f} {med['evaluate'] * 1e3:8.1f} "
+            f"{med['naive'] * 1e3:8.1f} {med['evaluate'] / med['replay']:8.3f} "
+            f"{med['naive'] / med['evaluate']:10.2f}"
+        )
     print("\nheld pose - raw with ctrl set once (the robot stands still: fewer solver iterations):")
     for label, ph, _, _, med, *_ in rows:
-        print(f"{label + f' ({ph.size} modules)':28s} held raw {med['raw'] * 1e3:7.1f} ms  "
-              f"eval/held raw {med['evaluate'] / med['raw']:.3f}")
+        print(
+            f"{label + f' ({ph.size} modules)':28s} held raw {med['raw'] * 1e3:7.1f} ms  "
+            f"eval/held raw {med['evaluate'] / med['raw']:.3f}"
+        )
     print("\nwhere evaluate's time goes (ms, median):")
     keys = ("realise", "build", "data_init", "setpoints", "rollout", "post")
     print(f"{'robot':28s} " + " ".join(f"{k:>9s}" for k in keys) + f" {'wave rollout/raw':>16s}")
     for label, ph, _, _, med, parts, _, _ in rows:
-        print(f"{label + f' ({ph.size} modules)':28s} "
-              + " ".join(f"{parts[k] * 1e3:9.2f}" for k in keys)
-              + f" {parts['rollout'] / med['raw']:16.3f}")
+        print(
+            f"{label + f' ({ph.size} modules)':28s} "
+            + " ".join(f"{parts[k] * 1e3:9.2f}" for k in keys)
+            + f" {parts['rollout'] / med['raw']:16.3f}"
+        )
     print("\nsame dynamics as raw (constant ctrl): rollout alone, and evaluate's fixed cost added:")
     for label, ph, _, _, med, parts, _, _ in rows:
         fixed = sum(parts[k] for k in keys if k != "rollout")
-        print(f"{label + f' ({ph.size} modules)':28s} rollout/raw {med['rollout_const'] / med['raw']:.3f}"
-              f"  (rollout + fixed {fixed * 1e3:.1f} ms)/raw "
-              f"{(med['rollout_const'] + fixed) / med['raw']:.3f}")
+        print(
+            f"{label + f' ({ph.size} modules)':28s} rollout/raw {med['rollout_const'] / med['raw']:.3f}"
+            f"  (rollout + fixed {fixed * 1e3:.1f} ms)/raw "
+            f"{(med['rollout_const'] + fixed) / med['raw']:.3f}"
+        )
     print("\nbest of the repetitions (less sensitive to other load on the machine):")
     for label, ph, _, _, _, _, best, _ in rows:
-        print(f"{label + f' ({ph.size} modules)':28s} eval/raw {best['evaluate'] / best['raw']:.3f}  "
-              f"eval/replay {best['evaluate'] / best['replay']:.3f}  naive/eval "
-              f"{best['naive'] / best['evaluate']:.2f}")
+        print(
+            f"{label + f' ({ph.size} modules)':28s} eval/raw {best['evaluate'] / best['raw']:.3f}  "
+            f"eval/replay {best['evaluate'] / best['replay']:.3f}  naive/eval "
+            f"{best['naive'] / best['evaluate']:.2f}"
+        )
     print("\nwork per step (mean contacts, constraint rows, Newton iterations):")
     for label, ph, _, _, _, _, _, stats in rows:
         r, w = stats["raw"], stats["wave"]
-        print(f"{label + f' ({ph.size} modules)':28s} constant pose {r[0]:5.1f} {r[1]:6.1f} {r[2]:5.2f}"
-              f"   wave {w[0]:5.1f} {w[1]:6.1f} {w[2]:5.2f}")
-    print("\nraw (headline): the same precomputed setpoints as evaluate, written to data.ctrl per step;"
-          "\nheld raw: ctrl set once (constant pose) - its contacts and solver work differ from a walking robot's.")
+        print(
+            f"{label + f' ({ph.size} modules)':28s} constant pose {r[0]:5.1f} {r[1]:6.1f} {r[2]:5.2f}"
+            f"   wave {w[0]:5.1f} {w[1]:6.1f} {w[2]:5.2f}"
+        )
+    print(
+        "\nraw (headline): the same precomputed setpoints as evaluate, written to data.ctrl per step;"
+        "\nheld raw: ctrl set once (constant pose) - its contacts and solver work differ from a walking robot's."
+    )
 
 
 if __name__ == "__main__":

@@ -29,8 +29,9 @@ def write_run(run_dir: Path, alg: str, seed: int) -> None:
     top, cov_end, pop_spread = ALGS[alg]
     rng = np.random.default_rng(seed)
     cells = feasible_cells(20)
-    store = RunStore.create(run_dir, algorithm=alg, seed=seed,
-                            config={"algorithm": alg, "evaluations": GENS * BATCH, "batch_size": BATCH})
+    store = RunStore.create(
+        run_dir, algorithm=alg, seed=seed, config={"algorithm": alg, "evaluations": GENS * BATCH, "batch_size": BATCH}
+    )
     genomes = [random_genome(rng) for _ in range(4)]
     t = np.arange(1, GENS + 1) / GENS
     best = top * (1 + 0.1 * rng.standard_normal()) * (1 - np.exp(-5 * t))
@@ -47,13 +48,25 @@ def write_run(run_dir: Path, alg: str, seed: int) -> None:
         elites: list[Elite] = []
         if g % 100 == 0:  # a handful of elites over the run
             m, j = cells[int(rng.integers(len(cells)))]
-            elites = [Elite(cell=(m, j), fitness=float(best[g]), generation=g,
-                            genome=genomes[g // 100 % len(genomes)])]
-        store.commit_generation(GenerationRecord(
-            gen=g, evaluations=(g + 1) * BATCH, max_fitness=batch_max, mean_fitness=batch_max / 3,
-            qd_score=float(filled * best[g] * 0.4), coverage=filled / len(cells), filled=filled, invalid=0,
-            batch=BATCH, wall_time=0.0, fitness_m_j=[], population=pop, new_elites=elites,
-            checkpoint={"gen": g}))
+            elites = [Elite(cell=(m, j), fitness=float(best[g]), generation=g, genome=genomes[g // 100 % len(genomes)])]
+        store.commit_generation(
+            GenerationRecord(
+                gen=g,
+                evaluations=(g + 1) * BATCH,
+                max_fitness=batch_max,
+                mean_fitness=batch_max / 3,
+                qd_score=float(filled * best[g] * 0.4),
+                coverage=filled / len(cells),
+                filled=filled,
+                invalid=0,
+                batch=BATCH,
+                wall_time=0.0,
+                fitness_m_j=[],
+                population=pop,
+                new_elites=elites,
+                checkpoint={"gen": g},
+            )
+        )
     store.mark_finished()
     store.close()
 
@@ -71,10 +84,11 @@ def main() -> None:
                 write_run(exp / alg / f"rep-{rep:02d}", alg, seed=rep)
         print(f"built {len(ALGS) * RUNS} synthetic stores x {GENS} generations in {time.perf_counter() - t0:.1f} s")
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "modbot", "report", str(exp), "--out", str(root / "report")],
-                   check=True)
-    print(f"modbot report on {len(ALGS) * RUNS} runs x {GENS} generations: {time.perf_counter() - t0:.1f} s "
-          f"(target <= 60 s); report in {root / 'report'}")
+    subprocess.run([sys.executable, "-m", "modbot", "report", str(exp), "--out", str(root / "report")], check=True)
+    print(
+        f"modbot report on {len(ALGS) * RUNS} runs x {GENS} generations: {time.perf_counter() - t0:.1f} s "
+        f"(target <= 60 s); report in {root / 'report'}"
+    )
 
 
 if __name__ == "__main__":

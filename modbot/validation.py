@@ -53,8 +53,9 @@ def _bound(x: float, integer: bool) -> str:
     return str(int(x)) if integer else f"{x:.6g}"
 
 
-def bounds_text(lo: float | None, hi: float | None, *, lo_open: bool = False, hi_open: bool = False,
-                integer: bool = False) -> str:
+def bounds_text(
+    lo: float | None, hi: float | None, *, lo_open: bool = False, hi_open: bool = False, integer: bool = False
+) -> str:
     """A range as a message shows it: ``0..253``, ``(0, 1000]``, ``>= 1``, ``< 5``."""
     if lo is not None and hi is not None:
         if integer and not lo_open and not hi_open:
@@ -101,8 +102,15 @@ COMMON = Wording()
 class Value:
     """One value of a parsed document, with its path, its file and the error to raise."""
 
-    def __init__(self, raw: Any, *, error: type[ModbotError], source: str | None = None,
-                 wording: Wording = COMMON, path: str = "") -> None:
+    def __init__(
+        self,
+        raw: Any,
+        *,
+        error: type[ModbotError],
+        source: str | None = None,
+        wording: Wording = COMMON,
+        path: str = "",
+    ) -> None:
         self.raw = raw
         self.error = error
         self.source = source
@@ -124,8 +132,9 @@ class Value:
 
     def reworded(self, **changes: str) -> Value:
         """This value under other templates (for a part of a file with its own phrasing)."""
-        return Value(self.raw, error=self.error, source=self.source,
-                     wording=replace(self.wording, **changes), path=self.path)
+        return Value(
+            self.raw, error=self.error, source=self.source, wording=replace(self.wording, **changes), path=self.path
+        )
 
     @property
     def is_null(self) -> bool:
@@ -177,8 +186,15 @@ class Value:
             raise self._out_of_range("[-2**53, 2**53]")
         return v
 
-    def number(self, *, lo: float | None = None, hi: float | None = None, lo_open: bool = False,
-               hi_open: bool = False, expected: str | None = None) -> float:
+    def number(
+        self,
+        *,
+        lo: float | None = None,
+        hi: float | None = None,
+        lo_open: bool = False,
+        hi_open: bool = False,
+        expected: str | None = None,
+    ) -> float:
         """A finite number (an integer is taken as a float) in the range; NaN and infinities are refused."""
         v = self.raw
         if isinstance(v, bool) or not isinstance(v, (int, float)):
@@ -228,8 +244,9 @@ class Value:
             raise self._wrong_type(f"{self.wording.sequence} of {size} items", f"{len(v)}")
         return [self.child(item, n) for n, item in enumerate(v)]
 
-    def mapping(self, *, allowed: Iterable[str] | None = None, required: Iterable[str] = (),
-                expected: str | None = None) -> Section:
+    def mapping(
+        self, *, allowed: Iterable[str] | None = None, required: Iterable[str] = (), expected: str | None = None
+    ) -> Section:
         """The value as a mapping; keys outside `allowed` and absent `required` keys are errors.
 
         Unknown keys are reported first (the first in the file's order, with the allowed
@@ -255,8 +272,9 @@ class Section:
     def _key_error(self, template: str, key: Any, allowed: str = "") -> ModbotError:
         v = self.value
         key_path = v.child(None, _key_text(key)).path
-        text = template.format(key_at=f"{key_path}: ", key_path=key_path, key=excerpt(key),
-                               allowed=allowed, **v._places())
+        text = template.format(
+            key_at=f"{key_path}: ", key_path=key_path, key=excerpt(key), allowed=allowed, **v._places()
+        )
         return v.error(f"{v.source}: {text}" if v.source else text)
 
     def only(self, allowed: Iterable[str]) -> None:

@@ -12,19 +12,28 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
 
-from modbot.analysis.loading import RunData, display_name  # noqa: E402
-from modbot.analysis.metrics import Band  # noqa: E402
+from modbot.analysis.loading import RunData, display_name
+from modbot.analysis.metrics import Band
 
 OKABE_ITO = ["#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#F0E442", "#000000"]
 LINESTYLES = ["-", "--", "-.", ":"]
 FIXED = {"ea": 0, "nsga2": 1, "map-elites": 2}
 
-plt.rcParams.update({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3, "svg.hashsalt": "modbot",
-                     "savefig.dpi": 150, "axes.spines.top": False, "axes.spines.right": False})
+plt.rcParams.update(
+    {
+        "font.size": 10,
+        "axes.grid": True,
+        "grid.alpha": 0.3,
+        "svg.hashsalt": "modbot",
+        "savefig.dpi": 150,
+        "axes.spines.top": False,
+        "axes.spines.right": False,
+    }
+)
 
 
 def style(algorithm: str, index: int) -> tuple[str, str]:
@@ -49,11 +58,19 @@ def band_figure(bands: Mapping[str, Band], ylabel: str, title: str, percent: boo
     scale = 100.0 if percent else 1.0
     for i, (alg, b) in enumerate(bands.items()):
         colour, ls = style(alg, i)
-        ax.plot(b.evaluations, b.mean * scale, color=colour, linestyle=ls, linewidth=1.8,
-                label=f"{display_name(alg)} (n = {b.n})", drawstyle="steps-post")
+        ax.plot(
+            b.evaluations,
+            b.mean * scale,
+            color=colour,
+            linestyle=ls,
+            linewidth=1.8,
+            label=f"{display_name(alg)} (n = {b.n})",
+            drawstyle="steps-post",
+        )
         if b.n >= 2:
-            ax.fill_between(b.evaluations, b.low * scale, b.high * scale, color=colour, alpha=0.25,
-                            linewidth=0, step="post")
+            ax.fill_between(
+                b.evaluations, b.low * scale, b.high * scale, color=colour, alpha=0.25, linewidth=0, step="post"
+            )
     ax.set_xlabel("Evaluations")
     ax.set_ylabel(ylabel + (" (%)" if percent else ""))
     ax.set_title(title)
@@ -62,14 +79,16 @@ def band_figure(bands: Mapping[str, Band], ylabel: str, title: str, percent: boo
     return fig
 
 
-def distribution_figure(finals: Mapping[str, Sequence[float]], ylabel: str, title: str,
-                        seeds: Mapping[str, Sequence[int]]) -> Figure:
+def distribution_figure(
+    finals: Mapping[str, Sequence[float]], ylabel: str, title: str, seeds: Mapping[str, Sequence[int]]
+) -> Figure:
     """Box plot per algorithm with every run drawn as a point (deterministic jitter)."""
     fig, ax = plt.subplots(figsize=(4.2, 4.2), constrained_layout=True)
     algs = list(finals)
     data = [np.asarray(finals[a], float) for a in algs]
-    ax.boxplot(data, positions=range(len(algs)), widths=0.5, showfliers=False,
-               medianprops={"color": "black", "linewidth": 1.5})
+    ax.boxplot(
+        data, positions=range(len(algs)), widths=0.5, showfliers=False, medianprops={"color": "black", "linewidth": 1.5}
+    )
     for i, (alg, d) in enumerate(zip(algs, data)):
         colour, _ = style(alg, i)
         jitter = np.random.default_rng(i).uniform(-0.15, 0.15, d.size)
@@ -106,8 +125,9 @@ def module_histograms(runs: Mapping[str, Sequence[RunData]], kinds: Sequence[str
     width, height = 4.6 * len(kinds) + 1.6, 2.6 * len(algs) + 0.9
     fig, axes = plt.subplots(len(algs), len(kinds), figsize=(width, height), squeeze=False, sharey="col")
     right = 1 - 1.3 / width
-    fig.subplots_adjust(left=1.0 / width, right=right, bottom=0.55 / height, top=1 - 0.35 / height,
-                        hspace=0.35, wspace=0.15)
+    fig.subplots_adjust(
+        left=1.0 / width, right=right, bottom=0.55 / height, top=1 - 0.35 / height, hspace=0.35, wspace=0.15
+    )
     max_modules = max(r.max_modules for rs in runs.values() for r in rs)
     cmap = plt.get_cmap("viridis")
     norm = matplotlib.colors.Normalize(0, max_modules)
@@ -128,8 +148,13 @@ def module_histograms(runs: Mapping[str, Sequence[RunData]], kinds: Sequence[str
             totals = hist.sum(axis=1, keepdims=True)
             frac = np.divide(hist, totals, out=np.zeros_like(hist), where=totals > 0)
             ax = axes[a, k]
-            ax.imshow(stacked_image(frac, cmap, norm), origin="lower", aspect="auto", interpolation="nearest",
-                      extent=(0, end, 0, 1))
+            ax.imshow(
+                stacked_image(frac, cmap, norm),
+                origin="lower",
+                aspect="auto",
+                interpolation="nearest",
+                extent=(0, end, 0, 1),
+            )
             ax.set_xlim(0, end)
             ax.set_ylim(0, 1)
             ax.grid(False)

@@ -26,22 +26,25 @@ class HeatmapData:
     algorithm: str
     representative: RunData
     representative_fitness: np.ndarray  # [m-1, j], nan = empty
-    runs_filled: np.ndarray             # [m-1, j] int, number of runs with an elite there
-    mean_best: np.ndarray               # [m-1, j], nan where no run filled it
-    feasible: np.ndarray                # [m-1, j] bool
+    runs_filled: np.ndarray  # [m-1, j] int, number of runs with an elite there
+    mean_best: np.ndarray  # [m-1, j], nan where no run filled it
+    feasible: np.ndarray  # [m-1, j] bool
     n_runs: int
 
 
 def representative_run(runs: Sequence[RunData], finals: Sequence[float]) -> RunData:
     """The run closest to the median of ``finals`` (ties: lowest seed, then path)."""
     med = float(np.nanmedian(finals))
-    order = sorted(range(len(runs)), key=lambda i: (abs(finals[i] - med) if np.isfinite(finals[i]) else np.inf,
-                                                    runs[i].seed, str(runs[i].path)))
+    order = sorted(
+        range(len(runs)),
+        key=lambda i: (abs(finals[i] - med) if np.isfinite(finals[i]) else np.inf, runs[i].seed, str(runs[i].path)),
+    )
     return runs[order[0]]
 
 
-def heatmap_data(algorithm: str, runs: Sequence[RunData], finals: Sequence[float],
-                 gens: Sequence[int | None]) -> HeatmapData:
+def heatmap_data(
+    algorithm: str, runs: Sequence[RunData], finals: Sequence[float], gens: Sequence[int | None]
+) -> HeatmapData:
     """Arrays of one algorithm; ``gens[i]`` is the generation whose repertoire counts for run i."""
     size = max(r.max_modules for r in runs)
     grids = np.stack([cell_array(r.repertoire(g) if g is not None else {}, size) for r, g in zip(runs, gens)])
@@ -49,8 +52,7 @@ def heatmap_data(algorithm: str, runs: Sequence[RunData], finals: Sequence[float
     with np.errstate(invalid="ignore"):
         mean = np.where(filled > 0, np.nansum(grids, axis=0) / np.maximum(filled, 1), np.nan)
     rep = representative_run(runs, finals)
-    return HeatmapData(algorithm, rep, grids[list(runs).index(rep)], filled, mean,
-                       feasible_mask(size), len(runs))
+    return HeatmapData(algorithm, rep, grids[list(runs).index(rep)], filled, mean, feasible_mask(size), len(runs))
 
 
 def infeasible_patch(size: int):  # -> matplotlib Polygon
@@ -77,9 +79,11 @@ def draw_heatmaps(data: Sequence[HeatmapData]):  # -> matplotlib Figure
     fig, axes = plt.subplots(3, cols, figsize=(width, 9.9), squeeze=False)
     right = 1 - 1.25 / width
     fig.subplots_adjust(left=0.75 / width, right=right, bottom=0.06, top=0.95, hspace=0.32, wspace=0.18)
-    rows = [("representative_fitness", "Representative run: best fitness (m)", "viridis"),
-            ("runs_filled", "Runs that filled the cell", "cividis"),
-            ("mean_best", "Mean best fitness over runs that filled it (m)", "viridis")]
+    rows = [
+        ("representative_fitness", "Representative run: best fitness (m)", "viridis"),
+        ("runs_filled", "Runs that filled the cell", "cividis"),
+        ("mean_best", "Mean best fitness over runs that filled it (m)", "viridis"),
+    ]
     for r, (attr, label, cmap) in enumerate(rows):
         values = [getattr(d, attr).astype(float) for d in data]
         finite = np.concatenate([v[np.isfinite(v)] for v in values]) if values else np.array([])
@@ -89,9 +93,12 @@ def draw_heatmaps(data: Sequence[HeatmapData]):  # -> matplotlib Figure
             norm = BoundaryNorm(np.arange(0.5, top + 1.5), plt.get_cmap(cmap).N)
             values = [np.where(v > 0, v, np.nan) for v in values]
         else:
-            norm = Normalize(float(finite.min()) if finite.size else 0.0,
-                             float(finite.max()) if finite.size and finite.max() > finite.min() else
-                             (float(finite.max()) + 1e-9 if finite.size else 1.0))
+            norm = Normalize(
+                float(finite.min()) if finite.size else 0.0,
+                float(finite.max())
+                if finite.size and finite.max() > finite.min()
+                else (float(finite.max()) + 1e-9 if finite.size else 1.0),
+            )
         im = None
         for c, (d, v) in enumerate(zip(data, values)):
             ax = axes[r, c]
@@ -99,8 +106,15 @@ def draw_heatmaps(data: Sequence[HeatmapData]):  # -> matplotlib Figure
             shown = np.ma.masked_where(~d.feasible | np.isnan(v), v)
             ax.set_facecolor("white")
             ax.grid(False)
-            im = ax.imshow(shown.T, origin="lower", cmap=cmap, norm=norm, interpolation="nearest",
-                           extent=(0.5, size + 0.5, -0.5, size - 0.5), aspect="equal")
+            im = ax.imshow(
+                shown.T,
+                origin="lower",
+                cmap=cmap,
+                norm=norm,
+                interpolation="nearest",
+                extent=(0.5, size + 0.5, -0.5, size - 0.5),
+                aspect="equal",
+            )
             ax.add_patch(infeasible_patch(size))
             ax.set_xlim(0.5, size + 0.5)
             ax.set_ylim(-0.5, size - 0.5)

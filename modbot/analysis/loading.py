@@ -60,8 +60,8 @@ class RunData:
     qd_score: np.ndarray
     coverage: np.ndarray
     filled: np.ndarray
-    population: np.ndarray = field(repr=False)   # (n, 4) int: gen, m, j, count
-    elite_rows: np.ndarray = field(repr=False)   # (n, 3) int gen, m, j
+    population: np.ndarray = field(repr=False)  # (n, 4) int: gen, m, j, count
+    elite_rows: np.ndarray = field(repr=False)  # (n, 3) int gen, m, j
     elite_fitness: np.ndarray = field(repr=False)  # (n,) float
 
     @property
@@ -78,7 +78,7 @@ class RunData:
 
     @property
     def status_text(self) -> str:
-        """"finished", or "running (up to generation N)" for a run still being written."""
+        """ "finished", or "running (up to generation N)" for a run still being written."""
         return "finished" if self.finished else f"{self.status} (up to generation {self.last_gen})"
 
     def gen_at(self, evaluations: float) -> int | None:
@@ -115,10 +115,22 @@ def load_run(path: str | Path) -> RunData:
         elites = store.elite_arrays(up_to_gen=last)
     best = np.fmax.accumulate(g.max_fitness)  # nan only until the first valid robot
     return RunData(
-        path=Path(path), algorithm=info.algorithm, seed=info.seed, status=info.status, budget=info.budget,
-        max_modules=info.max_modules, gens=g.gen, evaluations=g.evaluations,
-        batch_max=g.max_fitness, best_so_far=best, qd_score=g.qd_score, coverage=g.coverage,
-        filled=g.filled, population=pop, elite_rows=elites.rows, elite_fitness=elites.fitness,
+        path=Path(path),
+        algorithm=info.algorithm,
+        seed=info.seed,
+        status=info.status,
+        budget=info.budget,
+        max_modules=info.max_modules,
+        gens=g.gen,
+        evaluations=g.evaluations,
+        batch_max=g.max_fitness,
+        best_so_far=best,
+        qd_score=g.qd_score,
+        coverage=g.coverage,
+        filled=g.filled,
+        population=pop,
+        elite_rows=elites.rows,
+        elite_fitness=elites.fitness,
     )
 
 
@@ -140,8 +152,9 @@ def load_runs(dirs: Sequence[str | Path], warn: Callable[[str], None]) -> tuple[
             warn(f"skipped {p}: {reason}" if str(p) not in reason else f"skipped: {reason}")
     if not runs:
         names = ", ".join(str(d) for d in dirs)
-        raise NoUsableRunsError(f"no readable modbot run in {names}"
-                                + (f" ({len(skipped)} skipped, see warnings above)" if skipped else ""))
+        raise NoUsableRunsError(
+            f"no readable modbot run in {names}" + (f" ({len(skipped)} skipped, see warnings above)" if skipped else "")
+        )
     order = sort_algorithms({r.algorithm for r in runs})
     runs.sort(key=lambda r: (order.index(r.algorithm), r.seed, str(r.path)))
     return runs, skipped

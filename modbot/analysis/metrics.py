@@ -27,8 +27,9 @@ def evaluation_grid(runs: Sequence[RunData], max_points: int = 400) -> np.ndarra
     counts = np.unique(np.concatenate([r.evaluations for r in runs]))
     if len(counts) <= max_points:
         return counts.astype(float)
-    return np.unique(np.concatenate([np.linspace(counts[0], counts[-1], max_points),
-                                     [min(r.evaluations_done for r in runs)]]))
+    return np.unique(
+        np.concatenate([np.linspace(counts[0], counts[-1], max_points), [min(r.evaluations_done for r in runs)]])
+    )
 
 
 def step_values(run: RunData, values: np.ndarray, grid: np.ndarray) -> np.ndarray:

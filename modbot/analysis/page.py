@@ -14,9 +14,9 @@ from modbot.analysis.tables import Table
 
 @dataclass(frozen=True)
 class FigureEntry:
-    name: str      # file stem under figures/
+    name: str  # file stem under figures/
     title: str
-    caption: str   # one line
+    caption: str  # one line
 
 
 _CSS = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
@@ -26,44 +26,77 @@ font-size:.9em}th,td{border:1px solid #ccc;padding:.25em .6em;text-align:left}th
 .note{color:#7a4b00}"""
 
 
-def write_markdown(path: Path, title: str, intro: Sequence[str], figures: Sequence[FigureEntry],
-                   tables: Sequence[Table], notes: Sequence[str], warnings: Sequence[str]) -> None:
+def write_markdown(
+    path: Path,
+    title: str,
+    intro: Sequence[str],
+    figures: Sequence[FigureEntry],
+    tables: Sequence[Table],
+    notes: Sequence[str],
+    warnings: Sequence[str],
+) -> None:
     out = [f"# {title}", ""]
     out += [*intro, ""]
     if warnings:
         out += ["**Skipped:**", *[f"- {w}" for w in warnings], ""]
     out += ["## Figures", ""]
     for i, f in enumerate(figures, 1):
-        out += [f"### Figure {i}: {f.title}", "", f"![{f.title}](figures/{f.name}.png)", "",
-                f"*Figure {i}. {f.caption}* ([SVG](figures/{f.name}.svg))", ""]
+        out += [
+            f"### Figure {i}: {f.title}",
+            "",
+            f"![{f.title}](figures/{f.name}.png)",
+            "",
+            f"*Figure {i}. {f.caption}* ([SVG](figures/{f.name}.svg))",
+            "",
+        ]
     out += ["## Tables", ""]
     for i, t in enumerate(tables, 1):
-        out += [f"### Table {i}: {t.name}", "", f"*Table {i}. {t.caption}* ([CSV](tables/{t.name}.csv))", "",
-                t.markdown(), ""]
+        out += [
+            f"### Table {i}: {t.name}",
+            "",
+            f"*Table {i}. {t.caption}* ([CSV](tables/{t.name}.csv))",
+            "",
+            t.markdown(),
+            "",
+        ]
     if notes:
         out += ["## Notes on the statistics", "", *[f"- {n}" for n in notes], ""]
     path.write_text("\n".join(out))
 
 
-def write_html(path: Path, title: str, intro: Sequence[str], figures: Sequence[FigureEntry],
-               tables: Sequence[Table], notes: Sequence[str], warnings: Sequence[str], fig_dir: Path) -> None:
+def write_html(
+    path: Path,
+    title: str,
+    intro: Sequence[str],
+    figures: Sequence[FigureEntry],
+    tables: Sequence[Table],
+    notes: Sequence[str],
+    warnings: Sequence[str],
+    fig_dir: Path,
+) -> None:
     e = html.escape
-    parts = [f"<!DOCTYPE html><html lang=en><head><meta charset=utf-8><title>{e(title)}</title>"
-             f"<style>{_CSS}</style></head><body><h1>{e(title)}</h1>"]
+    parts = [
+        f"<!DOCTYPE html><html lang=en><head><meta charset=utf-8><title>{e(title)}</title>"
+        f"<style>{_CSS}</style></head><body><h1>{e(title)}</h1>"
+    ]
     parts += [f"<p>{e(p)}</p>" for p in intro]
     if warnings:
-        parts.append("<p class=note><b>Skipped:</b></p><ul class=note>"
-                     + "".join(f"<li>{e(w)}</li>" for w in warnings) + "</ul>")
+        parts.append(
+            "<p class=note><b>Skipped:</b></p><ul class=note>" + "".join(f"<li>{e(w)}</li>" for w in warnings) + "</ul>"
+        )
     parts.append("<h2>Figures</h2>")
     for i, f in enumerate(figures, 1):
         data = base64.b64encode((fig_dir / f"{f.name}.png").read_bytes()).decode()
-        parts.append(f'<figure id="{e(f.name)}"><h3>Figure {i}: {e(f.title)}</h3>'
-                     f'<img alt="{e(f.title)}" src="data:image/png;base64,{data}">'
-                     f"<figcaption>Figure {i}. {e(f.caption)}</figcaption></figure>")
+        parts.append(
+            f'<figure id="{e(f.name)}"><h3>Figure {i}: {e(f.title)}</h3>'
+            f'<img alt="{e(f.title)}" src="data:image/png;base64,{data}">'
+            f"<figcaption>Figure {i}. {e(f.caption)}</figcaption></figure>"
+        )
     parts.append("<h2>Tables</h2>")
     for i, t in enumerate(tables, 1):
-        parts.append(f'<h3 id="{e(t.name)}">Table {i}: {e(t.name)}</h3><p><i>Table {i}. {e(t.caption)}</i></p>'
-                     + t.html())
+        parts.append(
+            f'<h3 id="{e(t.name)}">Table {i}: {e(t.name)}</h3><p><i>Table {i}. {e(t.caption)}</i></p>' + t.html()
+        )
     if notes:
         parts.append("<h2>Notes on the statistics</h2><ul>" + "".join(f"<li>{e(n)}</li>" for n in notes) + "</ul>")
     parts.append("</body></html>")

@@ -62,8 +62,9 @@ def final_values(runs: Sequence[RunData], at: int) -> dict[str, dict[str, list[f
     return out
 
 
-def build_report(dirs: Sequence[str | Path], out_dir: str | Path,
-                 warn: Callable[[str], None] = lambda s: None) -> Report:
+def build_report(
+    dirs: Sequence[str | Path], out_dir: str | Path, warn: Callable[[str], None] = lambda s: None
+) -> Report:
     """Write the whole report for the runs under ``dirs`` into ``out_dir``."""
     out = Path(out_dir)
     check_out_dir(out)
@@ -89,30 +90,57 @@ def build_report(dirs: Sequence[str | Path], out_dir: str | Path,
     finals = final_values(runs, at)
     seeds = {a: [r.seed for r in rs] for a, rs in groups.items()}
 
-    add("max_fitness", F.band_figure(bands["best_so_far"], "Max fitness, best so far (m)", "Max fitness"),
-        "Max fitness over evaluations", f"Best fitness found so far per run; {ci}.")
-    add("max_fitness_final", F.distribution_figure(finals["best_so_far"], "Max fitness (m)",
-                                                   f"At {at} evaluations", seeds),
-        "Final max fitness", f"Best fitness of every run after {at} evaluations (points) with box plots "
-                             "(median, quartiles, whiskers to 1.5 IQR).")
+    add(
+        "max_fitness",
+        F.band_figure(bands["best_so_far"], "Max fitness, best so far (m)", "Max fitness"),
+        "Max fitness over evaluations",
+        f"Best fitness found so far per run; {ci}.",
+    )
+    add(
+        "max_fitness_final",
+        F.distribution_figure(finals["best_so_far"], "Max fitness (m)", f"At {at} evaluations", seeds),
+        "Final max fitness",
+        f"Best fitness of every run after {at} evaluations (points) with box plots "
+        "(median, quartiles, whiskers to 1.5 IQR).",
+    )
     heat = []
     for alg, rs in groups.items():
         gens = [r.gen_at(at) for r in rs]
         fin = [value_at(r, "best_so_far", at) for r in rs]
         heat.append(heatmap_data(alg, rs, fin, gens))
-    add("repertoire_heatmaps", draw_heatmaps(heat), "Repertoire heatmaps",
+    add(
+        "repertoire_heatmaps",
+        draw_heatmaps(heat),
+        "Repertoire heatmaps",
         f"Repertoire over (m, j) after {at} evaluations: representative run (closest to the median max "
         "fitness), runs that filled each cell, mean best fitness per filled cell; hatched = infeasible "
-        "(m + j > max modules), white = never filled.")
-    add("qd_score", F.band_figure(bands["qd_score"], "QD-score (sum of elite fitness, m)", "QD-score"),
-        "QD-score over evaluations", f"Sum of the fitness of the repertoire's elites; {ci}.")
-    add("coverage", F.band_figure(bands["coverage"], "Cumulative coverage", "Coverage", percent=True),
-        "Coverage over evaluations", f"Filled cells of the repertoire / feasible cells; {ci}.")
-    add("modules_total", F.module_histograms(groups, ["total"]), "Robot size in the population",
-        "Distribution of m + j in the population over time, all runs pooled; each bar normalised to one.")
-    add("modules_split", F.module_histograms(groups, ["m", "j"]), "Module types in the population",
+        "(m + j > max modules), white = never filled.",
+    )
+    add(
+        "qd_score",
+        F.band_figure(bands["qd_score"], "QD-score (sum of elite fitness, m)", "QD-score"),
+        "QD-score over evaluations",
+        f"Sum of the fitness of the repertoire's elites; {ci}.",
+    )
+    add(
+        "coverage",
+        F.band_figure(bands["coverage"], "Cumulative coverage", "Coverage", percent=True),
+        "Coverage over evaluations",
+        f"Filled cells of the repertoire / feasible cells; {ci}.",
+    )
+    add(
+        "modules_total",
+        F.module_histograms(groups, ["total"]),
+        "Robot size in the population",
+        "Distribution of m + j in the population over time, all runs pooled; each bar normalised to one.",
+    )
+    add(
+        "modules_split",
+        F.module_histograms(groups, ["m", "j"]),
+        "Module types in the population",
         "Distribution of non-movable (m) and joint (j) module counts in the population over time, "
-        "all runs pooled; each bar normalised to one.")
+        "all runs pooled; each bar normalised to one.",
+    )
 
     stats = compute_statistics(finals, {a: display_name(a) for a in groups})
     tables = [runs_table(runs), *statistics_tables(stats, at)]
@@ -120,15 +148,19 @@ def build_report(dirs: Sequence[str | Path], out_dir: str | Path,
         files.extend(t.write(tab_dir))
 
     n_running = sum(not r.finished for r in runs)
-    intro = [f"{len(runs)} runs of {len(groups)} algorithm(s): "
-             + ", ".join(f"{display_name(a)} ({len(rs)})" for a, rs in groups.items()) + ".",
-             f"Curves are on a shared evaluation axis (each run as a step function of its generations' "
-             f"cumulative evaluations, an algorithm's curve cut where its shortest run ends); final values "
-             f"are compared at {at} evaluations, the largest count every run reached.",
-             ]
+    intro = [
+        f"{len(runs)} runs of {len(groups)} algorithm(s): "
+        + ", ".join(f"{display_name(a)} ({len(rs)})" for a, rs in groups.items())
+        + ".",
+        f"Curves are on a shared evaluation axis (each run as a step function of its generations' "
+        f"cumulative evaluations, an algorithm's curve cut where its shortest run ends); final values "
+        f"are compared at {at} evaluations, the largest count every run reached.",
+    ]
     if n_running:
-        intro.append(f"{n_running} run(s) still in progress are included up to their last committed generation "
-                     "(marked 'running' in the runs table).")
+        intro.append(
+            f"{n_running} run(s) still in progress are included up to their last committed generation "
+            "(marked 'running' in the runs table)."
+        )
     warnings = [f"{s.path}: {s.reason}" for s in skipped]
     title = "modbot report"
     write_markdown(out / "report.md", title, intro, figures, tables, stats.notes, warnings)

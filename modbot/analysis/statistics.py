@@ -100,21 +100,34 @@ def summarise(metric: str, samples: Mapping[str, Sequence[float]]) -> list[Summa
         if v.size == 0:
             continue
         q1, med, q3 = np.percentile(v, [25, 50, 75])
-        out.append(Summary(metric, alg, int(v.size), float(med), float(q1), float(q3), float(v.mean()),
-                           float(v.std(ddof=1)) if v.size > 1 else float("nan")))
+        out.append(
+            Summary(
+                metric,
+                alg,
+                int(v.size),
+                float(med),
+                float(q1),
+                float(q3),
+                float(v.mean()),
+                float(v.std(ddof=1)) if v.size > 1 else float("nan"),
+            )
+        )
     return out
 
 
-def compare(metric: str, samples: Mapping[str, Sequence[float]],
-            names: Mapping[str, str] | None = None) -> tuple[list[Pairwise], Fligner | None, list[str]]:
+def compare(
+    metric: str, samples: Mapping[str, Sequence[float]], names: Mapping[str, str] | None = None
+) -> tuple[list[Pairwise], Fligner | None, list[str]]:
     """Pairwise rank-sum tests (Holm) and Fligner-Killeen for one metric."""
     label = (names or {}).get
     notes: list[str] = []
     usable = {a: np.asarray(v, float) for a, v in samples.items() if len(v) >= 2}
     for a, v in samples.items():
         if len(v) < 2:
-            notes.append(f"{metric}: {label(a) or a} has {len(v)} run(s); it needs at least 2 for the tests, "
-                         "so it is left out of them")
+            notes.append(
+                f"{metric}: {label(a) or a} has {len(v)} run(s); it needs at least 2 for the tests, "
+                "so it is left out of them"
+            )
     if len(usable) < 2:
         notes.append(f"{metric}: fewer than 2 algorithms with at least 2 runs; no tests between algorithms")
         return [], None, notes
@@ -124,8 +137,9 @@ def compare(metric: str, samples: Mapping[str, Sequence[float]],
         res = stats.mannwhitneyu(x, y, alternative="two-sided")
         raw.append((a, b, x, y, float(res.statistic), float(res.pvalue)))
     adj = holm([r[5] for r in raw])
-    pairs = [Pairwise(metric, a, b, len(x), len(y), u, p, float(ph), a12(x, y))
-             for (a, b, x, y, u, p), ph in zip(raw, adj)]
+    pairs = [
+        Pairwise(metric, a, b, len(x), len(y), u, p, float(ph), a12(x, y)) for (a, b, x, y, u, p), ph in zip(raw, adj)
+    ]
     groups = list(usable.values())
     fl: Fligner | None = None
     if all(np.ptp(g) == 0 for g in groups):
@@ -140,8 +154,9 @@ def compare(metric: str, samples: Mapping[str, Sequence[float]],
     return pairs, fl, notes
 
 
-def compute_statistics(final: Mapping[str, Mapping[str, Sequence[float]]],
-                       names: Mapping[str, str] | None = None) -> Statistics:
+def compute_statistics(
+    final: Mapping[str, Mapping[str, Sequence[float]]], names: Mapping[str, str] | None = None
+) -> Statistics:
     """``final[metric][algorithm]`` = final values of the runs -> every table."""
     result = Statistics([], [], [], [])
     for metric, samples in final.items():

@@ -41,8 +41,10 @@ class Table:
 
     def html(self) -> str:
         head = "".join(f"<th>{html.escape(h)}</th>" for h in self.header)
-        body = "".join("<tr>" + "".join(f"<td>{html.escape(_fmt(v))}</td>" for v in row) + "</tr>"
-                       for row in self.rows) or f'<tr><td colspan="{len(self.header)}">none</td></tr>'
+        body = (
+            "".join("<tr>" + "".join(f"<td>{html.escape(_fmt(v))}</td>" for v in row) + "</tr>" for row in self.rows)
+            or f'<tr><td colspan="{len(self.header)}">none</td></tr>'
+        )
         return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
@@ -57,29 +59,70 @@ def _fmt(v: object) -> str:
 def runs_table(runs: Sequence[RunData], root: Path | None = None) -> Table:
     rows: list[list[object]] = []
     for r in runs:
-        rows.append([str(r.path), display_name(r.algorithm), r.seed, f"{r.evaluations_done} / {r.budget}",
-                     r.last_gen + 1, r.status_text])
-    return Table("runs", "The runs this report was made from.",
-                 ["path", "algorithm", "seed", "evaluations (done / budget)", "generations", "status"], rows)
+        rows.append(
+            [
+                str(r.path),
+                display_name(r.algorithm),
+                r.seed,
+                f"{r.evaluations_done} / {r.budget}",
+                r.last_gen + 1,
+                r.status_text,
+            ]
+        )
+    return Table(
+        "runs",
+        "The runs this report was made from.",
+        ["path", "algorithm", "seed", "evaluations (done / budget)", "generations", "status"],
+        rows,
+    )
 
 
 def statistics_tables(st: Statistics, at: int) -> list[Table]:
-    label = {k: v for k, v in METRICS.items()}
+    label = dict(METRICS.items())
     summary = Table(
-        "stats_summary", f"Per-algorithm median and inter-quartile range at {at} evaluations.",
+        "stats_summary",
+        f"Per-algorithm median and inter-quartile range at {at} evaluations.",
         ["metric", "algorithm", "n", "median", "Q1", "Q3", "IQR", "mean", "sd"],
-        [[label[s.metric], display_name(s.algorithm), s.n, s.median, s.q1, s.q3, s.iqr, s.mean, s.sd]
-         for s in st.summaries])
+        [
+            [label[s.metric], display_name(s.algorithm), s.n, s.median, s.q1, s.q3, s.iqr, s.mean, s.sd]
+            for s in st.summaries
+        ],
+    )
     pairwise = Table(
         "stats_pairwise",
         f"Pairwise Wilcoxon rank-sum (two-sided Mann-Whitney U) at {at} evaluations, Holm-corrected "
         "per metric; A12 = P(A > B).",
         ["metric", "A", "B", "n A", "n B", "U", "p", "p (Holm)", "A12", "effect", "significant (0.05)"],
-        [[label[p.metric], display_name(p.a), display_name(p.b), p.n_a, p.n_b, p.u, p.p, p.p_holm, p.a12,
-          a12_magnitude(p.a12), "yes" if p.significant else "no"] for p in st.pairwise])
+        [
+            [
+                label[p.metric],
+                display_name(p.a),
+                display_name(p.b),
+                p.n_a,
+                p.n_b,
+                p.u,
+                p.p,
+                p.p_holm,
+                p.a12,
+                a12_magnitude(p.a12),
+                "yes" if p.significant else "no",
+            ]
+            for p in st.pairwise
+        ],
+    )
     fligner = Table(
-        "stats_fligner", f"Fligner-Killeen test of equal variances across algorithms at {at} evaluations.",
+        "stats_fligner",
+        f"Fligner-Killeen test of equal variances across algorithms at {at} evaluations.",
         ["metric", "algorithms", "statistic", "p", "significant (0.05)"],
-        [[label[f.metric], ", ".join(display_name(a) for a in f.algorithms), f.statistic, f.p,
-          "yes" if f.p < 0.05 else "no"] for f in st.fligner])
+        [
+            [
+                label[f.metric],
+                ", ".join(display_name(a) for a in f.algorithms),
+                f.statistic,
+                f.p,
+                "yes" if f.p < 0.05 else "no",
+            ]
+            for f in st.fligner
+        ],
+    )
     return [summary, pairwise, fligner]

@@ -14,9 +14,19 @@ from typing import TextIO
 from modbot.repertoire import Cell, is_feasible
 
 # viridis at 10 evenly spaced points (matplotlib's values, as sRGB).
-VIRIDIS = [(68, 1, 84), (72, 40, 120), (62, 74, 137), (49, 104, 142), (38, 130, 142),
-           (31, 158, 137), (53, 183, 121), (110, 206, 88), (181, 222, 43), (253, 231, 37)]
-RAMP = "123456789#"   # plain-text levels, low to high
+VIRIDIS = [
+    (68, 1, 84),
+    (72, 40, 120),
+    (62, 74, 137),
+    (49, 104, 142),
+    (38, 130, 142),
+    (31, 158, 137),
+    (53, 183, 121),
+    (110, 206, 88),
+    (181, 222, 43),
+    (253, 231, 37),
+]
+RAMP = "123456789#"  # plain-text levels, low to high
 EMPTY, INFEASIBLE = "·", " "
 
 
@@ -47,8 +57,7 @@ def level_of(value: float, lo: float, hi: float) -> int:
     return min(len(RAMP) - 1, max(0, int((value - lo) / (hi - lo) * len(RAMP))))
 
 
-def render_heatmap(cells: Mapping[Cell, float], max_modules: int, colour: bool,
-                   truecolour: bool = False) -> str:
+def render_heatmap(cells: Mapping[Cell, float], max_modules: int, colour: bool, truecolour: bool = False) -> str:
     """Rows j (joints, top = most), columns m (non-movable); legend with the fitness scale."""
     vals = list(cells.values())
     lo, hi = (min(vals), max(vals)) if vals else (0.0, 0.0)
@@ -65,7 +74,9 @@ def render_heatmap(cells: Mapping[Cell, float], max_modules: int, colour: bool,
                 row.append(EMPTY + " ")
         lines.append("".join(row).rstrip())
     lines.append("     " + "".join(f"{m:<2}" if m % 2 == 1 else "  " for m in range(1, max_modules + 1)).rstrip())
-    lines.append("     m (non-movable modules) ->   " + f"{EMPTY} empty cell, blank = infeasible (m + j > {max_modules})")
+    lines.append(
+        "     m (non-movable modules) ->   " + f"{EMPTY} empty cell, blank = infeasible (m + j > {max_modules})"
+    )
     if vals:
         step = (hi - lo) / len(RAMP) if hi > lo else 0.0
         legend = []

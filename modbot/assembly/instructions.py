@@ -25,8 +25,10 @@ _REFERENCE = {RECT: ("its +X face", np.array([1, 0, 0])), SERVO: ("its horn axis
 _TYPE_WORD = {RECT: "Rect", SERVO: "servo"}
 
 #: The cable rule of the bill of materials, stated once so the guide and the docs agree.
-CABLE_RULE = ("one 3-pin Dynamixel cable per servo, linking it to the bus (to the previous servo of "
-              "the daisy chain or to the bus adapter); the adapter, power supply and any hub are extra")
+CABLE_RULE = (
+    "one 3-pin Dynamixel cable per servo, linking it to the bus (to the previous servo of "
+    "the daisy chain or to the bus adapter); the adapter, power supply and any hub are extra"
+)
 
 
 def axis_name(v: np.ndarray) -> str:
@@ -36,7 +38,7 @@ def axis_name(v: np.ndarray) -> str:
 
 
 def module_name(pm: PlacedModule) -> str:
-    """"module 1 (Rect)" or "servo module 3"."""
+    """ "module 1 (Rect)" or "servo module 3"."""
     return f"servo module {pm.index + 1}" if pm.type == SERVO else f"module {pm.index + 1} (Rect)"
 
 
@@ -109,18 +111,42 @@ def _step(pm: PlacedModule, modules: tuple[PlacedModule, ...], ids: dict[str, tu
     in_robot = axis_name(root.rotation.T @ pm.rotation @ ref_axis)
     servo_id, model = ids.get(pm.path, (None, None))
     if pm.parent is None:
-        turn = ("not turned (0°)" if pm.orientation == 0 else
-                f"turned {90 * pm.orientation}° about the vertical in simulation: only the starting heading changes")
-        return AssemblyStep(1, pm.path, pm.type, None, None, pm.orientation, 90 * pm.orientation, servo_id, model,
-                            None, in_robot, "the root: stand it on its -Z face; its +X face is the robot's front",
-                            turn, "the robot's frame is this module's frame")
+        turn = (
+            "not turned (0°)"
+            if pm.orientation == 0
+            else f"turned {90 * pm.orientation}° about the vertical in simulation: only the starting heading changes"
+        )
+        return AssemblyStep(
+            1,
+            pm.path,
+            pm.type,
+            None,
+            None,
+            pm.orientation,
+            90 * pm.orientation,
+            servo_id,
+            model,
+            None,
+            in_robot,
+            "the root: stand it on its -Z face; its +X face is the robot's front",
+            turn,
+            "the robot's frame is this module's frame",
+        )
     parent = modules[pm.parent]
     assert pm.socket is not None
     in_parent = axis_name(parent.rotation.T @ pm.rotation @ ref_axis)
     return AssemblyStep(
-        number=pm.index + 1, path=pm.path, type=pm.type, parent=parent.index + 1, socket=pm.socket,
-        orientation=pm.orientation, degrees=90 * pm.orientation, servo_id=servo_id, model=model,
-        reference_in_parent=in_parent, reference_in_robot=in_robot,
+        number=pm.index + 1,
+        path=pm.path,
+        type=pm.type,
+        parent=parent.index + 1,
+        socket=pm.socket,
+        orientation=pm.orientation,
+        degrees=90 * pm.orientation,
+        servo_id=servo_id,
+        model=model,
+        reference_in_parent=in_parent,
+        reference_in_robot=in_robot,
         attach=f"attach {_ATTACH_FACE[pm.type]} to {socket_words(parent, pm.socket)}",
         turn=orientation_words(pm.orientation, parent.index + 1),
         reference=f"{ref_word} points along module {parent.index + 1}'s {in_parent}",
@@ -160,15 +186,15 @@ def step_lines(step: AssemblyStep) -> list[str]:
     if step.servo_id == 1:
         lines.append("  give its servo Dynamixel ID 1 before mounting (a new servo already has ID 1)")
     elif step.servo_id is not None:
-        lines.append(f"  give its servo Dynamixel ID {step.servo_id} before mounting "
-                     f"(a new servo has ID 1: modbot servos set-id --port PORT 1 {step.servo_id})")
+        lines.append(
+            f"  give its servo Dynamixel ID {step.servo_id} before mounting "
+            f"(a new servo has ID 1: modbot servos set-id --port PORT 1 {step.servo_id})"
+        )
     return lines
 
 
 def bom_lines(bom: BillOfMaterials) -> list[str]:
-    lines = ["Bill of materials",
-             f"  Rect modules:  {bom.rect_modules}",
-             f"  servo modules: {bom.servo_modules}"]
+    lines = ["Bill of materials", f"  Rect modules:  {bom.rect_modules}", f"  servo modules: {bom.servo_modules}"]
     lines += [f"  servos {model}: {n}" for model, n in bom.servos.items()]
     lines.append(f"  3-pin cables:  {bom.cables}   ({bom.cable_rule})")
     return lines
@@ -178,11 +204,15 @@ def id_map_lines(robot: RobotFile) -> list[str]:
     if not robot.joints:
         return ["Servo IDs: none (this robot has no joints)"]
     numbers = {pm.path: pm.index + 1 for pm in robot.phenotype().modules}
-    lines = ["Servo IDs (joint order = the order `modbot play` drives them)",
-             "  ID  module  path        model    inverted  offset"]
+    lines = [
+        "Servo IDs (joint order = the order `modbot play` drives them)",
+        "  ID  module  path        model    inverted  offset",
+    ]
     for j in robot.joints:
-        lines.append(f"  {j.servo_id:>2}  {numbers[j.path]:>6}  {j.path or '(root)':<10}  {j.model:<7}  "
-                     f"{str(j.inverted).lower():<8}  {j.offset:+.3f}")
+        lines.append(
+            f"  {j.servo_id:>2}  {numbers[j.path]:>6}  {j.path or '(root)':<10}  {j.model:<7}  "
+            f"{str(j.inverted).lower():<8}  {j.offset:+.3f}"
+        )
     return lines
 
 
@@ -192,15 +222,17 @@ def header_lines(robot: RobotFile) -> list[str]:
     j = len(robot.joints)
     if p is None:
         return [f"Assembly guide: hand-made robot, cell {m},{j}"]
-    return [f"Assembly guide: cell {p.cell[0]},{p.cell[1]} of {p.run} ({p.algorithm}, seed {p.seed})",
-            f"  elite of generation {p.generation}, simulated fitness {p.fitness:.4f} m"]
+    return [
+        f"Assembly guide: cell {p.cell[0]},{p.cell[1]} of {p.run} ({p.algorithm}, seed {p.seed})",
+        f"  elite of generation {p.generation}, simulated fitness {p.fitness:.4f} m",
+    ]
 
 
 def guide_text(guide: AssemblyGuide) -> str:
     """The whole guide as plain text (what the terminal shows)."""
-    lines = header_lines(guide.robot) + [""] + bom_lines(guide.bom) + [""]
+    lines = [*header_lines(guide.robot), "", *bom_lines(guide.bom), ""]
     for step in guide.steps:
-        lines += step_lines(step) + [""]
+        lines += [*step_lines(step), ""]
     if guide.dropped:
         lines.append("Not built (in the genome but not in the realised body, as in simulation):")
         lines += [f"  {path} ({why})" for path, why in guide.dropped]
@@ -209,18 +241,22 @@ def guide_text(guide: AssemblyGuide) -> str:
     return "\n".join(lines) + "\n"
 
 
-def guide_markdown(guide: AssemblyGuide, overview: str | None, step_pictures: dict[int, str],
-                   robot_file: str) -> str:
+def guide_markdown(guide: AssemblyGuide, overview: str | None, step_pictures: dict[int, str], robot_file: str) -> str:
     """The guide as Markdown, with the overview picture and one picture per step when given."""
     head = header_lines(guide.robot)
     out = [f"# {head[0]}", ""] + [h.strip() for h in head[1:]] + [""]
     if overview:
         out += [f"![the whole robot]({overview})", ""]
-    out += ["## Bill of materials", "", "| part | count |", "|---|---|",
-            f"| Rect modules | {guide.bom.rect_modules} |", f"| servo modules | {guide.bom.servo_modules} |"]
+    out += [
+        "## Bill of materials",
+        "",
+        "| part | count |",
+        "|---|---|",
+        f"| Rect modules | {guide.bom.rect_modules} |",
+        f"| servo modules | {guide.bom.servo_modules} |",
+    ]
     out += [f"| servos {model} | {n} |" for model, n in guide.bom.servos.items()]
-    out += [f"| 3-pin cables | {guide.bom.cables} |", "", f"Cables: {guide.bom.cable_rule}.", "",
-            "## Steps", ""]
+    out += [f"| 3-pin cables | {guide.bom.cables} |", "", f"Cables: {guide.bom.cable_rule}.", "", "## Steps", ""]
     for step in guide.steps:
         lines = step_lines(step)
         out.append(f"### {lines[0]}")
@@ -232,5 +268,5 @@ def guide_markdown(guide: AssemblyGuide, overview: str | None, step_pictures: di
     if guide.dropped:
         out += ["## Not built", ""] + [f"- `{p}`: {why}" for p, why in guide.dropped] + [""]
     out += ["## Servo IDs", "", f"Saved with the genome in `{robot_file}` (read by `modbot play`).", "", "```"]
-    out += id_map_lines(guide.robot) + ["```", ""]
+    out += [*id_map_lines(guide.robot), "```", ""]
     return "\n".join(out)

@@ -58,16 +58,27 @@ def render_pictures(genome: Genome, pictures: list[Picture], *, width: int = 800
     """Render every picture with the first backend that works; never raises for GL trouble."""
     if not pictures:
         return RenderOutcome(None, (), "nothing to render")
-    job = json.dumps({
-        "genome": genome_to_dict(genome), "width": width, "height": height,
-        "pictures": [{"file": str(p.file), "modules": p.modules, "highlight": p.highlight} for p in pictures],
-    })
+    job = json.dumps(
+        {
+            "genome": genome_to_dict(genome),
+            "width": width,
+            "height": height,
+            "pictures": [{"file": str(p.file), "modules": p.modules, "highlight": p.highlight} for p in pictures],
+        }
+    )
     failures = []
     for backend in backends_to_try():
         env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend)
         try:
-            proc = subprocess.run([sys.executable, "-m", "modbot.assembly.render_worker"], input=job, check=False,
-                                  capture_output=True, text=True, env=env, timeout=TIMEOUT_S)
+            proc = subprocess.run(
+                [sys.executable, "-m", "modbot.assembly.render_worker"],
+                input=job,
+                check=False,
+                capture_output=True,
+                text=True,
+                env=env,
+                timeout=TIMEOUT_S,
+            )
         except subprocess.TimeoutExpired:
             failures.append(f"{backend}: timed out after {TIMEOUT_S:.0f} s")
             continue

@@ -127,8 +127,9 @@ def assign_servo_ids(phenotype: Phenotype, first_id: int = FIRST_ID) -> dict[str
     return ids
 
 
-def robot_from_genome(genome: Genome, provenance: Provenance | None = None, *,
-                      model: str = DEFAULT_MODEL, first_id: int = FIRST_ID) -> RobotFile:
+def robot_from_genome(
+    genome: Genome, provenance: Provenance | None = None, *, model: str = DEFAULT_MODEL, first_id: int = FIRST_ID
+) -> RobotFile:
     """The robot file of a genome with default mapping: IDs in joint order, not inverted, offset 0."""
     if model not in MODELS:
         raise RobotFileError(f"unknown servo model {model!r} (known: {', '.join(MODELS)})")
@@ -137,7 +138,8 @@ def robot_from_genome(genome: Genome, provenance: Provenance | None = None, *,
     ids = assign_servo_ids(phenotype, first_id)
     joints = tuple(
         JointMapping(ids[pm.path], pm.path, model, False, 0.0, WaveParams.from_array(pm.wave))
-        for pm in phenotype.joints if pm.wave is not None
+        for pm in phenotype.joints
+        if pm.wave is not None
     )
     return RobotFile(genome=genome, joints=joints, provenance=provenance, realised=phenotype)
 
@@ -149,15 +151,26 @@ def robot_to_dict(robot: RobotFile) -> dict[str, Any]:
     return {
         "format": FORMAT,
         "version": VERSION,
-        "provenance": None if prov is None else {
-            "run": prov.run, "algorithm": prov.algorithm, "seed": int(prov.seed),
-            "cell": [int(prov.cell[0]), int(prov.cell[1])], "fitness": float(prov.fitness),
-            "generation": int(prov.generation), "modbot_version": prov.modbot_version,
+        "provenance": None
+        if prov is None
+        else {
+            "run": prov.run,
+            "algorithm": prov.algorithm,
+            "seed": int(prov.seed),
+            "cell": [int(prov.cell[0]), int(prov.cell[1])],
+            "fitness": float(prov.fitness),
+            "generation": int(prov.generation),
+            "modbot_version": prov.modbot_version,
         },
         "joints": [
-            {"servo_id": j.servo_id, "path": j.path, "model": j.model, "inverted": j.inverted,
-             "offset": float(j.offset),
-             "params": {n: float(v) for n, v in zip(PARAM_NAMES, j.params.as_array())}}
+            {
+                "servo_id": j.servo_id,
+                "path": j.path,
+                "model": j.model,
+                "inverted": j.inverted,
+                "offset": float(j.offset),
+                "params": {n: float(v) for n, v in zip(PARAM_NAMES, j.params.as_array())},
+            }
             for j in robot.joints
         ],
         "genome": genome_to_dict(robot.genome),
@@ -232,7 +245,8 @@ def _provenance(value: Value) -> Provenance | None:
     d = value.mapping(allowed=_PROVENANCE_KEYS, required=_PROVENANCE_KEYS[:6])
     m, j = d["cell"].items(min_len=2, max_len=2, expected="[m, j]")
     return Provenance(
-        run=d["run"].string(), algorithm=d["algorithm"].string(),
+        run=d["run"].string(),
+        algorithm=d["algorithm"].string(),
         seed=d["seed"].integer(lo=0),
         cell=(m.integer(lo=1), j.integer(lo=0)),
         fitness=d["fitness"].number(),
@@ -262,11 +276,14 @@ def robot_from_dict(data: Any) -> RobotFile:
     """Validate a robot dictionary and build the RobotFile; RobotFileError names the key."""
     top = Value(data, error=RobotFileError, wording=WORDING).mapping(allowed=_TOP_KEYS)
     if top.get("format").raw != FORMAT:
-        raise RobotFileError(f"not a modbot robot file (format is {excerpt(top.get('format').raw)}, "
-                             f"expected {FORMAT!r})")
+        raise RobotFileError(
+            f"not a modbot robot file (format is {excerpt(top.get('format').raw)}, expected {FORMAT!r})"
+        )
     version = top.get("version").integer()
     if version > VERSION:
-        raise RobotFileError(f"robot file version {version} is newer than this modbot reads ({VERSION}); upgrade modbot")
+        raise RobotFileError(
+            f"robot file version {version} is newer than this modbot reads ({VERSION}); upgrade modbot"
+        )
     if version < 1:
         raise top["version"].fail(f"unknown robot file version {version}")
     top.require("joints", "genome")
@@ -285,22 +302,30 @@ def _check_consistent(robot: RobotFile) -> None:
     realised = robot.phenotype().joints
     paths = [pm.path for pm in realised]
     if len(robot.joints) != len(realised):
-        raise RobotFileError(f"joints: {len(robot.joints)} listed but the genome realises {len(realised)} "
-                             f"servo modules ({', '.join(paths) or 'none'})")
+        raise RobotFileError(
+            f"joints: {len(robot.joints)} listed but the genome realises {len(realised)} "
+            f"servo modules ({', '.join(paths) or 'none'})"
+        )
     seen: dict[int, int] = {}
     for k, (jm, pm) in enumerate(zip(robot.joints, realised)):
         if jm.path != pm.path:
-            raise RobotFileError(f"joints[{k}].path: {excerpt(jm.path)} but joint {k} of the realised body is "
-                                 f"{pm.path!r} (joints must follow realisation order: {', '.join(paths)})")
+            raise RobotFileError(
+                f"joints[{k}].path: {excerpt(jm.path)} but joint {k} of the realised body is "
+                f"{pm.path!r} (joints must follow realisation order: {', '.join(paths)})"
+            )
         if jm.servo_id in seen:
-            raise RobotFileError(f"joints[{k}].servo_id: ID {jm.servo_id} is already used by joints[{seen[jm.servo_id]}]")
+            raise RobotFileError(
+                f"joints[{k}].servo_id: ID {jm.servo_id} is already used by joints[{seen[jm.servo_id]}]"
+            )
         seen[jm.servo_id] = k
         assert pm.wave is not None
         diff = np.abs(jm.params.as_array() - pm.wave)
         if (diff > PARAM_TOLERANCE).any():
             name = PARAM_NAMES[int(np.argmax(diff))]
-            raise RobotFileError(f"joints[{k}].params.{name}: differs from the genome's controller at "
-                                 f"{pm.path!r} ({getattr(jm.params, name)!r} vs {float(pm.wave[int(np.argmax(diff))])!r})")
+            raise RobotFileError(
+                f"joints[{k}].params.{name}: differs from the genome's controller at "
+                f"{pm.path!r} ({getattr(jm.params, name)!r} vs {float(pm.wave[int(np.argmax(diff))])!r})"
+            )
 
 
 def load_robot_file(path: str | Path) -> RobotFile:

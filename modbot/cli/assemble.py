@@ -36,13 +36,16 @@ def _assemble(args: argparse.Namespace) -> int:
     cell = parse_cell(args.cell)
     archive = open_archive(args.run)
     elite = archive.elite(cell)
-    provenance = Provenance(str(archive.run_dir.resolve()), archive.algorithm, archive.seed, cell, elite.fitness,
-                            elite.generation)
+    provenance = Provenance(
+        str(archive.run_dir.resolve()), archive.algorithm, archive.seed, cell, elite.fitness, elite.generation
+    )
     robot = robot_from_genome(elite.genome, provenance, model=args.model)
     realised = robot.phenotype().descriptors
     if realised != cell:
-        raise CellError(f"the stored elite of cell {cell[0]},{cell[1]} realises as {realised[0]},{realised[1]}; "
-                        f"the run store and this modbot disagree on the body")
+        raise CellError(
+            f"the stored elite of cell {cell[0]},{cell[1]} realises as {realised[0]},{realised[1]}; "
+            f"the run store and this modbot disagree on the body"
+        )
     out: Path = args.out or Path("assembly") / f"{archive.name}-cell-{cell[0]}-{cell[1]}"
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -62,21 +65,33 @@ def _assemble(args: argparse.Namespace) -> int:
 
     print(guide_text(guide), end="")
     print()
-    print(f"wrote {out / GUIDE_FILE}, {robot_path}"
-          + (f" and {len(outcome.files)} picture{'s' if len(outcome.files) > 1 else ''} ({outcome.backend})"
-             if outcome.ok else ""))
+    print(
+        f"wrote {out / GUIDE_FILE}, {robot_path}"
+        + (
+            f" and {len(outcome.files)} picture{'s' if len(outcome.files) > 1 else ''} ({outcome.backend})"
+            if outcome.ok
+            else ""
+        )
+    )
     return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("assemble", help="build instructions, robot file and pictures for the elite of a cell")
     p.add_argument("cell", help="the cell M,J: M non-movable modules (root included), J joints, e.g. 3,2")
-    p.add_argument("--run", type=Path, default=None,
-                   help="run folder (default: the newest run under ./runs/); for an experiment name one run, "
-                        "e.g. OUT/map-elites/rep-03")
-    p.add_argument("--out", type=Path, default=None,
-                   help="output folder (default: ./assembly/<run-name>-cell-M-J/)")
+    p.add_argument(
+        "--run",
+        type=Path,
+        default=None,
+        help="run folder (default: the newest run under ./runs/); for an experiment name one run, "
+        "e.g. OUT/map-elites/rep-03",
+    )
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: ./assembly/<run-name>-cell-M-J/)")
     p.add_argument("--steps", action="store_true", help="also one picture per step, the new module highlighted")
-    p.add_argument("--model", choices=tuple(MODELS), default=DEFAULT_MODEL,
-                   help=f"servo model of every joint (default {DEFAULT_MODEL})")
+    p.add_argument(
+        "--model",
+        choices=tuple(MODELS),
+        default=DEFAULT_MODEL,
+        help=f"servo model of every joint (default {DEFAULT_MODEL})",
+    )
     p.set_defaults(func=_assemble)

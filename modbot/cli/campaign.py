@@ -36,16 +36,26 @@ def run_jobs(jobs: list[Job], evaluator: Evaluator, progress: bool) -> None:
             print(f"[{k}/{len(jobs)}] {job.label}: {state} (seed {job.seed}) -> {job.out}", file=sys.stderr)
             summary = run_with_signals(run, evaluator, progress)
         best = "-" if summary.best is None else f"{summary.best:.4f}"
-        print(f"[{k}/{len(jobs)}] {job.label}: best {best} m, coverage {100 * summary.coverage:.1f}%, "
-              f"QD-score {summary.qd_score:.3f}")
+        print(
+            f"[{k}/{len(jobs)}] {job.label}: best {best} m, coverage {100 * summary.coverage:.1f}%, "
+            f"QD-score {summary.qd_score:.3f}"
+        )
 
 
 def _experiment(args: argparse.Namespace) -> int:
     user = read_config_file(args.config) if args.config else {}
     algorithms = parse_algorithms(args.algorithms)
     jobs = experiment_jobs(args.out, user, algorithms, args.repetitions, args.seed, args.evaluations)
-    check_manifest(args.out, {"kind": "experiment", "algorithms": algorithms, "repetitions": args.repetitions,
-                              "seed": args.seed, "configs": {j.config.algorithm: j.config.to_dict() for j in jobs}})
+    check_manifest(
+        args.out,
+        {
+            "kind": "experiment",
+            "algorithms": algorithms,
+            "repetitions": args.repetitions,
+            "seed": args.seed,
+            "configs": {j.config.algorithm: j.config.to_dict() for j in jobs},
+        },
+    )
     with make_evaluator(args.workers, args.cluster) as evaluator:
         run_jobs(jobs, evaluator, not args.quiet)
     print(f"experiment complete: {len(jobs)} runs in {args.out}  (analyse with: modbot report {args.out} --out report)")
@@ -56,8 +66,15 @@ def _sweep(args: argparse.Namespace) -> int:
     user = read_config_file(args.config) if args.config else {}
     algorithms = parse_algorithms(args.algorithms)
     jobs = sweep_jobs(args.out, user, algorithms, args.seed, args.evaluations)
-    check_manifest(args.out, {"kind": "sweep", "algorithms": algorithms, "seed": args.seed,
-                              "configs": {j.label: j.config.to_dict() for j in jobs}})
+    check_manifest(
+        args.out,
+        {
+            "kind": "sweep",
+            "algorithms": algorithms,
+            "seed": args.seed,
+            "configs": {j.label: j.config.to_dict() for j in jobs},
+        },
+    )
     with make_evaluator(args.workers, args.cluster) as evaluator:
         run_jobs(jobs, evaluator, not args.quiet)
     rows = rank_sweep(jobs)
@@ -71,15 +88,21 @@ def _sweep(args: argparse.Namespace) -> int:
     for r in rows:
         fit = "-" if r["max_fitness"] is None else f"{r['max_fitness']:.4f}"
         qd = "-" if r["qd_score"] is None else f"{r['qd_score']:.3f}"
-        print(f"{r['algorithm']:<11} {r['rank']:>4} {r['morphological_mutation']:>6g} {r['crossover']:>6g} "
-              f"{r['controller_mutation']:>6g} {r['controller_sigma']:>6g} {fit:>9} {qd:>8}")
+        print(
+            f"{r['algorithm']:<11} {r['rank']:>4} {r['morphological_mutation']:>6g} {r['crossover']:>6g} "
+            f"{r['controller_mutation']:>6g} {r['controller_sigma']:>6g} {fit:>9} {qd:>8}"
+        )
     print(f"ranking saved to {csv_path}")
     return 0
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", type=Path, default=None,
-                   help="YAML: shared keys, plus optional sections named ea / nsga2 / map-elites")
+    p.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        help="YAML: shared keys, plus optional sections named ea / nsga2 / map-elites",
+    )
     p.add_argument("--algorithms", default="ea,nsga2,map-elites", help="comma-separated (default: all three)")
     p.add_argument("--evaluations", type=int, default=None, help="evaluation budget of every run")
     p.add_argument("--seed", type=int, default=0, help="master seed; run seeds derive from it (default 0)")

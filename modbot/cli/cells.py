@@ -16,11 +16,13 @@ def cells_table(archive: RunArchive, sort: str = "cell") -> list[str]:
     """Lines of the listing; the best cell is marked with '*'."""
     best = archive.best()
     n = archive.n_cells
-    title = (f"run {archive.run_dir} ({archive.algorithm}, seed {archive.seed}, {archive.status}): "
-             f"{len(archive.entries)} of {n} cells filled")
+    title = (
+        f"run {archive.run_dir} ({archive.algorithm}, seed {archive.seed}, {archive.status}): "
+        f"{len(archive.entries)} of {n} cells filled"
+    )
     lines = [title]
     if not archive.entries:
-        return lines + ["  no elites yet"]
+        return [*lines, "  no elites yet"]
     cells = archive.filled() if sort == "fitness" else sorted(archive.entries)
     lines.append("  cell    fitness (m)  generation")
     for cell in cells:
@@ -39,9 +41,14 @@ def _cells(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("cells", help="list the filled cells M,J of a run's repertoire with their fitness")
-    p.add_argument("--run", type=Path, default=None,
-                   help="run folder (default: the newest run under ./runs/); for an experiment name one run, "
-                        "e.g. OUT/map-elites/rep-03")
-    p.add_argument("--sort", choices=("cell", "fitness"), default="cell",
-                   help="order of the listing (default: by cell)")
+    p.add_argument(
+        "--run",
+        type=Path,
+        default=None,
+        help="run folder (default: the newest run under ./runs/); for an experiment name one run, "
+        "e.g. OUT/map-elites/rep-03",
+    )
+    p.add_argument(
+        "--sort", choices=("cell", "fitness"), default="cell", help="order of the listing (default: by cell)"
+    )
     p.set_defaults(func=_cells)

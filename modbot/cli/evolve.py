@@ -56,8 +56,9 @@ def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]
     if not args.algorithm and not args.config:
         raise ConfigError("choose --algorithm (ea, nsga2 or map-elites) or give a --config with an 'algorithm' key")
     user = read_config_file(args.config) if args.config else {}
-    config = resolve_config(args.algorithm, user, {"evaluations": args.evaluations},
-                            source=str(args.config or "command line"))
+    config = resolve_config(
+        args.algorithm, user, {"evaluations": args.evaluations}, source=str(args.config or "command line")
+    )
     seed = int(np.random.SeedSequence().entropy % (2**31)) if args.seed is None else args.seed
     if seed < 0:
         raise ConfigError(f"--seed must be >= 0, got {seed}")
@@ -72,13 +73,21 @@ class _ProgressBar:
     def __init__(self, budget: int, done: int, enabled: bool) -> None:
         from tqdm import tqdm
 
-        self.bar = tqdm(total=budget, initial=done, unit="eval", disable=not enabled,
-                        dynamic_ncols=True, file=sys.stderr, smoothing=0.1)
+        self.bar = tqdm(
+            total=budget,
+            initial=done,
+            unit="eval",
+            disable=not enabled,
+            dynamic_ncols=True,
+            file=sys.stderr,
+            smoothing=0.1,
+        )
 
     def __call__(self, p: Progress) -> None:
         best = "-" if p.best is None else f"{p.best:.3f}"
-        self.bar.set_postfix_str(f"gen {p.gen} best {best} m cov {100 * p.coverage:.1f}% QD {p.qd_score:.2f}",
-                                 refresh=False)
+        self.bar.set_postfix_str(
+            f"gen {p.gen} best {best} m cov {100 * p.coverage:.1f}% QD {p.qd_score:.2f}", refresh=False
+        )
         self.bar.update(p.evaluations - self.bar.n)
 
     def close(self) -> None:
@@ -87,15 +96,19 @@ class _ProgressBar:
 
 def run_with_signals(run: EvolutionRun, evaluator: Evaluator, progress: bool) -> RunSummary:
     """Run; SIGTERM behaves like Ctrl-C: the committed generations stay, the one in flight goes."""
+
     def _term(signum: int, frame: FrameType | None) -> None:
         raise KeyboardInterrupt
+
     old = signal.signal(signal.SIGTERM, _term)
     bar = _ProgressBar(run.config.evaluations, run.evaluations, progress)
     try:
         return run.run(evaluator, bar)
     except KeyboardInterrupt:
-        raise Interrupted(f"interrupted after generation {run.gen - 1}; nothing committed is lost. "
-                          f"Continue with: modbot evolve --resume --out {run.store.path.parent}") from None
+        raise Interrupted(
+            f"interrupted after generation {run.gen - 1}; nothing committed is lost. "
+            f"Continue with: modbot evolve --resume --out {run.store.path.parent}"
+        ) from None
     finally:
         bar.close()
         signal.signal(signal.SIGTERM, old)
@@ -104,8 +117,10 @@ def run_with_signals(run: EvolutionRun, evaluator: Evaluator, progress: bool) ->
 def print_summary(summary: RunSummary, out: Path, algorithm: str, seed: int) -> None:
     best = "none valid" if summary.best is None else f"{summary.best:.4f} m"
     print(f"{algorithm} seed {seed}: {summary.evaluations} evaluations in {summary.generations} generations")
-    print(f"  best fitness {best}, coverage {100 * summary.coverage:.1f}% ({summary.filled} cells), "
-          f"QD-score {summary.qd_score:.3f}")
+    print(
+        f"  best fitness {best}, coverage {100 * summary.coverage:.1f}% ({summary.filled} cells), "
+        f"QD-score {summary.qd_score:.3f}"
+    )
     print(f"  run stored in {out}  (see it with: modbot show {out})")
 
 
@@ -124,8 +139,11 @@ def _evolve(args: argparse.Namespace) -> int:
         run = EvolutionRun(config, seed, store)
         with make_evaluator(args.workers, args.cluster) as evaluator:
             where = f"resuming after generation {run.resumed_from}, " if run.resumed_from is not None else ""
-            print(f"{config.algorithm}: seed {seed}, {where}{config.evaluations} evaluations on "
-                  f"{evaluator.description} -> {out}", file=sys.stderr)
+            print(
+                f"{config.algorithm}: seed {seed}, {where}{config.evaluations} evaluations on "
+                f"{evaluator.description} -> {out}",
+                file=sys.stderr,
+            )
             summary = run_with_signals(run, evaluator, progress=not args.quiet)
     print_summary(summary, out, config.algorithm, seed)
     return 0
@@ -133,8 +151,12 @@ def _evolve(args: argparse.Namespace) -> int:
 
 def add_backend_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
-    p.add_argument("--cluster", default=None, metavar="ADDRESS",
-                   help="evaluate on a Dask cluster: tcp://HOST:8786, or 'local' for a LocalCluster")
+    p.add_argument(
+        "--cluster",
+        default=None,
+        metavar="ADDRESS",
+        help="evaluate on a Dask cluster: tcp://HOST:8786, or 'local' for a LocalCluster",
+    )
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -21,12 +21,26 @@ def _firmware(args: argparse.Namespace) -> int:
     config = load_hardware_config(args.hardware) if args.hardware else None
     channels = robot_channels(robot, config)
     model = get_model(robot.joints[0].model)
-    joints = [FirmwareJoint(c.servo_id, (j.params.amplitude, j.params.frequency, j.params.phase, j.params.offset),
-                            c.inverted, c.offset, c.limits) for c, j in zip(channels, robot.joints)]
+    joints = [
+        FirmwareJoint(
+            c.servo_id,
+            (j.params.amplitude, j.params.frequency, j.params.phase, j.params.offset),
+            c.inverted,
+            c.offset,
+            c.limits,
+        )
+        for c, j in zip(channels, robot.joints)
+    ]
     files = write_firmware(
-        args.out, joints, protocol=float(model.protocol), baud=config.baudrate if config else 1_000_000,
-        control_rate_hz=config.control_rate_hz if config else 50.0, duration_s=args.duration,
-        model=model.name, comment=f"modbot robot {choice.name}")
+        args.out,
+        joints,
+        protocol=float(model.protocol),
+        baud=config.baudrate if config else 1_000_000,
+        control_rate_hz=config.control_rate_hz if config else 50.0,
+        duration_s=args.duration,
+        model=model.name,
+        comment=f"modbot robot {choice.name}",
+    )
     print(f"wrote {files.player_dir} (sketch + robot_params.h + wave core) and {files.bridge_dir}")
     print("build and flash it as docs/firmware.md explains (Arduino IDE or arduino-cli, Dynamixel2Arduino)")
     return 0

@@ -12,17 +12,17 @@ from modbot.errors import ModbotError
 
 #: Subcommand modules under modbot.cli; each defines register(subparsers).
 COMMAND_MODULES: tuple[str, ...] = (
-    "robot",       # random, evaluate, export-mjcf
-    "evolve",      # evolve
-    "campaign",    # experiment, sweep
-    "servos",      # scan, set-id, move (Dynamixel bench tools)
-    "emulator",    # emulated Dynamixel bus on a pty
-    "cells",       # list the filled cells of a run
-    "assemble",    # build guide, robot file and pictures of a cell
-    "report",      # report: figures and statistics across runs
-    "show",        # show: one run in the terminal
-    "play",        # play a cell's elite on the robot or in MuJoCo, logged to Rerun
-    "firmware",    # Arduino sketch for untethered playback
+    "robot",  # random, evaluate, export-mjcf
+    "evolve",  # evolve
+    "campaign",  # experiment, sweep
+    "servos",  # scan, set-id, move (Dynamixel bench tools)
+    "emulator",  # emulated Dynamixel bus on a pty
+    "cells",  # list the filled cells of a run
+    "assemble",  # build guide, robot file and pictures of a cell
+    "report",  # report: figures and statistics across runs
+    "show",  # show: one run in the terminal
+    "play",  # play a cell's elite on the robot or in MuJoCo, logged to Rerun
+    "firmware",  # Arduino sketch for untethered playback
 )
 
 

@@ -34,8 +34,10 @@ def _report(outcome: PlayOutcome, what: str) -> None:
     for w in outcome.warnings:
         print(f"modbot: warning: {w}", file=sys.stderr)
     played = len(log.times) - log.failed_ticks
-    print(f"{what}: {played} control ticks played ({log.failed_ticks} failed), ramp {log.ramp_duration:.1f} s, "
-          f"torque released")
+    print(
+        f"{what}: {played} control ticks played ({log.failed_ticks} failed), ramp {log.ramp_duration:.1f} s, "
+        f"torque released"
+    )
     print(f"recording: {outcome.recording}  (view it with: rerun {outcome.recording})")
 
 
@@ -48,16 +50,23 @@ def _play(args: argparse.Namespace) -> int:
         settings = choice.settings
         duration = args.duration if args.duration is not None else settings.total
         try:
-            outcome = play_in_simulation(robot, duration, _recording_path(args, choice.name, "sim"),
-                                         rate_hz=args.rate, warmup=settings.warmup,
-                                         physics=settings.resolved_physics(), spawn=args.spawn,
-                                         ramp_speed=args.ramp_speed)
+            outcome = play_in_simulation(
+                robot,
+                duration,
+                _recording_path(args, choice.name, "sim"),
+                rate_hz=args.rate,
+                warmup=settings.warmup,
+                physics=settings.resolved_physics(),
+                spawn=args.spawn,
+                ramp_speed=args.ramp_speed,
+            )
         except KeyboardInterrupt:
             raise ModbotError("interrupted; the recording holds what was played") from None
         _report(outcome, f"simulated {robot.phenotype().size}-module robot")
         if outcome.root_displacement is not None:
-            line = (f"root travelled {outcome.root_displacement:.4f} m from t = {settings.warmup:g} s "
-                    f"to t = {duration:g} s")
+            line = (
+                f"root travelled {outcome.root_displacement:.4f} m from t = {settings.warmup:g} s to t = {duration:g} s"
+            )
             if choice.recorded_fitness is not None:
                 line += f" (fitness in the run: {choice.recorded_fitness:.4f} m)"
             print(line)
@@ -71,11 +80,11 @@ def _play(args: argparse.Namespace) -> int:
     duration = 20.0 if args.duration is None else args.duration
     recording = _recording_path(args, choice.name, "real")
     try:
-        outcome = play_on_hardware(robot, port, config, duration, recording, spawn=args.spawn,
-                                   ramp_speed=args.ramp_speed or 0.5)
+        outcome = play_on_hardware(
+            robot, port, config, duration, recording, spawn=args.spawn, ramp_speed=args.ramp_speed or 0.5
+        )
     except KeyboardInterrupt:
-        raise ModbotError(f"interrupted; torque released; the recording of what was played is in {recording}") \
-            from None
+        raise ModbotError(f"interrupted; torque released; the recording of what was played is in {recording}") from None
     _report(outcome, f"robot on {port}")
     return 0
 
@@ -88,13 +97,30 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--port", default=None, help="serial port of the bus, e.g. /dev/ttyUSB0")
     p.add_argument("--hardware", type=Path, default=None, help="hardware config (hardware_configs/*.yaml)")
     p.add_argument("--sim", action="store_true", help="play through the MuJoCo backend instead of hardware")
-    p.add_argument("--duration", type=float, default=None,
-                   help="seconds of wave (default: 20 on hardware, the run's 2 + 20 s in --sim)")
-    p.add_argument("--rate", type=float, default=None,
-                   help="--sim control rate in Hz (default: the physics rate, as in the evaluation)")
-    p.add_argument("--ramp-speed", type=float, default=None,
-                   help="rad/s of the ramp to the start pose (hardware default 0.5; --sim default: no ramp)")
-    p.add_argument("--rerun", type=Path, default=None, metavar="FILE.rrd",
-                   help="recording file (default: ./recordings/<robot>-<real|sim>-<time>.rrd)")
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="seconds of wave (default: 20 on hardware, the run's 2 + 20 s in --sim)",
+    )
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=None,
+        help="--sim control rate in Hz (default: the physics rate, as in the evaluation)",
+    )
+    p.add_argument(
+        "--ramp-speed",
+        type=float,
+        default=None,
+        help="rad/s of the ramp to the start pose (hardware default 0.5; --sim default: no ramp)",
+    )
+    p.add_argument(
+        "--rerun",
+        type=Path,
+        default=None,
+        metavar="FILE.rrd",
+        help="recording file (default: ./recordings/<robot>-<real|sim>-<time>.rrd)",
+    )
     p.add_argument("--spawn", action="store_true", help="also stream to a Rerun viewer")
     p.set_defaults(func=_play)

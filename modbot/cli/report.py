@@ -18,17 +18,21 @@ def _report(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     rep = build_report(args.dirs, args.out, warn=_warn)
     if not args.quiet:
-        print(f"report of {len(rep.runs)} runs ({len(rep.skipped)} skipped) written to {rep.out_dir} "
-              f"in {time.perf_counter() - t0:.1f} s: {rep.out_dir / 'report.html'}, {rep.out_dir / 'report.md'}")
+        print(
+            f"report of {len(rep.runs)} runs ({len(rep.skipped)} skipped) written to {rep.out_dir} "
+            f"in {time.perf_counter() - t0:.1f} s: {rep.out_dir / 'report.html'}, {rep.out_dir / 'report.md'}"
+        )
     return 0
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
-        "report", help="figures and statistics across runs (md + self-contained html)",
+        "report",
+        help="figures and statistics across runs (md + self-contained html)",
         description="Collect every run.sqlite under the given run or experiment folders and write the "
-                    "paper's figures (PNG, SVG), statistics tables (CSV, Markdown) and a report page. "
-                    "Unreadable runs are skipped with a warning; run folders are only read.")
+        "paper's figures (PNG, SVG), statistics tables (CSV, Markdown) and a report page. "
+        "Unreadable runs are skipped with a warning; run folders are only read.",
+    )
     p.add_argument("dirs", nargs="+", metavar="DIR", type=Path, help="run folders or experiment folders")
     p.add_argument("--out", required=True, type=Path, metavar="REPORT_DIR", help="folder for the report")
     p.add_argument("--quiet", action="store_true", help="print nothing but warnings and errors")

@@ -18,11 +18,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     def common(p: argparse.ArgumentParser) -> None:
         p.add_argument("--port", required=True, help="serial port, e.g. /dev/ttyUSB0")
-        p.add_argument("--protocol", type=int, choices=(1, 2), default=1,
-                       help="1 for AX-12A/AX-18A (default), 2 for XL430/XM430")
+        p.add_argument(
+            "--protocol", type=int, choices=(1, 2), default=1, help="1 for AX-12A/AX-18A (default), 2 for XL430/XM430"
+        )
         p.add_argument("--baud", type=int, default=1_000_000, help="baud rate (default 1000000)")
-        p.add_argument("--latency-ms", type=float, default=16.0,
-                       help="adapter latency used in reply timeouts (default 16)")
+        p.add_argument(
+            "--latency-ms", type=float, default=16.0, help="adapter latency used in reply timeouts (default 16)"
+        )
 
     p = sub.add_parser("scan", help="list every servo on the bus")
     common(p)
@@ -46,8 +48,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _link(args: argparse.Namespace) -> DynamixelLink:
     if args.baud not in SUPPORTED_BAUDRATES:
         raise ModbotError(f"baud rate {args.baud} is not supported (e.g. 57600, 1000000)")
-    link = DynamixelLink(args.port, protocol=args.protocol, baudrate=args.baud,
-                         latency_ms=args.latency_ms)
+    link = DynamixelLink(args.port, protocol=args.protocol, baudrate=args.baud, latency_ms=args.latency_ms)
     link.open()
     return link
 
@@ -66,8 +67,7 @@ def _scan(args: argparse.Namespace) -> int:
     for s in found:
         rad = "" if math.isnan(s.position_rad) else f"{s.position_rad:+.3f}"
         volt = "" if math.isnan(s.voltage) else f"{s.voltage:.1f} V"
-        print(f"{s.servo_id:>3}  {s.model:<12} {s.firmware:>8} {s.position_ticks:>8} {rad:>7} "
-              f"{volt:>7}")
+        print(f"{s.servo_id:>3}  {s.model:<12} {s.firmware:>8} {s.position_ticks:>8} {rad:>7} {volt:>7}")
     return 0
 
 
@@ -88,6 +88,5 @@ def _move(args: argparse.Namespace) -> int:
     finally:
         link.close()
     note = "" if commanded == args.angle else f" (clamped from {args.angle:+.3f})"
-    print(f"ID {args.servo_id}: commanded {commanded:+.3f} rad{note}, reached {reached:+.3f} rad; "
-          "torque released")
+    print(f"ID {args.servo_id}: commanded {commanded:+.3f} rad{note}, reached {reached:+.3f} rad; torque released")
     return 0

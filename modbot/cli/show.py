@@ -26,8 +26,12 @@ def summary_lines(run_dir: Path) -> tuple[list[str], str]:
         f"coverage   {100 * run.coverage[-1]:.1f}% ({int(run.filled[-1])} of {run.n_cells} cells)",
         f"QD-score   {run.qd_score[-1]:.4f}",
     ]
-    return lines, render_heatmap(rep, run.max_modules, colour=use_colour(sys.stdout),
-                                 truecolour=os.environ.get("COLORTERM", "") in ("truecolor", "24bit"))
+    return lines, render_heatmap(
+        rep,
+        run.max_modules,
+        colour=use_colour(sys.stdout),
+        truecolour=os.environ.get("COLORTERM", "") in ("truecolor", "24bit"),
+    )
 
 
 def _show(args: argparse.Namespace) -> int:
@@ -39,8 +43,11 @@ def _show(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("show", help="summary and repertoire heatmap of one run",
-                              description="Print a run's status, evaluations, best fitness, coverage, "
-                                          "QD-score and its repertoire as a coloured text heatmap.")
+    p = subparsers.add_parser(
+        "show",
+        help="summary and repertoire heatmap of one run",
+        description="Print a run's status, evaluations, best fitness, coverage, "
+        "QD-score and its repertoire as a coloured text heatmap.",
+    )
     p.add_argument("run", type=Path, metavar="RUN", help="a run folder (holding run.sqlite) or the file")
     p.set_defaults(func=_show)

@@ -23,9 +23,19 @@ ALGORITHMS: tuple[str, ...] = ("ea", "nsga2", "map-elites")
 #: The algorithms with a fixed-size population (initial population = batch = population size).
 POPULATION_ALGORITHMS: tuple[str, ...] = ("ea", "nsga2")
 
-_TOP_KEYS = ("algorithm", "evaluations", "initial_population", "batch_size", "tournament_size",
-             "morphological_mutation", "crossover", "controller_mutation", "controller_sigma",
-             "evaluation", "limits")
+_TOP_KEYS = (
+    "algorithm",
+    "evaluations",
+    "initial_population",
+    "batch_size",
+    "tournament_size",
+    "morphological_mutation",
+    "crossover",
+    "controller_mutation",
+    "controller_sigma",
+    "evaluation",
+    "limits",
+)
 _EVALUATION_KEYS = ("warmup", "duration", "timestep")
 _LIMITS_KEYS = ("max_modules", "max_depth")
 
@@ -39,7 +49,11 @@ WORDING = Wording(
     unknown_key="unknown key '{key_path}' (allowed: {allowed})",
     missing_key="'{key_path}' is missing",
     problem="'{path}' {problem}",
-    integer="int", number="float", finite="a finite float", string="str", mapping="a mapping",
+    integer="int",
+    number="float",
+    finite="a finite float",
+    string="str",
+    mapping="a mapping",
 )
 
 
@@ -102,18 +116,28 @@ class RunConfig:
             limits=_limits(top["limits"]),
         )
         if population and config.initial_population != config.batch_size:
-            raise ConfigError(f"{source}: for {algorithm} 'initial_population' must equal 'batch_size' "
-                              f"(the population size), got {config.initial_population} and {config.batch_size}")
+            raise ConfigError(
+                f"{source}: for {algorithm} 'initial_population' must equal 'batch_size' "
+                f"(the population size), got {config.initial_population} and {config.batch_size}"
+            )
         return config
 
     def to_dict(self) -> dict[str, Any]:
         """The plain mapping of this config (the run store's copy; `from_mapping` reads it back)."""
-        d: dict[str, Any] = {"algorithm": self.algorithm, "evaluations": self.evaluations,
-                             "initial_population": self.initial_population, "batch_size": self.batch_size}
+        d: dict[str, Any] = {
+            "algorithm": self.algorithm,
+            "evaluations": self.evaluations,
+            "initial_population": self.initial_population,
+            "batch_size": self.batch_size,
+        }
         if self.tournament_size is not None:
             d["tournament_size"] = self.tournament_size
-        d.update(morphological_mutation=self.morphological_mutation, crossover=self.crossover,
-                 controller_mutation=self.controller_mutation, controller_sigma=self.controller_sigma)
+        d.update(
+            morphological_mutation=self.morphological_mutation,
+            crossover=self.crossover,
+            controller_mutation=self.controller_mutation,
+            controller_sigma=self.controller_sigma,
+        )
         ev = self.evaluation
         d["evaluation"] = {"warmup": ev.warmup, "duration": ev.duration, "timestep": ev.timestep}
         d["limits"] = {"max_modules": self.limits.max_modules, "max_depth": self.limits.max_depth}
@@ -126,9 +150,11 @@ def _rate(top: Section, key: str) -> float:
 
 def _evaluation(value: Value) -> EvaluationConfig:
     s = value.mapping(allowed=_EVALUATION_KEYS)
-    return EvaluationConfig(warmup=s["warmup"].number(lo=0.0, hi=60.0),
-                            duration=s["duration"].number(lo=0.001, hi=3600.0),
-                            timestep=s["timestep"].number(lo=0.0001, hi=0.005))
+    return EvaluationConfig(
+        warmup=s["warmup"].number(lo=0.0, hi=60.0),
+        duration=s["duration"].number(lo=0.001, hi=3600.0),
+        timestep=s["timestep"].number(lo=0.0001, hi=0.005),
+    )
 
 
 def _limits(value: Value) -> Limits:
@@ -166,8 +192,12 @@ def read_config_file(path: str | Path) -> dict[str, Any]:
     return data
 
 
-def resolve_config(algorithm: str | None, user: dict[str, Any] | None = None,
-                   overrides: dict[str, Any] | None = None, source: str = "config") -> RunConfig:
+def resolve_config(
+    algorithm: str | None,
+    user: dict[str, Any] | None = None,
+    overrides: dict[str, Any] | None = None,
+    source: str = "config",
+) -> RunConfig:
     """Defaults of the algorithm <- user file <- command-line overrides, then validate all."""
     user = dict(user or {})
     algo = algorithm or user.get("algorithm")

@@ -42,12 +42,12 @@ class WaveParams:
         return np.array([self.amplitude, self.frequency, self.phase, self.offset], dtype=float)
 
     @classmethod
-    def from_array(cls, values: np.ndarray) -> "WaveParams":
+    def from_array(cls, values: np.ndarray) -> WaveParams:
         a, w, p, o = (float(v) for v in values)
         return cls(a, w, p, o)
 
     @classmethod
-    def random(cls, rng: np.random.Generator) -> "WaveParams":
+    def random(cls, rng: np.random.Generator) -> WaveParams:
         return cls.from_array(rng.uniform(_LOW, _HIGH))
 
 
@@ -61,9 +61,7 @@ def clamp_setpoints(theta: np.ndarray, limits: tuple[float, float] = JOINT_LIMIT
     return np.clip(theta, limits[0], limits[1])
 
 
-def wave_setpoints(
-    params: np.ndarray, t: np.ndarray | float, limits: tuple[float, float] = JOINT_LIMITS
-) -> np.ndarray:
+def wave_setpoints(params: np.ndarray, t: np.ndarray | float, limits: tuple[float, float] = JOINT_LIMITS) -> np.ndarray:
     """Clamped setpoints of every joint at every time.
 
     params: (n_joints, 4) array in PARAM_NAMES order. t: scalar or (n_times,) array of

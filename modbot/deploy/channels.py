@@ -22,8 +22,10 @@ def robot_channels(robot: RobotFile, config: HardwareConfig | None = None) -> li
     for joint in robot.joints:
         model = get_model(joint.model)
         if config is not None and model.name != config.model:
-            raise ConfigError(f"{config.source}: the bus is set up for {config.model} servos but the robot's "
-                              f"servo ID {joint.servo_id} is a {model.name}")
+            raise ConfigError(
+                f"{config.source}: the bus is set up for {config.model} servos but the robot's "
+                f"servo ID {joint.servo_id} is a {model.name}"
+            )
         bench = calibrated.get(joint.servo_id)
         if bench is not None:
             channels.append(ServoChannel(joint.servo_id, model, bench.inverted, bench.offset, bench.limits))

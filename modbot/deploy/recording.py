@@ -76,8 +76,7 @@ class _Buffer:
 class PlayRecorder:
     """Logs one play to an .rrd file (and optionally a spawned viewer)."""
 
-    def __init__(self, robot: RobotFile, root: str, path: Path, *, spawn: bool = False,
-                 chunk_ticks: int = 50) -> None:
+    def __init__(self, robot: RobotFile, root: str, path: Path, *, spawn: bool = False, chunk_ticks: int = 50) -> None:
         self.robot = robot
         self.root = root
         self.path, warning = choose_recording_path(path)
@@ -89,7 +88,7 @@ class PlayRecorder:
             try:
                 self.rec.spawn(connect=False)
                 sinks.append(rr.GrpcSink())  # type: ignore[attr-defined]
-            except Exception as exc:  # no viewer binary / no display: keep the file
+            except Exception as exc:  # noqa: BLE001 - no viewer binary / no display: keep the file
                 self.warnings.append(f"no Rerun viewer could be started ({exc}); recording to {self.path} only")
         self.rec.set_sinks(*sinks)
         self._joint_names = [f"id{j.servo_id}" for j in robot.joints]
@@ -105,21 +104,24 @@ class PlayRecorder:
         lib = load_library()
         lines = [f"{pm.index}: {pm.type} at {pm.path or 'root'}" for pm in phenotype.modules]
         ids = {j.path: j.servo_id for j in self.robot.joints}
-        lines = [ln + (f" (servo ID {ids[pm.path]})" if pm.path in ids else "")
-                 for ln, pm in zip(lines, phenotype.modules)]
+        lines = [
+            ln + (f" (servo ID {ids[pm.path]})" if pm.path in ids else "") for ln, pm in zip(lines, phenotype.modules)
+        ]
         self.rec.log(f"{self.root}/robot/structure", rr.TextDocument("\n".join(lines)), static=True)
         centers = np.array([pm.position for pm in phenotype.modules])
         halves = np.array([pm.half_extents for pm in phenotype.modules])
         colors = np.array([lib[pm.type].rgba for pm in phenotype.modules])
-        self.rec.log(f"{self.root}/robot/rest_pose", rr.Boxes3D(centers=centers, half_sizes=halves,
-                                                                colors=colors), static=True)
+        self.rec.log(
+            f"{self.root}/robot/rest_pose", rr.Boxes3D(centers=centers, half_sizes=halves, colors=colors), static=True
+        )
         self._sizes = np.array([lib[pm.type].size / 2.0 for pm in phenotype.modules])
         self._colors = colors
 
     # --- per tick -----------------------------------------------------------------------
     def joint_tick(self, t: float, commanded: np.ndarray, state: JointState) -> None:
-        self._joints.add(t, commanded=commanded, measured=state.position, load=state.load,
-                         temperature=state.temperature)
+        self._joints.add(
+            t, commanded=commanded, measured=state.position, load=state.load, temperature=state.temperature
+        )
         if len(self._joints.times) >= self.chunk_ticks:
             self._flush_joints()
 
@@ -140,8 +142,11 @@ class PlayRecorder:
             if stream in ("load", "temperature") and np.isnan(values).all():
                 continue  # not measured by this backend
             for k, name in enumerate(self._joint_names):
-                self.rec.send_columns(f"{self.root}/joints/{name}/{stream}", indexes=index,
-                                      columns=rr.Scalars.columns(scalars=values[:, k]))
+                self.rec.send_columns(
+                    f"{self.root}/joints/{name}/{stream}",
+                    indexes=index,
+                    columns=rr.Scalars.columns(scalars=values[:, k]),
+                )
         buf.clear()
 
     def _flush_poses(self) -> None:
@@ -152,14 +157,23 @@ class PlayRecorder:
         times = np.array(buf.times)
         pos = np.vstack(buf.rows["positions"]).reshape(len(times), n, 3)
         quat = np.vstack(buf.rows["quats"]).reshape(len(times), n, 4)
-        self.rec.send_columns(f"{self.root}/world/root", indexes=[rr.TimeColumn(TIMELINE, duration=times)],
-                              columns=rr.Points3D.columns(positions=pos[:, 0, :]))
+        self.rec.send_columns(
+            f"{self.root}/world/root",
+            indexes=[rr.TimeColumn(TIMELINE, duration=times)],
+            columns=rr.Points3D.columns(positions=pos[:, 0, :]),
+        )
         for i, t in enumerate(times):
             self.rec.set_time(TIMELINE, duration=float(t))
             xyzw = quat[i][:, [1, 2, 3, 0]]
-            self.rec.log(f"{self.root}/world/modules",
-                         rr.Boxes3D(centers=pos[i], half_sizes=self._sizes,
-                                    quaternions=[rr.Quaternion(xyzw=q) for q in xyzw], colors=self._colors))
+            self.rec.log(
+                f"{self.root}/world/modules",
+                rr.Boxes3D(
+                    centers=pos[i],
+                    half_sizes=self._sizes,
+                    quaternions=[rr.Quaternion(xyzw=q) for q in xyzw],
+                    colors=self._colors,
+                ),
+            )
         buf.clear()
 
     def close(self) -> None:
@@ -170,8 +184,7 @@ class PlayRecorder:
         self._flush_joints()
         self._flush_poses()
         if len(self._root_path) > 1:
-            self.rec.log(f"{self.root}/world/root_path", rr.LineStrips3D([np.array(self._root_path)]),
-                         static=True)
+            self.rec.log(f"{self.root}/world/root_path", rr.LineStrips3D([np.array(self._root_path)]), static=True)
         self.rec.flush()
         self.rec.disconnect()
 

@@ -40,16 +40,21 @@ def choose_robot(cell: str | None, run: Path | None, robot_file: Path | None, mo
         robot = load_robot_file(robot_file)
         prov = robot.provenance
         settings = _run_settings(prov.run) if prov else EvalSettings()
-        return RobotChoice(robot, robot_file.stem if prov is None else
-                           f"{Path(prov.run).name}-cell-{prov.cell[0]}-{prov.cell[1]}", settings,
-                           prov.fitness if prov else None)
+        return RobotChoice(
+            robot,
+            robot_file.stem if prov is None else f"{Path(prov.run).name}-cell-{prov.cell[0]}-{prov.cell[1]}",
+            settings,
+            prov.fitness if prov else None,
+        )
     if cell is None:
         raise ModbotError("say which robot: a cell M,J (of --run DIR) or --robot FILE")
     wanted = parse_cell(cell)
     archive = open_archive(run)
     elite = archive.elite(wanted)
-    prov = Provenance(str(archive.run_dir.resolve()), archive.algorithm, archive.seed, wanted, elite.fitness,
-                      elite.generation)
+    prov = Provenance(
+        str(archive.run_dir.resolve()), archive.algorithm, archive.seed, wanted, elite.fitness, elite.generation
+    )
     robot = robot_from_genome(elite.genome, prov, model=model)
-    return RobotChoice(robot, f"{archive.name}-cell-{wanted[0]}-{wanted[1]}", _run_settings(archive.run_dir),
-                       elite.fitness)
+    return RobotChoice(
+        robot, f"{archive.name}-cell-{wanted[0]}-{wanted[1]}", _run_settings(archive.run_dir), elite.fitness
+    )

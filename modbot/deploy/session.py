@@ -34,8 +34,16 @@ class PlayOutcome:
     root_displacement: float | None = None  # simulation: XY distance from warm-up end to the end
 
 
-def play_on_hardware(robot: RobotFile, port: str, config: HardwareConfig, duration: float,
-                     recording: Path, *, spawn: bool = False, ramp_speed: float = 0.5) -> PlayOutcome:
+def play_on_hardware(
+    robot: RobotFile,
+    port: str,
+    config: HardwareConfig,
+    duration: float,
+    recording: Path,
+    *,
+    spawn: bool = False,
+    ramp_speed: float = 0.5,
+) -> PlayOutcome:
     """Verify the bus against the robot, ramp, play, release torque; record to Rerun.
 
     The bus is the config's (make_bus: baud, retries, latency, speed and torque limits) on
@@ -45,17 +53,31 @@ def play_on_hardware(robot: RobotFile, port: str, config: HardwareConfig, durati
     recorder = PlayRecorder(robot, "real", recording, spawn=spawn)
     try:
         with bus:
-            log = play(bus, WaveController(robot.wave_params()), duration,
-                       control_rate_hz=config.control_rate_hz, ramp_speed=ramp_speed,
-                       expected=expected_models(robot), on_tick=recorder.joint_tick)
+            log = play(
+                bus,
+                WaveController(robot.wave_params()),
+                duration,
+                control_rate_hz=config.control_rate_hz,
+                ramp_speed=ramp_speed,
+                expected=expected_models(robot),
+                on_tick=recorder.joint_tick,
+            )
     finally:
         recorder.close()
     return PlayOutcome(log, recorder.path, tuple(recorder.warnings))
 
 
-def play_in_simulation(robot: RobotFile, duration: float, recording: Path, *, rate_hz: float | None = None,
-                       warmup: float = 2.0, physics: PhysicsSettings | None = None, spawn: bool = False,
-                       ramp_speed: float | None = None) -> PlayOutcome:
+def play_in_simulation(
+    robot: RobotFile,
+    duration: float,
+    recording: Path,
+    *,
+    rate_hz: float | None = None,
+    warmup: float = 2.0,
+    physics: PhysicsSettings | None = None,
+    spawn: bool = False,
+    ramp_speed: float | None = None,
+) -> PlayOutcome:
     """Play through the MuJoCo backend and record joints, module poses and the root's path.
 
     By default the control rate is the physics rate and there is no ramp, exactly like the
@@ -77,9 +99,15 @@ def play_in_simulation(robot: RobotFile, duration: float, recording: Path, *, ra
 
     try:
         with bus:
-            log = play(bus, WaveController(robot.wave_params()), duration, control_rate_hz=rate,
-                       ramp_speed=ramp_speed or float("inf"), expected=expected_models(robot),
-                       on_tick=on_tick)
+            log = play(
+                bus,
+                WaveController(robot.wave_params()),
+                duration,
+                control_rate_hz=rate,
+                ramp_speed=ramp_speed or float("inf"),
+                expected=expected_models(robot),
+                on_tick=on_tick,
+            )
     finally:
         recorder.close()
     start = int(round(warmup * rate)) - 1

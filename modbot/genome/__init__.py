@@ -13,7 +13,23 @@ from modbot.genome.operators import (
 from modbot.genome.tree import Genome, ModuleNode, rect, servo
 
 __all__ = [
-    "Genome", "ModuleNode", "rect", "servo", "Limits", "random_genome", "mutate_morphology",
-    "crossover", "mutate_controller", "bounce_back", "genome_from_dict", "genome_to_dict",
-    "load_genome", "save_genome", "load_library", "MAX_DEPTH", "MAX_MODULES", "RECT", "SERVO",
+    "MAX_DEPTH",
+    "MAX_MODULES",
+    "RECT",
+    "SERVO",
+    "Genome",
+    "Limits",
+    "ModuleNode",
+    "bounce_back",
+    "crossover",
+    "genome_from_dict",
+    "genome_to_dict",
+    "load_genome",
+    "load_library",
+    "mutate_controller",
+    "mutate_morphology",
+    "random_genome",
+    "rect",
+    "save_genome",
+    "servo",
 ]

@@ -87,8 +87,9 @@ def _node_from_dict(value: Value, depth: int, counter: list[int]) -> ModuleNode:
 def _wave_from_dict(value: Value) -> np.ndarray:
     if not isinstance(value.raw, dict):
         raise value.fail("a servo module needs a controller object with " + ", ".join(PARAM_NAMES))
-    params = value.reworded(unknown_key="{at}unknown parameter {key} (parameters: {allowed})",
-                            missing_key="{at}missing parameter {key}").mapping(allowed=PARAM_NAMES)
+    params = value.reworded(
+        unknown_key="{at}unknown parameter {key} (parameters: {allowed})", missing_key="{at}missing parameter {key}"
+    ).mapping(allowed=PARAM_NAMES)
     values = []
     for name in PARAM_NAMES:
         lo, hi = PARAM_RANGES[name]
@@ -103,11 +104,14 @@ def genome_from_dict(d: Any) -> Genome:
         raise GenomeError(f"not a modbot genome (format is {excerpt(top.get('format').raw)}, expected {FORMAT!r})")
     version = top.get("version").integer()
     if version > VERSION:
-        raise GenomeError(f"genome format version {version} is newer than this modbot reads ({VERSION}); upgrade modbot")
+        raise GenomeError(
+            f"genome format version {version} is newer than this modbot reads ({VERSION}); upgrade modbot"
+        )
     if version < 1:
         raise top["version"].fail(f"unknown genome format version {version}")
     top.value.reworded(unknown_key="{at}unknown top-level key {key}").mapping(
-        allowed=("format", "version", "robot", "meta"))
+        allowed=("format", "version", "robot", "meta")
+    )
     return Genome(_node_from_dict(top["robot"], 0, [0]))
 
 

@@ -88,14 +88,11 @@ def _vec(x: Any) -> np.ndarray:
 
 
 def _parse_type(name: str, d: dict[str, Any]) -> ModuleType:
-    sockets = tuple(
-        Socket(sname, _vec(s["position"]), _vec(s["normal"])) for sname, s in d["sockets"].items()
-    )
+    sockets = tuple(Socket(sname, _vec(s["position"]), _vec(s["normal"])) for sname, s in d["sockets"].items())
     halves = None
     joint = d.get("joint")
     if "halves" in d:
-        halves = {k: (float(v["x_range"][0]), float(v["x_range"][1]), float(v["mass"]))
-                  for k, v in d["halves"].items()}
+        halves = {k: (float(v["x_range"][0]), float(v["x_range"][1]), float(v["mass"])) for k, v in d["halves"].items()}
     return ModuleType(
         name=name,
         movable=bool(d["movable"]),

@@ -70,9 +70,7 @@ def _non_root_paths(genome: Genome) -> list[str]:
     return [path for path, _, _ in genome.walk() if path]
 
 
-def mutate_morphology(
-    genome: Genome, rng: np.random.Generator, limits: Limits = Limits()
-) -> tuple[Genome, str]:
+def mutate_morphology(genome: Genome, rng: np.random.Generator, limits: Limits = Limits()) -> tuple[Genome, str]:
     """Apply exactly one of add / remove subtree / re-orient, chosen among those possible.
 
     Returns the mutated copy and the name of the mutation applied.
@@ -103,9 +101,7 @@ def _subtree_info(genome: Genome) -> list[tuple[str, int, int, int]]:
     return [(p, d, n.size(), n.height()) for p, n, d in genome.walk() if p]
 
 
-def crossover(
-    a: Genome, b: Genome, rng: np.random.Generator, limits: Limits = Limits()
-) -> tuple[Genome, Genome]:
+def crossover(a: Genome, b: Genome, rng: np.random.Generator, limits: Limits = Limits()) -> tuple[Genome, Genome]:
     """Branch exchange: swap one random non-root subtree of a with one of b.
 
     Among all pairs, only swaps that keep both children within the size and depth limits

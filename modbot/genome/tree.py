@@ -23,7 +23,7 @@ class ModuleNode:
 
     type: str
     orientation: int = 0
-    children: dict[str, "ModuleNode"] = field(default_factory=dict)
+    children: dict[str, ModuleNode] = field(default_factory=dict)
     wave: np.ndarray | None = None  # (4,) for servos, None for rects
 
     def __post_init__(self) -> None:
@@ -55,7 +55,7 @@ class Genome:
 
     root: ModuleNode
 
-    def copy(self) -> "Genome":
+    def copy(self) -> Genome:
         return copy.deepcopy(self)
 
     def walk(self) -> Iterator[tuple[str, ModuleNode, int]]:

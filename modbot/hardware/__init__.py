@@ -8,5 +8,14 @@ from modbot.hardware.bus import JointState, ServoBus, ServoMismatch, VerifyRepor
 from modbot.hardware.channels import ServoChannel, TickConverter
 from modbot.hardware.control_tables import MODELS, ServoModel, get_model
 
-__all__ = ["JointState", "MODELS", "ServoBus", "ServoChannel", "ServoMismatch", "ServoModel",
-           "TickConverter", "VerifyReport", "get_model"]
+__all__ = [
+    "MODELS",
+    "JointState",
+    "ServoBus",
+    "ServoChannel",
+    "ServoMismatch",
+    "ServoModel",
+    "TickConverter",
+    "VerifyReport",
+    "get_model",
+]

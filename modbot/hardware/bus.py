@@ -87,8 +87,10 @@ class VerifyReport:
         if self.missing:
             parts.append("missing ID " + ", ".join(str(i) for i in self.missing))
         if self.wrong_model:
-            parts.append("wrong model: " + "; ".join(
-                f"ID {m.servo_id} is {m.found}, expected {m.expected}" for m in self.wrong_model))
+            parts.append(
+                "wrong model: "
+                + "; ".join(f"ID {m.servo_id} is {m.found}, expected {m.expected}" for m in self.wrong_model)
+            )
         return "; ".join(parts)
 
 
@@ -178,8 +180,9 @@ class ServoBus(abc.ABC):
         self.open()
         return self
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
         try:
             self.release_torque()
         except Exception:

@@ -8,10 +8,10 @@ source. Unit conversions elsewhere read these records; no address is hard-coded 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from dataclasses import field as dc_field
 from types import MappingProxyType
-from typing import Mapping
 
 ControlTable = Mapping[str, tuple[int, int]]
 
@@ -156,43 +156,75 @@ def _rpm_to_rad_s(rpm: float) -> float:
 
 
 AX_12A = ServoModel(
-    name="AX-12A", model_number=12, protocol=1,
+    name="AX-12A",
+    model_number=12,
+    protocol=1,
     manual_url="https://emanual.robotis.com/docs/en/dxl/ax/ax-12a/",
-    table=MappingProxyType(dict(_AX_TABLE)), ticks=1024, span_deg=300.0, centre=512,
-    speed_field="moving_speed", speed_unit_rpm=0.111, max_speed_rad_s=_rpm_to_rad_s(59.0),
-    torque_field="torque_limit", torque_max=1023, voltage_field="present_voltage",
+    table=MappingProxyType(dict(_AX_TABLE)),
+    ticks=1024,
+    span_deg=300.0,
+    centre=512,
+    speed_field="moving_speed",
+    speed_unit_rpm=0.111,
+    max_speed_rad_s=_rpm_to_rad_s(59.0),
+    torque_field="torque_limit",
+    torque_max=1023,
+    voltage_field="present_voltage",
 )
 AX_18A = ServoModel(
-    name="AX-18A", model_number=18, protocol=1,
+    name="AX-18A",
+    model_number=18,
+    protocol=1,
     manual_url="https://emanual.robotis.com/docs/en/dxl/ax/ax-18a/",
-    table=MappingProxyType(dict(_AX_TABLE)), ticks=1024, span_deg=300.0, centre=512,
-    speed_field="moving_speed", speed_unit_rpm=0.111, max_speed_rad_s=_rpm_to_rad_s(97.0),
-    torque_field="torque_limit", torque_max=1023, voltage_field="present_voltage",
+    table=MappingProxyType(dict(_AX_TABLE)),
+    ticks=1024,
+    span_deg=300.0,
+    centre=512,
+    speed_field="moving_speed",
+    speed_unit_rpm=0.111,
+    max_speed_rad_s=_rpm_to_rad_s(97.0),
+    torque_field="torque_limit",
+    torque_max=1023,
+    voltage_field="present_voltage",
 )
 XL430_W250 = ServoModel(
-    name="XL430-W250", model_number=1060, protocol=2,
+    name="XL430-W250",
+    model_number=1060,
+    protocol=2,
     manual_url="https://emanual.robotis.com/docs/en/dxl/x/xl430-w250/",
-    table=MappingProxyType(dict(_X_COMMON)), ticks=4096, span_deg=360.0, centre=2048,
-    speed_field="profile_velocity", speed_unit_rpm=0.229, max_speed_rad_s=_rpm_to_rad_s(57.0),
-    torque_field="goal_pwm", torque_max=885, voltage_field="present_input_voltage",
+    table=MappingProxyType(dict(_X_COMMON)),
+    ticks=4096,
+    span_deg=360.0,
+    centre=2048,
+    speed_field="profile_velocity",
+    speed_unit_rpm=0.229,
+    max_speed_rad_s=_rpm_to_rad_s(57.0),
+    torque_field="goal_pwm",
+    torque_max=885,
+    voltage_field="present_input_voltage",
 )
 XM430_W350 = ServoModel(
-    name="XM430-W350", model_number=1020, protocol=2,
+    name="XM430-W350",
+    model_number=1020,
+    protocol=2,
     manual_url="https://emanual.robotis.com/docs/en/dxl/x/xm430-w350/",
-    table=MappingProxyType(_XM_TABLE), ticks=4096, span_deg=360.0, centre=2048,
-    speed_field="profile_velocity", speed_unit_rpm=0.229, max_speed_rad_s=_rpm_to_rad_s(46.0),
-    torque_field="goal_pwm", torque_max=885, voltage_field="present_input_voltage",
+    table=MappingProxyType(_XM_TABLE),
+    ticks=4096,
+    span_deg=360.0,
+    centre=2048,
+    speed_field="profile_velocity",
+    speed_unit_rpm=0.229,
+    max_speed_rad_s=_rpm_to_rad_s(46.0),
+    torque_field="goal_pwm",
+    torque_max=885,
+    voltage_field="present_input_voltage",
     load_field=None,
 )
 
 #: Every supported model by name.
-MODELS: Mapping[str, ServoModel] = MappingProxyType(
-    {m.name: m for m in (AX_12A, AX_18A, XL430_W250, XM430_W350)}
-)
+MODELS: Mapping[str, ServoModel] = MappingProxyType({m.name: m for m in (AX_12A, AX_18A, XL430_W250, XM430_W350)})
 #: Model lookup by the number a servo reports at address 0.
-MODELS_BY_NUMBER: Mapping[int, ServoModel] = MappingProxyType(
-    {m.model_number: m for m in MODELS.values()}
-)
+MODELS_BY_NUMBER: Mapping[int, ServoModel] = MappingProxyType({m.model_number: m for m in MODELS.values()})
 
 
 def get_model(name: str) -> ServoModel:
@@ -210,33 +242,39 @@ def model_name(model_number: int) -> str:
 
 
 # Protocol 1.0 status error bits (AX e-Manual, "Status Packet").
-P1_ERROR_BITS: Mapping[int, str] = MappingProxyType({
-    0x01: "input voltage error",
-    0x02: "angle limit error",
-    0x04: "overheating",
-    0x08: "range error",
-    0x10: "checksum error",
-    0x20: "overload",
-    0x40: "instruction error",
-})
+P1_ERROR_BITS: Mapping[int, str] = MappingProxyType(
+    {
+        0x01: "input voltage error",
+        0x02: "angle limit error",
+        0x04: "overheating",
+        0x08: "range error",
+        0x10: "checksum error",
+        0x20: "overload",
+        0x40: "instruction error",
+    }
+)
 # Protocol 2.0 Hardware Error Status bits (address 70, X-series e-Manual).
-P2_HARDWARE_ERROR_BITS: Mapping[int, str] = MappingProxyType({
-    0x01: "input voltage error",
-    0x04: "overheating",
-    0x08: "motor encoder error",
-    0x10: "electrical shock",
-    0x20: "overload",
-})
+P2_HARDWARE_ERROR_BITS: Mapping[int, str] = MappingProxyType(
+    {
+        0x01: "input voltage error",
+        0x04: "overheating",
+        0x08: "motor encoder error",
+        0x10: "electrical shock",
+        0x20: "overload",
+    }
+)
 # Protocol 2.0 status error numbers (low 7 bits of the error byte); bit 7 is the alert flag.
-P2_ERROR_NUMBERS: Mapping[int, str] = MappingProxyType({
-    1: "result fail",
-    2: "instruction error",
-    3: "CRC error",
-    4: "data range error",
-    5: "data length error",
-    6: "data limit error",
-    7: "access error",
-})
+P2_ERROR_NUMBERS: Mapping[int, str] = MappingProxyType(
+    {
+        1: "result fail",
+        2: "instruction error",
+        3: "CRC error",
+        4: "data range error",
+        5: "data length error",
+        6: "data limit error",
+        7: "access error",
+    }
+)
 P2_ALERT = 0x80
 
 

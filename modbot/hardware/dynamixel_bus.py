@@ -27,14 +27,12 @@ from modbot.hardware.errors import CommError
 from modbot.hardware.pacing import RealTimePacer
 
 #: First and last field of the per-tick state block of each protocol.
-_STATE_BLOCK = {1: ("present_position", "present_temperature"),
-                2: ("present_load", "present_temperature")}
+_STATE_BLOCK = {1: ("present_position", "present_temperature"), 2: ("present_load", "present_temperature")}
 
 
-def _field_value(model: ServoModel, block: Sequence[int], start: int, name: str,
-                 signed: bool = False) -> int:
+def _field_value(model: ServoModel, block: Sequence[int], start: int, name: str, signed: bool = False) -> int:
     address, size = model.field(name)
-    value = from_le(block[address - start: address - start + size])
+    value = from_le(block[address - start : address - start + size])
     return to_signed(value, size) if signed else value
 
 
@@ -45,11 +43,19 @@ class DynamixelBus(ServoBus):
     servo each time torque is enabled; None leaves the servo's own setting.
     """
 
-    def __init__(self, port: str, channels: Sequence[ServoChannel], *,
-                 baudrate: int = 1_000_000, retries: int = 3, latency_ms: float = 16.0,
-                 speed_limit: float | None = None, torque_limit: float | None = None,
-                 serial_factory: SerialFactory | None = None,
-                 pacer: RealTimePacer | None = None) -> None:
+    def __init__(
+        self,
+        port: str,
+        channels: Sequence[ServoChannel],
+        *,
+        baudrate: int = 1_000_000,
+        retries: int = 3,
+        latency_ms: float = 16.0,
+        speed_limit: float | None = None,
+        torque_limit: float | None = None,
+        serial_factory: SerialFactory | None = None,
+        pacer: RealTimePacer | None = None,
+    ) -> None:
         super().__init__(channels)
         protocols = {c.model.protocol for c in self.channels}
         if len(protocols) != 1:
@@ -61,9 +67,14 @@ class DynamixelBus(ServoBus):
             raise ValueError("torque_limit must be in (0, 1]")
         self.port = port
         self.speed_limit, self.torque_limit = speed_limit, torque_limit
-        self.link = DynamixelLink(port, protocol=self.protocol, baudrate=baudrate,
-                                  retries=retries, latency_ms=latency_ms,
-                                  serial_factory=serial_factory)
+        self.link = DynamixelLink(
+            port,
+            protocol=self.protocol,
+            baudrate=baudrate,
+            retries=retries,
+            latency_ms=latency_ms,
+            serial_factory=serial_factory,
+        )
         self._pacer = pacer or RealTimePacer()
         self._state_start, self._state_end = _STATE_BLOCK[self.protocol]
 
@@ -100,8 +111,7 @@ class DynamixelBus(ServoBus):
         failures: list[str] = []
         for channel in self.channels:  # try every servo even if one fails
             try:
-                self.link.write(channel.servo_id, channel.model, "torque_enable", 0,
-                                check_errors=False)
+                self.link.write(channel.servo_id, channel.model, "torque_enable", 0, check_errors=False)
             except HardwareError as exc:
                 failures.append(str(exc))
         if failures:
@@ -115,8 +125,7 @@ class DynamixelBus(ServoBus):
             self.link.write(sid, model, "goal_position", present)
             if self.speed_limit is not None:
                 rpm = self.speed_limit * 60.0 / (2.0 * math.pi)
-                units = max(1, min(1023 if model.protocol == 1 else 32767,
-                                   round(rpm / model.speed_unit_rpm)))
+                units = max(1, min(1023 if model.protocol == 1 else 32767, round(rpm / model.speed_unit_rpm)))
                 self.link.write(sid, model, model.speed_field, units)
             if self.torque_limit is not None:
                 units = max(1, round(self.torque_limit * model.torque_max))
@@ -153,8 +162,10 @@ class DynamixelBus(ServoBus):
         if self.protocol == 2:
             model = self.channels[0].model
             return self.link.sync_read(model, self._state_start, self._state_end, self.ids)
-        return {c.servo_id: self.link.read_block(c.servo_id, c.model, self._state_start,
-                                                 self._state_end) for c in self.channels}
+        return {
+            c.servo_id: self.link.read_block(c.servo_id, c.model, self._state_start, self._state_end)
+            for c in self.channels
+        }
 
     @staticmethod
     def _load_fraction(model: ServoModel, block: Sequence[int], start: int) -> float:

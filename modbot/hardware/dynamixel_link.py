@@ -10,21 +10,44 @@ from __future__ import annotations
 
 import errno
 import os
-from typing import Any, Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
+from typing import Any
 
 import dynamixel_sdk as sdk
 import serial
 
 from modbot.hardware.control_tables import (
-    P1_ERROR_BITS, P2_ALERT, P2_ERROR_NUMBERS, P2_HARDWARE_ERROR_BITS, ServoModel, decode_bits,
+    P1_ERROR_BITS,
+    P2_ALERT,
+    P2_ERROR_NUMBERS,
+    P2_HARDWARE_ERROR_BITS,
+    ServoModel,
+    decode_bits,
 )
 from modbot.hardware.errors import CommError, PortError, ServoFaultError
 
 SerialFactory = Callable[[str, int], Any]
 
 #: Baud rates the SDK's port handler accepts.
-SUPPORTED_BAUDRATES = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000,
-                       921600, 1000000, 1152000, 2000000, 2500000, 3000000, 3500000, 4000000)
+SUPPORTED_BAUDRATES = (
+    9600,
+    19200,
+    38400,
+    57600,
+    115200,
+    230400,
+    460800,
+    500000,
+    576000,
+    921600,
+    1000000,
+    1152000,
+    2000000,
+    2500000,
+    3000000,
+    3500000,
+    4000000,
+)
 
 _RESULT_WORDS = {
     sdk.COMM_RX_TIMEOUT: "no reply",
@@ -43,22 +66,24 @@ def open_serial(port: str, baudrate: int) -> serial.Serial:
     if not os.path.exists(port):
         raise PortError(
             f"serial port {port} does not exist: is the U2D2/USB2Dynamixel plugged in? "
-            "(check `ls /dev/ttyUSB* /dev/ttyACM*`)")
+            "(check `ls /dev/ttyUSB* /dev/ttyACM*`)"
+        )
     try:
         # timeout: block up to 1 ms for the bytes asked for, instead of the SDK's busy spin;
         # exclusive: fail fast if another program already holds the port.
-        return serial.Serial(port=port, baudrate=baudrate, bytesize=serial.EIGHTBITS,
-                             timeout=0.001, exclusive=True)
+        return serial.Serial(port=port, baudrate=baudrate, bytesize=serial.EIGHTBITS, timeout=0.001, exclusive=True)
     except serial.SerialException as exc:
         code = exc.errno
         if code in (errno.EACCES, errno.EPERM):
             raise PortError(
                 f"permission denied on {port}: add your user to the 'dialout' group "
-                "(sudo usermod -aG dialout $USER, then log in again)") from None
+                "(sudo usermod -aG dialout $USER, then log in again)"
+            ) from None
         if code in (errno.EBUSY, errno.EAGAIN) or "lock" in str(exc).lower():
             raise PortError(
                 f"serial port {port} is busy: another program (another modbot, the Dynamixel "
-                "Wizard, a serial monitor) is holding it; close it and retry") from None
+                "Wizard, a serial monitor) is holding it; close it and retry"
+            ) from None
         raise PortError(f"cannot open serial port {port}: {exc}") from None
 
 
@@ -75,7 +100,7 @@ class _PortHandler(sdk.PortHandler):
         self.latency_ms = latency_ms
         self._read_after_timeout = False
 
-    def setupPort(self, cflag_baud: int) -> bool:  # noqa: N802 (SDK name)
+    def setupPort(self, cflag_baud: int) -> bool:
         if self.is_open:
             self.closePort()
         self.ser = self._serial_factory(self.port_name, self.baudrate)
@@ -84,16 +109,16 @@ class _PortHandler(sdk.PortHandler):
         self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
         return True
 
-    def setPacketTimeout(self, packet_length: int) -> None:  # noqa: N802 (SDK name)
+    def setPacketTimeout(self, packet_length: int) -> None:
         self.packet_start_time = self.getCurrentTime()
         self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
         self._read_after_timeout = False
 
-    def setPacketTimeoutMillis(self, msec: float) -> None:  # noqa: N802 (SDK name)
+    def setPacketTimeoutMillis(self, msec: float) -> None:
         super().setPacketTimeoutMillis(msec)
         self._read_after_timeout = False
 
-    def isPacketTimeout(self) -> bool:  # noqa: N802 (SDK name)
+    def isPacketTimeout(self) -> bool:
         """The SDK looks at the clock after a read came back short. If this process was
         stalled in between (a busy host), the reply may be complete in the input buffer by
         now: read it once more before calling it a timeout (once per transfer, so a line
@@ -123,9 +148,16 @@ def to_signed(value: int, size: int) -> int:
 class DynamixelLink:
     """One serial port, one protocol: ping, read, write and sync transfers by field name."""
 
-    def __init__(self, port: str, *, protocol: int = 1, baudrate: int = 1_000_000,
-                 retries: int = 3, latency_ms: float = 16.0,
-                 serial_factory: SerialFactory | None = None) -> None:
+    def __init__(
+        self,
+        port: str,
+        *,
+        protocol: int = 1,
+        baudrate: int = 1_000_000,
+        retries: int = 3,
+        latency_ms: float = 16.0,
+        serial_factory: SerialFactory | None = None,
+    ) -> None:
         if protocol not in (1, 2):
             raise ValueError(f"protocol must be 1 or 2, got {protocol}")
         if baudrate not in SUPPORTED_BAUDRATES:
@@ -185,9 +217,15 @@ class DynamixelLink:
             return error == _P1_RETRYABLE
         return (error & ~P2_ALERT) == _P2_CRC_ERROR and not error & P2_ALERT
 
-    def _transfer(self, what: str, servo_id: int | str, field: str,
-                  call: Callable[[], tuple[Any, int, int]], model: ServoModel | None = None,
-                  check_errors: bool = True) -> Any:
+    def _transfer(
+        self,
+        what: str,
+        servo_id: int | str,
+        field: str,
+        call: Callable[[], tuple[Any, int, int]],
+        model: ServoModel | None = None,
+        check_errors: bool = True,
+    ) -> Any:
         """Run one SDK transfer up to `retries` times; returns its payload or raises."""
         self._require_open()
         last = "no reply"
@@ -204,11 +242,10 @@ class DynamixelLink:
                 sid = servo_id if isinstance(servo_id, int) else -1
                 words = self._fault_words(sid, error, model)
                 raise ServoFaultError(
-                    f"{self.port}: ID {servo_id} reports {', '.join(words)} ({what} {field})",
-                    sid, words)
+                    f"{self.port}: ID {servo_id} reports {', '.join(words)} ({what} {field})", sid, words
+                )
             return payload
-        raise CommError(f"{self.port}: ID {servo_id} {what} {field} failed after "
-                        f"{self.retries} tries ({last})")
+        raise CommError(f"{self.port}: ID {servo_id} {what} {field} failed after {self.retries} tries ({last})")
 
     # --- single-servo transfers -----------------------------------------------------------
     def ping(self, servo_id: int, tries: int | None = None) -> int | None:
@@ -233,21 +270,24 @@ class DynamixelLink:
         self._require_open()
         found, result = self._packet.broadcastPing(self._handler)
         if result not in (sdk.COMM_SUCCESS, sdk.COMM_RX_TIMEOUT, sdk.COMM_RX_CORRUPT):
-            raise CommError(f"{self.port}: broadcast ping failed "
-                            f"({_RESULT_WORDS.get(result, result)})")
+            raise CommError(f"{self.port}: broadcast ping failed ({_RESULT_WORDS.get(result, result)})")
         return {int(k): int(v[0]) for k, v in (found or {}).items()}
 
-    def read_block(self, servo_id: int, model: ServoModel, first: str, last: str
-                   ) -> list[int]:
+    def read_block(self, servo_id: int, model: ServoModel, first: str, last: str) -> list[int]:
         """Raw bytes from field `first` through field `last` (inclusive) of one servo."""
         start = model.field(first)[0]
         stop = sum(model.field(last))
         data = self._transfer(
-            "read", servo_id, first if first == last else f"{first}..{last}",
-            lambda: self._packet.readTxRx(self._handler, servo_id, start, stop - start), model)
+            "read",
+            servo_id,
+            first if first == last else f"{first}..{last}",
+            lambda: self._packet.readTxRx(self._handler, servo_id, start, stop - start),
+            model,
+        )
         if len(data) != stop - start:
-            raise CommError(f"{self.port}: ID {servo_id} returned {len(data)} bytes for {first}, "
-                            f"expected {stop - start}")
+            raise CommError(
+                f"{self.port}: ID {servo_id} returned {len(data)} bytes for {first}, expected {stop - start}"
+            )
         return [int(b) for b in data]
 
     def read(self, servo_id: int, model: ServoModel, field: str, signed: bool = False) -> int:
@@ -256,8 +296,7 @@ class DynamixelLink:
         value = from_le(self.read_block(servo_id, model, field, field))
         return to_signed(value, size) if signed else value
 
-    def write(self, servo_id: int, model: ServoModel, field: str, value: int,
-              check_errors: bool = True) -> None:
+    def write(self, servo_id: int, model: ServoModel, field: str, value: int, check_errors: bool = True) -> None:
         """Write one field of one servo and wait for its acknowledgement.
 
         check_errors=False accepts an acknowledged write from a servo that reports an error
@@ -272,15 +311,17 @@ class DynamixelLink:
 
         self._transfer("write", servo_id, field, call, model, check_errors)
 
-    def write_unacknowledged(self, servo_id: int, model: ServoModel, field: str,
-                             value: int) -> None:
+    def write_unacknowledged(self, servo_id: int, model: ServoModel, field: str, value: int) -> None:
         """Write without waiting for a status packet (e.g. the ID, whose reply comes from
         the new ID); the caller confirms the effect by pinging."""
         address, size = model.field(field)
 
         def call() -> tuple[None, int, int]:
-            return None, self._packet.writeTxOnly(self._handler, servo_id, address, size,
-                                                  _le_bytes(int(value), size)), 0
+            return (
+                None,
+                self._packet.writeTxOnly(self._handler, servo_id, address, size, _le_bytes(int(value), size)),
+                0,
+            )
 
         self._transfer("write", servo_id, field, call, model)
 
@@ -297,8 +338,7 @@ class DynamixelLink:
 
         self._transfer("sync write", "broadcast", field, call, model)
 
-    def sync_read(self, model: ServoModel, first: str, last: str, ids: Iterable[int]
-                  ) -> dict[int, list[int]]:
+    def sync_read(self, model: ServoModel, first: str, last: str, ids: Iterable[int]) -> dict[int, list[int]]:
         """Protocol 2.0 SYNC_READ of fields first..last from many servos: {id: raw bytes}.
 
         Uses the SDK's GroupSyncRead to send, then reads each status packet itself so the
@@ -334,10 +374,13 @@ class DynamixelLink:
                 if error:
                     words = self._fault_words(servo_id, error, model)
                     raise ServoFaultError(
-                        f"{self.port}: ID {servo_id} reports {', '.join(words)} "
-                        f"(sync read {first}..{last})", servo_id, words)
+                        f"{self.port}: ID {servo_id} reports {', '.join(words)} (sync read {first}..{last})",
+                        servo_id,
+                        words,
+                    )
                 out[servo_id] = [int(b) for b in data]
             else:
                 return out
-        raise CommError(f"{self.port}: ID {failed} sync read {first}..{last} failed after "
-                        f"{self.retries} tries ({last_words})")
+        raise CommError(
+            f"{self.port}: ID {failed} sync read {first}..{last} failed after {self.retries} tries ({last_words})"
+        )

@@ -30,7 +30,7 @@ class ServoFaultError(HardwareError):
 class BusMismatchError(HardwareError):
     """The servos on the bus are not the ones the robot expects; carries the full report."""
 
-    def __init__(self, message: str, report: "VerifyReport") -> None:
+    def __init__(self, message: str, report: VerifyReport) -> None:
         super().__init__(message)
         self.report = report
 

@@ -333,8 +333,7 @@ def _bridge_config(baud: int, protocol: float) -> str:
 
 
 def _missing(path: Path) -> FirmwareError:
-    return FirmwareError(f"firmware source file {path} is missing; reinstall modbot "
-                         "(in a checkout: pip install -e .)")
+    return FirmwareError(f"firmware source file {path} is missing; reinstall modbot (in a checkout: pip install -e .)")
 
 
 def _copy(files: Iterable[Path], dest: Path) -> None:

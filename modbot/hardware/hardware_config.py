@@ -19,8 +19,19 @@ from modbot.hardware.errors import HardwareConfigError
 from modbot.userfiles import parse_yaml, read_user_file
 from modbot.validation import Value, excerpt
 
-_TOP_KEYS = ("baudrate", "control_rate_hz", "joint_limits", "latency_ms", "model", "port", "protocol",
-             "retries", "servos", "speed_limit", "torque_limit")
+_TOP_KEYS = (
+    "baudrate",
+    "control_rate_hz",
+    "joint_limits",
+    "latency_ms",
+    "model",
+    "port",
+    "protocol",
+    "retries",
+    "servos",
+    "speed_limit",
+    "torque_limit",
+)
 _SERVO_KEYS = ("id", "inverted", "limits", "offset")
 
 
@@ -44,8 +55,13 @@ class HardwareConfig:
     channels: tuple[ServoChannel, ...]
     source: str = "<dict>"
 
-    def make_bus(self, port: str | None = None, serial_factory: SerialFactory | None = None, *,
-                 channels: Sequence[ServoChannel] | None = None) -> "DynamixelBus":
+    def make_bus(
+        self,
+        port: str | None = None,
+        serial_factory: SerialFactory | None = None,
+        *,
+        channels: Sequence[ServoChannel] | None = None,
+    ) -> DynamixelBus:
         """A DynamixelBus for this set-up: the one place a bench's bus settings become a bus.
 
         port overrides the config's (e.g. `--port`); channels override its servo list (e.g.
@@ -53,10 +69,16 @@ class HardwareConfig:
         """
         from modbot.hardware.dynamixel_bus import DynamixelBus
 
-        return DynamixelBus(port or self.port, self.channels if channels is None else channels,
-                            baudrate=self.baudrate, retries=self.retries,
-                            latency_ms=self.latency_ms, speed_limit=self.speed_limit,
-                            torque_limit=self.torque_limit, serial_factory=serial_factory)
+        return DynamixelBus(
+            port or self.port,
+            self.channels if channels is None else channels,
+            baudrate=self.baudrate,
+            retries=self.retries,
+            latency_ms=self.latency_ms,
+            speed_limit=self.speed_limit,
+            torque_limit=self.torque_limit,
+            serial_factory=serial_factory,
+        )
 
 
 if TYPE_CHECKING:
@@ -67,8 +89,10 @@ if TYPE_CHECKING:
 
 def _joint_limits(value: Value) -> tuple[float, float]:
     """[low, high] in rad, inside the joints' mechanical range and increasing."""
-    low, high = (item.number(lo=JOINT_LIMITS[0], hi=JOINT_LIMITS[1])
-                 for item in value.items(min_len=2, max_len=2, expected="[low, high] in rad"))
+    low, high = (
+        item.number(lo=JOINT_LIMITS[0], hi=JOINT_LIMITS[1])
+        for item in value.items(min_len=2, max_len=2, expected="[low, high] in rad")
+    )
     if low >= high:
         raise value.fail(f"low {low} must be below high {high}")
     return low, high
@@ -77,7 +101,8 @@ def _joint_limits(value: Value) -> tuple[float, float]:
 def parse_hardware_config(data: Any, source: str = "<dict>") -> HardwareConfig:
     """Validate a parsed YAML mapping into a HardwareConfig (every default is set here, once)."""
     top = Value(data, source=source, error=HardwareConfigError).mapping(
-        allowed=_TOP_KEYS, required=("port", "model", "servos"))
+        allowed=_TOP_KEYS, required=("port", "model", "servos")
+    )
     port = top["port"].string(nonempty=True, expected="a device path such as /dev/ttyUSB0")
     name = top["model"].string(expected="a model name")
     try:
@@ -109,9 +134,19 @@ def parse_hardware_config(data: Any, source: str = "<dict>") -> HardwareConfig:
         offset = entry.get("offset", 0.0).number(lo=-math.pi, hi=math.pi)
         limits = _joint_limits(entry["limits"]) if "limits" in entry else default_limits
         channels.append(ServoChannel(sid, model, inverted, offset, limits))
-    return HardwareConfig(port=port, baudrate=baud, protocol=protocol, model=model.name, control_rate_hz=rate,
-                          speed_limit=speed_limit, torque_limit=torque_limit, retries=retries,
-                          latency_ms=latency, channels=tuple(channels), source=source)
+    return HardwareConfig(
+        port=port,
+        baudrate=baud,
+        protocol=protocol,
+        model=model.name,
+        control_rate_hz=rate,
+        speed_limit=speed_limit,
+        torque_limit=torque_limit,
+        retries=retries,
+        latency_ms=latency,
+        channels=tuple(channels),
+        source=source,
+    )
 
 
 def load_hardware_config(path: str | Path) -> HardwareConfig:

@@ -34,8 +34,9 @@ class MujocoBus(ServoBus):
         self.robot = robot
         self.model = robot.model
         self.data: mujoco.MjData | None = None
-        self._qadr = np.array([self.model.jnt_qposadr[self.model.actuator_trnid[a, 0]]
-                               for a in range(self.model.nu)], dtype=int)
+        self._qadr = np.array(
+            [self.model.jnt_qposadr[self.model.actuator_trnid[a, 0]] for a in range(self.model.nu)], dtype=int
+        )
         self._stall = np.abs(self.model.actuator_forcerange[:, 1]).copy()
 
     def open(self) -> None:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 
 class RealTimePacer:
@@ -13,8 +13,12 @@ class RealTimePacer:
     re-anchored to now rather than bursting commands to catch up; ``overruns`` counts it.
     """
 
-    def __init__(self, max_lag: float = 0.25, clock: Callable[[], float] = time.monotonic,
-                 sleep: Callable[[float], None] = time.sleep) -> None:
+    def __init__(
+        self,
+        max_lag: float = 0.25,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
         self._clock, self._sleep, self.max_lag = clock, sleep, max_lag
         self._start = clock()
         self._deadline = self._start

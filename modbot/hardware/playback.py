@@ -86,10 +86,17 @@ def ramp_poses(start: np.ndarray, goal: np.ndarray, speed: float, period: float)
     return start + np.outer(fractions, goal - start)
 
 
-def play(bus: ServoBus, controller: WaveController, duration: float, *,
-         control_rate_hz: float = 50.0, ramp_speed: float = 0.5,
-         expected: Mapping[int, str] | None = None, on_tick: TickCallback | None = None,
-         max_failed_ticks: int = 3) -> PlaybackLog:
+def play(
+    bus: ServoBus,
+    controller: WaveController,
+    duration: float,
+    *,
+    control_rate_hz: float = 50.0,
+    ramp_speed: float = 0.5,
+    expected: Mapping[int, str] | None = None,
+    on_tick: TickCallback | None = None,
+    max_failed_ticks: int = 3,
+) -> PlaybackLog:
     """Play `controller` on an open `bus` for `duration` s; returns the log.
 
     Verifies the bus first (BusMismatchError, nothing moves, on a mismatch); ramps from the
@@ -135,8 +142,9 @@ def play(bus: ServoBus, controller: WaveController, duration: float, *,
                     failed_in_a_row += 1
                     failed_total += 1
                     if failed_in_a_row > max_failed_ticks:
-                        raise CommError(f"playback stopped after {failed_in_a_row} failed ticks "
-                                        f"in a row at t={t:.2f} s: {exc}") from None
+                        raise CommError(
+                            f"playback stopped after {failed_in_a_row} failed ticks in a row at t={t:.2f} s: {exc}"
+                        ) from None
                     continue
                 failed_in_a_row = 0
                 measured[k], load[k] = state.position, state.load
@@ -150,8 +158,7 @@ def play(bus: ServoBus, controller: WaveController, duration: float, *,
             raise
         sigterm.fired = True
         bus.release_torque()
-    return PlaybackLog(times, commanded, measured, load, volt, temp, report, ramp_time,
-                       failed_total, completed)
+    return PlaybackLog(times, commanded, measured, load, volt, temp, report, ramp_time, failed_total, completed)
 
 
 def _release_after_error(bus: ServoBus, exc: BaseException) -> None:

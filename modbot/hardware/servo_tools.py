@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Iterable
 
 from modbot.control.wave import JOINT_LIMITS
 from modbot.hardware.channels import ServoChannel, TickConverter
@@ -31,8 +31,9 @@ class ServoInfo:
 def _known_model(link: DynamixelLink, servo_id: int, number: int) -> ServoModel:
     model = MODELS_BY_NUMBER.get(number)
     if model is None:
-        raise HardwareError(f"{link.port}: ID {servo_id} is a {model_name(number)}, "
-                            "which modbot has no control table for")
+        raise HardwareError(
+            f"{link.port}: ID {servo_id} is a {model_name(number)}, which modbot has no control table for"
+        )
     return model
 
 
@@ -51,8 +52,7 @@ def scan(link: DynamixelLink, ids: Iterable[int] = range(MAX_ID + 1)) -> list[Se
     for servo_id, number in sorted(found.items()):
         model = MODELS_BY_NUMBER.get(number)
         if model is None:
-            out.append(ServoInfo(servo_id, number, model_name(number), -1, -1, float("nan"),
-                                 float("nan")))
+            out.append(ServoInfo(servo_id, number, model_name(number), -1, -1, float("nan"), float("nan")))
             continue
         firmware = link.read(servo_id, model, "firmware_version")
         ticks = link.read(servo_id, model, "present_position", signed=True)
@@ -73,8 +73,10 @@ def set_id(link: DynamixelLink, old: int, new: int) -> str:
         raise HardwareError(f"{link.port}: no servo answers at ID {old}")
     taken = link.ping(new)
     if taken is not None:
-        raise HardwareError(f"{link.port}: ID {new} is already taken by a {model_name(taken)}; "
-                            "pick a free ID (modbot servos scan lists them)")
+        raise HardwareError(
+            f"{link.port}: ID {new} is already taken by a {model_name(taken)}; "
+            "pick a free ID (modbot servos scan lists them)"
+        )
     model = _known_model(link, old, number)
     link.write(old, model, "torque_enable", 0)  # ID lives in EEPROM: torque must be off
     link.write_unacknowledged(old, model, "id", new)  # its reply would come from `new`

@@ -38,7 +38,24 @@ from modbot.repertoire._elite import Elite
 from modbot.repertoire._run import RunArchive
 
 __all__ = [
-    "IMPROVED", "NEW", "NOT_ADDED", "AddStatus", "ArchiveStats", "Cell", "CellError", "Elite", "Evaluated",
-    "Repertoire", "RunArchive", "cell_array", "cell_count", "feasible_cells", "feasible_mask", "format_cells",
-    "infeasible_reason", "is_feasible", "nearest_cells", "parse_cell",
+    "IMPROVED",
+    "NEW",
+    "NOT_ADDED",
+    "AddStatus",
+    "ArchiveStats",
+    "Cell",
+    "CellError",
+    "Elite",
+    "Evaluated",
+    "Repertoire",
+    "RunArchive",
+    "cell_array",
+    "cell_count",
+    "feasible_cells",
+    "feasible_mask",
+    "format_cells",
+    "infeasible_reason",
+    "is_feasible",
+    "nearest_cells",
+    "parse_cell",
 ]

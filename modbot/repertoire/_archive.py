@@ -25,8 +25,8 @@ from modbot.repertoire._elite import Elite
 class AddStatus(StrEnum):
     """What `Repertoire.add` did with a robot (compares equal to its string value)."""
 
-    NEW = "new"              #: the robot filled an empty cell
-    IMPROVED = "improved"    #: it beat the cell's elite
+    NEW = "new"  #: the robot filled an empty cell
+    IMPROVED = "improved"  #: it beat the cell's elite
     NOT_ADDED = "not_added"  #: invalid, or no better than the cell's elite (ties keep the incumbent)
 
 
@@ -148,8 +148,7 @@ class Repertoire:
         self._cells[cell] = Elite(cell=cell, fitness=float(result.fitness), generation=generation, genome=genome)
         return NEW if old is None else IMPROVED
 
-    def add_batch(self, genomes: Sequence[Genome], results: Sequence[Evaluated],
-                  generation: int) -> list[AddStatus]:
+    def add_batch(self, genomes: Sequence[Genome], results: Sequence[Evaluated], generation: int) -> list[AddStatus]:
         """Insert a batch in order; the status of each robot (a later one can beat an earlier)."""
         if len(genomes) != len(results):
             raise ValueError(f"add_batch: {len(genomes)} genomes but {len(results)} results")
@@ -170,8 +169,14 @@ class Repertoire:
         rebuilt = Repertoire(max_modules=self.max_modules)
         for row in state:
             m, j, gen, fit, genome = row
-            rebuilt._put(Elite(cell=(_as_int(m, "m"), _as_int(j, "j")), generation=_as_int(gen, "generation"),
-                               fitness=_as_fitness(fit), genome=genome_from_dict(genome)))
+            rebuilt._put(
+                Elite(
+                    cell=(_as_int(m, "m"), _as_int(j, "j")),
+                    generation=_as_int(gen, "generation"),
+                    fitness=_as_fitness(fit),
+                    genome=genome_from_dict(genome),
+                )
+            )
         self._cells = rebuilt._cells
 
     def _check(self, cell: Cell) -> None:

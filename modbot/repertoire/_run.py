@@ -65,6 +65,8 @@ class RunArchive:
             if not len(self.repertoire):
                 raise CellError(f"cell {m},{j} is empty: the run {self.run_dir} has no elites yet")
             near = self.repertoire.nearest(cell)
-            raise CellError(f"cell {m},{j} is empty in {self.run_dir}; nearest filled cells: "
-                            f"{format_cells(near)} (list them all with: modbot cells --run {self.run_dir})")
+            raise CellError(
+                f"cell {m},{j} is empty in {self.run_dir}; nearest filled cells: "
+                f"{format_cells(near)} (list them all with: modbot cells --run {self.run_dir})"
+            )
         return elite

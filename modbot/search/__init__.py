@@ -16,5 +16,13 @@ ALGORITHM_CLASSES: dict[str, type[SearchAlgorithm]] = {
     "map-elites": MapElites,
 }
 
-__all__ = ["ALGORITHM_CLASSES", "EvolutionaryAlgorithm", "Individual", "MapElites", "NSGA2",
-           "Repertoire", "SearchAlgorithm", "feasible_cells"]
+__all__ = [
+    "ALGORITHM_CLASSES",
+    "NSGA2",
+    "EvolutionaryAlgorithm",
+    "Individual",
+    "MapElites",
+    "Repertoire",
+    "SearchAlgorithm",
+    "feasible_cells",
+]

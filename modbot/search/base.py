@@ -37,14 +37,22 @@ class Individual:
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form for checkpoints."""
         r = self.result
-        return {"genome": genome_to_dict(self.genome), "fitness": r.fitness, "m": r.m, "j": r.j,
-                "size": r.size, "reason": r.reason}
+        return {
+            "genome": genome_to_dict(self.genome),
+            "fitness": r.fitness,
+            "m": r.m,
+            "j": r.j,
+            "size": r.size,
+            "reason": r.reason,
+        }
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "Individual":
+    def from_dict(cls, d: dict[str, Any]) -> Individual:
         """Rebuild what `to_dict` wrote."""
-        return cls(genome_from_dict(d["genome"]),
-                   EvaluationResult(d["fitness"], int(d["m"]), int(d["j"]), int(d["size"]), d["reason"]))
+        return cls(
+            genome_from_dict(d["genome"]),
+            EvaluationResult(d["fitness"], int(d["m"]), int(d["j"]), int(d["size"]), d["reason"]),
+        )
 
 
 class SearchAlgorithm(abc.ABC):
@@ -103,8 +111,7 @@ class PopulationAlgorithm(SearchAlgorithm):
             n = min(n_max, self.config.initial_population)
             return [random_genome(self.rng, self.limits) for _ in range(n)]
         n = min(n_max, self.config.batch_size)
-        return [make_child(self._select(), self._select, self.rates, self.rng, self.limits)
-                for _ in range(n)]
+        return [make_child(self._select(), self._select, self.rates, self.rng, self.limits) for _ in range(n)]
 
     def population_descriptors(self) -> list[tuple[int, int]]:
         """(m, j) of every member of the current population."""

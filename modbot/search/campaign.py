@@ -60,7 +60,9 @@ def parse_algorithms(text: str) -> list[str]:
     algos = [a.strip() for a in text.split(",") if a.strip()]
     bad = [a for a in algos if a not in ALGORITHMS]
     if bad or not algos:
-        raise ConfigError(f"--algorithms: unknown {', '.join(bad) or '(none given)'} (choose from {', '.join(ALGORITHMS)})")
+        raise ConfigError(
+            f"--algorithms: unknown {', '.join(bad) or '(none given)'} (choose from {', '.join(ALGORITHMS)})"
+        )
     return algos
 
 
@@ -79,15 +81,18 @@ def check_manifest(out: Path, manifest: dict[str, Any]) -> None:
     path.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
 
 
-def experiment_jobs(out: Path, user: dict[str, Any], algorithms: list[str], repetitions: int,
-                    master_seed: int, evaluations: int | None) -> list[Job]:
+def experiment_jobs(
+    out: Path, user: dict[str, Any], algorithms: list[str], repetitions: int, master_seed: int, evaluations: int | None
+) -> list[Job]:
     """Every repetition of every algorithm, repetitions outermost so algorithms advance together."""
     if repetitions < 1:
         raise ConfigError(f"--repetitions must be at least 1, got {repetitions}")
     configs = {a: resolve_config(a, split_config(user, a), {"evaluations": evaluations}) for a in algorithms}
-    return [Job(out / a / f"rep-{r:02d}", configs[a], derived_seed(master_seed, ALGORITHMS.index(a), r),
-                f"{a} rep {r}")
-            for r in range(repetitions) for a in algorithms]
+    return [
+        Job(out / a / f"rep-{r:02d}", configs[a], derived_seed(master_seed, ALGORITHMS.index(a), r), f"{a} rep {r}")
+        for r in range(repetitions)
+        for a in algorithms
+    ]
 
 
 def sweep_settings() -> list[dict[str, float]]:
@@ -98,20 +103,26 @@ def sweep_settings() -> list[dict[str, float]]:
 
 def setting_name(setting: dict[str, float]) -> str:
     """A short folder name for a sweep setting, e.g. `mm0.2-cx0.1-cm0.2-cs0.05`."""
-    short = {"morphological_mutation": "mm", "crossover": "cx", "controller_mutation": "cm",
-             "controller_sigma": "cs"}
+    short = {"morphological_mutation": "mm", "crossover": "cx", "controller_mutation": "cm", "controller_sigma": "cs"}
     return "-".join(f"{short[k]}{v:g}" for k, v in setting.items())
 
 
-def sweep_jobs(out: Path, user: dict[str, Any], algorithms: list[str], master_seed: int,
-               evaluations: int | None) -> list[Job]:
+def sweep_jobs(
+    out: Path, user: dict[str, Any], algorithms: list[str], master_seed: int, evaluations: int | None
+) -> list[Job]:
     """The 81 Table I settings of each algorithm, all with the algorithm's same seed."""
     jobs = []
     for a in algorithms:
         for setting in sweep_settings():
             cfg = resolve_config(a, {**split_config(user, a), **setting}, {"evaluations": evaluations})
-            jobs.append(Job(out / a / setting_name(setting), cfg,
-                            derived_seed(master_seed, ALGORITHMS.index(a)), f"{a} {setting_name(setting)}"))
+            jobs.append(
+                Job(
+                    out / a / setting_name(setting),
+                    cfg,
+                    derived_seed(master_seed, ALGORITHMS.index(a)),
+                    f"{a} {setting_name(setting)}",
+                )
+            )
     return jobs
 
 
@@ -132,8 +143,7 @@ def final_metrics(run_dir: Path) -> dict[str, float | None]:
         gens = store.generations()
     best = [g["max_fitness"] for g in gens if g["max_fitness"] is not None]
     last = gens[-1] if gens else {"qd_score": None, "coverage": None}
-    return {"max_fitness": max(best) if best else None, "qd_score": last["qd_score"],
-            "coverage": last["coverage"]}
+    return {"max_fitness": max(best) if best else None, "qd_score": last["qd_score"], "coverage": last["coverage"]}
 
 
 def rank_sweep(jobs: Iterable[Job]) -> list[dict[str, Any]]:
@@ -141,10 +151,18 @@ def rank_sweep(jobs: Iterable[Job]) -> list[dict[str, Any]]:
     rows = []
     for job in jobs:
         metrics = final_metrics(job.out)
-        rows.append({"algorithm": job.config.algorithm,
-                     **{k: getattr(job.config, k) for k in SWEEP_GRID}, **metrics, "run": str(job.out)})
+        rows.append(
+            {
+                "algorithm": job.config.algorithm,
+                **{k: getattr(job.config, k) for k in SWEEP_GRID},
+                **metrics,
+                "run": str(job.out),
+            }
+        )
+
     def key(r: dict[str, Any]) -> tuple[str, float, float]:
         return (r["algorithm"], -(r["max_fitness"] or -1.0), -(r["qd_score"] or 0.0))
+
     rows.sort(key=key)
     for _, group in itertools.groupby(rows, key=lambda r: r["algorithm"]):
         for rank, r in enumerate(group, 1):

@@ -47,7 +47,7 @@ class Evaluator(abc.ABC):
     def close(self) -> None:  # noqa: B027 - nothing to release by default
         """Release workers (idempotent)."""
 
-    def __enter__(self) -> "Evaluator":
+    def __enter__(self) -> Evaluator:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -74,7 +74,7 @@ class SerialEvaluator(Evaluator):
 
 def _chunks(items: list[Any], n_chunks: int) -> list[list[Any]]:
     size = max(1, -(-len(items) // n_chunks))
-    return [items[i:i + size] for i in range(0, len(items), size)]
+    return [items[i : i + size] for i in range(0, len(items), size)]
 
 
 def _largest_first(genomes: Sequence[Genome]) -> list[int]:
@@ -100,7 +100,8 @@ class LocalPoolEvaluator(Evaluator):
         ctx = multiprocessing.get_context("forkserver")
         ctx.set_forkserver_preload(["modbot.search.evaluators"])
         self._pool: ProcessPoolExecutor | None = ProcessPoolExecutor(
-            self.workers, mp_context=ctx, initializer=_worker_init)
+            self.workers, mp_context=ctx, initializer=_worker_init
+        )
 
     def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
         """Evaluate in the pool, largest robots first; results in batch order."""
@@ -133,8 +134,7 @@ class DaskEvaluator(Evaluator):
         try:
             if address == "local":
                 n = workers or os.cpu_count() or 1
-                self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                             dashboard_address=None)
+                self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
                 self._client = Client(self._cluster)
             else:
                 self._client = Client(address, timeout="20s")

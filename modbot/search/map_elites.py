@@ -31,8 +31,9 @@ class MapElites(SearchAlgorithm):
             n = min(n_max, self.config.initial_population)
             return [random_genome(self.rng, self.limits) for _ in range(n)]
         n = min(n_max, self.config.batch_size)
-        return [make_child(self._uniform_elite(), self._uniform_elite, self.rates, self.rng, self.limits)
-                for _ in range(n)]
+        return [
+            make_child(self._uniform_elite(), self._uniform_elite, self.rates, self.rng, self.limits) for _ in range(n)
+        ]
 
     def tell(self, genomes: list[Genome], results: list[EvaluationResult]) -> None:
         """Nothing to keep: the run loop has put the batch into the map."""

@@ -94,22 +94,33 @@ class EvolutionRun:
         # batch may have beaten an earlier one in the same cell).
         improved: set[Cell] = {(r.m, r.j) for r, s in zip(results, statuses) if s in (NEW, IMPROVED)}
         new_elites: list[Elite] = [e for cell, e in sorted(self.repertoire.cells.items()) if cell in improved]
-        checkpoint = {"rng": self.rng.bit_generator.state, "evaluations": self.evaluations,
-                      "algorithm": self.algorithm.state(), "repertoire": self.repertoire.state()}
-        self.store.commit_generation(GenerationRecord(
-            gen=self.gen, evaluations=self.evaluations,
-            max_fitness=max(valid) if valid else None,
-            mean_fitness=float(np.mean(valid)) if valid else None,
-            qd_score=stats.qd_score, coverage=stats.coverage, filled=stats.filled,
-            invalid=len(results) - len(valid), batch=len(batch),
-            wall_time=time.perf_counter() - t0,
-            fitness_m_j=[(r.fitness, r.m, r.j) for r in results],
-            population=dict(Counter(self.algorithm.population_descriptors())),
-            new_elites=new_elites,
-            checkpoint=checkpoint,
-        ))
-        progress = Progress(self.gen, self.evaluations, self.config.evaluations,
-                            stats.max_fitness, stats.coverage, stats.qd_score)
+        checkpoint = {
+            "rng": self.rng.bit_generator.state,
+            "evaluations": self.evaluations,
+            "algorithm": self.algorithm.state(),
+            "repertoire": self.repertoire.state(),
+        }
+        self.store.commit_generation(
+            GenerationRecord(
+                gen=self.gen,
+                evaluations=self.evaluations,
+                max_fitness=max(valid) if valid else None,
+                mean_fitness=float(np.mean(valid)) if valid else None,
+                qd_score=stats.qd_score,
+                coverage=stats.coverage,
+                filled=stats.filled,
+                invalid=len(results) - len(valid),
+                batch=len(batch),
+                wall_time=time.perf_counter() - t0,
+                fitness_m_j=[(r.fitness, r.m, r.j) for r in results],
+                population=dict(Counter(self.algorithm.population_descriptors())),
+                new_elites=new_elites,
+                checkpoint=checkpoint,
+            )
+        )
+        progress = Progress(
+            self.gen, self.evaluations, self.config.evaluations, stats.max_fitness, stats.coverage, stats.qd_score
+        )
         self.gen += 1
         return progress
 
@@ -125,5 +136,12 @@ class EvolutionRun:
     def summary(self) -> RunSummary:
         """The run as it stands (after `run`, as it ended)."""
         stats = self.repertoire.stats()
-        return RunSummary(self.gen, self.evaluations, stats.max_fitness, stats.coverage,
-                          stats.qd_score, stats.filled, self.resumed_from)
+        return RunSummary(
+            self.gen,
+            self.evaluations,
+            stats.max_fitness,
+            stats.coverage,
+            stats.qd_score,
+            stats.filled,
+            self.resumed_from,
+        )

@@ -25,12 +25,17 @@ class VariationRates:
     @classmethod
     def from_config(cls, config: RunConfig) -> VariationRates:
         """The rates a run's configuration sets."""
-        return cls(crossover=config.crossover, morphological_mutation=config.morphological_mutation,
-                   controller_mutation=config.controller_mutation, controller_sigma=config.controller_sigma)
+        return cls(
+            crossover=config.crossover,
+            morphological_mutation=config.morphological_mutation,
+            controller_mutation=config.controller_mutation,
+            controller_sigma=config.controller_sigma,
+        )
 
 
-def make_child(first: Genome, pick_mate: Callable[[], Genome], rates: VariationRates,
-               rng: np.random.Generator, limits: Limits) -> Genome:
+def make_child(
+    first: Genome, pick_mate: Callable[[], Genome], rates: VariationRates, rng: np.random.Generator, limits: Limits
+) -> Genome:
     """One child of `first` (and of a mate drawn only when crossover happens)."""
     child = first
     if rng.random() < rates.crossover:

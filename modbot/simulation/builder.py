@@ -23,8 +23,7 @@ _INTEGRATORS = {
     "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
     "rk4": mujoco.mjtIntegrator.mjINT_RK4,
 }
-_SOLVERS = {"newton": mujoco.mjtSolver.mjSOL_NEWTON, "cg": mujoco.mjtSolver.mjSOL_CG,
-            "pgs": mujoco.mjtSolver.mjSOL_PGS}
+_SOLVERS = {"newton": mujoco.mjtSolver.mjSOL_NEWTON, "cg": mujoco.mjtSolver.mjSOL_CG, "pgs": mujoco.mjtSolver.mjSOL_PGS}
 _CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
 
 
@@ -53,8 +52,16 @@ def _box_inertia(mass: float, size: np.ndarray) -> np.ndarray:
     return mass / 12.0 * np.array([y * y + z * z, x * x + z * z, x * x + y * y])
 
 
-def _add_box(body: mujoco.MjsBody, mtype: ModuleType, lib: ModuleLibrary, center: np.ndarray,
-             size: np.ndarray, mass: float, rgba: tuple[float, ...], name: str) -> None:
+def _add_box(
+    body: mujoco.MjsBody,
+    mtype: ModuleType,
+    lib: ModuleLibrary,
+    center: np.ndarray,
+    size: np.ndarray,
+    mass: float,
+    rgba: tuple[float, ...],
+    name: str,
+) -> None:
     """A collision box slightly inset from the module's faces, and the body's true inertia."""
     geom = body.add_geom()
     geom.name = name
@@ -69,8 +76,9 @@ def _add_box(body: mujoco.MjsBody, mtype: ModuleType, lib: ModuleLibrary, center
     body.inertia = _box_inertia(mass, size)
 
 
-def build_spec(phenotype: Phenotype, physics: PhysicsSettings | None = None,
-               library: ModuleLibrary | None = None) -> mujoco.MjSpec:
+def build_spec(
+    phenotype: Phenotype, physics: PhysicsSettings | None = None, library: ModuleLibrary | None = None
+) -> mujoco.MjSpec:
     """The MjSpec of a realised robot on a flat floor (not yet compiled)."""
     lib = library or load_library()
     ph = physics or default_physics()
@@ -123,15 +131,29 @@ def build_spec(phenotype: Phenotype, physics: PhysicsSettings | None = None,
             continue
         assert mtype.halves and mtype.actuator and mtype.joint_range is not None
         x0, x1, fixed_mass = mtype.halves["fixed"]
-        _add_box(body, mtype, lib, np.array([(x0 + x1) / 2, 0, 0]),
-                 np.array([x1 - x0, mtype.size[1], mtype.size[2]]), fixed_mass, mtype.rgba,
-                 f"m{pm.index}_fixed")
+        _add_box(
+            body,
+            mtype,
+            lib,
+            np.array([(x0 + x1) / 2, 0, 0]),
+            np.array([x1 - x0, mtype.size[1], mtype.size[2]]),
+            fixed_mass,
+            mtype.rgba,
+            f"m{pm.index}_fixed",
+        )
         moving = body.add_body()
         moving.name = f"m{pm.index}_moving"
         x0, x1, moving_mass = mtype.halves["moving"]
-        _add_box(moving, mtype, lib, np.array([(x0 + x1) / 2, 0, 0]),
-                 np.array([x1 - x0, mtype.size[1], mtype.size[2]]), moving_mass,
-                 mtype.moving_rgba or mtype.rgba, f"m{pm.index}_moving")
+        _add_box(
+            moving,
+            mtype,
+            lib,
+            np.array([(x0 + x1) / 2, 0, 0]),
+            np.array([x1 - x0, mtype.size[1], mtype.size[2]]),
+            moving_mass,
+            mtype.moving_rgba or mtype.rgba,
+            f"m{pm.index}_moving",
+        )
         act = mtype.actuator
         joint = moving.add_joint()
         joint.name = f"j{pm.index}"
@@ -156,14 +178,14 @@ def build_spec(phenotype: Phenotype, physics: PhysicsSettings | None = None,
     return spec
 
 
-def build_model(phenotype: Phenotype, physics: PhysicsSettings | None = None,
-                library: ModuleLibrary | None = None) -> RobotModel:
+def build_model(
+    phenotype: Phenotype, physics: PhysicsSettings | None = None, library: ModuleLibrary | None = None
+) -> RobotModel:
     """Compile the robot; module i is carried by body module_bodies[i]."""
     spec = build_spec(phenotype, physics, library)
     model = spec.compile()
     ids = tuple(
-        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY,
-                          f"m{pm.index}_moving" if pm.movable else f"m{pm.index}")
+        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"m{pm.index}_moving" if pm.movable else f"m{pm.index}")
         for pm in phenotype.modules
     )
     return RobotModel(model, phenotype, ids, ids[0])

@@ -22,8 +22,7 @@ from modbot.simulation.phenotype import Phenotype, realise
 from modbot.simulation.physics import PhysicsSettings, default_physics
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
-_BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-                 mujoco.mjtWarning.mjWARN_BADQVEL)
+_BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
 
 
 @dataclass(frozen=True)
@@ -80,8 +79,7 @@ def root_trajectory(robot: RobotModel, settings: EvalSettings) -> tuple[np.ndarr
     return state[0, :, 0], state[0, :, 1:4], warned
 
 
-def _instability(times: np.ndarray, xyz: np.ndarray, warned: bool, ph: PhysicsSettings,
-                 dt: float) -> str:
+def _instability(times: np.ndarray, xyz: np.ndarray, warned: bool, ph: PhysicsSettings, dt: float) -> str:
     if warned:
         return "unstable simulation (MuJoCo reported a bad state and reset it)"
     if not np.isfinite(xyz).all():
@@ -112,7 +110,7 @@ def evaluate_phenotype(phenotype: Phenotype, settings: EvalSettings = EvalSettin
     try:
         robot = build_model(phenotype, ph)
         times, xyz, warned = root_trajectory(robot, settings)
-    except Exception as exc:  # a model MuJoCo rejects must not crash a run
+    except Exception as exc:  # noqa: BLE001 - a model MuJoCo rejects must not crash a run
         return EvaluationResult(None, m, j, phenotype.size, f"simulation failed: {exc}")
     reason = _instability(times, xyz, warned, ph, ph.timestep)
     if reason:

@@ -104,17 +104,31 @@ def realise(
             dropped.append((path, reason))
             continue
         index = len(placed)
-        placed.append(PlacedModule(index, path, node.type, parent, sock, depth, node.orientation,
-                                   rot, pos, half, None if node.wave is None else node.wave.copy()))
+        placed.append(
+            PlacedModule(
+                index,
+                path,
+                node.type,
+                parent,
+                sock,
+                depth,
+                node.orientation,
+                rot,
+                pos,
+                half,
+                None if node.wave is None else node.wave.copy(),
+            )
+        )
         for csock, child in ordered_children(node):
             socket = mtype.socket(csock)
             ctype = lib[child.type]
-            crot = rot @ rotation_aligning(ctype.inward, socket.normal) @ rotation_about(
-                ctype.inward, child.orientation)
+            crot = (
+                rot @ rotation_aligning(ctype.inward, socket.normal) @ rotation_about(ctype.inward, child.orientation)
+            )
             attach = pos + rot @ socket.position
             cpos = attach - crot @ ctype.attach_point
             queue.append((f"{path}/{csock}" if path else csock, child, index, csock, depth + 1, crot, cpos))
     return Phenotype(tuple(placed), tuple(dropped))
 
 
-__all__ = ["PlacedModule", "Phenotype", "realise", "IDENTITY"]
+__all__ = ["IDENTITY", "Phenotype", "PlacedModule", "realise"]

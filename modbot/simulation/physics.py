@@ -25,7 +25,7 @@ class PhysicsSettings:
     max_root_height: float
     max_step_jump: float
 
-    def with_timestep(self, dt: float) -> "PhysicsSettings":
+    def with_timestep(self, dt: float) -> PhysicsSettings:
         return replace(self, timestep=dt)
 
 

@@ -108,8 +108,14 @@ def open_archive(run: Path | None = None, root: Path = DEFAULT_RUNS_ROOT) -> Run
     over the run's own grid (its max_modules)."""
     run_dir = resolve_run(run, root)
     with RunStore.open(run_dir) as store:
-        return RunArchive(run_dir=run_dir, name=run_name(run_dir), algorithm=store.algorithm, seed=store.seed,
-                          status=store.status, repertoire=store.repertoire())
+        return RunArchive(
+            run_dir=run_dir,
+            name=run_name(run_dir),
+            algorithm=store.algorithm,
+            seed=store.seed,
+            status=store.status,
+            repertoire=store.repertoire(),
+        )
 
 
 # ---- collecting stores for a report ----------------------------------------------------

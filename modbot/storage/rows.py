@@ -137,8 +137,15 @@ def row_label(table: str, names: Sequence[str], key: Sequence[str], row: Sequenc
     return f"{table} row (" + ", ".join(f"{k}={row[names.index(k)]!r}" for k in key) + ")"
 
 
-def columns(rows: Sequence[tuple[Any, ...]], names: Sequence[str], ints: Sequence[str], where: str,
-            table: str, key: Sequence[str], nullable: Sequence[str] = ()) -> dict[str, np.ndarray]:
+def columns(
+    rows: Sequence[tuple[Any, ...]],
+    names: Sequence[str],
+    ints: Sequence[str],
+    where: str,
+    table: str,
+    key: Sequence[str],
+    nullable: Sequence[str] = (),
+) -> dict[str, np.ndarray]:
     """Rows as one numpy column per name: ints -> int64, the others -> float64 (NULL -> nan).
 
     StoreError names the row (by its ``key`` columns) and the first value that is not a
@@ -156,16 +163,18 @@ def columns(rows: Sequence[tuple[Any, ...]], names: Sequence[str], ints: Sequenc
             frac = np.flatnonzero(~np.isfinite(arr) | (arr != np.round(arr)))
             if frac.size:
                 i = int(frac[0])
-                raise damaged(where, f"{row_label(table, names, key, rows[i])}: {name} is {col[i]!r}, "
-                                     "expected an integer")
+                raise damaged(
+                    where, f"{row_label(table, names, key, rows[i])}: {name} is {col[i]!r}, expected an integer"
+                )
             out[name] = arr.astype(np.int64)
         else:
             out[name] = arr
     return out
 
 
-def trusted_columns(rows: Sequence[tuple[Any, ...]], names: Sequence[str],
-                    ints: Sequence[str]) -> dict[str, np.ndarray]:
+def trusted_columns(
+    rows: Sequence[tuple[Any, ...]], names: Sequence[str], ints: Sequence[str]
+) -> dict[str, np.ndarray]:
     """`columns` for rows already known to hold numbers of the right kind (checked in SQL)."""
     if set(names) <= set(ints):
         whole = np.array(rows, dtype=np.int64).reshape(-1, len(names))

@@ -110,8 +110,9 @@ class RunStore:
 
     # ---- opening ---------------------------------------------------------------------
     @classmethod
-    def create(cls, run_dir: str | Path, *, algorithm: str, seed: int, config: dict[str, Any],
-               created: float | None = None) -> RunStore:
+    def create(
+        cls, run_dir: str | Path, *, algorithm: str, seed: int, config: dict[str, Any], created: float | None = None
+    ) -> RunStore:
         """Create the folder and a fresh store; StoreError if the folder already holds a run.
 
         ``created`` (seconds since the epoch, default now) is when the run counts as started:
@@ -130,9 +131,16 @@ class RunStore:
         conn.execute("PRAGMA synchronous=NORMAL")
         with conn:
             conn.executescript(SCHEMA)
-            meta = {"format": FORMAT, "schema_version": str(SCHEMA_VERSION), "modbot_version": __version__,
-                    "algorithm": algorithm, "seed": str(seed), "config": json.dumps(config, sort_keys=True),
-                    "status": RUNNING, "created": str(time.time() if created is None else created)}
+            meta = {
+                "format": FORMAT,
+                "schema_version": str(SCHEMA_VERSION),
+                "modbot_version": __version__,
+                "algorithm": algorithm,
+                "seed": str(seed),
+                "config": json.dumps(config, sort_keys=True),
+                "status": RUNNING,
+                "created": str(time.time() if created is None else created),
+            }
             conn.executemany("INSERT INTO meta VALUES (?, ?)", meta.items())
         return cls(path, conn, readonly=False)
 
@@ -239,9 +247,15 @@ class RunStore:
         budget = self.config().get("evaluations")
         if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int)):
             raise damaged(str(self.path), f"evaluations in the stored config is {budget!r}, expected an integer")
-        return RunInfo(algorithm=self.algorithm, seed=self.seed, status=self.status, created=self.created,
-                       modbot_version=self.meta().get("modbot_version"), budget=budget,
-                       max_modules=self.max_modules)
+        return RunInfo(
+            algorithm=self.algorithm,
+            seed=self.seed,
+            status=self.status,
+            created=self.created,
+            modbot_version=self.meta().get("modbot_version"),
+            budget=budget,
+            max_modules=self.max_modules,
+        )
 
     def mark_finished(self) -> None:
         """Record that the run spent its budget."""
@@ -255,16 +269,33 @@ class RunStore:
         try:
             with self._conn:
                 c = self._conn
-                c.execute("INSERT INTO generations VALUES (?,?,?,?,?,?,?,?,?,?)",
-                          (rec.gen, rec.evaluations, rec.max_fitness, rec.mean_fitness, rec.qd_score,
-                           rec.coverage, rec.filled, rec.invalid, rec.batch, rec.wall_time))
-                c.executemany("INSERT INTO evaluations VALUES (?,?,?,?,?)",
-                              ((rec.gen, i, f, m, j) for i, (f, m, j) in enumerate(rec.fitness_m_j)))
-                c.executemany("INSERT INTO population VALUES (?,?,?,?)",
-                              ((rec.gen, m, j, n) for (m, j), n in sorted(rec.population.items())))
-                c.executemany("INSERT INTO elites VALUES (?,?,?,?,?)",
-                              ((e.m, e.j, rec.gen, e.fitness, pack(genome_to_dict(e.genome)))
-                               for e in rec.new_elites))
+                c.execute(
+                    "INSERT INTO generations VALUES (?,?,?,?,?,?,?,?,?,?)",
+                    (
+                        rec.gen,
+                        rec.evaluations,
+                        rec.max_fitness,
+                        rec.mean_fitness,
+                        rec.qd_score,
+                        rec.coverage,
+                        rec.filled,
+                        rec.invalid,
+                        rec.batch,
+                        rec.wall_time,
+                    ),
+                )
+                c.executemany(
+                    "INSERT INTO evaluations VALUES (?,?,?,?,?)",
+                    ((rec.gen, i, f, m, j) for i, (f, m, j) in enumerate(rec.fitness_m_j)),
+                )
+                c.executemany(
+                    "INSERT INTO population VALUES (?,?,?,?)",
+                    ((rec.gen, m, j, n) for (m, j), n in sorted(rec.population.items())),
+                )
+                c.executemany(
+                    "INSERT INTO elites VALUES (?,?,?,?,?)",
+                    ((e.m, e.j, rec.gen, e.fitness, pack(genome_to_dict(e.genome))) for e in rec.new_elites),
+                )
                 c.execute("INSERT OR REPLACE INTO checkpoint VALUES (0, ?, ?)", (rec.gen, pack(rec.checkpoint)))
         except sqlite3.Error as exc:
             raise StoreError(f"{self.path}: cannot write generation {rec.gen} ({exc})") from None
@@ -303,21 +334,46 @@ class RunStore:
     def generations(self) -> list[GenerationRow]:
         """Every generation's statistics, in order."""
         a = self.generation_arrays()
-        return [GenerationRow(gen=g, evaluations=e, max_fitness=_none_if_nan(mx), mean_fitness=_none_if_nan(mn),
-                              qd_score=qd, coverage=cov, filled=fl, invalid=inv, batch=b, wall_time=w)
-                for g, e, mx, mn, qd, cov, fl, inv, b, w in zip(*(getattr(a, c).tolist() for c in GENERATION_COLUMNS))]
+        return [
+            GenerationRow(
+                gen=g,
+                evaluations=e,
+                max_fitness=_none_if_nan(mx),
+                mean_fitness=_none_if_nan(mn),
+                qd_score=qd,
+                coverage=cov,
+                filled=fl,
+                invalid=inv,
+                batch=b,
+                wall_time=w,
+            )
+            for g, e, mx, mn, qd, cov, fl, inv, b, w in zip(*(getattr(a, c).tolist() for c in GENERATION_COLUMNS))
+        ]
 
     def generation_arrays(self) -> GenerationArrays:
         """The generations table as numpy columns (what the analysis reads)."""
-        return GenerationArrays(**self._columns("generations", GENERATION_COLUMNS, key=("gen",), order="gen",
-                                                ints=("gen", "evaluations", "filled", "invalid", "batch"),
-                                                nullable=("max_fitness", "mean_fitness")))
+        return GenerationArrays(
+            **self._columns(
+                "generations",
+                GENERATION_COLUMNS,
+                key=("gen",),
+                order="gen",
+                ints=("gen", "evaluations", "filled", "invalid", "batch"),
+                nullable=("max_fitness", "mean_fitness"),
+            )
+        )
 
     def evaluations(self) -> list[EvaluationRow]:
         """Every evaluation: (gen, idx, fitness or None, m, j), in order."""
         names = ("gen", "idx", "fitness", "m", "j")
-        cols = self._columns("evaluations", names, ints=("gen", "idx", "m", "j"), key=("gen", "idx"),
-                             order="gen, idx", nullable=("fitness",))
+        cols = self._columns(
+            "evaluations",
+            names,
+            ints=("gen", "idx", "m", "j"),
+            key=("gen", "idx"),
+            order="gen, idx",
+            nullable=("fitness",),
+        )
         return [EvaluationRow(g, i, _none_if_nan(f), m, j) for g, i, f, m, j in zip(*(cols[c].tolist() for c in names))]
 
     def population(self, up_to_gen: int | None = None) -> list[PopulationRow]:
@@ -327,35 +383,47 @@ class RunStore:
     def population_array(self, up_to_gen: int | None = None) -> np.ndarray:
         """(n, 4) int64 rows [gen, m, j, count], sorted, optionally up to a generation."""
         names = ("gen", "m", "j", "count")
-        cols = self._columns("population", names, ints=names, key=("gen", "m", "j"), order="gen, m, j",
-                             up_to_gen=up_to_gen)
+        cols = self._columns(
+            "population", names, ints=names, key=("gen", "m", "j"), order="gen, m, j", up_to_gen=up_to_gen
+        )
         return np.stack([cols[c] for c in names], axis=1).reshape(-1, 4)
 
     def elite_arrays(self, up_to_gen: int | None = None) -> EliteArrays:
         """Every elite row's (gen, m, j) and fitness, sorted by (m, j, gen), without genomes."""
         names = ("gen", "m", "j", "fitness")
-        cols = self._columns("elites", names, ints=("gen", "m", "j"), key=("m", "j", "gen"), order="m, j, gen",
-                             up_to_gen=up_to_gen)
+        cols = self._columns(
+            "elites", names, ints=("gen", "m", "j"), key=("m", "j", "gen"), order="m, j, gen", up_to_gen=up_to_gen
+        )
         bad = np.flatnonzero(~np.isfinite(cols["fitness"]))
         if bad.size:
             i = int(bad[0])
             at = row_label("elites", names, ("m", "j", "gen"), [cols[c][i].item() for c in names])
-            raise damaged(str(self.path), f"{at}: fitness is {float(cols['fitness'][i])!r}, "
-                                          "expected a finite number")
-        return EliteArrays(rows=np.stack([cols["gen"], cols["m"], cols["j"]], axis=1).reshape(-1, 3),
-                           fitness=cols["fitness"])
+            raise damaged(str(self.path), f"{at}: fitness is {float(cols['fitness'][i])!r}, expected a finite number")
+        return EliteArrays(
+            rows=np.stack([cols["gen"], cols["m"], cols["j"]], axis=1).reshape(-1, 3), fitness=cols["fitness"]
+        )
 
-    def _columns(self, table: str, names: Sequence[str], *, ints: Sequence[str], key: Sequence[str], order: str,
-                 nullable: Sequence[str] = (), up_to_gen: int | None = None) -> dict[str, np.ndarray]:
+    def _columns(
+        self,
+        table: str,
+        names: Sequence[str],
+        *,
+        ints: Sequence[str],
+        key: Sequence[str],
+        order: str,
+        nullable: Sequence[str] = (),
+        up_to_gen: int | None = None,
+    ) -> dict[str, np.ndarray]:
         """A table's numeric columns as numpy arrays. SQLite checks the value types (fast, in
         C); only a row it flags is examined in Python, to say what is wrong with it."""
         cond, params = self._up_to(up_to_gen)
         select = f"SELECT {', '.join(names)} FROM {table}"
-        kinds = {n: ("'integer'" if n in ints else "'integer', 'real'") + (", 'null'" if n in nullable else "")
-                 for n in names}
+        kinds = {
+            n: ("'integer'" if n in ints else "'integer', 'real'") + (", 'null'" if n in nullable else "")
+            for n in names
+        }
         odd = " OR ".join(f"typeof({n}) NOT IN ({k})" for n, k in kinds.items())
-        flagged = self._query(f"{select}{cond}{' AND' if cond else ' WHERE'} ({odd}) ORDER BY {order} LIMIT 1",
-                              params)
+        flagged = self._query(f"{select}{cond}{' AND' if cond else ' WHERE'} ({odd}) ORDER BY {order} LIMIT 1", params)
         if flagged:
             columns(flagged, names, ints, str(self.path), table, key, nullable)  # raises, naming the value
             raise damaged(str(self.path), f"{row_label(table, names, key, flagged[0])}: unexpected value")
@@ -365,7 +433,8 @@ class RunStore:
         cond, params = self._up_to(up_to_gen)
         where, out = str(self.path), []
         for m, j, gen, fit, blob in self._query(
-                f"SELECT m, j, gen, fitness, genome FROM elites{cond} ORDER BY m, j, gen", params):
+            f"SELECT m, j, gen, fitness, genome FROM elites{cond} ORDER BY m, j, gen", params
+        ):
             at = f"elites row (m={m!r}, j={j!r}, gen={gen!r})"
             cell = (as_int(m, where, f"{at}: m"), as_int(j, where, f"{at}: j"))
             out.append((cell, as_int(gen, where, f"{at}: gen"), as_fitness(fit, where, f"{at}: fitness"), blob))

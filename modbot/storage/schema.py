@@ -41,8 +41,18 @@ CREATE TABLE checkpoint (id INTEGER PRIMARY KEY CHECK (id = 0), gen INTEGER NOT 
 TABLES = frozenset({"meta", "generations", "evaluations", "population", "elites", "checkpoint"})
 
 #: Columns of the generations table, in order.
-GENERATION_COLUMNS = ("gen", "evaluations", "max_fitness", "mean_fitness", "qd_score", "coverage", "filled",
-                      "invalid", "batch", "wall_time")
+GENERATION_COLUMNS = (
+    "gen",
+    "evaluations",
+    "max_fitness",
+    "mean_fitness",
+    "qd_score",
+    "coverage",
+    "filled",
+    "invalid",
+    "batch",
+    "wall_time",
+)
 
 
 def store_path(run_dir: str | Path) -> Path:
@@ -74,12 +84,12 @@ def validate_store(conn: sqlite3.Connection, path: Path, check: bool) -> dict[st
     try:
         version = int(meta.get("schema_version", "0"))
     except (TypeError, ValueError):
-        raise StoreError(f"{path}: incomplete or unknown run store "
-                         f"(schema {meta.get('schema_version')!r})") from None
+        raise StoreError(f"{path}: incomplete or unknown run store (schema {meta.get('schema_version')!r})") from None
     if version > SCHEMA_VERSION:
-        raise StoreError(f"{path}: run store schema {version} is newer than this modbot "
-                         f"reads ({SCHEMA_VERSION}); upgrade modbot")
-    if version < 1 or not TABLES <= tables:
+        raise StoreError(
+            f"{path}: run store schema {version} is newer than this modbot reads ({SCHEMA_VERSION}); upgrade modbot"
+        )
+    if version < 1 or not tables >= TABLES:
         raise StoreError(f"{path}: incomplete or unknown run store (schema {version})")
     if check:
         ok = conn.execute("PRAGMA quick_check").fetchone()[0]

@@ -11,8 +11,7 @@ from modbot.search.evaluators import SerialEvaluator
 from modbot.search.runner import EvolutionRun
 from modbot.storage import RunStore
 
-TINY = {"evaluations": 40, "initial_population": 20, "batch_size": 20,
-        "evaluation": {"warmup": 0.1, "duration": 0.3}}
+TINY = {"evaluations": 40, "initial_population": 20, "batch_size": 20, "evaluation": {"warmup": 0.1, "duration": 0.3}}
 ALGORITHMS = ("ea", "nsga2", "map-elites")
 
 

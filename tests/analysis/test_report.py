@@ -12,8 +12,15 @@ import pytest
 from modbot.analysis.metrics import evaluation_grid, step_values
 from modbot.storage import RunStore
 
-FIGURES = ["max_fitness", "max_fitness_final", "repertoire_heatmaps", "qd_score", "coverage",
-           "modules_total", "modules_split"]
+FIGURES = [
+    "max_fitness",
+    "max_fitness_final",
+    "repertoire_heatmaps",
+    "qd_score",
+    "coverage",
+    "modules_total",
+    "modules_split",
+]
 TABLES = ["runs", "stats_summary", "stats_pairwise", "stats_fligner"]
 
 

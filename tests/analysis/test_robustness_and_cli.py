@@ -17,8 +17,11 @@ from modbot.storage import RunStore
 
 
 def _digest(root: Path) -> dict[str, str]:
-    return {str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
-            for p in sorted(root.rglob("*")) if p.is_file()}
+    return {
+        str(p.relative_to(root)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(root.rglob("*"))
+        if p.is_file()
+    }
 
 
 @pytest.fixture(scope="module")
@@ -54,8 +57,11 @@ def test_report_skips_bad_runs_with_warnings_and_marks_running(messy: Path, tmp_
         assert sum(bad in line for line in warnings) == 1, err
     runs = list(csv.DictReader((tmp_path / "rep" / "tables" / "runs.csv").open()))
     status = {Path(r["path"]).parent.parent.name: r["status"] for r in runs}
-    assert status == {"ea": "finished", "marked": "running (up to generation 0)",
-                      "early": "running (up to generation 0)"}
+    assert status == {
+        "ea": "finished",
+        "marked": "running (up to generation 0)",
+        "early": "running (up to generation 0)",
+    }
     md = (tmp_path / "rep" / "report.md").read_text()
     assert "running (up to generation 0)" in md and "truncated" in md and "still in progress" in md
     assert "at 20 evaluations" in md  # final values at the count every run reached

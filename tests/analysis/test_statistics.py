@@ -25,8 +25,11 @@ def test_a12_hand_example_and_relation_to_u() -> None:
     assert a12(x, y) == pytest.approx(u / (len(x) * len(y)))
 
 
-SAMPLES = {"ea": [5.1, 4.8, 6.0, 5.5, 5.2, 4.9], "nsga2": [3.9, 4.1, 4.4, 3.7, 4.0, 4.6],
-           "map-elites": [5.0, 5.05, 4.95, 5.1, 5.02, 4.98]}
+SAMPLES = {
+    "ea": [5.1, 4.8, 6.0, 5.5, 5.2, 4.9],
+    "nsga2": [3.9, 4.1, 4.4, 3.7, 4.0, 4.6],
+    "map-elites": [5.0, 5.05, 4.95, 5.1, 5.02, 4.98],
+}
 
 
 def test_pairwise_and_fligner_are_scipys_with_holm() -> None:

@@ -14,10 +14,15 @@ TINY = "evaluations: 60\ninitial_population: 40\nbatch_size: 20\nevaluation: {wa
 
 def hand_built() -> Genome:
     """Root Rect; a servo on +x turned 90° carrying a Rect on its far end; a servo on +z."""
-    return Genome(rect(0, **{
-        "+x": servo((0.5, 1.0, 0.0, 0.1), 1, **{"+x": rect()}),
-        "+z": servo((-0.3, 1.5, 0.2, 0.0), 0),
-    }))
+    return Genome(
+        rect(
+            0,
+            **{
+                "+x": servo((0.5, 1.0, 0.0, 0.1), 1, **{"+x": rect()}),
+                "+z": servo((-0.3, 1.5, 0.2, 0.0), 0),
+            },
+        )
+    )
 
 
 @pytest.fixture
@@ -32,7 +37,8 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     cfg = base / "tiny.yaml"
     cfg.write_text(TINY)
     out = base / "run"
-    r = run_main("evolve", "--algorithm", "map-elites", "--config", cfg, "--seed", "1",
-                 "--out", out, "--workers", "1", "--quiet")
+    r = run_main(
+        "evolve", "--algorithm", "map-elites", "--config", cfg, "--seed", "1", "--out", out, "--workers", "1", "--quiet"
+    )
     assert r.returncode == 0, r.stderr
     return out

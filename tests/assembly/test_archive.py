@@ -14,8 +14,10 @@ from modbot.repertoire import Elite, infeasible_reason, nearest_cells, parse_cel
 from modbot.storage import GenerationRecord, RunStore, newest_run, open_archive, resolve_run, run_name
 
 
-@pytest.mark.parametrize("text, cell", [("3,2", (3, 2)), (" 3, 2 ", (3, 2)), ("(1,0)", (1, 0)),
-                                        ("10x4", (10, 4)), ("0,3", (0, 3)), ("3,-1", (3, -1))])
+@pytest.mark.parametrize(
+    "text, cell",
+    [("3,2", (3, 2)), (" 3, 2 ", (3, 2)), ("(1,0)", (1, 0)), ("10x4", (10, 4)), ("0,3", (0, 3)), ("3,-1", (3, -1))],
+)
 def test_parse_cell(text: str, cell: tuple[int, int]) -> None:
     assert parse_cell(text) == cell
 
@@ -42,8 +44,9 @@ def _store(run_dir: Path, genome: Genome | None = None, created: float | None = 
     store = RunStore.create(run_dir, algorithm="map-elites", seed=3, config={}, created=created)
     if genome is not None:
         elite = Elite(cell=(2, 2), fitness=0.5, generation=0, genome=genome)
-        store.commit_generation(GenerationRecord(0, 1, 0.5, 0.5, 0.5, 1 / 210, 1, 0, 1, 0.0,
-                                                 [(0.5, 2, 2)], {(2, 2): 1}, [elite], {}))
+        store.commit_generation(
+            GenerationRecord(0, 1, 0.5, 0.5, 0.5, 1 / 210, 1, 0, 1, 0.0, [(0.5, 2, 2)], {(2, 2): 1}, [elite], {})
+        )
     store.close()
     return run_dir
 

@@ -67,14 +67,15 @@ def test_assemble_writes_text_robot_file_and_pictures(tiny_run: Path, tmp_path: 
     assert len(steps) == m + j
     # step 1 shows the root alone in red; the whole robot has no red
     red = np.array([0.92, 0.16, 0.10]) * 255
+
     def reddish(p: np.ndarray) -> int:
         return int((np.abs(p.astype(float) - red).max(axis=2) < 40).sum())
+
     assert reddish(np.asarray(Image.open(steps[0]).convert("RGB"))) > 100
     assert reddish(pixels) < reddish(np.asarray(Image.open(steps[0]).convert("RGB")))
 
 
-def test_assemble_default_out_and_newest_run(tiny_run: Path, tmp_path: Path,
-                                             monkeypatch: pytest.MonkeyPatch) -> None:
+def test_assemble_default_out_and_newest_run(tiny_run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     (tmp_path / "runs").mkdir()
     (tmp_path / "runs" / "map-elites-tiny").symlink_to(tiny_run, target_is_directory=True)
     monkeypatch.chdir(tmp_path)
@@ -91,8 +92,7 @@ def test_assemble_default_out_and_newest_run(tiny_run: Path, tmp_path: Path,
     assert rc == 0 and "map-elites-tiny" in out
 
 
-def test_cli_errors_are_one_line(tiny_run: Path, tmp_path: Path,
-                                 monkeypatch: pytest.MonkeyPatch) -> None:
+def test_cli_errors_are_one_line(tiny_run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     archive = open_archive(tiny_run)
     empty = next(c for c in [(m, jj) for m in range(1, 21) for jj in range(21 - m)] if c not in archive.entries)
     line = assert_one_line_error(run_main("assemble", f"{empty[0]},{empty[1]}", "--run", str(tiny_run)))

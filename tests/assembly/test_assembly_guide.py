@@ -32,8 +32,21 @@ EXPECTED = [
 
 
 def _structured(guide):  # type: ignore[no-untyped-def]
-    return [(s.number, s.path, s.type, s.parent, s.socket, s.orientation, s.degrees, s.servo_id,
-             s.reference_in_parent, s.reference_in_robot) for s in guide.steps]
+    return [
+        (
+            s.number,
+            s.path,
+            s.type,
+            s.parent,
+            s.socket,
+            s.orientation,
+            s.degrees,
+            s.servo_id,
+            s.reference_in_parent,
+            s.reference_in_robot,
+        )
+        for s in guide.steps
+    ]
 
 
 def test_hand_built_guide_matches_expected_steps(genome: Genome) -> None:
@@ -41,13 +54,21 @@ def test_hand_built_guide_matches_expected_steps(genome: Genome) -> None:
     assert _structured(guide) == EXPECTED
     words = [(s.attach, s.turn, s.reference) for s in guide.steps[1:]]
     assert words == [
-        ("attach its -X end (the fixed half) to the +X face of module 1 (Rect)",
-         "turned 90° clockwise about the connection axis, seen from module 1",
-         "its horn axis (+Z) points along module 1's -Y"),
-        ("attach its -X end (the fixed half) to the +Z face of module 1 (Rect)", "not turned (0°)",
-         "its horn axis (+Z) points along module 1's -X"),
-        ("attach its -Z face to the far end (+X) of servo module 2's moving half", "not turned (0°)",
-         "its +X face points along module 2's -Z"),
+        (
+            "attach its -X end (the fixed half) to the +X face of module 1 (Rect)",
+            "turned 90° clockwise about the connection axis, seen from module 1",
+            "its horn axis (+Z) points along module 1's -Y",
+        ),
+        (
+            "attach its -X end (the fixed half) to the +Z face of module 1 (Rect)",
+            "not turned (0°)",
+            "its horn axis (+Z) points along module 1's -X",
+        ),
+        (
+            "attach its -Z face to the far end (+X) of servo module 2's moving half",
+            "not turned (0°)",
+            "its +X face points along module 2's -Z",
+        ),
     ]
 
 
@@ -60,7 +81,10 @@ def test_guide_text_key_phrases(genome: Genome) -> None:
         "Step 3: module 3, servo module (AX-18A, Dynamixel ID 2)",
         "the far end (+X) of servo module 2's moving half",
         "give its servo Dynamixel ID 2 before mounting",
-        "Rect modules:  2", "servo modules: 2", "servos AX-18A: 2", "3-pin cables:  2",
+        "Rect modules:  2",
+        "servo modules: 2",
+        "servos AX-18A: 2",
+        "3-pin cables:  2",
     ]:
         assert phrase in text, phrase
     assert text.index("Step 1:") < text.index("Step 2:") < text.index("Step 3:") < text.index("Step 4:")

@@ -9,14 +9,15 @@ from typing import Any
 import pytest
 
 from modbot.assembly import render
-from modbot.storage import open_archive
 from modbot.cli.main import main
 from modbot.genome.tree import Genome
 from modbot.simulation import phenotype as phenotype_module
+from modbot.storage import open_archive
 
 
-def test_assemble_realises_once(tiny_run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
-                                capsys: pytest.CaptureFixture[str]) -> None:
+def test_assemble_realises_once(
+    tiny_run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
     original = phenotype_module.realise
     calls: list[Genome] = []
 
@@ -25,8 +26,11 @@ def test_assemble_realises_once(tiny_run: Path, tmp_path: Path, monkeypatch: pyt
         return original(genome, *args, **kwargs)
 
     # every module of this process that holds `realise` gets the counting one
-    patched = [name for name, mod in list(sys.modules.items())
-               if name.startswith("modbot") and getattr(mod, "realise", None) is original]
+    patched = [
+        name
+        for name, mod in list(sys.modules.items())
+        if name.startswith("modbot") and getattr(mod, "realise", None) is original
+    ]
     assert "modbot.assembly.robot_file" in patched
     for name in patched:
         monkeypatch.setattr(sys.modules[name], "realise", counting)

@@ -46,8 +46,11 @@ def test_edited_mapping_survives(genome: Genome, tmp_path: Path) -> None:
     """A user may re-address a servo, flip it or trim its zero: those edits load back."""
     robot = robot_from_genome(genome, None)
     j0 = robot.joints[0]
-    edited = RobotFile(genome=robot.genome, joints=(JointMapping(7, j0.path, "AX-12A", True, -0.05, j0.params),
-                                                    robot.joints[1]), provenance=None)
+    edited = RobotFile(
+        genome=robot.genome,
+        joints=(JointMapping(7, j0.path, "AX-12A", True, -0.05, j0.params), robot.joints[1]),
+        provenance=None,
+    )
     loaded = load_robot_file(save_robot_file(edited, tmp_path / "r.yaml"))
     assert loaded.joints[0] == JointMapping(7, "+x", "AX-12A", True, -0.05, j0.params)
     assert loaded.provenance is None
@@ -67,6 +70,7 @@ def _set(path: str, value: Any) -> Callable[[dict[str, Any]], None]:
             del node[int(last) if last.isdigit() else last]
         else:
             node[int(last) if last.isdigit() else last] = value
+
     return edit
 
 
@@ -111,8 +115,9 @@ EDITS: list[tuple[str, Callable[[dict[str, Any]], None], str]] = [
 
 
 @pytest.mark.parametrize("name, edit, message", EDITS, ids=[e[0] for e in EDITS])
-def test_malformed_robot_files(genome: Genome, tmp_path: Path, name: str,
-                               edit: Callable[[dict[str, Any]], None], message: str) -> None:
+def test_malformed_robot_files(
+    genome: Genome, tmp_path: Path, name: str, edit: Callable[[dict[str, Any]], None], message: str
+) -> None:
     d = copy.deepcopy(_good(genome))
     edit(d)
     path = tmp_path / "robot.yaml"
@@ -130,7 +135,7 @@ RAW: list[tuple[str, str, str, str]] = [
     ("list at top", "robot.yaml", "- 1\n- 2\n", "top level: expected an object, got list"),
     ("duplicate key", "robot.yaml", "format: modbot-robot\nformat: modbot-robot\n", "duplicate key 'format'"),
     ("python object tag", "robot.yaml", "!!python/object/apply:os.system ['true']\n", "not valid YAML"),
-    ("not JSON", "robot.json", "{\"format\": ", "not valid JSON"),
+    ("not JSON", "robot.json", '{"format": ', "not valid JSON"),
 ]
 
 

@@ -31,8 +31,11 @@ def test_random_then_evaluate(tmp_path: Path) -> None:
     p = modbot("evaluate", "f.json", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     first = p.stdout.splitlines()[0]
-    m = re.fullmatch(r"fitness (\d+\.\d{4}) m  descriptors \(m, j\) = \((\d+), (\d+)\)  "
-                     r"realised modules (\d+)", first)
+    m = re.fullmatch(
+        r"fitness (\d+\.\d{4}) m  descriptors \(m, j\) = \((\d+), (\d+)\)  "
+        r"realised modules (\d+)",
+        first,
+    )
     assert m, first
     r = evaluate(genome)
     assert float(m.group(1)) == pytest.approx(r.fitness, abs=5e-5)
@@ -59,9 +62,15 @@ def test_same_seed_same_file_other_seed_other_file(tmp_path: Path) -> None:
 
 
 def test_export_mjcf_loads_with_the_same_model(tmp_path: Path) -> None:
-    g = Genome(rect(**{"+x": servo((1.2, 1.5, 0, 0), orientation=1, **{"+x": rect()}),
-                       "-x": servo((1.2, 1.5, 1.57, 0), orientation=1, **{"+x": rect()}),
-                       "+z": rect()}))
+    g = Genome(
+        rect(
+            **{
+                "+x": servo((1.2, 1.5, 0, 0), orientation=1, **{"+x": rect()}),
+                "-x": servo((1.2, 1.5, 1.57, 0), orientation=1, **{"+x": rect()}),
+                "+z": rect(),
+            }
+        )
+    )
     save_genome(g, tmp_path / "g.json")
     p = modbot("export-mjcf", "g.json", "-o", "robot.xml", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
@@ -79,8 +88,7 @@ def assert_cannot_write(p: CliResult) -> None:
 
 
 def test_output_in_a_missing_directory_is_one_line_error(tmp_path: Path) -> None:
-    assert_cannot_write(modbot("random", "--seed", "1", "-o", str(tmp_path / "missing" / "f.json"),
-                               cwd=tmp_path))
+    assert_cannot_write(modbot("random", "--seed", "1", "-o", str(tmp_path / "missing" / "f.json"), cwd=tmp_path))
     assert not (tmp_path / "missing").exists()
 
 
@@ -98,8 +106,7 @@ def test_output_in_a_read_only_directory_is_one_line_error(tmp_path: Path) -> No
 def test_unwritable_mjcf_output_is_one_line_error(tmp_path: Path) -> None:
     save_genome(Genome(rect()), tmp_path / "g.json")
     # a path "under" a regular file cannot be created, whoever runs the test
-    assert_cannot_write(modbot("export-mjcf", "g.json", "-o", str(tmp_path / "g.json" / "robot.xml"),
-                               cwd=tmp_path))
+    assert_cannot_write(modbot("export-mjcf", "g.json", "-o", str(tmp_path / "g.json" / "robot.xml"), cwd=tmp_path))
 
 
 def test_export_of_a_malformed_file_is_one_line_error(tmp_path: Path) -> None:

@@ -53,8 +53,11 @@ def test_ints_become_floats_and_overrides_win() -> None:
 @pytest.mark.parametrize("algorithm", ALGORITHMS)
 def test_store_round_trip_gives_the_same_config(algorithm: str, tmp_path: Path) -> None:
     """What `evolve` stores, `--resume` resolves back to the very same RunConfig."""
-    cfg = resolve_config(algorithm, {"initial_population": 8, "batch_size": 8, "controller_sigma": 0.01,
-                                     "limits": {"max_modules": 6}}, {"evaluations": 16})
+    cfg = resolve_config(
+        algorithm,
+        {"initial_population": 8, "batch_size": 8, "controller_sigma": 0.01, "limits": {"max_modules": 6}},
+        {"evaluations": 16},
+    )
     with RunStore.create(tmp_path / "run", algorithm=cfg.algorithm, seed=3, config=cfg.to_dict()) as store:
         stored = store.config()
     assert stored == cfg.to_dict()
@@ -69,14 +72,17 @@ def test_from_mapping_needs_every_key() -> None:
         RunConfig.from_mapping(data, "stored")
 
 
-@pytest.mark.parametrize("user, fragment", [
-    ({"crossover": math.nan}, "'crossover' must be a finite float, got nan"),
-    ({"evaluation": {"warmup": math.inf}}, "'evaluation.warmup' must be a finite float, got inf"),
-    ({"evaluations": 2**60}, "'evaluations' = 1152921504606846976 is out of range"),
-    ({"evaluations": 100.0}, "'evaluations' must be int, got 100.0"),
-    ({"limits": {"max_modules": True}}, "'limits.max_modules' must be int, got True"),
-    ({"evaluation": None}, "'evaluation' must be a mapping, got null"),
-])
+@pytest.mark.parametrize(
+    "user, fragment",
+    [
+        ({"crossover": math.nan}, "'crossover' must be a finite float, got nan"),
+        ({"evaluation": {"warmup": math.inf}}, "'evaluation.warmup' must be a finite float, got inf"),
+        ({"evaluations": 2**60}, "'evaluations' = 1152921504606846976 is out of range"),
+        ({"evaluations": 100.0}, "'evaluations' must be int, got 100.0"),
+        ({"limits": {"max_modules": True}}, "'limits.max_modules' must be int, got True"),
+        ({"evaluation": None}, "'evaluation' must be a mapping, got null"),
+    ],
+)
 def test_more_bad_values(user: dict[str, Any], fragment: str) -> None:
     with pytest.raises(ConfigError) as info:
         resolve_config("ea", user, source="c.yaml")

@@ -51,17 +51,30 @@ def test_loader_defaults() -> None:
 def test_play_defaults_come_from_the_loader_and_keep_the_robot_files_mapping() -> None:
     robot = robot_from_genome(two_servos())
     j0 = robot.joints[0]
-    edited = dataclasses.replace(robot, joints=(JointMapping(7, j0.path, "AX-18A", True, -0.05, j0.params),
-                                                robot.joints[1]))
+    edited = dataclasses.replace(
+        robot, joints=(JointMapping(7, j0.path, "AX-18A", True, -0.05, j0.params), robot.joints[1])
+    )
     cfg = default_config("/dev/ttyUSB0", edited)
     minimal = parse_hardware_config({"port": "/dev/ttyUSB0", "model": "AX-18A", "servos": [{"id": 1}]})
-    same = ("port", "baudrate", "protocol", "model", "control_rate_hz", "speed_limit", "torque_limit",
-            "retries", "latency_ms")
+    same = (
+        "port",
+        "baudrate",
+        "protocol",
+        "model",
+        "control_rate_hz",
+        "speed_limit",
+        "torque_limit",
+        "retries",
+        "latency_ms",
+    )
     assert all(getattr(cfg, f) == getattr(minimal, f) for f in same)
     assert cfg.source == "built-in defaults"
     # the robot file's IDs, inversion and offsets stand, exactly as with no bench calibration
     assert robot_channels(edited, cfg) == robot_channels(edited)
-    assert [(c.servo_id, c.inverted, c.offset) for c in robot_channels(edited, cfg)] == [(7, True, -0.05), (2, False, 0.0)]
+    assert [(c.servo_id, c.inverted, c.offset) for c in robot_channels(edited, cfg)] == [
+        (7, True, -0.05),
+        (2, False, 0.0),
+    ]
 
 
 def test_play_defaults_refuse_a_mixed_model_robot() -> None:
@@ -89,6 +102,7 @@ def _count_realise(monkeypatch: pytest.MonkeyPatch) -> list[Genome]:
     def counting(genome: Genome, *args: Any, **kwargs: Any) -> Any:
         calls.append(genome)
         return original(genome, *args, **kwargs)
+
     monkeypatch.setattr(robot_file, "realise", counting)
     return calls
 

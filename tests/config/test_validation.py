@@ -63,10 +63,14 @@ def test_bracketed_entries_and_the_error_class_is_the_callers() -> None:
 # ---- mappings ----------------------------------------------------------------------
 def test_unknown_keys_list_the_allowed_ones_and_missing_keys_are_named() -> None:
     data = {"port": "/dev/x", "colour": "red"}
-    assert message(lambda: value(data).mapping(allowed=("port", "model"))) == \
-        "f.yaml: colour: unknown key (allowed: port, model)"
-    assert message(lambda: value({"port": "p"}).mapping(required=("port", "model"))) == \
-        "f.yaml: model: required key is missing"
+    assert (
+        message(lambda: value(data).mapping(allowed=("port", "model")))
+        == "f.yaml: colour: unknown key (allowed: port, model)"
+    )
+    assert (
+        message(lambda: value({"port": "p"}).mapping(required=("port", "model")))
+        == "f.yaml: model: required key is missing"
+    )
     section = value({"a": {"b": 1}}).mapping()["a"].mapping()
     assert message(lambda: section["c"]) == "f.yaml: a.c: required key is missing"
 
@@ -96,7 +100,8 @@ def test_integer_bounds_and_safe_range() -> None:
     huge = message(lambda: value(MAX_SAFE_INT + 1).integer(lo=1))
     assert "is outside [-2**53, 2**53]" in huge
     assert message(lambda: value(4).integer(lo=0, hi=3, expected="an integer 0..3")).endswith(
-        "expected an integer 0..3, got 4")
+        "expected an integer 0..3, got 4"
+    )
 
 
 @pytest.mark.parametrize("raw", [math.nan, math.inf, -math.inf, 10**400])
@@ -120,7 +125,8 @@ def test_boolean_string_and_choice() -> None:
     assert "expected a string" in message(lambda: value("").string(nonempty=True))
     assert value("servo").choice(("rect", "servo")) == "servo"
     assert message(lambda: value("wheel").choice(("rect", "servo"))).endswith(
-        "expected one of rect, servo, got 'wheel'")
+        "expected one of rect, servo, got 'wheel'"
+    )
     assert "expected one of" in message(lambda: value(["rect"]).choice(("rect",)))
 
 
@@ -128,23 +134,27 @@ def test_boolean_string_and_choice() -> None:
 def test_lists_with_lengths() -> None:
     items = value([1, 2]).items(min_len=2, max_len=2)
     assert [i.path for i in items] == ["[0]", "[1]"] and [i.integer() for i in items] == [1, 2]
-    assert message(lambda: value([1]).items(min_len=2, max_len=2)).endswith(
-        "expected a list of exactly 2 items, got 1")
+    assert message(lambda: value([1]).items(min_len=2, max_len=2)).endswith("expected a list of exactly 2 items, got 1")
     assert message(lambda: value([]).items(min_len=1)).endswith("expected a list of at least 1 items, got 0")
     assert message(lambda: value({"a": 1}).items()).endswith("expected a list, got dict")
     assert message(lambda: value([2]).items(min_len=2, max_len=2, expected="[m, j]")).endswith(
-        "expected [m, j], got [2]")
+        "expected [m, j], got [2]"
+    )
 
 
 # ---- wording -----------------------------------------------------------------------
 def test_a_loader_can_keep_its_own_phrasing() -> None:
-    quoted = Wording(wrong_type="'{path}' must be {expected}, got {got}",
-                     unknown_key="unknown key '{key_path}' (allowed: {allowed})", number="float")
+    quoted = Wording(
+        wrong_type="'{path}' must be {expected}, got {got}",
+        unknown_key="unknown key '{key_path}' (allowed: {allowed})",
+        number="float",
+    )
     section = value({"evaluation": {"lenght": 3, "warmup": "x"}}, wording=quoted).mapping()["evaluation"]
-    assert message(lambda: section.mapping(allowed=("warmup",))) == \
-        "f.yaml: unknown key 'evaluation.lenght' (allowed: warmup)"
-    assert message(lambda: section.mapping()["warmup"].number()) == \
-        "f.yaml: 'evaluation.warmup' must be float, got 'x'"
+    assert (
+        message(lambda: section.mapping(allowed=("warmup",)))
+        == "f.yaml: unknown key 'evaluation.lenght' (allowed: warmup)"
+    )
+    assert message(lambda: section.mapping()["warmup"].number()) == "f.yaml: 'evaluation.warmup' must be float, got 'x'"
     params = value({"gain": 1}, path="controller").reworded(unknown_key="{at}unknown parameter {key}")
     assert message(lambda: params.mapping(allowed=("phase",))) == "f.yaml: controller: unknown parameter 'gain'"
 
@@ -160,14 +170,19 @@ def test_bounds_text() -> None:
 # ---- messages stay short -----------------------------------------------------------
 def test_long_values_and_keys_are_cut() -> None:
     long = "x" * 5000
-    for check in (lambda: value(long).integer(), lambda: value(long).choice(("a",)),
-                  lambda: value({long: 1}).mapping(allowed=("a",)),
-                  lambda: value(10**4000).number(), lambda: value(10**4000).integer(lo=0, hi=1)):
+    for check in (
+        lambda: value(long).integer(),
+        lambda: value(long).choice(("a",)),
+        lambda: value({long: 1}).mapping(allowed=("a",)),
+        lambda: value(10**4000).number(),
+        lambda: value(10**4000).integer(lo=0, hi=1),
+    ):
         assert len(message(check)) < 200
 
 
-@given(st.one_of(st.text(), st.integers(), st.floats(), st.lists(st.integers()),
-                 st.dictionaries(st.text(), st.integers())))
+@given(
+    st.one_of(st.text(), st.integers(), st.floats(), st.lists(st.integers()), st.dictionaries(st.text(), st.integers()))
+)
 def test_excerpt_is_never_long(raw: Any) -> None:
     text = excerpt(raw)
     assert len(text) <= EXCERPT
@@ -175,8 +190,11 @@ def test_excerpt_is_never_long(raw: Any) -> None:
         assert text == repr(raw)
 
 
-@given(st.integers(min_value=-MAX_SAFE_INT, max_value=MAX_SAFE_INT),
-       st.integers(min_value=-10**6, max_value=10**6), st.integers(min_value=0, max_value=10**6))
+@given(
+    st.integers(min_value=-MAX_SAFE_INT, max_value=MAX_SAFE_INT),
+    st.integers(min_value=-(10**6), max_value=10**6),
+    st.integers(min_value=0, max_value=10**6),
+)
 def test_integer_accepts_exactly_its_range(v: int, lo: int, width: int) -> None:
     hi = lo + width
     if lo <= v <= hi:

@@ -31,16 +31,17 @@ def reference_bounce(v: float, lo: float, hi: float) -> float:
 
 # ---------------------------------------------------------------- bounce-back
 
+
 @pytest.mark.parametrize(
     ("v", "expected"),
     [
-        (2.3, 1.7),    # max - (v - max)
-        (0.1, 0.3),    # min + (min - v)
-        (1.0, 1.0),    # inside: unchanged
-        (0.2, 0.2),    # on the bounds: unchanged
+        (2.3, 1.7),  # max - (v - max)
+        (0.1, 0.3),  # min + (min - v)
+        (1.0, 1.0),  # inside: unchanged
+        (0.2, 0.2),  # on the bounds: unchanged
         (2.0, 2.0),
-        (4.5, 0.9),    # 2 - 2.5 = -0.5, then 0.2 + 0.7 = 0.9
-        (-3.0, 0.6),   # 0.2 + 3.2 = 3.4, then 2 - 1.4 = 0.6
+        (4.5, 0.9),  # 2 - 2.5 = -0.5, then 0.2 + 0.7 = 0.9
+        (-3.0, 0.6),  # 0.2 + 3.2 = 3.4, then 2 - 1.4 = 0.6
         (2.0 + 1e-9, 2.0 - 1e-9),
     ],
 )
@@ -50,11 +51,14 @@ def test_bounce_back_hand_picked(v: float, expected: float) -> None:
     assert 0.2 <= float(out) <= 2.0
 
 
-@pytest.mark.parametrize(("v", "lo", "hi", "expected"), [
-    (9.0, 0.0, 0.125, 0.0),      # 72 ranges out: 9 = 36 * 0.25, back on the low bound
-    (9.1, 0.0, 0.125, 0.1),      # 9.1 - 9.0 = 0.1 past a fold on the low bound
-    (-100.3, -1.0, 1.0, -0.3),   # 99.3 below the low bound: 49 folds of width 2, then 1.3 past
-])
+@pytest.mark.parametrize(
+    ("v", "lo", "hi", "expected"),
+    [
+        (9.0, 0.0, 0.125, 0.0),  # 72 ranges out: 9 = 36 * 0.25, back on the low bound
+        (9.1, 0.0, 0.125, 0.1),  # 9.1 - 9.0 = 0.1 past a fold on the low bound
+        (-100.3, -1.0, 1.0, -0.3),  # 99.3 below the low bound: 49 folds of width 2, then 1.3 past
+    ],
+)
 def test_bounce_back_far_outside_keeps_reflecting(v: float, lo: float, hi: float, expected: float) -> None:
     assert float(bounce_back(np.array(v), lo, hi)) == pytest.approx(expected, abs=1e-9)
     assert reference_bounce(v, lo, hi) == pytest.approx(expected, abs=1e-9)
@@ -93,6 +97,7 @@ def test_bounce_back_matches_the_formula(k: float, lo: float, width: float) -> N
 
 
 # ---------------------------------------------------------------- setpoints
+
 
 def test_parameter_ranges_are_table_iv() -> None:
     assert PARAM_NAMES == ("amplitude", "frequency", "phase", "offset")

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import os
 import subprocess
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 import pytest
@@ -19,8 +19,7 @@ from modbot.deploy.recording import read_root_path
 from modbot.hardware.emulator import EmulatedBus, PtyEmulator
 from modbot.storage import RunStore
 
-TINY = {"evaluations": 80, "initial_population": 40, "batch_size": 20,
-        "evaluation": {"warmup": 0.2, "duration": 0.6}}
+TINY = {"evaluations": 80, "initial_population": 40, "batch_size": 20, "evaluation": {"warmup": 0.2, "duration": 0.6}}
 
 
 def cli(*args: str, cwd: Path) -> CliResult:
@@ -31,8 +30,21 @@ def cli(*args: str, cwd: Path) -> CliResult:
 def run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     home = tmp_path_factory.mktemp("play")
     (home / "tiny.yaml").write_text(yaml.safe_dump(TINY))
-    r = cli("evolve", "--algorithm", "map-elites", "--config", "tiny.yaml", "--seed", "3", "--out", "runs/me",
-            "--workers", "1", "--quiet", cwd=home)
+    r = cli(
+        "evolve",
+        "--algorithm",
+        "map-elites",
+        "--config",
+        "tiny.yaml",
+        "--seed",
+        "3",
+        "--out",
+        "runs/me",
+        "--workers",
+        "1",
+        "--quiet",
+        cwd=home,
+    )
     assert r.returncode == 0, r.stderr
     return home
 
@@ -67,20 +79,30 @@ class _TorqueLog:
                 if addr <= address < addr + len(data):
                     self.writes.append((servo.servo_id, data[address - addr]))
                 original(addr, data)
+
             servo.write = write  # type: ignore[method-assign]
 
 
 def _hardware_config(path: Path, ids: list[int], model: str = "AX-18A") -> Path:
-    path.write_text(yaml.safe_dump({
-        "port": "/dev/null-replaced-by---port", "baudrate": 1000000, "protocol": 1, "model": model,
-        "control_rate_hz": 50, "retries": 2, "latency_ms": CROSS_PROCESS_LATENCY_MS,
-        "servos": [{"id": i, "inverted": False, "offset": 0.0} for i in ids]}))
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "port": "/dev/null-replaced-by---port",
+                "baudrate": 1000000,
+                "protocol": 1,
+                "model": model,
+                "control_rate_hz": 50,
+                "retries": 2,
+                "latency_ms": CROSS_PROCESS_LATENCY_MS,
+                "servos": [{"id": i, "inverted": False, "offset": 0.0} for i in ids],
+            }
+        )
+    )
     return path
 
 
 @pytest.fixture
-def emulator(assembled: tuple[Path, Path], no_gc_pauses: None
-             ) -> Iterator[tuple[PtyEmulator, _TorqueLog, list[int]]]:
+def emulator(assembled: tuple[Path, Path], no_gc_pauses: None) -> Iterator[tuple[PtyEmulator, _TorqueLog, list[int]]]:
     robot = load_robot_file(assembled[1])
     ids = list(robot.servo_ids)
     with PtyEmulator(EmulatedBus.with_ids(ids, "AX-18A")) as emu:
@@ -99,6 +121,7 @@ def test_assemble_writes_guide_robot_file_and_picture(assembled: tuple[Path, Pat
     out = robot_path.parent
     assert (out / "assembly.md").read_text().count("Dynamixel ID") >= 1
     from PIL import Image  # matplotlib depends on pillow
+
     image = np.asarray(Image.open(out / "robot.png").convert("RGB"))
     assert image.reshape(-1, 3).std(axis=0).max() > 5, "the picture is a single colour"
     robot = load_robot_file(robot_path)
@@ -110,21 +133,40 @@ def test_play_on_the_emulated_bus_end_to_end(assembled, emulator, tmp_path: Path
     emu, torque, ids = emulator
     hw = _hardware_config(tmp_path / "bench.yaml", ids)
     rec = tmp_path / "real.rrd"
-    r = cli("play", "--robot", str(robot_path), "--port", emu.port, "--hardware", str(hw), "--duration", "1.0",
-            "--ramp-speed", "20", "--rerun", str(rec), cwd=home)
+    r = cli(
+        "play",
+        "--robot",
+        str(robot_path),
+        "--port",
+        emu.port,
+        "--hardware",
+        str(hw),
+        "--duration",
+        "1.0",
+        "--ramp-speed",
+        "20",
+        "--rerun",
+        str(rec),
+        cwd=home,
+    )
     assert r.returncode == 0, r.stderr
     assert "torque released" in r.stdout
     # torque went on for every servo, and is off on every servo now
     assert {sid for sid, v in torque.writes if v == 1} == set(ids)
-    assert emu.bus.torque_states() == {i: False for i in ids}
+    assert emu.bus.torque_states() == dict.fromkeys(ids, False)
     assert torque.writes[-1][1] == 0
     # the goals moved the servos off their centre
     assert any(emu.bus.servo(i).get("goal_position") != 512 for i in ids)
     # a valid recording with the joint streams
-    v = subprocess.run(["rerun", "rrd", "verify", str(rec)], capture_output=True, text=True,
-                       env={**os.environ, "RERUN_ANALYTICS": "off"})
+    v = subprocess.run(
+        ["rerun", "rrd", "verify", str(rec)],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "RERUN_ANALYTICS": "off"},
+    )
     assert v.returncode == 0, v.stderr
     from rerun.chunk import RrdReader
+
     rows: dict[str, int] = {}
     for chunk in RrdReader(rec).stream().collect().stream():
         rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
@@ -140,9 +182,20 @@ def test_missing_servo_nothing_moves(assembled, tmp_path: Path) -> None:  # type
     ids = list(load_robot_file(robot_path).servo_ids)
     with PtyEmulator(EmulatedBus.with_ids(ids[:-1], "AX-18A")) as emu:
         torque = _TorqueLog(emu.bus)
-        r = cli("play", "--robot", str(robot_path), "--port", emu.port, "--hardware",
-                str(_hardware_config(tmp_path / "b.yaml", ids)), "--duration", "0.5",
-                "--rerun", str(tmp_path / "m.rrd"), cwd=home)
+        r = cli(
+            "play",
+            "--robot",
+            str(robot_path),
+            "--port",
+            emu.port,
+            "--hardware",
+            str(_hardware_config(tmp_path / "b.yaml", ids)),
+            "--duration",
+            "0.5",
+            "--rerun",
+            str(tmp_path / "m.rrd"),
+            cwd=home,
+        )
         assert_one_line_error(r, f"missing ID {ids[-1]}")
         assert not any(v == 1 for _, v in torque.writes), "torque must never come on"
         assert all(emu.bus.servo(i).get("goal_position") == 512 for i in ids[:-1])
@@ -154,20 +207,32 @@ def test_wrong_model_nothing_moves(assembled, tmp_path: Path) -> None:  # type: 
     ids = list(load_robot_file(robot_path).servo_ids)
     with PtyEmulator(EmulatedBus.with_ids(ids, "AX-12A")) as emu:
         torque = _TorqueLog(emu.bus)
-        r = cli("play", "--robot", str(robot_path), "--port", emu.port, "--hardware",
-                str(_hardware_config(tmp_path / "b.yaml", ids)), "--duration", "0.5",
-                "--rerun", str(tmp_path / "w.rrd"), cwd=home)
+        r = cli(
+            "play",
+            "--robot",
+            str(robot_path),
+            "--port",
+            emu.port,
+            "--hardware",
+            str(_hardware_config(tmp_path / "b.yaml", ids)),
+            "--duration",
+            "0.5",
+            "--rerun",
+            str(tmp_path / "w.rrd"),
+            cwd=home,
+        )
         assert_one_line_error(r, f"ID {ids[0]} is AX-12A, expected AX-18A")
         assert not any(v == 1 for _, v in torque.writes)
 
 
 def test_wrong_port_and_empty_cell(run: Path, assembled) -> None:  # type: ignore[no-untyped-def]
     _, robot_path = assembled
-    assert_one_line_error(cli("play", "--robot", str(robot_path), "--port", "/dev/ttyDOESNOTEXIST", cwd=run),
-                   "/dev/ttyDOESNOTEXIST")
+    assert_one_line_error(
+        cli("play", "--robot", str(robot_path), "--port", "/dev/ttyDOESNOTEXIST", cwd=run), "/dev/ttyDOESNOTEXIST"
+    )
     with RunStore.open(run / "runs/me") as store:
         filled = set(store.elites())
-    empty = next((m, j) for m in range(1, 21) for j in range(0, 21 - m) if (m, j) not in filled)
+    empty = next((m, j) for m in range(1, 21) for j in range(21 - m) if (m, j) not in filled)
     r = cli("play", f"{empty[0]},{empty[1]}", "--port", "/dev/ttyUSB0", cwd=run)
     assert_one_line_error(r, "nearest filled cells")
     assert_one_line_error(cli("play", "15,9", "--sim", cwd=run), "infeasible")
@@ -184,6 +249,7 @@ def test_sim_recording_root_path_matches_the_fitness(run: Path, tmp_path: Path) 
     start = int(np.argmin(np.abs(times - warmup)))
     assert float(np.linalg.norm(xyz[-1, :2] - xyz[start, :2])) == pytest.approx(fitness, rel=1e-6, abs=1e-9)
     from rerun.chunk import RrdReader
+
     paths = {c.entity_path for c in RrdReader(rec).stream().collect().stream()}
     assert {"/sim/world/modules", "/sim/world/root_path", "/sim/joints/id1/commanded"} <= paths
 

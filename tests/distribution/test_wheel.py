@@ -33,16 +33,22 @@ SOURCES = ("pyproject.toml", "README.md", "modbot", "sim_models", "firmware")
 
 
 def _run(cmd: list[str | Path], cwd: Path, env: dict[str, str]) -> str:
-    result = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True,
-                            timeout=120, check=False)
+    result = subprocess.run(
+        [str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=120, check=False
+    )
     assert result.returncode == 0, f"{' '.join(map(str, cmd))} failed:\n{result.stdout}\n{result.stderr}"
     return result.stdout
 
 
 def _offline_env() -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "PIP_", "VIRTUAL_ENV"))}
-    env.update(PIP_NO_INDEX="1", PIP_DISABLE_PIP_VERSION_CHECK="1", PIP_NO_INPUT="1",
-               PIP_NO_CACHE_DIR="1", RERUN_ANALYTICS="off")
+    env.update(
+        PIP_NO_INDEX="1",
+        PIP_DISABLE_PIP_VERSION_CHECK="1",
+        PIP_NO_INPUT="1",
+        PIP_NO_CACHE_DIR="1",
+        RERUN_ANALYTICS="off",
+    )
     return env
 
 
@@ -64,41 +70,51 @@ def test_modbot_firmware_works_from_an_installed_wheel(tmp_path: Path) -> None:
     marker = f"wheel-test-{uuid.uuid4().hex}"
     _copy_sources(tmp_path / "src", marker)
 
-    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-w",
-          tmp_path / "dist", "."], cwd=tmp_path / "src", env=env)
+    _run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-w", tmp_path / "dist", "."],
+        cwd=tmp_path / "src",
+        env=env,
+    )
     wheels = list((tmp_path / "dist").glob("modbot-*.whl"))
     assert len(wheels) == 1, wheels
 
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", venv], cwd=tmp_path, env=env)
     python = venv / "bin" / "python"
-    purelib = Path(_run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                        cwd=tmp_path, env=env).strip())
+    purelib = Path(
+        _run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], cwd=tmp_path, env=env).strip()
+    )
     (purelib / "_modbot_test_dependencies.pth").write_text("\n".join(site.getsitepackages()) + "\n")
-    _run([sys.executable, "-m", "pip", "--python", python, "install", "--no-deps", "--no-index",
-          wheels[0]], cwd=tmp_path, env=env)
+    _run(
+        [sys.executable, "-m", "pip", "--python", python, "install", "--no-deps", "--no-index", wheels[0]],
+        cwd=tmp_path,
+        env=env,
+    )
 
     work = tmp_path / "elsewhere"
     work.mkdir()
-    where = _run([python, "-c", "import modbot.hardware.firmware as f; print(f.FIRMWARE_SOURCE_DIR)"],
-                 cwd=work, env=env).strip()
+    where = _run(
+        [python, "-c", "import modbot.hardware.firmware as f; print(f.FIRMWARE_SOURCE_DIR)"], cwd=work, env=env
+    ).strip()
     assert Path(where).is_relative_to(purelib), where  # the wheel's copy, not the checkout's
 
     genome = Genome(rect(0, **{"+x": servo((0.5, 1.0, 0.0, 0.1), 0, **{"+x": servo((0.3, 1.0, 1.0, 0.0))})}))
     save_robot_file(robot_from_genome(genome), work / "robot.yaml")
-    out = _run([venv / "bin" / "modbot", "firmware", "--robot", "robot.yaml", "--out", "fw"],
-               cwd=work, env=env)
+    out = _run([venv / "bin" / "modbot", "firmware", "--robot", "robot.yaml", "--out", "fw"], cwd=work, env=env)
     assert "wrote" in out
 
     player, bridge = work / "fw" / "modbot_player", work / "fw" / "modbot_bridge"
-    assert {p.name for p in player.iterdir()} == {"modbot_player.ino", "robot_params.h", "modbot_wave.h",
-                                                  "modbot_wave.c"}
+    assert {p.name for p in player.iterdir()} == {
+        "modbot_player.ino",
+        "robot_params.h",
+        "modbot_wave.h",
+        "modbot_wave.c",
+    }
     assert {p.name for p in bridge.iterdir()} == {"modbot_bridge.ino", "bridge_config.h"}
     core = (player / "modbot_wave.c").read_text()
     assert marker in core and "modbot_wave_setpoint" in core
     shipped = tmp_path / "src" / "firmware"
     assert (player / "modbot_wave.h").read_bytes() == (shipped / "wave_core" / "modbot_wave.h").read_bytes()
-    assert (player / "modbot_player.ino").read_bytes() == (shipped / "modbot_player" / "modbot_player.ino"
-                                                           ).read_bytes()
+    assert (player / "modbot_player.ino").read_bytes() == (shipped / "modbot_player" / "modbot_player.ino").read_bytes()
     header = (player / "robot_params.h").read_text()
     assert "#define MODBOT_N_JOINTS 2" in header and "{1, 0.5, 1.0, 0.0, 0.1," in header

@@ -33,7 +33,7 @@ CXX = shutil.which("c++") or shutil.which("g++") or shutil.which("clang++")
 needs_cc = pytest.mark.skipif(CC is None, reason="no host C compiler (cc/gcc/clang) on PATH")
 
 AX, XL = 1, 2  # modbot_family values in modbot_wave.h
-SETTINGS = dict(protocol=1.0, baud=1_000_000, control_rate_hz=50.0, duration_s=20.0, model="AX-18A")
+SETTINGS = {"protocol": 1.0, "baud": 1_000_000, "control_rate_hz": 50.0, "duration_s": 20.0, "model": "AX-18A"}
 T_END, DT = 22.0, 0.005  # a whole evaluation trajectory (SPEC §5), every 5 ms
 
 
@@ -42,9 +42,20 @@ def compile_harness(header: str, workdir: Path, core_dir: Path = CORE) -> Path:
     (workdir / "robot_params.h").write_text(header)
     exe = workdir / "harness"
     cmd = [
-        CC, "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic",
-        f"-I{workdir}", f"-I{core_dir}",
-        str(HERE / "harness.c"), str(core_dir / "modbot_wave.c"), "-lm", "-o", str(exe),
+        CC,
+        "-std=c99",
+        "-O2",
+        "-Wall",
+        "-Wextra",
+        "-Werror",
+        "-pedantic",
+        f"-I{workdir}",
+        f"-I{core_dir}",
+        str(HERE / "harness.c"),
+        str(core_dir / "modbot_wave.c"),
+        "-lm",
+        "-o",
+        str(exe),
     ]
     result = subprocess.run(cmd, capture_output=True, text=True)
     assert result.returncode == 0, f"compile failed:\n{result.stderr}"
@@ -62,7 +73,7 @@ def random_joints(seed: int, n: int) -> list[FirmwareJoint]:
     rng = np.random.default_rng(seed)
     low, high = param_bounds()
     params = rng.uniform(low, high, size=(n, 4))
-    params[0] = (1.5, rng.uniform(0.2, 2.0), rng.uniform(-6.0, 6.0), 1.2)   # hits +1.57
+    params[0] = (1.5, rng.uniform(0.2, 2.0), rng.uniform(-6.0, 6.0), 1.2)  # hits +1.57
     params[1] = (-1.4, rng.uniform(0.2, 2.0), rng.uniform(-6.0, 6.0), -1.0)  # hits -1.57
     ids = rng.choice(np.arange(1, 254), size=n, replace=False)
     return [
@@ -101,7 +112,10 @@ def test_c_setpoints_equal_python_over_22_s(seed: int, tmp_path: Path) -> None:
 @needs_cc
 def test_per_joint_limits_clamp_like_python(tmp_path: Path) -> None:
     limits = (-0.6, 0.8)
-    joints = [FirmwareJoint(7, (1.2, 1.3, 0.4, 0.1), limits=limits), FirmwareJoint(9, (-0.9, 0.7, -2.0, -0.3), limits=limits)]
+    joints = [
+        FirmwareJoint(7, (1.2, 1.3, 0.4, 0.1), limits=limits),
+        FirmwareJoint(9, (-0.9, 0.7, -2.0, -0.3), limits=limits),
+    ]
     exe = compile_harness(header_for(joints), tmp_path)
     t = np.arange(int(round(T_END / DT)) + 1) * DT
     expected = wave_setpoints(np.array([j.params for j in joints]), t, limits)
@@ -137,38 +151,52 @@ def test_header_carries_every_double_exactly(tmp_path: Path) -> None:
         assert int(f[7]) == (-1 if j.inverted else 1)
         assert float(f[8]) == j.offset_rad
     tail = lines[-1].split()
-    assert tail == ["rate", "50", "period_us", "20000", "duration", "7.25", "ramp", "1.5",
-                    "baud", "1000000", "family", str(AX), "model", "18"]
+    assert tail == [
+        "rate",
+        "50",
+        "period_us",
+        "20000",
+        "duration",
+        "7.25",
+        "ramp",
+        "1.5",
+        "baud",
+        "1000000",
+        "family",
+        str(AX),
+        "model",
+        "18",
+    ]
 
 
 # ---- rad -> ticks: hand-computed values -----------------------------------------------
 
 TICK_CASES = [
     # family, direction, zero offset (rad), joint angle (rad), expected ticks
-    (AX, 1, 0.0, 0.0, 512),                          # centre
-    (AX, 1, 0.0, math.radians(30), 614),             # 512 + 30/300*1024 = 614.4
-    (AX, 1, 0.0, math.radians(-30), 410),            # 512 - 102.4 = 409.6
-    (AX, 1, 0.0, 1.57, 819),                         # 512 + 1.57*195.57 = 819.05
-    (AX, 1, 0.0, -1.57, 205),                        # 512 - 307.05 = 204.95
-    (AX, -1, 0.0, math.radians(30), 410),            # inversion mirrors about the centre
+    (AX, 1, 0.0, 0.0, 512),  # centre
+    (AX, 1, 0.0, math.radians(30), 614),  # 512 + 30/300*1024 = 614.4
+    (AX, 1, 0.0, math.radians(-30), 410),  # 512 - 102.4 = 409.6
+    (AX, 1, 0.0, 1.57, 819),  # 512 + 1.57*195.57 = 819.05
+    (AX, 1, 0.0, -1.57, 205),  # 512 - 307.05 = 204.95
+    (AX, -1, 0.0, math.radians(30), 410),  # inversion mirrors about the centre
     (AX, -1, 0.0, -1.57, 819),
-    (AX, 1, math.radians(10), 0.0, 546),             # 512 + 34.13 = 546.13
+    (AX, 1, math.radians(10), 0.0, 546),  # 512 + 34.13 = 546.13
     (AX, -1, math.radians(10), math.radians(30), 444),  # 512 + (-30+10)*3.413 = 443.7
-    (AX, 1, 0.0, math.radians(150), 1023),           # 1024 is past the top tick: clamped
-    (AX, 1, 0.0, 3.0, 1023),                         # tick-range clamp
+    (AX, 1, 0.0, math.radians(150), 1023),  # 1024 is past the top tick: clamped
+    (AX, 1, 0.0, 3.0, 1023),  # tick-range clamp
     (AX, 1, 0.0, -3.0, 0),
-    (AX, 1, 0.0, float("nan"), 512),                 # NaN holds the joint zero
+    (AX, 1, 0.0, float("nan"), 512),  # NaN holds the joint zero
     (XL, 1, 0.0, 0.0, 2048),
-    (XL, 1, 0.0, math.pi / 2, 3072),                 # a quarter turn is 1024 ticks
+    (XL, 1, 0.0, math.pi / 2, 3072),  # a quarter turn is 1024 ticks
     (XL, 1, 0.0, -math.pi / 2, 1024),
     (XL, -1, 0.0, math.pi / 4, 1536),
-    (XL, 1, math.radians(10), 0.0, 2162),            # 2048 + 113.78
-    (XL, -1, math.radians(-10), 1.57, 911),          # 2048 + (-1.57-0.1745)*651.9 = 910.7
-    (XL, 1, 0.0, math.pi, 4095),                     # 4096 clamped to the top tick
-    (XL, 1, 0.0, 0.5 * math.pi / 2048, 2048),        # 2048.5: ties go to even, like numpy.rint
-    (XL, 1, 0.0, 1.5 * math.pi / 2048, 2050),        # 2049.5 -> 2050
+    (XL, 1, math.radians(10), 0.0, 2162),  # 2048 + 113.78
+    (XL, -1, math.radians(-10), 1.57, 911),  # 2048 + (-1.57-0.1745)*651.9 = 910.7
+    (XL, 1, 0.0, math.pi, 4095),  # 4096 clamped to the top tick
+    (XL, 1, 0.0, 0.5 * math.pi / 2048, 2048),  # 2048.5: ties go to even, like numpy.rint
+    (XL, 1, 0.0, 1.5 * math.pi / 2048, 2050),  # 2049.5 -> 2050
     (XL, 1, 0.0, -4.0, 0),
-    (99, 1, 0.0, 0.0, -1),                           # unknown family is refused
+    (99, 1, 0.0, 0.0, -1),  # unknown family is refused
 ]
 
 
@@ -186,8 +214,13 @@ def test_rad_to_ticks_hand_computed(query_exe: Path) -> None:
 
 
 def test_ticks_to_rad_inverts_the_conversion(query_exe: Path) -> None:
-    cases = [(AX, 1, 0.0, 512, 0.0), (AX, 1, 0.0, 818, 306 * math.radians(300) / 1024),
-             (AX, -1, 0.2, 512, 0.2), (XL, 1, 0.0, 3072, math.pi / 2), (XL, -1, 0.1, 1024, math.pi / 2 + 0.1)]
+    cases = [
+        (AX, 1, 0.0, 512, 0.0),
+        (AX, 1, 0.0, 818, 306 * math.radians(300) / 1024),
+        (AX, -1, 0.2, 512, 0.2),
+        (XL, 1, 0.0, 3072, math.pi / 2),
+        (XL, -1, 0.1, 1024, math.pi / 2 + 0.1),
+    ]
     stdin = "".join(f"rad {f} {d} {z!r} {t}\n" for f, d, z, t, _ in cases)
     got = [float(x) for x in run(query_exe, "query", stdin=stdin).split()]
     assert got == pytest.approx([c[-1] for c in cases], abs=1e-12)
@@ -216,8 +249,10 @@ def test_ticks_equal_the_pc_players_conversion(query_exe: Path) -> None:
 
 
 def test_ramp_and_clamp(query_exe: Path) -> None:
-    stdin = ("ramp 0 1 0 2\nramp 0 1 1 2\nramp 0 1 2 2\nramp 0 1 5 2\nramp -1 1 0.5 2\nramp 0.3 0.7 1 0\n"
-             "clamp 2 -1.57 1.57\nclamp -2 -1.57 1.57\nclamp nan -1.57 1.57\nclamp 0.25 -1.57 1.57\n")
+    stdin = (
+        "ramp 0 1 0 2\nramp 0 1 1 2\nramp 0 1 2 2\nramp 0 1 5 2\nramp -1 1 0.5 2\nramp 0.3 0.7 1 0\n"
+        "clamp 2 -1.57 1.57\nclamp -2 -1.57 1.57\nclamp nan -1.57 1.57\nclamp 0.25 -1.57 1.57\n"
+    )
     got = [float(x) for x in run(query_exe, "query", stdin=stdin).split()]
     ramp_mid = -1 + 2 * (0.5 - 0.5 * math.cos(math.pi * 0.25))
     assert got == pytest.approx([0.0, 0.5, 1.0, 1.0, ramp_mid, 0.7, 1.57, -1.57, -1.57, 0.25], abs=1e-15)
@@ -227,10 +262,15 @@ def test_ramp_and_clamp(query_exe: Path) -> None:
 def test_headers_compile_as_cpp_like_the_sketch_includes_them(tmp_path: Path) -> None:
     (tmp_path / "robot_params.h").write_text(header_for(random_joints(5, 4)))
     src = tmp_path / "main.cpp"
-    src.write_text('#include "modbot_wave.h"\n#include "robot_params.h"\n'
-                   "int main() { return (int)modbot_joint_ticks(&MODBOT_JOINTS[0], MODBOT_SERVO_FAMILY, 0.0) < 0; }\n")
-    result = subprocess.run([CXX, "-std=c++11", "-Wall", "-Wextra", "-Werror", "-fsyntax-only",
-                             f"-I{tmp_path}", f"-I{CORE}", str(src)], capture_output=True, text=True)
+    src.write_text(
+        '#include "modbot_wave.h"\n#include "robot_params.h"\n'
+        "int main() { return (int)modbot_joint_ticks(&MODBOT_JOINTS[0], MODBOT_SERVO_FAMILY, 0.0) < 0; }\n"
+    )
+    result = subprocess.run(
+        [CXX, "-std=c++11", "-Wall", "-Wextra", "-Werror", "-fsyntax-only", f"-I{tmp_path}", f"-I{CORE}", str(src)],
+        capture_output=True,
+        text=True,
+    )
     assert result.returncode == 0, result.stderr
 
 
@@ -283,8 +323,15 @@ def test_xm430_uses_the_x_encoding() -> None:
 
 
 def test_xl430_header_and_comment_sanitised() -> None:
-    text = render_header([GOOD], protocol=2.0, baud=57600, control_rate_hz=25, duration_s=22,
-                         model="xl430-w250", comment="run runs/r1 */ cell 2,3\nx")
+    text = render_header(
+        [GOOD],
+        protocol=2.0,
+        baud=57600,
+        control_rate_hz=25,
+        duration_s=22,
+        model="xl430-w250",
+        comment="run runs/r1 */ cell 2,3\nx",
+    )
     assert "#define MODBOT_SERVO_FAMILY MODBOT_FAMILY_XL430" in text
     assert "#define MODBOT_SERVO_MODEL_NUMBER 1060" in text
     assert "#define MODBOT_PROTOCOL_MAJOR 2" in text
@@ -301,7 +348,11 @@ def test_write_firmware_makes_self_contained_sketch_folders(tmp_path: Path) -> N
     files = write_firmware(tmp_path / "fw", joints, **SETTINGS, comment="cell 1,4")  # type: ignore[arg-type]
     player = files.player_dir
     assert sorted(p.name for p in player.iterdir()) == [
-        "modbot_player.ino", "modbot_wave.c", "modbot_wave.h", "robot_params.h"]
+        "modbot_player.ino",
+        "modbot_wave.c",
+        "modbot_wave.h",
+        "robot_params.h",
+    ]
     assert sorted(p.name for p in files.bridge_dir.iterdir()) == ["bridge_config.h", "modbot_bridge.ino"]
     for name in ("modbot_wave.c", "modbot_wave.h"):
         assert (player / name).read_bytes() == (CORE / name).read_bytes()
@@ -327,7 +378,7 @@ def test_write_firmware_bad_input_writes_nothing(tmp_path: Path) -> None:
 
 
 def test_missing_sources_are_reported(tmp_path: Path) -> None:
-    with pytest.raises(FirmwareError, match="modbot_wave.h is missing"):
+    with pytest.raises(FirmwareError, match=r"modbot_wave\.h is missing"):
         write_firmware(tmp_path / "fw", [GOOD], **SETTINGS, source_dir=tmp_path / "nowhere")  # type: ignore[arg-type]
 
 

@@ -94,8 +94,14 @@ CATALOGUE: dict[str, tuple[str, str]] = {
     "module-not-object": (json.dumps(edit(f"{SERVO}", [1])), "expected a module object, got list"),
     "orientation-4": (json.dumps(edit(f"{SERVO}.orientation", 4)), "orientation: expected an integer 0..3, got 4"),
     "orientation-neg": (json.dumps(edit(f"{SERVO}.orientation", -1)), "orientation: expected an integer 0..3, got -1"),
-    "orientation-str": (json.dumps(edit(f"{SERVO}.orientation", "1")), "orientation: expected an integer 0..3, got '1'"),
-    "orientation-bool": (json.dumps(edit(f"{SERVO}.orientation", True)), "orientation: expected an integer 0..3, got True"),
+    "orientation-str": (
+        json.dumps(edit(f"{SERVO}.orientation", "1")),
+        "orientation: expected an integer 0..3, got '1'",
+    ),
+    "orientation-bool": (
+        json.dumps(edit(f"{SERVO}.orientation", True)),
+        "orientation: expected an integer 0..3, got True",
+    ),
     "unknown-socket": (
         json.dumps(edit("robot.children.-z", {"type": "rect"})),
         "'rect' has no socket '-z'",
@@ -115,8 +121,14 @@ CATALOGUE: dict[str, tuple[str, str]] = {
         "controller.amplitude: -1.6 is outside [-1.57, 1.57]",
     ),
     "nan": (json.dumps(edit(f"{SERVO}.controller.phase", float("nan"))), "phase: expected a finite number, got nan"),
-    "infinity": (json.dumps(edit(f"{SERVO}.controller.offset", float("inf"))), "offset: expected a finite number, got inf"),
-    "parameter-string": (json.dumps(edit(f"{SERVO}.controller.offset", "0")), "offset: expected a finite number, got '0'"),
+    "infinity": (
+        json.dumps(edit(f"{SERVO}.controller.offset", float("inf"))),
+        "offset: expected a finite number, got inf",
+    ),
+    "parameter-string": (
+        json.dumps(edit(f"{SERVO}.controller.offset", "0")),
+        "offset: expected a finite number, got '0'",
+    ),
     "missing-parameter": (json.dumps(drop(f"{SERVO}.controller.phase")), "missing parameter 'phase'"),
     "unknown-parameter": (json.dumps(edit(f"{SERVO}.controller.gain", 1)), "unknown parameter 'gain'"),
     "rect-with-controller": (
@@ -124,9 +136,18 @@ CATALOGUE: dict[str, tuple[str, str]] = {
         "a 'rect' module has no joint to control",
     ),
     "too-many-modules": (
-        json.dumps(edit("robot", {"type": "rect", "children": {
-            s: {"type": "rect", "children": {t: {"type": "rect"} for t in ("+x", "+y", "-x", "-y")}}
-            for s in ("+x", "+y", "-x", "-y", "+z")}})),
+        json.dumps(
+            edit(
+                "robot",
+                {
+                    "type": "rect",
+                    "children": {
+                        s: {"type": "rect", "children": {t: {"type": "rect"} for t in ("+x", "+y", "-x", "-y")}}
+                        for s in ("+x", "+y", "-x", "-y", "+z")
+                    },
+                },
+            )
+        ),
         "robot has more than 20 modules",
     ),
     "too-deep": (json.dumps(edit("robot", chain(5))), "module deeper than the depth limit 4"),
@@ -134,6 +155,7 @@ CATALOGUE: dict[str, tuple[str, str]] = {
 
 
 # ---------------------------------------------------------------- round trip
+
 
 def assert_same(a: Genome, b: Genome) -> None:
     fa = [(p, n.type, n.orientation, list(n.children)) for p, n, _ in a.walk()]
@@ -163,15 +185,17 @@ def test_round_trip_random_genomes(seed: int, tmp_path: Path) -> None:
 
 def test_round_trip_extreme_floats(tmp_path: Path) -> None:
     tiny = np.nextafter(0.0, 1.0)
-    g = Genome(rect(**{"+x": servo((1.57, 0.2, -2 * np.pi, -1.57), 3,
-                                   **{"-z": servo((tiny, 2.0, 2 * np.pi, 0.1 + 0.2))})}))
+    g = Genome(
+        rect(**{"+x": servo((1.57, 0.2, -2 * np.pi, -1.57), 3, **{"-z": servo((tiny, 2.0, 2 * np.pi, 0.1 + 0.2))})})
+    )
     save_genome(g, tmp_path / "g.json")
     assert_same(g, load_genome(tmp_path / "g.json"))
 
 
 def test_file_is_human_readable_and_versioned(tmp_path: Path) -> None:
-    save_genome(Genome(rect(**{"+x": servo((0.8, 1.2, 0.0, 0.0), orientation=1)})), tmp_path / "g.json",
-                meta={"seed": 7})
+    save_genome(
+        Genome(rect(**{"+x": servo((0.8, 1.2, 0.0, 0.0), orientation=1)})), tmp_path / "g.json", meta={"seed": 7}
+    )
     text = (tmp_path / "g.json").read_text()
     assert "\n  " in text  # indented
     d = json.loads(text)
@@ -193,9 +217,13 @@ def test_defaults_for_orientation_and_children() -> None:
 
 def test_limits_are_inclusive() -> None:
     """Exactly 20 modules and exactly depth 4 load; the catalogue shows 21 / 5 do not."""
-    twenty = {"type": "rect", "children": {
-        s: {"type": "rect", "children": {t: {"type": "rect"} for t in ("+x", "+y", "-x")}}
-        for s in ("+x", "+y", "-x", "-y")}}
+    twenty = {
+        "type": "rect",
+        "children": {
+            s: {"type": "rect", "children": {t: {"type": "rect"} for t in ("+x", "+y", "-x")}}
+            for s in ("+x", "+y", "-x", "-y")
+        },
+    }
     twenty["children"]["+z"] = {"type": "rect", "children": {"+x": {"type": "rect"}, "+y": {"type": "rect"}}}
     assert genome_from_dict(edit("robot", twenty)).size() == 20
     assert genome_from_dict(edit("robot", chain(4))).depth() == 4
@@ -205,6 +233,7 @@ def test_limits_are_inclusive() -> None:
 
 
 # ---------------------------------------------------------------- malformed files
+
 
 @pytest.mark.parametrize("name", sorted(CATALOGUE))
 def test_malformed_file_is_rejected_with_its_own_message(name: str, tmp_path: Path) -> None:
@@ -269,8 +298,15 @@ def test_cli_reports_malformed_file_in_one_line(name: str, tmp_path: Path) -> No
 
 
 # A subprocess costs ~0.4 s (importing MuJoCo): a representative subset goes the whole way.
-SUBPROCESS_CASES = ["not-json", "newer-version", "orientation-bool", "unknown-socket",
-                    "nan", "too-deep", "rect-with-controller"]
+SUBPROCESS_CASES = [
+    "not-json",
+    "newer-version",
+    "orientation-bool",
+    "unknown-socket",
+    "nan",
+    "too-deep",
+    "rect-with-controller",
+]
 
 
 @pytest.mark.parametrize("name", SUBPROCESS_CASES)

@@ -37,6 +37,7 @@ HIGH = np.array([PARAM_RANGES[n][1] for n in PARAM_NAMES])
 
 # ---------------------------------------------------------------- helpers
 
+
 def check_invariants(genome: Genome) -> None:
     """Every invariant a genome must hold after any operator."""
     assert genome.root.type == RECT
@@ -89,6 +90,7 @@ def under(path: str, prefix: str) -> bool:
 
 
 # ---------------------------------------------------------------- invariants
+
 
 @settings(max_examples=150, deadline=None)
 @given(seed=SEEDS, ops=OPS, sigma=SIGMAS)
@@ -149,6 +151,7 @@ def test_crossover_without_a_legal_pair_returns_copies() -> None:
 def test_crossover_respects_limits_in_a_tight_case() -> None:
     """Swapping the 13-module branch into the other parent would exceed 20: only small swaps."""
     limits = Limits()
+
     def big() -> ModuleNode:  # 13 modules
         return rect(**{s: rect(**{t: rect() for t in ("+x", "+y", "-x")}) for s in ("+x", "+y", "-x")})
 
@@ -163,6 +166,7 @@ def test_crossover_respects_limits_in_a_tight_case() -> None:
 
 
 # ---------------------------------------------------------------- morphological mutation
+
 
 @settings(max_examples=200, deadline=None)
 @given(seed=SEEDS, steps=st.integers(min_value=0, max_value=15))
@@ -206,8 +210,7 @@ def test_mutation_of_a_lone_root_can_only_add() -> None:
 
 
 def test_mutation_of_a_full_genome_never_adds() -> None:
-    full = Genome(rect(**{s: rect(**{t: rect() for t in ("+x", "+y", "-x")})
-                          for s in ("+x", "+y", "-x", "-y")}))
+    full = Genome(rect(**{s: rect(**{t: rect() for t in ("+x", "+y", "-x")}) for s in ("+x", "+y", "-x", "-y")}))
     full.root.children["+z"] = rect(**{"+x": rect(), "+y": rect()})  # 1 + 16 + 3 = 20
     assert full.size() == 20
     kinds = {mutate_morphology(full, np.random.default_rng(s))[1] for s in range(40)}
@@ -224,10 +227,10 @@ def test_all_three_mutations_occur() -> None:
 
 # ---------------------------------------------------------------- controller mutation
 
+
 @settings(max_examples=100, deadline=None)
 @given(seed=SEEDS, sigma=SIGMAS, rounds=st.integers(min_value=1, max_value=30))
-def test_controller_mutation_stays_in_range_and_keeps_morphology(seed: int, sigma: float,
-                                                                 rounds: int) -> None:
+def test_controller_mutation_stays_in_range_and_keeps_morphology(seed: int, sigma: float, rounds: int) -> None:
     rng = np.random.default_rng(seed)
     g = random_genome(rng)
     shape = {p: (s[0], s[1]) for p, s in flat(g).items()}
@@ -260,6 +263,7 @@ def test_controller_mutation_saturates_at_large_sigma() -> None:
 
 # ---------------------------------------------------------------- random genomes
 
+
 def test_random_genome_sizes_cover_1_to_20_uniformly() -> None:
     n = 2000
     sizes = [random_genome(np.random.default_rng(seed)).size() for seed in range(n)]
@@ -284,6 +288,7 @@ def test_random_genome_respects_custom_limits(seed: int, max_modules: int, max_d
 
 
 # ---------------------------------------------------------------- determinism, purity
+
 
 @settings(max_examples=60, deadline=None)
 @given(seed=SEEDS, sigma=SIGMAS)

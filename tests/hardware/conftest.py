@@ -7,7 +7,7 @@ unless a test asks for another pacer.
 
 from __future__ import annotations
 
-from typing import Iterator
+from collections.abc import Iterator
 
 import pytest
 
@@ -35,19 +35,16 @@ def xl_pty() -> Iterator[PtyEmulator]:
         yield emu
 
 
-def _pty_bus(emu: PtyEmulator, ids: list[int], model: str = "AX-18A", **kw: object
-             ) -> DynamixelBus:
+def _pty_bus(emu: PtyEmulator, ids: list[int], model: str = "AX-18A", **kw: object) -> DynamixelBus:
     kw.setdefault("pacer", fake_pacer())
-    return DynamixelBus(emu.port, _make_channels(ids, model), latency_ms=3.0,
-                        serial_factory=emu.serial_factory(), **kw)  # type: ignore[arg-type]
+    return DynamixelBus(emu.port, _make_channels(ids, model), latency_ms=3.0, serial_factory=emu.serial_factory(), **kw)  # type: ignore[arg-type]
 
 
-def _fake_bus(emulated: EmulatedBus, ids: list[int], model: str = "AX-18A", **kw: object
-              ) -> DynamixelBus:
+def _fake_bus(emulated: EmulatedBus, ids: list[int], model: str = "AX-18A", **kw: object) -> DynamixelBus:
     kw.setdefault("pacer", fake_pacer())
-    return DynamixelBus("fake0", _make_channels(ids, model),
-                        serial_factory=FakeSerialFactory(emulated), latency_ms=1.0,
-                        **kw)  # type: ignore[arg-type]
+    return DynamixelBus(
+        "fake0", _make_channels(ids, model), serial_factory=FakeSerialFactory(emulated), latency_ms=1.0, **kw
+    )  # type: ignore[arg-type]
 
 
 @pytest.fixture

@@ -121,8 +121,9 @@ def test_the_tick_guard_equals_clamping_first_and_never_moves_a_clamped_goal() -
     for k in range(300):
         model = (AX_18A, XL430_W250)[k % 2]
         lo, hi = float(rng.uniform(-1.57, -0.1)), float(rng.uniform(0.1, 1.57))
-        channel = ServoChannel(1, model, inverted=bool(rng.integers(2)), offset=float(rng.uniform(-1.5, 1.5)),
-                               limits=(lo, hi))
+        channel = ServoChannel(
+            1, model, inverted=bool(rng.integers(2)), offset=float(rng.uniform(-1.5, 1.5)), limits=(lo, hi)
+        )
         conv = TickConverter([channel])
         q = float(rng.uniform(-3.0, 3.0))
         tick = int(conv.to_ticks(np.array([q]))[0])
@@ -148,10 +149,12 @@ def test_verify_is_the_bases_over_the_probe_hook() -> None:
     assert bus.probed == [(5, 3, 1)]  # every expected ID probed, in joint order
     report = info.value.report
     assert report.missing == (3,) and [(m.servo_id, m.expected, m.found) for m in report.wrong_model] == [
-        (1, "AX-18A", "AX-12A")]
+        (1, "AX-18A", "AX-12A")
+    ]
     assert report.found == {5: "AX-18A", 1: "AX-12A"}
-    assert str(info.value) == ("servos do not match the robot: missing ID 3; "
-                               "wrong model: ID 1 is AX-12A, expected AX-18A")
+    assert str(info.value) == (
+        "servos do not match the robot: missing ID 3; wrong model: ID 1 is AX-12A, expected AX-18A"
+    )
     ok = RecordingBus([ServoChannel(2, AX_12A)], {2: "AX-12A"}).verify()
     assert ok.ok and ok.summary() == "all 1 servos present (2)"
 
@@ -171,9 +174,11 @@ def test_dynamixel_verify_pings_and_names_its_port(fake_bus) -> None:  # type: i
 # ---- make_bus ---------------------------------------------------------------------------------
 def test_make_bus_carries_every_bus_setting_and_takes_the_robots_channels(tmp_path) -> None:  # type: ignore[no-untyped-def]
     path = tmp_path / "bench.yaml"
-    path.write_text("port: /dev/ttyUSB7\nmodel: AX-18A\nbaudrate: 57600\nretries: 2\nlatency_ms: 1.0\n"
-                    "speed_limit: 1.5\ntorque_limit: 0.5\nservos:\n  - {id: 1, inverted: true, offset: 0.1}\n"
-                    "  - {id: 2}\n")
+    path.write_text(
+        "port: /dev/ttyUSB7\nmodel: AX-18A\nbaudrate: 57600\nretries: 2\nlatency_ms: 1.0\n"
+        "speed_limit: 1.5\ntorque_limit: 0.5\nservos:\n  - {id: 1, inverted: true, offset: 0.1}\n"
+        "  - {id: 2}\n"
+    )
     config = load_hardware_config(path)
     default = config.make_bus()
     assert default.port == "/dev/ttyUSB7" and default.channels == config.channels

@@ -25,21 +25,24 @@ def test_shipped_configs_load() -> None:
 BASE = {"port": "/dev/ttyUSB0", "model": "AX-18A", "servos": [{"id": 1}, {"id": 2}]}
 
 
-@pytest.mark.parametrize("patch,key", [
-    ({"colour": "red"}, "colour: unknown key"),
-    ({"baudrate": "fast"}, "baudrate: expected an integer"),
-    ({"baudrate": 12345}, "baudrate: 12345 is not a Dynamixel baud rate"),
-    ({"protocol": 2}, "protocol: AX-18A speaks protocol 1.0"),
-    ({"model": "MX-28"}, "model: unknown servo model"),
-    ({"control_rate_hz": 0}, "control_rate_hz: 0 is outside"),
-    ({"torque_limit": 1.5}, "torque_limit: 1.5 is outside"),
-    ({"speed_limit": True}, "speed_limit: expected a number"),
-    ({"servos": [{"id": 1}, {"id": 1}]}, "servos[1].id: ID 1 is listed twice"),
-    ({"servos": [{"id": 300}]}, "servos[0].id: 300 is outside"),
-    ({"servos": [{"id": 1, "invert": True}]}, "servos[0].invert: unknown key"),
-    ({"servos": [{"id": 1, "inverted": "yes"}]}, "servos[0].inverted: expected true or false"),
-    ({"servos": [{"id": 1, "offset": 4.0}]}, "servos[0].offset: 4.0 is outside"),
-])
+@pytest.mark.parametrize(
+    "patch,key",
+    [
+        ({"colour": "red"}, "colour: unknown key"),
+        ({"baudrate": "fast"}, "baudrate: expected an integer"),
+        ({"baudrate": 12345}, "baudrate: 12345 is not a Dynamixel baud rate"),
+        ({"protocol": 2}, "protocol: AX-18A speaks protocol 1.0"),
+        ({"model": "MX-28"}, "model: unknown servo model"),
+        ({"control_rate_hz": 0}, "control_rate_hz: 0 is outside"),
+        ({"torque_limit": 1.5}, "torque_limit: 1.5 is outside"),
+        ({"speed_limit": True}, "speed_limit: expected a number"),
+        ({"servos": [{"id": 1}, {"id": 1}]}, "servos[1].id: ID 1 is listed twice"),
+        ({"servos": [{"id": 300}]}, "servos[0].id: 300 is outside"),
+        ({"servos": [{"id": 1, "invert": True}]}, "servos[0].invert: unknown key"),
+        ({"servos": [{"id": 1, "inverted": "yes"}]}, "servos[0].inverted: expected true or false"),
+        ({"servos": [{"id": 1, "offset": 4.0}]}, "servos[0].offset: 4.0 is outside"),
+    ],
+)
 def test_bad_values_name_their_key(patch, key) -> None:
     with pytest.raises(ModbotError) as info:
         parse_hardware_config({**BASE, **patch}, "robot.yaml")
@@ -52,7 +55,7 @@ def test_missing_key_and_bad_yaml(tmp_path) -> None:
         parse_hardware_config({"port": "/dev/x", "model": "AX-18A"})
     bad = tmp_path / "bad.yaml"
     bad.write_text("port: [unclosed\n")
-    with pytest.raises(ModbotError, match="bad.yaml: not valid YAML at line 2"):
+    with pytest.raises(ModbotError, match=r"bad\.yaml: not valid YAML at line 2"):
         load_hardware_config(bad)
     evil = tmp_path / "evil.yaml"
     evil.write_text(yaml.dump({"port": object()}))  # python tags are refused by safe_load
@@ -70,6 +73,7 @@ def test_cli_permission_denied_is_one_line(tmp_path) -> None:
     locked.write_text("")
     locked.chmod(0)
     import os
+
     if os.geteuid() == 0:
         pytest.skip("root can open any file")
     proc = run_cli("servos", "scan", "--port", str(locked))
@@ -106,8 +110,7 @@ def test_emulator_command_prints_its_pty_and_serves() -> None:
         assert proc.stdout is not None
         port = proc.stdout.readline().strip()
         assert port.startswith("/dev/")
-        scan = run_cli("servos", "scan", "--port", port, "--ids", "0-6", "--latency-ms",
-                       str(CROSS_PROCESS_LATENCY_MS))
+        scan = run_cli("servos", "scan", "--port", port, "--ids", "0-6", "--latency-ms", str(CROSS_PROCESS_LATENCY_MS))
         assert [line.split()[0] for line in scan.stdout.splitlines()[1:]] == ["4", "5"]
     finally:
         proc.terminate()

@@ -23,8 +23,15 @@ def test_servo_bus_is_abstract() -> None:
     with pytest.raises(TypeError):
         ServoBus([])  # type: ignore[abstract]
     # write_goals (the one clamp) and verify are written once in the base, over two hooks
-    assert {"open", "close", "_probe", "set_torque", "_send_goals", "read_state",
-            "advance"} <= ServoBus.__abstractmethods__
+    assert {
+        "open",
+        "close",
+        "_probe",
+        "set_torque",
+        "_send_goals",
+        "read_state",
+        "advance",
+    } <= ServoBus.__abstractmethods__
     assert not {"write_goals", "verify"} & ServoBus.__abstractmethods__
 
 
@@ -56,11 +63,10 @@ def test_sync_write_readback_and_torque_release(model, pty_bus, fake_clock) -> N
 
 def test_torque_released_after_an_exception(ax_pty, pty_bus) -> None:
     bus = pty_bus(ax_pty, [1, 2, 3])
-    with pytest.raises(RuntimeError, match="boom"):
-        with bus:
-            bus.enable_torque()
-            bus.write_goals(np.zeros(3))
-            raise RuntimeError("boom")
+    with pytest.raises(RuntimeError, match="boom"), bus:
+        bus.enable_torque()
+        bus.write_goals(np.zeros(3))
+        raise RuntimeError("boom")
     assert ax_pty.bus.torque_states() == {1: False, 2: False, 3: False}
 
 
@@ -68,9 +74,9 @@ def test_missing_and_wrong_model_are_reported_together(pty_bus) -> None:
     emulated = EmulatedBus([EmulatedServo(1, AX_18A), EmulatedServo(2, AX_12A)])
     with PtyEmulator(emulated) as emu:
         bus = pty_bus(emu, [1, 2, 4, 5])
-        with pytest.raises(BusMismatchError) as info:
-            with bus:  # the mismatch, not the failed release of absent servos, surfaces
-                bus.verify()
+        # the mismatch, not the failed release of absent servos, surfaces
+        with pytest.raises(BusMismatchError) as info, bus:
+            bus.verify()
     report = info.value.report
     assert report.missing == (4, 5)
     assert [(m.servo_id, m.found) for m in report.wrong_model] == [(2, "AX-12A")]
@@ -139,10 +145,15 @@ def test_silent_and_truncated_servos_are_comm_errors(ax_pty, pty_bus) -> None:
         ax_pty.bus.servo(1).faults.drop_count = 0
 
 
-@pytest.mark.parametrize("model,bits,words", [
-    ("AX-18A", 0x20, "overload"), ("AX-18A", 0x05, "input voltage error, overheating"),
-    ("XL430-W250", 0x04, "overheating"), ("XL430-W250", 0x21, "input voltage error, overload"),
-])
+@pytest.mark.parametrize(
+    "model,bits,words",
+    [
+        ("AX-18A", 0x20, "overload"),
+        ("AX-18A", 0x05, "input voltage error, overheating"),
+        ("XL430-W250", 0x04, "overheating"),
+        ("XL430-W250", 0x21, "input voltage error, overload"),
+    ],
+)
 def test_error_bits_become_servo_faults(model, bits, words, pty_bus) -> None:
     emulated = EmulatedBus.with_ids([1, 2], model)
     with PtyEmulator(emulated) as emu:
@@ -160,14 +171,17 @@ def test_scan_and_set_id(ax_pty) -> None:
     link = DynamixelLink(ax_pty.port, latency_ms=3.0, serial_factory=ax_pty.serial_factory())
     link.open()
     try:
-        found = scan(link, range(0, 8))
+        found = scan(link, range(8))
         assert [(s.servo_id, s.model, s.voltage) for s in found] == [
-            (1, "AX-18A", 12.0), (2, "AX-18A", 12.0), (3, "AX-18A", 12.0)]
+            (1, "AX-18A", 12.0),
+            (2, "AX-18A", 12.0),
+            (3, "AX-18A", 12.0),
+        ]
         assert set_id(link, 3, 7) == "AX-18A"
-        assert [s.servo_id for s in scan(link, range(0, 8))] == [1, 2, 7]
+        assert [s.servo_id for s in scan(link, range(8))] == [1, 2, 7]
         with pytest.raises(Exception, match="ID 2 is already taken"):
             set_id(link, 1, 2)
-        with pytest.raises(Exception, match="outside 0..253"):
+        with pytest.raises(Exception, match=r"outside 0\.\.253"):
             set_id(link, 1, 254)
     finally:
         link.close()

@@ -45,8 +45,7 @@ def test_late_ping_replies_make_a_servo_absent_not_a_crash() -> None:
         assert link.ping(1) is None
     finally:
         link.close()
-    on_time = DynamixelLink("fake0", latency_ms=0.5,
-                            serial_factory=lambda p, b: FakeSerial(emulated, p, b))
+    on_time = DynamixelLink("fake0", latency_ms=0.5, serial_factory=lambda p, b: FakeSerial(emulated, p, b))
     on_time.open()
     try:
         assert on_time.ping(1) == emulated.servo(1).get("model_number")
@@ -56,8 +55,7 @@ def test_late_ping_replies_make_a_servo_absent_not_a_crash() -> None:
 
 def test_verify_on_late_replies_is_a_mismatch_error(make_channels) -> None:
     emulated = EmulatedBus.with_ids([1, 2], "AX-18A")
-    bus = DynamixelBus("late0", make_channels([1, 2]), latency_ms=0.5,
-                       serial_factory=_late_factory(emulated))
+    bus = DynamixelBus("late0", make_channels([1, 2]), latency_ms=0.5, serial_factory=_late_factory(emulated))
     with pytest.raises(BusMismatchError, match="missing ID 1, 2"), bus:
         bus.verify()
 
@@ -84,8 +82,9 @@ class StalledHostSerial(FakeSerial):
 
 def test_a_reply_waiting_after_a_host_stall_is_read_not_timed_out() -> None:
     emulated = EmulatedBus.with_ids([1], "AX-18A")
-    link = DynamixelLink("stall0", latency_ms=1.0, retries=1,
-                         serial_factory=lambda p, b: StalledHostSerial(emulated, p, b))
+    link = DynamixelLink(
+        "stall0", latency_ms=1.0, retries=1, serial_factory=lambda p, b: StalledHostSerial(emulated, p, b)
+    )
     link.open()
     try:
         assert link.ping(1) == emulated.servo(1).get("model_number")

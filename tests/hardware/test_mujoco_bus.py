@@ -7,8 +7,8 @@ import pytest
 
 from modbot.control.wave import WaveController
 from modbot.genome import Genome, rect, servo
-from modbot.hardware.control_tables import AX_12A, AX_18A
 from modbot.hardware.channels import ServoChannel
+from modbot.hardware.control_tables import AX_12A, AX_18A
 from modbot.hardware.errors import BusMismatchError
 from modbot.hardware.mujoco_bus import MujocoBus
 from modbot.hardware.playback import play
@@ -16,8 +16,21 @@ from modbot.simulation.builder import build_model
 from modbot.simulation.evaluate import evaluate
 from modbot.simulation.phenotype import realise
 
-SNAKE = Genome(rect(**{"+x": servo((1.0, 2.0, 0.0, 0.0), orientation=1, **{
-    "+x": servo((1.0, 2.0, 1.5, 0.0), orientation=1, **{"+x": servo((1.0, 2.0, 3.0, 0.0), orientation=1)})})}))
+SNAKE = Genome(
+    rect(
+        **{
+            "+x": servo(
+                (1.0, 2.0, 0.0, 0.0),
+                orientation=1,
+                **{
+                    "+x": servo(
+                        (1.0, 2.0, 1.5, 0.0), orientation=1, **{"+x": servo((1.0, 2.0, 3.0, 0.0), orientation=1)}
+                    )
+                },
+            )
+        }
+    )
+)
 
 
 def _play_displacement(genome: Genome, rate_hz: float, ramp_speed: float) -> tuple[float, MujocoBus]:
@@ -29,8 +42,14 @@ def _play_displacement(genome: Genome, rate_hz: float, ramp_speed: float) -> tup
         roots[round(t + 1.0 / rate_hz, 9)] = bus.root_position()  # position after this tick
 
     with bus:
-        log = play(bus, WaveController(phenotype.wave_params()), 22.0, control_rate_hz=rate_hz,
-                   ramp_speed=ramp_speed, on_tick=on_tick)
+        log = play(
+            bus,
+            WaveController(phenotype.wave_params()),
+            22.0,
+            control_rate_hz=rate_hz,
+            ramp_speed=ramp_speed,
+            on_tick=on_tick,
+        )
         assert log.completed and not bus.torque_enabled
     start, end = roots[2.0], roots[22.0]
     return float(np.linalg.norm(end[:2] - start[:2])), bus
@@ -62,8 +81,9 @@ def test_verify_reports_missing_and_wrong_models() -> None:
         with pytest.raises(BusMismatchError, match="missing ID 7") as info:
             bus.verify({1: "AX-18A", 7: "AX-18A", 2: "AX-12A"})
         assert "ID 2 is AX-18A, expected AX-12A" in str(info.value)
-    custom = MujocoBus(build_model(realise(SNAKE)), [ServoChannel(4, AX_12A), ServoChannel(5, AX_18A),
-                                                      ServoChannel(6, AX_18A)])
+    custom = MujocoBus(
+        build_model(realise(SNAKE)), [ServoChannel(4, AX_12A), ServoChannel(5, AX_18A), ServoChannel(6, AX_18A)]
+    )
     assert custom.expected_models() == {4: "AX-12A", 5: "AX-18A", 6: "AX-18A"}
 
 

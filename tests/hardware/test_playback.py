@@ -38,8 +38,14 @@ def test_play_logs_clamped_setpoints_and_releases_torque(fake_bus, fake_clock) -
     seen = []
     with bus:
         opened = fake_clock()
-        log = play(bus, controller, 0.3, control_rate_hz=50, ramp_speed=20.0,
-                   on_tick=lambda t, c, s: seen.append((t, c.copy(), s.position.copy())))
+        log = play(
+            bus,
+            controller,
+            0.3,
+            control_rate_hz=50,
+            ramp_speed=20.0,
+            on_tick=lambda t, c, s: seen.append((t, c.copy(), s.position.copy())),
+        )
         played_for = fake_clock() - opened
     assert log.completed and log.commanded.shape == (15, 2) and len(seen) == 15
     assert np.nanmax(log.commanded) <= 1.57 and np.isclose(log.commanded[:, 0].max(), 1.57)
@@ -56,8 +62,7 @@ def test_ramp_moves_slowly_to_the_start_pose(fake_bus) -> None:
     emulated = EmulatedBus.with_ids([1], "AX-18A")
     bus = fake_bus(emulated, [1])
     with bus:
-        log = play(bus, wave(1, amplitude=0.0, offset=0.2), 0.02, control_rate_hz=50,
-                   ramp_speed=0.5)
+        log = play(bus, wave(1, amplitude=0.0, offset=0.2), 0.02, control_rate_hz=50, ramp_speed=0.5)
     assert log.ramp_duration == pytest.approx(0.4, abs=0.03)
     goals = [v for name, v in emulated.servo(1).writes if name == "goal_position"]
     step = np.abs(np.diff(goals)).max()
@@ -67,9 +72,8 @@ def test_ramp_moves_slowly_to_the_start_pose(fake_bus) -> None:
 def test_play_refuses_to_move_on_a_mismatch(fake_bus) -> None:
     emulated = EmulatedBus.with_ids([1, 2], "AX-18A")
     bus = fake_bus(emulated, [1, 2, 3])
-    with pytest.raises(BusMismatchError, match="missing ID 3"):
-        with bus:
-            play(bus, wave(3), 1.0)
+    with pytest.raises(BusMismatchError, match="missing ID 3"), bus:
+        play(bus, wave(3), 1.0)
     assert all(not s.torque_log or s.torque_log[-1][1] is False for s in emulated.servos)
     assert not any(on for s in emulated.servos for _, on in s.torque_log)  # never enabled
 
@@ -104,9 +108,8 @@ def test_comm_faults_stop_safely_after_bounded_ticks(fake_bus) -> None:
     def go_dead(t, commanded, state):
         emulated.servo(2).faults.silent = -1  # for good
 
-    with pytest.raises(CommError, match=r"after 3 failed ticks in a row.*ID 2"):
-        with bus:
-            play(bus, wave(2), 1.0, ramp_speed=50.0, on_tick=go_dead, max_failed_ticks=2)
+    with pytest.raises(CommError, match=r"after 3 failed ticks in a row.*ID 2"), bus:
+        play(bus, wave(2), 1.0, ramp_speed=50.0, on_tick=go_dead, max_failed_ticks=2)
     assert emulated.servo(1).torque_enabled is False  # the live servo was released
 
 
@@ -117,9 +120,8 @@ def test_overload_stops_playback_immediately(fake_bus) -> None:
     def overload(t, commanded, state):
         emulated.servo(1).faults.error_bits = 0x20
 
-    with pytest.raises(ServoFaultError, match="ID 1 reports overload"):
-        with bus:
-            play(bus, wave(2), 1.0, ramp_speed=50.0, on_tick=overload)
+    with pytest.raises(ServoFaultError, match="ID 1 reports overload"), bus:
+        play(bus, wave(2), 1.0, ramp_speed=50.0, on_tick=overload)
     assert emulated.torque_states() == {1: False, 2: False}
 
 
@@ -128,8 +130,12 @@ def test_overload_stops_playback_immediately(fake_bus) -> None:
 def test_signal_to_a_playing_process_releases_torque(sig) -> None:
     emulated = EmulatedBus.with_ids([1, 2, 3], "AX-18A")
     with PtyEmulator(emulated) as emu:
-        proc = subprocess.Popen([sys.executable, str(SCRIPT), emu.port, str(CROSS_PROCESS_LATENCY_MS)],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        proc = subprocess.Popen(
+            [sys.executable, str(SCRIPT), emu.port, str(CROSS_PROCESS_LATENCY_MS)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
         try:
             assert proc.stdout is not None
             line = proc.stdout.readline()  # blocks until ten ticks have been played

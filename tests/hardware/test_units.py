@@ -7,9 +7,8 @@ import numpy as np
 import pytest
 
 from modbot.hardware.channels import ServoChannel, TickConverter
-from modbot.hardware.control_tables import AX_18A, MODELS, XL430_W250, decode_bits, P1_ERROR_BITS
-from modbot.hardware.emulator.packets import (PacketParser, crc16, encode_instruction, stuff,
-                                              unstuff)
+from modbot.hardware.control_tables import AX_18A, MODELS, P1_ERROR_BITS, XL430_W250, decode_bits
+from modbot.hardware.emulator.packets import PacketParser, crc16, encode_instruction, stuff, unstuff
 
 
 def test_centre_and_resolution_come_from_the_model() -> None:
@@ -22,8 +21,11 @@ def test_centre_and_resolution_come_from_the_model() -> None:
 
 
 def test_inversion_and_offset_round_trip() -> None:
-    chans = [ServoChannel(1, AX_18A), ServoChannel(2, AX_18A, inverted=True),
-             ServoChannel(3, XL430_W250, inverted=True, offset=0.3)]
+    chans = [
+        ServoChannel(1, AX_18A),
+        ServoChannel(2, AX_18A, inverted=True),
+        ServoChannel(3, XL430_W250, inverted=True, offset=0.3),
+    ]
     conv = TickConverter(chans)
     q = np.array([0.7, 0.7, -0.4])
     ticks = conv.to_ticks(q)
@@ -37,8 +39,7 @@ def test_inversion_and_offset_round_trip() -> None:
 
 
 def test_goals_are_clamped_to_joint_limits_then_tick_range() -> None:
-    conv = TickConverter([ServoChannel(1, AX_18A, limits=(-0.5, 1.0)),
-                          ServoChannel(2, AX_18A, offset=1.5)])
+    conv = TickConverter([ServoChannel(1, AX_18A, limits=(-0.5, 1.0)), ServoChannel(2, AX_18A, offset=1.5)])
     assert np.allclose(conv.clamp([-3.0, 9.0]), [-0.5, 1.57])
     ticks = conv.to_ticks([-3.0, 9.0])
     assert ticks[0] == 512 + round(-0.5 / AX_18A.rad_per_tick)
@@ -48,14 +49,27 @@ def test_goals_are_clamped_to_joint_limits_then_tick_range() -> None:
 
 def test_control_tables_hold_the_spec_addresses() -> None:
     ax = AX_18A.table
-    assert (ax["torque_enable"], ax["goal_position"], ax["moving_speed"], ax["torque_limit"],
-            ax["present_position"], ax["present_load"], ax["present_voltage"],
-            ax["present_temperature"]) == ((24, 1), (30, 2), (32, 2), (34, 2), (36, 2), (40, 2),
-                                           (42, 1), (43, 1))
-    assert (XL430_W250.table["goal_position"], XL430_W250.table["present_position"],
-            XL430_W250.table["torque_enable"]) == ((116, 4), (132, 4), (64, 1))
+    assert (
+        ax["torque_enable"],
+        ax["goal_position"],
+        ax["moving_speed"],
+        ax["torque_limit"],
+        ax["present_position"],
+        ax["present_load"],
+        ax["present_voltage"],
+        ax["present_temperature"],
+    ) == ((24, 1), (30, 2), (32, 2), (34, 2), (36, 2), (40, 2), (42, 1), (43, 1))
+    assert (
+        XL430_W250.table["goal_position"],
+        XL430_W250.table["present_position"],
+        XL430_W250.table["torque_enable"],
+    ) == ((116, 4), (132, 4), (64, 1))
     assert {m.name: m.model_number for m in MODELS.values()} == {
-        "AX-12A": 12, "AX-18A": 18, "XL430-W250": 1060, "XM430-W350": 1020}
+        "AX-12A": 12,
+        "AX-18A": 18,
+        "XL430-W250": 1060,
+        "XM430-W350": 1020,
+    }
     assert all(m.manual_url.startswith("https://emanual.robotis.com/") for m in MODELS.values())
 
 

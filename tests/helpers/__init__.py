@@ -10,5 +10,4 @@ from helpers.cli import (
 from helpers.clock import FakeClock
 from helpers.waiting import wait_until
 
-__all__ = ["CliResult", "FakeClock", "assert_one_line_error", "modbot_process", "run_cli",
-           "run_main", "wait_until"]
+__all__ = ["CliResult", "FakeClock", "assert_one_line_error", "modbot_process", "run_cli", "run_main", "wait_until"]

@@ -29,22 +29,40 @@ class CliResult(NamedTuple):
     stderr: str
 
 
-def run_cli(*args: str | Path, cwd: str | Path | None = None,
-            env: Mapping[str, str] | None = None, timeout: float = 180) -> CliResult:
+def run_cli(
+    *args: str | Path, cwd: str | Path | None = None, env: Mapping[str, str] | None = None, timeout: float = 180
+) -> CliResult:
     """`python -m modbot ARGS` in a subprocess (the environment plus `env`)."""
     full_env = {**os.environ, **QUIET_ENV, **(env or {})}
-    proc = subprocess.run([sys.executable, "-m", "modbot", *map(str, args)], capture_output=True,
-                          text=True, cwd=cwd, env=full_env, timeout=timeout, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "modbot", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=full_env,
+        timeout=timeout,
+        check=False,
+    )
     return CliResult(proc.returncode, proc.stdout, proc.stderr)
 
 
-def modbot_process(*args: str | Path, cwd: str | Path | None = None,
-                   env: Mapping[str, str] | None = None, stdout: int = subprocess.PIPE,
-                   stderr: int = subprocess.PIPE) -> subprocess.Popen[str]:
+def modbot_process(
+    *args: str | Path,
+    cwd: str | Path | None = None,
+    env: Mapping[str, str] | None = None,
+    stdout: int = subprocess.PIPE,
+    stderr: int = subprocess.PIPE,
+) -> subprocess.Popen[str]:
     """`python -m modbot ARGS` started in the background, for tests that signal it."""
     full_env = {**os.environ, **QUIET_ENV, **(env or {})}
-    return subprocess.Popen([sys.executable, "-m", "modbot", *map(str, args)], cwd=cwd,
-                            env=full_env, text=True, stdout=stdout, stderr=stderr)
+    return subprocess.Popen(
+        [sys.executable, "-m", "modbot", *map(str, args)],
+        cwd=cwd,
+        env=full_env,
+        text=True,
+        stdout=stdout,
+        stderr=stderr,
+    )
 
 
 def run_main(*args: str | Path) -> CliResult:

@@ -6,8 +6,7 @@ from pathlib import Path
 
 import yaml
 
-TINY = {"evaluations": 60, "initial_population": 20, "batch_size": 20,
-        "evaluation": {"warmup": 0.2, "duration": 0.5}}
+TINY = {"evaluations": 60, "initial_population": 20, "batch_size": 20, "evaluation": {"warmup": 0.2, "duration": 0.5}}
 
 
 def write_config(path: Path, **overrides: object) -> Path:

@@ -29,25 +29,64 @@ def _elite(cell: tuple[int, int], fitness: float, gen: int, servos: int = 0) -> 
 
 #: Three generations: elites improve (2, 1) in generation 1; generation 2 is all invalid.
 RECORDS = [
-    GenerationRecord(gen=0, evaluations=3, max_fitness=0.5, mean_fitness=0.4, qd_score=0.8, coverage=2 / 15,
-                     filled=2, invalid=1, batch=3, wall_time=0.25,
-                     fitness_m_j=[(0.5, 2, 1), (None, 1, 0), (0.3, 1, 0)], population={(2, 1): 1, (1, 0): 2},
-                     new_elites=[_elite((2, 1), 0.5, 0, 1), _elite((1, 0), 0.3, 0)], checkpoint={"at": 0}),
-    GenerationRecord(gen=1, evaluations=5, max_fitness=0.9, mean_fitness=0.5, qd_score=1.3, coverage=3 / 15,
-                     filled=3, invalid=0, batch=2, wall_time=0.5,
-                     fitness_m_j=[(0.9, 2, 1), (0.1, 3, 2)], population={(2, 1): 2, (3, 2): 1},
-                     new_elites=[_elite((2, 1), 0.9, 1, 1), _elite((3, 2), 0.1, 1, 2)], checkpoint={"at": 1}),
-    GenerationRecord(gen=2, evaluations=6, max_fitness=None, mean_fitness=None, qd_score=1.3, coverage=3 / 15,
-                     filled=3, invalid=1, batch=1, wall_time=0.125,
-                     fitness_m_j=[(None, 1, 0)], population={(1, 0): 1}, new_elites=[], checkpoint={"at": 2}),
+    GenerationRecord(
+        gen=0,
+        evaluations=3,
+        max_fitness=0.5,
+        mean_fitness=0.4,
+        qd_score=0.8,
+        coverage=2 / 15,
+        filled=2,
+        invalid=1,
+        batch=3,
+        wall_time=0.25,
+        fitness_m_j=[(0.5, 2, 1), (None, 1, 0), (0.3, 1, 0)],
+        population={(2, 1): 1, (1, 0): 2},
+        new_elites=[_elite((2, 1), 0.5, 0, 1), _elite((1, 0), 0.3, 0)],
+        checkpoint={"at": 0},
+    ),
+    GenerationRecord(
+        gen=1,
+        evaluations=5,
+        max_fitness=0.9,
+        mean_fitness=0.5,
+        qd_score=1.3,
+        coverage=3 / 15,
+        filled=3,
+        invalid=0,
+        batch=2,
+        wall_time=0.5,
+        fitness_m_j=[(0.9, 2, 1), (0.1, 3, 2)],
+        population={(2, 1): 2, (3, 2): 1},
+        new_elites=[_elite((2, 1), 0.9, 1, 1), _elite((3, 2), 0.1, 1, 2)],
+        checkpoint={"at": 1},
+    ),
+    GenerationRecord(
+        gen=2,
+        evaluations=6,
+        max_fitness=None,
+        mean_fitness=None,
+        qd_score=1.3,
+        coverage=3 / 15,
+        filled=3,
+        invalid=1,
+        batch=1,
+        wall_time=0.125,
+        fitness_m_j=[(None, 1, 0)],
+        population={(1, 0): 1},
+        new_elites=[],
+        checkpoint={"at": 2},
+    ),
 ]
 
 
-def write_store(run_dir: Path, *, config: dict[str, Any] | None = None, generations: int = 3,
-                created: float = 1000.0) -> Path:
+def write_store(
+    run_dir: Path, *, config: dict[str, Any] | None = None, generations: int = 3, created: float = 1000.0
+) -> Path:
     """A store holding the first ``generations`` of RECORDS."""
-    with RunStore.create(run_dir, algorithm="map-elites", seed=7, config=CONFIG if config is None else config,
-                         created=created) as store:
+    with RunStore.create(
+        run_dir, algorithm="map-elites", seed=7, config=CONFIG if config is None else config, created=created
+    ) as store:
         for rec in RECORDS[:generations]:
             store.commit_generation(rec)
     return run_dir

@@ -12,8 +12,7 @@ T = TypeVar("T")
 SAFETY_TIMEOUT = 120.0
 
 
-def wait_until(condition: Callable[[], T], what: str, *, timeout: float = SAFETY_TIMEOUT,
-               interval: float = 0.005) -> T:
+def wait_until(condition: Callable[[], T], what: str, *, timeout: float = SAFETY_TIMEOUT, interval: float = 0.005) -> T:
     """Poll `condition` until it returns something truthy and return that.
 
     The test states what it waits for (a row in a store, a line on a pipe) instead of

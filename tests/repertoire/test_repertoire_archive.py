@@ -92,8 +92,9 @@ def test_filled_best_nearest_and_iteration() -> None:
 
 def test_stats_are_an_immutable_record_independent_of_insertion_order() -> None:
     empty = Repertoire(max_modules=5).stats()
-    assert empty == ArchiveStats(filled=0, coverage=0.0, qd_score=0.0, max_fitness=None, mean_fitness=None,
-                                 norm_qd_score=0.0)
+    assert empty == ArchiveStats(
+        filled=0, coverage=0.0, qd_score=0.0, max_fitness=None, mean_fitness=None, norm_qd_score=0.0
+    )
     fits = {(1, 0): 0.1, (1, 1): 0.2, (2, 0): 0.3, (3, 2): 1e-17}
     a, b = Repertoire(max_modules=5), Repertoire(max_modules=5)
     for cell, f in fits.items():
@@ -123,15 +124,18 @@ def test_state_and_restore_round_trip() -> None:
     assert genome_to_dict(back.cells[(2, 1)].genome) == genome_to_dict(rep.cells[(2, 1)].genome)
 
 
-@pytest.mark.parametrize("row, error", [
-    ([1, 0, 0, 0.5], ValueError),                                    # a field missing
-    ([1.5, 0, 0, 0.5, None], TypeError),                             # m not an integer
-    ([1, 0, "3", 0.5, None], TypeError),                             # generation not an integer
-    ([1, 0, 0, "fast", None], TypeError),                            # fitness not a number
-    ([1, 0, 0, float("inf"), None], ValueError),                     # fitness not finite
-    ([3, 3, 0, 0.5, None], ValueError),                              # outside the 5-module grid
-    ([1, 0, 0, 0.5, {"format": "other"}], GenomeError),              # not a genome
-])
+@pytest.mark.parametrize(
+    "row, error",
+    [
+        ([1, 0, 0, 0.5], ValueError),  # a field missing
+        ([1.5, 0, 0, 0.5, None], TypeError),  # m not an integer
+        ([1, 0, "3", 0.5, None], TypeError),  # generation not an integer
+        ([1, 0, 0, "fast", None], TypeError),  # fitness not a number
+        ([1, 0, 0, float("inf"), None], ValueError),  # fitness not finite
+        ([3, 3, 0, 0.5, None], ValueError),  # outside the 5-module grid
+        ([1, 0, 0, 0.5, {"format": "other"}], GenomeError),  # not a genome
+    ],
+)
 def test_restore_rejects_malformed_rows_and_keeps_the_contents(row: list, error: type[Exception]) -> None:
     rep = Repertoire(max_modules=5)
     rep.add(_genome(), Result(0.1, 2, 0), 0)
@@ -151,8 +155,10 @@ def test_restore_rejects_a_cell_given_twice() -> None:
 
 
 def test_from_elites() -> None:
-    elites = [Elite(cell=(1, 0), fitness=0.5, generation=1, genome=_genome()),
-              Elite(cell=(2, 3), fitness=0.7, generation=2, genome=_genome())]
+    elites = [
+        Elite(cell=(1, 0), fitness=0.5, generation=1, genome=_genome()),
+        Elite(cell=(2, 3), fitness=0.7, generation=2, genome=_genome()),
+    ]
     rep = Repertoire.from_elites(elites, max_modules=5)
     assert sorted(rep.cells) == [(1, 0), (2, 3)] and rep.cells[(2, 3)] is elites[1]
     with pytest.raises(ValueError, match="outside the repertoire"):

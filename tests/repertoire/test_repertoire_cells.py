@@ -21,8 +21,12 @@ from modbot.repertoire import (
 
 @pytest.mark.parametrize("max_modules", [1, 2, 5, 13, 20])
 def test_cells_mask_and_count_agree_with_the_rule(max_modules: int) -> None:
-    expected = {(m, j) for m in range(-2, max_modules + 3) for j in range(-2, max_modules + 3)
-                if m >= 1 and j >= 0 and m + j <= max_modules}
+    expected = {
+        (m, j)
+        for m in range(-2, max_modules + 3)
+        for j in range(-2, max_modules + 3)
+        if m >= 1 and j >= 0 and m + j <= max_modules
+    }
     cells = feasible_cells(max_modules)
     assert cells == sorted(expected)  # sorted by (m, j), no duplicates
     assert cell_count(max_modules) == len(cells) == max_modules * (max_modules + 1) // 2
@@ -62,8 +66,10 @@ def test_nearest_cells_by_manhattan_distance_then_cell() -> None:
     assert nearest_cells((3, 2), set()) == []
 
 
-@pytest.mark.parametrize("text, cell", [("3,2", (3, 2)), (" 3, 2 ", (3, 2)), ("(1,0)", (1, 0)),
-                                        ("10x4", (10, 4)), ("0,3", (0, 3)), ("3,-1", (3, -1))])
+@pytest.mark.parametrize(
+    "text, cell",
+    [("3,2", (3, 2)), (" 3, 2 ", (3, 2)), ("(1,0)", (1, 0)), ("10x4", (10, 4)), ("0,3", (0, 3)), ("3,-1", (3, -1))],
+)
 def test_parse_cell_reads_what_users_type(text: str, cell: tuple[int, int]) -> None:
     assert parse_cell(text) == cell
     assert parse_cell(format_cells([cell])) == cell

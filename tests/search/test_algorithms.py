@@ -32,8 +32,11 @@ def test_diversity_against_hand_values() -> None:
     # m = (1, 2, 4): D(1) = mean(0, 1-e^-1, 1-e^-3); D(2) = mean(1-e^-1, 0, 1-e^-2); ...
     d = diversity(np.array([1, 2, 4]))
     e = np.exp
-    expected = [(0 + (1 - e(-1)) + (1 - e(-3))) / 3, ((1 - e(-1)) + 0 + (1 - e(-2))) / 3,
-                ((1 - e(-3)) + (1 - e(-2)) + 0) / 3]
+    expected = [
+        (0 + (1 - e(-1)) + (1 - e(-3))) / 3,
+        ((1 - e(-1)) + 0 + (1 - e(-2))) / 3,
+        ((1 - e(-3)) + (1 - e(-2)) + 0) / 3,
+    ]
     np.testing.assert_allclose(d, expected, rtol=1e-12)
     assert diversity(np.array([5, 5, 5])).tolist() == [0.0, 0.0, 0.0]
 
@@ -60,7 +63,7 @@ def test_diverse_but_unfit_member_survives() -> None:
     # Three clones with m=1 and one outlier m=10 that is the least fit: the outlier has the
     # highest D_m, so it is non-dominated and survives; among the clones the fittest survives.
     pop = [_ind(0.9, 1, 1), _ind(0.8, 1, 1), _ind(0.7, 1, 1), _ind(0.1, 10, 1)]
-    rank, crowd = rank_and_crowding(pop)
+    rank, _crowd = rank_and_crowding(pop)
     assert rank[0] == 0 and rank[3] == 0 and rank[1] > 0
     kept = select_survivors(pop, 2)
     assert {(i.result.fitness, i.result.m) for i in kept} == {(0.9, 1), (0.1, 10)}
@@ -96,8 +99,16 @@ def test_tournament_selection_statistics() -> None:
 
 
 def test_map_elites_selects_uniformly_from_filled_cells() -> None:
-    cfg = resolve_config("map-elites", {"initial_population": 4, "batch_size": 4, "crossover": 0.0,
-                                        "morphological_mutation": 0.0, "controller_mutation": 0.0})
+    cfg = resolve_config(
+        "map-elites",
+        {
+            "initial_population": 4,
+            "batch_size": 4,
+            "crossover": 0.0,
+            "morphological_mutation": 0.0,
+            "controller_mutation": 0.0,
+        },
+    )
     rep = Repertoire()
     me = MapElites(cfg, np.random.default_rng(0), rep)
     first = me.ask(100)

@@ -22,8 +22,10 @@ def contents(run_dir: Path) -> dict[str, list]:
     c = sqlite3.connect(run_dir / "run.sqlite")
     try:
         return {
-            "generations": c.execute("SELECT gen, evaluations, max_fitness, mean_fitness, qd_score, coverage, "
-                                     "filled, invalid, batch FROM generations ORDER BY gen").fetchall(),
+            "generations": c.execute(
+                "SELECT gen, evaluations, max_fitness, mean_fitness, qd_score, coverage, "
+                "filled, invalid, batch FROM generations ORDER BY gen"
+            ).fetchall(),
             "evaluations": c.execute("SELECT * FROM evaluations ORDER BY gen, idx").fetchall(),
             "population": c.execute("SELECT * FROM population ORDER BY gen, m, j").fetchall(),
             "elites": c.execute("SELECT * FROM elites ORDER BY m, j, gen").fetchall(),
@@ -38,8 +40,9 @@ def contents(run_dir: Path) -> dict[str, list]:
 def test_each_algorithm_through_the_cli(tmp_path: Path, algorithm: str) -> None:
     cfg = write_config(tmp_path / "c.yaml", initial_population=30 if algorithm == "map-elites" else 20)
     out = tmp_path / "run"
-    r = run_cli("evolve", "--algorithm", algorithm, "--config", str(cfg), "--seed", "3",
-                "--out", str(out), "--workers", "1")
+    r = run_cli(
+        "evolve", "--algorithm", algorithm, "--config", str(cfg), "--seed", "3", "--out", str(out), "--workers", "1"
+    )
     assert r.returncode == 0, r.stderr
     assert "evaluations" in r.stdout and str(out) in r.stdout and "QD-score" in r.stdout
     with RunStore.open(out) as store:
@@ -69,12 +72,36 @@ def test_each_algorithm_through_the_cli(tmp_path: Path, algorithm: str) -> None:
 def test_same_seed_same_store_with_one_and_two_workers(tmp_path: Path) -> None:
     cfg = write_config(tmp_path / "c.yaml", evaluations=80)
     for w in ("1", "2"):
-        r = run_cli("evolve", "--algorithm", "nsga2", "--config", str(cfg), "--seed", "11",
-                    "--out", str(tmp_path / f"w{w}"), "--workers", w, "--quiet")
+        r = run_cli(
+            "evolve",
+            "--algorithm",
+            "nsga2",
+            "--config",
+            str(cfg),
+            "--seed",
+            "11",
+            "--out",
+            str(tmp_path / f"w{w}"),
+            "--workers",
+            w,
+            "--quiet",
+        )
         assert r.returncode == 0, r.stderr
     assert contents(tmp_path / "w1") == contents(tmp_path / "w2")
-    r = run_cli("evolve", "--algorithm", "nsga2", "--config", str(cfg), "--seed", "12",
-                "--out", str(tmp_path / "other"), "--workers", "1", "--quiet")
+    r = run_cli(
+        "evolve",
+        "--algorithm",
+        "nsga2",
+        "--config",
+        str(cfg),
+        "--seed",
+        "12",
+        "--out",
+        str(tmp_path / "other"),
+        "--workers",
+        "1",
+        "--quiet",
+    )
     assert contents(tmp_path / "other")["evaluations"] != contents(tmp_path / "w1")["evaluations"]
 
 
@@ -82,8 +109,20 @@ def test_dask_local_cluster_matches_local_pool(tmp_path: Path) -> None:
     pytest.importorskip("dask.distributed")
     cfg = write_config(tmp_path / "c.yaml", evaluations=40)
     for name, extra in (("pool", ["--workers", "2"]), ("dask", ["--cluster", "local", "--workers", "2"])):
-        r = run_cli("evolve", "--algorithm", "map-elites", "--config", str(cfg), "--seed", "5",
-                    "--out", str(tmp_path / name), "--quiet", *extra, timeout=300)
+        r = run_cli(
+            "evolve",
+            "--algorithm",
+            "map-elites",
+            "--config",
+            str(cfg),
+            "--seed",
+            "5",
+            "--out",
+            str(tmp_path / name),
+            "--quiet",
+            *extra,
+            timeout=300,
+        )
         assert r.returncode == 0, r.stderr
     assert "Dask cluster local" in r.stderr
     assert contents(tmp_path / "pool") == contents(tmp_path / "dask")
@@ -102,18 +141,43 @@ def _committed_generations(out: Path) -> int:
 def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path: Path) -> None:
     cfg = write_config(tmp_path / "c.yaml", evaluations=300, evaluation={"warmup": 0.2, "duration": 1.0})
     ref = tmp_path / "reference"
-    r = run_cli("evolve", "--algorithm", "ea", "--config", str(cfg), "--seed", "9", "--out", str(ref),
-                "--workers", "1", "--quiet")
+    r = run_cli(
+        "evolve",
+        "--algorithm",
+        "ea",
+        "--config",
+        str(cfg),
+        "--seed",
+        "9",
+        "--out",
+        str(ref),
+        "--workers",
+        "1",
+        "--quiet",
+    )
     assert r.returncode == 0, r.stderr
 
     out = tmp_path / "killed"
-    proc = modbot_process("evolve", "--algorithm", "ea", "--config", cfg, "--seed", "9", "--out", out,
-                          "--workers", "1", "--quiet", stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = modbot_process(
+        "evolve",
+        "--algorithm",
+        "ea",
+        "--config",
+        cfg,
+        "--seed",
+        "9",
+        "--out",
+        out,
+        "--workers",
+        "1",
+        "--quiet",
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         # Kill as soon as the store shows 4 committed generations: the run is then inside the
         # next one's evaluations (a generation is one transaction), wherever exactly.
-        wait_until(lambda: _committed_generations(out) >= 4 or proc.poll() is not None,
-                   "4 committed generations")
+        wait_until(lambda: _committed_generations(out) >= 4 or proc.poll() is not None, "4 committed generations")
         assert proc.poll() is None, "the run ended before it could be killed"
     finally:
         proc.send_signal(signal.SIGKILL)  # the crash under test (or the clean-up of a failed wait)
@@ -126,7 +190,7 @@ def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path: Path) -> None:
     # nothing committed is lost: what is there equals the reference's first generations
     ref_rows = contents(ref)
     assert before["generations"] == ref_rows["generations"][:committed]
-    assert before["evaluations"] == ref_rows["evaluations"][:20 * committed]
+    assert before["evaluations"] == ref_rows["evaluations"][: 20 * committed]
 
     r = run_cli("evolve", "--resume", "--out", str(out), "--workers", "2", "--quiet")
     assert r.returncode == 0, r.stderr
@@ -138,11 +202,11 @@ def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path: Path) -> None:
 def test_sigterm_keeps_committed_generations(tmp_path: Path) -> None:
     cfg = write_config(tmp_path / "c.yaml", evaluations=400, evaluation={"warmup": 0.2, "duration": 1.0})
     out = tmp_path / "run"
-    proc = modbot_process("evolve", "--algorithm", "map-elites", "--config", cfg, "--seed", "2", "--out", out,
-                          "--workers", "1", "--quiet")
+    proc = modbot_process(
+        "evolve", "--algorithm", "map-elites", "--config", cfg, "--seed", "2", "--out", out, "--workers", "1", "--quiet"
+    )
     try:
-        wait_until(lambda: _committed_generations(out) >= 2 or proc.poll() is not None,
-                   "2 committed generations")
+        wait_until(lambda: _committed_generations(out) >= 2 or proc.poll() is not None, "2 committed generations")
         assert proc.poll() is None, "the run ended before it could be stopped"
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=120)
@@ -157,8 +221,23 @@ def test_sigterm_keeps_committed_generations(tmp_path: Path) -> None:
 
 def test_resume_refuses_changed_settings(tmp_path: Path, tiny_config: Path) -> None:
     out = tmp_path / "run"
-    assert run_cli("evolve", "--algorithm", "ea", "--config", str(tiny_config), "--seed", "1",
-                   "--out", str(out), "--workers", "1", "--quiet").returncode == 0
+    assert (
+        run_cli(
+            "evolve",
+            "--algorithm",
+            "ea",
+            "--config",
+            str(tiny_config),
+            "--seed",
+            "1",
+            "--out",
+            str(out),
+            "--workers",
+            "1",
+            "--quiet",
+        ).returncode
+        == 0
+    )
     r = run_cli("evolve", "--resume", "--out", str(out), "--seed", "2")
     assert r.returncode != 0 and "was started with --seed 1" in r.stderr
     r = run_cli("evolve", "--resume", "--out", str(out), "--algorithm", "nsga2")
@@ -190,8 +269,23 @@ def test_bad_stores_each_get_their_own_error_and_stay_unchanged(tmp_path: Path, 
     assert (foreign / "run.sqlite").read_bytes() == before
 
     newer = tmp_path / "newer"
-    assert run_cli("evolve", "--algorithm", "ea", "--config", str(tiny_config), "--seed", "1",
-                   "--out", str(newer), "--workers", "1", "--quiet").returncode == 0
+    assert (
+        run_cli(
+            "evolve",
+            "--algorithm",
+            "ea",
+            "--config",
+            str(tiny_config),
+            "--seed",
+            "1",
+            "--out",
+            str(newer),
+            "--workers",
+            "1",
+            "--quiet",
+        ).returncode
+        == 0
+    )
     c = sqlite3.connect(newer / "run.sqlite")
     c.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
     c.commit()
@@ -209,8 +303,22 @@ def test_bad_stores_each_get_their_own_error_and_stay_unchanged(tmp_path: Path, 
 def test_experiment_skips_finished_and_resumes(tmp_path: Path) -> None:
     cfg = write_config(tmp_path / "c.yaml", evaluations=40)
     out = tmp_path / "exp"
-    args = ("experiment", "--config", str(cfg), "--repetitions", "2", "--algorithms", "ea,map-elites",
-            "--out", str(out), "--workers", "1", "--quiet", "--seed", "4")
+    args = (
+        "experiment",
+        "--config",
+        str(cfg),
+        "--repetitions",
+        "2",
+        "--algorithms",
+        "ea,map-elites",
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+        "--quiet",
+        "--seed",
+        "4",
+    )
     r = run_cli(*args)
     assert r.returncode == 0, r.stderr
     runs = sorted(p.parent.relative_to(out).as_posix() for p in out.rglob("run.sqlite"))
@@ -221,25 +329,46 @@ def test_experiment_skips_finished_and_resumes(tmp_path: Path) -> None:
     r = run_cli(*args)
     assert r.returncode == 0 and r.stderr.count("finished, skipped") == 4
     assert contents(out / "ea" / "rep-01") == first
-    r = run_cli("experiment", "--config", str(cfg), "--repetitions", "3", "--algorithms", "ea",
-                "--out", str(out), "--workers", "1", "--quiet")
+    r = run_cli(
+        "experiment",
+        "--config",
+        str(cfg),
+        "--repetitions",
+        "3",
+        "--algorithms",
+        "ea",
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+        "--quiet",
+    )
     assert r.returncode != 0 and "other settings" in r.stderr
 
 
 def test_sweep_runs_81_settings_and_ranks_them(tmp_path: Path) -> None:
-    cfg = write_config(tmp_path / "c.yaml", evaluations=2, initial_population=2, batch_size=2,
-                       evaluation={"warmup": 0.02, "duration": 0.05})
+    cfg = write_config(
+        tmp_path / "c.yaml",
+        evaluations=2,
+        initial_population=2,
+        batch_size=2,
+        evaluation={"warmup": 0.02, "duration": 0.05},
+    )
     out = tmp_path / "sweep"
-    r = run_cli("sweep", "--config", str(cfg), "--algorithms", "ea", "--out", str(out), "--workers", "1",
-                "--quiet", timeout=300)
+    r = run_cli(
+        "sweep", "--config", str(cfg), "--algorithms", "ea", "--out", str(out), "--workers", "1", "--quiet", timeout=300
+    )
     assert r.returncode == 0, r.stderr
     lines = (out / "sweep.csv").read_text().strip().splitlines()
     assert len(lines) == 82 and lines[0].startswith("algorithm,rank,morphological_mutation")
     import csv
+
     rows = list(csv.DictReader((out / "sweep.csv").open()))
     fits = [float(r_["max_fitness"]) for r_ in rows]
     assert fits == sorted(fits, reverse=True)
     assert [int(r_["rank"]) for r_ in rows] == list(range(1, 82))
-    settings = {(r_["morphological_mutation"], r_["crossover"], r_["controller_mutation"], r_["controller_sigma"])
-                for r_ in rows}
+    settings = {
+        (r_["morphological_mutation"], r_["crossover"], r_["controller_mutation"], r_["controller_sigma"])
+        for r_ in rows
+    }
     assert len(settings) == 81

@@ -25,9 +25,21 @@ from modbot.simulation.physics import default_physics
 
 
 def snake() -> Genome:
-    return Genome(rect(**{"+x": servo((1.0, 2.0, 0, 0), orientation=1, **{
-        "+x": servo((1.0, 2.0, 1.5, 0), orientation=1, **{
-            "+x": servo((1.0, 2.0, 3.0, 0), orientation=1)})})}))
+    return Genome(
+        rect(
+            **{
+                "+x": servo(
+                    (1.0, 2.0, 0, 0),
+                    orientation=1,
+                    **{
+                        "+x": servo(
+                            (1.0, 2.0, 1.5, 0), orientation=1, **{"+x": servo((1.0, 2.0, 3.0, 0), orientation=1)}
+                        )
+                    },
+                )
+            }
+        )
+    )
 
 
 def test_robot_without_joints_stays_put() -> None:
@@ -53,9 +65,21 @@ def test_snake_walks() -> None:
 
 def test_switched_off_snake_does_not_walk() -> None:
     """Same body, zero amplitude and offset: it must not move — motion comes from the waves."""
-    still = Genome(rect(**{"+x": servo((0.0, 2.0, 0, 0), orientation=1, **{
-        "+x": servo((0.0, 2.0, 1.5, 0), orientation=1, **{
-            "+x": servo((0.0, 2.0, 3.0, 0), orientation=1)})})}))
+    still = Genome(
+        rect(
+            **{
+                "+x": servo(
+                    (0.0, 2.0, 0, 0),
+                    orientation=1,
+                    **{
+                        "+x": servo(
+                            (0.0, 2.0, 1.5, 0), orientation=1, **{"+x": servo((0.0, 2.0, 3.0, 0), orientation=1)}
+                        )
+                    },
+                )
+            }
+        )
+    )
     r = evaluate(still)
     assert r.valid and r.fitness < 1e-3
 
@@ -91,8 +115,7 @@ def test_evaluation_does_not_touch_the_genome() -> None:
     g = snake()
     before = [(p, n.type, n.orientation, None if n.wave is None else n.wave.tolist()) for p, n, _ in g.walk()]
     evaluate(g)
-    assert [(p, n.type, n.orientation, None if n.wave is None else n.wave.tolist())
-            for p, n, _ in g.walk()] == before
+    assert [(p, n.type, n.orientation, None if n.wave is None else n.wave.tolist()) for p, n, _ in g.walk()] == before
 
 
 CHUNKS = 4
@@ -165,4 +188,5 @@ def test_model_mujoco_rejects_gives_an_invalid_result() -> None:
 def test_evaluate_phenotype_matches_evaluate() -> None:
     g = snake()
     assert evaluate_phenotype(realise(g), EvalSettings(warmup=0.5, duration=1.0)) == evaluate(
-        g, EvalSettings(warmup=0.5, duration=1.0))
+        g, EvalSettings(warmup=0.5, duration=1.0)
+    )

@@ -15,8 +15,8 @@ from modbot.simulation.builder import build_model
 from modbot.simulation.phenotype import realise
 
 H = 0.0305 + 0.002  # root centre height: half a cube above the 2 mm spawn clearance
-R = 0.061           # rect edge
-S = 0.103           # servo length
+R = 0.061  # rect edge
+S = 0.103  # servo length
 W = (0.5, 1.0, 0.0, 0.0)
 
 
@@ -38,15 +38,20 @@ def position(ph, path: str) -> np.ndarray:  # type: ignore[no-untyped-def]
 
 # ---------------------------------------------------------------- pruning
 
+
 def test_branch_hitting_a_sibling_is_pruned_with_its_subtree() -> None:
     """root+x (rect) grows a rect towards +y; root+y (rect) grows one towards +x: both
     would sit at (0.061, 0.061). Breadth-first, +x/+y is placed first, so +y/+x and its
     own child are not realised — and nothing else is touched."""
-    g = Genome(rect(**{
-        "+x": rect(**{"+y": rect()}),
-        "+y": rect(**{"+x": rect(**{"+z": rect()}), "+z": rect()}),
-        "-x": servo(W),
-    }))
+    g = Genome(
+        rect(
+            **{
+                "+x": rect(**{"+y": rect()}),
+                "+y": rect(**{"+x": rect(**{"+z": rect()}), "+z": rect()}),
+                "-x": servo(W),
+            }
+        )
+    )
     ph = realise(g)
     gone = subtree(g, "+y/+x")
     assert gone == {"+y/+x", "+y/+x/+z"}
@@ -54,7 +59,7 @@ def test_branch_hitting_a_sibling_is_pruned_with_its_subtree() -> None:
     assert ph.dropped == (("+y/+x", "intersects module +x/+y"),)
     np.testing.assert_allclose(position(ph, "+x/+y"), [R, R, H], atol=1e-12)
     assert ph.descriptors == (5, 1)  # root, +x, +y, +x/+y, +y/+z; one servo
-    assert g.counts() == (7, 1)       # the genotype has two more
+    assert g.counts() == (7, 1)  # the genotype has two more
     assert ph.size == 6
 
 
@@ -72,8 +77,9 @@ def test_ring_coming_back_onto_the_root_is_pruned() -> None:
 
 def test_branch_going_into_the_ground_is_pruned_with_its_subtree() -> None:
     """A flat servo on +x has its -z socket 2 mm above the floor: a rect there is in the ground."""
-    g = Genome(rect(**{"+x": servo(W, 0, **{"-z": rect(**{"+x": rect(), "-y": servo(W)}),
-                                            "+x": rect(), "+z": servo(W)})}))
+    g = Genome(
+        rect(**{"+x": servo(W, 0, **{"-z": rect(**{"+x": rect(), "-y": servo(W)}), "+x": rect(), "+z": servo(W)})})
+    )
     ph = realise(g)
     gone = subtree(g, "+x/-z")
     assert len(gone) == 3
@@ -81,8 +87,7 @@ def test_branch_going_into_the_ground_is_pruned_with_its_subtree() -> None:
     assert ph.dropped == (("+x/-z", "intersects the ground"),)
     assert ph.descriptors == (2, 2)
     np.testing.assert_allclose(position(ph, "+x/+x"), [0.0305 + S + 0.0305, 0, H], atol=1e-12)
-    np.testing.assert_allclose(position(ph, "+x/+z"), [0.0305 + 0.0515, 0, H + 0.0305 + 0.0515],
-                               atol=1e-12)
+    np.testing.assert_allclose(position(ph, "+x/+z"), [0.0305 + 0.0515, 0, H + 0.0305 + 0.0515], atol=1e-12)
 
 
 def test_turning_the_servo_over_lifts_the_branch_out_of_the_ground() -> None:
@@ -121,7 +126,7 @@ def test_realised_random_bodies_never_overlap() -> None:
         assert m >= 1 and m + j == ph.size <= 20
         for i, a in enumerate(ph.modules):
             assert a.position[2] - a.half_extents[2] >= -lib.overlap_tolerance
-            for b in ph.modules[i + 1:]:
+            for b in ph.modules[i + 1 :]:
                 depth = a.half_extents + b.half_extents - np.abs(a.position - b.position)
                 assert not (depth > lib.overlap_tolerance).all(), (seed, a.path, b.path)
             if a.parent is not None:
@@ -130,11 +135,12 @@ def test_realised_random_bodies_never_overlap() -> None:
 
 # ---------------------------------------------------------------- positions
 
+
 def test_hand_computed_positions_and_frames() -> None:
     g = Genome(rect(**{"+x": rect(), "-y": servo(W, 0, **{"+x": rect()}), "+z": servo(W, 1)}))
     ph = realise(g)
     np.testing.assert_allclose(position(ph, ""), [0, 0, H], atol=1e-12)
-    assert H == pytest.approx(0.0325)
+    assert pytest.approx(0.0325) == H
     np.testing.assert_allclose(position(ph, "+x"), [R, 0, H], atol=1e-12)
     np.testing.assert_allclose(position(ph, "-y"), [0, -(0.0305 + 0.0515), H], atol=1e-12)
     np.testing.assert_allclose(position(ph, "-y/+x"), [0, -(0.0305 + S + 0.0305), H], atol=1e-12)
@@ -168,6 +174,7 @@ def test_model_bodies_sit_where_the_phenotype_says() -> None:
 
 # ---------------------------------------------------------------- model physics
 
+
 def box_inertia(m: float, x: float, y: float, z: float) -> np.ndarray:
     return m / 12 * np.array([y * y + z * z, x * x + z * z, x * x + y * y])
 
@@ -176,14 +183,16 @@ def test_masses_and_inertias_match_box_formulas() -> None:
     g = Genome(rect(**{"+x": servo(W, 1, **{"+x": rect()}), "-x": rect()}))
     robot = build_model(realise(g))
     model = robot.model
-    name = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n)
+
+    def name(n):
+        return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n)
+
     for b in ("m0", "m2", "m3"):
         assert model.body_mass[name(b)] == pytest.approx(0.100)
         np.testing.assert_allclose(model.body_inertia[name(b)], box_inertia(0.1, R, R, R), rtol=1e-9)
     for b in ("m1", "m1_moving"):
         assert model.body_mass[name(b)] == pytest.approx(0.0825)
-        np.testing.assert_allclose(model.body_inertia[name(b)], box_inertia(0.0825, 0.0515, R, R),
-                                   rtol=1e-9)
+        np.testing.assert_allclose(model.body_inertia[name(b)], box_inertia(0.0825, 0.0515, R, R), rtol=1e-9)
     # each half's centre of mass is at the middle of its half
     np.testing.assert_allclose(model.body_ipos[name("m1")], [-0.0515 / 2, 0, 0], atol=1e-12)
     np.testing.assert_allclose(model.body_ipos[name("m1_moving")], [0.0515 / 2, 0, 0], atol=1e-12)

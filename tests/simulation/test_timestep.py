@@ -13,20 +13,42 @@ from modbot.simulation.physics import default_physics
 
 REFERENCE = {
     # three pitching joints in a travelling wave
-    "snake": lambda: rect(**{"+x": servo((1.0, 2.0, 0, 0), orientation=1, **{
-        "+x": servo((1.0, 2.0, 1.5, 0), orientation=1, **{
-            "+x": servo((1.0, 2.0, 3.0, 0), orientation=1)})})}),
+    "snake": lambda: rect(
+        **{
+            "+x": servo(
+                (1.0, 2.0, 0, 0),
+                orientation=1,
+                **{"+x": servo((1.0, 2.0, 1.5, 0), orientation=1, **{"+x": servo((1.0, 2.0, 3.0, 0), orientation=1)})},
+            )
+        }
+    ),
     # two pitching legs with a cube foot each, a quarter period apart
-    "two-legged walker": lambda: rect(**{
-        "+x": servo((1.2, 1.5, 0, 0), orientation=1, **{"+x": rect()}),
-        "-x": servo((1.2, 1.5, 1.57, 0), orientation=1, **{"+x": rect()})}),
+    "two-legged walker": lambda: rect(
+        **{
+            "+x": servo((1.2, 1.5, 0, 0), orientation=1, **{"+x": rect()}),
+            "-x": servo((1.2, 1.5, 1.57, 0), orientation=1, **{"+x": rect()}),
+        }
+    ),
     # two pitching joints dragging a cube tail
-    "inchworm": lambda: rect(**{"+x": servo((1.0, 2.0, 0, 0), orientation=1, **{
-        "+x": servo((1.0, 2.0, 1.57, 0), orientation=1, **{"+x": rect()})})}),
+    "inchworm": lambda: rect(
+        **{
+            "+x": servo(
+                (1.0, 2.0, 0, 0), orientation=1, **{"+x": servo((1.0, 2.0, 1.57, 0), orientation=1, **{"+x": rect()})}
+            )
+        }
+    ),
     # pitch - yaw - pitch: mixed joint axes
-    "sidewinder": lambda: rect(**{"+x": servo((1.0, 2.0, 0, 0), orientation=1, **{
-        "+x": servo((1.0, 2.0, 1.57, 0), orientation=0, **{
-            "+x": servo((1.0, 2.0, 3.14, 0), orientation=1)})})}),
+    "sidewinder": lambda: rect(
+        **{
+            "+x": servo(
+                (1.0, 2.0, 0, 0),
+                orientation=1,
+                **{
+                    "+x": servo((1.0, 2.0, 1.57, 0), orientation=0, **{"+x": servo((1.0, 2.0, 3.14, 0), orientation=1)})
+                },
+            )
+        }
+    ),
 }
 
 

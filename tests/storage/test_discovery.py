@@ -6,8 +6,8 @@ import os
 from pathlib import Path
 
 import pytest
-from helpers.store import edit, write_store
 
+from helpers.store import edit, write_store
 from modbot.analysis.loading import load_runs
 from modbot.storage import (
     NoRunError,
@@ -28,8 +28,10 @@ def test_find_stores_at_any_depth_each_once(tmp_path: Path) -> None:
     (tmp_path / "empty").mkdir()
     found, skipped = find_stores([tmp_path / "exp", a, a / "run.sqlite", tmp_path / "empty", tmp_path / "nowhere"])
     assert found == [b / "run.sqlite", a / "run.sqlite"]  # sorted under exp/, then duplicates dropped
-    assert skipped == [Skipped(tmp_path / "empty", "no modbot run here (no run.sqlite in it or below)"),
-                       Skipped(tmp_path / "nowhere", "no such file or folder")]
+    assert skipped == [
+        Skipped(tmp_path / "empty", "no modbot run here (no run.sqlite in it or below)"),
+        Skipped(tmp_path / "nowhere", "no such file or folder"),
+    ]
 
 
 def test_runs_under_stops_at_runs_and_at_its_depth(tmp_path: Path) -> None:

@@ -12,9 +12,9 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 from helpers import assert_one_line_error, run_main
 from helpers.store import RECORDS, edit, genome
-
 from modbot.cli.main import main
 from modbot.config import resolve_config
 from modbot.errors import StoreError
@@ -29,67 +29,83 @@ CASES: dict[str, tuple[str, list[Read], str]] = {
     "elite fitness is text": (
         "UPDATE elites SET fitness = 'fast' WHERE m = 3",
         [lambda s: s.elites(), lambda s: s.elite_arrays(), lambda s: s.repertoire(), lambda s: s.elite_history()],
-        "elites row (m=3, j=2, gen=1): fitness is 'fast', expected a number"),
+        "elites row (m=3, j=2, gen=1): fitness is 'fast', expected a number",
+    ),
     "elite fitness is infinite": (
         "UPDATE elites SET fitness = 9e999 WHERE m = 3",
         [lambda s: s.elites(), lambda s: s.elite_arrays(), lambda s: s.repertoire()],
-        "elites row (m=3, j=2, gen=1): fitness is inf, expected a finite number"),
+        "elites row (m=3, j=2, gen=1): fitness is inf, expected a finite number",
+    ),
     "elite cell is fractional": (
         "UPDATE elites SET m = 2.5 WHERE m = 3",
         [lambda s: s.elites(), lambda s: s.elite_arrays()],
-        "elites row (m=2.5, j=2, gen=1): m is 2.5, expected an integer"),
+        "elites row (m=2.5, j=2, gen=1): m is 2.5, expected an integer",
+    ),
     "elite outside the run's grid": (
         "UPDATE elites SET m = 4, j = 4 WHERE m = 3",
         [lambda s: s.repertoire()],
-        "cell 4,4 is outside the repertoire"),
+        "cell 4,4 is outside the repertoire",
+    ),
     "elite genome is not zlib": (
         "UPDATE elites SET genome = x'00ff00' WHERE m = 3",
         [lambda s: s.elites(), lambda s: s.repertoire()],
-        "corrupted elite genome of cell (3, 2)"),
+        "corrupted elite genome of cell (3, 2)",
+    ),
     "elite genome is not a genome": (
         "UPDATE elites SET genome = ? WHERE m = 3",
         [lambda s: s.elites()],
-        "elite genome of cell (3, 2): not a modbot genome"),
+        "elite genome of cell (3, 2): not a modbot genome",
+    ),
     "generation statistic is text": (
         "UPDATE generations SET qd_score = 'lots' WHERE gen = 1",
         [lambda s: s.generations(), lambda s: s.generation_arrays()],
-        "generations row (gen=1): qd_score is 'lots', expected a number"),
+        "generations row (gen=1): qd_score is 'lots', expected a number",
+    ),
     "generation count is fractional": (
         "UPDATE generations SET batch = 2.5 WHERE gen = 0",
         [lambda s: s.generations(), lambda s: s.generation_arrays()],
-        "generations row (gen=0): batch is 2.5, expected an integer"),
+        "generations row (gen=0): batch is 2.5, expected an integer",
+    ),
     "evaluation cell is text": (
         "UPDATE evaluations SET j = 'two' WHERE gen = 1 AND idx = 1",
         [lambda s: s.evaluations()],
-        "evaluations row (gen=1, idx=1): j is 'two', expected a number"),
+        "evaluations row (gen=1, idx=1): j is 'two', expected a number",
+    ),
     "population count is a blob": (
         "UPDATE population SET count = x'01' WHERE gen = 0 AND m = 1",
         [lambda s: s.population(), lambda s: s.population_array()],
-        "population row (gen=0, m=1, j=0): count is b'\\x01', expected a number"),
+        "population row (gen=0, m=1, j=0): count is b'\\x01', expected a number",
+    ),
     "checkpoint is garbage": (
         "UPDATE checkpoint SET state = x'1234'",
         [lambda s: s.checkpoint()],
-        "corrupted checkpoint"),
+        "corrupted checkpoint",
+    ),
     "checkpoint is not a mapping": (
         "UPDATE checkpoint SET state = ?",
         [lambda s: s.checkpoint()],
-        "the checkpoint is not a mapping"),
+        "the checkpoint is not a mapping",
+    ),
     "seed is text": (
         "UPDATE meta SET value = 'lucky' WHERE key = 'seed'",
         [lambda s: s.seed, lambda s: s.info()],
-        "seed is 'lucky', expected an integer"),
+        "seed is 'lucky', expected an integer",
+    ),
     "max_modules is text": (
-        "UPDATE meta SET value = '{\"evaluations\": 6, \"limits\": {\"max_modules\": \"five\"}}' WHERE key = 'config'",
+        'UPDATE meta SET value = \'{"evaluations": 6, "limits": {"max_modules": "five"}}\' WHERE key = \'config\'',
         [lambda s: s.max_modules, lambda s: s.info(), lambda s: s.repertoire()],
-        "limits.max_modules is 'five', expected an integer >= 1"),
+        "limits.max_modules is 'five', expected an integer >= 1",
+    ),
     "config is not JSON": (
         "UPDATE meta SET value = '{oops' WHERE key = 'config'",
         [lambda s: s.config(), lambda s: s.info()],
-        "the stored config is not JSON"),
+        "the stored config is not JSON",
+    ),
     "algorithm is missing": (
         "DELETE FROM meta WHERE key = 'algorithm'",
         [lambda s: s.algorithm, lambda s: s.info()],
-        "run store metadata is incomplete (no 'algorithm')"),
+        "run store metadata is incomplete (no 'algorithm')",
+    ),
 }
 
 _PARAMS = {
@@ -126,15 +142,19 @@ def test_the_cli_reports_a_damaged_row_in_one_line(store_dir: Path, capsys: pyte
         conn.execute("UPDATE generations SET coverage = 'all' WHERE gen = 2")
     with pytest.raises(StoreError, match="run store is damaged"):
         open_archive(store_dir)
-    for argv in (["cells", "--run", str(store_dir)], ["show", str(store_dir)],
-                 ["assemble", "1,0", "--run", str(store_dir)]):
+    for argv in (
+        ["cells", "--run", str(store_dir)],
+        ["show", str(store_dir)],
+        ["assemble", "1,0", "--run", str(store_dir)],
+    ):
         result = run_main(*argv)
         assert result.returncode != 0
         assert_one_line_error(result, "run store is damaged")
 
 
-def test_the_report_skips_a_damaged_run_with_a_warning(store_dir: Path, tmp_path: Path,
-                                                       capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_report_skips_a_damaged_run_with_a_warning(
+    store_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     with edit(store_dir) as conn:
         conn.execute("UPDATE population SET m = 'x' WHERE gen = 0 AND m = 1")
     assert main(["report", str(store_dir), "--out", str(tmp_path / "rep")]) != 0  # nothing readable left
@@ -143,17 +163,23 @@ def test_the_report_skips_a_damaged_run_with_a_warning(store_dir: Path, tmp_path
     assert "population row (gen=0, m='x', j=0): m is 'x', expected a number" in err
 
 
-@pytest.mark.parametrize("row, problem", [
-    ([9, 9, 0, 0.5, "GENOME"], "cell 9,9 is outside the repertoire"),
-    ([1, 0, 0, "fast", "GENOME"], "fitness: expected a number"),
-    ([1, 0, 0, 0.5, {"format": "other"}], "not a modbot genome"),
-])
-def test_a_damaged_checkpoint_repertoire_is_an_unreadable_checkpoint(tmp_path: Path, row: list,
-                                                                    problem: str) -> None:
+@pytest.mark.parametrize(
+    "row, problem",
+    [
+        ([9, 9, 0, 0.5, "GENOME"], "cell 9,9 is outside the repertoire"),
+        ([1, 0, 0, "fast", "GENOME"], "fitness: expected a number"),
+        ([1, 0, 0, 0.5, {"format": "other"}], "not a modbot genome"),
+    ],
+)
+def test_a_damaged_checkpoint_repertoire_is_an_unreadable_checkpoint(tmp_path: Path, row: list, problem: str) -> None:
     cfg = resolve_config("map-elites", {"evaluations": 10, "limits": {"max_modules": 5}})
     good = [1, 0, 0, 0.5, genome_to_dict(genome())]
-    state = {"rng": np.random.default_rng(1).bit_generator.state, "evaluations": 3,
-             "algorithm": {"started": True}, "repertoire": [good]}
+    state = {
+        "rng": np.random.default_rng(1).bit_generator.state,
+        "evaluations": 3,
+        "algorithm": {"started": True},
+        "repertoire": [good],
+    }
     bad = [genome_to_dict(genome()) if v == "GENOME" else v for v in row]
     for name, rep in (("good", [good]), ("bad", [bad])):
         with RunStore.create(tmp_path / name, algorithm="map-elites", seed=1, config=cfg.to_dict()) as store:

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers.store import RECORDS, genome, write_store
 
+from helpers.store import RECORDS, genome, write_store
 from modbot.errors import StoreError
 from modbot.genome.io import genome_to_dict
 from modbot.storage import (
@@ -25,8 +25,15 @@ from modbot.storage import (
 def test_info_and_metadata(store_dir: Path) -> None:
     with RunStore.open(store_dir) as store:
         info = store.info()
-        assert info == RunInfo(algorithm="map-elites", seed=7, status=RUNNING, created=1000.0,
-                               modbot_version=store.meta()["modbot_version"], budget=6, max_modules=5)
+        assert info == RunInfo(
+            algorithm="map-elites",
+            seed=7,
+            status=RUNNING,
+            created=1000.0,
+            modbot_version=store.meta()["modbot_version"],
+            budget=6,
+            max_modules=5,
+        )
         assert store.config()["limits"] == {"max_modules": 5, "max_depth": 4}
     with RunStore.open(store_dir, readonly=False) as store:
         store.mark_finished()
@@ -44,8 +51,18 @@ def test_generation_rows_and_columns(store_dir: Path) -> None:
         rows = store.generations()
         cols = store.generation_arrays()
         assert store.last_generation() == 2
-    assert rows[0] == GenerationRow(gen=0, evaluations=3, max_fitness=0.5, mean_fitness=0.4, qd_score=0.8,
-                                    coverage=2 / 15, filled=2, invalid=1, batch=3, wall_time=0.25)
+    assert rows[0] == GenerationRow(
+        gen=0,
+        evaluations=3,
+        max_fitness=0.5,
+        mean_fitness=0.4,
+        qd_score=0.8,
+        coverage=2 / 15,
+        filled=2,
+        invalid=1,
+        batch=3,
+        wall_time=0.25,
+    )
     assert rows[2]["max_fitness"] is None and rows[2]["mean_fitness"] is None
     assert [r["batch"] for r in rows] == [1 * 3, 2, 1]
     assert len(cols) == 3 and cols.gen.dtype == np.int64 and cols.filled.dtype == np.int64

@@ -5,5 +5,4 @@ from modbot.hardware.emulator.fake_port import FakeSerial, FakeSerialFactory
 from modbot.hardware.emulator.pty_server import PtyEmulator
 from modbot.hardware.emulator.servo import EmulatedServo, Faults
 
-__all__ = ["EmulatedBus", "EmulatedServo", "Faults", "FakeSerial", "FakeSerialFactory",
-           "PtyEmulator"]
+__all__ = ["EmulatedBus", "EmulatedServo", "FakeSerial", "FakeSerialFactory", "Faults", "PtyEmulator"]

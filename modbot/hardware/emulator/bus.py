@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import threading
-from typing import Iterable
+from collections.abc import Iterable
 
 from modbot.hardware.control_tables import ServoModel, get_model
 from modbot.hardware.emulator.packets import Instruction, PacketParser, encode_status
@@ -30,8 +30,7 @@ class EmulatedBus:
         self._lock = threading.Lock()
 
     @classmethod
-    def with_ids(cls, ids: Iterable[int], model: str | ServoModel = "AX-18A",
-                 **servo_kwargs: object) -> "EmulatedBus":
+    def with_ids(cls, ids: Iterable[int], model: str | ServoModel = "AX-18A", **servo_kwargs: object) -> EmulatedBus:
         spec = get_model(model) if isinstance(model, str) else model
         return cls([EmulatedServo(i, spec, **servo_kwargs) for i in ids])  # type: ignore[arg-type]
 
@@ -72,13 +71,11 @@ class EmulatedBus:
             if ins.instruction == PING:
                 if self.protocol == 2:
                     number = servo.get("model_number")
-                    out += self._reply(servo, bytes([number & 0xFF, number >> 8,
-                                                     servo.get("firmware_version")]))
+                    out += self._reply(servo, bytes([number & 0xFF, number >> 8, servo.get("firmware_version")]))
                 elif ins.servo_id != BROADCAST:
                     out += self._reply(servo)
             elif ins.instruction == READ:
-                address, length = (p[0], p[1]) if self.protocol == 1 else (
-                    p[0] | p[1] << 8, p[2] | p[3] << 8)
+                address, length = (p[0], p[1]) if self.protocol == 1 else (p[0] | p[1] << 8, p[2] | p[3] << 8)
                 data = servo.read(address, length)
                 if ins.servo_id != BROADCAST:
                     out += self._reply(servo, data)
@@ -103,7 +100,7 @@ class EmulatedBus:
             stride = length + 1
         for i in range(0, len(rest) - stride + 1, stride):
             for servo in self._by_id(rest[i]):
-                servo.write(address, rest[i + 1: i + stride])
+                servo.write(address, rest[i + 1 : i + stride])
         return b""
 
     def _sync_read(self, p: bytes) -> bytes:

@@ -58,8 +58,14 @@ def unstuff(payload: bytes) -> bytes:
     while i < len(payload):
         b = payload[i]
         out.append(b)
-        if b == 0xFD and len(out) >= 3 and out[-3] == 0xFF and out[-2] == 0xFF \
-                and i + 1 < len(payload) and payload[i + 1] == 0xFD:
+        if (
+            b == 0xFD
+            and len(out) >= 3
+            and out[-3] == 0xFF
+            and out[-2] == 0xFF
+            and i + 1 < len(payload)
+            and payload[i + 1] == 0xFD
+        ):
             i += 1  # skip the stuffed copy
         i += 1
     return bytes(out)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import select
 import threading
@@ -41,7 +42,7 @@ class PtyEmulator:
         self._traffic = threading.Condition()
         self._sent = self._answered = self._replied = self._taken = 0
 
-    def start(self) -> "PtyEmulator":
+    def start(self) -> PtyEmulator:
         self._master, self._slave = os.openpty()
         tty.setraw(self._master)
         tty.setraw(self._slave)
@@ -64,12 +65,12 @@ class PtyEmulator:
                 reply = self.bus.feed(data)
                 view = memoryview(reply)
                 while view:
-                    view = view[os.write(self._master, view):]
+                    view = view[os.write(self._master, view) :]
                 with self._traffic:
                     self._answered += len(data)
                     self._replied += len(reply)
                     self._traffic.notify_all()
-        except BaseException as exc:  # surfaced to tests through .error
+        except BaseException as exc:  # noqa: BLE001 - surfaced to tests through .error
             self.error = exc
         finally:
             with self._traffic:
@@ -106,8 +107,7 @@ class PtyEmulator:
         if self._thread is None or not self._thread.is_alive():
             raise RuntimeError(f"the emulator on {self.port} is not running")
         if time.monotonic() > deadline:
-            raise RuntimeError(f"the emulator on {self.port} did not answer within "
-                               f"{self.settle_timeout:.0f} s")
+            raise RuntimeError(f"the emulator on {self.port} did not answer within {self.settle_timeout:.0f} s")
 
     def _count(self, sent: int = 0, taken: int = 0) -> None:
         with self._traffic:
@@ -122,17 +122,16 @@ class PtyEmulator:
             self._thread = None
         for fd in (self._master, self._slave, self._stop_r, self._stop_w):
             if fd >= 0:
-                try:
+                with contextlib.suppress(OSError):
                     os.close(fd)
-                except OSError:
-                    pass
         self._master = self._slave = self._stop_r = self._stop_w = -1
 
-    def __enter__(self) -> "PtyEmulator":
+    def __enter__(self) -> PtyEmulator:
         return self.start()
 
-    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
-                 tb: TracebackType | None) -> None:
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
         self.stop()
 
 
@@ -172,10 +171,8 @@ class LockstepSerial:
         self._ser.reset_input_buffer()
 
     def close(self) -> None:
-        try:  # leave nothing half-counted in the pty for the next client
+        with contextlib.suppress(RuntimeError, OSError):  # leave nothing half-counted for the next client
             self.reset_input_buffer()
-        except (RuntimeError, OSError):
-            pass
         self._ser.close()
 
     def __getattr__(self, name: str) -> Any:

@@ -43,9 +43,12 @@ def serve(ids: list[int], model: str, out: TextIO = sys.stdout) -> int:
     old = signal.signal(signal.SIGTERM, lambda *_: done.set())
     with PtyEmulator(bus) as emulator:
         print(emulator.port, file=out, flush=True)
-        print(f"emulating {len(ids)} x {spec.name} (protocol {spec.protocol}.0, IDs "
-              f"{','.join(map(str, ids))}) on {emulator.port}; Ctrl-C to stop",
-              file=sys.stderr, flush=True)
+        print(
+            f"emulating {len(ids)} x {spec.name} (protocol {spec.protocol}.0, IDs "
+            f"{','.join(map(str, ids))}) on {emulator.port}; Ctrl-C to stop",
+            file=sys.stderr,
+            flush=True,
+        )
         try:
             while not done.wait(0.2):
                 pass

@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from modbot.hardware.control_tables import ServoModel
 
@@ -43,9 +43,17 @@ class EmulatedServo:
     in `torque_log`, so tests can prove that torque was released.
     """
 
-    def __init__(self, servo_id: int, model: ServoModel, *, position: int | None = None,
-                 voltage: float = 12.0, temperature: int = 32, firmware: int = 44,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self,
+        servo_id: int,
+        model: ServoModel,
+        *,
+        position: int | None = None,
+        voltage: float = 12.0,
+        temperature: int = 32,
+        firmware: int = 44,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
         self.model = model
         self.memory = bytearray(_TABLE_SIZE)
         self.faults = Faults()
@@ -80,12 +88,11 @@ class EmulatedServo:
     # --- memory ---------------------------------------------------------------------------
     def _set(self, name: str, value: int) -> None:
         address, size = self.model.field(name)
-        self.memory[address: address + size] = (int(value) & ((1 << (8 * size)) - 1)).to_bytes(
-            size, "little")
+        self.memory[address : address + size] = (int(value) & ((1 << (8 * size)) - 1)).to_bytes(size, "little")
 
     def get(self, name: str) -> int:
         address, size = self.model.field(name)
-        return int.from_bytes(self.memory[address: address + size], "little")
+        return int.from_bytes(self.memory[address : address + size], "little")
 
     @property
     def servo_id(self) -> int:
@@ -111,8 +118,7 @@ class EmulatedServo:
     # --- motion ---------------------------------------------------------------------------
     def speed_ticks_per_s(self) -> float:
         units = self.get(self.model.speed_field)
-        rad_s = (units * self.model.speed_unit_rpm * 2 * math.pi / 60.0) if units else \
-            self.model.max_speed_rad_s
+        rad_s = (units * self.model.speed_unit_rpm * 2 * math.pi / 60.0) if units else self.model.max_speed_rad_s
         return min(rad_s, self.model.max_speed_rad_s) / self.model.rad_per_tick
 
     def update(self) -> None:
@@ -133,7 +139,7 @@ class EmulatedServo:
     def read(self, address: int, length: int) -> bytes:
         with self._lock:
             self.update()
-            return bytes(self.memory[address: address + length])
+            return bytes(self.memory[address : address + length])
 
     def write(self, address: int, data: bytes) -> None:
         with self._lock:
