@@ -14,6 +14,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.colors import Colormap, Normalize
 from matplotlib.figure import Figure
 
 from modbot.analysis.loading import RunData, display_name
@@ -99,7 +100,7 @@ def distribution_figure(
     return fig
 
 
-def stacked_image(frac: np.ndarray, cmap, norm, height: int = 400) -> np.ndarray:
+def stacked_image(frac: np.ndarray, cmap: Colormap, norm: Normalize, height: int = 400) -> np.ndarray:
     """Stacked normalised bars as one RGBA raster (bins x values -> height x bins x 4).
 
     Pixel row y of bar b shows the module count whose stacked interval of ``frac[b]``
@@ -110,7 +111,7 @@ def stacked_image(frac: np.ndarray, cmap, norm, height: int = 400) -> np.ndarray
     idx = np.stack([np.searchsorted(c, ys, side="right") for c in cum], axis=1)  # height x bins
     img = cmap(norm(np.clip(idx, 0, frac.shape[1] - 1)))
     img[:, frac.sum(axis=1) == 0] = (1.0, 1.0, 1.0, 1.0)
-    return img
+    return np.asarray(img)
 
 
 def module_histograms(runs: Mapping[str, Sequence[RunData]], kinds: Sequence[str], n_bins: int = 50) -> Figure:

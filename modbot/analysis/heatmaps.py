@@ -12,11 +12,16 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from modbot.analysis.loading import RunData, display_name
 from modbot.repertoire import cell_array, feasible_mask
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Polygon
 
 
 @dataclass(frozen=True)
@@ -55,7 +60,7 @@ def heatmap_data(
     return HeatmapData(algorithm, rep, grids[list(runs).index(rep)], filled, mean, feasible_mask(size), len(runs))
 
 
-def infeasible_patch(size: int):  # -> matplotlib Polygon
+def infeasible_patch(size: int) -> Polygon:
     """One hatched grey staircase over the infeasible cells (cell centres at integers)."""
     from matplotlib.patches import Polygon
 
@@ -68,7 +73,7 @@ def infeasible_patch(size: int):  # -> matplotlib Polygon
     return Polygon(pts, closed=True, facecolor="0.85", edgecolor="0.6", hatch="///", linewidth=0)
 
 
-def draw_heatmaps(data: Sequence[HeatmapData]):  # -> matplotlib Figure
+def draw_heatmaps(data: Sequence[HeatmapData]) -> Figure:
     """3 rows (representative, runs filled, mean best) x one column per algorithm."""
     import matplotlib.pyplot as plt
     from matplotlib.colors import BoundaryNorm, Normalize

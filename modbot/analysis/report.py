@@ -16,13 +16,13 @@ import numpy as np
 
 from modbot.analysis import figures as F
 from modbot.analysis.heatmaps import HeatmapData, draw_heatmaps, heatmap_data
-from modbot.analysis.loading import RunData, Skipped, by_algorithm, display_name, load_runs
+from modbot.analysis.loading import RunData, by_algorithm, display_name, load_runs
 from modbot.analysis.metrics import METRICS, band, common_evaluations, evaluation_grid, value_at
 from modbot.analysis.page import FigureEntry, write_html, write_markdown
 from modbot.analysis.statistics import Statistics, compute_statistics
 from modbot.analysis.tables import Table, runs_table, statistics_tables
 from modbot.errors import ModbotError
-from modbot.storage import is_run
+from modbot.storage import Skipped, is_run
 
 
 class ReportOutputError(ModbotError):

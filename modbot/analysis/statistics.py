@@ -21,7 +21,7 @@ from statsmodels.stats.multitest import multipletests
 ALPHA = 0.05
 
 
-def a12(x: Sequence[float], y: Sequence[float]) -> float:
+def a12(x: Sequence[float] | np.ndarray, y: Sequence[float] | np.ndarray) -> float:
     """Vargha-Delaney A12: probability that a value of x beats one of y (ties count half)."""
     xa, ya = np.asarray(x, float)[:, None], np.asarray(y, float)[None, :]
     if xa.size == 0 or ya.size == 0:
@@ -39,7 +39,7 @@ def holm(pvalues: Sequence[float]) -> np.ndarray:
     """Holm-adjusted p-values (statsmodels)."""
     if len(pvalues) == 0:
         return np.array([])
-    return multipletests(np.asarray(pvalues, float), alpha=ALPHA, method="holm")[1]
+    return np.asarray(multipletests(np.asarray(pvalues, float), alpha=ALPHA, method="holm")[1], dtype=float)
 
 
 @dataclass(frozen=True)

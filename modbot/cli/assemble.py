@@ -76,7 +76,7 @@ def _assemble(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("assemble", help="build instructions, robot file and pictures for the elite of a cell")
     p.add_argument("cell", help="the cell M,J: M non-movable modules (root included), J joints, e.g. 3,2")
     p.add_argument(

@@ -21,7 +21,7 @@ from modbot.search.campaign import (
 )
 from modbot.search.evaluators import Evaluator, make_evaluator
 from modbot.search.runner import EvolutionRun
-from modbot.storage.run_store import FINISHED
+from modbot.storage import FINISHED
 
 
 def run_jobs(jobs: list[Job], evaluator: Evaluator, progress: bool) -> None:
@@ -111,7 +111,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     add_backend_arguments(p)
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("experiment", help="run every repetition of every algorithm (resumable)")
     _common(p)
     p.add_argument("--repetitions", type=int, default=30, help="runs per algorithm (default 30)")

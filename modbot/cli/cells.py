@@ -39,7 +39,7 @@ def _cells(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("cells", help="list the filled cells M,J of a run's repertoire with their fitness")
     p.add_argument(
         "--run",

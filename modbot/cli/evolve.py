@@ -15,7 +15,7 @@ from modbot.config.schema import ALGORITHMS, RunConfig, read_config_file, resolv
 from modbot.errors import ConfigError, ModbotError
 from modbot.search.evaluators import Evaluator, make_evaluator
 from modbot.search.runner import EvolutionRun, Progress, RunSummary
-from modbot.storage.run_store import FINISHED, RunStore, store_path
+from modbot.storage import FINISHED, RunStore, store_path
 
 
 class Interrupted(ModbotError):
@@ -59,7 +59,7 @@ def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]
     config = resolve_config(
         args.algorithm, user, {"evaluations": args.evaluations}, source=str(args.config or "command line")
     )
-    seed = int(np.random.SeedSequence().entropy % (2**31)) if args.seed is None else args.seed
+    seed = int(np.random.SeedSequence().generate_state(1)[0] % (2**31)) if args.seed is None else args.seed
     if seed < 0:
         raise ConfigError(f"--seed must be >= 0, got {seed}")
     out = args.out or default_run_dir(config.algorithm, seed)
@@ -159,7 +159,7 @@ def add_backend_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("evolve", help="evolve robots with EA, NSGA-II or MAP-Elites")
     p.add_argument("--algorithm", choices=ALGORITHMS, default=None)
     p.add_argument("--config", type=Path, default=None, help="YAML config (overrides the algorithm's defaults)")

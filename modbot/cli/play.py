@@ -24,7 +24,7 @@ def default_config(port: str, robot: RobotFile) -> HardwareConfig:
 
 def _recording_path(args: argparse.Namespace, name: str, kind: str) -> Path:
     if args.rerun is not None:
-        return args.rerun
+        return Path(args.rerun)
     stamp = dt.datetime.now().strftime("%Y%m%d-%H%M%S")
     return Path("recordings") / f"{name}-{kind}-{stamp}.rrd"
 
@@ -89,7 +89,7 @@ def _play(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("play", help="play the elite of a cell on the robot (--port) or in MuJoCo (--sim)")
     p.add_argument("cell", nargs="?", default=None, help="the cell M,J whose elite to play")
     p.add_argument("--run", type=Path, default=None, help="run folder (default: the newest under ./runs/)")

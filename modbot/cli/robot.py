@@ -50,7 +50,7 @@ def _write_checked(path: Path, write) -> None:  # type: ignore[no-untyped-def]
         raise ModbotError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("random", help="write a random robot genome")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("-o", "--output", type=Path, required=True, help="genome file to write (JSON)")

@@ -11,7 +11,7 @@ from modbot.hardware.emulator.serve import parse_ids
 from modbot.hardware.servo_tools import move, scan, set_id
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     parser = subparsers.add_parser("servos", help="scan a servo bus, change IDs, bench-move")
     sub = parser.add_subparsers(dest="servos_command", metavar="ACTION")
     sub.required = True

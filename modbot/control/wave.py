@@ -58,7 +58,7 @@ def param_bounds() -> tuple[np.ndarray, np.ndarray]:
 
 def clamp_setpoints(theta: np.ndarray, limits: tuple[float, float] = JOINT_LIMITS) -> np.ndarray:
     """Clamp joint angles to the joint range; every setpoint path goes through here."""
-    return np.clip(theta, limits[0], limits[1])
+    return np.asarray(np.clip(theta, limits[0], limits[1]))
 
 
 def wave_setpoints(params: np.ndarray, t: np.ndarray | float, limits: tuple[float, float] = JOINT_LIMITS) -> np.ndarray:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -83,11 +82,11 @@ class PlayRecorder:
         self.warnings: list[str] = [warning] if warning else []
         self.chunk_ticks = chunk_ticks
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(robot))
-        sinks: list[rr.sinks.LogSinkLike] = [rr.FileSink(str(self.path))]  # type: ignore[attr-defined]
+        sinks: list[rr.sinks.LogSinkLike] = [rr.FileSink(str(self.path))]
         if spawn:
             try:
                 self.rec.spawn(connect=False)
-                sinks.append(rr.GrpcSink())  # type: ignore[attr-defined]
+                sinks.append(rr.GrpcSink())
             except Exception as exc:  # noqa: BLE001 - no viewer binary / no display: keep the file
                 self.warnings.append(f"no Rerun viewer could be started ({exc}); recording to {self.path} only")
         self.rec.set_sinks(*sinks)
@@ -187,10 +186,6 @@ class PlayRecorder:
             self.rec.log(f"{self.root}/world/root_path", rr.LineStrips3D([np.array(self._root_path)]), static=True)
         self.rec.flush()
         self.rec.disconnect()
-
-    def report_warnings(self) -> None:
-        for w in self.warnings:
-            print(f"modbot: warning: {w}", file=sys.stderr)
 
 
 def read_root_path(path: Path, root: str = "sim") -> tuple[np.ndarray, np.ndarray]:

@@ -94,6 +94,8 @@ class _PortHandler(sdk.PortHandler):
     latency timer is set to 1 ms (or an emulator) a shorter wait makes scans fast.
     """
 
+    is_open: bool  # set by the SDK's base class
+
     def __init__(self, port_name: str, serial_factory: SerialFactory, latency_ms: float) -> None:
         super().__init__(port_name)
         self._serial_factory = serial_factory

@@ -159,10 +159,10 @@ def _check_joints(joints: Sequence[FirmwareJoint], model: FirmwareServo) -> None
     for k, j in enumerate(joints):
         if not isinstance(j, FirmwareJoint):
             raise FirmwareError(f"joint {k} must be a FirmwareJoint, got {type(j).__name__}")
-        sid = j.servo_id
-        if isinstance(sid, bool) or not isinstance(sid, numbers.Integral) or not 0 <= sid <= 253:
-            raise FirmwareError(f"joint {k}: servo ID must be an integer in 0..253, got {sid!r}")
-        sid = int(sid)
+        given: object = j.servo_id  # checked at run time: callers may pass anything
+        if isinstance(given, bool) or not isinstance(given, numbers.Integral) or not 0 <= int(given) <= 253:
+            raise FirmwareError(f"joint {k}: servo ID must be an integer in 0..253, got {given!r}")
+        sid = int(given)
         if sid in seen:
             raise FirmwareError(f"joint {k}: servo ID {sid} is used twice; every joint needs its own ID")
         seen.add(sid)
@@ -261,9 +261,10 @@ def render_header(
     joints = list(joints)
     servo = firmware_servo(model)
     proto = _finite(protocol, "protocol")
-    if isinstance(baud, bool) or not isinstance(baud, numbers.Integral):
+    given: object = baud  # checked at run time: callers may pass anything
+    if isinstance(given, bool) or not isinstance(given, numbers.Integral):
         raise FirmwareError(f"baud must be an integer, got {baud!r}")
-    baud = int(baud)
+    baud = int(given)
     rate = _finite(control_rate_hz, "control rate")
     duration = _finite(duration_s, "duration")
     ramp = _finite(ramp_s, "ramp time")

@@ -6,11 +6,14 @@ import time
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+import numpy as np
+
 from modbot.control.wave import JOINT_LIMITS
+from modbot.errors import HardwareError
 from modbot.hardware.channels import ServoChannel, TickConverter
 from modbot.hardware.control_tables import MODELS_BY_NUMBER, ServoModel, model_name
 from modbot.hardware.dynamixel_link import DynamixelLink
-from modbot.hardware.errors import CommError, HardwareError
+from modbot.hardware.errors import CommError
 
 MAX_ID = 253
 
@@ -57,7 +60,7 @@ def scan(link: DynamixelLink, ids: Iterable[int] = range(MAX_ID + 1)) -> list[Se
         firmware = link.read(servo_id, model, "firmware_version")
         ticks = link.read(servo_id, model, "present_position", signed=True)
         volts = link.read(servo_id, model, model.voltage_field) * model.voltage_unit
-        rad = float(TickConverter([ServoChannel(servo_id, model)]).to_rad([ticks])[0])
+        rad = float(TickConverter([ServoChannel(servo_id, model)]).to_rad(np.array([ticks]))[0])
         out.append(ServoInfo(servo_id, number, model.name, firmware, ticks, rad, volts))
     return out
 
@@ -96,8 +99,8 @@ def move(link: DynamixelLink, servo_id: int, angle: float, hold: float = 1.0) ->
         raise HardwareError(f"{link.port}: no servo answers at ID {servo_id}")
     model = _known_model(link, servo_id, number)
     conv = TickConverter([ServoChannel(servo_id, model, limits=JOINT_LIMITS)])
-    commanded = float(conv.clamp([angle])[0])
-    goal = int(conv.to_ticks([commanded])[0])
+    commanded = float(conv.clamp(np.array([angle]))[0])
+    goal = int(conv.to_ticks(np.array([commanded]))[0])
     try:
         present = link.read(servo_id, model, "present_position", signed=True)
         link.write(servo_id, model, "goal_position", present)
@@ -109,4 +112,4 @@ def move(link: DynamixelLink, servo_id: int, angle: float, hold: float = 1.0) ->
         reached = link.read(servo_id, model, "present_position", signed=True)
     finally:
         link.write(servo_id, model, "torque_enable", 0)
-    return commanded, float(conv.to_rad([reached])[0])
+    return commanded, float(conv.to_rad(np.array([reached]))[0])

@@ -18,7 +18,7 @@ import numpy as np
 
 from modbot.config.schema import ALGORITHMS, RunConfig, resolve_config
 from modbot.errors import ConfigError
-from modbot.storage.run_store import RunStore, store_path
+from modbot.storage import RunStore, store_path
 
 MANIFEST = "campaign.json"
 

@@ -130,7 +130,9 @@ class DaskEvaluator(Evaluator):
             from dask.distributed import Client, LocalCluster
         except ImportError:
             raise ModbotError("--cluster needs dask.distributed: pip install 'modbot[cluster]'") from None
-        self._cluster = None
+        # dask ships partial annotations; the client and cluster are used through a few calls only
+        self._cluster: Any = None
+        self._client: Any = None
         try:
             if address == "local":
                 n = workers or os.cpu_count() or 1

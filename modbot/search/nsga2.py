@@ -32,7 +32,8 @@ class _Member:
 def diversity(values: np.ndarray) -> np.ndarray:
     """D for each member: mean over the population of 1 - exp(-|v_x - v_y|)."""
     v = np.asarray(values, dtype=float)
-    return (1.0 - np.exp(-np.abs(v[:, None] - v[None, :]))).mean(axis=1)
+    distance: np.ndarray = (1.0 - np.exp(-np.abs(v[:, None] - v[None, :]))).mean(axis=1)
+    return distance
 
 
 def objectives(population: list[Individual]) -> np.ndarray:

@@ -195,4 +195,4 @@ def to_mjcf(phenotype: Phenotype, physics: PhysicsSettings | None = None) -> str
     """MJCF text of the robot, loadable by MuJoCo's own viewer (python -m mujoco.viewer)."""
     spec = build_spec(phenotype, physics)
     spec.compile()
-    return spec.to_xml()
+    return str(spec.to_xml())

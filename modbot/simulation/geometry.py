@@ -12,7 +12,7 @@ def _axis(v: np.ndarray) -> np.ndarray:
     a = np.rint(np.asarray(v, dtype=float)).astype(int)
     if np.abs(a).sum() != 1:
         raise ValueError(f"expected a signed unit axis, got {v}")
-    return a
+    return np.asarray(a)
 
 
 def _cross_matrix(k: np.ndarray) -> np.ndarray:
@@ -23,7 +23,8 @@ def rotation_about(axis: np.ndarray, quarter_turns: int) -> np.ndarray:
     """Rotation of quarter_turns x 90 degrees about a unit axis (Rodrigues with exact sin/cos)."""
     k = _cross_matrix(_axis(axis))
     s, c = [(0, 1), (1, 0), (0, -1), (-1, 0)][quarter_turns % 4]
-    return IDENTITY + s * k + (1 - c) * (k @ k)
+    rotation: np.ndarray = IDENTITY + s * k + (1 - c) * (k @ k)
+    return rotation
 
 
 def rotation_aligning(a: np.ndarray, b: np.ndarray) -> np.ndarray:
