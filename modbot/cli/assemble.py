@@ -6,19 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from modbot.assembly.errors import CellError
-from modbot.assembly.instructions import assembly_guide, guide_markdown, guide_text
-from modbot.assembly.render import Picture, render_pictures
-from modbot.assembly.robot_file import (
-    DEFAULT_MODEL,
-    Provenance,
-    robot_from_genome,
-    save_robot_file,
-)
+from modbot.cli.parsing import DEFAULT_SERVO_MODEL, SERVO_MODELS
 from modbot.errors import ModbotError
-from modbot.hardware.control_tables import MODELS
-from modbot.repertoire import parse_cell
-from modbot.storage import open_archive
 
 ROBOT_FILE = "robot.yaml"
 GUIDE_FILE = "assembly.md"
@@ -33,6 +22,13 @@ def _write(path: Path, text: str) -> None:
 
 
 def _assemble(args: argparse.Namespace) -> int:
+    from modbot.assembly.errors import CellError
+    from modbot.assembly.instructions import assembly_guide, guide_markdown, guide_text
+    from modbot.assembly.render import Picture, render_pictures
+    from modbot.assembly.robot_file import Provenance, robot_from_genome, save_robot_file
+    from modbot.repertoire import parse_cell
+    from modbot.storage import open_archive
+
     cell = parse_cell(args.cell)
     archive = open_archive(args.run)
     elite = archive.elite(cell)
@@ -90,8 +86,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--steps", action="store_true", help="also one picture per step, the new module highlighted")
     p.add_argument(
         "--model",
-        choices=tuple(MODELS),
-        default=DEFAULT_MODEL,
-        help=f"servo model of every joint (default {DEFAULT_MODEL})",
+        choices=SERVO_MODELS,
+        default=DEFAULT_SERVO_MODEL,
+        help=f"servo model of every joint (default {DEFAULT_SERVO_MODEL})",
     )
     p.set_defaults(func=_assemble)

@@ -6,26 +6,21 @@ import argparse
 import csv
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from modbot.cli.evolve import add_backend_arguments, run_with_signals
-from modbot.config.schema import read_config_file
-from modbot.search.campaign import (
-    SWEEP_GRID,
-    Job,
-    check_manifest,
-    experiment_jobs,
-    open_job,
-    parse_algorithms,
-    rank_sweep,
-    sweep_jobs,
-)
-from modbot.search.evaluators import Evaluator, make_evaluator
-from modbot.search.runner import EvolutionRun
-from modbot.storage import FINISHED
+
+if TYPE_CHECKING:  # the search stack loads when a campaign starts, not for --help
+    from modbot.search.campaign import Job
+    from modbot.search.evaluators import Evaluator
 
 
 def run_jobs(jobs: list[Job], evaluator: Evaluator, progress: bool) -> None:
     """Run every job in order, skipping finished ones and resuming unfinished ones."""
+    from modbot.search.campaign import open_job
+    from modbot.search.runner import EvolutionRun
+    from modbot.storage import FINISHED
+
     for k, job in enumerate(jobs, 1):
         with open_job(job) as store:
             if store.status == FINISHED:
@@ -43,6 +38,10 @@ def run_jobs(jobs: list[Job], evaluator: Evaluator, progress: bool) -> None:
 
 
 def _experiment(args: argparse.Namespace) -> int:
+    from modbot.config.schema import read_config_file
+    from modbot.search.campaign import check_manifest, experiment_jobs, parse_algorithms
+    from modbot.search.evaluators import make_evaluator
+
     user = read_config_file(args.config) if args.config else {}
     algorithms = parse_algorithms(args.algorithms)
     jobs = experiment_jobs(args.out, user, algorithms, args.repetitions, args.seed, args.evaluations)
@@ -63,6 +62,10 @@ def _experiment(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
+    from modbot.config.schema import read_config_file
+    from modbot.search.campaign import SWEEP_GRID, check_manifest, parse_algorithms, rank_sweep, sweep_jobs
+    from modbot.search.evaluators import make_evaluator
+
     user = read_config_file(args.config) if args.config else {}
     algorithms = parse_algorithms(args.algorithms)
     jobs = sweep_jobs(args.out, user, algorithms, args.seed, args.evaluations)
@@ -101,10 +104,14 @@ def _common(p: argparse.ArgumentParser) -> None:
         "--config",
         type=Path,
         default=None,
-        help="YAML: shared keys, plus optional sections named ea / nsga2 / map-elites",
+        help="YAML: shared keys, plus optional sections named ea / nsga2 / map-elites (default: none)",
     )
-    p.add_argument("--algorithms", default="ea,nsga2,map-elites", help="comma-separated (default: all three)")
-    p.add_argument("--evaluations", type=int, default=None, help="evaluation budget of every run")
+    p.add_argument(
+        "--algorithms", default="ea,nsga2,map-elites", help="comma-separated algorithms (default: all three)"
+    )
+    p.add_argument(
+        "--evaluations", type=int, default=None, help="evaluation budget of every run (default: the config's)"
+    )
     p.add_argument("--seed", type=int, default=0, help="master seed; run seeds derive from it (default 0)")
     p.add_argument("--out", type=Path, required=True, help="campaign folder (one run folder per run inside)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -112,10 +119,26 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("experiment", help="run every repetition of every algorithm (resumable)")
+    p = sub.add_parser(
+        "experiment",
+        help="run every repetition of every algorithm (resumable)",
+        description="The paper's experiment: --repetitions runs of each algorithm, each with its own seed "
+        "derived from --seed, into OUT/<algorithm>/rep-NN/ (one run folder each, as `modbot evolve` "
+        "writes). Run the same command again to resume: finished runs are skipped, unfinished ones "
+        "continue. Analyse the result with `modbot report OUT --out REPORT`.",
+    )
     _common(p)
     p.add_argument("--repetitions", type=int, default=30, help="runs per algorithm (default 30)")
     p.set_defaults(func=_experiment)
-    p = sub.add_parser("sweep", help="Table I parameter search: 81 settings per algorithm, ranked")
+    p = sub.add_parser(
+        "sweep",
+        help="Table I parameter search: 81 settings per algorithm, ranked",
+        description="The paper's Table I parameter search. For each algorithm it runs one run per "
+        "combination of morphological mutation, crossover and controller mutation in {0.05, 0.1, 0.2} "
+        "and controller sigma in {0.01, 0.05, 0.1} (3^4 = 81 settings), all with the algorithm's seed, "
+        "into OUT/<algorithm>/<setting>/. Then it ranks the settings of each algorithm by final max "
+        "fitness (ties: QD-score), prints the ranking and writes it to OUT/sweep.csv. Resumable like "
+        "`experiment`.",
+    )
     _common(p)
     p.set_defaults(func=_sweep)

@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from modbot.repertoire import RunArchive
-from modbot.storage import open_archive
+if TYPE_CHECKING:
+    from modbot.repertoire import RunArchive
 
 
 def cells_table(archive: RunArchive, sort: str = "cell") -> list[str]:
@@ -34,13 +35,22 @@ def cells_table(archive: RunArchive, sort: str = "cell") -> list[str]:
 
 
 def _cells(args: argparse.Namespace) -> int:
+    from modbot.storage import open_archive
+
     archive = open_archive(args.run)
     print("\n".join(cells_table(archive, args.sort)))
     return 0
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("cells", help="list the filled cells M,J of a run's repertoire with their fitness")
+    p = sub.add_parser(
+        "cells",
+        help="list the filled cells M,J of a run's repertoire with their fitness",
+        description="List the filled cells M,J of a run's repertoire (M non-movable modules, the root "
+        "included, and J joints), the fitness and generation of each elite, the best one marked. Any "
+        "cell can then be built (modbot assemble M,J), watched (modbot view M,J / modbot video M,J) or "
+        "played (modbot play M,J).",
+    )
     p.add_argument(
         "--run",
         type=Path,

@@ -6,16 +6,20 @@ import argparse
 import datetime as dt
 import signal
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from types import FrameType
+from typing import TYPE_CHECKING
 
-import numpy as np
-
-from modbot.config.schema import ALGORITHMS, RunConfig, read_config_file, resolve_config
+from modbot.cli.parsing import ALGORITHM_CHOICES
 from modbot.errors import ConfigError, ModbotError
-from modbot.search.evaluators import Evaluator, make_evaluator
-from modbot.search.runner import EvolutionRun, Progress, RunSummary
-from modbot.storage import FINISHED, RunStore, store_path
+
+if TYPE_CHECKING:  # the run's modules load when a run starts, not for --help
+    from modbot.config.schema import RunConfig
+    from modbot.search.evaluators import Evaluator
+    from modbot.search.runner import EvolutionRun, Progress, RunSummary
+    from modbot.storage import RunStore
+    from modbot.viewing.run_stream import RunStream
 
 
 class Interrupted(ModbotError):
@@ -34,6 +38,9 @@ def default_run_dir(algorithm: str, seed: int, root: Path = Path("runs")) -> Pat
 
 def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConfig, int]:
     """The existing store to continue; its stored config and seed win, conflicts are errors."""
+    from modbot.config.schema import resolve_config
+    from modbot.storage import RunStore, store_path
+
     store = RunStore.open(out, readonly=False)
     try:
         config = resolve_config(store.algorithm, store.config(), source=str(store_path(out)))
@@ -53,6 +60,11 @@ def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConf
 
 def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]:
     """A fresh store for a new run, from --algorithm / --config / --evaluations / --seed."""
+    import numpy as np
+
+    from modbot.config.schema import read_config_file, resolve_config
+    from modbot.storage import RunStore
+
     if not args.algorithm and not args.config:
         raise ConfigError("choose --algorithm (ea, nsga2 or map-elites) or give a --config with an 'algorithm' key")
     user = read_config_file(args.config) if args.config else {}
@@ -94,16 +106,26 @@ class _ProgressBar:
         self.bar.close()
 
 
-def run_with_signals(run: EvolutionRun, evaluator: Evaluator, progress: bool) -> RunSummary:
-    """Run; SIGTERM behaves like Ctrl-C: the committed generations stay, the one in flight goes."""
+def run_with_signals(
+    run: EvolutionRun, evaluator: Evaluator, progress: bool, also: Callable[[Progress], None] | None = None
+) -> RunSummary:
+    """Run; SIGTERM behaves like Ctrl-C: the committed generations stay, the one in flight goes.
+
+    `also` is called after each generation too (the live view of `--rerun` / `--spawn`)."""
 
     def _term(signum: int, frame: FrameType | None) -> None:
         raise KeyboardInterrupt
 
     old = signal.signal(signal.SIGTERM, _term)
     bar = _ProgressBar(run.config.evaluations, run.evaluations, progress)
+
+    def _both(p: Progress) -> None:
+        bar(p)
+        if also is not None:
+            also(p)
+
     try:
-        return run.run(evaluator, bar)
+        return run.run(evaluator, _both)
     except KeyboardInterrupt:
         raise Interrupted(
             f"interrupted after generation {run.gen - 1}; nothing committed is lost. "
@@ -125,6 +147,10 @@ def print_summary(summary: RunSummary, out: Path, algorithm: str, seed: int) -> 
 
 
 def _evolve(args: argparse.Namespace) -> int:
+    from modbot.search.evaluators import make_evaluator
+    from modbot.search.runner import EvolutionRun
+    from modbot.storage import FINISHED
+
     if args.resume:
         if args.out is None:
             raise ConfigError("--resume needs --out DIR (the run to continue)")
@@ -137,6 +163,7 @@ def _evolve(args: argparse.Namespace) -> int:
             print(f"{out} is already finished ({config.evaluations} evaluations); nothing to do")
             return 0
         run = EvolutionRun(config, seed, store)
+        live = open_live_view(args, run)
         with make_evaluator(args.workers, args.cluster) as evaluator:
             where = f"resuming after generation {run.resumed_from}, " if run.resumed_from is not None else ""
             print(
@@ -144,9 +171,25 @@ def _evolve(args: argparse.Namespace) -> int:
                 f"{evaluator.description} -> {out}",
                 file=sys.stderr,
             )
-            summary = run_with_signals(run, evaluator, progress=not args.quiet)
+            try:
+                summary = run_with_signals(run, evaluator, progress=not args.quiet, also=live)
+            finally:
+                if live is not None:
+                    live.close()
     print_summary(summary, out, config.algorithm, seed)
     return 0
+
+
+def open_live_view(args: argparse.Namespace, run: EvolutionRun) -> RunStream | None:
+    """The Rerun live view of `--rerun FILE.rrd` / `--spawn`, or None."""
+    if args.rerun is None and not args.spawn:
+        return None
+    from modbot.viewing.run_stream import RunStream
+
+    stream = RunStream(run.repertoire, run.store, path=args.rerun, spawn=args.spawn)
+    for warning in stream.warnings:
+        print(f"modbot: warning: {warning}", file=sys.stderr)
+    return stream
 
 
 def add_backend_arguments(p: argparse.ArgumentParser) -> None:
@@ -155,18 +198,46 @@ def add_backend_arguments(p: argparse.ArgumentParser) -> None:
         "--cluster",
         default=None,
         metavar="ADDRESS",
-        help="evaluate on a Dask cluster: tcp://HOST:8786, or 'local' for a LocalCluster",
+        help="evaluate on a Dask cluster: tcp://HOST:8786, or 'local' for a LocalCluster "
+        "(default: a local process pool)",
     )
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("evolve", help="evolve robots with EA, NSGA-II or MAP-Elites")
-    p.add_argument("--algorithm", choices=ALGORITHMS, default=None)
-    p.add_argument("--config", type=Path, default=None, help="YAML config (overrides the algorithm's defaults)")
-    p.add_argument("--evaluations", type=int, default=None, help="evaluation budget (default 100000)")
+    p = sub.add_parser(
+        "evolve",
+        help="evolve robots with EA, NSGA-II or MAP-Elites",
+        description="One run of one algorithm into a run folder (run.sqlite: every generation, every "
+        "evaluation, the repertoire, a checkpoint). The configuration is the algorithm's defaults (the "
+        "paper's Table III; print them with `modbot config show ALGORITHM`) with --config and "
+        "--evaluations on top. Ctrl-C or a kill keeps every committed generation: continue with "
+        "--resume --out DIR, which ends exactly where an uninterrupted run would.",
+    )
+    p.add_argument("--algorithm", choices=ALGORITHM_CHOICES, default=None, help=ALGORITHM_HELP)
+    p.add_argument(
+        "--config", type=Path, default=None, help="YAML config (overrides the algorithm's defaults; default: none)"
+    )
+    p.add_argument(
+        "--evaluations", type=int, default=None, help="evaluation budget (default: the config's, the paper's 100000)"
+    )
     p.add_argument("--seed", type=int, default=None, help="random seed (default: drawn and stored)")
     p.add_argument("--out", type=Path, default=None, help="run folder (default: a new folder under ./runs/)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_backend_arguments(p)
+    p.add_argument(
+        "--rerun",
+        type=Path,
+        default=None,
+        metavar="FILE.rrd",
+        help="also record a live view of the run to this Rerun file: per generation max and mean fitness, "
+        "coverage, QD-score and the repertoire heatmap (default: none)",
+    )
+    p.add_argument("--spawn", action="store_true", help="stream that live view to a Rerun viewer (started if needed)")
     p.set_defaults(func=_evolve)
+
+
+ALGORITHM_HELP = (
+    "ea (single-objective EA), nsga2 (NSGA-II with module-count diversity), map-elites (MAP-Elites over "
+    "the (m, j) grid) (default: the 'algorithm' key of --config)"
+)

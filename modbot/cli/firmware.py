@@ -5,16 +5,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from modbot.deploy.channels import robot_channels
-from modbot.deploy.robot_source import choose_robot
+from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.errors import ModbotError
-from modbot.hardware.control_tables import get_model
-from modbot.hardware.firmware import FirmwareJoint, write_firmware
-from modbot.hardware.hardware_config import load_hardware_config
 
 
 def _firmware(args: argparse.Namespace) -> int:
-    choice = choose_robot(args.cell, args.run, args.robot)
+    from modbot.deploy.channels import robot_channels
+    from modbot.hardware.control_tables import get_model
+    from modbot.hardware.firmware import FirmwareJoint, write_firmware
+    from modbot.hardware.hardware_config import load_hardware_config
+
+    choice = robot_from_args(args)
     robot = choice.robot
     if not robot.joints:
         raise ModbotError("this robot has no joints: there is nothing for the firmware to play")
@@ -47,11 +48,20 @@ def _firmware(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("firmware", help="write an Arduino sketch that plays a robot without a PC")
-    p.add_argument("cell", nargs="?", default=None, help="the cell M,J whose elite to play")
-    p.add_argument("--run", type=Path, default=None, help="run folder (default: the newest under ./runs/)")
-    p.add_argument("--robot", type=Path, default=None, help="a robot file (robot.yaml from modbot assemble)")
-    p.add_argument("--hardware", type=Path, default=None, help="hardware config for baud, rate and calibration")
+    p = sub.add_parser(
+        "firmware",
+        help="write an Arduino sketch that plays a robot without a PC",
+        description="Write a self-contained Arduino sketch folder (OpenCM9.04 / OpenRB-150) that plays "
+        "the robot's wave controller without a PC, and a bridge sketch that turns the board into the "
+        "USB-to-Dynamixel adapter `modbot play` talks to. Build and flash as docs/firmware.md explains.",
+    )
+    add_robot_arguments(p)
+    p.add_argument(
+        "--hardware",
+        type=Path,
+        default=None,
+        help="hardware config for baud, rate and calibration (default: 1 Mbps, 50 Hz, no calibration)",
+    )
     p.add_argument("--duration", type=float, default=20.0, help="seconds of wave per play (default 20)")
     p.add_argument("--out", type=Path, required=True, help="folder to write the sketch folders into")
     p.set_defaults(func=_firmware)

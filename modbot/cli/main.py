@@ -1,4 +1,10 @@
-"""`modbot` command line: one subcommand module per job, errors as one line and an exit code."""
+"""`modbot` command line: one subcommand module per job, errors as one line and an exit code.
+
+Building the parser imports only the command modules, and they import nothing heavy at
+their top (MuJoCo, Rerun, the plotting and statistics stacks, Dask load inside the command
+that needs them), so `modbot --help`, `modbot COMMAND --help` and argument errors answer at
+once; tests/cli/test_startup.py keeps it so.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +14,7 @@ import sys
 from collections.abc import Sequence
 
 from modbot import __version__
+from modbot.cli.parsing import ModbotParser, describe_commands
 from modbot.errors import ModbotError
 
 #: Subcommand modules under modbot.cli; each defines register(subparsers).
@@ -15,27 +22,36 @@ COMMAND_MODULES: tuple[str, ...] = (
     "robot",  # random, evaluate, export-mjcf
     "evolve",  # evolve
     "campaign",  # experiment, sweep
+    "config",  # config show
     "servos",  # scan, set-id, move (Dynamixel bench tools)
     "emulator",  # emulated Dynamixel bus on a pty
     "cells",  # list the filled cells of a run
     "assemble",  # build guide, robot file and pictures of a cell
     "report",  # report: figures and statistics across runs
     "show",  # show: one run in the terminal
+    "view",  # view: a robot in MuJoCo's interactive viewer
+    "video",  # video: MP4 / GIF of a robot, rendered off-screen
     "play",  # play a cell's elite on the robot or in MuJoCo, logged to Rerun
     "firmware",  # Arduino sketch for untethered playback
 )
 
+DESCRIPTION = """\
+Evolve modular robots in MuJoCo and play them on Dynamixel hardware.
+
+A robot is named the same way by every command that takes one (evaluate, export-mjcf,
+view, video, play, firmware): a genome file (.json), a robot file from `modbot assemble`
+(robot.yaml / .json), or a cell M,J of a run (--run DIR, default: the newest under ./runs/).
+Run `modbot COMMAND --help` for a command's options and defaults."""
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="modbot",
-        description="Evolve modular robots in MuJoCo and play them on Dynamixel hardware.",
-    )
+    parser = ModbotParser(prog="modbot", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"modbot {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=ModbotParser)
     sub.required = True
     for name in COMMAND_MODULES:
         importlib.import_module(f"modbot.cli.{name}").register(sub)
+    describe_commands(parser)
     return parser
 
 

@@ -6,17 +6,23 @@ import argparse
 import datetime as dt
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from modbot.assembly.robot_file import DEFAULT_MODEL, RobotFile
-from modbot.deploy.robot_source import choose_robot
-from modbot.deploy.session import PlayOutcome, play_in_simulation, play_on_hardware
+from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.errors import ModbotError
-from modbot.hardware.hardware_config import HardwareConfig, load_hardware_config, parse_hardware_config
+
+if TYPE_CHECKING:  # MuJoCo, Rerun and the serial stack load when a play starts, not for --help
+    from modbot.assembly.robot_file import RobotFile
+    from modbot.deploy.session import PlayOutcome
+    from modbot.hardware.hardware_config import HardwareConfig
 
 
 def default_config(port: str, robot: RobotFile) -> HardwareConfig:
     """The bus a hardware config with only a port would describe (the loader's defaults:
     1 Mbps, 50 Hz, ...), with the robot file's own servo mapping and no bench calibration."""
+    from modbot.assembly.robot_file import DEFAULT_MODEL
+    from modbot.hardware.hardware_config import parse_hardware_config
+
     model = robot.joints[0].model if robot.joints else DEFAULT_MODEL
     servos = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
     return parse_hardware_config({"port": port, "model": model, "servos": servos}, "built-in defaults")
@@ -42,9 +48,12 @@ def _report(outcome: PlayOutcome, what: str) -> None:
 
 
 def _play(args: argparse.Namespace) -> int:
+    from modbot.deploy.session import play_in_simulation, play_on_hardware
+    from modbot.hardware.hardware_config import load_hardware_config
+
     if args.sim and args.port:
         raise ModbotError("--sim plays in MuJoCo; leave out --port")
-    choice = choose_robot(args.cell, args.run, args.robot)
+    choice = robot_from_args(args)
     robot = choice.robot
     if args.sim:
         settings = choice.settings
@@ -90,12 +99,22 @@ def _play(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("play", help="play the elite of a cell on the robot (--port) or in MuJoCo (--sim)")
-    p.add_argument("cell", nargs="?", default=None, help="the cell M,J whose elite to play")
-    p.add_argument("--run", type=Path, default=None, help="run folder (default: the newest under ./runs/)")
-    p.add_argument("--robot", type=Path, default=None, help="a robot file (robot.yaml from modbot assemble)")
-    p.add_argument("--port", default=None, help="serial port of the bus, e.g. /dev/ttyUSB0")
-    p.add_argument("--hardware", type=Path, default=None, help="hardware config (hardware_configs/*.yaml)")
+    p = sub.add_parser(
+        "play",
+        help="play a robot on the servo bus (--port) or in MuJoCo (--sim)",
+        description="Play a robot's wave controller on the Dynamixel bus of a bench (--port, with "
+        "--hardware for its calibration): the bus is checked against the robot first, torque is "
+        "ramped to the start pose, and released on every way out. With --sim it plays through the "
+        "MuJoCo backend of the same servo layer. Both are recorded to a Rerun file.",
+    )
+    add_robot_arguments(p)
+    p.add_argument("--port", default=None, help="serial port of the bus, e.g. /dev/ttyUSB0 (default: none)")
+    p.add_argument(
+        "--hardware",
+        type=Path,
+        default=None,
+        help="hardware config (hardware_configs/*.yaml) (default: the built-in defaults for --port)",
+    )
     p.add_argument("--sim", action="store_true", help="play through the MuJoCo backend instead of hardware")
     p.add_argument(
         "--duration",

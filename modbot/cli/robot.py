@@ -3,19 +3,20 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
-
+from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.errors import ModbotError
-from modbot.genome.io import load_genome, save_genome
-from modbot.genome.operators import random_genome
-from modbot.simulation.builder import to_mjcf
-from modbot.simulation.evaluate import evaluate_phenotype
-from modbot.simulation.phenotype import realise
 
 
 def _random(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from modbot.genome.io import save_genome
+    from modbot.genome.operators import random_genome
+    from modbot.simulation.phenotype import realise
+
     genome = random_genome(np.random.default_rng(args.seed))
     _write_checked(args.output, lambda p: save_genome(genome, p, meta={"seed": args.seed}))
     m, j = realise(genome).descriptors
@@ -24,8 +25,11 @@ def _random(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    phenotype = realise(load_genome(args.genome))
-    result = evaluate_phenotype(phenotype)
+    from modbot.simulation.evaluate import evaluate_phenotype
+
+    choice = robot_from_args(args)
+    phenotype = choice.robot.phenotype()
+    result = evaluate_phenotype(phenotype, choice.settings)
     m, j = result.m, result.j
     if result.valid:
         print(f"fitness {result.fitness:.4f} m  descriptors (m, j) = ({m}, {j})  realised modules {result.size}")
@@ -33,17 +37,29 @@ def _evaluate(args: argparse.Namespace) -> int:
         print(f"fitness invalid ({result.reason})  descriptors (m, j) = ({m}, {j})  realised modules {result.size}")
     for path, why in phenotype.dropped:
         print(f"  not realised: {path} ({why})")
+    if choice.recorded_fitness is not None:
+        s = choice.settings
+        print(
+            f"  fitness recorded by its run: {choice.recorded_fitness:.4f} m "
+            f"(evaluated as in the run: {s.warmup:g} s warm-up + {s.duration:g} s)"
+        )
     return 0 if result.valid else 1
 
 
 def _export(args: argparse.Namespace) -> int:
-    xml = to_mjcf(realise(load_genome(args.genome)))
+    from modbot.simulation.builder import START_KEY, to_mjcf
+
+    choice = robot_from_args(args)
+    xml = to_mjcf(choice.robot.phenotype(), choice.settings.resolved_physics())
     _write_checked(args.output, lambda p: Path(p).write_text(xml, encoding="utf-8"))
-    print(f"wrote {args.output} (open it with: python -m mujoco.viewer --mjcf {args.output})")
+    print(
+        f"wrote {args.output} with the keyframe {START_KEY!r} (open it with: python -m mujoco.viewer "
+        f"--mjcf {args.output}, or watch it move with: modbot view ...)"
+    )
     return 0
 
 
-def _write_checked(path: Path, write) -> None:  # type: ignore[no-untyped-def]
+def _write_checked(path: Path, write: Callable[[Path], object]) -> None:
     try:
         write(path)
     except OSError as exc:
@@ -51,16 +67,33 @@ def _write_checked(path: Path, write) -> None:  # type: ignore[no-untyped-def]
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("random", help="write a random robot genome")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p = sub.add_parser(
+        "random",
+        help="write a random robot genome",
+        description="Write a random genome (SPEC §3: size uniform in [1, 20], modules at random free "
+        "sockets, random wave parameters) to a JSON genome file, and print what it realises as.",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("-o", "--output", type=Path, required=True, help="genome file to write (JSON)")
     p.set_defaults(func=_random)
 
-    p = sub.add_parser("evaluate", help="simulate a genome: fitness, descriptors (m, j), size")
-    p.add_argument("genome", type=Path, help="genome file (JSON)")
+    p = sub.add_parser(
+        "evaluate",
+        help="simulate a robot: fitness, descriptors (m, j), size",
+        description="Simulate a robot the way a run evaluates it (2 s warm-up, then 20 s; or the run's "
+        "own settings for a cell or a robot file of a run) and print its fitness (XY distance of the "
+        "root over the window), its descriptors and the modules that are not realised. Exit code 1 "
+        "when the simulation is invalid (unstable).",
+    )
+    add_robot_arguments(p)
     p.set_defaults(func=_evaluate)
 
-    p = sub.add_parser("export-mjcf", help="write a genome's MuJoCo model (MJCF XML)")
-    p.add_argument("genome", type=Path, help="genome file (JSON)")
+    p = sub.add_parser(
+        "export-mjcf",
+        help="write a robot's MuJoCo model (MJCF XML)",
+        description="Write the MuJoCo model of a robot as MJCF XML, with a keyframe 'start_pose' (every "
+        "joint at its controller's t = 0 setpoint), for MuJoCo's own tools.",
+    )
+    add_robot_arguments(p)
     p.add_argument("-o", "--output", type=Path, required=True, help="MJCF file to write")
     p.set_defaults(func=_export)

@@ -4,15 +4,21 @@ from __future__ import annotations
 
 import argparse
 import math
+from typing import TYPE_CHECKING
 
 from modbot.errors import ModbotError
-from modbot.hardware.dynamixel_link import SUPPORTED_BAUDRATES, DynamixelLink
-from modbot.hardware.emulator.serve import parse_ids
-from modbot.hardware.servo_tools import move, scan, set_id
+
+if TYPE_CHECKING:  # the serial stack loads when a bus is opened, not for --help
+    from modbot.hardware.dynamixel_link import DynamixelLink
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    parser = subparsers.add_parser("servos", help="scan a servo bus, change IDs, bench-move")
+    parser = subparsers.add_parser(
+        "servos",
+        help="scan a servo bus, change IDs, bench-move",
+        description="Prepare and check real Dynamixel servos on a serial bus (a U2D2 / USB2Dynamixel "
+        "adapter, or the path `modbot emulator` prints).",
+    )
     sub = parser.add_subparsers(dest="servos_command", metavar="ACTION")
     sub.required = True
 
@@ -33,19 +39,21 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
     p = sub.add_parser("set-id", help="change a servo's ID (new servos ship with ID 1)")
     common(p)
-    p.add_argument("old", type=int)
-    p.add_argument("new", type=int)
+    p.add_argument("old", type=int, metavar="OLD", help="the servo's present ID (a new servo has ID 1)")
+    p.add_argument("new", type=int, metavar="NEW", help="the ID to give it, 0..253")
     p.set_defaults(func=_set_id)
 
     p = sub.add_parser("move", help="move one servo to an angle, then release torque")
     common(p)
-    p.add_argument("--id", type=int, required=True, dest="servo_id")
+    p.add_argument("--id", type=int, required=True, dest="servo_id", help="ID of the servo to move")
     p.add_argument("--angle", type=float, required=True, help="rad, clamped to [-1.57, 1.57]")
     p.add_argument("--hold", type=float, default=1.0, help="seconds to wait (default 1)")
     p.set_defaults(func=_move)
 
 
 def _link(args: argparse.Namespace) -> DynamixelLink:
+    from modbot.hardware.dynamixel_link import SUPPORTED_BAUDRATES, DynamixelLink
+
     if args.baud not in SUPPORTED_BAUDRATES:
         raise ModbotError(f"baud rate {args.baud} is not supported (e.g. 57600, 1000000)")
     link = DynamixelLink(args.port, protocol=args.protocol, baudrate=args.baud, latency_ms=args.latency_ms)
@@ -54,6 +62,9 @@ def _link(args: argparse.Namespace) -> DynamixelLink:
 
 
 def _scan(args: argparse.Namespace) -> int:
+    from modbot.hardware.emulator.serve import parse_ids
+    from modbot.hardware.servo_tools import scan
+
     ids = parse_ids(args.ids)
     link = _link(args)
     try:
@@ -72,6 +83,8 @@ def _scan(args: argparse.Namespace) -> int:
 
 
 def _set_id(args: argparse.Namespace) -> int:
+    from modbot.hardware.servo_tools import set_id
+
     link = _link(args)
     try:
         model = set_id(link, args.old, args.new)
@@ -82,6 +95,8 @@ def _set_id(args: argparse.Namespace) -> int:
 
 
 def _move(args: argparse.Namespace) -> int:
+    from modbot.hardware.servo_tools import move
+
     link = _link(args)
     try:
         commanded, reached = move(link, args.servo_id, args.angle, args.hold)

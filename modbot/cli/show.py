@@ -7,11 +7,11 @@ import os
 import sys
 from pathlib import Path
 
-from modbot.analysis.loading import display_name, load_run
-from modbot.analysis.terminal import render_heatmap, use_colour
-
 
 def summary_lines(run_dir: Path) -> tuple[list[str], str]:
+    from modbot.analysis.loading import display_name, load_run
+    from modbot.analysis.terminal import render_heatmap, use_colour
+
     run = load_run(run_dir)
     rep = run.repertoire()
     best = run.best_so_far[-1]

@@ -1,53 +1,115 @@
-"""Which robot to play: a robot file, or the elite of a cell of a run (with its evaluation)."""
+"""Which robot a command means: one resolver for every command that takes a robot.
+
+A robot is named as a genome file (.json), a robot file written by `modbot assemble`
+(robot.yaml, or .json with ``format: modbot-robot``), or a cell M,J of a run (the run
+folder given with --run, default: the newest run under ./runs/). The answer carries the
+robot file (a genome gets the default servo mapping), a short name for output files, the
+evaluation settings of the run it came from and the fitness that run recorded.
+"""
 
 from __future__ import annotations
 
+import json
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from modbot.assembly.robot_file import Provenance, RobotFile, load_robot_file, robot_from_genome
+from modbot.assembly.robot_file import (
+    DEFAULT_MODEL,
+    FORMAT,
+    Provenance,
+    RobotFile,
+    load_robot_file,
+    robot_from_genome,
+)
 from modbot.config.schema import resolve_config
-from modbot.errors import ModbotError, StoreError
-from modbot.repertoire import parse_cell
+from modbot.errors import ModbotError
+from modbot.genome.io import load_genome
+from modbot.repertoire import Cell, parse_cell
 from modbot.simulation.evaluate import EvalSettings
-from modbot.storage import RunStore, open_archive
+from modbot.storage import RunStore, is_run, open_archive
+
+#: Suffixes that make a ROBOT argument a file even when the file does not exist (so a typo
+#: says "no such genome file", not "cannot read cell").
+FILE_SUFFIXES = (".json", ".yaml", ".yml")
+#: What a cell looks like before parse_cell checks it ("3,2", "(3, 2)", "3x2").
+_CELL_LIKE = re.compile(r",|^\W*\d+\s*x\s*\d+")
+
+
+class RobotChoiceError(ModbotError):
+    """The arguments do not name exactly one robot."""
 
 
 @dataclass(frozen=True)
 class RobotChoice:
-    """The robot, a short name for file names, and how its run evaluated it."""
+    """The robot, a short name for file names, how its run evaluated it, and where it is from.
+
+    `warnings` are for the user (e.g. the run a robot file names is gone, so the paper's
+    default evaluation settings are used); commands print them as warnings.
+    """
 
     robot: RobotFile
     name: str
     settings: EvalSettings
     recorded_fitness: float | None
+    source: str = ""
+    cell: Cell | None = None
+    warnings: tuple[str, ...] = ()
 
 
-def _run_settings(run_dir: str | Path) -> EvalSettings:
-    """The evaluation settings of the run a robot came from (defaults if it is gone)."""
+def is_file_argument(text: str) -> bool:
+    """True when ROBOT names a file (it exists, or ends in .json / .yaml / .yml)."""
+    p = Path(text)
+    return p.suffix.lower() in FILE_SUFFIXES or p.is_file()
+
+
+def _run_settings(run_dir: str | Path) -> tuple[EvalSettings, tuple[str, ...]]:
+    """The evaluation settings of the run a robot came from; the defaults and a warning when
+    that run cannot be read any more (a robot file outlives the run it was taken from)."""
+    if not is_run(Path(run_dir)):
+        return EvalSettings(), (
+            f"the robot's run {run_dir} is not there: using the default evaluation settings (2 s + 20 s)",
+        )
     try:
         with RunStore.open(run_dir) as store:
-            return resolve_config(store.algorithm, store.config()).eval_settings
-    except (StoreError, ModbotError):
-        return EvalSettings()
+            return resolve_config(store.algorithm, store.config()).eval_settings, ()
+    except ModbotError as exc:
+        return EvalSettings(), (f"cannot read the robot's run ({exc}): using the default evaluation settings",)
 
 
-def choose_robot(cell: str | None, run: Path | None, robot_file: Path | None, model: str = "AX-18A") -> RobotChoice:
-    """From --robot FILE, or from CELL of --run (default: the newest run under ./runs/)."""
-    if robot_file is not None:
-        if cell is not None:
-            raise ModbotError("give either a cell or --robot FILE, not both")
-        robot = load_robot_file(robot_file)
-        prov = robot.provenance
-        settings = _run_settings(prov.run) if prov else EvalSettings()
-        return RobotChoice(
-            robot,
-            robot_file.stem if prov is None else f"{Path(prov.run).name}-cell-{prov.cell[0]}-{prov.cell[1]}",
-            settings,
-            prov.fitness if prov else None,
-        )
-    if cell is None:
-        raise ModbotError("say which robot: a cell M,J (of --run DIR) or --robot FILE")
+def _is_robot_json(path: Path) -> bool:
+    """A .json file is a robot file when its format says so (else it is read as a genome)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError):
+        return False  # the genome reader reports what is wrong with it
+    return isinstance(data, dict) and data.get("format") == FORMAT
+
+
+def robot_from_file(path: Path, model: str = DEFAULT_MODEL) -> RobotChoice:
+    """A genome file or a robot file (by content for .json, else a robot file)."""
+    if path.suffix.lower() == ".json" and not _is_robot_json(path):
+        genome = load_genome(path)
+        robot = robot_from_genome(genome, model=model)
+        return RobotChoice(robot, path.stem, EvalSettings(), None, f"genome file {path}")
+    robot = load_robot_file(path)
+    prov = robot.provenance
+    if prov is None:
+        return RobotChoice(robot, path.stem, EvalSettings(), None, f"robot file {path}")
+    settings, warnings = _run_settings(prov.run)
+    return RobotChoice(
+        robot,
+        f"{Path(prov.run).name}-cell-{prov.cell[0]}-{prov.cell[1]}",
+        settings,
+        prov.fitness,
+        f"robot file {path}",
+        prov.cell,
+        warnings,
+    )
+
+
+def robot_from_cell(cell: str, run: Path | None, model: str = DEFAULT_MODEL) -> RobotChoice:
+    """The elite of a cell of a run (default: the newest run under ./runs/)."""
     wanted = parse_cell(cell)
     archive = open_archive(run)
     elite = archive.elite(wanted)
@@ -55,6 +117,41 @@ def choose_robot(cell: str | None, run: Path | None, robot_file: Path | None, mo
         str(archive.run_dir.resolve()), archive.algorithm, archive.seed, wanted, elite.fitness, elite.generation
     )
     robot = robot_from_genome(elite.genome, prov, model=model)
+    settings, warnings = _run_settings(archive.run_dir)
     return RobotChoice(
-        robot, f"{archive.name}-cell-{wanted[0]}-{wanted[1]}", _run_settings(archive.run_dir), elite.fitness
+        robot,
+        f"{archive.name}-cell-{wanted[0]}-{wanted[1]}",
+        settings,
+        elite.fitness,
+        f"cell {wanted[0]},{wanted[1]} of {archive.run_dir}",
+        wanted,
+        warnings,
     )
+
+
+def choose_robot(
+    robot: str | Path | None, run: Path | None, robot_file: Path | None = None, model: str = DEFAULT_MODEL
+) -> RobotChoice:
+    """The robot named by ROBOT (a file or a cell M,J), its --run, or --robot FILE.
+
+    `robot_file` is `modbot play`'s older `--robot FILE`, kept working; it is the same as
+    naming the file as ROBOT.
+    """
+    if robot_file is not None:
+        if robot is not None:
+            raise RobotChoiceError(f"give either ROBOT ({robot}) or --robot FILE, not both")
+        robot = robot_file
+    if robot is None:
+        raise RobotChoiceError(
+            "say which robot: a genome file (.json), a robot file (robot.yaml) or a cell M,J (of --run DIR)"
+        )
+    text = str(robot)
+    if is_file_argument(text):
+        if run is not None:
+            raise RobotChoiceError(f"--run goes with a cell M,J; {text} is a file that names its robot itself")
+        return robot_from_file(Path(text), model)
+    if not _CELL_LIKE.search(text):
+        raise RobotChoiceError(
+            f"{text}: no such file, and not a cell M,J (a robot is a genome .json, a robot file .yaml or a cell)"
+        )
+    return robot_from_cell(text, run, model)

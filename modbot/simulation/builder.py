@@ -8,11 +8,13 @@ servo its no-load speed. The root carries a free joint; the floor is a plane.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from modbot.control.wave import wave_setpoints
 from modbot.genome.library import ModuleLibrary, ModuleType, load_library
 from modbot.simulation.phenotype import Phenotype
 from modbot.simulation.physics import PhysicsSettings, default_physics
@@ -179,10 +181,16 @@ def build_spec(
 
 
 def build_model(
-    phenotype: Phenotype, physics: PhysicsSettings | None = None, library: ModuleLibrary | None = None
+    phenotype: Phenotype,
+    physics: PhysicsSettings | None = None,
+    library: ModuleLibrary | None = None,
+    decorate: Callable[[mujoco.MjSpec], None] | None = None,
 ) -> RobotModel:
-    """Compile the robot; module i is carried by body module_bodies[i]."""
+    """Compile the robot; module i is carried by body module_bodies[i]. `decorate` may
+    change the spec's appearance before it is compiled (the viewer's floor grid)."""
     spec = build_spec(phenotype, physics, library)
+    if decorate is not None:
+        decorate(spec)
     model = spec.compile()
     ids = tuple(
         mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"m{pm.index}_moving" if pm.movable else f"m{pm.index}")
@@ -191,8 +199,30 @@ def build_model(
     return RobotModel(model, phenotype, ids, ids[0])
 
 
+#: Name of the keyframe `to_mjcf` adds: the robot as built, joints at the wave's t = 0 setpoints.
+START_KEY = "start_pose"
+
+
+def start_pose_qpos(model: mujoco.MjModel, phenotype: Phenotype) -> tuple[np.ndarray, np.ndarray]:
+    """(qpos, ctrl) of the start pose: the root where it is built, every joint at its
+    controller's setpoint at t = 0 (the pose `modbot play` ramps to), held by the actuators."""
+    start = wave_setpoints(phenotype.wave_params(), 0.0).reshape(-1)
+    qpos = model.qpos0.copy()
+    for k, pm in enumerate(phenotype.joints):
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"j{pm.index}")
+        qpos[model.jnt_qposadr[jid]] = start[k]
+    return qpos, start
+
+
 def to_mjcf(phenotype: Phenotype, physics: PhysicsSettings | None = None) -> str:
-    """MJCF text of the robot, loadable by MuJoCo's own viewer (python -m mujoco.viewer)."""
+    """MJCF text of the robot, loadable by MuJoCo's own viewer (python -m mujoco.viewer),
+    with a keyframe of the start pose (START_KEY)."""
     spec = build_spec(phenotype, physics)
+    qpos, ctrl = start_pose_qpos(spec.compile(), phenotype)
+    key = spec.add_key()
+    key.name = START_KEY
+    key.qpos = qpos
+    if ctrl.size:
+        key.ctrl = ctrl
     spec.compile()
     return str(spec.to_xml())

@@ -1,0 +1,77 @@
+"""The parser every `modbot` command is built with: help that shows defaults, a description
+for every command, and the few choice lists the help needs, kept here so that building the
+parser imports nothing heavy (`modbot --help` must start at once).
+
+The choice lists repeat names that live in heavier modules; tests/cli/test_help.py checks
+that they agree, so they cannot drift.
+"""
+
+from __future__ import annotations
+
+import argparse
+import textwrap
+from typing import Any
+
+#: `modbot.config.schema.ALGORITHMS`, for `--algorithm` choices without importing the config.
+ALGORITHM_CHOICES: tuple[str, ...] = ("ea", "nsga2", "map-elites")
+#: `modbot.hardware.control_tables.MODELS` (the servo models a robot file may name).
+SERVO_MODELS: tuple[str, ...] = ("AX-12A", "AX-18A", "XL430-W250", "XM430-W350")
+#: `modbot.assembly.robot_file.DEFAULT_MODEL`.
+DEFAULT_SERVO_MODEL = "AX-18A"
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Descriptions keep their paragraphs (blank lines); every option's help ends with its default.
+
+    A help text that already says "default" is left alone (it explains a computed default,
+    e.g. "default: the newest run under ./runs/"); flags (store_true) have none to show.
+    """
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        paragraphs = [" ".join(p.split()) for p in text.split("\n\n")]
+        return "\n\n".join(textwrap.fill(p, width, initial_indent=indent, subsequent_indent=indent) for p in paragraphs)
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        if "default" in text.lower() or action.default in (None, argparse.SUPPRESS):
+            return text
+        if isinstance(action, (argparse._StoreTrueAction, argparse._StoreFalseAction)):
+            return text
+        if not action.option_strings and action.nargs not in (argparse.OPTIONAL, argparse.ZERO_OR_MORE):
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+class ModbotParser(argparse.ArgumentParser):
+    """ArgumentParser with modbot's help formatter (subcommand parsers inherit it)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+
+def describe_commands(parser: argparse.ArgumentParser) -> None:
+    """Give every subcommand without a description its one-line help as description, so
+    `modbot COMMAND --help` always says what the command does (recursively)."""
+    for action in parser._actions:
+        if not isinstance(action, argparse._SubParsersAction):
+            continue
+        helps = {a.dest: a.help for a in action._choices_actions}
+        for name, sub in action.choices.items():
+            if not sub.description and helps.get(name):
+                sub.description = str(helps[name])[0].upper() + str(helps[name])[1:] + "."
+            describe_commands(sub)
+
+
+def command_parsers(
+    parser: argparse.ArgumentParser, prefix: tuple[str, ...] = ()
+) -> dict[str, argparse.ArgumentParser]:
+    """Every (sub)command parser by its command words, e.g. {"servos set-id": ...}."""
+    out: dict[str, argparse.ArgumentParser] = {}
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                words = (*prefix, name)
+                out[" ".join(words)] = sub
+                out.update(command_parsers(sub, words))
+    return out

@@ -1,0 +1,62 @@
+"""`modbot video ROBOT -o robot.mp4`: a robot's gait rendered off-screen to MP4 and/or GIF."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from modbot.cli.robot_args import add_robot_arguments, robot_from_args
+from modbot.cli.view import robot_title
+from modbot.errors import ModbotError
+
+
+class NoRenderingError(ModbotError):
+    """No off-screen OpenGL backend works on this machine."""
+
+
+def _video(args: argparse.Namespace) -> int:
+    from modbot.viewing.encode import require_encoder, video_format
+    from modbot.viewing.video import VideoSpec, make_video, parse_size
+
+    outputs = [args.output]
+    if args.gif:
+        gif = args.output.with_suffix(".gif")
+        if gif != args.output:
+            outputs.append(gif)
+    for path in outputs:  # the encoder before the robot: a missing extra is the first thing said
+        require_encoder(video_format(path))
+    width, height = parse_size(args.size)
+    choice = robot_from_args(args)
+    seconds = choice.settings.total if args.seconds is None else args.seconds
+    spec = VideoSpec(seconds=seconds, fps=args.fps, width=width, height=height)
+    title = robot_title(choice)
+    outcome = make_video(choice.robot.genome, choice.settings, spec, outputs, title)
+    if not outcome.ok:
+        raise NoRenderingError(f"no off-screen OpenGL to render with ({outcome.reason})")
+    m = outcome.manifest
+    fitness = m.get("fitness")
+    measured = f", fitness in the video {fitness:.4f} m" if fitness is not None else ""
+    print(
+        f"wrote {', '.join(str(p) for p in outcome.files)}: {m.get('frames')} frames, "
+        f"{m.get('seconds', seconds):g} s at {spec.fps} fps, {width}x{height} ({outcome.backend}){measured}"
+    )
+    return 0
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "video",
+        help="render a robot's gait to MP4 or GIF (off-screen, works headless)",
+        description="Simulate a robot exactly as its evaluation does and render it off-screen (EGL, or "
+        "OSMesa where EGL is missing): a camera tracking the root over a floor with a 10 cm grid, the "
+        "root's path traced (grey in the warm-up, orange in the fitness window, a green dot where the "
+        "window opened) and a caption with the robot, the time and the distance measured so far. MP4 "
+        '(H.264) needs the video extra: pip install "modbot[video]"; GIF needs nothing more.',
+    )
+    add_robot_arguments(p)
+    p.add_argument("-o", "--output", type=Path, required=True, help="file to write: NAME.mp4 or NAME.gif")
+    p.add_argument("--seconds", type=float, default=None, help="length (default: the run's 2 + 20 s)")
+    p.add_argument("--fps", type=int, default=30, help="frames per second (a GIF keeps at most 15)")
+    p.add_argument("--size", default="640x480", help="frame size WIDTHxHEIGHT, even numbers")
+    p.add_argument("--gif", action="store_true", help="also write a GIF next to the MP4 (same name, .gif)")
+    p.set_defaults(func=_video)

@@ -1,0 +1,54 @@
+"""`modbot view ROBOT`: watch a robot move in MuJoCo's interactive viewer."""
+
+from __future__ import annotations
+
+import argparse
+from typing import TYPE_CHECKING
+
+from modbot.cli.robot_args import add_robot_arguments, robot_from_args
+from modbot.errors import ModbotError
+
+if TYPE_CHECKING:
+    from modbot.deploy.robot_source import RobotChoice
+
+
+def robot_title(choice: RobotChoice) -> str:
+    """One line saying which robot this is and the fitness its run recorded."""
+    what = choice.source or choice.name
+    if choice.recorded_fitness is None:
+        return what
+    return f"{what}: fitness in the run {choice.recorded_fitness:.4f} m"
+
+
+def _view(args: argparse.Namespace) -> int:
+    from modbot.viewing.viewer import check_display, view
+
+    if not args.speed > 0:
+        raise ModbotError(f"--speed must be > 0, got {args.speed:g}")
+    check_display()  # before the robot is built: no display, no waiting
+    choice = robot_from_args(args)
+    fitness = view(
+        choice.robot.phenotype(),
+        choice.settings,
+        title=robot_title(choice),
+        speed=args.speed,
+    )
+    if fitness is not None:
+        print(f"fitness measured in the viewer: {fitness:.4f} m")
+    return 0
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "view",
+        help="watch a robot move in MuJoCo's interactive viewer",
+        description="Open MuJoCo's viewer on a robot and run its wave controller in real time, stepped "
+        "exactly as the fitness evaluation steps it. The overlay shows the time and the fitness window "
+        "(the run's warm-up, then the measured seconds: 2..22 s by default) with the distance the root "
+        "has moved in it; the root's path is drawn grey in the warm-up and orange in the window, a green "
+        "dot where the window opened. Keys: Space pauses and resumes, Backspace resets to t = 0. Needs a "
+        "display; on a headless machine use `modbot video`.",
+    )
+    add_robot_arguments(p)
+    p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall-clock second")
+    p.set_defaults(func=_view)

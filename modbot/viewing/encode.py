@@ -1,0 +1,121 @@
+"""Writing frames to MP4 (H.264 through PyAV, whose wheels bundle FFmpeg) and GIF (Pillow).
+
+PyAV is the optional `video` extra (`pip install "modbot[video]"`, which `dev` includes);
+`require_encoder` says so in one line before any simulation or rendering starts. GIFs need
+only Pillow, which modbot always has.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from modbot.errors import ModbotError
+
+MP4 = "mp4"
+GIF = "gif"
+FORMATS = (MP4, GIF)
+#: A GIF plays at most this many frames a second (browsers clamp faster GIFs anyway).
+GIF_MAX_FPS = 15
+INSTALL_HINT = 'pip install "modbot[video]" (or pip install av)'
+
+
+class VideoError(ModbotError):
+    """A video cannot be written: unknown format, missing encoder, unwritable file."""
+
+
+def video_format(path: Path) -> str:
+    """mp4 or gif from the file name; VideoError for anything else."""
+    suffix = path.suffix.lower().lstrip(".")
+    if suffix not in FORMATS:
+        raise VideoError(f"{path}: write .mp4 or .gif (got {path.suffix or 'no suffix'})")
+    return suffix
+
+
+def has_mp4_encoder() -> bool:
+    return importlib.util.find_spec("av") is not None
+
+
+def require_encoder(fmt: str) -> None:
+    """One line naming the pip command when the format's encoder is not installed."""
+    if fmt == MP4 and not has_mp4_encoder():
+        raise VideoError(f"MP4 needs the PyAV encoder: {INSTALL_HINT}; or write a GIF (-o robot.gif)")
+
+
+class FrameWriter(Protocol):
+    def write(self, frame: np.ndarray) -> None: ...
+    def close(self) -> None: ...
+
+
+class Mp4Writer:
+    """H.264 MP4 (yuv420p, plays everywhere); frames are (height, width, 3) uint8 RGB."""
+
+    def __init__(self, path: Path, fps: int, width: int, height: int) -> None:
+        import av
+
+        self._container: Any = av.open(str(path), mode="w")
+        stream: Any = self._container.add_stream("libx264", rate=fps)
+        stream.width = width
+        stream.height = height
+        stream.pix_fmt = "yuv420p"
+        stream.options = {"crf": "20", "preset": "medium"}
+        self._stream = stream
+        self._av = av
+        self.frames = 0
+
+    def write(self, frame: np.ndarray) -> None:
+        video_frame = self._av.VideoFrame.from_ndarray(np.ascontiguousarray(frame), format="rgb24")
+        for packet in self._stream.encode(video_frame):
+            self._container.mux(packet)
+        self.frames += 1
+
+    def close(self) -> None:
+        for packet in self._stream.encode():
+            self._container.mux(packet)
+        self._container.close()
+
+
+class GifWriter:
+    """An animated GIF that loops; keeps every k-th frame so it plays at <= GIF_MAX_FPS."""
+
+    def __init__(self, path: Path, fps: int) -> None:
+        self.path = path
+        self.every = max(1, int(np.ceil(fps / GIF_MAX_FPS)))
+        self.fps = fps / self.every
+        self._frames: list[Any] = []
+        self._seen = 0
+        self.frames = 0
+
+    def write(self, frame: np.ndarray) -> None:
+        from PIL import Image
+
+        if self._seen % self.every == 0:
+            image = Image.fromarray(np.ascontiguousarray(frame))
+            self._frames.append(image.quantize(colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE))
+            self.frames += 1
+        self._seen += 1
+
+    def close(self) -> None:
+        if not self._frames:
+            return
+        first, *rest = self._frames
+        first.save(
+            self.path,
+            save_all=True,
+            append_images=rest,
+            duration=int(round(1000.0 / self.fps)),
+            loop=0,
+            optimize=False,
+            disposal=1,
+        )
+
+
+def open_writer(path: Path, fps: int, width: int, height: int) -> Mp4Writer | GifWriter:
+    """The writer for the file's format (mp4 or gif)."""
+    fmt = video_format(path)
+    if fmt == MP4:
+        return Mp4Writer(path, fps, width, height)
+    return GifWriter(path, fps)

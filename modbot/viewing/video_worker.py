@@ -1,0 +1,137 @@
+"""Render a robot's video off-screen, run in a child process by `modbot.viewing.video`.
+
+Reads one JSON job on stdin (see `modbot.viewing.video.video_job`), simulates the robot
+with `RobotSim` (the evaluation's steps), renders a frame every 1/fps s with a camera that
+tracks the root over a gridded floor, traces the root's path (grey in the warm-up, orange
+in the fitness window, a green dot where the window opened), draws a caption (what robot,
+the time, the window and the distance so far) and writes every output file. Prints one
+JSON line: the files, the frame count and what was drawn (the manifest tests read).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from modbot.viewing.gl import WORKER_FAILED
+
+
+def _camera_distance(phenotype: Any) -> float:
+    """Far enough to keep the whole body in view whatever its pose."""
+    pos = np.array([m.position for m in phenotype.modules])
+    extent = float(np.max(np.linalg.norm(pos - pos[0], axis=1))) if len(pos) > 1 else 0.0
+    return 0.55 + 2.2 * extent
+
+
+def render_video(job: dict[str, Any]) -> dict[str, Any]:
+    import mujoco
+    from PIL import Image, ImageDraw
+
+    from modbot.genome.io import genome_from_dict
+    from modbot.simulation.builder import build_model
+    from modbot.simulation.evaluate import EvalSettings
+    from modbot.simulation.phenotype import realise
+    from modbot.simulation.physics import default_physics
+    from modbot.viewing.encode import open_writer
+    from modbot.viewing.overlay import bar_height, caption_bar
+    from modbot.viewing.scene import (
+        PATH_HEIGHT,
+        PATH_RGBA,
+        START_RGBA,
+        WARMUP_PATH_RGBA,
+        add_marker,
+        add_path,
+        decorate_spec,
+        on_ground,
+    )
+    from modbot.viewing.stepping import WARMUP, RobotSim
+
+    width, height, fps = int(job["width"]), int(job["height"]), int(job["fps"])
+    settings = EvalSettings(
+        float(job["warmup"]), float(job["duration"]), default_physics().with_timestep(float(job["timestep"]))
+    )
+    phenotype = realise(genome_from_dict(job["genome"]))
+
+    def decorate(spec: Any) -> None:
+        decorate_spec(spec)
+        spec.visual.global_.offwidth = max(width, 640)
+        spec.visual.global_.offheight = max(height, 480)
+
+    robot = build_model(phenotype, settings.resolved_physics(), decorate=decorate)
+    sim = RobotSim(robot, settings)
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    cam.trackbodyid = robot.root_body
+    cam.distance = _camera_distance(phenotype)
+    cam.azimuth = 135.0
+    cam.elevation = -25.0
+    n_frames = int(round(float(job["seconds"]) * fps)) + 1
+    writers = [open_writer(Path(p), fps, width, height) for p in job["outputs"]]
+    title = str(job["title"])
+    captions: list[list[str]] = []
+    drawn_path = 0
+    try:
+        with mujoco.Renderer(robot.model, height, width, max_geom=10000) as renderer:
+            for k in range(n_frames):
+                sim.step_to(int(round(k / fps / sim.dt)))
+                renderer.update_scene(sim.data, cam)
+                scn = renderer.scene
+                before, inside = sim.path_split()
+                drawn_path = add_path(scn, on_ground(before), WARMUP_PATH_RGBA, 0.004)
+                status = sim.status()
+                if status.phase != WARMUP:
+                    drawn_path += add_path(scn, on_ground(inside), PATH_RGBA, 0.005)
+                if sim.window_start is not None:
+                    add_marker(scn, [sim.window_start[0], sim.window_start[1], PATH_HEIGHT], START_RGBA, 0.012)
+                pixels = renderer.render()
+                frame = Image.fromarray(pixels).convert("RGBA")
+                layer = Image.new("RGBA", frame.size, (0, 0, 0, 0))
+                draw = ImageDraw.Draw(layer)
+                size = max(11, height // 32)
+                lines = status.lines()
+                caption_bar(draw, width, 0, [title], size=size)
+                caption_bar(draw, width, height - bar_height(draw, len(lines), size), lines, size=size)
+                out = np.asarray(Image.alpha_composite(frame, layer).convert("RGB"))
+                for w in writers:
+                    w.write(out)
+                if k in (0, n_frames - 1):
+                    captions.append([title, *lines])
+    finally:
+        for w in writers:
+            w.close()
+    final = sim.status()
+    return {
+        "files": [str(p) for p in job["outputs"]],
+        "frames": n_frames,
+        "fps": fps,
+        "width": width,
+        "height": height,
+        "seconds": (n_frames - 1) / fps,
+        "camera": {"type": "tracking", "body": "m0", "distance": cam.distance},
+        "grid_square": 0.1,
+        "path_segments": drawn_path,
+        "window": [settings.warmup, settings.total],
+        "phase": final.phase,
+        "fitness": final.distance if final.phase == "done" else None,
+        "captions": captions,
+        "frames_written": {str(p): w.frames for p, w in zip(job["outputs"], writers)},
+    }
+
+
+def main() -> int:
+    job = json.loads(sys.stdin.read())
+    try:
+        result = render_video(job)
+    except OSError as exc:
+        print(f"cannot write the video: {exc.strerror or exc}", file=sys.stderr)
+        return WORKER_FAILED
+    print(json.dumps(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,135 @@
+"""`modbot view`: a robot in MuJoCo's interactive viewer, its wave controller in real time.
+
+The viewer runs passive (`mujoco.viewer.launch_passive`): this module's loop steps the
+physics through `LiveSession` (the same steps as the evaluation, paced to the wall clock),
+draws the root's path and where the fitness window opened, and shows the window's state
+as overlay text. Without a display it stops with one line before MuJoCo's viewer (and GLFW)
+is imported: a viewer that cannot open its window would otherwise hang or crash.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from collections.abc import Callable, Mapping
+from typing import TYPE_CHECKING
+
+from modbot.errors import ModbotError
+
+if TYPE_CHECKING:
+    from modbot.simulation.evaluate import EvalSettings
+    from modbot.simulation.phenotype import Phenotype
+
+FRAME_S = 1.0 / 60.0
+
+
+class NoDisplayError(ModbotError):
+    """There is no display for the viewer's window (or GLFW cannot open one)."""
+
+
+def check_display(env: Mapping[str, str] | None = None, platform: str | None = None) -> None:
+    """On Linux a window needs DISPLAY (X11) or WAYLAND_DISPLAY; say so in one line."""
+    env = os.environ if env is None else env
+    platform = sys.platform if platform is None else platform
+    if platform.startswith("linux") and not env.get("DISPLAY") and not env.get("WAYLAND_DISPLAY"):
+        raise NoDisplayError(
+            "no display for the viewer (DISPLAY and WAYLAND_DISPLAY are not set); "
+            "record a video instead: modbot video ROBOT -o robot.mp4"
+        )
+
+
+def _check_glfw() -> None:
+    """Initialise GLFW once here, where a failure can become one line (in the viewer's own
+    thread it would leave the caller waiting for a window that never comes)."""
+    try:
+        import glfw
+    except ImportError:
+        raise NoDisplayError("the viewer needs the glfw package: pip install glfw") from None
+    previous = glfw.ERROR_REPORTING
+    glfw.ERROR_REPORTING = "ignore"
+    try:
+        ok = glfw.init()
+    except Exception as exc:  # noqa: BLE001 - any GLFW failure means no window
+        raise NoDisplayError(f"cannot open a window (GLFW: {exc})") from None
+    finally:
+        glfw.ERROR_REPORTING = previous
+    if not ok:
+        where = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or "the display"
+        raise NoDisplayError(f"cannot open a window on {where} (GLFW failed to initialise)")
+    glfw.terminate()  # the viewer initialises GLFW again in its own thread
+
+
+def view(
+    robot: Phenotype,
+    settings: EvalSettings,
+    *,
+    title: str,
+    speed: float = 1.0,
+    clock: Callable[[], float] = time.monotonic,
+    sleep: Callable[[float], None] = time.sleep,
+) -> float | None:
+    """Open the viewer on a realised robot (a Phenotype) until its window is closed.
+
+    Returns the fitness measured in the viewer's last full window (None if it never closed).
+    """
+    check_display()
+    _check_glfw()
+    import mujoco
+    import mujoco.viewer
+
+    from modbot.simulation.builder import build_model
+    from modbot.viewing.scene import (
+        PATH_HEIGHT,
+        PATH_RGBA,
+        START_RGBA,
+        WARMUP_PATH_RGBA,
+        add_marker,
+        add_path,
+        decorate_spec,
+        on_ground,
+    )
+    from modbot.viewing.stepping import DONE, WARMUP, LiveSession, RobotSim
+
+    robot_model = build_model(robot, settings.resolved_physics(), decorate=decorate_spec)
+    sim = RobotSim(robot_model, settings)
+    session = LiveSession(sim, clock=clock, speed=speed)
+    fitness: float | None = None
+    try:
+        handle = mujoco.viewer.launch_passive(robot_model.model, sim.data, key_callback=session.on_key)
+    except Exception as exc:  # noqa: BLE001 - a viewer that cannot start is one line
+        raise NoDisplayError(f"cannot open MuJoCo's viewer ({exc})") from None
+    with handle:
+        with handle.lock():
+            handle.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+            handle.cam.trackbodyid = robot_model.root_body
+            handle.cam.distance = 1.2
+            handle.cam.azimuth = 135.0
+            handle.cam.elevation = -25.0
+        while handle.is_running():
+            t0 = clock()
+            with handle.lock():
+                session.advance(t0)
+                before, inside = sim.path_split()
+                status = sim.status()
+                start = sim.window_start
+            scn = handle.user_scn
+            scn.ngeom = 0
+            add_path(scn, on_ground(before), WARMUP_PATH_RGBA, 0.004)
+            if status.phase != WARMUP:
+                add_path(scn, on_ground(inside), PATH_RGBA, 0.005)
+            if start is not None:
+                add_marker(scn, [start[0], start[1], PATH_HEIGHT], START_RGBA, 0.012)
+            if status.phase == DONE:
+                fitness = status.distance
+            handle.set_texts(
+                (
+                    mujoco.mjtFontScale.mjFONTSCALE_150,
+                    mujoco.mjtGridPos.mjGRID_TOPLEFT,
+                    "\n".join([title, *session.lines()]),
+                    "",
+                )
+            )
+            handle.sync()
+            sleep(max(0.0, FRAME_S - (clock() - t0)))
+    return fitness
