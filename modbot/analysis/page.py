@@ -19,6 +19,38 @@ class FigureEntry:
     caption: str  # one line
 
 
+@dataclass(frozen=True)
+class MediaEntry:
+    """An animation under figures/ (a GIF of a robot's gait), shown after the figures."""
+
+    file: str  # file name under figures/
+    title: str
+    caption: str  # one line
+
+
+def _media_markdown(media: Sequence[MediaEntry]) -> list[str]:
+    if not media:
+        return []
+    out = ["## Gaits of the best robots", ""]
+    for m in media:
+        out += [f"![{m.title}](figures/{m.file})", "", f"*{m.caption}*", ""]
+    return out
+
+
+def _media_html(media: Sequence[MediaEntry], fig_dir: Path) -> list[str]:
+    e = html.escape
+    if not media:
+        return []
+    parts = ["<h2>Gaits of the best robots</h2>"]
+    for m in media:
+        data = base64.b64encode((fig_dir / m.file).read_bytes()).decode()
+        parts.append(
+            f'<figure><img alt="{e(m.title)}" src="data:image/gif;base64,{data}">'
+            f"<figcaption>{e(m.caption)}</figcaption></figure>"
+        )
+    return parts
+
+
 _CSS = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
 img{max-width:100%;height:auto;border:1px solid #ddd}figure{margin:1.5em 0}
 figcaption{font-size:.95em;color:#444;margin-top:.3em}table{border-collapse:collapse;margin:.5em 0 1.5em;
@@ -34,6 +66,7 @@ def write_markdown(
     tables: Sequence[Table],
     notes: Sequence[str],
     warnings: Sequence[str],
+    media: Sequence[MediaEntry] = (),
 ) -> None:
     out = [f"# {title}", ""]
     out += [*intro, ""]
@@ -49,6 +82,7 @@ def write_markdown(
             f"*Figure {i}. {f.caption}* ([SVG](figures/{f.name}.svg))",
             "",
         ]
+    out += _media_markdown(media)
     out += ["## Tables", ""]
     for i, t in enumerate(tables, 1):
         out += [
@@ -73,6 +107,7 @@ def write_html(
     notes: Sequence[str],
     warnings: Sequence[str],
     fig_dir: Path,
+    media: Sequence[MediaEntry] = (),
 ) -> None:
     e = html.escape
     parts = [
@@ -92,6 +127,7 @@ def write_html(
             f'<img alt="{e(f.title)}" src="data:image/png;base64,{data}">'
             f"<figcaption>Figure {i}. {e(f.caption)}</figcaption></figure>"
         )
+    parts += _media_html(media, fig_dir)
     parts.append("<h2>Tables</h2>")
     for i, t in enumerate(tables, 1):
         parts.append(

@@ -9,7 +9,7 @@ all share a budget and are finished).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +18,7 @@ from modbot.analysis import figures as F
 from modbot.analysis.heatmaps import HeatmapData, draw_heatmaps, heatmap_data
 from modbot.analysis.loading import RunData, by_algorithm, display_name, load_runs
 from modbot.analysis.metrics import METRICS, band, common_evaluations, evaluation_grid, value_at
-from modbot.analysis.page import FigureEntry, write_html, write_markdown
+from modbot.analysis.page import FigureEntry, MediaEntry, write_html, write_markdown
 from modbot.analysis.statistics import Statistics, compute_statistics
 from modbot.analysis.tables import Table, runs_table, statistics_tables
 from modbot.errors import ModbotError
@@ -42,6 +42,11 @@ class Report:
     statistics: Statistics
     heatmaps: list[HeatmapData]
     files: list[Path]
+    media: list[MediaEntry] = field(default_factory=list)
+
+
+#: Makes the report's animations: (runs, figures folder, warn) -> the entries it wrote.
+MediaMaker = Callable[[Sequence[RunData], Path, Callable[[str], None]], list[MediaEntry]]
 
 
 def check_out_dir(out: Path) -> None:
@@ -63,9 +68,13 @@ def final_values(runs: Sequence[RunData], at: int) -> dict[str, dict[str, list[f
 
 
 def build_report(
-    dirs: Sequence[str | Path], out_dir: str | Path, warn: Callable[[str], None] = lambda s: None
+    dirs: Sequence[str | Path],
+    out_dir: str | Path,
+    warn: Callable[[str], None] = lambda s: None,
+    media: MediaMaker | None = None,
 ) -> Report:
-    """Write the whole report for the runs under ``dirs`` into ``out_dir``."""
+    """Write the whole report for the runs under ``dirs`` into ``out_dir``; ``media`` adds
+    animations (the CLI passes modbot.viewing.report_media.best_elite_gifs)."""
     out = Path(out_dir)
     check_out_dir(out)
     runs, skipped = load_runs(dirs, warn)
@@ -162,8 +171,10 @@ def build_report(
             "(marked 'running' in the runs table)."
         )
     warnings = [f"{s.path}: {s.reason}" for s in skipped]
+    clips = media(runs, fig_dir, warn) if media is not None else []
+    files += [fig_dir / c.file for c in clips]
     title = "modbot report"
-    write_markdown(out / "report.md", title, intro, figures, tables, stats.notes, warnings)
-    write_html(out / "report.html", title, intro, figures, tables, stats.notes, warnings, fig_dir)
+    write_markdown(out / "report.md", title, intro, figures, tables, stats.notes, warnings, clips)
+    write_html(out / "report.html", title, intro, figures, tables, stats.notes, warnings, fig_dir, clips)
     files += [out / "report.md", out / "report.html"]
-    return Report(out, runs, skipped, at, figures, tables, stats, heat, files)
+    return Report(out, runs, skipped, at, figures, tables, stats, heat, files, clips)

@@ -171,6 +171,34 @@ def assembly_guide(robot: RobotFile) -> AssemblyGuide:
     return AssemblyGuide(steps, bill_of_materials(phenotype, robot), phenotype.dropped, robot)
 
 
+# ---- pictures -------------------------------------------------------------------------
+#: How to read the pictures (under the overview in assembly.md).
+PICTURE_KEY = (
+    "In the pictures every servo module is labelled with its Dynamixel ID (ID 1, ID 2, ...) and "
+    "every Rect module with its module number; a servo's fixed half (its body, attached to the "
+    "parent by its -X end) and moving half (the bracket the horn turns, where its children go) "
+    "have two colours and a dark disc marks the horn side (+Z). The red, green and blue arrows are "
+    "the world's X, Y and Z axes; the orange arrow points to the robot's front (the root's +X face). "
+    "In a step picture the new module is red (its moving half lighter) and the face of its parent "
+    "it attaches to is named, e.g. +X of 1."
+)
+
+
+def step_title(step: AssemblyStep, total: int) -> str:
+    """ "Step 2 of 5: servo module 2 (ID 1) on the +X face of module 1" (a picture's title)."""
+    what = f"Rect module {step.number}" if step.type == RECT else f"servo module {step.number} (ID {step.servo_id})"
+    head = f"Step {step.number} of {total}: {what}"
+    if step.parent is None:
+        return f"{head}, the root (its +X face is the front)"
+    return f"{head} on the {str(step.socket).upper()} face of module {step.parent}"
+
+
+def overview_title(guide: AssemblyGuide) -> str:
+    """ "The whole robot: 5 modules (3 Rect, 2 servo)" """
+    bom = guide.bom
+    return f"The whole robot: {len(guide.steps)} modules ({bom.rect_modules} Rect, {bom.servo_modules} servo)"
+
+
 # ---- text -----------------------------------------------------------------------------
 def step_lines(step: AssemblyStep) -> list[str]:
     """The lines of one step (no trailing blank)."""
@@ -246,7 +274,7 @@ def guide_markdown(guide: AssemblyGuide, overview: str | None, step_pictures: di
     head = header_lines(guide.robot)
     out = [f"# {head[0]}", ""] + [h.strip() for h in head[1:]] + [""]
     if overview:
-        out += [f"![the whole robot]({overview})", ""]
+        out += [f"![the whole robot]({overview})", "", PICTURE_KEY, ""]
     out += [
         "## Bill of materials",
         "",

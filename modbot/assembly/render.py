@@ -1,42 +1,47 @@
 """Pictures of the robot for the assembly guide, rendered off-screen with mujoco.Renderer.
 
-Rendering runs in a child process (`modbot.assembly.render_worker`) once per backend try:
-MUJOCO_GL from the environment if set, then EGL, then OSMesa. When none works the caller
-gets a reason instead of pictures, so the guide and robot file are still written.
+Rendering runs in a child process (`modbot.assembly.render_worker`) once per backend try
+(`modbot.viewing.gl`): MUJOCO_GL from the environment if set, then EGL, then OSMesa. When
+none works the caller gets a reason instead of pictures, so the guide and robot file are
+still written. Each picture comes back with its manifest: what the worker drew where
+(labels, highlight, face names, axes, front arrow, legend), see render_worker.
 """
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from modbot.genome.io import genome_to_dict
 from modbot.genome.tree import Genome
+from modbot.viewing import gl
 
-BACKENDS: tuple[str, ...] = ("egl", "osmesa")
-TIMEOUT_S = 300.0
+BACKENDS: tuple[str, ...] = gl.BACKENDS
+WORKER = "modbot.assembly.render_worker"
 
 
 @dataclass(frozen=True)
 class Picture:
-    """One picture to render: the first `modules` realised modules, `highlight` coloured."""
+    """One picture to render: the first `modules` realised modules, `highlight` coloured,
+    `title` written on top."""
 
     file: Path
     modules: int
     highlight: int | None = None
+    title: str = ""
 
 
 @dataclass(frozen=True)
 class RenderOutcome:
-    """What happened: the backend that worked and the files, or why nothing was rendered."""
+    """What happened: the backend that worked, the files and what each shows, or why
+    nothing was rendered."""
 
     backend: str | None
     files: tuple[Path, ...]
     reason: str | None = None
+    manifests: tuple[dict[str, Any], ...] = field(default=())
 
     @property
     def ok(self) -> bool:
@@ -45,44 +50,34 @@ class RenderOutcome:
 
 def backends_to_try() -> list[str]:
     """The user's MUJOCO_GL first (if set), then EGL, then OSMesa."""
-    user = os.environ.get("MUJOCO_GL", "").strip().lower()
-    return ([user] if user else []) + [b for b in BACKENDS if b != user]
+    return gl.backends_to_try(BACKENDS)
 
 
-def _last_line(text: str) -> str:
-    lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
-    return lines[-1] if lines else "no output"
+def render_pictures(
+    genome: Genome,
+    pictures: list[Picture],
+    *,
+    servo_ids: Mapping[str, int] | None = None,
+    width: int = 800,
+    height: int = 600,
+) -> RenderOutcome:
+    """Render every picture with the first backend that works; never raises for GL trouble.
 
-
-def render_pictures(genome: Genome, pictures: list[Picture], *, width: int = 800, height: int = 600) -> RenderOutcome:
-    """Render every picture with the first backend that works; never raises for GL trouble."""
+    `servo_ids` (module path -> Dynamixel ID) labels servo modules with their IDs.
+    """
     if not pictures:
         return RenderOutcome(None, (), "nothing to render")
-    job = json.dumps(
-        {
-            "genome": genome_to_dict(genome),
-            "width": width,
-            "height": height,
-            "pictures": [{"file": str(p.file), "modules": p.modules, "highlight": p.highlight} for p in pictures],
-        }
-    )
-    failures = []
-    for backend in backends_to_try():
-        env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend)
-        try:
-            proc = subprocess.run(
-                [sys.executable, "-m", "modbot.assembly.render_worker"],
-                input=job,
-                check=False,
-                capture_output=True,
-                text=True,
-                env=env,
-                timeout=TIMEOUT_S,
-            )
-        except subprocess.TimeoutExpired:
-            failures.append(f"{backend}: timed out after {TIMEOUT_S:.0f} s")
-            continue
-        if proc.returncode == 0:
-            return RenderOutcome(backend, tuple(p.file for p in pictures))
-        failures.append(f"{backend}: {_last_line(proc.stderr)}")
-    return RenderOutcome(None, (), "; ".join(failures))
+    job = {
+        "genome": genome_to_dict(genome),
+        "servo_ids": dict(servo_ids or {}),
+        "width": width,
+        "height": height,
+        "pictures": [
+            {"file": str(p.file), "modules": p.modules, "highlight": p.highlight, "title": p.title} for p in pictures
+        ],
+    }
+    outcome = gl.run_worker(WORKER, job, BACKENDS)
+    if not outcome.ok:
+        return RenderOutcome(None, (), outcome.reason)
+    manifests = tuple(m for m in outcome.result.get("manifests", []) if isinstance(m, dict))
+    return RenderOutcome(outcome.backend, tuple(p.file for p in pictures), None, manifests)

@@ -23,7 +23,7 @@ def _write(path: Path, text: str) -> None:
 
 def _assemble(args: argparse.Namespace) -> int:
     from modbot.assembly.errors import CellError
-    from modbot.assembly.instructions import assembly_guide, guide_markdown, guide_text
+    from modbot.assembly.instructions import assembly_guide, guide_markdown, guide_text, overview_title, step_title
     from modbot.assembly.render import Picture, render_pictures
     from modbot.assembly.robot_file import Provenance, robot_from_genome, save_robot_file
     from modbot.repertoire import parse_cell
@@ -50,10 +50,13 @@ def _assemble(args: argparse.Namespace) -> int:
     robot_path = save_robot_file(robot, out / ROBOT_FILE)
     guide = assembly_guide(robot)
 
-    pictures = [Picture(out / OVERVIEW, len(guide.steps))]
+    pictures = [Picture(out / OVERVIEW, len(guide.steps), None, overview_title(guide))]
     if args.steps:
-        pictures += [Picture(out / f"step-{s.number:02d}.png", s.number, s.number - 1) for s in guide.steps]
-    outcome = render_pictures(robot.genome, pictures)
+        pictures += [
+            Picture(out / f"step-{s.number:02d}.png", s.number, s.number - 1, step_title(s, len(guide.steps)))
+            for s in guide.steps
+        ]
+    outcome = render_pictures(robot.genome, pictures, servo_ids={j.path: j.servo_id for j in robot.joints})
     if not outcome.ok:
         print(f"modbot: warning: no pictures (no off-screen OpenGL: {outcome.reason})", file=sys.stderr)
     step_pics = {s.number: f"step-{s.number:02d}.png" for s in guide.steps} if outcome.ok and args.steps else {}
@@ -73,7 +76,16 @@ def _assemble(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("assemble", help="build instructions, robot file and pictures for the elite of a cell")
+    p = sub.add_parser(
+        "assemble",
+        help="build instructions, robot file and pictures for the elite of a cell",
+        description="Print the build instructions of a cell's elite (one step per module from the root: "
+        "the parent face it attaches to, its orientation, the Dynamixel ID of each servo) and its bill "
+        "of materials, and write them to OUT/assembly.md with OUT/robot.yaml (the robot file that "
+        "play, view, video and firmware read) and pictures: the whole robot and one per step with the "
+        "new module highlighted, every module labelled (servo: its ID; Rect: its number), the parent "
+        "face named, world axes, the robot's front, and a legend of a servo's two halves and horn side.",
+    )
     p.add_argument("cell", help="the cell M,J: M non-movable modules (root included), J joints, e.g. 3,2")
     p.add_argument(
         "--run",
@@ -83,7 +95,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "e.g. OUT/map-elites/rep-03",
     )
     p.add_argument("--out", type=Path, default=None, help="output folder (default: ./assembly/<run-name>-cell-M-J/)")
-    p.add_argument("--steps", action="store_true", help="also one picture per step, the new module highlighted")
+    p.add_argument(
+        "--steps",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="one picture per step, the new module highlighted (--no-steps: the whole robot only)",
+    )
     p.add_argument(
         "--model",
         choices=SERVO_MODELS,

@@ -16,7 +16,12 @@ def _report(args: argparse.Namespace) -> int:
     from modbot.analysis.report import build_report  # matplotlib only when reporting
 
     t0 = time.perf_counter()
-    rep = build_report(args.dirs, args.out, warn=_warn)
+    media = None
+    if args.gifs:
+        from modbot.viewing.report_media import best_elite_gifs
+
+        media = best_elite_gifs
+    rep = build_report(args.dirs, args.out, warn=_warn, media=media)
     if not args.quiet:
         print(
             f"report of {len(rep.runs)} runs ({len(rep.skipped)} skipped) written to {rep.out_dir} "
@@ -34,6 +39,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "Unreadable runs are skipped with a warning; run folders are only read.",
     )
     p.add_argument("dirs", nargs="+", metavar="DIR", type=Path, help="run folders or experiment folders")
-    p.add_argument("--out", required=True, type=Path, metavar="REPORT_DIR", help="folder for the report")
+    p.add_argument("--out", required=True, type=Path, metavar="REPORT_DIR", help="folder for the report (required)")
     p.add_argument("--quiet", action="store_true", help="print nothing but warnings and errors")
+    p.add_argument(
+        "--gifs",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="a short GIF of the best elite of each algorithm on the page (rendered off-screen)",
+    )
     p.set_defaults(func=_report)

@@ -66,6 +66,9 @@ def on_ground(points: np.ndarray, height: float = PATH_HEIGHT) -> np.ndarray:
     return out
 
 
+_ARROWS = (mujoco.mjtGeom.mjGEOM_ARROW, mujoco.mjtGeom.mjGEOM_ARROW1, mujoco.mjtGeom.mjGEOM_ARROW2)
+
+
 def _free_slot(scn: mujoco.MjvScene) -> mujoco.MjvGeom | None:
     if scn.ngeom >= scn.maxgeom:
         return None
@@ -88,6 +91,8 @@ def add_segment(
         return False
     mujoco.mjv_initGeom(g, kind, np.zeros(3), np.zeros(3), np.zeros(9), np.asarray(rgba, dtype=np.float32))
     mujoco.mjv_connector(g, kind, width, np.asarray(start, dtype=float), np.asarray(end, dtype=float))
+    if kind in _ARROWS:
+        g.size[2] *= 2.0  # MuJoCo 4 draws an arrow half as long as mjv_connector's length
     g.category = mujoco.mjtCatBit.mjCAT_DECOR
     return True
 
