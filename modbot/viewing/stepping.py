@@ -154,17 +154,21 @@ class LiveSession:
         self.max_lag = max_lag
         self.paused = False
         self._reset_requested = False
-        self._pause_requested = False
+        self._toggle_at: float | None = None  # when Space was pressed, until the next advance
         self._anchor(clock())
 
     def _anchor(self, now: float) -> None:
         self._wall0 = now
         self._steps0 = self.sim.steps
 
+    def _target(self, now: float) -> int:
+        """The step count the clock says the simulation should have reached at `now`."""
+        return self._steps0 + int((now - self._wall0) * self.speed / self.sim.dt + 1e-9)
+
     def toggle_pause(self) -> None:
         """Pause, or resume from where it paused, at the next advance (a pause takes no
         simulated time). Safe to call from the viewer's key thread."""
-        self._pause_requested = not self._pause_requested
+        self._toggle_at = None if self._toggle_at is not None else self.clock()
 
     def request_reset(self) -> None:
         """Back to t = 0 at the next advance (safe to call from the viewer's key thread)."""
@@ -180,10 +184,14 @@ class LiveSession:
     def advance(self, now: float | None = None) -> int:
         """Step up to the clock's time; returns the number of physics steps made."""
         now = self.clock() if now is None else now
-        if self._pause_requested:
-            self._pause_requested = False
-            self.paused = not self.paused
-            self._anchor(now)
+        if self._toggle_at is not None:
+            pressed, self._toggle_at = self._toggle_at, None
+            if self.paused:  # resume: the time since the key press is simulated time again
+                self.paused = False
+                self._anchor(pressed)
+            else:  # pause: first catch up to the key press
+                self.sim.step_to(self._target(pressed))
+                self.paused = True
         if self._reset_requested or self.sim.data.time < self.sim.time - self.sim.dt / 2:
             # our reset, or the viewer's own (its Backspace rewinds data.time)
             self._reset_requested = False
@@ -193,7 +201,7 @@ class LiveSession:
         if self.paused:
             self._anchor(now)
             return 0
-        target = self._steps0 + int((now - self._wall0) * self.speed / self.sim.dt)
+        target = self._target(now)
         lag_steps = int(self.max_lag / self.sim.dt)
         if target - self.sim.steps > lag_steps:  # drop the backlog: catch up by max_lag at most
             target = self.sim.steps + lag_steps

@@ -17,8 +17,11 @@ from typing import Any
 from modbot.genome.io import genome_to_dict
 from modbot.genome.tree import Genome
 from modbot.simulation.evaluate import EvalSettings
+from modbot.viewing import gl
 from modbot.viewing.encode import VideoError, require_encoder, video_format
-from modbot.viewing.gl import BACKENDS, run_worker
+
+#: OpenGL backends to try, in order (after MUJOCO_GL when it is set); tests replace it.
+BACKENDS: tuple[str, ...] = gl.BACKENDS
 
 WORKER = "modbot.viewing.video_worker"
 MAX_SECONDS = 600.0
@@ -101,7 +104,7 @@ def make_video(
     spec: VideoSpec,
     outputs: Sequence[Path],
     title: str,
-    backends: Sequence[str] = BACKENDS,
+    backends: Sequence[str] | None = None,
 ) -> VideoOutcome:
     """Render the robot into every output (.mp4 / .gif); VideoError for a bad output, an
     outcome with a reason when no OpenGL backend works."""
@@ -111,7 +114,7 @@ def make_video(
         require_encoder(video_format(path))
     for path in outputs:
         _check_writable(path)
-    outcome = run_worker(WORKER, video_job(genome, settings, spec, outputs, title), backends)
+    outcome = gl.run_worker(WORKER, video_job(genome, settings, spec, outputs, title), backends or BACKENDS)
     if not outcome.ok:
         for path in outputs:  # the empty files the writability check left
             if path.is_file() and path.stat().st_size == 0:

@@ -14,3 +14,16 @@ def write_config(path: Path, **overrides: object) -> Path:
     cfg = {**TINY, **overrides}
     path.write_text(yaml.safe_dump(cfg))
     return path
+
+
+def tiny_run(base: Path, algorithm: str = "map-elites", seed: int = 1) -> Path:
+    """A real run of TINY (60 evaluations, about 2 s) in base/run; returns the run folder."""
+    from helpers.cli import run_main
+
+    out = base / "run"
+    result = run_main(
+        "evolve", "--algorithm", algorithm, "--config", write_config(base / "tiny.yaml"), "--seed", str(seed),
+        "--out", out, "--workers", "1", "--quiet",
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    return out

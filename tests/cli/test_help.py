@@ -1,0 +1,112 @@
+"""Help that explains: every command has a description, every option a help text that
+states its default, and `modbot config show` prints a config `--config` reads back."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import pytest
+import yaml
+
+from helpers import assert_one_line_error, run_main
+from helpers.search import write_config
+from modbot.assembly.robot_file import DEFAULT_MODEL
+from modbot.cli.main import build_parser
+from modbot.cli.parsing import ALGORITHM_CHOICES, DEFAULT_SERVO_MODEL, SERVO_MODELS, command_parsers
+from modbot.config.schema import ALGORITHMS, read_config_file, resolve_config
+from modbot.hardware.control_tables import MODELS
+from modbot.storage import RunStore
+
+
+def _options(parser: argparse.ArgumentParser) -> list[argparse.Action]:
+    return [
+        a
+        for a in parser._actions
+        if not isinstance(a, (argparse._HelpAction, argparse._VersionAction, argparse._SubParsersAction))
+    ]
+
+
+def test_the_help_choice_lists_are_the_real_ones() -> None:
+    assert ALGORITHM_CHOICES == ALGORITHMS
+    assert tuple(MODELS) == SERVO_MODELS
+    assert DEFAULT_SERVO_MODEL == DEFAULT_MODEL
+
+
+def test_every_command_has_a_description_and_every_option_a_help_with_its_default() -> None:
+    parsers = command_parsers(build_parser())
+    assert {"evolve", "experiment", "sweep", "cells", "assemble", "emulator", "random", "config show"} <= set(parsers)
+    missing: list[str] = []
+    for name, parser in parsers.items():
+        if not (parser.description or "").strip():
+            missing.append(f"{name}: no description")
+        help_text = parser.format_help()
+        for action in _options(parser):
+            label = f"{name} {'/'.join(action.option_strings) or action.metavar or action.dest}"
+            if not (action.help or "").strip():
+                missing.append(f"{label}: no help")
+                continue
+            takes_value = action.option_strings and action.nargs != 0
+            if takes_value and not action.required:
+                formatted = parser._get_formatter()._expand_help(action)  # what --help prints
+                if "default" not in formatted.lower():
+                    missing.append(f"{label}: help does not state the default")
+        assert "usage: modbot" in help_text
+    assert not missing, "\n".join(missing)
+
+
+def test_defaults_are_shown_in_the_help() -> None:
+    parsers = command_parsers(build_parser())
+    fps = next(a for a in parsers["video"]._actions if "--fps" in a.option_strings)
+    assert "(default: 30)" in parsers["video"]._get_formatter()._expand_help(fps)
+    help_text = parsers["servos set-id"].format_help()
+    assert "OLD" in help_text and "present ID" in help_text and "NEW" in help_text
+
+
+def test_sweep_help_is_not_experiment_help() -> None:
+    parsers = command_parsers(build_parser())
+    sweep, experiment = parsers["sweep"].format_help(), parsers["experiment"].format_help()
+    assert sweep.split("options:")[0] != experiment.split("options:")[0]
+    for words in ("81", "{0.05, 0.1, 0.2}", "{0.01, 0.05, 0.1}", "sweep.csv", "ranks"):
+        assert words in " ".join(sweep.split()), words
+    assert "--repetitions" in experiment and "--repetitions" not in sweep
+
+
+@pytest.mark.parametrize("algorithm", ALGORITHMS)
+def test_config_show_prints_the_defaults_as_yaml_that_resolves_back(algorithm: str, tmp_path: Path) -> None:
+    r = run_main("config", "show", algorithm)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.startswith("# modbot run configuration") and "# evaluation budget" in r.stdout
+    printed = tmp_path / "printed.yaml"
+    printed.write_text(r.stdout)
+    assert yaml.safe_load(r.stdout)["algorithm"] == algorithm
+    assert resolve_config(None, read_config_file(printed)) == resolve_config(algorithm)
+
+
+def test_config_show_merges_a_user_file_and_evolve_runs_with_the_output(tmp_path: Path) -> None:
+    user = write_config(tmp_path / "user.yaml", crossover=0.05)
+    r = run_main("config", "show", "map-elites", "--config", user)
+    assert r.returncode == 0, r.stderr
+    printed = tmp_path / "printed.yaml"
+    printed.write_text(r.stdout)
+    data = yaml.safe_load(r.stdout)
+    assert data["crossover"] == 0.05 and data["evaluations"] == 60 and data["evaluation"]["warmup"] == 0.2
+    expected = resolve_config("map-elites", read_config_file(user))
+    assert resolve_config(None, read_config_file(printed)) == expected
+    # the printed file is a config `evolve --config` takes as it is
+    run = run_main("evolve", "--config", printed, "--seed", "3", "--out", tmp_path / "run", "--workers", "1", "--quiet")
+    assert run.returncode == 0, run.stderr
+    with RunStore.open(tmp_path / "run") as store:
+        assert store.config() == expected.to_dict()
+    # and the algorithm can come from the file alone
+    again = run_main("config", "show", "--config", printed)
+    assert again.returncode == 0 and again.stdout.replace(str(printed), "X") == r.stdout.replace(str(user), "X")
+
+
+def test_config_show_errors_are_one_line(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("crossover: 2.0\n")
+    assert_one_line_error(run_main("config", "show", "ea", "--config", bad), "crossover", "out of range")
+    bad.write_text("colour: blue\n")
+    assert_one_line_error(run_main("config", "show", "ea", "--config", bad), "unknown key 'colour'")
+    assert_one_line_error(run_main("config", "show"), "no algorithm given")
