@@ -7,7 +7,6 @@ never a physics field, so a decorated model simulates exactly like the evaluatio
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
 
 import mujoco
@@ -125,10 +124,9 @@ def add_path(
     if len(pts) - 1 > max_segments:
         keep = np.unique(np.linspace(0, len(pts) - 1, max_segments + 1).round().astype(int))
         pts = pts[keep]
+    moved = np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9  # a resting root adds no segment
     drawn = 0
-    for a, b in itertools.pairwise(pts):
-        if np.allclose(a, b):
-            continue
+    for a, b in zip(pts[:-1][moved], pts[1:][moved]):
         if not add_segment(scn, a, b, rgba, width):
             break
         drawn += 1

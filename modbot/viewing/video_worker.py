@@ -24,7 +24,7 @@ def _camera_distance(phenotype: Any) -> float:
     """Far enough to keep the whole body in view whatever its pose."""
     pos = np.array([m.position for m in phenotype.modules])
     extent = float(np.max(np.linalg.norm(pos - pos[0], axis=1))) if len(pos) > 1 else 0.0
-    return 0.55 + 2.2 * extent
+    return 0.45 + 1.9 * extent
 
 
 def render_video(job: dict[str, Any]) -> dict[str, Any]:
