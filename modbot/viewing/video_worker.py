@@ -81,10 +81,10 @@ def render_video(job: dict[str, Any]) -> dict[str, Any]:
                 renderer.update_scene(sim.data, cam)
                 scn = renderer.scene
                 before, inside = sim.path_split()
-                drawn_path = add_path(scn, on_ground(before), WARMUP_PATH_RGBA, 0.004)
+                drawn_path = add_path(scn, on_ground(before), WARMUP_PATH_RGBA, 0.004, 300)
                 status = sim.status()
                 if status.phase != WARMUP:
-                    drawn_path += add_path(scn, on_ground(inside), PATH_RGBA, 0.005)
+                    drawn_path += add_path(scn, on_ground(inside), PATH_RGBA, 0.005, 600)
                 if sim.window_start is not None:
                     add_marker(scn, [sim.window_start[0], sim.window_start[1], PATH_HEIGHT], START_RGBA, 0.012)
                 pixels = renderer.render()

@@ -9,19 +9,27 @@ is imported: a viewer that cannot open its window would otherwise hang or crash.
 
 from __future__ import annotations
 
+import math
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable, Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from modbot.errors import ModbotError
 
 if TYPE_CHECKING:
     from modbot.simulation.evaluate import EvalSettings
     from modbot.simulation.phenotype import Phenotype
+    from modbot.viewing.stepping import LiveSession
 
 FRAME_S = 1.0 / 60.0
+#: Capsules per part of the root's path: each one is drawn in every viewer frame (twice,
+#: with shadows), which software OpenGL feels; a long path is thinned evenly instead.
+PATH_SEGMENTS = 150
+#: The overlay text is refreshed at most this often (s).
+TEXT_INTERVAL_S = 0.2
 
 
 class NoDisplayError(ModbotError):
@@ -79,6 +87,40 @@ def view(
     import mujoco.viewer
 
     from modbot.simulation.builder import build_model
+    from modbot.viewing.scene import decorate_spec
+    from modbot.viewing.stepping import LiveSession, RobotSim
+
+    robot_model = build_model(robot, settings.resolved_physics(), decorate=decorate_spec)
+    sim = RobotSim(robot_model, settings)
+    session = LiveSession(sim, clock=clock, speed=speed)
+    before = set(threading.enumerate())
+    try:
+        handle = mujoco.viewer.launch_passive(robot_model.model, sim.data, key_callback=session.on_key)
+    except Exception as exc:  # noqa: BLE001 - a viewer that cannot start is one line
+        raise NoDisplayError(f"cannot open MuJoCo's viewer ({exc})") from None
+    viewer_threads = [t for t in threading.enumerate() if t not in before]
+    try:
+        fitness = _loop(handle, session, robot_model.root_body, title, clock, sleep)
+    finally:
+        handle.close()
+        # let the viewer's thread take its window and GL context down before the
+        # interpreter exits under it (it is a daemon thread; exiting first can crash)
+        for thread in viewer_threads:
+            thread.join(timeout=5.0)
+    return fitness
+
+
+def _loop(
+    handle: Any,
+    session: LiveSession,
+    root_body: int,
+    title: str,
+    clock: Callable[[], float],
+    sleep: Callable[[float], None],
+) -> float | None:
+    """Step, draw and sync until the viewer's window is closed; the last window's fitness."""
+    import mujoco
+
     from modbot.viewing.scene import (
         PATH_HEIGHT,
         PATH_RGBA,
@@ -86,50 +128,42 @@ def view(
         WARMUP_PATH_RGBA,
         add_marker,
         add_path,
-        decorate_spec,
         on_ground,
     )
-    from modbot.viewing.stepping import DONE, WARMUP, LiveSession, RobotSim
+    from modbot.viewing.stepping import DONE, WARMUP
 
-    robot_model = build_model(robot, settings.resolved_physics(), decorate=decorate_spec)
-    sim = RobotSim(robot_model, settings)
-    session = LiveSession(sim, clock=clock, speed=speed)
+    sim = session.sim
     fitness: float | None = None
-    try:
-        handle = mujoco.viewer.launch_passive(robot_model.model, sim.data, key_callback=session.on_key)
-    except Exception as exc:  # noqa: BLE001 - a viewer that cannot start is one line
-        raise NoDisplayError(f"cannot open MuJoCo's viewer ({exc})") from None
-    with handle:
+    with handle.lock():
+        handle.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        handle.cam.trackbodyid = root_body
+        handle.cam.distance = 1.2
+        handle.cam.azimuth = 135.0
+        handle.cam.elevation = -25.0
+    shown, shown_at, text_every = "", -math.inf, TEXT_INTERVAL_S
+    while handle.is_running():
+        t0 = clock()
         with handle.lock():
-            handle.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-            handle.cam.trackbodyid = robot_model.root_body
-            handle.cam.distance = 1.2
-            handle.cam.azimuth = 135.0
-            handle.cam.elevation = -25.0
-        while handle.is_running():
-            t0 = clock()
-            with handle.lock():
-                session.advance(t0)
-                before, inside = sim.path_split()
-                status = sim.status()
-                start = sim.window_start
-            scn = handle.user_scn
-            scn.ngeom = 0
-            add_path(scn, on_ground(before), WARMUP_PATH_RGBA, 0.004)
-            if status.phase != WARMUP:
-                add_path(scn, on_ground(inside), PATH_RGBA, 0.005)
-            if start is not None:
-                add_marker(scn, [start[0], start[1], PATH_HEIGHT], START_RGBA, 0.012)
-            if status.phase == DONE:
-                fitness = status.distance
-            handle.set_texts(
-                (
-                    mujoco.mjtFontScale.mjFONTSCALE_150,
-                    mujoco.mjtGridPos.mjGRID_TOPLEFT,
-                    "\n".join([title, *session.lines()]),
-                    "",
-                )
-            )
-            handle.sync()
-            sleep(max(0.0, FRAME_S - (clock() - t0)))
+            session.advance(t0)
+            before, inside = sim.path_split()
+            status = sim.status()
+            start = sim.window_start
+        scn = handle.user_scn
+        scn.ngeom = 0
+        add_path(scn, on_ground(before), WARMUP_PATH_RGBA, 0.004, PATH_SEGMENTS)
+        if status.phase != WARMUP:
+            add_path(scn, on_ground(inside), PATH_RGBA, 0.005, PATH_SEGMENTS)
+        if start is not None:
+            add_marker(scn, [start[0], start[1], PATH_HEIGHT], START_RGBA, 0.012)
+        if status.phase == DONE:
+            fitness = status.distance
+        text = "\n".join([title, *session.lines()])
+        if text != shown and t0 - shown_at >= text_every:
+            # set_texts waits for the viewer's next frame, which software OpenGL on a busy
+            # machine makes slow: refresh so that it takes at most a fifth of the loop
+            handle.set_texts((mujoco.mjtFontScale.mjFONTSCALE_150, mujoco.mjtGridPos.mjGRID_TOPLEFT, text, ""))
+            shown, shown_at = text, t0
+            text_every = max(TEXT_INTERVAL_S, 5.0 * (clock() - t0))
+        handle.sync()
+        sleep(max(0.0, FRAME_S - (clock() - t0)))
     return fitness
