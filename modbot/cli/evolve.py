@@ -163,8 +163,8 @@ def _evolve(args: argparse.Namespace) -> int:
             print(f"{out} is already finished ({config.evaluations} evaluations); nothing to do")
             return 0
         run = EvolutionRun(config, seed, store)
-        live = open_live_view(args, run)
         with make_evaluator(args.workers, args.cluster) as evaluator:
+            live = open_live_view(args, run)
             where = f"resuming after generation {run.resumed_from}, " if run.resumed_from is not None else ""
             print(
                 f"{config.algorithm}: seed {seed}, {where}{config.evaluations} evaluations on "
