@@ -111,6 +111,7 @@ class ServoBus(abc.ABC):
             raise ValueError(f"duplicate servo IDs in channels: {ids}")
         self.channels: tuple[ServoChannel, ...] = tuple(channels)
         self.converter = TickConverter(self.channels)
+        self._torque_claimed = False
 
     # --- shared, concrete -------------------------------------------------------------
     @property
@@ -170,11 +171,52 @@ class ServoBus(abc.ABC):
 
     def enable_torque(self) -> None:
         """Switch torque on on every joint (see set_torque)."""
+        self._torque_claimed = True
         self.set_torque(True)
 
     def release_torque(self) -> None:
         """Switch torque off on every joint (see set_torque)."""
         self.set_torque(False)
+        self._torque_claimed = False
+
+    # --- optional hooks, with the defaults of a backend that needs none ----------------------
+    def clock(self) -> float | None:
+        """Measured robot time (s) since open, or None when the backend has no clock of its
+        own (the playback then counts the scheduled time that advance() reports)."""
+        return None
+
+    def schedule(self) -> float:
+        """Robot time of the bus's current slot: where its next advance(dt) counts from."""
+        measured = self.clock()
+        return 0.0 if measured is None else measured
+
+    def prepare(self) -> list[str]:
+        """Set the servos up before torque comes on; returns what was changed, in words."""
+        return []
+
+    def read_joints(self, joints: Sequence[int]) -> JointState:
+        """The state of these joints (indices); NaN for the others. A backend whose reads
+        cost bus time reads only these; the default reads all and masks the rest."""
+        state = self.read_state()
+        keep = np.zeros(self.n_joints, dtype=bool)
+        keep[list(joints)] = True
+
+        def masked(values: np.ndarray) -> np.ndarray:
+            return np.where(keep, values, np.nan)
+
+        return JointState(
+            masked(state.position), masked(state.load), masked(state.voltage), masked(state.temperature), state.time
+        )
+
+    def cap_speed(self, rad_s: float | None) -> None:  # noqa: B027 - optional hook, no-op by default
+        """Limit every joint's speed in the servo itself (None: the configured limit again)."""
+
+    def limit_torque(self, fraction: float) -> None:  # noqa: B027 - optional hook, no-op by default
+        """Lower every joint's torque limit to this fraction of the configured one."""
+
+    def torque_maybe_on(self) -> tuple[int, ...]:
+        """IDs that may still hold torque (switched on, release not confirmed)."""
+        return self.ids if self._torque_claimed else ()
 
     def __enter__(self) -> Self:
         self.open()

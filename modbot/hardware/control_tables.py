@@ -134,6 +134,12 @@ class ServoModel:
     voltage_unit: float = 0.1
     load_field: str | None = "present_load"
     load_unit: float = 0.001  # fraction of maximum per unit (0.1 %)
+    #: The servo's own Temperature Limit (factory value, deg C): it shuts down there.
+    temperature_limit_c: int = 75
+    #: Input voltage range of the datasheet (V).
+    supply_v: tuple[float, float] = (9.0, 12.0)
+    #: Factory Max Torque (AX) / PWM Limit (X) register value.
+    torque_default: int = 1023
 
     @property
     def max_tick(self) -> int:
@@ -170,6 +176,9 @@ AX_12A = ServoModel(
     torque_field="torque_limit",
     torque_max=1023,
     voltage_field="present_voltage",
+    temperature_limit_c=70,
+    supply_v=(9.0, 12.0),
+    torque_default=1023,
 )
 AX_18A = ServoModel(
     name="AX-18A",
@@ -186,6 +195,9 @@ AX_18A = ServoModel(
     torque_field="torque_limit",
     torque_max=1023,
     voltage_field="present_voltage",
+    temperature_limit_c=75,
+    supply_v=(9.0, 12.0),
+    torque_default=983,
 )
 XL430_W250 = ServoModel(
     name="XL430-W250",
@@ -202,6 +214,9 @@ XL430_W250 = ServoModel(
     torque_field="goal_pwm",
     torque_max=885,
     voltage_field="present_input_voltage",
+    temperature_limit_c=72,
+    supply_v=(6.5, 12.0),
+    torque_default=885,
 )
 XM430_W350 = ServoModel(
     name="XM430-W350",
@@ -219,6 +234,9 @@ XM430_W350 = ServoModel(
     torque_max=885,
     voltage_field="present_input_voltage",
     load_field=None,
+    temperature_limit_c=80,
+    supply_v=(10.0, 14.8),
+    torque_default=885,
 )
 
 #: Every supported model by name.
@@ -239,6 +257,54 @@ def model_name(model_number: int) -> str:
     """Human name for a reported model number, or 'unknown (N)'."""
     model = MODELS_BY_NUMBER.get(model_number)
     return model.name if model else f"unknown ({model_number})"
+
+
+#: Protocol 2.0 Baud Rate register values (X-series e-Manual, address 8).
+X_BAUD_REGISTER: Mapping[int, int] = MappingProxyType(
+    {0: 9600, 1: 57600, 2: 115200, 3: 1_000_000, 4: 2_000_000, 5: 3_000_000, 6: 4_000_000, 7: 4_500_000}
+)
+#: Baud rates an AX servo can be set to that a host adapter also offers (register 4:
+#: baud = 2 000 000 / (value + 1); the AX e-Manual's table).
+AX_BAUD_RATES: tuple[int, ...] = (1_000_000, 500_000, 400_000, 250_000, 200_000, 115200, 57600, 19200, 9600)
+#: A UART tolerates this relative baud-rate error (AX e-Manual: "less than 3 %").
+BAUD_TOLERANCE = 0.03
+
+
+def baud_rates(protocol: int) -> tuple[int, ...]:
+    """Every baud rate a servo of this protocol can be set to (fastest first)."""
+    if protocol == 1:
+        return AX_BAUD_RATES
+    return tuple(sorted((b for b in X_BAUD_REGISTER.values()), reverse=True))
+
+
+def baud_from_register(protocol: int, value: int) -> float:
+    """The baud rate a Baud Rate register value selects (AX: any value; X: its table)."""
+    if protocol == 1:
+        return 2_000_000 / (value + 1)
+    if value not in X_BAUD_REGISTER:
+        raise KeyError(f"Baud Rate register value {value} is not defined for protocol 2.0 servos")
+    return float(X_BAUD_REGISTER[value])
+
+
+def baud_register(protocol: int, baudrate: int) -> int:
+    """The Baud Rate register value for `baudrate`; KeyError when the servos cannot run at it."""
+    if protocol == 1:
+        value = max(0, min(254, round(2_000_000 / baudrate) - 1))
+        if abs(baud_from_register(1, value) - baudrate) / baudrate > BAUD_TOLERANCE:
+            raise KeyError(f"AX servos cannot run at {baudrate} baud (they can: {', '.join(map(str, AX_BAUD_RATES))})")
+        return value
+    for value, rate in X_BAUD_REGISTER.items():
+        if rate == baudrate:
+            return value
+    raise KeyError(
+        f"protocol 2.0 servos cannot run at {baudrate} baud "
+        f"(they can: {', '.join(map(str, sorted(X_BAUD_REGISTER.values())))})"
+    )
+
+
+def bauds_match(a: float, b: float) -> bool:
+    """Whether two ends at these baud rates understand each other (within the UART tolerance)."""
+    return abs(a - b) / b <= BAUD_TOLERANCE
 
 
 # Protocol 1.0 status error bits (AX e-Manual, "Status Packet").

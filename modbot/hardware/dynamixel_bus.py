@@ -3,7 +3,8 @@
 Protocol 1.0 (AX-12A/AX-18A): goals in one SYNC_WRITE, state read servo by servo (one block
 read of present position .. temperature each). Protocol 2.0 (XL430/XM430): SYNC_WRITE for
 goals and one SYNC_READ for the state block. Torque switches are acknowledged writes to each
-servo so "torque off" is confirmed, never assumed.
+servo so "torque off" is confirmed, never assumed: the bus knows which servos may still hold
+torque when the port goes away.
 """
 
 from __future__ import annotations
@@ -23,11 +24,12 @@ from modbot.hardware.dynamixel_link import (
     from_le,
     to_signed,
 )
-from modbot.hardware.errors import CommError
-from modbot.hardware.pacing import RealTimePacer
+from modbot.hardware.errors import BusLostError, CommError, ServoSetupError
+from modbot.hardware.pacing import Clock, RealTimePacer
+from modbot.hardware.servo_setup import prepare_servos
 
 #: First and last field of the per-tick state block of each protocol.
-_STATE_BLOCK = {1: ("present_position", "present_temperature"), 2: ("present_load", "present_temperature")}
+STATE_BLOCK = {1: ("present_position", "present_temperature"), 2: ("present_load", "present_temperature")}
 
 
 def _field_value(model: ServoModel, block: Sequence[int], start: int, name: str, signed: bool = False) -> int:
@@ -36,11 +38,22 @@ def _field_value(model: ServoModel, block: Sequence[int], start: int, name: str,
     return to_signed(value, size) if signed else value
 
 
+def speed_units(model: ServoModel, rad_s: float | None) -> int:
+    """The speed-register value for `rad_s` (None or inf: 0, which means "no limit")."""
+    if rad_s is None or math.isinf(rad_s):
+        return 0
+    rpm = rad_s * 60.0 / (2.0 * math.pi)
+    return max(1, min(1023 if model.protocol == 1 else 32767, round(rpm / model.speed_unit_rpm)))
+
+
 class DynamixelBus(ServoBus):
     """Dynamixel servos on one serial port, all speaking the same protocol.
 
     speed_limit (rad/s) and torque_limit (fraction of maximum, 0..1) are written to every
-    servo each time torque is enabled; None leaves the servo's own setting.
+    servo each time torque is enabled, and read back; None leaves the servo's own setting.
+    return_delay_us is written by :meth:`prepare` (None: left as it is). clock, when given,
+    is the one clock of the bus: its reply timeouts, its pacing and its measured time (a
+    virtual clock makes an emulated bus exact and instant); by default the monotonic clock.
     """
 
     def __init__(
@@ -51,10 +64,13 @@ class DynamixelBus(ServoBus):
         baudrate: int = 1_000_000,
         retries: int = 3,
         latency_ms: float = 16.0,
+        reply_timeout_ms: float | None = None,
         speed_limit: float | None = None,
         torque_limit: float | None = None,
+        return_delay_us: int | None = None,
         serial_factory: SerialFactory | None = None,
         pacer: RealTimePacer | None = None,
+        clock: Clock | None = None,
     ) -> None:
         super().__init__(channels)
         protocols = {c.model.protocol for c in self.channels}
@@ -67,6 +83,7 @@ class DynamixelBus(ServoBus):
             raise ValueError("torque_limit must be in (0, 1]")
         self.port = port
         self.speed_limit, self.torque_limit = speed_limit, torque_limit
+        self.return_delay_us = return_delay_us
         self.link = DynamixelLink(
             port,
             protocol=self.protocol,
@@ -74,9 +91,14 @@ class DynamixelBus(ServoBus):
             retries=retries,
             latency_ms=latency_ms,
             serial_factory=serial_factory,
+            clock=clock,
+            reply_timeout_ms=reply_timeout_ms,
         )
-        self._pacer = pacer or RealTimePacer()
-        self._state_start, self._state_end = _STATE_BLOCK[self.protocol]
+        if pacer is None:
+            pacer = RealTimePacer() if clock is None else RealTimePacer(clock=clock, sleep=clock.sleep)
+        self._pacer = pacer
+        self._state_start, self._state_end = STATE_BLOCK[self.protocol]
+        self._torque_on: set[int] = set()
 
     # --- lifecycle ------------------------------------------------------------------------
     def open(self) -> None:
@@ -87,6 +109,14 @@ class DynamixelBus(ServoBus):
     def close(self) -> None:
         """Close the serial port (torque is the caller's: `with bus:` releases it first)."""
         self.link.close()
+
+    def clock(self) -> float:
+        """Measured time (s) since the bus was opened, in its schedule's frame."""
+        return self._pacer.now()
+
+    def schedule(self) -> float:
+        """The pacer's current deadline (robot time)."""
+        return self._pacer.elapsed
 
     # --- checks ---------------------------------------------------------------------------
     def _probe(self, ids: Sequence[int]) -> dict[int, str | None]:
@@ -100,22 +130,44 @@ class DynamixelBus(ServoBus):
     def _mismatch_prefix(self) -> str:
         return f"{self.port}: servos do not match the robot"
 
+    def prepare(self) -> list[str]:
+        """Servo set-up from this bus's settings (see servo_setup); returns the changes."""
+        return prepare_servos(self.link, self.channels, return_delay_us=self.return_delay_us)
+
+    def torque_maybe_on(self) -> tuple[int, ...]:
+        """IDs whose torque was switched on and not confirmed off since."""
+        return tuple(i for i in self.ids if i in self._torque_on)
+
     # --- torque ---------------------------------------------------------------------------
     def set_torque(self, enabled: bool) -> None:
         """Acknowledged torque writes; releasing tries every servo and reports all failures."""
         if enabled:
             self._prepare_for_torque()
             for channel in self.channels:
+                self._torque_on.add(channel.servo_id)  # from the write on it may hold torque
                 self.link.write(channel.servo_id, channel.model, "torque_enable", 1)
             return
         failures: list[str] = []
+        lost: BusLostError | None = None
         for channel in self.channels:  # try every servo even if one fails
             try:
                 self.link.write(channel.servo_id, channel.model, "torque_enable", 0, check_errors=False)
+                self._torque_on.discard(channel.servo_id)
+            except BusLostError as exc:
+                lost = exc
+                break  # the port is gone: no other servo can be reached either
             except HardwareError as exc:
                 failures.append(str(exc))
+        if lost is not None:
+            raise lost
         if failures:
             raise CommError("could not release torque: " + "; ".join(failures))
+
+    def _write_checked(self, channel: ServoChannel, field: str, value: int) -> None:
+        self.link.write(channel.servo_id, channel.model, field, value)
+        back = self.link.read(channel.servo_id, channel.model, field)
+        if back != value:
+            raise ServoSetupError(f"{self.port}: ID {channel.servo_id}: wrote {field} {value} but it reads {back}")
 
     def _prepare_for_torque(self) -> None:
         """Goal := present position (no jump when torque comes on), then speed/torque limits."""
@@ -124,12 +176,28 @@ class DynamixelBus(ServoBus):
             present = self.link.read(sid, model, "present_position", signed=True)
             self.link.write(sid, model, "goal_position", present)
             if self.speed_limit is not None:
-                rpm = self.speed_limit * 60.0 / (2.0 * math.pi)
-                units = max(1, min(1023 if model.protocol == 1 else 32767, round(rpm / model.speed_unit_rpm)))
-                self.link.write(sid, model, model.speed_field, units)
+                self._write_checked(channel, model.speed_field, speed_units(model, self.speed_limit))
             if self.torque_limit is not None:
-                units = max(1, round(self.torque_limit * model.torque_max))
-                self.link.write(sid, model, model.torque_field, units)
+                self._write_checked(channel, model.torque_field, max(1, round(self.torque_limit * model.torque_max)))
+
+    def cap_speed(self, rad_s: float | None) -> None:
+        """Every servo's speed register to `rad_s` (None: back to the configured speed limit)."""
+        want = self.speed_limit if rad_s is None else rad_s
+        for channel in self.channels:
+            self.link.write(
+                channel.servo_id, channel.model, channel.model.speed_field, speed_units(channel.model, want)
+            )
+
+    def limit_torque(self, fraction: float) -> None:
+        """Every servo's torque limit to `fraction` of the configured one, in one SYNC_WRITE."""
+        base = 1.0 if self.torque_limit is None else self.torque_limit
+        groups: dict[tuple[int, int], tuple[ServoModel, dict[int, int]]] = {}
+        for channel in self.channels:
+            model = channel.model
+            value = max(0, min(model.torque_max, round(fraction * base * model.torque_max)))
+            groups.setdefault(model.field(model.torque_field), (model, {}))[1][channel.servo_id] = value
+        for model, values in groups.values():
+            self.link.sync_write(model, model.torque_field, values)
 
     # --- motion ---------------------------------------------------------------------------
     def _send_goals(self, goals_rad: np.ndarray) -> None:
@@ -144,11 +212,16 @@ class DynamixelBus(ServoBus):
 
     def read_state(self) -> JointState:
         """Position, load, voltage and temperature of every servo, in one block per servo."""
-        blocks = self._read_blocks()
+        return self.read_joints(range(self.n_joints))
+
+    def read_joints(self, joints: Sequence[int]) -> JointState:
+        """The state block of these joints only (indices); NaN for the others."""
+        wanted = [self.channels[j] for j in joints]
+        blocks = self._read_blocks(wanted)
         n = self.n_joints
-        ticks = np.empty(n)
-        load, volt, temp = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
-        for j, channel in enumerate(self.channels):
+        ticks, load, volt, temp = (np.full(n, np.nan) for _ in range(4))
+        for j in joints:
+            channel = self.channels[j]
             model, block = channel.model, blocks[channel.servo_id]
             start = model.field(self._state_start)[0]
             ticks[j] = _field_value(model, block, start, "present_position", signed=True)
@@ -156,15 +229,16 @@ class DynamixelBus(ServoBus):
             temp[j] = _field_value(model, block, start, "present_temperature")
             if model.load_field is not None:
                 load[j] = channel.sign * self._load_fraction(model, block, start)
-        return JointState(self.converter.to_rad(ticks), load, volt, temp, self._pacer.elapsed)
+        return JointState(self.converter.to_rad(ticks), load, volt, temp, self.clock())
 
-    def _read_blocks(self) -> dict[int, list[int]]:
+    def _read_blocks(self, channels: Sequence[ServoChannel]) -> dict[int, list[int]]:
+        if not channels:
+            return {}
         if self.protocol == 2:
-            model = self.channels[0].model
-            return self.link.sync_read(model, self._state_start, self._state_end, self.ids)
+            model = channels[0].model
+            return self.link.sync_read(model, self._state_start, self._state_end, [c.servo_id for c in channels])
         return {
-            c.servo_id: self.link.read_block(c.servo_id, c.model, self._state_start, self._state_end)
-            for c in self.channels
+            c.servo_id: self.link.read_block(c.servo_id, c.model, self._state_start, self._state_end) for c in channels
         }
 
     @staticmethod
@@ -176,5 +250,5 @@ class DynamixelBus(ServoBus):
         return _field_value(model, block, start, "present_load", signed=True) * model.load_unit
 
     def advance(self, dt: float) -> float:
-        """Sleep until the next slot of the absolute schedule; returns robot time."""
+        """Sleep until the next slot of the absolute schedule; returns scheduled robot time."""
         return self._pacer.advance(dt)

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import errno
 import os
+import time
 from collections.abc import Callable, Iterable, Mapping
-from typing import Any
+from functools import partial
+from typing import Any, TypeVar
 
 import dynamixel_sdk as sdk
 import serial
@@ -24,9 +26,10 @@ from modbot.hardware.control_tables import (
     ServoModel,
     decode_bits,
 )
-from modbot.hardware.errors import CommError, PortError, ServoFaultError
+from modbot.hardware.errors import BusLostError, CommError, PortError, ServoFaultError
 
 SerialFactory = Callable[[str, int], Any]
+T = TypeVar("T")
 
 #: Baud rates the SDK's port handler accepts.
 SUPPORTED_BAUDRATES = (
@@ -88,19 +91,35 @@ def open_serial(port: str, baudrate: int) -> serial.Serial:
 
 
 class _PortHandler(sdk.PortHandler):
-    """SDK port handler with an injectable serial object and a configurable latency.
+    """SDK port handler with an injectable serial object, clock and reply window.
 
     The SDK hard-codes a 16 ms USB latency timer in its reply timeout; with a U2D2 whose
     latency timer is set to 1 ms (or an emulator) a shorter wait makes scans fast.
+    reply_timeout_ms, when given, replaces the SDK's 2 x latency + 2 ms margin (the window
+    is then that plus the packet's own wire time). Timeouts are measured on `clock`
+    (seconds, monotonic by default) instead of the wall clock, so an emulated bus on a
+    virtual clock times out exactly where a real one would.
     """
 
     is_open: bool  # set by the SDK's base class
 
-    def __init__(self, port_name: str, serial_factory: SerialFactory, latency_ms: float) -> None:
+    def __init__(
+        self,
+        port_name: str,
+        serial_factory: SerialFactory,
+        latency_ms: float,
+        clock: Callable[[], float] = time.monotonic,
+        reply_timeout_ms: float | None = None,
+    ) -> None:
         super().__init__(port_name)
         self._serial_factory = serial_factory
         self.latency_ms = latency_ms
+        self.reply_timeout_ms = reply_timeout_ms
+        self._clock = clock
         self._read_after_timeout = False
+
+    def getCurrentTime(self) -> float:
+        return self._clock() * 1000.0
 
     def setupPort(self, cflag_baud: int) -> bool:
         if self.is_open:
@@ -113,7 +132,8 @@ class _PortHandler(sdk.PortHandler):
 
     def setPacketTimeout(self, packet_length: int) -> None:
         self.packet_start_time = self.getCurrentTime()
-        self.packet_timeout = self.tx_time_per_byte * packet_length + 2.0 * self.latency_ms + 2.0
+        margin = 2.0 * self.latency_ms + 2.0 if self.reply_timeout_ms is None else self.reply_timeout_ms
+        self.packet_timeout = self.tx_time_per_byte * packet_length + margin
         self._read_after_timeout = False
 
     def setPacketTimeoutMillis(self, msec: float) -> None:
@@ -159,6 +179,8 @@ class DynamixelLink:
         retries: int = 3,
         latency_ms: float = 16.0,
         serial_factory: SerialFactory | None = None,
+        clock: Callable[[], float] | None = None,
+        reply_timeout_ms: float | None = None,
     ) -> None:
         if protocol not in (1, 2):
             raise ValueError(f"protocol must be 1 or 2, got {protocol}")
@@ -168,8 +190,18 @@ class DynamixelLink:
             raise ValueError("retries must be >= 1")
         self.port, self.protocol, self.baudrate = port, protocol, baudrate
         self.retries = retries
-        self._handler = _PortHandler(port, serial_factory or open_serial, latency_ms)
+        self.latency_ms = latency_ms
+        self._handler = _PortHandler(
+            port, serial_factory or open_serial, latency_ms, clock or time.monotonic, reply_timeout_ms
+        )
         self._packet = sdk.PacketHandler(float(protocol))
+
+    def _guard(self, call: Callable[[], T]) -> T:
+        """Run an SDK call; a port that went away (OSError, pyserial's SerialException) is BusLostError."""
+        try:
+            return call()
+        except OSError as exc:
+            raise BusLostError(f"{self.port}: the port went away ({exc})") from None
 
     # --- port ------------------------------------------------------------------------------
     @property
@@ -185,7 +217,10 @@ class DynamixelLink:
 
     def close(self) -> None:
         if self._handler.ser is not None and self.is_open:
-            self._handler.closePort()
+            try:
+                self._handler.closePort()
+            except OSError:
+                self._handler.is_open = False  # the port is already gone
 
     def _require_open(self) -> None:
         if not self.is_open:
@@ -211,7 +246,7 @@ class DynamixelLink:
 
     def _hardware_error_status(self, servo_id: int, model: ServoModel | None) -> int:
         address = model.field("hardware_error_status")[0] if model else 70
-        data, result, _ = self._packet.readTxRx(self._handler, servo_id, address, 1)
+        data, result, _ = self._guard(lambda: self._packet.readTxRx(self._handler, servo_id, address, 1))
         return int(data[0]) if result == sdk.COMM_SUCCESS and data else 0
 
     def _retryable_error(self, error: int) -> bool:
@@ -233,7 +268,7 @@ class DynamixelLink:
         last = "no reply"
         for _ in range(self.retries):
             self._handler.is_using = False
-            payload, result, error = call()
+            payload, result, error = self._guard(call)
             if result != sdk.COMM_SUCCESS:
                 last = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
                 continue
@@ -256,7 +291,7 @@ class DynamixelLink:
         for _ in range(tries or self.retries):
             self._handler.is_using = False
             try:
-                number, result, _error = self._packet.ping(self._handler, servo_id)
+                number, result, _error = self._guard(lambda: self._packet.ping(self._handler, servo_id))
             except IndexError:
                 # Protocol 1.0: the SDK's ping reads the model number in a second transfer
                 # and indexes that reply unchecked. A reply that missed its timeout (a slow
@@ -270,7 +305,7 @@ class DynamixelLink:
     def broadcast_ping(self) -> dict[int, int]:
         """Protocol 2.0 only: {id: model number} of every servo answering one broadcast."""
         self._require_open()
-        found, result = self._packet.broadcastPing(self._handler)
+        found, result = self._guard(lambda: self._packet.broadcastPing(self._handler))
         if result not in (sdk.COMM_SUCCESS, sdk.COMM_RX_TIMEOUT, sdk.COMM_RX_CORRUPT):
             raise CommError(f"{self.port}: broadcast ping failed ({_RESULT_WORDS.get(result, result)})")
         return {int(k): int(v[0]) for k, v in (found or {}).items()}
@@ -359,13 +394,13 @@ class DynamixelLink:
         self._require_open()
         for _ in range(self.retries):
             self._handler.is_using = False
-            result = group.txPacket()
+            result = self._guard(group.txPacket)
             if result != sdk.COMM_SUCCESS:
                 last_words = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
                 continue
             out: dict[int, list[int]] = {}
             for servo_id in id_list:
-                data, result, error = self._packet.readRx(self._handler, servo_id, length)
+                data, result, error = self._guard(partial(self._packet.readRx, self._handler, servo_id, length))
                 if result != sdk.COMM_SUCCESS:
                     last_words = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
                     failed = servo_id
@@ -386,3 +421,15 @@ class DynamixelLink:
         raise CommError(
             f"{self.port}: ID {failed} sync read {first}..{last} failed after {self.retries} tries ({last_words})"
         )
+
+    # --- instructions -------------------------------------------------------------------------
+    def reboot(self, servo_id: int) -> None:
+        """Protocol 2.0 REBOOT of one servo (clears its hardware error; torque comes back off)."""
+        if self.protocol != 2:
+            raise CommError(f"{self.port}: protocol 1.0 servos have no reboot instruction; power-cycle them instead")
+
+        def call() -> tuple[None, int, int]:
+            result, error = self._packet.reboot(self._handler, servo_id)
+            return None, result, error
+
+        self._transfer("reboot", servo_id, "(instruction)", call, check_errors=False)

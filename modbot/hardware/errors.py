@@ -39,8 +39,42 @@ class InvalidGoalError(HardwareError):
     """A goal angle is not a finite number; it was refused and nothing was written."""
 
 
+class BusLostError(HardwareError):
+    """The port itself went away (adapter unplugged, pty closed): nothing can be sent any more.
+
+    Its own exit code, so a script can tell "the bus is gone, cut the power" from an
+    ordinary hardware error.
+    """
+
+    exit_code = 4
+
+
+class ServoSetupError(HardwareError):
+    """A servo's settings cannot be made right before the first move (wheel mode, limits, ...)."""
+
+
+class LimitExceededError(HardwareError):
+    """A servo crossed a temperature, voltage or load threshold; the play was stopped."""
+
+    def __init__(self, message: str, servo_id: int, quantity: str, value: float) -> None:
+        super().__init__(message)
+        self.servo_id, self.quantity, self.value = servo_id, quantity, value
+
+
+class RateBudgetError(HardwareError):
+    """The bus cannot carry the requested control rate and --strict-rate forbids adapting it."""
+
+
 class PlaybackStopped(HardwareError):
     """Playback was stopped from outside (SIGTERM); torque has been released."""
+
+    exit_code = 130
+
+
+class PlaybackInterrupted(HardwareError):
+    """Ctrl-C during a play or a bench move; torque has been released."""
+
+    exit_code = 130
 
 
 class HardwareConfigError(ConfigError):

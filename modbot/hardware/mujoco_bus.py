@@ -38,12 +38,14 @@ class MujocoBus(ServoBus):
             [self.model.jnt_qposadr[self.model.actuator_trnid[a, 0]] for a in range(self.model.nu)], dtype=int
         )
         self._stall = np.abs(self.model.actuator_forcerange[:, 1]).copy()
+        self._steps = 0
 
     def open(self) -> None:
         """A fresh simulation state at the model's initial pose (robot time 0)."""
         if self.data is None:
             self.data = mujoco.MjData(self.model)
             mujoco.mj_forward(self.model, self.data)
+            self._steps = 0
 
     def close(self) -> None:
         """Drop the simulation state."""
@@ -87,12 +89,17 @@ class MujocoBus(ServoBus):
         nan = np.full(n, np.nan)
         return JointState(d.qpos[self._qadr].copy(), load, nan, nan.copy(), float(d.time))
 
+    def clock(self) -> float:
+        """Simulation time as whole steps x timestep (exactly the evaluation's k * dt)."""
+        return self._steps * float(self.model.opt.timestep)
+
     def advance(self, dt: float) -> float:
         """Step the physics by dt in whole timesteps (at least one); returns simulation time."""
         d = self._d()
         steps = max(1, int(round(dt / self.model.opt.timestep)))
         for _ in range(steps):
             mujoco.mj_step(self.model, d)
+        self._steps += steps
         return float(d.time)
 
     # --- simulation-only views, for logging ---------------------------------------------

@@ -4,6 +4,30 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import Protocol
+
+
+class Clock(Protocol):
+    """A clock one can wait on: read it (s), or let time pass (a virtual clock just jumps)."""
+
+    def __call__(self) -> float: ...
+
+    def sleep(self, seconds: float) -> None: ...
+
+
+class RealClock:
+    """The monotonic clock, sleeping for real."""
+
+    def __init__(self, now: Callable[[], float] | None = None, sleep: Callable[[float], None] | None = None) -> None:
+        self._now = now or time.monotonic
+        self._sleep = sleep or time.sleep
+
+    def __call__(self) -> float:
+        return self._now()
+
+    def sleep(self, seconds: float) -> None:
+        if seconds > 0:
+            self._sleep(seconds)
 
 
 class RealTimePacer:
@@ -26,6 +50,10 @@ class RealTimePacer:
 
     def reset(self) -> None:
         self._start = self._deadline = self._clock()
+
+    def now(self) -> float:
+        """Measured time (s) on the pacer's clock, in the frame of its schedule (as elapsed)."""
+        return self._clock() - self._start
 
     @property
     def elapsed(self) -> float:

@@ -14,7 +14,7 @@ from helpers.hardware import fake_pacer
 from modbot.hardware.bus import ServoBus
 from modbot.hardware.control_tables import AX_12A, AX_18A
 from modbot.hardware.dynamixel_link import DynamixelLink
-from modbot.hardware.emulator import EmulatedBus, EmulatedServo, PtyEmulator
+from modbot.hardware.emulator import EmulatedBus, EmulatedServo, PtyEmulator, Reply
 from modbot.hardware.errors import BusMismatchError, CommError, ServoFaultError
 from modbot.hardware.servo_tools import scan, set_id
 
@@ -92,11 +92,11 @@ class LateEmulatedBus(EmulatedBus):
     gate: threading.Event | None = None
     delay = 0.05
 
-    def feed(self, data: bytes) -> bytes:
+    def respond(self, data: bytes, now: float, host_baud: float | None = None) -> list[Reply]:
         if self.gate is not None:
             assert self.gate.wait(60)
         time.sleep(self.delay)  # a lower bound on lateness, nothing waits for it to pass
-        return super().feed(data)
+        return super().respond(data, now, host_baud)
 
 
 def test_a_late_emulator_thread_cannot_make_a_present_servo_missing(pty_bus) -> None:

@@ -73,11 +73,12 @@ def unstuff(payload: bytes) -> bytes:
 
 @dataclass(frozen=True)
 class Instruction:
-    """A decoded instruction packet."""
+    """A decoded instruction packet; `size` is its length on the wire (bytes)."""
 
     servo_id: int
     instruction: int
     params: bytes
+    size: int = 0
 
 
 def encode_instruction(protocol: int, servo_id: int, instruction: int, params: bytes) -> bytes:
@@ -150,7 +151,7 @@ class PacketParser:
                 if packet[3] < 2 or checksum1(packet[2:-1]) != packet[-1]:
                     self.bad_packets += 1
                     continue
-                return Instruction(packet[2], packet[4], packet[5:-1])
+                return Instruction(packet[2], packet[4], packet[5:-1], total)
             if len(self._buf) < 7:
                 return None
             total = (self._buf[5] | (self._buf[6] << 8)) + 7
@@ -165,4 +166,4 @@ class PacketParser:
                 self.bad_packets += 1
                 continue
             payload = unstuff(packet[7:-2])
-            return Instruction(packet[4], payload[0], payload[1:])
+            return Instruction(packet[4], payload[0], payload[1:], total)

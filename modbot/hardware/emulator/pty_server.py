@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import contextlib
+import heapq
 import os
 import select
+import termios
 import threading
 import time
 import tty
@@ -27,6 +29,12 @@ class PtyEmulator:
     reply timeout (a few ms). A client in the same process that must not depend on that
     opens the port through :meth:`serial_factory`: same pyserial port, same bytes through
     the pty, but each read first waits until the emulator has answered everything written.
+
+    Replies are written when the bus's timing says they reach the host (real time): the
+    host's baud rate is read from the pty (pyserial sets it on the slave), so the wire
+    time and a servo at another baud rate behave as on a real bus. When the bus vanishes
+    (``bus.vanish()``, ``vanish_at``, ``vanish_after_packets``) both ends of the pty are
+    closed, like an unplugged adapter: the client's next read or write fails.
     """
 
     def __init__(self, bus: EmulatedBus, settle_timeout: float = 60.0) -> None:
@@ -40,7 +48,8 @@ class PtyEmulator:
         # Byte counts for lock-step clients: written to the pty by clients, read and answered
         # by the emulator, written back as replies, and read (or flushed) by clients.
         self._traffic = threading.Condition()
-        self._sent = self._answered = self._replied = self._taken = 0
+        self._sent = self._answered = self._replied = self._taken = self._scheduled = 0
+        self.closed = False
 
     def start(self) -> PtyEmulator:
         self._master, self._slave = os.openpty()
@@ -52,29 +61,67 @@ class PtyEmulator:
         self._thread.start()
         return self
 
+    def _host_baud(self) -> float | None:
+        """The baud rate the client set on the pty (None if it is not a standard rate)."""
+        try:
+            speed = termios.tcgetattr(self._master)[5]
+        except termios.error:
+            return None
+        return _SPEEDS.get(speed)
+
+    def _timeout(self, queue: list[tuple[float, int, bytes]]) -> float | None:
+        waits = [queue[0][0]] if queue else []
+        if self.bus.vanish_at is not None:
+            waits.append(self.bus.vanish_at)
+        return max(0.0, min(waits) - time.monotonic()) if waits else None
+
     def _serve(self) -> None:
+        queue: list[tuple[float, int, bytes]] = []  # (due, sequence, bytes): replies on their way
+        sequence = 0
         try:
             while True:
-                ready, _, _ = select.select([self._master, self._stop_r], [], [])
-                if self._stop_r in ready:
+                ready, _, _ = select.select([self._master, self._stop_r], [], [], self._timeout(queue))
+                if self._stop_r in ready and os.read(self._stop_r, 1) == b"x":
                     return
-                try:
-                    data = os.read(self._master, 4096)
-                except OSError:
+                if self._master in ready:
+                    try:
+                        data = os.read(self._master, 4096)
+                    except OSError:
+                        return
+                    replies = self.bus.respond(data, time.monotonic(), self._host_baud())
+                    for reply in replies:
+                        heapq.heappush(queue, (reply.due, sequence, reply.data))
+                        sequence += 1
+                    with self._traffic:
+                        self._answered += len(data)
+                        self._scheduled += sum(len(r.data) for r in replies)
+                        self._traffic.notify_all()
+                now = time.monotonic()
+                while queue and queue[0][0] <= now:
+                    view = memoryview(heapq.heappop(queue)[2])
+                    count = len(view)
+                    while view:
+                        view = view[os.write(self._master, view) :]
+                    with self._traffic:
+                        self._replied += count
+                        self._traffic.notify_all()
+                if self.bus.vanished:
+                    self._unplug()
                     return
-                reply = self.bus.feed(data)
-                view = memoryview(reply)
-                while view:
-                    view = view[os.write(self._master, view) :]
-                with self._traffic:
-                    self._answered += len(data)
-                    self._replied += len(reply)
-                    self._traffic.notify_all()
         except BaseException as exc:  # noqa: BLE001 - surfaced to tests through .error
             self.error = exc
         finally:
             with self._traffic:
                 self._traffic.notify_all()
+
+    def _unplug(self) -> None:
+        """Close both ends of the pty: the client's port is gone, as if unplugged."""
+        for fd in (self._master, self._slave):
+            if fd >= 0:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+        self._master = self._slave = -1
+        self.closed = True
 
     # --- lock-step clients ----------------------------------------------------------------
     def serial_factory(self) -> Callable[[str, int], LockstepSerial]:
@@ -91,13 +138,13 @@ class PtyEmulator:
         crossed the pty. Raises RuntimeError if the emulator stopped or hangs."""
         deadline = time.monotonic() + self.settle_timeout
         with self._traffic:
-            while self._answered < self._sent:
+            while (self._answered < self._sent or self._replied < self._scheduled) and not self.closed:
                 self._check_alive(deadline)
                 self._traffic.wait(max(0.0, min(0.1, deadline - time.monotonic())))
             owed = self._replied - self._taken
         if pending is None:
             return
-        while pending() < owed:  # the kernel is still moving the reply to the slave side
+        while not self.closed and pending() < owed:  # the kernel is still moving the reply to the slave side
             self._check_alive(deadline)
             time.sleep(0.0002)
 
@@ -115,9 +162,16 @@ class PtyEmulator:
             self._taken += taken
 
     # --- lifecycle ------------------------------------------------------------------------
+    def vanish(self) -> None:
+        """Unplug the adapter now (the serving thread closes the pty)."""
+        self.bus.vanish()
+        if self._stop_w >= 0:
+            os.write(self._stop_w, b"v")  # wake the thread: it unplugs and ends
+
     def stop(self) -> None:
         if self._thread is not None:
-            os.write(self._stop_w, b"x")
+            with contextlib.suppress(OSError):
+                os.write(self._stop_w, b"x")
             self._thread.join(timeout=2.0)
             self._thread = None
         for fd in (self._master, self._slave, self._stop_r, self._stop_w):
@@ -133,6 +187,13 @@ class PtyEmulator:
         self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
     ) -> None:
         self.stop()
+
+
+_RATES = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600, 1000000, 1152000, 1500000)
+_RATES_FAST = (2000000, 2500000, 3000000, 3500000, 4000000)
+_SPEEDS: dict[int, float] = {
+    getattr(termios, f"B{rate}"): float(rate) for rate in (*_RATES, *_RATES_FAST) if hasattr(termios, f"B{rate}")
+}
 
 
 class LockstepSerial:
