@@ -3,20 +3,30 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime as dt
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from modbot.assembly.robot_file import DEFAULT_MODEL, RobotFile
-from modbot.deploy.robot_source import choose_robot
-from modbot.deploy.session import PlayOutcome, play_in_simulation, play_on_hardware
+from modbot.cli import bench_args
 from modbot.errors import ModbotError
-from modbot.hardware.hardware_config import HardwareConfig, load_hardware_config, parse_hardware_config
+
+if TYPE_CHECKING:
+    from modbot.assembly.robot_file import RobotFile
+    from modbot.deploy.session import PlayOutcome
+    from modbot.hardware.hardware_config import HardwareConfig
+
+#: Seconds of wave on hardware when --duration is not given.
+HARDWARE_DURATION = 20.0
 
 
 def default_config(port: str, robot: RobotFile) -> HardwareConfig:
     """The bus a hardware config with only a port would describe (the loader's defaults:
     1 Mbps, 50 Hz, ...), with the robot file's own servo mapping and no bench calibration."""
+    from modbot.assembly.robot_file import DEFAULT_MODEL
+    from modbot.hardware.hardware_config import parse_hardware_config
+
     model = robot.joints[0].model if robot.joints else DEFAULT_MODEL
     servos = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
     return parse_hardware_config({"port": port, "model": model, "servos": servos}, "built-in defaults")
@@ -29,31 +39,50 @@ def _recording_path(args: argparse.Namespace, name: str, kind: str) -> Path:
     return Path("recordings") / f"{name}-{kind}-{stamp}.rrd"
 
 
+def _warn(line: str) -> None:
+    print(f"modbot: warning: {line}", file=sys.stderr, flush=True)
+
+
+def _info(line: str) -> None:
+    print(line, flush=True)
+
+
 def _report(outcome: PlayOutcome, what: str) -> None:
     log = outcome.log
     for w in outcome.warnings:
-        print(f"modbot: warning: {w}", file=sys.stderr)
+        _warn(w)
     played = len(log.times) - log.failed_ticks
+    timing = f"; {log.rate.summary()}" if log.rate is not None and outcome.plan is not None else ""
     print(
-        f"{what}: {played} control ticks played ({log.failed_ticks} failed), ramp {log.ramp_duration:.1f} s, "
+        f"{what}: {played} control ticks played ({log.failed_ticks} failed){timing}, ramp {log.ramp_duration:.1f} s, "
         f"torque released"
     )
     print(f"recording: {outcome.recording}  (view it with: rerun {outcome.recording})")
 
 
 def _play(args: argparse.Namespace) -> int:
+    from modbot.deploy.robot_source import choose_robot
+    from modbot.deploy.session import play_in_simulation, play_on_hardware
+    from modbot.hardware.errors import PlaybackInterrupted
+    from modbot.hardware.hardware_config import load_hardware_config
+
     if args.sim and args.port:
         raise ModbotError("--sim plays in MuJoCo; leave out --port")
-    choice = choose_robot(args.cell, args.run, args.robot)
+    if args.sim and args.strict_rate:
+        raise ModbotError("--strict-rate is about a bench's bus; leave it out with --sim")
+    config = load_hardware_config(args.hardware) if args.hardware is not None and not args.sim else None
+    model = {"model": config.model} if config is not None else {}
+    choice = choose_robot(args.cell, args.run, args.robot, **model)  # a cell takes the bench's servo model
     robot = choice.robot
     if args.sim:
         settings = choice.settings
         duration = args.duration if args.duration is not None else settings.total
+        recording = _recording_path(args, choice.name, "sim")
         try:
             outcome = play_in_simulation(
                 robot,
                 duration,
-                _recording_path(args, choice.name, "sim"),
+                recording,
                 rate_hz=args.rate,
                 warmup=settings.warmup,
                 physics=settings.resolved_physics(),
@@ -61,7 +90,7 @@ def _play(args: argparse.Namespace) -> int:
                 ramp_speed=args.ramp_speed,
             )
         except KeyboardInterrupt:
-            raise ModbotError("interrupted; the recording holds what was played") from None
+            raise PlaybackInterrupted(f"interrupted; the recording of what was played is in {recording}") from None
         _report(outcome, f"simulated {robot.phenotype().size}-module robot")
         if outcome.root_displacement is not None:
             line = (
@@ -71,56 +100,92 @@ def _play(args: argparse.Namespace) -> int:
                 line += f" (fitness in the run: {choice.recorded_fitness:.4f} m)"
             print(line)
         return 0
-    if args.hardware is None and not args.port:
+    if config is None and not args.port:
         raise ModbotError("give --port /dev/ttyUSB0 (and/or --hardware CONFIG), or --sim to play in MuJoCo")
     if not robot.joints:
         raise ModbotError("this robot has no joints: there is nothing to play")
-    config = load_hardware_config(args.hardware) if args.hardware is not None else default_config(args.port, robot)
+    if config is None:
+        config = default_config(args.port, robot)
+    if args.rate is not None:
+        config = dataclasses.replace(config, control_rate_hz=args.rate)
     port = args.port or config.port
-    duration = 20.0 if args.duration is None else args.duration
+    duration = HARDWARE_DURATION if args.duration is None else args.duration
     recording = _recording_path(args, choice.name, "real")
     try:
         outcome = play_on_hardware(
-            robot, port, config, duration, recording, spawn=args.spawn, ramp_speed=args.ramp_speed or 0.5
+            robot,
+            port,
+            config,
+            duration,
+            recording,
+            spawn=args.spawn,
+            ramp_speed=args.ramp_speed or 0.5,
+            strict_rate=args.strict_rate,
+            on_info=_info,
+            on_warning=_warn,
         )
     except KeyboardInterrupt:
-        raise ModbotError(f"interrupted; torque released; the recording of what was played is in {recording}") from None
+        raise PlaybackInterrupted(
+            f"interrupted; torque released; the recording of what was played is in {recording}"
+        ) from None
     _report(outcome, f"robot on {port}")
     return 0
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("play", help="play the elite of a cell on the robot (--port) or in MuJoCo (--sim)")
+    p = sub.add_parser(
+        "play",
+        help="play the elite of a cell on the robot (--port) or in MuJoCo (--sim)",
+        description="Play a robot time-true: setpoints follow the measured time, so a slow bus samples "
+        "the gait more coarsely but never plays it slower. On a bench the bus budget is printed before "
+        "anything moves. Exit codes: 0 played, 2 bad input, 3 hardware problem, 4 the bus was lost "
+        "(some servos may hold torque), 130 interrupted (torque released).",
+    )
+    bench_args.one_line_errors(p)
     p.add_argument("cell", nargs="?", default=None, help="the cell M,J whose elite to play")
     p.add_argument("--run", type=Path, default=None, help="run folder (default: the newest under ./runs/)")
     p.add_argument("--robot", type=Path, default=None, help="a robot file (robot.yaml from modbot assemble)")
-    p.add_argument("--port", default=None, help="serial port of the bus, e.g. /dev/ttyUSB0")
-    p.add_argument("--hardware", type=Path, default=None, help="hardware config (hardware_configs/*.yaml)")
+    p.add_argument("--port", default=None, help="serial port of the bus, e.g. /dev/ttyUSB0 (default: the config's)")
+    p.add_argument(
+        "--hardware",
+        type=Path,
+        default=None,
+        help="hardware config (hardware_configs/*.yaml); its servo model is used for a cell "
+        "(default: the loader's defaults on --port with the robot file's servos)",
+    )
     p.add_argument("--sim", action="store_true", help="play through the MuJoCo backend instead of hardware")
     p.add_argument(
         "--duration",
-        type=float,
+        type=bench_args.duration,
         default=None,
-        help="seconds of wave (default: 20 on hardware, the run's 2 + 20 s in --sim)",
+        help=f"seconds of wave, at most {bench_args.MAX_SECONDS:g} (default: {HARDWARE_DURATION:g} on hardware, "
+        "the run's 2 + 20 s in --sim)",
     )
     p.add_argument(
         "--rate",
-        type=float,
+        type=bench_args.rate,
         default=None,
-        help="--sim control rate in Hz (default: the physics rate, as in the evaluation)",
+        help="control rate in Hz (default: the hardware config's control_rate_hz on a bench, the physics "
+        "rate in --sim, as in the evaluation)",
     )
     p.add_argument(
         "--ramp-speed",
-        type=float,
+        type=bench_args.speed,
         default=None,
         help="rad/s of the ramp to the start pose (hardware default 0.5; --sim default: no ramp)",
+    )
+    p.add_argument(
+        "--strict-rate",
+        action="store_true",
+        help="refuse to play when the bus cannot carry the config's control rate with every servo read "
+        "back each tick (default: adapt, lowering the rate or reading a rotating subset)",
     )
     p.add_argument(
         "--rerun",
         type=Path,
         default=None,
         metavar="FILE.rrd",
-        help="recording file (default: ./recordings/<robot>-<real|sim>-<time>.rrd)",
+        help="recording file, written in place at the end (default: ./recordings/<robot>-<real|sim>-<time>.rrd)",
     )
-    p.add_argument("--spawn", action="store_true", help="also stream to a Rerun viewer")
+    p.add_argument("--spawn", action="store_true", help="also stream to a Rerun viewer (default: file only)")
     p.set_defaults(func=_play)

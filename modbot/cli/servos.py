@@ -1,29 +1,47 @@
-"""`modbot servos scan | set-id | move`: prepare and check real Dynamixel modules."""
+"""`modbot servos scan | info | set-id | baud | joint-mode | reboot | move`: prepare real modules."""
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
+from typing import TYPE_CHECKING
 
+from modbot.cli import bench_args
 from modbot.errors import ModbotError
-from modbot.hardware.dynamixel_link import SUPPORTED_BAUDRATES, DynamixelLink
-from modbot.hardware.emulator.serve import parse_ids
-from modbot.hardware.servo_tools import move, scan, set_id
+
+if TYPE_CHECKING:
+    from modbot.hardware.dynamixel_link import DynamixelLink
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    parser = subparsers.add_parser("servos", help="scan a servo bus, change IDs, bench-move")
+    parser = subparsers.add_parser(
+        "servos",
+        help="scan a servo bus, read a servo's settings, change IDs and baud rates, bench-move",
+        description="Bench tools for Dynamixel modules. Exit codes: 0 done, 2 bad input, 3 hardware "
+        "problem (no answer, a fault), 4 the port went away, 130 interrupted (torque released).",
+    )
+    bench_args.one_line_errors(parser)
     sub = parser.add_subparsers(dest="servos_command", metavar="ACTION")
     sub.required = True
 
     def common(p: argparse.ArgumentParser) -> None:
+        bench_args.one_line_errors(p)
         p.add_argument("--port", required=True, help="serial port, e.g. /dev/ttyUSB0")
         p.add_argument(
             "--protocol", type=int, choices=(1, 2), default=1, help="1 for AX-12A/AX-18A (default), 2 for XL430/XM430"
         )
-        p.add_argument("--baud", type=int, default=1_000_000, help="baud rate (default 1000000)")
         p.add_argument(
-            "--latency-ms", type=float, default=16.0, help="adapter latency used in reply timeouts (default 16)"
+            "--baud",
+            type=_baud_word,
+            default=1_000_000,
+            help="baud rate (default 1000000); `scan --baud all` tries every rate the servos can be set to",
+        )
+        p.add_argument(
+            "--latency-ms",
+            type=bench_args.latency,
+            default=16.0,
+            help="adapter latency used in reply timeouts (default 16; 1 with a lowered latency timer)",
         )
 
     p = sub.add_parser("scan", help="list every servo on the bus")
@@ -31,47 +49,129 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--ids", default="0-253", help="IDs to probe (default 0-253)")
     p.set_defaults(func=_scan)
 
+    p = sub.add_parser("info", help="a servo's whole control table, in units")
+    common(p)
+    p.add_argument("--id", type=bench_args.servo_id, required=True, dest="servo_id", help="the servo's ID")
+    p.set_defaults(func=_info)
+
     p = sub.add_parser("set-id", help="change a servo's ID (new servos ship with ID 1)")
     common(p)
-    p.add_argument("old", type=int)
-    p.add_argument("new", type=int)
+    p.add_argument("old", type=bench_args.servo_id, help="its ID now (0..253)")
+    p.add_argument("new", type=bench_args.servo_id, help="the ID to give it (0..253)")
     p.set_defaults(func=_set_id)
 
-    p = sub.add_parser("move", help="move one servo to an angle, then release torque")
+    p = sub.add_parser("baud", aliases=["set-baud"], help="put a servo on another baud rate")
     common(p)
-    p.add_argument("--id", type=int, required=True, dest="servo_id")
-    p.add_argument("--angle", type=float, required=True, help="rad, clamped to [-1.57, 1.57]")
-    p.add_argument("--hold", type=float, default=1.0, help="seconds to wait (default 1)")
+    p.add_argument("--id", type=bench_args.servo_id, required=True, dest="servo_id", help="the servo's ID")
+    p.add_argument("--to", type=int, required=True, dest="new_baud", help="its new baud rate, e.g. 1000000")
+    p.set_defaults(func=_set_baud)
+
+    p = sub.add_parser("joint-mode", help="joint mode over the whole travel (fixes wheel mode, angle limits)")
+    common(p)
+    p.add_argument("--id", type=bench_args.servo_id, required=True, dest="servo_id", help="the servo's ID")
+    p.set_defaults(func=_joint_mode)
+
+    p = sub.add_parser("reboot", help="reboot a protocol 2.0 servo (clears a latched hardware error)")
+    common(p)
+    p.add_argument("--id", type=bench_args.servo_id, required=True, dest="servo_id", help="the servo's ID")
+    p.set_defaults(func=_reboot)
+
+    p = sub.add_parser("move", help="move one servo to an angle at a bench speed, then release torque")
+    common(p)
+    p.add_argument("--id", type=bench_args.servo_id, required=True, dest="servo_id", help="the servo's ID")
+    p.add_argument("--angle", type=bench_args.angle, required=True, help="rad, clamped to [-1.57, 1.57]")
+    p.add_argument("--hold", type=bench_args.hold, default=1.0, help="seconds to wait there (default 1)")
+    p.add_argument(
+        "--speed", type=bench_args.speed, default=1.0, help="speed limit written to the servo, rad/s (default 1.0)"
+    )
     p.set_defaults(func=_move)
 
 
-def _link(args: argparse.Namespace) -> DynamixelLink:
+def _baud_word(text: str) -> int | None:
+    """A baud rate, or None for `all`."""
+    if text.strip().lower() == "all":
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a baud rate (e.g. 57600, 1000000, or all)") from None
+
+
+def _baud(args: argparse.Namespace) -> int:
+    from modbot.hardware.dynamixel_link import SUPPORTED_BAUDRATES
+
+    if args.baud is None:
+        if args.servos_command != "scan":
+            raise ModbotError("--baud all is for `servos scan`; give this command one baud rate")
+        return 1_000_000
     if args.baud not in SUPPORTED_BAUDRATES:
         raise ModbotError(f"baud rate {args.baud} is not supported (e.g. 57600, 1000000)")
-    link = DynamixelLink(args.port, protocol=args.protocol, baudrate=args.baud, latency_ms=args.latency_ms)
-    link.open()
+    return int(args.baud)
+
+
+def _link(args: argparse.Namespace, open_it: bool = True) -> DynamixelLink:
+    from modbot.hardware.dynamixel_link import DynamixelLink
+
+    link = DynamixelLink(args.port, protocol=args.protocol, baudrate=_baud(args), latency_ms=args.latency_ms)
+    if open_it:
+        link.open()
     return link
 
 
+def _interrupted() -> ModbotError:
+    from modbot.hardware.errors import PlaybackInterrupted
+
+    return PlaybackInterrupted("interrupted; torque released")
+
+
 def _scan(args: argparse.Namespace) -> int:
+    from modbot.errors import HardwareError
+    from modbot.hardware.emulator.serve import parse_ids
+    from modbot.hardware.servo_tools import scan, scan_all_bauds
+
     ids = parse_ids(args.ids)
-    link = _link(args)
-    try:
-        found = scan(link, ids)
-    finally:
-        link.close()
+    if args.baud is None:
+        link = _link(args, open_it=False)
+        found = scan_all_bauds(link, ids, on_baud=lambda b: print(f"trying {b} baud ...", file=sys.stderr))
+        where = f"protocol {args.protocol}.0, any baud rate"
+    else:
+        link = _link(args)
+        try:
+            found = scan(link, ids)
+        finally:
+            link.close()
+        where = f"protocol {args.protocol}.0, {args.baud} baud"
     if not found:
-        print(f"no servos answered on {args.port} (protocol {args.protocol}.0, {args.baud} baud)")
-        return 1
-    print(f"{'ID':>3}  {'model':<12} {'firmware':>8} {'position':>8} {'rad':>7} {'voltage':>7}")
+        raise HardwareError(f"no servos answered on {args.port} ({where}); try --baud all or --protocol 2")
+    print(f"{'ID':>3}  {'model':<12} {'firmware':>8} {'position':>8} {'rad':>7} {'voltage':>7} {'baud':>8}  alarm")
     for s in found:
         rad = "" if math.isnan(s.position_rad) else f"{s.position_rad:+.3f}"
         volt = "" if math.isnan(s.voltage) else f"{s.voltage:.1f} V"
-        print(f"{s.servo_id:>3}  {s.model:<12} {s.firmware:>8} {s.position_ticks:>8} {rad:>7} {volt:>7}")
+        print(
+            f"{s.servo_id:>3}  {s.model:<12} {s.firmware:>8} {s.position_ticks:>8} {rad:>7} {volt:>7} "
+            f"{s.baudrate:>8}  {s.alarm}".rstrip()
+        )
+    return 0
+
+
+def _info(args: argparse.Namespace) -> int:
+    from modbot.hardware.servo_tools import info
+
+    link = _link(args)
+    try:
+        model, rows = info(link, args.servo_id)
+    finally:
+        link.close()
+    print(f"ID {args.servo_id}: {model} on {args.port}")
+    print(f"{'addr':>4}  {'field':<24} {'value':>8}  meaning")
+    for row in rows:
+        print(f"{row.address:>4}  {row.field:<24} {row.raw:>8}  {row.text}")
     return 0
 
 
 def _set_id(args: argparse.Namespace) -> int:
+    from modbot.hardware.servo_tools import set_id
+
     link = _link(args)
     try:
         model = set_id(link, args.old, args.new)
@@ -81,10 +181,50 @@ def _set_id(args: argparse.Namespace) -> int:
     return 0
 
 
-def _move(args: argparse.Namespace) -> int:
+def _set_baud(args: argparse.Namespace) -> int:
+    from modbot.hardware.servo_tools import set_baud
+
     link = _link(args)
     try:
-        commanded, reached = move(link, args.servo_id, args.angle, args.hold)
+        model = set_baud(link, args.servo_id, args.new_baud)
+    finally:
+        link.close()
+    print(f"{model} ID {args.servo_id}: {args.baud} -> {args.new_baud} baud (talk to it with --baud {args.new_baud})")
+    return 0
+
+
+def _joint_mode(args: argparse.Namespace) -> int:
+    from modbot.hardware.servo_tools import joint_mode
+
+    link = _link(args)
+    try:
+        done = joint_mode(link, args.servo_id)
+    finally:
+        link.close()
+    print(f"ID {args.servo_id}: joint mode over the whole travel ({', '.join(done)})")
+    return 0
+
+
+def _reboot(args: argparse.Namespace) -> int:
+    from modbot.hardware.servo_tools import reboot
+
+    link = _link(args)
+    try:
+        model = reboot(link, args.servo_id)
+    finally:
+        link.close()
+    print(f"{model} ID {args.servo_id} rebooted (torque is off)")
+    return 0
+
+
+def _move(args: argparse.Namespace) -> int:
+    from modbot.hardware.servo_tools import move
+
+    link = _link(args)
+    try:
+        commanded, reached = move(link, args.servo_id, args.angle, args.hold, args.speed)
+    except KeyboardInterrupt:
+        raise _interrupted() from None
     finally:
         link.close()
     note = "" if commanded == args.angle else f" (clamped from {args.angle:+.3f})"

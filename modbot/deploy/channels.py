@@ -4,6 +4,11 @@ The robot file says which servo ID drives which joint (and its model); a hardwar
 describes the physical servos of a bench. Where the config lists an ID, its inversion,
 zero offset and joint limits win (they were measured on that servo); otherwise the robot
 file's values stand. Every joint keeps its ID and its place in the joint order.
+
+The servo model must agree: a robot file assembled for AX-18A servos is not played on an
+XL430 bench (its guide, bill of materials and offsets were for the other servo). The
+refusal says how to get a robot file for the bench's servos; a cell played straight from
+a run takes the bench's model, exactly as `modbot assemble CELL --model MODEL` would.
 """
 
 from __future__ import annotations
@@ -22,10 +27,7 @@ def robot_channels(robot: RobotFile, config: HardwareConfig | None = None) -> li
     for joint in robot.joints:
         model = get_model(joint.model)
         if config is not None and model.name != config.model:
-            raise ConfigError(
-                f"{config.source}: the bus is set up for {config.model} servos but the robot's "
-                f"servo ID {joint.servo_id} is a {model.name}"
-            )
+            raise ConfigError(_model_mismatch(robot, config, joint.servo_id, model.name))
         bench = calibrated.get(joint.servo_id)
         if bench is not None:
             channels.append(ServoChannel(joint.servo_id, model, bench.inverted, bench.offset, bench.limits))
@@ -37,3 +39,19 @@ def robot_channels(robot: RobotFile, config: HardwareConfig | None = None) -> li
 def expected_models(robot: RobotFile) -> dict[int, str]:
     """ID -> model the bus must show before anything moves."""
     return {j.servo_id: get_model(j.model).name for j in robot.joints}
+
+
+def _model_mismatch(robot: RobotFile, config: HardwareConfig, servo_id: int, model: str) -> str:
+    prov = robot.provenance
+    how = (
+        f"`modbot assemble {prov.cell[0]},{prov.cell[1]} --run {prov.run} --model {config.model}` "
+        f"(or play the cell itself: `modbot play {prov.cell[0]},{prov.cell[1]} --run {prov.run} "
+        f"--hardware {config.source}`)"
+        if prov is not None
+        else f"`modbot assemble CELL --model {config.model}`"
+    )
+    return (
+        f"{config.source}: this bench has {config.model} servos but the robot file was assembled for "
+        f"{model} (servo ID {servo_id}); make a robot file for this bench with {how}, or use a hardware "
+        f"config for {model}"
+    )

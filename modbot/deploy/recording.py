@@ -1,11 +1,19 @@
 """Rerun recordings of a play, real or simulated, with the current Rerun API.
 
-Joint streams (commanded and measured angle, load, temperature) are buffered and sent in
-chunks with `send_columns`, so a long play costs a few calls a second and an interrupted
-play has everything up to its last chunk — `close()` in a `finally` sends the rest. Real
-and simulated plays of one robot share the recording id (derived from the genome) and a
-`time` timeline that starts with the wave, under the roots `real/` and `sim/`: open both
-files in one viewer and they line up in one recording.
+Joint streams (commanded and measured angle, load, voltage, temperature) are buffered and
+sent in chunks with `send_columns`, so a long play costs a few calls a second and an
+interrupted play has everything up to its last chunk — `close()` in a `finally` sends the
+rest. Real and simulated plays of one robot share the recording id (derived from the genome)
+and a `time` timeline (the measured time since the wave started), under the roots `real/`
+and `sim/`: open both files in one viewer and they line up in one recording. Only ticks
+actually sent are recorded; a joint's measured streams have a row only where it was read
+(a rotating read-back reads some joints per tick), a failed tick is a NaN row (a gap) and a
+1 in `<root>/bus/failed_tick`; real plays also carry a `wall_clock` timeline.
+
+The file is written under a temporary name in the target folder and renamed into place
+when the recorder closes (on every exit path), so a reader never sees half a file and a
+symlink planted at the target is replaced, never followed. A folder that cannot be written
+is a one-line error before anything moves; there is no fallback location.
 """
 
 from __future__ import annotations
@@ -14,6 +22,7 @@ import hashlib
 import json
 import os
 import tempfile
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +30,7 @@ import numpy as np
 import rerun as rr
 
 from modbot.assembly.robot_file import RobotFile
+from modbot.errors import ModbotError
 from modbot.genome.io import genome_to_dict
 from modbot.genome.library import load_library
 from modbot.hardware.bus import JointState
@@ -35,26 +45,31 @@ def recording_id(robot: RobotFile) -> str:
     return f"robot-{digest[:16]}"
 
 
-def _writable(path: Path) -> bool:
+WALL_CLOCK = "wall_clock"
+
+
+def open_recording_file(wanted: Path) -> Path:
+    """A new temporary file next to `wanted` (same folder, hidden name), to rename at the end.
+
+    Raises ModbotError with one line when the folder cannot be created or written, or when
+    `wanted` is a folder: the recording goes where the user said or nowhere.
+    """
+    if wanted.is_dir():
+        raise ModbotError(f"cannot record to {wanted}: it is a folder; give a file name such as {wanted}/play.rrd")
+    folder = wanted.parent
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "ab"):
-            pass
-        return True
-    except OSError:
-        return False
-
-
-def choose_recording_path(wanted: Path) -> tuple[Path, str | None]:
-    """`wanted` if it can be written, else a file in the temp folder, and a warning saying so."""
-    if _writable(wanted):
-        return wanted, None
-    fallback = Path(tempfile.gettempdir()) / wanted.name
-    if not _writable(fallback):
-        fd, name = tempfile.mkstemp(suffix=".rrd")
-        os.close(fd)
-        fallback = Path(name)
-    return fallback, f"cannot write {wanted}; recording to {fallback} instead"
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=f".{wanted.name}.", suffix=".part", dir=folder)
+    except OSError as exc:
+        raise ModbotError(
+            f"cannot write the recording in {folder}/: {exc.strerror or exc}; "
+            "give --rerun a file in a folder you can write"
+        ) from None
+    os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(name, 0o666 & ~umask)  # as an ordinary new file, not mkstemp's 0600
+    return Path(name)
 
 
 @dataclass
@@ -75,14 +90,25 @@ class _Buffer:
 class PlayRecorder:
     """Logs one play to an .rrd file (and optionally a spawned viewer)."""
 
-    def __init__(self, robot: RobotFile, root: str, path: Path, *, spawn: bool = False, chunk_ticks: int = 50) -> None:
+    def __init__(
+        self,
+        robot: RobotFile,
+        root: str,
+        path: Path,
+        *,
+        spawn: bool = False,
+        chunk_ticks: int = 50,
+        wall_clock: bool = False,
+    ) -> None:
         self.robot = robot
         self.root = root
-        self.path, warning = choose_recording_path(path)
-        self.warnings: list[str] = [warning] if warning else []
+        self.path = path
+        self._partial = open_recording_file(path)
+        self.warnings: list[str] = []
         self.chunk_ticks = chunk_ticks
+        self.wall_clock = wall_clock
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(robot))
-        sinks: list[rr.sinks.LogSinkLike] = [rr.FileSink(str(self.path))]
+        sinks: list[rr.sinks.LogSinkLike] = [rr.FileSink(str(self._partial))]
         if spawn:
             try:
                 self.rec.spawn(connect=False)
@@ -92,6 +118,7 @@ class PlayRecorder:
         self.rec.set_sinks(*sinks)
         self._joint_names = [f"id{j.servo_id}" for j in robot.joints]
         self._joints = _Buffer()
+        self._walls: list[float] = []
         self._poses = _Buffer()
         self._root_path: list[np.ndarray] = []
         self._closed = False
@@ -118,9 +145,26 @@ class PlayRecorder:
 
     # --- per tick -----------------------------------------------------------------------
     def joint_tick(self, t: float, commanded: np.ndarray, state: JointState) -> None:
+        """One tick sent and read (joints not read this tick are NaN in `state`)."""
+        self._add(t, commanded, state.position, state.load, state.voltage, state.temperature, failed=False)
+
+    def gap(self, t: float, commanded: np.ndarray) -> None:
+        """One tick sent whose read-back failed: a gap in the measured streams."""
+        nan = np.full(len(self._joint_names), np.nan)
+        self._add(t, commanded, nan, nan, nan, nan, failed=True)
+
+    def _add(self, t: float, commanded: np.ndarray, *measured: np.ndarray, failed: bool) -> None:
+        position, load, voltage, temperature = measured
         self._joints.add(
-            t, commanded=commanded, measured=state.position, load=state.load, temperature=state.temperature
+            t,
+            commanded=commanded,
+            measured=position,
+            load=load,
+            voltage=voltage,
+            temperature=temperature,
+            failed=np.array([1.0 if failed else 0.0]),
         )
+        self._walls.append(time.time())
         if len(self._joints.times) >= self.chunk_ticks:
             self._flush_joints()
 
@@ -131,22 +175,41 @@ class PlayRecorder:
         if len(self._poses.times) >= self.chunk_ticks:
             self._flush_poses()
 
+    def _index(self, rows: np.ndarray) -> list[rr.TimeColumn]:
+        times = np.asarray(self._joints.times)[rows]
+        index = [rr.TimeColumn(TIMELINE, duration=times)]
+        if self.wall_clock:
+            index.append(rr.TimeColumn(WALL_CLOCK, timestamp=np.asarray(self._walls)[rows]))
+        return index
+
     def _flush_joints(self) -> None:
         buf = self._joints
         if not buf.times:
             return
-        index = [rr.TimeColumn(TIMELINE, duration=np.array(buf.times))]
+        every = np.ones(len(buf.times), dtype=bool)
+        failed = np.vstack(buf.rows["failed"])[:, 0] > 0
         for stream, rows in buf.rows.items():
+            if stream == "failed":
+                continue
             values = np.vstack(rows)
-            if stream in ("load", "temperature") and np.isnan(values).all():
+            if stream in ("load", "voltage", "temperature") and np.isnan(values).all():
                 continue  # not measured by this backend
             for k, name in enumerate(self._joint_names):
+                keep = every if stream == "commanded" else failed | ~np.isnan(values[:, k])
+                if not keep.any():
+                    continue
                 self.rec.send_columns(
                     f"{self.root}/joints/{name}/{stream}",
-                    indexes=index,
-                    columns=rr.Scalars.columns(scalars=values[:, k]),
+                    indexes=self._index(keep),
+                    columns=rr.Scalars.columns(scalars=values[keep, k]),
                 )
+        self.rec.send_columns(
+            f"{self.root}/bus/failed_tick",
+            indexes=self._index(every),
+            columns=rr.Scalars.columns(scalars=failed.astype(float)),
+        )
         buf.clear()
+        self._walls.clear()
 
     def _flush_poses(self) -> None:
         buf = self._poses
@@ -186,6 +249,7 @@ class PlayRecorder:
             self.rec.log(f"{self.root}/world/root_path", rr.LineStrips3D([np.array(self._root_path)]), static=True)
         self.rec.flush()
         self.rec.disconnect()
+        os.replace(self._partial, self.path)  # replaces a symlink at the target, never follows it
 
 
 def read_root_path(path: Path, root: str = "sim") -> tuple[np.ndarray, np.ndarray]:

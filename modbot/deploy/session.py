@@ -1,12 +1,17 @@
 """Play a robot file: on the Dynamixel bus of a bench, or through the MuJoCo backend.
 
 Both go through the same playback loop and the same clamped wave controller; both record
-the same joint streams to Rerun. The recording is closed (flushed) on every exit path,
-so a play cut short by Ctrl-C, SIGTERM or a fault leaves a valid file of what happened.
+the same joint streams to Rerun. On a bench the bus budget is worked out and said before
+anything moves (baud, return delay, the adapter's latency, protocol, servos): the play
+then runs at the rate and read-back the bus can carry, or is refused with --strict-rate.
+The recording is closed (flushed and renamed into place) on every exit path, so a play cut
+short by Ctrl-C, SIGTERM or a fault leaves a valid file of what happened; the stop signals
+are held off while it closes.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,12 +21,25 @@ from modbot.assembly.robot_file import RobotFile
 from modbot.control.wave import WaveController
 from modbot.deploy.channels import expected_models, robot_channels
 from modbot.deploy.recording import PlayRecorder
+from modbot.hardware.adapter import read_latency_timer
+from modbot.hardware.budget import RatePlan, bus_budget, plan_rate
 from modbot.hardware.bus import JointState
+from modbot.hardware.channels import ServoChannel
+from modbot.hardware.clipping import gait_clipping
+from modbot.hardware.dynamixel_link import SerialFactory
 from modbot.hardware.hardware_config import HardwareConfig
 from modbot.hardware.mujoco_bus import MujocoBus
+from modbot.hardware.pacing import Clock
 from modbot.hardware.playback import PlaybackLog, play
+from modbot.hardware.signals import StopSignals
 from modbot.simulation.builder import build_model
 from modbot.simulation.physics import PhysicsSettings, default_physics
+
+Say = Callable[[str], None]
+
+
+def _quiet(_line: str) -> None:
+    pass
 
 
 @dataclass(frozen=True)
@@ -32,6 +50,48 @@ class PlayOutcome:
     recording: Path
     warnings: tuple[str, ...]
     root_displacement: float | None = None  # simulation: XY distance from warm-up end to the end
+    plan: RatePlan | None = None
+
+
+@dataclass(frozen=True)
+class BenchPlan:
+    """What a play on a bench will do, worked out before the bus is opened."""
+
+    channels: tuple[ServoChannel, ...]
+    plan: RatePlan
+    info: tuple[str, ...]
+    warnings: tuple[str, ...]
+
+
+def plan_bench_play(
+    robot: RobotFile, port: str, config: HardwareConfig, duration: float, *, strict_rate: bool = False
+) -> BenchPlan:
+    """The bus budget, the rate plan and what the bench clips of the gait (nothing is opened).
+
+    The adapter's real latency timer is used when the system shows it (Linux, FTDI).
+    Raises RateBudgetError under strict_rate when the requested rate does not fit.
+    """
+    channels = tuple(robot_channels(robot, config))
+    warnings: list[str] = []
+    latency_ms = config.latency_ms
+    timer = read_latency_timer(port)
+    if timer is not None and timer != latency_ms:
+        warnings.append(
+            f"the adapter's latency timer is {timer} ms but {config.source} says latency_ms: {latency_ms:g}; "
+            f"planning with {timer} ms"
+        )
+        latency_ms = float(timer)
+    budget = bus_budget(
+        protocol=config.protocol,
+        baudrate=config.baudrate,
+        n_servos=len(channels),
+        return_delay_s=config.return_delay_us * 1e-6,
+        latency_s=latency_ms / 1000.0,
+    )
+    plan = plan_rate(budget, config.control_rate_hz, strict=strict_rate)
+    controller = WaveController(robot.wave_params())
+    warnings += [c.message() for c in gait_clipping(channels, controller, duration)]
+    return BenchPlan(channels, plan, tuple(budget.lines() + plan.lines()), tuple(warnings))
 
 
 def play_on_hardware(
@@ -43,28 +103,47 @@ def play_on_hardware(
     *,
     spawn: bool = False,
     ramp_speed: float = 0.5,
+    strict_rate: bool = False,
+    on_info: Say = _quiet,
+    on_warning: Say = _quiet,
+    serial_factory: SerialFactory | None = None,
+    clock: Clock | None = None,
 ) -> PlayOutcome:
-    """Verify the bus against the robot, ramp, play, release torque; record to Rerun.
+    """Plan (budget, said through on_info before anything moves), verify, set up, ramp,
+    play, release torque; record to Rerun.
 
-    The bus is the config's (make_bus: baud, retries, latency, speed and torque limits) on
-    `port`, driving the robot's joints with the bench's calibration.
+    The bus is the config's (make_bus: baud, retries, latency, return delay, speed and
+    torque limits) on `port`, driving the robot's joints with the bench's calibration; the
+    config's safety limits stop the play.
     """
-    bus = config.make_bus(port, channels=robot_channels(robot, config))
-    recorder = PlayRecorder(robot, "real", recording, spawn=spawn)
-    try:
-        with bus:
-            log = play(
-                bus,
-                WaveController(robot.wave_params()),
-                duration,
-                control_rate_hz=config.control_rate_hz,
-                ramp_speed=ramp_speed,
-                expected=expected_models(robot),
-                on_tick=recorder.joint_tick,
-            )
-    finally:
-        recorder.close()
-    return PlayOutcome(log, recorder.path, tuple(recorder.warnings))
+    bench = plan_bench_play(robot, port, config, duration, strict_rate=strict_rate)
+    for line in bench.info:
+        on_info(line)
+    for line in bench.warnings:
+        on_warning(line)
+    with StopSignals():
+        recorder = PlayRecorder(robot, "real", recording, spawn=spawn, wall_clock=True)
+        bus = config.make_bus(port, serial_factory, channels=bench.channels, clock=clock)
+        try:
+            with bus:
+                log = play(
+                    bus,
+                    WaveController(robot.wave_params()),
+                    duration,
+                    control_rate_hz=bench.plan.rate_hz,
+                    reads_per_tick=bench.plan.reads_per_tick,
+                    ramp_speed=ramp_speed,
+                    expected=expected_models(robot),
+                    on_tick=recorder.joint_tick,
+                    on_gap=recorder.gap,
+                    limits=config.safety_limits,
+                    on_warning=on_warning,
+                    on_info=on_info,
+                )
+        finally:
+            StopSignals.hold()
+            recorder.close()
+    return PlayOutcome(log, recorder.path, tuple(recorder.warnings), plan=bench.plan)
 
 
 def play_in_simulation(
@@ -88,28 +167,30 @@ def play_in_simulation(
     robot_model = build_model(robot.phenotype(), ph)
     bus = MujocoBus(robot_model, robot_channels(robot))
     rate = rate_hz or 1.0 / ph.timestep
-    recorder = PlayRecorder(robot, "sim", recording, spawn=spawn)
     roots: list[np.ndarray] = []
+    with StopSignals():
+        recorder = PlayRecorder(robot, "sim", recording, spawn=spawn)
 
-    def on_tick(t: float, commanded: np.ndarray, state: JointState) -> None:
-        recorder.joint_tick(t, commanded, state)
-        positions, quats = bus.module_poses()
-        recorder.pose_tick(t + 1.0 / rate, positions, quats)  # poses after this tick's period
-        roots.append(positions[0])
+        def on_tick(t: float, commanded: np.ndarray, state: JointState) -> None:
+            recorder.joint_tick(t, commanded, state)
+            positions, quats = bus.module_poses()
+            recorder.pose_tick(t + 1.0 / rate, positions, quats)  # poses after this tick's period
+            roots.append(positions[0])
 
-    try:
-        with bus:
-            log = play(
-                bus,
-                WaveController(robot.wave_params()),
-                duration,
-                control_rate_hz=rate,
-                ramp_speed=ramp_speed or float("inf"),
-                expected=expected_models(robot),
-                on_tick=on_tick,
-            )
-    finally:
-        recorder.close()
+        try:
+            with bus:
+                log = play(
+                    bus,
+                    WaveController(robot.wave_params()),
+                    duration,
+                    control_rate_hz=rate,
+                    ramp_speed=ramp_speed or float("inf"),
+                    expected=expected_models(robot),
+                    on_tick=on_tick,
+                )
+        finally:
+            StopSignals.hold()
+            recorder.close()
     start = int(round(warmup * rate)) - 1
     displacement = None
     if roots and 0 <= start < len(roots):

@@ -191,10 +191,24 @@ class DynamixelLink:
         self.port, self.protocol, self.baudrate = port, protocol, baudrate
         self.retries = retries
         self.latency_ms = latency_ms
+        self._factory, self._clock, self._reply_timeout_ms = serial_factory, clock, reply_timeout_ms
         self._handler = _PortHandler(
             port, serial_factory or open_serial, latency_ms, clock or time.monotonic, reply_timeout_ms
         )
         self._packet = sdk.PacketHandler(float(protocol))
+
+    def at_baudrate(self, baudrate: int) -> DynamixelLink:
+        """A closed link like this one at another baud rate (same port, protocol and timing)."""
+        return DynamixelLink(
+            self.port,
+            protocol=self.protocol,
+            baudrate=baudrate,
+            retries=self.retries,
+            latency_ms=self.latency_ms,
+            serial_factory=self._factory,
+            clock=self._clock,
+            reply_timeout_ms=self._reply_timeout_ms,
+        )
 
     def _guard(self, call: Callable[[], T]) -> T:
         """Run an SDK call; a port that went away (OSError, pyserial's SerialException) is BusLostError."""
@@ -310,8 +324,13 @@ class DynamixelLink:
             raise CommError(f"{self.port}: broadcast ping failed ({_RESULT_WORDS.get(result, result)})")
         return {int(k): int(v[0]) for k, v in (found or {}).items()}
 
-    def read_block(self, servo_id: int, model: ServoModel, first: str, last: str) -> list[int]:
-        """Raw bytes from field `first` through field `last` (inclusive) of one servo."""
+    def read_block(
+        self, servo_id: int, model: ServoModel, first: str, last: str, check_errors: bool = True
+    ) -> list[int]:
+        """Raw bytes from field `first` through field `last` (inclusive) of one servo.
+
+        check_errors=False accepts a reply that carries an error bit (e.g. to look at an
+        overheated servo)."""
         start = model.field(first)[0]
         stop = sum(model.field(last))
         data = self._transfer(
@@ -320,6 +339,7 @@ class DynamixelLink:
             first if first == last else f"{first}..{last}",
             lambda: self._packet.readTxRx(self._handler, servo_id, start, stop - start),
             model,
+            check_errors,
         )
         if len(data) != stop - start:
             raise CommError(
@@ -327,10 +347,12 @@ class DynamixelLink:
             )
         return [int(b) for b in data]
 
-    def read(self, servo_id: int, model: ServoModel, field: str, signed: bool = False) -> int:
+    def read(
+        self, servo_id: int, model: ServoModel, field: str, signed: bool = False, check_errors: bool = True
+    ) -> int:
         """One field of one servo as an int."""
         size = model.field(field)[1]
-        value = from_le(self.read_block(servo_id, model, field, field))
+        value = from_le(self.read_block(servo_id, model, field, field, check_errors))
         return to_signed(value, size) if signed else value
 
     def write(self, servo_id: int, model: ServoModel, field: str, value: int, check_errors: bool = True) -> None:

@@ -13,9 +13,11 @@ from typing import TYPE_CHECKING, Any
 
 from modbot.control.wave import JOINT_LIMITS
 from modbot.hardware.channels import ServoChannel
-from modbot.hardware.control_tables import MODELS, get_model
+from modbot.hardware.control_tables import MODELS, ServoModel, get_model
 from modbot.hardware.dynamixel_link import SUPPORTED_BAUDRATES, SerialFactory
 from modbot.hardware.errors import HardwareConfigError
+from modbot.hardware.limits import SafetyLimits
+from modbot.hardware.pacing import Clock
 from modbot.userfiles import parse_yaml, read_user_file
 from modbot.validation import Value, excerpt
 
@@ -24,15 +26,21 @@ _TOP_KEYS = (
     "control_rate_hz",
     "joint_limits",
     "latency_ms",
+    "limits",
     "model",
     "port",
     "protocol",
+    "reply_timeout_ms",
     "retries",
+    "return_delay_us",
     "servos",
     "speed_limit",
     "torque_limit",
 )
 _SERVO_KEYS = ("id", "inverted", "limits", "offset")
+_LIMIT_KEYS = ("max_load", "max_load_s", "max_temperature_c", "max_voltage_v", "min_voltage_v")
+#: Factory Return Delay Time of both families (register 250 x 2 us).
+FACTORY_RETURN_DELAY_US = 500
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -54,6 +62,18 @@ class HardwareConfig:
     latency_ms: float
     channels: tuple[ServoChannel, ...]
     source: str = "<dict>"
+    return_delay_us: int = FACTORY_RETURN_DELAY_US
+    reply_timeout_ms: float | None = None
+    limits: SafetyLimits | None = None
+
+    @property
+    def servo_model(self) -> ServoModel:
+        return get_model(self.model)
+
+    @property
+    def safety_limits(self) -> SafetyLimits:
+        """The thresholds that stop a play (the config's, else the datasheet defaults)."""
+        return self.limits or SafetyLimits.for_model(self.servo_model)
 
     def make_bus(
         self,
@@ -61,11 +81,13 @@ class HardwareConfig:
         serial_factory: SerialFactory | None = None,
         *,
         channels: Sequence[ServoChannel] | None = None,
+        clock: Clock | None = None,
     ) -> DynamixelBus:
         """A DynamixelBus for this set-up: the one place a bench's bus settings become a bus.
 
         port overrides the config's (e.g. `--port`); channels override its servo list (e.g.
-        a robot's joints with this bench's calibration, from deploy.channels.robot_channels).
+        a robot's joints with this bench's calibration, from deploy.channels.robot_channels);
+        clock replaces the monotonic clock (an emulated bench on a virtual clock).
         """
         from modbot.hardware.dynamixel_bus import DynamixelBus
 
@@ -75,9 +97,12 @@ class HardwareConfig:
             baudrate=self.baudrate,
             retries=self.retries,
             latency_ms=self.latency_ms,
+            reply_timeout_ms=self.reply_timeout_ms,
             speed_limit=self.speed_limit,
             torque_limit=self.torque_limit,
+            return_delay_us=self.return_delay_us,
             serial_factory=serial_factory,
+            clock=clock,
         )
 
 
@@ -96,6 +121,22 @@ def _joint_limits(value: Value) -> tuple[float, float]:
     if low >= high:
         raise value.fail(f"low {low} must be below high {high}")
     return low, high
+
+
+def _limits(value: Value, model: ServoModel) -> SafetyLimits:
+    """The `limits:` mapping over the datasheet defaults of `model`."""
+    base = SafetyLimits.for_model(model)
+    m = value.mapping(allowed=_LIMIT_KEYS, expected="a mapping of thresholds")
+    limits = SafetyLimits(
+        max_temperature_c=m.get("max_temperature_c", base.max_temperature_c).number(lo=0.0, hi=100.0),
+        min_voltage_v=m.get("min_voltage_v", base.min_voltage_v).number(lo=0.0, hi=30.0),
+        max_voltage_v=m.get("max_voltage_v", base.max_voltage_v).number(lo=0.0, hi=30.0),
+        max_load=m.get("max_load", base.max_load).number(lo=0.0, hi=1.0, lo_open=True),
+        max_load_s=m.get("max_load_s", base.max_load_s).number(lo=0.0, hi=3600.0),
+    )
+    if limits.min_voltage_v >= limits.max_voltage_v:
+        raise value.fail(f"min_voltage_v {limits.min_voltage_v:g} must be below max_voltage_v {limits.max_voltage_v:g}")
+    return limits
 
 
 def parse_hardware_config(data: Any, source: str = "<dict>") -> HardwareConfig:
@@ -122,6 +163,10 @@ def parse_hardware_config(data: Any, source: str = "<dict>") -> HardwareConfig:
     torque_limit = None if torque.is_null else torque.number(lo=0.0, hi=1.0, lo_open=True)
     retries = top.get("retries", 3).integer(lo=1, hi=20)
     latency = top.get("latency_ms", 16.0).number(lo=0.0, hi=100.0)
+    return_delay = top.get("return_delay_us", FACTORY_RETURN_DELAY_US).integer(lo=0, hi=508)
+    timeout = top.get("reply_timeout_ms")
+    reply_timeout = None if timeout.is_null else timeout.number(lo=1.0, hi=2000.0)
+    safety = _limits(top["limits"], model) if "limits" in top else None
     default_limits = _joint_limits(top["joint_limits"]) if "joint_limits" in top else JOINT_LIMITS
 
     channels: list[ServoChannel] = []
@@ -146,6 +191,9 @@ def parse_hardware_config(data: Any, source: str = "<dict>") -> HardwareConfig:
         latency_ms=latency,
         channels=tuple(channels),
         source=source,
+        return_delay_us=return_delay,
+        reply_timeout_ms=reply_timeout,
+        limits=safety,
     )
 
 

@@ -121,7 +121,7 @@ class _Schedule:
 
 
 def ramp_to(
-    bus: ServoBus, goal: np.ndarray, speed: float, period: float, on_event: EventCallback | None = None
+    bus: ServoBus, goal: np.ndarray, speed: float, period: float, on_warning: EventCallback | None = None
 ) -> float:
     """Move from the present pose to `goal` at <= speed rad/s; returns the scheduled time it took.
 
@@ -136,8 +136,8 @@ def ramp_to(
     outside = [
         f"ID {c.servo_id} at {p:+.2f} rad" for c, p, q in zip(bus.channels, present, inside) if abs(p - q) > 1e-6
     ]
-    if outside and on_event is not None:
-        on_event(
+    if outside and on_warning is not None:
+        on_warning(
             f"outside the joint limits at start: {', '.join(outside)}; brought in at {speed:g} rad/s (the servos' "
             "own speed limit holds them to it)"
         )
@@ -192,7 +192,8 @@ def play(
     max_failed_ticks: int = 3,
     reads_per_tick: int | None = None,
     limits: SafetyLimits | None = None,
-    on_event: EventCallback | None = None,
+    on_warning: EventCallback | None = None,
+    on_info: EventCallback | None = None,
     on_gap: GapCallback | None = None,
     max_lag: float = MAX_LAG_S,
 ) -> PlaybackLog:
@@ -205,7 +206,8 @@ def play(
     calling on_tick(t, commanded, state) after each read (on_gap(t, commanded) for a tick
     whose read failed). A failed read is logged as NaN; more than `max_failed_ticks` in a row
     stop with CommError. A servo past `limits` ramps the robot down and raises
-    LimitExceededError. on_event gets set-up changes and live warnings, in words.
+    LimitExceededError. on_info gets the set-up's changes, on_warning live warnings (the rate
+    falls below 90 %, a joint starts outside its limits), in words.
     """
     if controller.n_joints != bus.n_joints:
         raise ValueError(f"controller has {controller.n_joints} joints, bus has {bus.n_joints}")
@@ -215,14 +217,15 @@ def play(
     k_read = n if reads_per_tick is None else max(1, min(n, int(reads_per_tick)))
     period = 1.0 / control_rate_hz
     n_slots = int(round(duration * control_rate_hz))
-    emit = on_event or (lambda _line: None)
+    warn = on_warning or (lambda _line: None)
+    inform = on_info or (lambda _line: None)
 
     report = bus.verify(expected)  # raises before any torque is applied
     times: list[float] = []
     commanded_rows: list[np.ndarray] = []
     state_rows: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
     failed_rows: list[bool] = []
-    guard = RateGuard(control_rate_hz, on_warning=emit)
+    guard = RateGuard(control_rate_hz, on_warning=warn)
     watch = LimitGuard(limits, bus.ids) if limits is not None else None
     failed_in_a_row = failed_total = 0
     ramp_time = 0.0
@@ -233,7 +236,7 @@ def play(
     with StopSignals():
         try:
             for line in bus.prepare():
-                emit(f"set-up: {line}")
+                inform(f"set-up: {line}")
             if limits is not None:
                 found = preflight(limits, bus.ids, bus.read_state())
                 if found:
@@ -246,7 +249,7 @@ def play(
                     )
             bus.enable_torque()
             where = "during the ramp to the start pose"
-            ramp_time = ramp_to(bus, bus.clamp(controller.start_pose()), ramp_speed, period, emit)
+            ramp_time = ramp_to(bus, bus.clamp(controller.start_pose()), ramp_speed, period, warn)
             schedule = _Schedule(bus, period, max_lag)
             schedule.rebase()
             t0 = schedule.at

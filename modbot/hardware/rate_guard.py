@@ -36,7 +36,7 @@ class RateReport:
         if self.ticks < 2:
             return f"{self.ticks} tick{'s' if self.ticks != 1 else ''} sent"
         return (
-            f"{self.achieved_hz:.1f} Hz achieved (target {self.target_hz:g} Hz), period p50 {self.p50_ms:.1f} ms, "
+            f"{self.achieved_hz:.1f} Hz achieved (target {self.target_hz:.1f} Hz), period p50 {self.p50_ms:.1f} ms, "
             f"p99 {self.p99_ms:.1f} ms, jitter {self.jitter_ms:.2f} ms"
             + (f", {self.skipped_slots} late slots skipped" if self.skipped_slots else "")
         )
@@ -66,7 +66,7 @@ class RateGuard:
         if low and not self._low and self.on_warning is not None:
             self.on_warning(
                 f"control rate {rate:.1f} Hz over the last second is below {WARN_BELOW:.0%} of the "
-                f"planned {self.target_hz:g} Hz (the gait keeps its timing; it is sampled more coarsely)"
+                f"planned {self.target_hz:.1f} Hz (the gait keeps its timing; it is sampled more coarsely)"
             )
         self._low = low
 

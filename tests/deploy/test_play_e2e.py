@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from helpers import CliResult, assert_one_line_error, run_cli
-from helpers.hardware import CROSS_PROCESS_LATENCY_MS
+from helpers.hardware import CROSS_PROCESS_REPLY_TIMEOUT_MS
 from modbot.assembly.robot_file import load_robot_file
 from modbot.deploy.recording import read_root_path
 from modbot.hardware.emulator import EmulatedBus, PtyEmulator
@@ -93,7 +93,8 @@ def _hardware_config(path: Path, ids: list[int], model: str = "AX-18A") -> Path:
                 "model": model,
                 "control_rate_hz": 50,
                 "retries": 2,
-                "latency_ms": CROSS_PROCESS_LATENCY_MS,
+                "latency_ms": 1,  # the budget's adapter latency; the window for a loaded machine:
+                "reply_timeout_ms": CROSS_PROCESS_REPLY_TIMEOUT_MS,
                 "servos": [{"id": i, "inverted": False, "offset": 0.0} for i in ids],
             }
         )

@@ -11,6 +11,9 @@ from modbot.hardware.pacing import RealTimePacer
 #: the window is a fifth of a second. Only absent servos ever wait it out. Clients in the
 #: emulator's own process use ``PtyEmulator.serial_factory()`` instead, which needs no margin.
 CROSS_PROCESS_LATENCY_MS = 100
+#: The same reply window for a hardware config (its `reply_timeout_ms`), whose `latency_ms`
+#: then stays the adapter latency the bus budget plans with (an in-process pty: none).
+CROSS_PROCESS_REPLY_TIMEOUT_MS = 2 * CROSS_PROCESS_LATENCY_MS + 2
 
 
 def fake_pacer(clock: FakeClock | None = None) -> RealTimePacer:
