@@ -22,6 +22,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "report",  # report: figures and statistics across runs
     "show",  # show: one run in the terminal
     "play",  # play a cell's elite on the robot or in MuJoCo, logged to Rerun
+    "pose",  # assembly check: one joint at a time, on the bench or as pictures
     "firmware",  # Arduino sketch for untethered playback
 )
 

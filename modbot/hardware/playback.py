@@ -158,6 +158,15 @@ def ramp_to(
     return schedule.at - first
 
 
+def hold_pose(bus: ServoBus, seconds: float) -> None:
+    """Let `seconds` pass on the bus (its goals stay), counted from now."""
+    if seconds <= 0:
+        return
+    schedule = _Schedule(bus, seconds, math.inf)
+    schedule.rebase()
+    schedule.next()
+
+
 def _ramp_down(bus: ServoBus, hold: np.ndarray) -> None:
     """Stop moving (hold the present pose) and fade the torque out before it is released."""
     try:
@@ -304,11 +313,11 @@ def play(
             end = schedule.now() - t0
         except BusLostError as exc:
             StopSignals.hold()
-            _release_after_error(bus, exc)
+            release_after_error(bus, exc)
             raise _bus_lost(bus, exc, where) from None
         except BaseException as exc:
             StopSignals.hold()  # from here on nothing may interrupt the release
-            _release_after_error(bus, exc)
+            release_after_error(bus, exc)
             raise
         StopSignals.hold()
         bus.release_torque()
@@ -334,7 +343,7 @@ def play(
     )
 
 
-def _release_after_error(bus: ServoBus, exc: BaseException) -> None:
+def release_after_error(bus: ServoBus, exc: BaseException) -> None:
     """Release torque while `exc` propagates; a failing release is noted, never hides exc."""
     try:
         bus.release_torque()
