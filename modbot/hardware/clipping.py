@@ -53,7 +53,7 @@ def gait_clipping(channels: Sequence[ServoChannel], controller: WaveController, 
         if by_limits.all():
             cause = f"the joint limits [{low:+.2f}, {high:+.2f}] rad of the hardware config"
         else:
-            ends = np.sort(conv.to_rad(np.vstack([conv.tick_low, conv.tick_high]))[:, j])
+            ends = np.sort([conv.to_rad(conv.tick_low)[j], conv.to_rad(conv.tick_high)[j]])
             cause = (
                 f"the servo's end stop: its offset {channel.offset:+.2f} rad"
                 f"{' (inverted)' if channel.inverted else ''} leaves the joint [{ends[0]:+.2f}, {ends[1]:+.2f}] rad"

@@ -5,8 +5,9 @@ own time, or the scheduled time for a backend without a clock), computes the set
 from the time since the wave started, writes them, waits for the next slot of an absolute
 schedule and reads the state (every joint, or a rotating subset of them). Nothing is
 computed from a tick count, so a slow bus samples the gait more coarsely but never plays
-it slower: a tick late by less than ``max_lag`` is sent at once, later slots are dropped
-(counted in the rate report), and the wave ends on time.
+it slower: a tick late by less than ``max_lag`` (a hiccup) is sent at once, later slots are
+dropped (counted in the rate report), and when the last three ticks each took longer than
+a period (a bus slower than the plan) a late slot is dropped at once; the wave ends on time.
 
 The same clamped WaveController computes setpoints here as in the fitness evaluation.
 Goals go to ``bus.write_goals`` as they are: the bus clamps them, once. Torque is released
@@ -18,6 +19,7 @@ the port itself goes away, the error says which servos may still hold torque.
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
@@ -108,11 +110,16 @@ class _Schedule:
             self.bus.advance(late)
             self.at += late
 
-    def next(self) -> int:
-        """Wait for the next slot (or the first one still ahead); returns the slots skipped."""
+    def next(self, catch_up: bool = True) -> int:
+        """Wait for the next slot (or the first one still ahead); returns the slots skipped.
+
+        catch_up=False: a loop whose ticks take longer than a period cannot catch up, so
+        any late slot is skipped at once rather than after max_lag.
+        """
         target = self.at + self.period
         late = self.now() - target
-        skipped = int(late // self.period) + 1 if late > self.max_lag else 0
+        limit = self.max_lag if catch_up else 0.0
+        skipped = int(late // self.period) + 1 if late > limit else 0
         target += skipped * self.period
         self.bus.advance(target - self.at)
         self.at = target
@@ -263,6 +270,7 @@ def play(
             schedule.rebase()
             t0 = schedule.at
             k = rotation = 0
+            work: deque[float] = deque(maxlen=3)  # how long the last ticks' transfers took
             while k < n_slots:
                 t = schedule.now() - t0
                 if t >= duration + max_lag:
@@ -270,7 +278,9 @@ def play(
                     break
                 where = f"at t = {t:.2f} s of the wave"
                 commanded = bus.write_goals(controller.setpoints(t))  # clamps, once
-                skipped = schedule.next()
+                written = schedule.now() - t0 - t
+                # a loop can catch up a hiccup, not a bus slower than its period
+                skipped = schedule.next(catch_up=len(work) < 3 or min(work) < period)
                 guard.skipped += skipped
                 k += 1 + skipped
                 joints = [(rotation + i) % n for i in range(k_read)]
@@ -278,9 +288,11 @@ def play(
                 times.append(t)
                 commanded_rows.append(commanded)
                 guard.tick(t)
+                read_from = schedule.now()
                 try:
                     state = bus.read_state() if k_read == n else bus.read_joints(joints)
                 except CommError as exc:
+                    work.append(math.inf)
                     failed_in_a_row += 1
                     failed_total += 1
                     nan = np.full(n, np.nan)
@@ -294,6 +306,7 @@ def play(
                         ) from None
                     continue
                 failed_in_a_row = 0
+                work.append(written + schedule.now() - read_from)
                 state_rows.append((state.position, state.load, state.voltage, state.temperature))
                 failed_rows.append(False)
                 last_seen = np.where(np.isfinite(state.position), state.position, last_seen)

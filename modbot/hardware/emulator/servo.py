@@ -354,6 +354,8 @@ class EmulatedServo:
         self._temp += (target - self._temp) * (1.0 - math.exp(-h / d.thermal_time_s))
 
     def _settled(self, now: float) -> bool:
+        """At rest with nothing to do: no speed, the goal reached (within its dead band, to
+        half a tick: the register cannot tell less), no goal still on its way."""
         if abs(self._vel) > 1e-3:
             return False
         if self.dynamics.dead_time_s > 0 and len(self._goals) > 1:
@@ -364,7 +366,14 @@ class EmulatedServo:
             return (self.get("moving_speed") & 0x3FF) == 0
         goal = self._effective_goal(now)
         margin, _ = self._compliance(goal - self._pos)
-        return abs(goal - self._pos) <= margin
+        return abs(goal - self._pos) <= margin + 0.5
+
+    def _hold(self, dt: float) -> None:
+        """dt seconds at rest: the motor holds against the outside load; the temperature relaxes."""
+        self._vel = 0.0
+        tl = self._torque_available()
+        self._load = min(max(-self.dynamics.external_load, -tl), tl) if self._driving() else 0.0
+        self._relax_temperature(dt)
 
     def update(self) -> None:
         """Advance the model to the clock's present time and publish the present registers."""
@@ -374,7 +383,7 @@ class EmulatedServo:
             t = now - dt
             while dt > 1e-12:
                 if self._settled(t):
-                    self._relax_temperature(dt)  # the load is constant: one exact step
+                    self._hold(dt)  # the load is constant: one exact step
                     break
                 h = min(dt, _MAX_STEP_S)
                 t += h

@@ -1,0 +1,154 @@
+"""Servo set-up before the first move, the start pose, and the limits that stop a play
+(issue 11 items 3-5), against the emulator on a virtual clock."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from helpers.hardware import timed_bench
+from modbot.control.wave import WaveController
+from modbot.hardware.channels import ServoChannel
+from modbot.hardware.clipping import gait_clipping
+from modbot.hardware.control_tables import AX_18A, XL430_W250
+from modbot.hardware.errors import LimitExceededError, ServoSetupError
+from modbot.hardware.limits import SafetyLimits
+from modbot.hardware.playback import play
+
+AX_LIMITS = SafetyLimits.for_model(AX_18A)
+
+
+def wave(n: int, amplitude: float = 0.5, offset: float = 0.0) -> WaveController:
+    return WaveController(np.array([[amplitude, 2.0, 0.0, offset]] * n))
+
+
+def test_set_up_writes_what_the_config_says_reads_it_back_and_spares_the_eeprom() -> None:
+    emulated, bus, _ = timed_bench([1, 2], "XL430-W250", latency_s=0.001, return_delay_us=0)
+    emulated.servo(1).set_register("status_return_level", 1)  # would leave writes unacknowledged
+    emulated.servo(2).set_register("operating_mode", 1)  # velocity mode
+    emulated.servo(2).set_register("drive_mode", 1)  # reversed
+    infos: list[str] = []
+    with bus:
+        play(bus, wave(2), 0.1, ramp_speed=50.0, on_info=infos.append)
+    for servo in emulated.servos:
+        assert servo.get("return_delay_time") == 0 and servo.get("status_return_level") == 2
+        assert servo.get("operating_mode") == 3 and servo.get("drive_mode") == 0
+    text = " | ".join(infos)
+    assert "ID 1: Status Return Level 1 -> 2" in text and "ID 2: Operating Mode 1 -> 3" in text
+    assert "ID 2: Drive Mode 1 -> 0" in text and "Return Delay Time (x 2 us) 250 -> 0" in text
+    again: list[str] = []
+    with bus:
+        play(bus, wave(2), 0.1, ramp_speed=50.0, on_info=again.append)
+    assert again == []  # nothing differs: nothing is written to EEPROM again
+
+
+def test_wheel_mode_and_cut_limits_are_refused_with_the_fix_and_nothing_moves() -> None:
+    emulated, bus, _ = timed_bench([1, 2, 3], latency_s=0.001)
+    emulated.servo(1).set_register("ccw_angle_limit", 0)  # CW = CCW = 0: wheel mode
+    emulated.servo(3).set_register("ccw_angle_limit", 700)  # cuts +1.57 rad (needs 819)
+    with pytest.raises(ServoSetupError) as info, bus:
+        play(bus, wave(3), 1.0, ramp_speed=50.0)
+    msg = str(info.value)
+    assert "\n" not in msg and "ID 1 is in wheel mode" in msg and "modbot servos joint-mode --port bench0 --id 1" in msg
+    assert "ID 3's CW/CCW Angle Limit 0..700 ticks cut its joint range (it needs 205..819)" in msg
+    assert "narrow this joint's limits in the hardware config" in msg
+    assert not any(on for s in emulated.servos for _, on in s.torque_log)  # torque never came on
+
+
+def test_x_series_position_limits_are_checked_too() -> None:
+    emulated, bus, _ = timed_bench([1], "XL430-W250", latency_s=0.001)
+    emulated.servo(1).set_register("min_position_limit", 2000)
+    with pytest.raises(ServoSetupError, match=r"ID 1's Min/Max Position Limit 2000\.\.4095 ticks cut"), bus:
+        play(bus, wave(1), 1.0)
+
+
+@pytest.mark.parametrize(
+    "setting,words",
+    [
+        (("set_temperature", 72), "ID 2 is at 72 °C (limit 70 °C)"),
+        (("set_voltage", 8.0), "ID 2 is supplied 8.0 V (minimum 9 V)"),
+    ],
+)
+def test_a_hot_or_under_voltage_servo_is_refused_before_start(setting, words) -> None:  # type: ignore[no-untyped-def]
+    emulated, bus, _ = timed_bench([1, 2], latency_s=0.001)
+    getattr(emulated.servo(2), setting[0])(setting[1])
+    with pytest.raises(LimitExceededError, match="refusing to start") as info, bus:
+        play(bus, wave(2), 1.0, limits=AX_LIMITS)
+    assert words in str(info.value) and info.value.servo_id == 2
+    assert not any(on for s in emulated.servos for _, on in s.torque_log)
+
+
+def test_heating_during_a_play_ramps_down_releases_torque_and_names_the_servo() -> None:
+    emulated, bus, clock = timed_bench([1, 2], latency_s=0.001, torque_limit=1.0)
+    hot = emulated.servo(2)
+    hot.set_temperature(60)
+    hot.dynamics = replace(hot.dynamics, external_load=0.7, heating_c=40.0, thermal_time_s=3.0, ambient_c=60.0)
+    with pytest.raises(LimitExceededError) as info, bus:
+        play(bus, wave(2, amplitude=0.0), 30.0, limits=replace(AX_LIMITS, max_load=0.95), ramp_speed=50.0)
+    assert info.value.servo_id == 2 and info.value.quantity == "temperature" and info.value.value >= 70
+    assert "ID 2 is at 70 °C (limit 70 °C); ramped down, torque released" in str(info.value)
+    assert emulated.torque_states() == {1: False, 2: False}
+    # ramped down: the torque limit was faded in steps before the release
+    assert hot.get("torque_limit") == 0
+
+
+def test_a_sustained_load_stops_the_play() -> None:
+    emulated, bus, _ = timed_bench([1, 2], latency_s=0.001)
+    emulated.servo(1).dynamics = replace(emulated.servo(1).dynamics, external_load=0.9)
+    with pytest.raises(LimitExceededError, match=r"ID 1 has held 90% load for 2\.0 s") as info, bus:
+        play(bus, wave(2, amplitude=0.0), 10.0, limits=AX_LIMITS, ramp_speed=50.0)
+    assert info.value.quantity == "load"
+    assert emulated.torque_states() == {1: False, 2: False}
+
+
+def test_a_servo_outside_its_range_is_brought_in_at_the_ramp_speed_never_stepped() -> None:
+    emulated, bus, clock = timed_bench([1], latency_s=0.001)
+    servo = emulated.servo(1)
+    servo._pos = 0.0  # the horn turned by hand to the end stop: -2.62 rad, past -1.57
+    servo.update()
+    warnings: list[str] = []
+    speeds: list[int] = []
+    speed_writes: list[int] = []
+    write = servo.write
+
+    def spy(address: int, data: bytes) -> None:
+        if address == AX_18A.field("moving_speed")[0]:
+            speed_writes.append(int.from_bytes(data[:2], "little"))
+        write(address, data)
+
+    servo.write = spy  # type: ignore[method-assign]
+    with bus:
+        log = play(
+            bus,
+            wave(1, amplitude=0.0, offset=0.0),
+            0.1,
+            ramp_speed=0.5,
+            on_warning=warnings.append,
+            on_tick=lambda t, c, s: speeds.append(servo.get("moving_speed")),
+        )
+    assert any("outside the joint limits at start: ID 1 at -2.62 rad" in w for w in warnings)
+    assert log.ramp_duration == pytest.approx(2.62 / 0.5, abs=0.05)  # the whole way at 0.5 rad/s
+    goals = np.array([v for name, v in servo.writes if name == "goal_position"])
+    assert goals[0] == 0 and goals[1:].min() >= 205  # goal := present, then never past the joint limit
+    ramp_units = round(0.5 * 60 / (2 * math.pi) / 0.111)
+    # the servo was held to the ramp speed while it came in, then released to its own speed
+    assert speed_writes == [ramp_units, 0]
+    assert servo.get("moving_speed") == 0 and speeds and ramp_units not in speeds
+    assert abs(log.measured[-1, 0]) < 0.05
+
+
+def test_an_offset_into_the_end_stop_is_reported_with_the_share_clipped() -> None:
+    controller = WaveController(np.array([[1.0, 2.0, 0.0, 0.0], [1.0, 2.0, 0.0, 0.0], [0.3, 2.0, 0.0, 0.0]]))
+    channels = [
+        ServoChannel(1, AX_18A, offset=2.0),  # +2 rad offset: the servo's end stop is at +0.62 rad of the joint
+        ServoChannel(2, AX_18A, limits=(-0.5, 0.5)),
+        ServoChannel(3, XL430_W250),
+    ]
+    found = {c.servo_id: c for c in gait_clipping(channels, controller, 10.0)}
+    assert set(found) == {1, 2}
+    assert 0.25 < found[1].share < 0.45 and "end stop" in found[1].cause and "offset +2.00" in found[1].cause
+    assert 0.6 < found[2].share < 0.7 and "joint limits [-0.50, +0.50]" in found[2].cause
+    assert found[2].message().startswith("ID 2: 6") and "% of the gait would be clipped" in found[2].message()
