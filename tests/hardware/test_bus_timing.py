@@ -98,7 +98,7 @@ def test_budget_numbers_and_the_plan() -> None:
 def test_a_slow_bus_samples_the_gait_coarsely_but_never_plays_it_slower() -> None:
     """The issue's case: 3 AX servos behind a 16 ms adapter, a 3 s gait at 50 Hz with every
     servo read each tick. A tick takes ~50 ms; a tick-counted loop played 7.5 s."""
-    emulated, bus, clock = timed_bench([1, 2, 3], latency_s=0.016)
+    _emulated, bus, _clock = timed_bench([1, 2, 3], latency_s=0.016)
     controller = wave(3)
     with bus:
         log = play(bus, controller, 3.0, control_rate_hz=50.0, ramp_speed=50.0)
@@ -111,7 +111,7 @@ def test_a_slow_bus_samples_the_gait_coarsely_but_never_plays_it_slower() -> Non
 
 
 def test_the_planned_rate_and_a_rotating_read_back_keep_time_exactly() -> None:
-    emulated, bus, clock = timed_bench([1, 2, 3], latency_s=0.016)
+    emulated, bus, _clock = timed_bench([1, 2, 3], latency_s=0.016)
     plan = plan_rate(bus_budget(protocol=1, baudrate=1_000_000, n_servos=3, latency_s=0.016), 50.0)
     warnings: list[str] = []
     with bus:
@@ -135,10 +135,10 @@ def test_the_planned_rate_and_a_rotating_read_back_keep_time_exactly() -> None:
 
 
 def test_the_rate_guard_warns_live_below_90_percent_and_reports_at_the_end() -> None:
-    emulated, bus, clock = timed_bench([1, 2], latency_s=0.0, latency_ms=20.0)
+    emulated, bus, _clock = timed_bench([1, 2], latency_s=0.0, latency_ms=20.0)
     warnings: list[str] = []
 
-    def slow_down(t, commanded, state):  # noqa: ANN001, ANN202
+    def slow_down(t, commanded, state):
         if t > 1.2:
             emulated.timing = BusTiming(latency_s=0.015)  # from now on each tick takes ~31 ms
 

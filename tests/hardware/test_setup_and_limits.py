@@ -82,7 +82,7 @@ def test_a_hot_or_under_voltage_servo_is_refused_before_start(setting, words) ->
 
 
 def test_heating_during_a_play_ramps_down_releases_torque_and_names_the_servo() -> None:
-    emulated, bus, clock = timed_bench([1, 2], latency_s=0.001, torque_limit=1.0)
+    emulated, bus, _clock = timed_bench([1, 2], latency_s=0.001, torque_limit=1.0)
     hot = emulated.servo(2)
     hot.set_temperature(60)
     hot.dynamics = replace(hot.dynamics, external_load=0.7, heating_c=40.0, thermal_time_s=3.0, ambient_c=60.0)
@@ -105,7 +105,7 @@ def test_a_sustained_load_stops_the_play() -> None:
 
 
 def test_a_servo_outside_its_range_is_brought_in_at_the_ramp_speed_never_stepped() -> None:
-    emulated, bus, clock = timed_bench([1], latency_s=0.001)
+    emulated, bus, _clock = timed_bench([1], latency_s=0.001)
     servo = emulated.servo(1)
     servo._pos = 0.0  # the horn turned by hand to the end stop: -2.62 rad, past -1.57
     servo.update()
