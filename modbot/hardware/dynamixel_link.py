@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import errno
 import os
+import termios
 import time
 from collections.abc import Callable, Iterable, Mapping
 from functools import partial
@@ -214,7 +215,7 @@ class DynamixelLink:
         """Run an SDK call; a port that went away (OSError, pyserial's SerialException) is BusLostError."""
         try:
             return call()
-        except OSError as exc:
+        except (OSError, termios.error) as exc:  # pyserial's SerialException is an OSError
             raise BusLostError(f"{self.port}: the port went away ({exc})") from None
 
     # --- port ------------------------------------------------------------------------------
@@ -233,7 +234,7 @@ class DynamixelLink:
         if self._handler.ser is not None and self.is_open:
             try:
                 self._handler.closePort()
-            except OSError:
+            except (OSError, termios.error):
                 self._handler.is_open = False  # the port is already gone
 
     def _require_open(self) -> None:

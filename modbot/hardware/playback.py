@@ -236,7 +236,10 @@ def play(
     warn = on_warning or (lambda _line: None)
     inform = on_info or (lambda _line: None)
 
-    report = bus.verify(expected)  # raises before any torque is applied
+    try:
+        report = bus.verify(expected)  # raises before any torque is applied
+    except BusLostError as exc:
+        raise _bus_lost(bus, exc, "while checking the servos") from None
     times: list[float] = []
     commanded_rows: list[np.ndarray] = []
     state_rows: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []

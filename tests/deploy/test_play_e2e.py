@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from helpers import CliResult, assert_one_line_error, run_cli
-from helpers.hardware import CROSS_PROCESS_REPLY_TIMEOUT_MS
+from helpers.hardware import CROSS_PROCESS_REPLY_TIMEOUT_MS, bench_config
 from modbot.assembly.robot_file import load_robot_file
 from modbot.deploy.recording import read_root_path
 from modbot.hardware.emulator import EmulatedBus, PtyEmulator
@@ -261,3 +261,70 @@ def test_firmware_for_a_cell(run: Path, tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     header = (tmp_path / "fw" / "modbot_player" / "robot_params.h").read_text()
     assert header.count("{") >= j
+
+
+# ---- issue 11: both servo families from a cell, and the assembly check ----------------------
+@pytest.mark.usefixtures("no_gc_pauses")
+def test_a_cell_plays_on_xl430_servos_the_hardware_config_names(run: Path, tmp_path: Path) -> None:
+    m, j, _ = _cell_with_joints(run)
+    out = tmp_path / "xl"
+    assembled = cli("assemble", f"{m},{j}", "--out", str(out), "--model", "XL430-W250", cwd=run)
+    assert assembled.returncode == 0, assembled.stderr
+    robot = load_robot_file(out / "robot.yaml")
+    ids = list(robot.servo_ids)
+    config = bench_config(tmp_path / "xl.yaml", ids, "XL430-W250")
+    with PtyEmulator(EmulatedBus.with_ids(ids, "XL430-W250")) as emu:
+        torque = _TorqueLog(emu.bus)
+        r = cli(
+            "play", f"{m},{j}", "--run", "runs/me", "--hardware", str(config), "--port", emu.port,
+            "--duration", "0.5", "--ramp-speed", "20", "--rerun", str(tmp_path / "xl.rrd"), cwd=run,
+        )  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        assert "protocol 2.0" in r.stdout and "one SYNC_READ" in r.stdout  # the budget, before anything moved
+        assert {sid for sid, v in torque.writes if v == 1} == set(ids)
+        assert emu.bus.torque_states() == dict.fromkeys(ids, False)
+        assert any(emu.bus.servo(i).get("goal_position") != 2048 for i in ids)
+
+
+def test_an_ax_robot_file_on_an_xl430_bench_is_refused_with_the_fix(assembled, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    home, robot_path = assembled
+    robot = load_robot_file(robot_path)
+    config = bench_config(tmp_path / "xl.yaml", list(robot.servo_ids), "XL430-W250")
+    r = cli("play", "--robot", str(robot_path), "--hardware", str(config), "--port", "/dev/ttyNOTOPENED", cwd=home)
+    cell = robot.provenance.cell if robot.provenance else None
+    assert cell is not None
+    assert_one_line_error(
+        r,
+        "this bench has XL430-W250 servos but the robot file was assembled for AX-18A",
+        f"`modbot assemble {cell[0]},{cell[1]} --run ",
+        "--model XL430-W250`",
+    )
+
+
+def test_the_assembly_check_as_pictures_and_on_the_bench(assembled, tmp_path: Path, no_gc_pauses: None) -> None:  # type: ignore[no-untyped-def]
+    home, robot_path = assembled
+    robot = load_robot_file(robot_path)
+    r = cli("pose", "--robot", str(robot_path), "--sim", "--out", str(tmp_path / "poses"), cwd=home)
+    assert r.returncode == 0, r.stderr
+    from PIL import Image
+
+    files = sorted((tmp_path / "poses").glob("pose-*.png"))
+    assert [f.name for f in files][:2] == ["pose-00-zero.png", f"pose-01-id{robot.servo_ids[0]}.png"]
+    assert len(files) == len(robot.joints) + 1
+    pictures = [np.asarray(Image.open(f).convert("RGB"), dtype=float) for f in files]
+    assert all(np.abs(p - pictures[0]).mean() > 0.5 for p in pictures[1:])  # each pose looks different
+    assert r.stdout.count("to +30°") == len(robot.joints) and "guide step" in r.stdout
+    ids = list(robot.servo_ids)
+    with PtyEmulator(EmulatedBus.with_ids(ids, "AX-18A")) as emu:
+        torque = _TorqueLog(emu.bus)
+        check = cli(
+            "pose", "--robot", str(robot_path), "--port", emu.port, "--hardware",
+            str(bench_config(tmp_path / "b.yaml", ids)), "--hold", "0.1", "--speed", "5", cwd=home,
+        )  # fmt: skip
+        assert check.returncode == 0, check.stderr
+        assert "torque released" in check.stdout and check.stdout.count("pose ") >= len(ids) + 1
+        assert {sid for sid, v in torque.writes if v == 1} == set(ids)
+        assert emu.bus.torque_states() == dict.fromkeys(ids, False)
+        # each servo went to +30 degrees (its goal register) at some point
+        plus30 = 512 + round(np.radians(30) / emu.bus.servo(ids[0]).model.rad_per_tick)
+        assert all(max(v for n, v in emu.bus.servo(i).writes if n == "goal_position") >= plus30 - 1 for i in ids)

@@ -107,8 +107,7 @@ def test_a_sustained_load_stops_the_play() -> None:
 def test_a_servo_outside_its_range_is_brought_in_at_the_ramp_speed_never_stepped() -> None:
     emulated, bus, _clock = timed_bench([1], latency_s=0.001)
     servo = emulated.servo(1)
-    servo._pos = 0.0  # the horn turned by hand to the end stop: -2.62 rad, past -1.57
-    servo.update()
+    servo.turn_by_hand(0)  # to the end stop: -2.62 rad, past the joint limit -1.57
     warnings: list[str] = []
     speeds: list[int] = []
     speed_writes: list[int] = []

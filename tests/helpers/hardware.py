@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import yaml
+
 from helpers.clock import FakeClock
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import get_model
@@ -49,3 +53,35 @@ def timed_bench(
         **bus_options,  # type: ignore[arg-type]
     )
     return emulated, bus, clock
+
+
+def robot_file(path: Path, n_servos: int = 3, model: str = "AX-18A") -> Path:
+    """A robot file of a cube with n_servos (1..4) servo modules on its sides (IDs 1..n)."""
+    from modbot.assembly.robot_file import robot_from_genome, save_robot_file
+    from modbot.genome import Genome, rect, servo
+
+    sides = ("+x", "+y", "-x", "-y")[:n_servos]
+    body = rect(**{side: servo((0.3, 1.0, 0.5 * k, 0.0), 0) for k, side in enumerate(sides)})
+    return save_robot_file(robot_from_genome(Genome(body), model=model), path)
+
+
+def bench_config(path: Path, ids: list[int], model: str = "AX-18A", **extra: object) -> Path:
+    """A hardware config for a `modbot` subprocess talking to a pty emulator in this process:
+    no adapter latency to plan for, the cross-process reply window."""
+    spec = get_model(model)
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "port": "/dev/null-replaced-by---port",
+                "model": spec.name,
+                "protocol": spec.protocol,
+                "control_rate_hz": 50,
+                "retries": 2,
+                "latency_ms": 1,
+                "reply_timeout_ms": CROSS_PROCESS_REPLY_TIMEOUT_MS,
+                "servos": [{"id": i} for i in ids],
+                **extra,
+            }
+        )
+    )
+    return path

@@ -206,6 +206,13 @@ class EmulatedServo:
             self._temp = float(celsius)
             self._publish()
 
+    def turn_by_hand(self, ticks: float) -> None:
+        """Put the horn at this position now (turned by hand while the torque is off)."""
+        with self._lock:
+            self.update()
+            self._pos, self._vel = float(ticks), 0.0
+            self._publish()
+
     def set_register(self, name: str, value: int) -> None:
         """Write a control-table field directly (a servo configured before the test)."""
         with self._lock:
