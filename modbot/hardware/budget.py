@@ -1,8 +1,10 @@
 """The bus budget: what one control tick costs on the wire, and the rate and read-back it allows.
 
 A pure function of the bus (baud rate, the servos' Return Delay Time, the USB adapter's
-latency per reply, the protocol, the number of servos and the packet sizes), so `modbot
-play` can say before anything moves what the bench can do, and a test can check it.
+latency per reply, the protocol, the number of servos and the packet sizes) and of the
+host's own time per transfer (the Python SDK and the OS: ~0.5 ms measured by
+benchmarks/control_loop.py), so `modbot play` can say before anything moves what the bench
+can do, and a test can check it.
 
 Per tick the goals go out in one SYNC_WRITE (no reply: no latency). The state comes back
 servo by servo on protocol 1.0 (one READ each: instruction, return delay, status, and the
@@ -25,6 +27,8 @@ from modbot.hardware.errors import RateBudgetError
 BITS_PER_BYTE = 10
 #: Share of a control period the bus may use; the rest is for the host.
 HEADROOM = 0.8
+#: The host's time per transfer (send an instruction, take and parse its reply), measured.
+HOST_S = 0.0005
 #: Bytes of the per-tick state block (present position .. temperature) and of a goal.
 STATE_BYTES = {1: 8, 2: 21}
 GOAL_BYTES = {1: 2, 2: 4}
@@ -57,6 +61,7 @@ class BusBudget:
     latency_s: float
     goal_bytes: int
     state_bytes: int
+    host_s: float = HOST_S
 
     @property
     def byte_s(self) -> float:
@@ -65,13 +70,13 @@ class BusBudget:
     @property
     def write_s(self) -> float:
         """The goals' SYNC_WRITE."""
-        return sync_write_bytes(self.protocol, self.n_servos, self.goal_bytes) * self.byte_s
+        return sync_write_bytes(self.protocol, self.n_servos, self.goal_bytes) * self.byte_s + self.host_s
 
     @property
     def read_one_s(self) -> float:
         """Protocol 1.0: one servo's READ, reply and adapter latency."""
         ins, status = read_bytes(self.protocol, self.state_bytes)
-        return (ins + status) * self.byte_s + self.return_delay_s + self.latency_s
+        return (ins + status) * self.byte_s + self.return_delay_s + self.latency_s + self.host_s
 
     def read_s(self, k: int) -> float:
         """Reading the state of k servos."""
@@ -80,7 +85,8 @@ class BusBudget:
         if self.protocol == 1:
             return k * self.read_one_s
         ins, status = sync_read_bytes(k, self.state_bytes)
-        return ins * self.byte_s + k * (self.return_delay_s + status * self.byte_s) + self.latency_s
+        wire = ins * self.byte_s + k * (self.return_delay_s + status * self.byte_s)
+        return wire + self.latency_s + self.host_s
 
     def tick_s(self, k: int | None = None) -> float:
         """One tick: goals to all servos, state of k of them (default: all)."""
@@ -100,7 +106,8 @@ class BusBudget:
         )
         return [
             f"bus budget: {self.n_servos} servos, protocol {self.protocol}.0, {self.baudrate} baud, return delay "
-            f"{1e6 * self.return_delay_s:.0f} us, adapter latency {1e3 * self.latency_s:g} ms per reply",
+            f"{1e6 * self.return_delay_s:.0f} us, adapter latency {1e3 * self.latency_s:g} ms per reply, "
+            f"host {1e3 * self.host_s:g} ms per transfer",
             f"  per tick: goals in one SYNC_WRITE ({1e3 * self.write_s:.2f} ms), state by {reads}: "
             f"{1e3 * self.tick_s():.2f} ms with every servo read, so at most {self.max_rate_hz():.1f} Hz "
             f"({HEADROOM:.0%} of each period for the bus)",
@@ -116,8 +123,10 @@ def bus_budget(
     latency_s: float = 0.016,
     goal_bytes: int | None = None,
     state_bytes: int | None = None,
+    host_s: float = HOST_S,
 ) -> BusBudget:
-    """The budget of a bus; goal/state sizes default to modbot's per-protocol packets."""
+    """The budget of a bus; goal/state sizes default to modbot's per-protocol packets,
+    host_s to the host time per transfer measured by the benchmark (0: the wire alone)."""
     if protocol not in (1, 2):
         raise ValueError(f"protocol must be 1 or 2, got {protocol}")
     if n_servos < 1 or baudrate <= 0:
@@ -132,6 +141,7 @@ def bus_budget(
         latency_s=latency_s,
         goal_bytes=GOAL_BYTES[protocol] if goal_bytes is None else goal_bytes,
         state_bytes=STATE_BYTES[protocol] if state_bytes is None else state_bytes,
+        host_s=host_s,
     )
 
 

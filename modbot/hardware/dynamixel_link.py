@@ -211,6 +211,14 @@ class DynamixelLink:
             reply_timeout_ms=self._reply_timeout_ms,
         )
 
+    def _drain(self) -> None:
+        """After a failed try, let a late reply arrive and drop it, so the next try cannot
+        take it for its own (the reply of a read of another field would be read as this one).
+        Waits the SDK's own reply margin, on the link's clock."""
+        sleep = getattr(self._clock, "sleep", None) or time.sleep
+        sleep((2.0 * self.latency_ms + 2.0) / 1000.0)
+        self._guard(self._handler.clearPort)
+
     def _guard(self, call: Callable[[], T]) -> T:
         """Run an SDK call; a port that went away (OSError, pyserial's SerialException) is BusLostError."""
         try:
@@ -281,8 +289,10 @@ class DynamixelLink:
         """Run one SDK transfer up to `retries` times; returns its payload or raises."""
         self._require_open()
         last = "no reply"
-        for _ in range(self.retries):
+        for attempt in range(self.retries):
             self._handler.is_using = False
+            if attempt and last in ("no reply", "corrupted reply"):
+                self._drain()
             payload, result, error = self._guard(call)
             if result != sdk.COMM_SUCCESS:
                 last = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
@@ -415,8 +425,10 @@ class DynamixelLink:
 
         last_words, failed = "no reply", id_list[0] if id_list else -1
         self._require_open()
-        for _ in range(self.retries):
+        for attempt in range(self.retries):
             self._handler.is_using = False
+            if attempt:
+                self._drain()
             result = self._guard(group.txPacket)
             if result != sdk.COMM_SUCCESS:
                 last_words = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))

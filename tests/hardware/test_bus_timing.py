@@ -55,7 +55,7 @@ def test_sync_read_replies_follow_each_other_and_wait_for_the_latency_once() -> 
 @pytest.mark.parametrize("model,n,latency", [("AX-18A", 3, 0.016), ("AX-18A", 12, 0.001), ("XL430-W250", 12, 0.016)])
 def test_the_budget_is_the_time_a_tick_takes_on_the_emulated_bus(model: str, n: int, latency: float) -> None:
     emulated, bus, clock = timed_bench(list(range(1, n + 1)), model, latency_s=latency)
-    budget = bus_budget(protocol=emulated.protocol, baudrate=1_000_000, n_servos=n, latency_s=latency)
+    budget = bus_budget(protocol=emulated.protocol, baudrate=1_000_000, n_servos=n, latency_s=latency, host_s=0.0)
     with bus:
         bus.write_goals(np.zeros(n))
         bus.read_state()  # the wire is idle from here on
@@ -70,12 +70,13 @@ def test_the_budget_is_the_time_a_tick_takes_on_the_emulated_bus(model: str, n: 
     assert budget.tick_s(1) < budget.tick_s() and budget.write_s == pytest.approx(
         sync_write_bytes(emulated.protocol, n, 2 if model == "AX-18A" else 4) * 1e-5
     )
+    assert bus_budget(protocol=emulated.protocol, baudrate=1_000_000, n_servos=n, latency_s=latency).tick_s() > took
 
 
 def test_budget_numbers_and_the_plan() -> None:
     ax = bus_budget(protocol=1, baudrate=1_000_000, n_servos=3, return_delay_s=500e-6, latency_s=0.016)
     ins, status = read_bytes(1, 8)
-    assert ax.read_one_s == pytest.approx((ins + status) * 1e-5 + 500e-6 + 0.016)
+    assert ax.read_one_s == pytest.approx((ins + status) * 1e-5 + 500e-6 + 0.016 + ax.host_s)
     assert ax.tick_s() == pytest.approx(ax.write_s + 3 * ax.read_one_s)
     # 50 Hz cannot carry one 16.7 ms read per tick in 80 % of 20 ms: the rate is lowered
     plan = plan_rate(ax, 50.0)
