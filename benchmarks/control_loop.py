@@ -37,9 +37,9 @@ CASES = [(m, n, lat) for m in ("AX-18A", "XL430-W250") for n in (4, 12) for lat 
 
 def _case(model: str, n: int, latency_ms: float, seconds: float) -> dict[str, float]:
     spec = get_model(model)
+    command = [sys.executable, "-m", "modbot.hardware.emulator", "--ids", f"1-{n}", "--model", model]
     emulator = subprocess.Popen(
-        [sys.executable, "-m", "modbot.hardware.emulator", "--ids", f"1-{n}", "--model", model, "--latency-ms"]
-        + [str(latency_ms)],  # noqa: RUF005
+        [*command, "--latency-ms", str(latency_ms)],
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
         text=True,
