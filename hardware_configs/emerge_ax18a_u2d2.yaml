@@ -8,7 +8,16 @@ control_rate_hz: 50
 speed_limit: 6.0         # rad/s written to Moving Speed when torque comes on (no-load ~10)
 torque_limit: 0.8        # fraction of max torque (Torque Limit register, 0..1023)
 retries: 3               # tries per transfer before a communication error
-latency_ms: 16           # FTDI latency timer; set to 1 with `setserial` / sysfs for faster scans
+latency_ms: 16           # the U2D2's FTDI latency timer (factory 16 ms); after
+                         #   echo 1 | sudo tee /sys/bus/usb-serial/devices/ttyUSB0/latency_timer
+                         # say 1 here: the bus budget then allows 50 Hz with every servo read back
+return_delay_us: 500     # the servos' Return Delay Time, written at set-up (factory 500; 0 is faster)
+limits:                  # stop a play (ramp down, release torque); the datasheet defaults:
+  max_temperature_c: 70  # 5 °C below the AX-18A's own Temperature Limit (75)
+  min_voltage_v: 9.0     # the AX-18A's input range is 9.0-12.0 V
+  max_voltage_v: 12.6
+  max_load: 0.8          # a load above 80 % of the maximum ...
+  max_load_s: 2.0        # ... held this long
 joint_limits: [-1.57, 1.57]
 servos:
   - {id: 1, inverted: false, offset: 0.0}

@@ -7,7 +7,12 @@ control_rate_hz: 50
 speed_limit: 4.0         # rad/s, written to Profile Velocity
 torque_limit: 0.7        # fraction of the PWM limit (Goal PWM, 0..885)
 retries: 3
-latency_ms: 16
+latency_ms: 16           # the U2D2's FTDI latency timer; set it to 1 (docs/hardware.md) and say 1 here
+return_delay_us: 500     # written at set-up with Operating Mode 3 (position) and Drive Mode 0
+limits:                  # datasheet defaults: 5 °C below the XL430's 72 °C, its 6.5-12 V input range
+  max_temperature_c: 67
+  min_voltage_v: 6.5
+  max_voltage_v: 12.6
 servos:
   - {id: 1, inverted: false, offset: 0.0}
   - {id: 2, inverted: true, offset: 0.05}

@@ -250,7 +250,7 @@ def play(
     ramp_time = 0.0
     completed = False
     where = "during set-up"
-    t = end = 0.0
+    t = 0.0
     last_seen = np.full(n, np.nan)
     with StopSignals():
         try:
@@ -326,7 +326,6 @@ def play(
                 if on_tick is not None:
                     on_tick(t, commanded, state)
             completed = True
-            end = schedule.now() - t0
         except BusLostError as exc:
             StopSignals.hold()
             release_after_error(bus, exc)
@@ -354,7 +353,7 @@ def play(
         failed_ticks=failed_total,
         completed=completed,
         failed=np.asarray(failed_rows, dtype=bool),
-        rate=guard.report(end),
+        rate=guard.report(),
         reads_per_tick=k_read,
     )
 

@@ -70,11 +70,13 @@ class RateGuard:
             )
         self._low = low
 
-    def report(self, end: float) -> RateReport:
-        """The loop's timing from its first tick to `end` (s since the wave started)."""
+    def report(self, end: float | None = None) -> RateReport:
+        """The loop's timing. duration_s is how long the gait was played: from the first tick
+        to the last, whose setpoint is held one period (`end`, if given, instead)."""
         times = np.asarray(self.times)
         n = len(times)
-        duration = max(end - times[0], 0.0) if n else 0.0
+        last = times[-1] + 1.0 / self.target_hz if n else 0.0
+        duration = max((last if end is None else end) - times[0], 0.0) if n else 0.0
         periods = np.diff(times) * 1e3 if n > 1 else np.array([np.nan])
         return RateReport(
             target_hz=self.target_hz,
