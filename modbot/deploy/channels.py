@@ -51,7 +51,7 @@ def _model_mismatch(robot: RobotFile, config: HardwareConfig, servo_id: int, mod
         else f"`modbot assemble CELL --model {config.model}`"
     )
     return (
-        f"{config.source}: this bench has {config.model} servos but the robot file was assembled for "
+        f"{config.source}: the bus is set up for {config.model} servos but the robot file was assembled for "
         f"{model} (servo ID {servo_id}); make a robot file for this bench with {how}, or use a hardware "
         f"config for {model}"
     )

@@ -295,7 +295,7 @@ def test_an_ax_robot_file_on_an_xl430_bench_is_refused_with_the_fix(assembled, t
     assert cell is not None
     assert_one_line_error(
         r,
-        "this bench has XL430-W250 servos but the robot file was assembled for AX-18A",
+        "the bus is set up for XL430-W250 servos but the robot file was assembled for AX-18A",
         f"`modbot assemble {cell[0]},{cell[1]} --run ",
         "--model XL430-W250`",
     )
