@@ -6,23 +6,20 @@ import argparse
 
 
 def _emulator(args: argparse.Namespace) -> int:
-    from modbot.hardware.emulator.serve import parse_ids, serve
+    from modbot.hardware.emulator.serve import serve, settings_from_args
 
-    return serve(parse_ids(args.ids), args.model)
+    return serve(settings_from_args(args))
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    from modbot.hardware.emulator_options import add_emulator_arguments
+
     parser = subparsers.add_parser(
         "emulator",
         help="emulate a Dynamixel bus on a pseudo-terminal (prints its path)",
-        description="Serve an emulated Dynamixel bus on a pseudo-terminal and print its path; give that "
-        "path to --port of `modbot servos` or `modbot play`. It speaks protocol 1.0 and 2.0 with real "
-        "packets and control tables. Ctrl-C stops it.",
+        description="Emulate a Dynamixel bus on a pseudo-terminal: real packets, the wire's and a USB "
+        "adapter's timing, servo motion, and injectable faults. Prints the pty's path, then serves "
+        "until Ctrl-C.",
     )
-    parser.add_argument("--ids", default="1", help="servo IDs, e.g. 1,2,3 or 1-10 (default 1)")
-    parser.add_argument(
-        "--model",
-        default="AX-18A",
-        help="AX-12A, AX-18A (protocol 1.0), XL430-W250, XM430-W350 (2.0) (default AX-18A)",
-    )
+    add_emulator_arguments(parser)
     parser.set_defaults(func=_emulator)

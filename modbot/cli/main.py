@@ -32,6 +32,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "view",  # view: a robot in MuJoCo's interactive viewer
     "video",  # video: MP4 / GIF of a robot, rendered off-screen
     "play",  # play a cell's elite on the robot or in MuJoCo, logged to Rerun
+    "pose",  # assembly check: one joint at a time, on the bench or as pictures
     "firmware",  # Arduino sketch for untethered playback
 )
 

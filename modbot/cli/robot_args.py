@@ -47,11 +47,15 @@ def add_robot_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def robot_from_args(args: argparse.Namespace) -> RobotChoice:
-    """The robot the arguments name; warnings about it (e.g. its run is gone) go to stderr."""
+def robot_from_args(args: argparse.Namespace, *, model: str | None = None) -> RobotChoice:
+    """The robot the arguments name; warnings about it (e.g. its run is gone) go to stderr.
+
+    `model` is the servo model a cell's robot is built for (a bench's hardware config); a
+    robot file keeps its own.
+    """
     from modbot.deploy.robot_source import choose_robot
 
-    choice = choose_robot(args.robot, args.run, args.robot_file)
+    choice = choose_robot(args.robot, args.run, args.robot_file, **({"model": model} if model else {}))
     for warning in choice.warnings:
         print(f"modbot: warning: {warning}", file=sys.stderr)
     return choice

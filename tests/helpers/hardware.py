@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import yaml
+
 from helpers.clock import FakeClock
+from modbot.hardware.channels import ServoChannel
+from modbot.hardware.control_tables import get_model
+from modbot.hardware.dynamixel_bus import DynamixelBus
+from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
 from modbot.hardware.pacing import RealTimePacer
 
 #: Adapter latency (ms) for a client that is not in the emulator's process (a `modbot`
@@ -11,9 +19,69 @@ from modbot.hardware.pacing import RealTimePacer
 #: the window is a fifth of a second. Only absent servos ever wait it out. Clients in the
 #: emulator's own process use ``PtyEmulator.serial_factory()`` instead, which needs no margin.
 CROSS_PROCESS_LATENCY_MS = 100
+#: The same reply window for a hardware config (its `reply_timeout_ms`), whose `latency_ms`
+#: then stays the adapter latency the bus budget plans with (an in-process pty: none).
+CROSS_PROCESS_REPLY_TIMEOUT_MS = 2 * CROSS_PROCESS_LATENCY_MS + 2
 
 
 def fake_pacer(clock: FakeClock | None = None) -> RealTimePacer:
     """The real pacer on a fake clock: it keeps its schedule and nobody waits."""
     clock = clock or FakeClock()
     return RealTimePacer(clock=clock, sleep=clock.sleep)
+
+
+def timed_bench(
+    ids: list[int],
+    model: str = "AX-18A",
+    *,
+    latency_s: float = 0.0,
+    clock: FakeClock | None = None,
+    **bus_options: object,
+) -> tuple[EmulatedBus, DynamixelBus, FakeClock]:
+    """An emulated bench with real bus timing on a virtual clock: the servos, the wire, the
+    adapter's latency and the host all keep time on `clock`, which only moves while someone
+    waits. Exact, instant, and the same on a loaded machine."""
+    clock = clock or FakeClock(tick=1e-6)
+    emulated = EmulatedBus.with_ids(ids, model, clock=clock, timing=BusTiming(latency_s=latency_s))
+    spec = get_model(model)
+    bus_options.setdefault("latency_ms", max(1.0, latency_s * 1000.0))
+    bus = DynamixelBus(
+        "bench0",
+        [ServoChannel(i, spec) for i in ids],
+        serial_factory=FakeSerialFactory(emulated, clock=clock),
+        clock=clock,
+        **bus_options,  # type: ignore[arg-type]
+    )
+    return emulated, bus, clock
+
+
+def robot_file(path: Path, n_servos: int = 3, model: str = "AX-18A") -> Path:
+    """A robot file of a cube with n_servos (1..4) servo modules on its sides (IDs 1..n)."""
+    from modbot.assembly.robot_file import robot_from_genome, save_robot_file
+    from modbot.genome import Genome, rect, servo
+
+    sides = ("+x", "+y", "-x", "-y")[:n_servos]
+    body = rect(**{side: servo((0.3, 1.0, 0.5 * k, 0.0), 0) for k, side in enumerate(sides)})
+    return save_robot_file(robot_from_genome(Genome(body), model=model), path)
+
+
+def bench_config(path: Path, ids: list[int], model: str = "AX-18A", **extra: object) -> Path:
+    """A hardware config for a `modbot` subprocess talking to a pty emulator in this process:
+    no adapter latency to plan for, the cross-process reply window."""
+    spec = get_model(model)
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "port": "/dev/null-replaced-by---port",
+                "model": spec.name,
+                "protocol": spec.protocol,
+                "control_rate_hz": 50,
+                "retries": 2,
+                "latency_ms": 1,
+                "reply_timeout_ms": CROSS_PROCESS_REPLY_TIMEOUT_MS,
+                "servos": [{"id": i} for i in ids],
+                **extra,
+            }
+        )
+    )
+    return path
