@@ -32,7 +32,7 @@ from modbot.errors import ModbotError
             "argument --angle: inf is not a finite",
         ),
         (["servos", "move", "--port", "/dev/x", "--id", "1", "--angle", "1", "--speed", "0"], "--speed: 0 is outside"),
-        (["servos", "set-id", "--port", "/dev/x", "--", "-5", "2"], "argument old: -5 is outside 0..253"),
+        (["servos", "set-id", "--port", "/dev/x", "--", "-5", "2"], "argument OLD: -5 is outside 0..253"),
         (["servos", "info", "--port", "/dev/x", "--id", "999"], "argument --id: 999 is outside 0..253"),
         (["servos", "scan", "--port", "/dev/x", "--baud", "fast"], "'fast' is not a baud rate"),
         (["pose", "--sim", "--hold", "nan"], "argument --hold: nan is not a finite number"),
