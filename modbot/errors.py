@@ -1,4 +1,9 @@
-"""Errors a user can cause; the CLI turns each into one line and a non-zero exit."""
+"""Errors a user can cause; the CLI turns each into one line and a non-zero exit.
+
+Exit codes, the same for every command (docs/cli.md has the table): 0 done, 1 an internal
+error (a bug in modbot), 2 bad input (an argument, a file, a run store), 3 hardware, 4 the
+bus was lost mid-play, 130 interrupted.
+"""
 
 
 class ModbotError(Exception):
@@ -23,3 +28,13 @@ class HardwareError(ModbotError):
     """The servo bus, a port or a servo does not behave as the robot requires."""
 
     exit_code = 3
+
+
+#: Longest error line the command line prints (a message is cut there, never echoed whole).
+MAX_LINE = 400
+
+
+def one_line(text: str, limit: int = MAX_LINE) -> str:
+    """`text` as one line of at most `limit` characters (line breaks become spaces)."""
+    flat = " ".join(str(text).splitlines()).strip()
+    return flat if len(flat) <= limit else flat[: limit - 3] + "..."

@@ -1,8 +1,28 @@
 """Reading the files users hand to modbot (genomes, configs, robot files, bench configs):
-every failure becomes one line of the caller's error type that names the file."""
+every failure becomes one line of the caller's error type that names the file.
+
+Every loader goes through here, so the limits below hold for all of them. They are far
+above what any real file needs (a genome of 20 modules is a few kB and nests about 12
+levels) and far below what would exhaust memory or time:
+
+- a file is read only if it is a regular file of at most :data:`MAX_FILE_BYTES`;
+- a parsed document nests at most :data:`MAX_NESTING` containers deep and holds at most
+  :data:`MAX_VALUES` values, counted *after* YAML aliases are expanded, so an alias bomb
+  (``b: [*a, *a, ...]`` nine levels deep) is refused while it is still a few hundred bytes
+  of shared references; a recursive alias is refused too;
+- no string (key or value) is longer than :data:`MAX_STRING_CHARS`, no integer has more
+  than :data:`MAX_INT_DIGITS` digits (Python refuses to convert more than 4300 anyway);
+- a mapping never holds the same key twice (YAML and JSON readers silently keep the last).
+
+The number of modules of a genome is the genome's own limit (``MAX_MODULES``, the paper's
+eta), checked by the genome reader for every genome wherever it comes from.
+"""
 
 from __future__ import annotations
 
+import json
+import os
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -10,28 +30,214 @@ import yaml
 
 from modbot.errors import ModbotError
 
+#: Largest user file modbot reads (bytes).
+MAX_FILE_BYTES = 1 << 20
+#: Deepest nesting of lists and mappings in a parsed document.
+MAX_NESTING = 64
+#: Most values (scalars and containers, aliases expanded) in a parsed document.
+MAX_VALUES = 100_000
+#: Longest string, key or value.
+MAX_STRING_CHARS = 10_000
+#: Most digits of an integer (every integer check refuses beyond 2**53 anyway).
+MAX_INT_DIGITS = 100
 
-def read_user_file(path: str | Path, what: str, error: type[ModbotError]) -> str:
-    """The text of a user file; `error(f"{path}: no such {what}")` and friends otherwise."""
+
+class _Refused(Exception):
+    """A limit or rule of this module was broken while parsing (turned into `error`)."""
+
+
+def _prefix(source: str | None, text: str) -> str:
+    return f"{source}: {text}" if source else text
+
+
+def read_user_file(path: str | Path, what: str, error: type[ModbotError], *, max_bytes: int = MAX_FILE_BYTES) -> str:
+    """The text of a user file; `error(f"{path}: no such {what}")` and friends otherwise.
+
+    Only a regular file is opened for reading (a FIFO or a device would block or never
+    end), and only the first `max_bytes` (+1, to tell a larger file) are ever read. UTF-8,
+    with or without a byte-order mark.
+    """
     p = Path(path)
     try:
-        return p.read_text(encoding="utf-8")
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except FileNotFoundError:
         raise error(f"{p}: no such {what}") from None
     except IsADirectoryError:
         raise error(f"{p}: is a folder, not a {what}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
-        raise error(f"{p}: cannot read {what} ({reason})") from None
-
-
-def parse_yaml(text: str, source: str, error: type[ModbotError]) -> Any:
-    """YAML through yaml.safe_load only (no object tags); a syntax error names its line."""
+    except OSError as exc:
+        raise error(f"{p}: cannot read {what} ({exc.strerror or exc})") from None
     try:
-        return yaml.safe_load(text)
+        info = os.fstat(fd)
+        if stat.S_ISDIR(info.st_mode):
+            raise error(f"{p}: is a folder, not a {what}")
+        if not stat.S_ISREG(info.st_mode):
+            raise error(f"{p}: not a regular file, cannot read it as a {what}")
+        if info.st_size > max_bytes:
+            raise error(f"{p}: {_size(info.st_size)} is too large for a {what} (at most {_size(max_bytes)})")
+        with os.fdopen(fd, "rb", closefd=False) as fh:
+            data = fh.read(max_bytes + 1)
+    except OSError as exc:
+        raise error(f"{p}: cannot read {what} ({exc.strerror or exc})") from None
+    finally:
+        os.close(fd)
+    if len(data) > max_bytes:
+        raise error(f"{p}: too large for a {what} (at most {_size(max_bytes)})")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise error(f"{p}: cannot read {what} (not UTF-8 text: byte {exc.start} is 0x{data[exc.start]:02x})") from None
+
+
+def _size(n: int) -> str:
+    return f"{n / (1 << 20):.1f} MB" if n >= 1 << 20 else f"{n} bytes" if n < 1024 else f"{n / 1024:.0f} kB"
+
+
+# ---- checking a parsed document ---------------------------------------------------------
+def check_document(data: Any) -> None:
+    """Refuse a document beyond the nesting, size and string limits (raises _Refused).
+
+    Iterative, and each container is visited once however many aliases point at it: its
+    expanded size is remembered, so a bomb costs the checker no more than its few nodes.
+    """
+    sizes: dict[int, int] = {}
+    on_path: set[int] = set()
+    stack: list[tuple[Any, int, bool]] = [(data, 1, False)]
+    while stack:
+        value, depth, done = stack.pop()
+        if isinstance(value, str):
+            if len(value) > MAX_STRING_CHARS:
+                raise _Refused(f"a string of {len(value)} characters (at most {MAX_STRING_CHARS})")
+            if not value.isascii():
+                try:
+                    value.encode("utf-8")
+                except UnicodeEncodeError:
+                    raise _Refused("a string that is not valid Unicode (a lone surrogate escape)") from None
+            continue
+        if not isinstance(value, (list, dict)):
+            continue
+        key = id(value)
+        children = list(value.items()) if isinstance(value, dict) else value
+        if done:
+            on_path.discard(key)
+            total = 1
+            for child in _flat(children, isinstance(value, dict)):
+                total += sizes.get(id(child), 1) if isinstance(child, (list, dict)) else 1
+            sizes[key] = total
+            if total > MAX_VALUES:
+                raise _Refused(f"more than {MAX_VALUES} values (are YAML aliases multiplying them?)")
+            continue
+        if key in on_path:
+            raise _Refused("a value contains itself (a recursive YAML alias)")
+        if key in sizes:
+            continue
+        if depth > MAX_NESTING:
+            raise _Refused(f"nested more than {MAX_NESTING} levels deep")
+        on_path.add(key)
+        stack.append((value, depth, True))
+        for child in _flat(children, isinstance(value, dict)):
+            stack.append((child, depth + 1, False))
+
+
+def _flat(children: Any, pairs: bool) -> list[Any]:
+    return [x for kv in children for x in kv] if pairs else list(children)
+
+
+# ---- YAML -------------------------------------------------------------------------------
+class StrictLoader(yaml.SafeLoader):
+    """yaml.SafeLoader (no object tags) that refuses duplicate keys and overlong integers."""
+
+
+def _mapping(loader: StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+    seen: set[Any] = set()
+    for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":  # `<<: *base`: construct_mapping merges it
+            continue
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            duplicate = key in seen
+            seen.add(key)
+        except TypeError:  # an unhashable key: construct_mapping says so, with its line
+            break
+        if duplicate:
+            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {_short(key)}", key_node.start_mark)
+    return loader.construct_mapping(node, deep=deep)
+
+
+def _integer(loader: StrictLoader, node: yaml.ScalarNode) -> int:
+    text = str(node.value)
+    if len(text) > MAX_INT_DIGITS:
+        raise yaml.constructor.ConstructorError(
+            None, None, f"an integer of {len(text)} digits (at most {MAX_INT_DIGITS})", node.start_mark
+        )
+    return int(loader.construct_yaml_int(node))
+
+
+StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping)
+StrictLoader.add_constructor("tag:yaml.org,2002:int", _integer)
+
+
+def _short(value: Any, limit: int = 40) -> str:
+    text = repr(value) if not isinstance(value, int) or value.bit_length() < 128 else "a huge integer"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def parse_yaml(text: str, source: str | None, error: type[ModbotError]) -> Any:
+    """YAML through a safe loader only (no object tags), within this module's limits; a
+    syntax error names its line, a broken limit what it was."""
+    try:
+        data = yaml.load(text, Loader=StrictLoader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f" at line {mark.line + 1} column {mark.column + 1}" if mark is not None else ""
+        problem = exc.problem or exc.context
+        raise error(_prefix(source, f"not valid YAML{where}" + (f": {problem}" if problem else ""))) from None
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise error(f"{source}: not valid YAML{where}") from None
+        raise error(_prefix(source, f"not valid YAML ({_first_line(exc)})")) from None
     except RecursionError:
-        raise error(f"{source}: not valid YAML (nested too deeply)") from None
+        raise error(_prefix(source, f"not valid YAML (nested more than {MAX_NESTING} levels deep)")) from None
+    except (ValueError, OverflowError) as exc:  # a scalar PyYAML cannot convert
+        raise error(_prefix(source, f"not valid YAML ({_first_line(exc)})")) from None
+    _checked(data, source, error)
+    return data
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return text if len(text) <= 120 else text[:117] + "..."
+
+
+def _checked(data: Any, source: str | None, error: type[ModbotError]) -> None:
+    try:
+        check_document(data)
+    except _Refused as exc:
+        raise error(_prefix(source, f"beyond the limits of a user file: {exc}")) from None
+
+
+# ---- JSON -------------------------------------------------------------------------------
+def _pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _Refused(f"duplicate key {_short(key)}")
+        out[key] = value
+    return out
+
+
+def _json_int(text: str) -> int:
+    if len(text.lstrip("-")) > MAX_INT_DIGITS:
+        raise _Refused(f"an integer of {len(text.lstrip('-'))} digits (at most {MAX_INT_DIGITS})")
+    return int(text)
+
+
+def parse_json(text: str, source: str | None, error: type[ModbotError]) -> Any:
+    """JSON within this module's limits; a syntax error names its line and column."""
+    try:
+        data = json.loads(text, object_pairs_hook=_pairs, parse_int=_json_int)
+    except json.JSONDecodeError as exc:
+        raise error(_prefix(source, f"not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})")) from None
+    except _Refused as exc:
+        raise error(_prefix(source, f"not valid JSON ({exc})")) from None
+    except RecursionError:
+        raise error(_prefix(source, f"not valid JSON (nested more than {MAX_NESTING} levels deep)")) from None
+    _checked(data, source, error)
+    return data

@@ -33,14 +33,80 @@ MAX_SAFE_INT = 2**53
 _ABSENT: Any = object()
 
 
+def _short_repr(value: Any, limit: int) -> str:
+    """``repr(value)`` when that is at most `limit` characters, else its first characters.
+
+    The work is bounded by `limit`, not by the value: containers are written item by item
+    and left as soon as the text is long enough (so an alias-multiplied document costs no
+    more than a short one), a string is cut before it is quoted, and a huge integer is
+    never converted to its digits (Python refuses beyond 4300 of them).
+    """
+    out: list[str] = []
+    size = 0
+    on_path: set[int] = set()
+
+    def put(text: str) -> bool:
+        nonlocal size
+        out.append(text)
+        size += len(text)
+        return size <= limit
+
+    def walk(v: Any) -> bool:
+        if isinstance(v, str):
+            return put(repr(v[: limit + 1]))
+        if isinstance(v, int) and not isinstance(v, bool) and v.bit_length() > 4 * limit:
+            return put(f"<an integer of about {int(v.bit_length() * 0.30103)} digits>")
+        if isinstance(v, (list, tuple, dict, set, frozenset)) and type(v) in (list, tuple, dict, set, frozenset):
+            return container(v)
+        return put(repr(v))
+
+    def container(v: Any) -> bool:
+        if not v:
+            return put(repr(type(v)()))
+        brackets: dict[type, str] = {list: "[]", tuple: "()", dict: "{}", set: "{}", frozenset: "{}"}
+        opening, closing = brackets[type(v)][0], brackets[type(v)][1]
+        if id(v) in on_path:
+            return put(opening + "..." + closing)
+        on_path.add(id(v))
+        try:
+            if type(v) is frozenset and not put("frozenset("):
+                return False
+            if not put(opening):
+                return False
+            items = v.items() if isinstance(v, dict) else v
+            for n, item in enumerate(items):
+                if n and not put(", "):
+                    return False
+                if isinstance(v, dict):
+                    if not (walk(item[0]) and put(": ") and walk(item[1])):
+                        return False
+                elif not walk(item):
+                    return False
+            if type(v) is tuple and len(v) == 1 and not put(","):
+                return False
+            return put(closing + (")" if type(v) is frozenset else ""))
+        finally:
+            on_path.discard(id(v))
+
+    walk(value)
+    return "".join(out)
+
+
 def excerpt(value: Any, limit: int = EXCERPT) -> str:
-    """``repr(value)``, cut to at most `limit` characters so a message stays one short line."""
-    text = repr(value)
+    """``repr(value)``, cut to at most `limit` characters so a message stays one short line.
+
+    Bounded work whatever the value (a container is looked at only a few items deep and
+    wide), so a huge or alias-multiplied value costs nothing to describe.
+    """
+    try:
+        text = _short_repr(value, limit)
+    except Exception:  # noqa: BLE001 - a value whose repr fails is still described
+        text = f"<{type(value).__name__}>"
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _key_text(key: Any) -> str:
-    text = str(key)
+    text = key if isinstance(key, str) else excerpt(key)
     return text if len(text) <= EXCERPT else text[: EXCERPT - 3] + "..."
 
 

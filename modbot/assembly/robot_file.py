@@ -39,7 +39,7 @@ from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.tree import Genome
 from modbot.hardware.control_tables import MODELS
 from modbot.simulation.phenotype import Phenotype, realise
-from modbot.userfiles import read_user_file
+from modbot.userfiles import parse_json, parse_yaml, read_user_file
 from modbot.validation import Value, excerpt
 
 FORMAT = "modbot-robot"
@@ -198,41 +198,10 @@ def save_robot_file(robot: RobotFile, path: str | Path) -> Path:
 
 
 # ---- reading --------------------------------------------------------------------------
-class _StrictLoader(yaml.SafeLoader):
-    """SafeLoader that refuses duplicate keys (PyYAML silently keeps the last one)."""
-
-
-def _mapping_no_duplicates(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-    seen: set[Any] = set()
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(None, None, f"duplicate key {key!r}", key_node.start_mark)
-        seen.add(key)
-    return loader.construct_mapping(node, deep=deep)
-
-
-_StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _mapping_no_duplicates)
-
-
 def _parse_text(text: str, json_file: bool) -> Any:
     if json_file:
-        try:
-            return json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise RobotFileError(f"not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
-        except RecursionError:
-            raise RobotFileError("not valid JSON (nested too deeply)") from None
-    try:
-        return yaml.load(text, Loader=_StrictLoader)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f" at line {mark.line + 1} column {mark.column + 1}" if mark else ""
-        raise RobotFileError(f"not valid YAML ({exc.problem or exc.context}{where})") from None
-    except yaml.YAMLError as exc:
-        raise RobotFileError(f"not valid YAML ({str(exc).splitlines()[0]})") from None
-    except RecursionError:
-        raise RobotFileError("not valid YAML (nested too deeply)") from None
+        return parse_json(text, None, RobotFileError)
+    return parse_yaml(text, None, RobotFileError)
 
 
 #: Robot-file messages are worded like genome files' (a robot file holds one), top named.

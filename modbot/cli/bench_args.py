@@ -1,34 +1,31 @@
-"""Argument types of the bench commands (play, servos, pose): numbers checked where they enter.
+"""Argument types checked where they enter: the bench commands' numbers (play, servos,
+pose) and the seeds, counts and budgets of the others.
 
 Every type function refuses NaN, infinities and values out of its range with a short
-reason, and :func:`one_line_errors` makes a parser report that (and any other usage error)
-as one `modbot: error: ...` line with exit code 2, like every other user error.
+reason, which the parser (modbot.cli.parsing.ModbotParser) reports as one `modbot: error:
+...` line with exit code 2, like every other user error.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import sys
 from collections.abc import Callable
-from typing import NoReturn
 
 #: Longest play or hold a bench command accepts (s): an hour.
 MAX_SECONDS = 3600.0
 MAX_RATE_HZ = 10_000.0
 MAX_SPEED_RAD_S = 100.0
 MAX_ANGLE_RAD = 2 * math.pi
+#: Largest seed: numpy takes any, but a robot file keeps its run's seed as a JSON-safe integer.
+MAX_SEED = 2**32 - 1
+#: Most worker processes a local pool or a LocalCluster is asked for.
+MAX_WORKERS = 1024
 
 
-def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Make `parser` print its errors as one `modbot: error:` line (exit code 2)."""
-
-    def error(message: str) -> NoReturn:
-        print(f"modbot: error: {message}", file=sys.stderr)
-        raise SystemExit(2)
-
-    setattr(parser, "error", error)  # noqa: B010 - an instance override of argparse's hook
-    return parser
+def _shown(text: str, limit: int = 40) -> str:
+    """The argument as a message quotes it: at most `limit` characters."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def number(what: str, *, lo: float, hi: float, lo_open: bool = False, hi_open: bool = False) -> Callable[[str], float]:
@@ -38,14 +35,14 @@ def number(what: str, *, lo: float, hi: float, lo_open: bool = False, hi_open: b
         try:
             value = float(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number ({what})") from None
+            raise argparse.ArgumentTypeError(f"{_shown(text)!r} is not a number ({what})") from None
         if not math.isfinite(value):
-            raise argparse.ArgumentTypeError(f"{text} is not a finite number ({what})")
+            raise argparse.ArgumentTypeError(f"{_shown(text)} is not a finite number ({what})")
         low_ok = value > lo if lo_open else value >= lo
         high_ok = value < hi if hi_open else value <= hi
         if not (low_ok and high_ok):
             left, right = "(" if lo_open else "[", ")" if hi_open else "]"
-            raise argparse.ArgumentTypeError(f"{text} is outside {left}{lo:g}, {hi:g}{right} ({what})")
+            raise argparse.ArgumentTypeError(f"{_shown(text)} is outside {left}{lo:g}, {hi:g}{right} ({what})")
         return value
 
     return parse
@@ -58,9 +55,9 @@ def integer(what: str, *, lo: int, hi: int) -> Callable[[str], int]:
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number ({what})") from None
+            raise argparse.ArgumentTypeError(f"{_shown(text)!r} is not a whole number ({what})") from None
         if not lo <= value <= hi:
-            raise argparse.ArgumentTypeError(f"{text} is outside {lo}..{hi} ({what})")
+            raise argparse.ArgumentTypeError(f"{_shown(text)} is outside {lo}..{hi} ({what})")
         return value
 
     return parse
@@ -73,3 +70,5 @@ speed = number("rad/s", lo=0.0, hi=MAX_SPEED_RAD_S, lo_open=True)
 angle = number("rad", lo=-MAX_ANGLE_RAD, hi=MAX_ANGLE_RAD)
 latency = number("ms", lo=0.0, hi=1000.0)
 servo_id = integer("a servo ID", lo=0, hi=253)
+seed = integer("a seed", lo=0, hi=MAX_SEED)
+workers = integer("worker processes", lo=1, hi=MAX_WORKERS)

@@ -4,18 +4,27 @@ Building the parser imports only the command modules, and they import nothing he
 their top (MuJoCo, Rerun, the plotting and statistics stacks, Dask load inside the command
 that needs them), so `modbot --help`, `modbot COMMAND --help` and argument errors answer at
 once; tests/cli/test_startup.py keeps it so.
+
+Every way out is one of the exit codes of docs/cli.md, the same for every command: a user's
+error (ModbotError) prints its one line and exits with its code; Ctrl-C is 130; anything else
+is a bug in modbot: one line that says so and where its traceback was written (exit 1), or
+the traceback itself with MODBOT_DEBUG=1.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
 import sys
+import tempfile
+import traceback
 from collections.abc import Sequence
 
 from modbot import __version__
 from modbot.cli.parsing import ModbotParser, describe_commands
-from modbot.errors import ModbotError
+from modbot.errors import ModbotError, one_line
 
 #: Subcommand modules under modbot.cli; each defines register(subparsers).
 COMMAND_MODULES: tuple[str, ...] = (
@@ -36,13 +45,21 @@ COMMAND_MODULES: tuple[str, ...] = (
     "firmware",  # Arduino sketch for untethered playback
 )
 
+#: Exit codes of every command (docs/cli.md).
+EXIT_OK, EXIT_BUG, EXIT_INPUT, EXIT_HARDWARE, EXIT_BUS_LOST, EXIT_INTERRUPTED = 0, 1, 2, 3, 4, 130
+#: Set to 1 to see the traceback of an internal error instead of the file it was written to.
+DEBUG_ENV = "MODBOT_DEBUG"
+
 DESCRIPTION = """\
 Evolve modular robots in MuJoCo and play them on Dynamixel hardware.
 
 A robot is named the same way by every command that takes one (evaluate, export-mjcf,
 view, video, play, firmware): a genome file (.json), a robot file from `modbot assemble`
 (robot.yaml / .json), or a cell M,J of a run (--run DIR, default: the newest under ./runs/).
-Run `modbot COMMAND --help` for a command's options and defaults."""
+Run `modbot COMMAND --help` for a command's options and defaults.
+
+Exit codes: 0 done, 1 internal error (a bug), 2 bad input, 3 hardware problem, 4 the bus
+was lost, 130 interrupted."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -56,19 +73,59 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+def _say(line: str) -> None:
+    """One line on stderr; a closed or broken stderr is not an error of its own."""
+    with contextlib.suppress(OSError, ValueError):
+        print(one_line(line), file=sys.stderr, flush=True)
+
+
+def _internal_error(exc: BaseException) -> int:
+    """A bug: one line naming it and where its traceback went (or the traceback, debugging)."""
+    what = one_line(f"{type(exc).__name__}: {exc}", 160)
+    if os.environ.get(DEBUG_ENV) == "1":
+        traceback.print_exception(exc, file=sys.stderr)
+        _say(f"modbot: error: internal error (a bug in modbot): {what}")
+        return EXIT_BUG
     try:
+        fd, name = tempfile.mkstemp(prefix="modbot-traceback-", suffix=".txt")  # O_EXCL, never a symlink
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(f"modbot {__version__}, argv: {sys.argv!r}\n")
+            traceback.print_exception(exc, file=fh)
+        where = f"traceback in {name}"
+    except OSError:
+        where = "its traceback could not be written"
+    _say(f"modbot: error: internal error (a bug in modbot): {what}; {where} (or run with {DEBUG_ENV}=1)")
+    return EXIT_BUG
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
         return int(args.func(args) or 0)
     except ModbotError as exc:
-        print(f"modbot: error: {exc}", file=sys.stderr)
+        _say(f"modbot: error: {exc}")
         return exc.exit_code
     except KeyboardInterrupt:
-        print("modbot: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:
-        return 0
+        _say("modbot: interrupted")
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:  # `modbot cells | head`: the reader has all it wanted
+        _silence_stdout()
+        return EXIT_OK
+    except SystemExit:
+        raise
+    except Exception as exc:  # noqa: BLE001 - the one place a bug is reported (MemoryError, RecursionError too)
+        return _internal_error(exc)
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so the interpreter's final flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
 
 
 if __name__ == "__main__":

@@ -9,8 +9,11 @@ that they agree, so they cannot drift.
 from __future__ import annotations
 
 import argparse
+import sys
 import textwrap
-from typing import Any
+from typing import Any, NoReturn
+
+from modbot.errors import one_line
 
 #: `modbot.config.schema.ALGORITHMS`, for `--algorithm` choices without importing the config.
 ALGORITHM_CHOICES: tuple[str, ...] = ("ea", "nsga2", "map-elites")
@@ -43,11 +46,18 @@ class HelpFormatter(argparse.HelpFormatter):
 
 
 class ModbotParser(argparse.ArgumentParser):
-    """ArgumentParser with modbot's help formatter (subcommand parsers inherit it)."""
+    """ArgumentParser with modbot's help formatter (subcommand parsers inherit it) whose
+    usage errors are one `modbot: error: ...` line and exit code 2, like every user error
+    (argparse's own prints the usage first)."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         kwargs.setdefault("formatter_class", HelpFormatter)
         super().__init__(*args, **kwargs)
+
+    def error(self, message: str) -> NoReturn:
+        """Print one line (the message, cut short, and where the help is) and exit 2."""
+        print(one_line(f"modbot: error: {message} (see: {self.prog} --help)"), file=sys.stderr)
+        raise SystemExit(2)
 
 
 def describe_commands(parser: argparse.ArgumentParser) -> None:

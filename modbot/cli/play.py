@@ -142,7 +142,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "to Rerun. Exit codes: 0 played, 2 bad input, 3 hardware problem, 4 the bus was lost "
         "(some servos may hold torque), 130 interrupted (torque released).",
     )
-    bench_args.one_line_errors(p)
     add_robot_arguments(p)
     p.add_argument("--port", default=None, help="serial port of the bus, e.g. /dev/ttyUSB0 (default: the config's)")
     p.add_argument(

@@ -83,7 +83,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "rendered to PNGs to compare with the robot. Exit codes: 0 done, 2 bad input, 3 hardware, "
         "4 bus lost, 130 interrupted (torque released).",
     )
-    bench_args.one_line_errors(p)
     add_robot_arguments(p)
     p.add_argument("--port", default=None, help="serial port of the bus, e.g. /dev/ttyUSB0 (default: the config's)")
     p.add_argument(

@@ -6,6 +6,7 @@ import argparse
 from collections.abc import Callable
 from pathlib import Path
 
+from modbot.cli import bench_args
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.errors import ModbotError
 
@@ -73,7 +74,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="Write a random genome (SPEC §3: size uniform in [1, 20], modules at random free "
         "sockets, random wave parameters) to a JSON genome file, and print what it realises as.",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--seed", type=bench_args.seed, default=0, help="random seed, 0..2**32-1")
     p.add_argument("-o", "--output", type=Path, required=True, help="genome file to write (JSON)")
     p.set_defaults(func=_random)
 

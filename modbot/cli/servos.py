@@ -21,12 +21,10 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         description="Bench tools for Dynamixel modules. Exit codes: 0 done, 2 bad input, 3 hardware "
         "problem (no answer, a fault), 4 the port went away, 130 interrupted (torque released).",
     )
-    bench_args.one_line_errors(parser)
     sub = parser.add_subparsers(dest="servos_command", metavar="ACTION")
     sub.required = True
 
     def common(p: argparse.ArgumentParser) -> None:
-        bench_args.one_line_errors(p)
         p.add_argument("--port", required=True, help="serial port, e.g. /dev/ttyUSB0")
         p.add_argument(
             "--protocol", type=int, choices=(1, 2), default=1, help="1 for AX-12A/AX-18A (default), 2 for XL430/XM430"

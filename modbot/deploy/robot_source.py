@@ -9,7 +9,6 @@ evaluation settings of the run it came from and the fitness that run recorded.
 
 from __future__ import annotations
 
-import json
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +27,7 @@ from modbot.genome.io import load_genome
 from modbot.repertoire import Cell, parse_cell
 from modbot.simulation.evaluate import EvalSettings
 from modbot.storage import RunStore, is_run, open_archive
+from modbot.userfiles import parse_json, read_user_file
 
 #: Suffixes that make a ROBOT argument a file even when the file does not exist (so a typo
 #: says "no such genome file", not "cannot read cell").
@@ -64,24 +64,26 @@ def is_file_argument(text: str) -> bool:
 
 
 def _run_settings(run_dir: str | Path) -> tuple[EvalSettings, tuple[str, ...]]:
-    """The evaluation settings of the run a robot came from; the defaults and a warning when
-    that run cannot be read any more (a robot file outlives the run it was taken from)."""
+    """The evaluation settings of the run a robot came from.
+
+    A robot file outlives the run it was taken from: when that run is gone, the paper's
+    defaults are used and a warning says so. A run that is there but cannot be read (a
+    damaged store, a stored config that does not validate) is an error, never a silent
+    fallback: the robot would be evaluated differently from how its run did.
+    """
     if not is_run(Path(run_dir)):
         return EvalSettings(), (
             f"the robot's run {run_dir} is not there: using the default evaluation settings (2 s + 20 s)",
         )
-    try:
-        with RunStore.open(run_dir) as store:
-            return resolve_config(store.algorithm, store.config()).eval_settings, ()
-    except ModbotError as exc:
-        return EvalSettings(), (f"cannot read the robot's run ({exc}): using the default evaluation settings",)
+    with RunStore.open(run_dir) as store:
+        return resolve_config(store.algorithm, store.config(), source=str(store.path)).eval_settings, ()
 
 
 def _is_robot_json(path: Path) -> bool:
     """A .json file is a robot file when its format says so (else it is read as a genome)."""
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError, RecursionError):
+        data = parse_json(read_user_file(path, "file", ModbotError), None, ModbotError)
+    except ModbotError:
         return False  # the genome reader reports what is wrong with it
     return isinstance(data, dict) and data.get("format") == FORMAT
 

@@ -21,7 +21,7 @@ from modbot.control.wave import PARAM_NAMES, PARAM_RANGES
 from modbot.errors import GenomeError
 from modbot.genome.library import MAX_DEPTH, MAX_MODULES, MODULE_TYPES, RECT, SERVO, sockets_of
 from modbot.genome.tree import Genome, ModuleNode
-from modbot.userfiles import read_user_file
+from modbot.userfiles import parse_json, read_user_file
 from modbot.validation import Value, Wording, excerpt
 
 FORMAT = "modbot-genome"
@@ -116,13 +116,8 @@ def genome_from_dict(d: Any) -> Genome:
 
 
 def genome_from_json(text: str) -> Genome:
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise GenomeError(f"not valid JSON ({exc.msg} at line {exc.lineno} column {exc.colno})") from None
-    except RecursionError:
-        raise GenomeError("not valid JSON (nested too deeply)") from None
-    return genome_from_dict(data)
+    """A genome from JSON text (within the user-file limits); GenomeError if bad."""
+    return genome_from_dict(parse_json(text, None, GenomeError))
 
 
 def load_genome(path: str | Path) -> Genome:

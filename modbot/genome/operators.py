@@ -18,6 +18,8 @@ from modbot.genome.library import MAX_DEPTH, MAX_MODULES, MODULE_TYPES, RECT, SE
 from modbot.genome.tree import Genome, ModuleNode
 
 ADD, REMOVE, REORIENT = "add", "remove", "reorient"
+#: What mutate_morphology reports when the limits leave no mutation possible.
+NONE = "none"
 
 
 @dataclass(frozen=True)
@@ -73,7 +75,9 @@ def _non_root_paths(genome: Genome) -> list[str]:
 def mutate_morphology(genome: Genome, rng: np.random.Generator, limits: Limits = Limits()) -> tuple[Genome, str]:
     """Apply exactly one of add / remove subtree / re-orient, chosen among those possible.
 
-    Returns the mutated copy and the name of the mutation applied.
+    Returns the mutated copy and the name of the mutation applied. A lone root that the
+    limits forbid to grow (``max_modules`` 1 or ``max_depth`` 0) has no possible mutation:
+    it comes back as an unchanged copy with :data:`NONE`, and no random number is drawn.
     """
     child = genome.copy()
     kinds = []
@@ -81,6 +85,8 @@ def mutate_morphology(genome: Genome, rng: np.random.Generator, limits: Limits =
         kinds.append(ADD)
     if genome.size() > 1:
         kinds += [REMOVE, REORIENT]
+    if not kinds:
+        return child, NONE
     kind = kinds[int(rng.integers(len(kinds)))]
     if kind == ADD:
         _add_random_module(child, rng, limits)
