@@ -4,45 +4,185 @@ from __future__ import annotations
 
 import argparse
 import csv
+import signal
 import sys
+import threading
+from collections.abc import Sequence
 from pathlib import Path
+from types import FrameType
+from typing import TYPE_CHECKING
 
-from modbot.cli.evolve import add_backend_arguments, run_with_signals
+from modbot.cli.evolve import Interrupted, RunStalledError, add_backend_arguments
 from modbot.config.schema import read_config_file
-from modbot.search.campaign import (
-    SWEEP_GRID,
-    Job,
-    check_manifest,
-    experiment_jobs,
-    open_job,
-    parse_algorithms,
-    rank_sweep,
-    sweep_jobs,
-)
-from modbot.search.evaluators import Evaluator, make_evaluator
-from modbot.search.runner import EvolutionRun
-from modbot.storage import FINISHED
+from modbot.errors import ConfigError
+from modbot.storage import STALLED
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
+
+    from modbot.search.campaign import Job
+    from modbot.search.concurrent import Event
+    from modbot.search.evaluators import Evaluator
 
 
-def run_jobs(jobs: list[Job], evaluator: Evaluator, progress: bool) -> None:
-    """Run every job in order, skipping finished ones and resuming unfinished ones."""
-    for k, job in enumerate(jobs, 1):
-        with open_job(job) as store:
-            if store.status == FINISHED:
-                print(f"[{k}/{len(jobs)}] {job.label}: finished, skipped", file=sys.stderr)
-                continue
-            run = EvolutionRun(job.config, job.seed, store)
-            state = f"resuming after generation {run.resumed_from}" if run.resumed_from is not None else "starting"
-            print(f"[{k}/{len(jobs)}] {job.label}: {state} (seed {job.seed}) -> {job.out}", file=sys.stderr)
-            summary = run_with_signals(run, evaluator, progress)
-        best = "-" if summary.best is None else f"{summary.best:.4f}"
-        print(
-            f"[{k}/{len(jobs)}] {job.label}: best {best} m, coverage {100 * summary.coverage:.1f}%, "
-            f"QD-score {summary.qd_score:.3f}"
+class CampaignDisplay:
+    """The progress of a campaign: one bar for the whole campaign (simulations of every run
+    against the sum of their budgets, with the campaign's ETA) and one bar per active run.
+
+    Called from the runs' threads; one lock keeps the bars consistent.
+    """
+
+    def __init__(self, jobs: Sequence[Job], enabled: bool, slots: int) -> None:
+        from tqdm import tqdm
+
+        self._tqdm = tqdm
+        self.jobs = jobs
+        self.enabled = enabled
+        self.lock = threading.Lock()
+        self.n = len(jobs)
+        self.done: dict[int, int] = {}  # simulations counted per run (capped at its budget)
+        self.finished = 0
+        self.stalled: list[str] = []
+        self.bars: dict[int, tqdm] = {}
+        self.free = list(range(1, slots + 1))
+        self.total = tqdm(
+            total=sum(j.config.evaluations for j in jobs),
+            unit="eval",
+            desc="campaign",
+            disable=not enabled,
+            dynamic_ncols=True,
+            file=sys.stderr,
+            smoothing=0.05,
+            position=0,
+        )
+
+    def _tag(self, index: int) -> str:
+        return f"[{index + 1}/{self.n}] {self.jobs[index].label}"
+
+    def _count(self, index: int, evaluations: int) -> None:
+        capped = min(evaluations, self.jobs[index].config.evaluations)
+        self.total.update(capped - self.done.get(index, 0))
+        self.done[index] = capped
+        active = len(self.bars)
+        self.total.set_postfix_str(f"{active} running, {self.finished}/{self.n} done", refresh=False)
+
+    def _say(self, line: str, err: bool = True) -> None:
+        self._tqdm.write(line, file=sys.stderr if err else sys.stdout)
+
+    def __call__(self, event: Event) -> None:
+        from modbot.search.concurrent import JobEnded, JobEvaluated, JobGeneration, JobSkipped, JobStarted
+
+        with self.lock:
+            i = event.index
+            if isinstance(event, JobSkipped):
+                self.finished += 1
+                self._count(i, event.job.config.evaluations)
+                self._say(f"{self._tag(i)}: {event.status}, skipped")
+            elif isinstance(event, JobStarted):
+                job = event.job
+                state = "starting" if event.resumed_from is None else f"resuming after generation {event.resumed_from}"
+                self._say(f"{self._tag(i)}: {state} (seed {job.seed}) -> {job.out}")
+                self.bars[i] = self._tqdm(
+                    total=job.config.evaluations,
+                    initial=min(event.evaluations, job.config.evaluations),
+                    unit="eval",
+                    desc=job.label,
+                    disable=not self.enabled,
+                    dynamic_ncols=True,
+                    file=sys.stderr,
+                    position=self.free.pop(0) if self.free else None,
+                    leave=False,
+                )
+                self._count(i, event.evaluations)
+            elif isinstance(event, JobEvaluated):
+                self._advance(i, event.progress.evaluations)
+            elif isinstance(event, JobGeneration):
+                p = event.progress
+                best = "-" if p.best is None else f"{p.best:.3f}"
+                if i in self.bars:
+                    self.bars[i].set_postfix_str(f"gen {p.gen} best {best} m QD {p.qd_score:.2f}", refresh=False)
+                self._advance(i, p.evaluations)
+            elif isinstance(event, JobEnded):
+                self._end(i, event)
+
+    def _advance(self, i: int, evaluations: int) -> None:
+        bar = self.bars.get(i)
+        if bar is not None:
+            bar.update(min(evaluations, bar.total) - bar.n)
+        self._count(i, evaluations)
+
+    def _end(self, i: int, event: Event) -> None:
+        from modbot.search.concurrent import JobEnded
+
+        assert isinstance(event, JobEnded)
+        s = event.summary
+        bar = self.bars.pop(i, None)
+        if bar is not None:
+            if bar.pos:
+                self.free.append(abs(bar.pos))
+            bar.close()
+        if s.status == "running":  # stopped from outside; it resumes on restart
+            return
+        self.finished += 1
+        self._count(i, s.evaluations)
+        best = "-" if s.best is None else f"{s.best:.4f}"
+        self._say(
+            f"{self._tag(i)}: best {best} m, coverage {100 * s.coverage:.1f}%, QD-score {s.qd_score:.3f}, "
+            f"{s.evaluations} evaluations, {s.reused} of {s.children} children reused",
+            err=False,
+        )
+        if s.status == STALLED:
+            self.stalled.append(event.job.label)
+            self._say(f"{self._tag(i)}: stopped: {s.stop_reason}")
+
+    def close(self) -> None:
+        with self.lock:
+            for bar in self.bars.values():
+                bar.close()
+            self.bars.clear()
+            self.total.close()
+
+
+def run_campaign(jobs: list[Job], evaluator: Evaluator, concurrent: int | None, progress: bool) -> list[str]:
+    """Run every job, several at once on a shared evaluator; finished ones are skipped and
+    unfinished ones resumed. SIGTERM behaves like Ctrl-C: committed generations stay.
+    Returns the labels of the runs that stalled."""
+    from modbot.search.concurrent import default_concurrency, run_jobs
+
+    if concurrent is not None and concurrent < 1:
+        raise ConfigError(f"--concurrent must be at least 1, got {concurrent}")
+    k = default_concurrency(evaluator, jobs) if concurrent is None else concurrent
+    if k > 1 and not evaluator.concurrent:
+        raise ConfigError(f"--concurrent {k} needs --workers 2 or more (one worker runs one run at a time)")
+    print(f"{len(jobs)} runs, up to {k} at once on {evaluator.description}", file=sys.stderr)
+    display = CampaignDisplay(jobs, progress, k)
+
+    def _term(signum: int, frame: FrameType | None) -> None:
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, _term)
+    try:
+        run_jobs(jobs, evaluator, k, display)
+    except KeyboardInterrupt:
+        raise Interrupted("interrupted; every committed generation is kept. Continue with the same command") from None
+    finally:
+        display.close()
+        signal.signal(signal.SIGTERM, old)
+    return display.stalled
+
+
+def check_stalled(stalled: list[str]) -> None:
+    """The campaign's one error line when some of its runs stalled (after all were run)."""
+    if stalled:
+        raise RunStalledError(
+            f"{len(stalled)} run(s) stopped without spending their budget ({', '.join(stalled)}); "
+            "see the 'stopped:' lines above"
         )
 
 
 def _experiment(args: argparse.Namespace) -> int:
+    from modbot.search.campaign import check_manifest, experiment_jobs, parse_algorithms
+
     user = read_config_file(args.config) if args.config else {}
     algorithms = parse_algorithms(args.algorithms)
     jobs = experiment_jobs(args.out, user, algorithms, args.repetitions, args.seed, args.evaluations)
@@ -56,13 +196,18 @@ def _experiment(args: argparse.Namespace) -> int:
             "configs": {j.config.algorithm: j.config.to_dict() for j in jobs},
         },
     )
+    from modbot.search.evaluators import make_evaluator
+
     with make_evaluator(args.workers, args.cluster) as evaluator:
-        run_jobs(jobs, evaluator, not args.quiet)
+        stalled = run_campaign(jobs, evaluator, args.concurrent, not args.quiet)
     print(f"experiment complete: {len(jobs)} runs in {args.out}  (analyse with: modbot report {args.out} --out report)")
+    check_stalled(stalled)
     return 0
 
 
 def _sweep(args: argparse.Namespace) -> int:
+    from modbot.search.campaign import SWEEP_GRID, check_manifest, parse_algorithms, rank_sweep, sweep_jobs
+
     user = read_config_file(args.config) if args.config else {}
     algorithms = parse_algorithms(args.algorithms)
     jobs = sweep_jobs(args.out, user, algorithms, args.seed, args.evaluations)
@@ -75,8 +220,10 @@ def _sweep(args: argparse.Namespace) -> int:
             "configs": {j.label: j.config.to_dict() for j in jobs},
         },
     )
+    from modbot.search.evaluators import make_evaluator
+
     with make_evaluator(args.workers, args.cluster) as evaluator:
-        run_jobs(jobs, evaluator, not args.quiet)
+        stalled = run_campaign(jobs, evaluator, args.concurrent, not args.quiet)
     rows = rank_sweep(jobs)
     csv_path = args.out / "sweep.csv"
     fields = ["algorithm", "rank", *SWEEP_GRID, "max_fitness", "qd_score", "coverage", "run"]
@@ -93,6 +240,7 @@ def _sweep(args: argparse.Namespace) -> int:
             f"{r['controller_mutation']:>6g} {r['controller_sigma']:>6g} {fit:>9} {qd:>8}"
         )
     print(f"ranking saved to {csv_path}")
+    check_stalled(stalled)
     return 0
 
 
@@ -108,6 +256,14 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="master seed; run seeds derive from it (default 0)")
     p.add_argument("--out", type=Path, required=True, help="campaign folder (one run folder per run inside)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument(
+        "--concurrent",
+        type=int,
+        default=None,
+        metavar="K",
+        help="runs in flight at once on the shared workers (default: enough to keep every worker busy, "
+        "max(2, 4 x workers / batch size); 1 with a single worker)",
+    )
     add_backend_arguments(p)
 
 

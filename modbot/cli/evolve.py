@@ -1,25 +1,32 @@
-"""`modbot evolve`: one run of EA, NSGA-II or MAP-Elites into a run store, resumable."""
+"""`modbot evolve`: one run of EA, NSGA-II or MAP-Elites into a run store, resumable and
+extensible (`--resume --evaluations N` with a larger N continues a finished run)."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime as dt
 import signal
 import sys
 from pathlib import Path
 from types import FrameType
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from modbot.config.schema import ALGORITHMS, RunConfig, read_config_file, resolve_config
 from modbot.errors import ConfigError, ModbotError
-from modbot.search.evaluators import Evaluator, make_evaluator
-from modbot.search.runner import EvolutionRun, Progress, RunSummary
-from modbot.storage import FINISHED, RunStore, store_path
+from modbot.storage import FINISHED, STALLED, RunStore, store_path
+
+if TYPE_CHECKING:
+    from modbot.search.evaluators import Evaluator
+    from modbot.search.runner import EvaluationProgress, EvolutionRun, Progress, RunSummary
 
 
 class Interrupted(ModbotError):
     exit_code = 130
+
+
+class RunStalledError(ModbotError):
+    """A run stopped because it made no new robot for too long (it cannot spend its budget)."""
 
 
 def default_run_dir(algorithm: str, seed: int, root: Path = Path("runs")) -> Path:
@@ -33,7 +40,11 @@ def default_run_dir(algorithm: str, seed: int, root: Path = Path("runs")) -> Pat
 
 
 def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConfig, int]:
-    """The existing store to continue; its stored config and seed win, conflicts are errors."""
+    """The existing store to continue; its stored config and seed win, conflicts are errors.
+
+    A larger --evaluations extends the run (the returned config has the new budget; the
+    store is changed only once the run is known to be able to use it, in `extend`).
+    """
     store = RunStore.open(out, readonly=False)
     try:
         config = resolve_config(store.algorithm, store.config(), source=str(store_path(out)))
@@ -41,14 +52,32 @@ def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConf
             raise ConfigError(f"{out} keeps its own configuration; --config cannot change a run being resumed")
         if args.algorithm is not None and args.algorithm != config.algorithm:
             raise ConfigError(f"{out} is a {config.algorithm} run, not {args.algorithm}")
-        if args.evaluations is not None and args.evaluations != config.evaluations:
-            raise ConfigError(f"{out} was started with --evaluations {config.evaluations}, not {args.evaluations}")
+        if args.evaluations is not None and args.evaluations < config.evaluations:
+            raise ConfigError(
+                f"{out} was started with --evaluations {config.evaluations}; a run can be extended to a "
+                f"larger budget, not cut to {args.evaluations}"
+            )
         if args.seed is not None and args.seed != store.seed:
             raise ConfigError(f"{out} was started with --seed {store.seed}, not {args.seed}")
+        if store.status == STALLED:
+            raise RunStalledError(f"{out} stopped without spending its budget: {store.stop_reason}")
+        if args.evaluations is not None:
+            config = dataclasses.replace(config, evaluations=args.evaluations)
     except ModbotError:
         store.close()
         raise
     return store, config, store.seed
+
+
+def extend(run: EvolutionRun, out: Path) -> None:
+    """Record a larger budget in the store of a run being extended, if it can use it."""
+    stored = run.store.config()
+    if stored.get("evaluations") == run.config.evaluations:
+        return
+    end = run.ending()
+    if end is not None:  # not the budget (it is larger): max_generations or a stall
+        raise ConfigError(f"{out} cannot be extended: it {end[1]}")
+    run.store.extend_budget(run.config.to_dict())
 
 
 def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]:
@@ -59,6 +88,8 @@ def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]
     config = resolve_config(
         args.algorithm, user, {"evaluations": args.evaluations}, source=str(args.config or "command line")
     )
+    import numpy as np
+
     seed = int(np.random.SeedSequence().generate_state(1)[0] % (2**31)) if args.seed is None else args.seed
     if seed < 0:
         raise ConfigError(f"--seed must be >= 0, got {seed}")
@@ -68,7 +99,8 @@ def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]
 
 
 class _ProgressBar:
-    """tqdm bar over evaluations, with generation, best fitness, coverage, QD-score and ETA."""
+    """tqdm bar over the budget of simulations, advancing per finished simulation, with the
+    generation, best fitness, coverage, QD-score, share of children reused, and the ETA."""
 
     def __init__(self, budget: int, done: int, enabled: bool) -> None:
         from tqdm import tqdm
@@ -82,11 +114,21 @@ class _ProgressBar:
             file=sys.stderr,
             smoothing=0.1,
         )
+        self.children = 0
+        self.reused = 0
+
+    def evaluation(self, p: EvaluationProgress) -> None:
+        """One or more simulations finished."""
+        self.bar.update(p.evaluations - self.bar.n)
 
     def __call__(self, p: Progress) -> None:
+        """A generation was committed."""
+        self.children += p.simulated + p.reused
+        self.reused += p.reused
         best = "-" if p.best is None else f"{p.best:.3f}"
+        share = f" reused {100 * self.reused / self.children:.0f}%" if self.children else ""
         self.bar.set_postfix_str(
-            f"gen {p.gen} best {best} m cov {100 * p.coverage:.1f}% QD {p.qd_score:.2f}", refresh=False
+            f"gen {p.gen} best {best} m cov {100 * p.coverage:.1f}% QD {p.qd_score:.2f}{share}", refresh=False
         )
         self.bar.update(p.evaluations - self.bar.n)
 
@@ -103,7 +145,7 @@ def run_with_signals(run: EvolutionRun, evaluator: Evaluator, progress: bool) ->
     old = signal.signal(signal.SIGTERM, _term)
     bar = _ProgressBar(run.config.evaluations, run.evaluations, progress)
     try:
-        return run.run(evaluator, bar)
+        return run.run(evaluator, bar, on_evaluation=bar.evaluation)
     except KeyboardInterrupt:
         raise Interrupted(
             f"interrupted after generation {run.gen - 1}; nothing committed is lost. "
@@ -116,15 +158,23 @@ def run_with_signals(run: EvolutionRun, evaluator: Evaluator, progress: bool) ->
 
 def print_summary(summary: RunSummary, out: Path, algorithm: str, seed: int) -> None:
     best = "none valid" if summary.best is None else f"{summary.best:.4f} m"
-    print(f"{algorithm} seed {seed}: {summary.evaluations} evaluations in {summary.generations} generations")
+    print(
+        f"{algorithm} seed {seed}: {summary.evaluations} evaluations (robots simulated) in "
+        f"{summary.generations} generations; {summary.reused} of {summary.children} children reused a result"
+    )
     print(
         f"  best fitness {best}, coverage {100 * summary.coverage:.1f}% ({summary.filled} cells), "
         f"QD-score {summary.qd_score:.3f}"
     )
+    if summary.stop_reason and summary.status == FINISHED:
+        print(f"  stopped early: {summary.stop_reason}")
     print(f"  run stored in {out}  (see it with: modbot show {out})")
 
 
 def _evolve(args: argparse.Namespace) -> int:
+    from modbot.search.evaluators import make_evaluator
+    from modbot.search.runner import EvolutionRun
+
     if args.resume:
         if args.out is None:
             raise ConfigError("--resume needs --out DIR (the run to continue)")
@@ -133,10 +183,11 @@ def _evolve(args: argparse.Namespace) -> int:
     else:
         store, config, seed, out = new_store(args)
     with store:
-        if store.status == FINISHED:
-            print(f"{out} is already finished ({config.evaluations} evaluations); nothing to do")
-            return 0
         run = EvolutionRun(config, seed, store)
+        extend(run, out)
+        if store.status == FINISHED:
+            print(f"{out} is already finished ({run.evaluations} of {config.evaluations} evaluations); nothing to do")
+            return 0
         with make_evaluator(args.workers, args.cluster) as evaluator:
             where = f"resuming after generation {run.resumed_from}, " if run.resumed_from is not None else ""
             print(
@@ -146,6 +197,8 @@ def _evolve(args: argparse.Namespace) -> int:
             )
             summary = run_with_signals(run, evaluator, progress=not args.quiet)
     print_summary(summary, out, config.algorithm, seed)
+    if summary.status == STALLED:
+        raise RunStalledError(f"{summary.stop_reason}; the run is kept in {out}")
     return 0
 
 
@@ -163,10 +216,16 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("evolve", help="evolve robots with EA, NSGA-II or MAP-Elites")
     p.add_argument("--algorithm", choices=ALGORITHMS, default=None)
     p.add_argument("--config", type=Path, default=None, help="YAML config (overrides the algorithm's defaults)")
-    p.add_argument("--evaluations", type=int, default=None, help="evaluation budget (default 100000)")
+    p.add_argument(
+        "--evaluations",
+        type=int,
+        default=None,
+        help="budget of simulations; a child identical to an evaluated robot reuses its result and is not "
+        "counted (default: the config's, 100000). With --resume, a larger N extends the run",
+    )
     p.add_argument("--seed", type=int, default=None, help="random seed (default: drawn and stored)")
     p.add_argument("--out", type=Path, default=None, help="run folder (default: a new folder under ./runs/)")
-    p.add_argument("--resume", action="store_true", help="continue the run in --out")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out (default: start a new run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_backend_arguments(p)
     p.set_defaults(func=_evolve)

@@ -8,16 +8,17 @@ import copy
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from modbot.errors import ConfigError
 from modbot.genome.operators import Limits
-from modbot.simulation.evaluate import EvalSettings
-from modbot.simulation.physics import default_physics
 from modbot.userfiles import parse_yaml, read_user_file
 from modbot.validation import Section, Value, Wording, excerpt
+
+if TYPE_CHECKING:  # the simulation (MuJoCo) is imported only when a run needs its settings
+    from modbot.simulation.evaluate import EvalSettings
 
 ALGORITHMS: tuple[str, ...] = ("ea", "nsga2", "map-elites")
 #: The algorithms with a fixed-size population (initial population = batch = population size).
@@ -33,6 +34,7 @@ _TOP_KEYS = (
     "crossover",
     "controller_mutation",
     "controller_sigma",
+    "max_generations",
     "evaluation",
     "limits",
 )
@@ -67,6 +69,9 @@ class EvaluationConfig:
 
     def settings(self) -> EvalSettings:
         """The simulator's settings for these durations and this timestep."""
+        from modbot.simulation.evaluate import EvalSettings
+        from modbot.simulation.physics import default_physics
+
         return EvalSettings(self.warmup, self.duration, default_physics().with_timestep(self.timestep))
 
 
@@ -75,6 +80,9 @@ class RunConfig:
     """A resolved, validated configuration of one run; `to_dict()` is what the run store keeps.
 
     `tournament_size` is None for MAP-Elites (its selection is uniform over the map).
+    `evaluations` is the budget of simulations (a child identical to an evaluated robot
+    reuses its result and is not counted); `max_generations`, when set, caps the number of
+    generations however much budget is left.
     """
 
     algorithm: str
@@ -88,6 +96,7 @@ class RunConfig:
     controller_sigma: float
     evaluation: EvaluationConfig
     limits: Limits
+    max_generations: int | None = None
 
     @property
     def eval_settings(self) -> EvalSettings:
@@ -114,6 +123,7 @@ class RunConfig:
             controller_sigma=_rate(top, "controller_sigma"),
             evaluation=_evaluation(top["evaluation"]),
             limits=_limits(top["limits"]),
+            max_generations=_optional_count(top, "max_generations"),
         )
         if population and config.initial_population != config.batch_size:
             raise ConfigError(
@@ -138,6 +148,8 @@ class RunConfig:
             controller_mutation=self.controller_mutation,
             controller_sigma=self.controller_sigma,
         )
+        if self.max_generations is not None:  # absent when unset, so older stores' configs compare equal
+            d["max_generations"] = self.max_generations
         ev = self.evaluation
         d["evaluation"] = {"warmup": ev.warmup, "duration": ev.duration, "timestep": ev.timestep}
         d["limits"] = {"max_modules": self.limits.max_modules, "max_depth": self.limits.max_depth}
@@ -146,6 +158,11 @@ class RunConfig:
 
 def _rate(top: Section, key: str) -> float:
     return top[key].number(lo=0.0, hi=1.0)
+
+
+def _optional_count(top: Section, key: str) -> int | None:
+    value = top.get(key)
+    return None if value.is_null else value.integer(lo=1)
 
 
 def _evaluation(value: Value) -> EvaluationConfig:

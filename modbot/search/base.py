@@ -55,6 +55,11 @@ class Individual:
         )
 
 
+def at_most(n: int, n_max: int | None) -> int:
+    """A batch of n, or of n_max when that is smaller."""
+    return n if n_max is None else min(n, n_max)
+
+
 class SearchAlgorithm(abc.ABC):
     """A generational search over robots; all its randomness comes from `rng`."""
 
@@ -68,8 +73,12 @@ class SearchAlgorithm(abc.ABC):
         self.rates = VariationRates.from_config(config)
 
     @abc.abstractmethod
-    def ask(self, n_max: int) -> list[Genome]:
-        """The next batch to evaluate (at most n_max robots: the budget left)."""
+    def ask(self, n_max: int | None = None) -> list[Genome]:
+        """The next batch to evaluate: the full batch, or at most n_max robots.
+
+        The run loop always asks for full batches, so what a generation asks never depends
+        on the budget: a run extended to a larger budget equals one started with it.
+        """
 
     @abc.abstractmethod
     def tell(self, genomes: list[Genome], results: list[EvaluationResult]) -> None:
@@ -105,12 +114,12 @@ class PopulationAlgorithm(SearchAlgorithm):
     def _select(self) -> Genome:
         """One parent drawn from the current population."""
 
-    def ask(self, n_max: int) -> list[Genome]:
+    def ask(self, n_max: int | None = None) -> list[Genome]:
         """A random first batch, then children of selected parents (at most n_max)."""
         if not self.population:
-            n = min(n_max, self.config.initial_population)
+            n = at_most(self.config.initial_population, n_max)
             return [random_genome(self.rng, self.limits) for _ in range(n)]
-        n = min(n_max, self.config.batch_size)
+        n = at_most(self.config.batch_size, n_max)
         return [make_child(self._select(), self._select, self.rates, self.rng, self.limits) for _ in range(n)]
 
     def population_descriptors(self) -> list[tuple[int, int]]:

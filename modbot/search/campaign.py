@@ -126,13 +126,30 @@ def sweep_jobs(
     return jobs
 
 
+def _check_job(job: Job, store: RunStore) -> None:
+    if store.config() != job.config.to_dict() or store.seed != job.seed:
+        raise ConfigError(f"{job.out} holds a run with other settings; use another --out")
+
+
+def job_status(job: Job) -> str | None:
+    """The status of the job's stored run (read-only), None when it has no store yet;
+    ConfigError when the store holds a run with other settings."""
+    if not store_path(job.out).exists():
+        return None
+    with RunStore.open(job.out) as store:
+        _check_job(job, store)
+        return store.status
+
+
 def open_job(job: Job) -> RunStore:
     """The job's store: created if new, reopened (and checked to match) if it exists."""
     if store_path(job.out).exists():
         store = RunStore.open(job.out, readonly=False)
-        if store.config() != job.config.to_dict() or store.seed != job.seed:
+        try:
+            _check_job(job, store)
+        except ConfigError:
             store.close()
-            raise ConfigError(f"{job.out} holds a run with other settings; use another --out")
+            raise
         return store
     return RunStore.create(job.out, algorithm=job.config.algorithm, seed=job.seed, config=job.config.to_dict())
 

@@ -2,7 +2,10 @@
 
 Robots travel as genome dictionaries and results come back in input order, so a run is
 the same whatever the backend and the number of workers: all randomness stays in the
-main process and each evaluation is deterministic.
+main process and each evaluation is deterministic. An evaluator reports completions as
+they happen (``on_done(n)``: n more robots finished) so progress moves per evaluation;
+the results it returns are still in batch order. One evaluator may serve several runs
+from several threads at once (`modbot experiment --concurrent`): each call is independent.
 """
 
 from __future__ import annotations
@@ -11,8 +14,8 @@ import abc
 import multiprocessing
 import os
 import signal
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from typing import Any
 
 from modbot.errors import ModbotError
@@ -35,14 +38,22 @@ def _evaluate_chunk(genomes: list[dict[str, Any]], settings: EvalSettings) -> li
     return [evaluate_dict(g, settings) for g in genomes]
 
 
+#: Called with the number of robots that just finished evaluating.
+OnDone = Callable[[int], None]
+
+
 class Evaluator(abc.ABC):
     """Evaluates batches of robots; results in the order of the batch."""
 
     workers: int = 1
+    #: True when several threads may call `evaluate` at once (the pools and Dask).
+    concurrent: bool = False
 
     @abc.abstractmethod
-    def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
-        """Evaluate every genome."""
+    def evaluate(
+        self, genomes: Sequence[Genome], settings: EvalSettings, on_done: OnDone | None = None
+    ) -> list[EvaluationResult]:
+        """Evaluate every genome; ``on_done(n)`` after every n that finish."""
 
     def close(self) -> None:  # noqa: B027 - nothing to release by default
         """Release workers (idempotent)."""
@@ -62,9 +73,16 @@ class Evaluator(abc.ABC):
 class SerialEvaluator(Evaluator):
     """Everything in this process (one worker): no start-up cost."""
 
-    def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
+    def evaluate(
+        self, genomes: Sequence[Genome], settings: EvalSettings, on_done: OnDone | None = None
+    ) -> list[EvaluationResult]:
         """Evaluate in order, in this process."""
-        return [evaluate(g, settings) for g in genomes]
+        out = []
+        for g in genomes:
+            out.append(evaluate(g, settings))
+            if on_done:
+                on_done(1)
+        return out
 
     @property
     def description(self) -> str:
@@ -84,6 +102,14 @@ def _largest_first(genomes: Sequence[Genome]) -> list[int]:
     return sorted(range(len(genomes)), key=lambda i: -sizes[i])
 
 
+def _collect(futures: list[Any], done_iter: Callable[[list[Any]], Any], on_done: OnDone | None) -> list[Any]:
+    """Each future's result in submission order, reporting each chunk as it completes."""
+    if on_done:
+        for f in done_iter(futures):
+            on_done(len(f.result()))
+    return [f.result() for f in futures]
+
+
 def _scatter_back(order: list[int], parts: Any) -> list[EvaluationResult]:
     flat = [r for part in parts for r in part]
     out: list[EvaluationResult] = [None] * len(order)  # type: ignore[list-item]
@@ -95,6 +121,8 @@ def _scatter_back(order: list[int], parts: Any) -> list[EvaluationResult]:
 class LocalPoolEvaluator(Evaluator):
     """A pool of worker processes on this machine (default: one per core)."""
 
+    concurrent = True
+
     def __init__(self, workers: int | None = None) -> None:
         self.workers = workers or os.cpu_count() or 1
         ctx = multiprocessing.get_context("forkserver")
@@ -103,12 +131,16 @@ class LocalPoolEvaluator(Evaluator):
             self.workers, mp_context=ctx, initializer=_worker_init
         )
 
-    def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
+    def evaluate(
+        self, genomes: Sequence[Genome], settings: EvalSettings, on_done: OnDone | None = None
+    ) -> list[EvaluationResult]:
         """Evaluate in the pool, largest robots first; results in batch order."""
-        assert self._pool is not None, "evaluator is closed"
+        pool = self._pool
+        assert pool is not None, "evaluator is closed"
         order = _largest_first(genomes)
         chunks = _chunks([genome_to_dict(genomes[i]) for i in order], self.workers * 16)
-        return _scatter_back(order, self._pool.map(_evaluate_chunk, chunks, [settings] * len(chunks)))
+        futures: list[Future[list[EvaluationResult]]] = [pool.submit(_evaluate_chunk, c, settings) for c in chunks]
+        return _scatter_back(order, _collect(futures, as_completed, on_done))
 
     def close(self) -> None:
         """Shut the worker processes down (idempotent)."""
@@ -124,6 +156,8 @@ class LocalPoolEvaluator(Evaluator):
 
 class DaskEvaluator(Evaluator):
     """A Dask distributed cluster: `tcp://HOST:8786`, or 'local' for a LocalCluster here."""
+
+    concurrent = True
 
     def __init__(self, address: str, workers: int | None = None) -> None:
         try:
@@ -145,12 +179,24 @@ class DaskEvaluator(Evaluator):
         self.address = address
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
-    def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
+    def evaluate(
+        self, genomes: Sequence[Genome], settings: EvalSettings, on_done: OnDone | None = None
+    ) -> list[EvaluationResult]:
         """Evaluate on the cluster, largest robots first; results in batch order."""
+        from dask.distributed import as_completed as dask_completed
+
+        if not genomes:
+            return []
         order = _largest_first(genomes)
         chunks = _chunks([genome_to_dict(genomes[i]) for i in order], self.workers * 16)
         futures = self._client.map(_evaluate_chunk, chunks, settings=settings, pure=False)
-        return _scatter_back(order, self._client.gather(futures))
+        if not on_done:
+            return _scatter_back(order, self._client.gather(futures))
+        parts: dict[str, list[EvaluationResult]] = {}
+        for f in dask_completed(futures):
+            parts[f.key] = f.result()
+            on_done(len(parts[f.key]))
+        return _scatter_back(order, [parts[f.key] for f in futures])
 
     def close(self) -> None:
         """Close the client and, for 'local', the cluster (idempotent)."""

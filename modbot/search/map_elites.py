@@ -7,7 +7,7 @@ from typing import Any
 
 from modbot.genome.operators import random_genome
 from modbot.genome.tree import Genome
-from modbot.search.base import SearchAlgorithm
+from modbot.search.base import SearchAlgorithm, at_most
 from modbot.search.variation import make_child
 from modbot.simulation.evaluate import EvaluationResult
 
@@ -25,12 +25,12 @@ class MapElites(SearchAlgorithm):
         keys = sorted(self.repertoire.cells)
         return self.repertoire.cells[keys[int(self.rng.integers(len(keys)))]].genome
 
-    def ask(self, n_max: int) -> list[Genome]:
+    def ask(self, n_max: int | None = None) -> list[Genome]:
         """The random initial batch until the map has elites, then children of uniform elites."""
         if not self.started or not self.repertoire.cells:
-            n = min(n_max, self.config.initial_population)
+            n = at_most(self.config.initial_population, n_max)
             return [random_genome(self.rng, self.limits) for _ in range(n)]
-        n = min(n_max, self.config.batch_size)
+        n = at_most(self.config.batch_size, n_max)
         return [
             make_child(self._uniform_elite(), self._uniform_elite, self.rates, self.rng, self.limits) for _ in range(n)
         ]

@@ -1,7 +1,20 @@
-"""The run loop: ask the algorithm for a batch, evaluate it, update the repertoire, and
-commit the generation (statistics, evaluations, descriptors, new elites, checkpoint) to the
-run store in one transaction. A resumed run continues from the last checkpoint with the
-same RNG state, so it ends exactly where an uninterrupted run would."""
+"""The run loop: ask the algorithm for a batch, simulate the children that are new, reuse
+the results of the others, update the repertoire, and commit the generation (statistics,
+children, new results, descriptors, new elites, checkpoint) to the run store in one
+transaction. A resumed run continues from the last checkpoint with the same RNG state and
+the same cache of results, so it ends exactly where an uninterrupted run would.
+
+The budget counts simulations. Every generation asks a full batch (what it asks never
+depends on the budget); the budget is checked between generations: the run continues
+while simulations < budget and, when `max_generations` is set, generations <
+max_generations. The last generation may therefore overshoot the budget by less than its
+own batch. Because of that, a finished run extended to a larger budget continues to
+exactly the run that was started with the larger budget.
+
+A run stops early, as STALLED, when STALL_GENERATIONS generations in a row simulated
+nothing (every child identical to a robot already evaluated, e.g. every variation
+probability 0): it cannot spend its budget, and looping would never end.
+"""
 
 from __future__ import annotations
 
@@ -19,12 +32,20 @@ from modbot.repertoire import IMPROVED, NEW, Cell, Elite, Repertoire
 from modbot.search import ALGORITHM_CLASSES
 from modbot.search.base import SearchAlgorithm
 from modbot.search.evaluators import Evaluator
-from modbot.storage import GenerationRecord, RunStore
+from modbot.search.reuse import ResultCache
+from modbot.storage import FINISHED, RUNNING, STALLED, GenerationRecord, RunStore
+
+#: Consecutive generations without a single simulation after which a run is STALLED.
+STALL_GENERATIONS = 10
 
 
 @dataclass(frozen=True)
 class Progress:
-    """What a progress display needs after each generation."""
+    """What a progress display needs after each generation.
+
+    ``evaluations`` is the run's cumulative simulations; ``simulated`` and ``reused`` count
+    this generation's children.
+    """
 
     gen: int
     evaluations: int
@@ -32,11 +53,31 @@ class Progress:
     best: float | None
     coverage: float
     qd_score: float
+    simulated: int = 0
+    reused: int = 0
+
+
+@dataclass(frozen=True)
+class EvaluationProgress:
+    """What a progress display needs after each finished simulation (several at once when
+    a worker returns a chunk): the run's cumulative simulations so far, and of generation
+    ``gen`` the number finished and to simulate."""
+
+    gen: int
+    evaluations: int
+    budget: int
+    done: int
+    simulating: int
 
 
 @dataclass(frozen=True)
 class RunSummary:
-    """How a run ended: its size, best fitness and repertoire, and where it resumed from."""
+    """How a run ended: its size, best fitness and repertoire, and where it resumed from.
+
+    ``evaluations`` counts simulations; ``children`` every child made (simulated or
+    reused). ``status`` is RUNNING when the run was stopped from outside (it continues on
+    resume); ``stop_reason`` says why an ended run stopped before its budget.
+    """
 
     generations: int
     evaluations: int
@@ -45,24 +86,37 @@ class RunSummary:
     qd_score: float
     filled: int
     resumed_from: int | None
+    children: int = 0
+    reused: int = 0
+    status: str = RUNNING
+    stop_reason: str | None = None
 
 
 class EvolutionRun:
-    """One run of one algorithm, bound to its store."""
+    """One run of one algorithm, bound to its store.
 
-    def __init__(self, config: RunConfig, seed: int, store: RunStore) -> None:
+    ``reuse=False`` simulates every child again (the behaviour before results were reused);
+    it exists to measure what reuse saves (`benchmarks/search_throughput.py`).
+    """
+
+    def __init__(self, config: RunConfig, seed: int, store: RunStore, *, reuse: bool = True) -> None:
         self.config = config
         self.seed = seed
         self.store = store
         self.repertoire = Repertoire(max_modules=config.limits.max_modules)
         self.rng = np.random.default_rng(seed)
         self.algorithm: SearchAlgorithm = ALGORITHM_CLASSES[config.algorithm](config, self.rng, self.repertoire)
+        self.cache = ResultCache(config.eval_settings, enabled=reuse)
         self.gen = 0
         self.evaluations = 0
+        self.children = 0
+        self.reused = 0
+        self.idle = 0
         self.resumed_from: int | None = None
         cp = store.checkpoint()
         if cp is not None:
             self._restore(*cp)
+            self.cache.load(store.results())
 
     def _restore(self, gen: int, state: dict[str, Any]) -> None:
         try:
@@ -70,24 +124,67 @@ class EvolutionRun:
             self.algorithm.restore(state["algorithm"])
             self.repertoire.restore(state["repertoire"])
             self.evaluations = int(state["evaluations"])
+            self.children = int(state.get("children", self.evaluations))
+            self.reused = int(state.get("reused", 0))
+            self.idle = int(state.get("idle", 0))
         except (KeyError, TypeError, ValueError, GenomeError) as exc:
             raise StoreError(f"{self.store.path}: checkpoint of generation {gen} is unreadable ({exc})") from None
         self.gen = gen + 1
         self.resumed_from = gen
 
+    # ---- when to stop ------------------------------------------------------------------
+    def ending(self) -> tuple[str, str | None] | None:
+        """(status, reason) once the run must stop, None while it continues."""
+        c = self.config
+        if self.evaluations >= c.evaluations:
+            return FINISHED, None
+        if self.idle >= STALL_GENERATIONS:
+            return STALLED, self._stall_reason()
+        if c.max_generations is not None and self.gen >= c.max_generations:
+            return FINISHED, (
+                f"reached max_generations ({c.max_generations}) after {self.evaluations} of {c.evaluations} evaluations"
+            )
+        return None
+
+    def _stall_reason(self) -> str:
+        c = self.config
+        why = "every child was identical to a robot already evaluated"
+        if c.crossover == c.morphological_mutation == c.controller_mutation == 0:
+            why = "crossover, morphological and controller mutation are all 0, so every child copies its parent"
+        return (
+            f"no new robot in {STALL_GENERATIONS} generations in a row ({why}); "
+            f"stopped at generation {self.gen - 1} after {self.evaluations} of {c.evaluations} evaluations"
+        )
+
     @property
     def done(self) -> bool:
-        """True once the evaluation budget is spent."""
-        return self.evaluations >= self.config.evaluations
+        """True once the run must stop: budget spent, max_generations reached, or stalled."""
+        return self.ending() is not None
 
-    def step(self, evaluator: Evaluator) -> Progress:
+    # ---- one generation ----------------------------------------------------------------
+    def step(self, evaluator: Evaluator, on_evaluation: Callable[[EvaluationProgress], None] | None = None) -> Progress:
         """Run and commit one generation."""
         t0 = time.perf_counter()
-        batch = self.algorithm.ask(self.config.evaluations - self.evaluations)
-        results = evaluator.evaluate(batch, self.config.eval_settings)
+        batch = self.algorithm.ask()
+        plan = self.cache.plan(batch)
+        base, gen, budget, todo = self.evaluations, self.gen, self.config.evaluations, len(plan.simulate)
+        finished = 0
+
+        def report(n: int) -> None:
+            nonlocal finished
+            finished += n
+            if on_evaluation:
+                on_evaluation(EvaluationProgress(gen, base + finished, budget, finished, todo))
+
+        simulated = evaluator.evaluate([batch[i] for i in plan.simulate], self.config.eval_settings, report)
+        new_results = self.cache.complete(plan, simulated, gen)
+        results = self.cache.results(plan, simulated)
         self.algorithm.tell(batch, results)
-        statuses = self.repertoire.add_batch(batch, results, self.gen)
-        self.evaluations += len(batch)
+        statuses = self.repertoire.add_batch(batch, results, gen)
+        self.evaluations += todo
+        self.children += len(batch)
+        self.reused += plan.reused
+        self.idle = 0 if todo else self.idle + 1
         stats = self.repertoire.stats()
         valid = [r.fitness for r in results if r.fitness is not None]
         # The cells this batch improved, each with its final elite (a later robot of the
@@ -97,12 +194,15 @@ class EvolutionRun:
         checkpoint = {
             "rng": self.rng.bit_generator.state,
             "evaluations": self.evaluations,
+            "children": self.children,
+            "reused": self.reused,
+            "idle": self.idle,
             "algorithm": self.algorithm.state(),
             "repertoire": self.repertoire.state(),
         }
         self.store.commit_generation(
             GenerationRecord(
-                gen=self.gen,
+                gen=gen,
                 evaluations=self.evaluations,
                 max_fitness=max(valid) if valid else None,
                 mean_fitness=float(np.mean(valid)) if valid else None,
@@ -116,26 +216,48 @@ class EvolutionRun:
                 population=dict(Counter(self.algorithm.population_descriptors())),
                 new_elites=new_elites,
                 checkpoint=checkpoint,
+                simulated=todo,
+                reused=plan.reused,
+                results=new_results,
             )
         )
-        progress = Progress(
-            self.gen, self.evaluations, self.config.evaluations, stats.max_fitness, stats.coverage, stats.qd_score
-        )
         self.gen += 1
-        return progress
+        return Progress(
+            gen, self.evaluations, budget, stats.max_fitness, stats.coverage, stats.qd_score, todo, plan.reused
+        )
 
-    def run(self, evaluator: Evaluator, on_generation: Callable[[Progress], None] | None = None) -> RunSummary:
-        """Run until the evaluation budget is spent, then mark the store finished."""
-        while not self.done:
-            p = self.step(evaluator)
+    def run(
+        self,
+        evaluator: Evaluator,
+        on_generation: Callable[[Progress], None] | None = None,
+        *,
+        on_evaluation: Callable[[EvaluationProgress], None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
+    ) -> RunSummary:
+        """Run until the run must stop (see `ending`), then record how it ended in the store.
+
+        ``on_generation`` is called after every committed generation, ``on_evaluation``
+        after every finished simulation; when ``should_stop()`` turns true the run returns
+        after the generation in flight, still RUNNING (it continues on resume).
+        """
+        while (end := self.ending()) is None:
+            if should_stop and should_stop():
+                return self.summary()
+            p = self.step(evaluator, on_evaluation)
             if on_generation:
                 on_generation(p)
-        self.store.mark_finished()
+        status, reason = end
+        if status == STALLED:
+            assert reason is not None
+            self.store.mark_stalled(reason)
+        else:
+            self.store.mark_finished(reason)
         return self.summary()
 
     def summary(self) -> RunSummary:
         """The run as it stands (after `run`, as it ended)."""
         stats = self.repertoire.stats()
+        end = self.ending()
         return RunSummary(
             self.gen,
             self.evaluations,
@@ -144,4 +266,8 @@ class EvolutionRun:
             stats.qd_score,
             stats.filled,
             self.resumed_from,
+            children=self.children,
+            reused=self.reused,
+            status=RUNNING if end is None else end[0],
+            stop_reason=None if end is None else end[1],
         )

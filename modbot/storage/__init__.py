@@ -24,15 +24,19 @@ from modbot.storage.rows import (
     GenerationArrays,
     GenerationRow,
     PopulationRow,
+    ResultRow,
     RunInfo,
 )
 from modbot.storage.run_store import GenerationRecord, RunStore
-from modbot.storage.schema import FINISHED, RUNNING, STORE_NAME, store_path
+from modbot.storage.schema import ENDED, FINISHED, RUNNING, SCHEMA_VERSION, STALLED, STORE_NAME, store_path
 
 __all__ = [
     "DEFAULT_RUNS_ROOT",
+    "ENDED",
     "FINISHED",
     "RUNNING",
+    "SCHEMA_VERSION",
+    "STALLED",
     "STORE_NAME",
     "EliteArrays",
     "EvaluationRow",
@@ -41,6 +45,7 @@ __all__ = [
     "GenerationRow",
     "NoRunError",
     "PopulationRow",
+    "ResultRow",
     "RunInfo",
     "RunStore",
     "Skipped",

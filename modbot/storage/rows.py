@@ -15,10 +15,15 @@ from typing import Any, NamedTuple, TypedDict
 import numpy as np
 
 from modbot.errors import StoreError
+from modbot.storage.schema import SCHEMA_VERSION
 
 
 class GenerationRow(TypedDict):
-    """One row of the generations table (max/mean fitness are None when all were invalid)."""
+    """One row of the generations table (max/mean fitness are None when all were invalid).
+
+    ``evaluations`` is the cumulative number of simulations; the per-generation counts of
+    children simulated and reused are in `GenerationArrays` (``simulated``, ``reused``).
+    """
 
     gen: int
     evaluations: int
@@ -30,6 +35,19 @@ class GenerationRow(TypedDict):
     invalid: int
     batch: int
     wall_time: float
+
+
+class ResultRow(NamedTuple):
+    """One distinct robot the run simulated: the hash of its canonical genome and evaluation
+    settings, the generation it was simulated in, and its result (fitness None = invalid)."""
+
+    key: bytes
+    gen: int
+    fitness: float | None
+    m: int
+    j: int
+    size: int
+    reason: str
 
 
 class EvaluationRow(NamedTuple):
@@ -57,7 +75,8 @@ class RunInfo:
     """What identifies a run and bounds its repertoire, read from the store's metadata.
 
     ``budget`` is the configured evaluation count (None when the config has none) and
-    ``max_modules`` the run's module limit (20, the paper's, when the config has none).
+    ``max_modules`` the run's module limit (20, the paper's, when the config has none);
+    ``stop_reason`` says why an ended run stopped before its budget (None otherwise).
     """
 
     algorithm: str
@@ -67,6 +86,8 @@ class RunInfo:
     modbot_version: str | None
     budget: int | None
     max_modules: int
+    stop_reason: str | None = None
+    schema_version: int = SCHEMA_VERSION
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -74,6 +95,8 @@ class GenerationArrays:
     """The generations table as aligned columns (index i is generation ``gen[i]``).
 
     Integer columns are int64; float columns float64 with nan where the store has NULL.
+    ``evaluations`` is cumulative simulations; ``batch`` = ``simulated`` + ``reused`` children
+    (a schema 1 store simulated every child: ``simulated`` = ``batch``, ``reused`` = 0).
     """
 
     gen: np.ndarray
@@ -86,6 +109,8 @@ class GenerationArrays:
     invalid: np.ndarray
     batch: np.ndarray
     wall_time: np.ndarray
+    simulated: np.ndarray
+    reused: np.ndarray
 
     def __len__(self) -> int:
         return int(self.gen.size)

@@ -1,7 +1,9 @@
 """The run store: one embedded SQLite database per run (`run.sqlite` in the run folder).
 
-It keeps the resolved config, seed and modbot version, per-generation statistics,
-(generation, fitness, m, j) of every evaluation, the population's descriptors per
+It keeps the resolved config, seed and modbot version, per-generation statistics (with
+the number of children simulated and reused), (generation, fitness, m, j) of every child,
+the result of every distinct robot simulated (keyed by the hash of its canonical form, so
+a resumed run rebuilds its cache of results), the population's descriptors per
 generation, the repertoire's elites as they improve and one checkpoint. Each generation is
 written in a single transaction, so a run killed at any instant loses at most the generation
 in flight. Genomes and checkpoints are zlib-compressed JSON: parsed and validated on the way
@@ -37,6 +39,7 @@ from modbot.storage.rows import (
     GenerationArrays,
     GenerationRow,
     PopulationRow,
+    ResultRow,
     RunInfo,
     as_fitness,
     as_int,
@@ -49,11 +52,14 @@ from modbot.storage.schema import (
     FINISHED,
     FORMAT,
     GENERATION_COLUMNS,
+    GENERATION_COLUMNS_V1,
     RUNNING,
     SCHEMA,
     SCHEMA_VERSION,
+    STALLED,
     STORE_NAME,
     pack,
+    schema_version,
     store_path,
     unpack,
     validate_store,
@@ -64,9 +70,12 @@ from modbot.storage.schema import (
 class GenerationRecord:
     """Everything one generation adds to the store (written in one transaction).
 
-    ``fitness_m_j`` holds (fitness or None, m, j) of each evaluation in batch order,
+    ``fitness_m_j`` holds (fitness or None, m, j) of each child in batch order,
     ``population`` the population's cell counts and ``new_elites`` the elites that entered
-    their cell this generation.
+    their cell this generation. ``evaluations`` is the cumulative number of simulations;
+    of the ``batch`` children ``simulated`` were simulated (default: all) and ``reused``
+    took the result of an identical robot; ``results`` are the robots simulated this
+    generation, one row each, kept so a resumed run can reuse them too.
     """
 
     gen: int
@@ -83,6 +92,9 @@ class GenerationRecord:
     population: dict[tuple[int, int], int]
     new_elites: Sequence[Elite]
     checkpoint: dict[str, Any]
+    simulated: int | None = None
+    reused: int = 0
+    results: Sequence[ResultRow] = ()
 
 
 def _none_if_nan(value: float) -> float | None:
@@ -164,6 +176,13 @@ class RunStore:
         except StoreError:
             conn.close()
             raise
+        if not readonly and schema_version(meta) < SCHEMA_VERSION:
+            conn.close()
+            raise StoreError(
+                f"{path}: this run was written by modbot {meta.get('modbot_version', '?')} (store schema "
+                f"{schema_version(meta)}), which simulated every child; this modbot reads it (report, show, "
+                "cells, assemble) but cannot continue it: start a new run"
+            )
         if not readonly:
             conn.execute("PRAGMA query_only = OFF")
             conn.execute("PRAGMA synchronous=NORMAL")
@@ -214,6 +233,16 @@ class RunStore:
         return self._meta_value("status")
 
     @property
+    def schema_version(self) -> int:
+        """The store's schema version (1: every child simulated, no results table)."""
+        return schema_version(self.meta())
+
+    @property
+    def stop_reason(self) -> str | None:
+        """Why an ended run stopped before spending its budget (None when it did not)."""
+        return self.meta().get("stop_reason")
+
+    @property
     def created(self) -> float | None:
         """When the run was created (seconds since the epoch), None if not recorded."""
         try:
@@ -255,12 +284,37 @@ class RunStore:
             modbot_version=self.meta().get("modbot_version"),
             budget=budget,
             max_modules=self.max_modules,
+            stop_reason=self.stop_reason,
+            schema_version=self.schema_version,
         )
 
-    def mark_finished(self) -> None:
-        """Record that the run spent its budget."""
+    def mark_finished(self, reason: str | None = None) -> None:
+        """Record that the run ended as configured: it spent its budget (or, with ``reason``,
+        reached its max_generations)."""
+        self._set_status(FINISHED, reason)
+
+    def mark_stalled(self, reason: str) -> None:
+        """Record that the run stopped because it could not make new robots (``reason`` says how)."""
+        self._set_status(STALLED, reason)
+
+    def _set_status(self, status: str, reason: str | None) -> None:
         with self._conn:
-            self._conn.execute("UPDATE meta SET value = ? WHERE key = 'status'", (FINISHED,))
+            self._conn.execute("UPDATE meta SET value = ? WHERE key = 'status'", (status,))
+            self._conn.execute("DELETE FROM meta WHERE key = 'stop_reason'")
+            if reason is not None:
+                self._conn.execute("INSERT INTO meta VALUES ('stop_reason', ?)", (reason,))
+        self._meta_cache = None
+
+    def extend_budget(self, config: dict[str, Any]) -> None:
+        """Store the config of a run being extended (a larger budget) and mark it running again.
+
+        The new config must differ from the stored one in ``evaluations`` only; the caller
+        checks that. Written in one transaction, so a kill leaves either the old or new budget.
+        """
+        with self._conn:
+            self._conn.execute("UPDATE meta SET value = ? WHERE key = 'config'", (json.dumps(config, sort_keys=True),))
+            self._conn.execute("UPDATE meta SET value = ? WHERE key = 'status'", (RUNNING,))
+            self._conn.execute("DELETE FROM meta WHERE key = 'stop_reason'")
         self._meta_cache = None
 
     # ---- writing ---------------------------------------------------------------------
@@ -270,7 +324,7 @@ class RunStore:
             with self._conn:
                 c = self._conn
                 c.execute(
-                    "INSERT INTO generations VALUES (?,?,?,?,?,?,?,?,?,?)",
+                    "INSERT INTO generations VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
                     (
                         rec.gen,
                         rec.evaluations,
@@ -282,7 +336,13 @@ class RunStore:
                         rec.invalid,
                         rec.batch,
                         rec.wall_time,
+                        rec.batch if rec.simulated is None else rec.simulated,
+                        rec.reused,
                     ),
+                )
+                c.executemany(
+                    "INSERT INTO results VALUES (?,?,?,?,?,?,?)",
+                    ((r.key, rec.gen, r.fitness, r.m, r.j, r.size, r.reason) for r in rec.results),
                 )
                 c.executemany(
                     "INSERT INTO evaluations VALUES (?,?,?,?,?)",
@@ -347,21 +407,48 @@ class RunStore:
                 batch=b,
                 wall_time=w,
             )
-            for g, e, mx, mn, qd, cov, fl, inv, b, w in zip(*(getattr(a, c).tolist() for c in GENERATION_COLUMNS))
+            for g, e, mx, mn, qd, cov, fl, inv, b, w in zip(*(getattr(a, c).tolist() for c in GENERATION_COLUMNS_V1))
         ]
 
     def generation_arrays(self) -> GenerationArrays:
         """The generations table as numpy columns (what the analysis reads)."""
-        return GenerationArrays(
-            **self._columns(
-                "generations",
-                GENERATION_COLUMNS,
-                key=("gen",),
-                order="gen",
-                ints=("gen", "evaluations", "filled", "invalid", "batch"),
-                nullable=("max_fitness", "mean_fitness"),
-            )
+        v1 = self.schema_version < 2
+        cols = self._columns(
+            "generations",
+            GENERATION_COLUMNS_V1 if v1 else GENERATION_COLUMNS,
+            key=("gen",),
+            order="gen",
+            ints=("gen", "evaluations", "filled", "invalid", "batch", "simulated", "reused"),
+            nullable=("max_fitness", "mean_fitness"),
         )
+        if v1:  # before reuse every child was simulated
+            cols["simulated"], cols["reused"] = cols["batch"].copy(), np.zeros_like(cols["batch"])
+        return GenerationArrays(**cols)
+
+    def results(self, up_to_gen: int | None = None) -> list[ResultRow]:
+        """Every distinct robot the run simulated, by generation (none in a schema 1 store)."""
+        if self.schema_version < 2:
+            return []
+        cond, params = self._up_to(up_to_gen)
+        where, out = str(self.path), []
+        for key, gen, fit, m, j, size, reason in self._query(
+            f"SELECT key, gen, fitness, m, j, size, reason FROM results{cond} ORDER BY gen, key", params
+        ):
+            at = f"results row (gen={gen!r})"
+            if not isinstance(key, bytes) or not isinstance(reason, str):
+                raise damaged(where, f"{at}: key or reason has the wrong type")
+            out.append(
+                ResultRow(
+                    key,
+                    as_int(gen, where, f"{at}: gen"),
+                    None if fit is None else as_fitness(fit, where, f"{at}: fitness"),
+                    as_int(m, where, f"{at}: m"),
+                    as_int(j, where, f"{at}: j"),
+                    as_int(size, where, f"{at}: size"),
+                    reason,
+                )
+            )
+        return out
 
     def evaluations(self) -> list[EvaluationRow]:
         """Every evaluation: (gen, idx, fitness or None, m, j), in order."""

@@ -1,7 +1,13 @@
-"""The on-disk schema of a run store (schema version 1) and how blobs are packed.
+"""The on-disk schema of a run store (schema version 2) and how blobs are packed.
 
 Existing stores must keep opening: change this only additively, and bump SCHEMA_VERSION
 when a reader of the old version could no longer read the new one.
+
+Version 2 (issue 13) added the per-generation ``simulated`` / ``reused`` counts and the
+``results`` table (one row per distinct robot simulated, keyed by the hash of its canonical
+genome and evaluation settings), from which a resumed run rebuilds its cache of results.
+Version 1 stores simulated every child: they are read as ``simulated = batch, reused = 0``
+and can be reported, shown and assembled, but not continued.
 """
 
 from __future__ import annotations
@@ -17,16 +23,22 @@ from modbot.errors import StoreError
 #: The file a run folder holds.
 STORE_NAME = "run.sqlite"
 FORMAT = "modbot-run"
-SCHEMA_VERSION = 1
-#: Values of the ``status`` meta key.
-RUNNING, FINISHED = "running", "finished"
+SCHEMA_VERSION = 2
+#: The oldest schema this modbot reads (it continues only SCHEMA_VERSION stores).
+OLDEST_READABLE = 1
+#: Values of the ``status`` meta key: a run is RUNNING until it spends its budget (or reaches
+#: max_generations), then FINISHED; STALLED when it stopped because it made no new robot.
+RUNNING, FINISHED, STALLED = "running", "finished", "stalled"
+#: Statuses of a run that will not continue.
+ENDED = frozenset({FINISHED, STALLED})
 
 SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE generations (
     gen INTEGER PRIMARY KEY, evaluations INTEGER NOT NULL, max_fitness REAL, mean_fitness REAL,
     qd_score REAL NOT NULL, coverage REAL NOT NULL, filled INTEGER NOT NULL,
-    invalid INTEGER NOT NULL, batch INTEGER NOT NULL, wall_time REAL NOT NULL);
+    invalid INTEGER NOT NULL, batch INTEGER NOT NULL, wall_time REAL NOT NULL,
+    simulated INTEGER NOT NULL, reused INTEGER NOT NULL);
 CREATE TABLE evaluations (
     gen INTEGER NOT NULL, idx INTEGER NOT NULL, fitness REAL, m INTEGER NOT NULL, j INTEGER NOT NULL,
     PRIMARY KEY (gen, idx)) WITHOUT ROWID;
@@ -37,8 +49,13 @@ CREATE TABLE elites (
     m INTEGER NOT NULL, j INTEGER NOT NULL, gen INTEGER NOT NULL, fitness REAL NOT NULL,
     genome BLOB NOT NULL, PRIMARY KEY (m, j, gen)) WITHOUT ROWID;
 CREATE TABLE checkpoint (id INTEGER PRIMARY KEY CHECK (id = 0), gen INTEGER NOT NULL, state BLOB NOT NULL);
+CREATE TABLE results (
+    key BLOB PRIMARY KEY, gen INTEGER NOT NULL, fitness REAL, m INTEGER NOT NULL, j INTEGER NOT NULL,
+    size INTEGER NOT NULL, reason TEXT NOT NULL) WITHOUT ROWID;
 """
-TABLES = frozenset({"meta", "generations", "evaluations", "population", "elites", "checkpoint"})
+#: The tables of each schema version.
+TABLES_V1 = frozenset({"meta", "generations", "evaluations", "population", "elites", "checkpoint"})
+TABLES = TABLES_V1 | {"results"}
 
 #: Columns of the generations table, in order.
 GENERATION_COLUMNS = (
@@ -52,7 +69,11 @@ GENERATION_COLUMNS = (
     "invalid",
     "batch",
     "wall_time",
+    "simulated",
+    "reused",
 )
+#: The columns a version 1 store has (the rest are derived: simulated = batch, reused = 0).
+GENERATION_COLUMNS_V1 = GENERATION_COLUMNS[:-2]
 
 
 def store_path(run_dir: str | Path) -> Path:
@@ -73,6 +94,14 @@ def unpack(blob: Any, what: str, where: str) -> Any:
         raise StoreError(f"{where}: corrupted {what} in the run store") from None
 
 
+def schema_version(meta: dict[str, str]) -> int:
+    """The schema version a store's metadata records (0 when absent or not a number)."""
+    try:
+        return int(meta.get("schema_version", "0"))
+    except (TypeError, ValueError):
+        return 0
+
+
 def validate_store(conn: sqlite3.Connection, path: Path, check: bool) -> dict[str, str]:
     """The meta table of an intact store of a known schema; StoreError otherwise."""
     tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
@@ -89,7 +118,7 @@ def validate_store(conn: sqlite3.Connection, path: Path, check: bool) -> dict[st
         raise StoreError(
             f"{path}: run store schema {version} is newer than this modbot reads ({SCHEMA_VERSION}); upgrade modbot"
         )
-    if version < 1 or not tables >= TABLES:
+    if version < OLDEST_READABLE or not tables >= (TABLES if version >= 2 else TABLES_V1):
         raise StoreError(f"{path}: incomplete or unknown run store (schema {version})")
     if check:
         ok = conn.execute("PRAGMA quick_check").fetchone()[0]

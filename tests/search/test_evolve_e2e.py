@@ -50,9 +50,15 @@ def test_each_algorithm_through_the_cli(tmp_path: Path, algorithm: str) -> None:
         assert store.config()["evaluations"] == 60
         gens = store.generations()
         batches = [g["batch"] for g in gens]
-        assert sum(batches) == 60 and gens[-1]["evaluations"] == 60
+        # The budget counts simulations (issue 13): full batches until 60 robots were
+        # simulated, so the last generation overshoots by less than its batch.
+        counts = store.generation_arrays()
+        simulated = int(counts.simulated.sum())
+        assert simulated == gens[-1]["evaluations"] and 60 <= simulated < 60 + batches[-1]
+        assert (counts.simulated + counts.reused == counts.batch).all()
+        assert len(store.results()) == simulated == len({r.key for r in store.results()})
         assert batches[0] == (30 if algorithm == "map-elites" else 20)
-        assert len(store.evaluations()) == 60
+        assert len(store.evaluations()) == sum(batches)
         elites = store.elites()
         assert len(elites) == gens[-1]["filled"]
         assert gens[-1]["qd_score"] == pytest.approx(sum(e.fitness for e in elites.values()))
