@@ -94,7 +94,10 @@ def distribution_figure(
         colour, _ = style(alg, i)
         jitter = np.random.default_rng(i).uniform(-0.15, 0.15, d.size)
         ax.scatter(i + jitter, d, s=18, color=colour, edgecolor="black", linewidth=0.4, zorder=3)
-    ax.set_xticks(range(len(algs)), [f"{display_name(a)}\n(n = {len(finals[a])})" for a in algs])
+    ax.set_xticks(
+        range(len(algs)),
+        [f"{display_name(a)}\n" + (f"(n = {len(finals[a])})" if len(finals[a]) else "(no data)") for a in algs],
+    )
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     return fig
@@ -134,7 +137,7 @@ def module_histograms(runs: Mapping[str, Sequence[RunData]], kinds: Sequence[str
     norm = matplotlib.colors.Normalize(0, max_modules)
     for a, alg in enumerate(algs):
         rs = runs[alg]
-        end = max(r.evaluations_done for r in rs)
+        end = max(r.axis_end for r in rs)
         edges = np.linspace(0, end, min(n_bins, max(len(r.gens) for r in rs)) + 1)
         for k, kind in enumerate(kinds):
             hist = np.zeros((len(edges) - 1, max_modules + 1))

@@ -35,11 +35,14 @@ class HeatmapData:
     mean_best: np.ndarray  # [m-1, j], nan where no run filled it
     feasible: np.ndarray  # [m-1, j] bool
     n_runs: int
+    no_data: str | None = None  # why the representative run has nothing to show, if so
 
 
 def representative_run(runs: Sequence[RunData], finals: Sequence[float]) -> RunData:
-    """The run closest to the median of ``finals`` (ties: lowest seed, then path)."""
-    med = float(np.nanmedian(finals))
+    """The run closest to the median of ``finals`` (ties: lowest seed, then path); the lowest
+    seed when no run has a final value."""
+    finite = [f for f in finals if np.isfinite(f)]
+    med = float(np.median(finite)) if finite else 0.0
     order = sorted(
         range(len(runs)),
         key=lambda i: (abs(finals[i] - med) if np.isfinite(finals[i]) else np.inf, runs[i].seed, str(runs[i].path)),
@@ -48,16 +51,31 @@ def representative_run(runs: Sequence[RunData], finals: Sequence[float]) -> RunD
 
 
 def heatmap_data(
-    algorithm: str, runs: Sequence[RunData], finals: Sequence[float], gens: Sequence[int | None]
+    algorithm: str,
+    runs: Sequence[RunData],
+    finals: Sequence[float],
+    gens: Sequence[int | None],
+    no_data: str = "no data",
 ) -> HeatmapData:
-    """Arrays of one algorithm; ``gens[i]`` is the generation whose repertoire counts for run i."""
+    """Arrays of one algorithm; ``gens[i]`` is the generation whose repertoire counts for run i
+    (None: the run has no generation there, its repertoire is empty; ``no_data`` says so)."""
     size = max(r.max_modules for r in runs)
     grids = np.stack([cell_array(r.repertoire(g) if g is not None else {}, size) for r, g in zip(runs, gens)])
     filled = (~np.isnan(grids)).sum(axis=0)
     with np.errstate(invalid="ignore"):
         mean = np.where(filled > 0, np.nansum(grids, axis=0) / np.maximum(filled, 1), np.nan)
     rep = representative_run(runs, finals)
-    return HeatmapData(algorithm, rep, grids[list(runs).index(rep)], filled, mean, feasible_mask(size), len(runs))
+    i = list(runs).index(rep)
+    return HeatmapData(
+        algorithm,
+        rep,
+        grids[i],
+        filled,
+        mean,
+        feasible_mask(size),
+        len(runs),
+        None if gens[i] is not None else no_data,
+    )
 
 
 def infeasible_patch(size: int) -> Polygon:
@@ -127,7 +145,7 @@ def draw_heatmaps(data: Sequence[HeatmapData]) -> Figure:
             ax.set_yticks(range(0, size, 2 if size > 10 else 1))
             ax.tick_params(labelsize=7)
             if r == 0:
-                title = f"{display_name(d.algorithm)}\nseed {d.representative.seed}"
+                title = f"{display_name(d.algorithm)}\n" + (d.no_data or f"seed {d.representative.seed}")
             else:
                 title = f"{display_name(d.algorithm)} ({d.n_runs} runs)"
             ax.set_title(title, fontsize=9)

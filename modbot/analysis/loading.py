@@ -17,7 +17,7 @@ import numpy as np
 
 from modbot.errors import ModbotError, StoreError
 from modbot.repertoire import cell_count
-from modbot.storage import FINISHED, RunStore, Skipped, find_stores
+from modbot.storage import ENDED, STALLED, RunStore, Skipped, find_stores
 
 #: Algorithms in the order figures and tables list them; others follow alphabetically.
 ALGORITHM_ORDER = ("ea", "nsga2", "map-elites")
@@ -45,6 +45,13 @@ class RunData:
     Per-generation arrays are aligned (index i is generation ``gens[i]``). ``best_so_far``
     is the running max of the batch maxima (the best fitness found up to that generation).
     Population rows and elite rows are (gen, m, j, value) arrays cut at the last generation.
+
+    ``simulations`` is the exact cumulative count of robots simulated (what the budget
+    counts); ``evaluations`` is where each generation sits on the report's evaluation axis:
+    the same, except that the generation that crossed the budget is placed at the budget.
+    A run asks whole batches, so its last generation overshoots by less than one batch;
+    counting that generation at the budget lets runs of one budget meet at their ends.
+    ``simulated`` and ``reused`` are each generation's counts of children.
     """
 
     path: Path
@@ -55,6 +62,9 @@ class RunData:
     max_modules: int
     gens: np.ndarray
     evaluations: np.ndarray
+    simulations: np.ndarray
+    simulated: np.ndarray
+    reused: np.ndarray
     batch_max: np.ndarray
     best_so_far: np.ndarray
     qd_score: np.ndarray
@@ -63,10 +73,12 @@ class RunData:
     population: np.ndarray = field(repr=False)  # (n, 4) int: gen, m, j, count
     elite_rows: np.ndarray = field(repr=False)  # (n, 3) int gen, m, j
     elite_fitness: np.ndarray = field(repr=False)  # (n,) float
+    stop_reason: str | None = None
 
     @property
     def finished(self) -> bool:
-        return self.status == FINISHED
+        """True once the run has ended (spent its budget, reached max_generations or stalled)."""
+        return self.status in ENDED
 
     @property
     def last_gen(self) -> int:
@@ -74,12 +86,30 @@ class RunData:
 
     @property
     def evaluations_done(self) -> int:
-        return int(self.evaluations[-1])
+        """Robots simulated (exact)."""
+        return int(self.simulations[-1])
+
+    @property
+    def axis_end(self) -> float:
+        """Where the run ends on the evaluation axis (its budget once it has spent it)."""
+        return float(self.evaluations[-1])
+
+    @property
+    def children(self) -> int:
+        """Every child the run made, simulated or reused."""
+        return int(self.simulated.sum() + self.reused.sum())
 
     @property
     def status_text(self) -> str:
-        """ "finished", or "running (up to generation N)" for a run still being written."""
+        """ "finished", "stalled", or "running (up to generation N)" for a run still being written."""
+        if self.status == STALLED:
+            return "stalled (no new robot)"
         return "finished" if self.finished else f"{self.status} (up to generation {self.last_gen})"
+
+    @property
+    def label(self) -> str:
+        """How the page names the run: its algorithm, seed and folder."""
+        return f"{display_name(self.algorithm)} seed {self.seed} ({self.path})"
 
     def gen_at(self, evaluations: float) -> int | None:
         """The last generation whose cumulative evaluation count is <= ``evaluations``."""
@@ -122,7 +152,10 @@ def load_run(path: str | Path) -> RunData:
         budget=info.budget,
         max_modules=info.max_modules,
         gens=g.gen,
-        evaluations=g.evaluations,
+        evaluations=np.minimum(g.evaluations, info.budget),
+        simulations=g.evaluations,
+        simulated=g.simulated,
+        reused=g.reused,
         batch_max=g.max_fitness,
         best_so_far=best,
         qd_score=g.qd_score,
@@ -131,11 +164,17 @@ def load_run(path: str | Path) -> RunData:
         population=pop,
         elite_rows=elites.rows,
         elite_fitness=elites.fitness,
+        stop_reason=info.stop_reason,
     )
 
 
-def load_runs(dirs: Sequence[str | Path], warn: Callable[[str], None]) -> tuple[list[RunData], list[Skipped]]:
-    """Every readable run under ``dirs``; each skipped folder or store is passed to ``warn``.
+def load_runs(
+    dirs: Sequence[str | Path],
+    warn: Callable[[str], None],
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[list[RunData], list[Skipped]]:
+    """Every readable run under ``dirs``; each skipped folder or store is passed to ``warn``,
+    and ``progress(done, total)`` is called after each store is read.
 
     Raises NoUsableRunsError when nothing readable remains.
     """
@@ -143,13 +182,17 @@ def load_runs(dirs: Sequence[str | Path], warn: Callable[[str], None]) -> tuple[
     for s in skipped:
         warn(f"skipped {s.path}: {s.reason}")
     runs: list[RunData] = []
-    for p in paths:
+    for k, p in enumerate(paths, 1):
+        if progress:
+            progress(k - 1, len(paths))
         try:
             runs.append(load_run(p))
         except StoreError as exc:
             reason = str(exc)
             skipped.append(Skipped(p, reason))
             warn(f"skipped {p}: {reason}" if str(p) not in reason else f"skipped: {reason}")
+    if progress and paths:
+        progress(len(paths), len(paths))
     if not runs:
         names = ", ".join(str(d) for d in dirs)
         raise NoUsableRunsError(

@@ -3,7 +3,9 @@
 Output layout: REPORT_DIR/report.md, report.html, figures/<name>.png|svg, tables/<name>.csv|md.
 "Final" values everywhere (distribution, heatmaps, statistics) are taken at the common
 evaluation count: the largest count every included run reached (the end of every run when
-all share a budget and are finished).
+all share a budget and are finished). A run with no generation within that count (a
+MAP-Elites run whose initial batch is larger) is not silently dropped: the runs table, the
+statistics table and the page name it as having no data there.
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ class Report:
     statistics: Statistics
     heatmaps: list[HeatmapData]
     files: list[Path]
+    missing: dict[str, list[RunData]]
 
 
 def check_out_dir(out: Path) -> None:
@@ -52,7 +55,8 @@ def check_out_dir(out: Path) -> None:
 
 
 def final_values(runs: Sequence[RunData], at: int) -> dict[str, dict[str, list[float]]]:
-    """metric -> algorithm -> values of its runs at ``at`` evaluations (nan dropped)."""
+    """metric -> algorithm -> values of its runs at ``at`` evaluations (runs without one
+    left out: see `missing_at`)."""
     out: dict[str, dict[str, list[float]]] = {}
     for metric in METRICS:
         out[metric] = {}
@@ -62,13 +66,29 @@ def final_values(runs: Sequence[RunData], at: int) -> dict[str, dict[str, list[f
     return out
 
 
+def no_data_text(at: int) -> str:
+    """How the page says that a run has no generation within the compared count."""
+    return f"no data at {at} evaluations"
+
+
+def missing_at(runs: Sequence[RunData], at: int) -> dict[str, list[RunData]]:
+    """algorithm -> its runs with no generation within ``at`` evaluations."""
+    return {a: [r for r in rs if r.gen_at(at) is None] for a, rs in by_algorithm(runs).items()}
+
+
 def build_report(
-    dirs: Sequence[str | Path], out_dir: str | Path, warn: Callable[[str], None] = lambda s: None
+    dirs: Sequence[str | Path],
+    out_dir: str | Path,
+    warn: Callable[[str], None] = lambda s: None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Report:
-    """Write the whole report for the runs under ``dirs`` into ``out_dir``."""
+    """Write the whole report for the runs under ``dirs`` into ``out_dir``.
+
+    ``progress(done, total)`` follows the reading of the stores (the slow part with many runs).
+    """
     out = Path(out_dir)
     check_out_dir(out)
-    runs, skipped = load_runs(dirs, warn)
+    runs, skipped = load_runs(dirs, warn, progress)
     try:
         (out / "figures").mkdir(parents=True, exist_ok=True)
         (out / "tables").mkdir(parents=True, exist_ok=True)
@@ -88,7 +108,8 @@ def build_report(
 
     bands = {m: {a: band(rs, m, grid) for a, rs in groups.items()} for m in METRICS}
     finals = final_values(runs, at)
-    seeds = {a: [r.seed for r in rs] for a, rs in groups.items()}
+    missing = missing_at(runs, at)
+    seeds = {a: [r.seed for r in rs if r.gen_at(at) is not None] for a, rs in groups.items()}
 
     add(
         "max_fitness",
@@ -107,7 +128,7 @@ def build_report(
     for alg, rs in groups.items():
         gens = [r.gen_at(at) for r in rs]
         fin = [value_at(r, "best_so_far", at) for r in rs]
-        heat.append(heatmap_data(alg, rs, fin, gens))
+        heat.append(heatmap_data(alg, rs, fin, gens, no_data=no_data_text(at)))
     add(
         "repertoire_heatmaps",
         draw_heatmaps(heat),
@@ -143,7 +164,8 @@ def build_report(
     )
 
     stats = compute_statistics(finals, {a: display_name(a) for a in groups})
-    tables = [runs_table(runs), *statistics_tables(stats, at)]
+    absent = {a: len(rs) for a, rs in missing.items() if rs}
+    tables = [runs_table(runs, at), *statistics_tables(stats, at, absent)]
     for t in tables:
         files.extend(t.write(tab_dir))
 
@@ -161,9 +183,28 @@ def build_report(
             f"{n_running} run(s) still in progress are included up to their last committed generation "
             "(marked 'running' in the runs table)."
         )
+    lost = [r for rs in missing.values() for r in rs]
+    if lost:
+        intro.append(
+            f"{len(lost)} run(s) have {no_data_text(at)} (their first generation ends later), so they are "
+            "left out of the final values and statistics but listed in the runs table: "
+            + "; ".join(f"{r.label}, first generation at {int(r.evaluations[0])}" for r in lost)
+            + "."
+        )
+    shares = []
+    for a, rs in groups.items():
+        children = sum(r.children for r in rs)
+        reused = sum(int(r.reused.sum()) for r in rs)
+        if children:
+            shares.append(f"{display_name(a)} {reused} of {children} ({100 * reused / children:.1f} %)")
+    intro.append(
+        "Evaluations count robots simulated; a child identical to a robot already evaluated reused its "
+        "result without a simulation (per run: the simulated and reused columns of the runs table). "
+        "Children reused: " + ", ".join(shares) + "."
+    )
     warnings = [f"{s.path}: {s.reason}" for s in skipped]
     title = "modbot report"
     write_markdown(out / "report.md", title, intro, figures, tables, stats.notes, warnings)
     write_html(out / "report.html", title, intro, figures, tables, stats.notes, warnings, fig_dir)
     files += [out / "report.md", out / "report.html"]
-    return Report(out, runs, skipped, at, figures, tables, stats, heat, files)
+    return Report(out, runs, skipped, at, figures, tables, stats, heat, files, missing)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import csv
 import html
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -56,37 +56,59 @@ def _fmt(v: object) -> str:
     return str(v)
 
 
-def runs_table(runs: Sequence[RunData], root: Path | None = None) -> Table:
+def runs_table(runs: Sequence[RunData], at: int | None = None) -> Table:
+    """One row per run: its numbers, status, and whether it has data at the compared count."""
     rows: list[list[object]] = []
     for r in runs:
-        rows.append(
-            [
-                str(r.path),
-                display_name(r.algorithm),
-                r.seed,
-                f"{r.evaluations_done} / {r.budget}",
-                r.last_gen + 1,
-                r.status_text,
-            ]
-        )
+        row: list[object] = [
+            str(r.path),
+            display_name(r.algorithm),
+            r.seed,
+            f"{r.evaluations_done} / {r.budget}",
+            int(r.simulated.sum()),
+            int(r.reused.sum()),
+            r.last_gen + 1,
+            r.status_text,
+        ]
+        if at is not None:
+            row.append("yes" if r.gen_at(at) is not None else f"no data at {at} evaluations")
+        rows.append(row)
+    header = ["path", "algorithm", "seed", "evaluations (done / budget)", "simulated", "reused"]
+    header += ["generations", "status"]
+    if at is not None:
+        header.append(f"data at {at} evaluations")
     return Table(
         "runs",
-        "The runs this report was made from.",
-        ["path", "algorithm", "seed", "evaluations (done / budget)", "generations", "status"],
+        "The runs this report was made from. Evaluations are robots simulated; reused = children that "
+        "took the result of an identical robot already evaluated.",
+        header,
         rows,
     )
 
 
-def statistics_tables(st: Statistics, at: int) -> list[Table]:
+def statistics_tables(st: Statistics, at: int, absent: Mapping[str, int] | None = None) -> list[Table]:
+    """Summary, pairwise and Fligner-Killeen tables; ``absent[algorithm]`` = its runs with no
+    data at ``at`` (an algorithm with none at all gets a row saying so, not a missing row)."""
     label = dict(METRICS.items())
+    absent = absent or {}
+    rows: list[list[object]] = []
+    for metric in METRICS:
+        have = {s.algorithm for s in st.summaries if s.metric == metric}
+        for s in st.summaries:
+            if s.metric == metric:
+                note = f"{absent[s.algorithm]} run(s): no data at {at} evaluations" if s.algorithm in absent else ""
+                rows.append(
+                    [label[metric], display_name(s.algorithm), s.n, s.median, s.q1, s.q3, s.iqr, s.mean, s.sd, note]
+                )
+        for alg, n in absent.items():
+            if alg not in have:
+                none = [float("nan")] * 6
+                rows.append([label[metric], display_name(alg), 0, *none, f"{n} run(s): no data at {at} evaluations"])
     summary = Table(
         "stats_summary",
         f"Per-algorithm median and inter-quartile range at {at} evaluations.",
-        ["metric", "algorithm", "n", "median", "Q1", "Q3", "IQR", "mean", "sd"],
-        [
-            [label[s.metric], display_name(s.algorithm), s.n, s.median, s.q1, s.q3, s.iqr, s.mean, s.sd]
-            for s in st.summaries
-        ],
+        ["metric", "algorithm", "n", "median", "Q1", "Q3", "IQR", "mean", "sd", "note"],
+        rows,
     )
     pairwise = Table(
         "stats_pairwise",

@@ -54,7 +54,7 @@ def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConf
             raise ConfigError(f"{out} is a {config.algorithm} run, not {args.algorithm}")
         if args.evaluations is not None and args.evaluations < config.evaluations:
             raise ConfigError(
-                f"{out} was started with --evaluations {config.evaluations}; a run can be extended to a "
+                f"{out} has a budget of {config.evaluations} evaluations; a run can be extended to a "
                 f"larger budget, not cut to {args.evaluations}"
             )
         if args.seed is not None and args.seed != store.seed:

@@ -7,11 +7,11 @@ import os
 import sys
 from pathlib import Path
 
-from modbot.analysis.loading import display_name, load_run
-from modbot.analysis.terminal import render_heatmap, use_colour
-
 
 def summary_lines(run_dir: Path) -> tuple[list[str], str]:
+    from modbot.analysis.loading import display_name, load_run
+    from modbot.analysis.terminal import render_heatmap, use_colour
+
     run = load_run(run_dir)
     rep = run.repertoire()
     best = run.best_so_far[-1]
@@ -22,10 +22,16 @@ def summary_lines(run_dir: Path) -> tuple[list[str], str]:
         f"status     {run.status_text}",
         f"evaluations {run.evaluations_done} / {run.budget}",
         f"generations {run.last_gen + 1}",
+        f"children   {run.children}: {int(run.simulated.sum())} simulated, {int(run.reused.sum())} reused "
+        f"({100 * int(run.reused.sum()) / max(run.children, 1):.1f}% identical to a robot already evaluated)",
+        f"last gen   {int(run.simulated[-1] + run.reused[-1])} children: {int(run.simulated[-1])} simulated, "
+        f"{int(run.reused[-1])} reused",
         f"best fitness {'invalid (no valid robot yet)' if best != best else f'{best:.4f}'} m",
         f"coverage   {100 * run.coverage[-1]:.1f}% ({int(run.filled[-1])} of {run.n_cells} cells)",
         f"QD-score   {run.qd_score[-1]:.4f}",
     ]
+    if run.stop_reason:
+        lines.insert(4, f"stopped    {run.stop_reason}")
     return lines, render_heatmap(
         rep,
         run.max_modules,

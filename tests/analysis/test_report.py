@@ -50,7 +50,9 @@ def test_statistics_tables_compare_every_pair(report) -> None:
     assert len(list(csv.DictReader((report.out_dir / "tables" / "stats_fligner.csv").open()))) <= 3
     runs = list(csv.DictReader((report.out_dir / "tables" / "runs.csv").open()))
     assert len(runs) == 6 and {r["status"] for r in runs} == {"finished"}
-    assert {r["evaluations (done / budget)"] for r in runs} == {"40 / 40"}
+    # the budget counts simulations; the last generation may overshoot by less than a batch
+    done = [r["evaluations (done / budget)"].split(" / ") for r in runs]
+    assert all(b == "40" and 40 <= int(d) < 60 for d, b in done), done
 
 
 def _independent_repertoires(experiment: Path, alg: str) -> list[dict[tuple[int, int], float]]:
@@ -98,9 +100,13 @@ def test_final_summary_is_the_best_of_each_store(report, experiment: Path) -> No
 
 
 def test_step_resampling_on_a_common_axis(report) -> None:
+    # Generation boundaries are counts of robots simulated (a batch of 20 may reuse some
+    # results), so the grid is built from the run's own boundaries.
     run = report.runs[0]
-    grid = np.array([0.0, 19.0, 20.0, 39.0, 40.0, 41.0])
+    e0, e1 = float(run.evaluations[0]), float(run.evaluations[1])
+    grid = np.array([0.0, e0 - 1, e0, e1 - 1, e1, run.axis_end + 1])
     got = step_values(run, run.best_so_far, grid)
     assert np.isnan(got[[0, 1, 5]]).all()
     assert got[2] == got[3] == run.best_so_far[0] and got[4] == run.best_so_far[1]
-    assert list(evaluation_grid(report.runs)) == [20.0, 40.0]
+    every = np.unique(np.concatenate([r.evaluations for r in report.runs]))
+    assert list(evaluation_grid(report.runs)) == every.tolist() and every[-1] == 40.0

@@ -64,7 +64,13 @@ def test_report_skips_bad_runs_with_warnings_and_marks_running(messy: Path, tmp_
     }
     md = (tmp_path / "rep" / "report.md").read_text()
     assert "running (up to generation 0)" in md and "truncated" in md and "still in progress" in md
-    assert "at 20 evaluations" in md  # final values at the count every run reached
+    # final values at the count every run reached: the first generation of the cut runs
+    # (20 children, of which identical random robots reuse one result)
+    first = []
+    for d in ("marked", "early"):
+        with RunStore.open(messy / d / "rep-01") as s:
+            first.append(s.generations()[0]["evaluations"])
+    assert f"at {min(first)} evaluations" in md
     assert _digest(messy) == before  # run folders are only read
 
 
