@@ -75,7 +75,7 @@ def extend(run: EvolutionRun, out: Path) -> None:
     if stored.get("evaluations") == run.config.evaluations:
         return
     end = run.ending()
-    if end is not None:  # not the budget (it is larger): max_generations or a stall
+    if end is not None and end[1] is not None:  # it ended for another reason than its budget
         raise ConfigError(f"{out} cannot be extended: it {end[1]}")
     run.store.extend_budget(run.config.to_dict())
 

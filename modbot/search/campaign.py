@@ -18,7 +18,7 @@ import numpy as np
 
 from modbot.config.schema import ALGORITHMS, RunConfig, resolve_config
 from modbot.errors import ConfigError
-from modbot.storage import RunStore, store_path
+from modbot.storage import RunStore, is_blank, store_path
 
 MANIFEST = "campaign.json"
 
@@ -134,7 +134,7 @@ def _check_job(job: Job, store: RunStore) -> None:
 def job_status(job: Job) -> str | None:
     """The status of the job's stored run (read-only), None when it has no store yet;
     ConfigError when the store holds a run with other settings."""
-    if not store_path(job.out).exists():
+    if not store_path(job.out).exists() or is_blank(store_path(job.out)):
         return None
     with RunStore.open(job.out) as store:
         _check_job(job, store)
@@ -143,7 +143,7 @@ def job_status(job: Job) -> str | None:
 
 def open_job(job: Job) -> RunStore:
     """The job's store: created if new, reopened (and checked to match) if it exists."""
-    if store_path(job.out).exists():
+    if store_path(job.out).exists() and not is_blank(store_path(job.out)):
         store = RunStore.open(job.out, readonly=False)
         try:
             _check_job(job, store)

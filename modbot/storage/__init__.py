@@ -28,7 +28,16 @@ from modbot.storage.rows import (
     RunInfo,
 )
 from modbot.storage.run_store import GenerationRecord, RunStore
-from modbot.storage.schema import ENDED, FINISHED, RUNNING, SCHEMA_VERSION, STALLED, STORE_NAME, store_path
+from modbot.storage.schema import (
+    ENDED,
+    FINISHED,
+    RUNNING,
+    SCHEMA_VERSION,
+    STALLED,
+    STORE_NAME,
+    is_blank,
+    store_path,
+)
 
 __all__ = [
     "DEFAULT_RUNS_ROOT",
@@ -50,6 +59,7 @@ __all__ = [
     "RunStore",
     "Skipped",
     "find_stores",
+    "is_blank",
     "is_run",
     "newest_run",
     "open_archive",

@@ -58,6 +58,7 @@ from modbot.storage.schema import (
     SCHEMA_VERSION,
     STALLED,
     STORE_NAME,
+    is_blank,
     pack,
     schema_version,
     store_path,
@@ -132,7 +133,7 @@ class RunStore:
         """
         d = Path(run_dir)
         path = store_path(d)
-        if path.exists():
+        if path.exists() and not is_blank(path):
             raise StoreError(f"{d} already holds a run; use --resume to continue it or choose another --out")
         try:
             d.mkdir(parents=True, exist_ok=True)
@@ -141,8 +142,11 @@ class RunStore:
             raise StoreError(f"cannot create a run store in {d}: {exc}") from None
         conn.execute("PRAGMA journal_mode=WAL")
         conn.execute("PRAGMA synchronous=NORMAL")
-        with conn:
-            conn.executescript(SCHEMA)
+        with conn:  # the schema and the metadata in one transaction: a kill leaves a blank file at worst
+            conn.execute("BEGIN")
+            for statement in SCHEMA.split(";"):
+                if statement.strip():
+                    conn.execute(statement)
             meta = {
                 "format": FORMAT,
                 "schema_version": str(SCHEMA_VERSION),

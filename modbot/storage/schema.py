@@ -94,6 +94,23 @@ def unpack(blob: Any, what: str, where: str) -> Any:
         raise StoreError(f"{where}: corrupted {what} in the run store") from None
 
 
+def is_blank(path: Path) -> bool:
+    """True for a store file that holds nothing yet: empty, or a database without tables (a
+    run killed while creating its store leaves one; it is created again in its place)."""
+    try:
+        if path.stat().st_size == 0:
+            return True
+        conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=30)
+    except (OSError, sqlite3.Error):
+        return False
+    try:
+        return bool(conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0] == 0)
+    except sqlite3.Error:
+        return False
+    finally:
+        conn.close()
+
+
 def schema_version(meta: dict[str, str]) -> int:
     """The schema version a store's metadata records (0 when absent or not a number)."""
     try:

@@ -14,3 +14,26 @@ def write_config(path: Path, **overrides: object) -> Path:
     cfg = {**TINY, **overrides}
     path.write_text(yaml.safe_dump(cfg))
     return path
+
+
+def store_contents(run_dir: Path) -> dict[str, list]:
+    """Every table of a run store that must not depend on how, where or in how many
+    sittings it ran (wall times and the creation time left out)."""
+    import sqlite3
+
+    c = sqlite3.connect(run_dir / "run.sqlite")
+    try:
+        return {
+            "generations": c.execute(
+                "SELECT gen, evaluations, max_fitness, mean_fitness, qd_score, coverage, "
+                "filled, invalid, batch, simulated, reused FROM generations ORDER BY gen"
+            ).fetchall(),
+            "evaluations": c.execute("SELECT * FROM evaluations ORDER BY gen, idx").fetchall(),
+            "results": c.execute("SELECT * FROM results ORDER BY key").fetchall(),
+            "population": c.execute("SELECT * FROM population ORDER BY gen, m, j").fetchall(),
+            "elites": c.execute("SELECT * FROM elites ORDER BY m, j, gen").fetchall(),
+            "checkpoint": c.execute("SELECT * FROM checkpoint").fetchall(),
+            "meta": c.execute("SELECT key, value FROM meta WHERE key NOT IN ('created') ORDER BY key").fetchall(),
+        }
+    finally:
+        c.close()

@@ -101,3 +101,77 @@ def edit(run_dir: Path) -> Iterator[sqlite3.Connection]:
             yield conn
     finally:
         conn.close()
+
+
+#: The schema of a version 1 store, frozen as modbot wrote it before results were reused
+#: (issue 13): no results table, no simulated / reused counts.
+SCHEMA_V1 = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE generations (
+    gen INTEGER PRIMARY KEY, evaluations INTEGER NOT NULL, max_fitness REAL, mean_fitness REAL,
+    qd_score REAL NOT NULL, coverage REAL NOT NULL, filled INTEGER NOT NULL,
+    invalid INTEGER NOT NULL, batch INTEGER NOT NULL, wall_time REAL NOT NULL);
+CREATE TABLE evaluations (
+    gen INTEGER NOT NULL, idx INTEGER NOT NULL, fitness REAL, m INTEGER NOT NULL, j INTEGER NOT NULL,
+    PRIMARY KEY (gen, idx)) WITHOUT ROWID;
+CREATE TABLE population (
+    gen INTEGER NOT NULL, m INTEGER NOT NULL, j INTEGER NOT NULL, count INTEGER NOT NULL,
+    PRIMARY KEY (gen, m, j)) WITHOUT ROWID;
+CREATE TABLE elites (
+    m INTEGER NOT NULL, j INTEGER NOT NULL, gen INTEGER NOT NULL, fitness REAL NOT NULL,
+    genome BLOB NOT NULL, PRIMARY KEY (m, j, gen)) WITHOUT ROWID;
+CREATE TABLE checkpoint (id INTEGER PRIMARY KEY CHECK (id = 0), gen INTEGER NOT NULL, state BLOB NOT NULL);
+"""
+
+
+def _v1_tail(r: GenerationRecord) -> tuple[Any, ...]:
+    return (r.filled, r.invalid, r.batch, r.wall_time)
+
+
+def write_v1_store(run_dir: Path, *, status: str = "running", config: dict[str, Any] | None = None) -> Path:
+    """A schema 1 store holding RECORDS, written with the version 1 SQL (as old modbot did)."""
+    import json
+    import zlib
+
+    from modbot.genome.io import genome_to_dict
+
+    def pack(obj: Any) -> bytes:
+        return zlib.compress(json.dumps(obj, separators=(",", ":")).encode(), 6)
+
+    run_dir.mkdir(parents=True, exist_ok=True)
+    conn = sqlite3.connect(run_dir / "run.sqlite")
+    try:
+        with conn:
+            conn.executescript(SCHEMA_V1)
+            meta = {
+                "format": "modbot-run",
+                "schema_version": "1",
+                "modbot_version": "0.9.0",
+                "algorithm": "map-elites",
+                "seed": "7",
+                "config": json.dumps(CONFIG if config is None else config, sort_keys=True),
+                "status": status,
+                "created": "1000.0",
+            }
+            conn.executemany("INSERT INTO meta VALUES (?, ?)", meta.items())
+            for r in RECORDS:
+                conn.execute(
+                    "INSERT INTO generations VALUES (?,?,?,?,?,?,?,?,?,?)",
+                    (r.gen, r.evaluations, r.max_fitness, r.mean_fitness, r.qd_score, r.coverage, *_v1_tail(r)),
+                )
+                conn.executemany(
+                    "INSERT INTO evaluations VALUES (?,?,?,?,?)",
+                    ((r.gen, i, f, m, j) for i, (f, m, j) in enumerate(r.fitness_m_j)),
+                )
+                conn.executemany(
+                    "INSERT INTO population VALUES (?,?,?,?)",
+                    ((r.gen, m, j, n) for (m, j), n in sorted(r.population.items())),
+                )
+                conn.executemany(
+                    "INSERT INTO elites VALUES (?,?,?,?,?)",
+                    ((e.m, e.j, r.gen, e.fitness, pack(genome_to_dict(e.genome))) for e in r.new_elites),
+                )
+                conn.execute("INSERT OR REPLACE INTO checkpoint VALUES (0, ?, ?)", (r.gen, pack(r.checkpoint)))
+    finally:
+        conn.close()
+    return run_dir

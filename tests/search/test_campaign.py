@@ -1,0 +1,187 @@
+"""`modbot experiment` with several runs in flight: each run equals the same run alone,
+progress shows every active run, and a killed campaign resumes every unfinished run."""
+
+from __future__ import annotations
+
+import re
+import signal
+import sqlite3
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from helpers import assert_one_line_error, modbot_process, run_cli, run_main, wait_until
+from helpers.search import store_contents, write_config
+from modbot.config import resolve_config
+from modbot.config.schema import ALGORITHMS
+from modbot.search.campaign import Job, derived_seed
+from modbot.search.concurrent import default_concurrency
+from modbot.search.evaluators import Evaluator
+from modbot.simulation.evaluate import EvalSettings, EvaluationResult
+
+
+def _alone(run_dir: Path, cfg: Path, algorithm: str, master: int, rep: int, evaluations: int) -> Path:
+    """The campaign's run ``algorithm`` rep ``rep`` started on its own (one worker, in-process)."""
+    seed = derived_seed(master, ALGORITHMS.index(algorithm), rep)
+    r = run_main(
+        "evolve",
+        "--algorithm",
+        algorithm,
+        "--config",
+        cfg,
+        "--evaluations",
+        str(evaluations),
+        "--seed",
+        str(seed),
+        "--out",
+        run_dir,
+        "--workers",
+        "1",
+        "--quiet",
+    )
+    assert r.returncode == 0, r.stderr
+    return run_dir
+
+
+def _experiment_args(cfg: Path, out: Path, evaluations: int, *backend: str) -> tuple[str, ...]:
+    return (
+        "experiment",
+        "--config",
+        str(cfg),
+        "--repetitions",
+        "2",
+        "--algorithms",
+        "ea,map-elites",
+        "--evaluations",
+        str(evaluations),
+        "--seed",
+        "4",
+        "--out",
+        str(out),
+        *backend,
+    )
+
+
+RUNS = [("ea", 0), ("map-elites", 0), ("ea", 1), ("map-elites", 1)]
+
+
+@pytest.fixture(scope="module")
+def references(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[tuple[str, int], dict]]:
+    root = tmp_path_factory.mktemp("alone")
+    cfg = write_config(root / "c.yaml", initial_population=20)
+    return cfg, {(a, r): store_contents(_alone(root / f"{a}-{r}", cfg, a, 4, r, 80)) for a, r in RUNS}
+
+
+def test_concurrent_runs_on_a_pool_each_equal_the_run_alone(tmp_path: Path, references) -> None:
+    cfg, alone = references
+    out = tmp_path / "exp"
+    r = run_main(*_experiment_args(cfg, out, 80, "--workers", "2", "--concurrent", "3"))
+    assert r.returncode == 0, r.stderr
+    assert "4 runs, up to 3 at once on 2 local workers" in r.stderr
+    for a, rep in RUNS:
+        assert store_contents(out / a / f"rep-{rep:02d}") == alone[(a, rep)], (a, rep)
+    # the progress has a bar for the campaign and one for every run while it is active
+    assert re.search(r"campaign:\s+\d+%\|.*running, \d/4 done", r.stderr)
+    for label in ("ea rep 0", "map-elites rep 0", "ea rep 1", "map-elites rep 1"):
+        assert f"{label}: starting" in r.stderr and re.search(rf"{label}:\s+\d+%\|", r.stderr), label
+    assert r.stdout.count("children reused") == 4
+
+
+def test_concurrent_runs_on_a_dask_cluster_each_equal_the_run_alone(tmp_path: Path, references) -> None:
+    pytest.importorskip("dask.distributed")
+    cfg, alone = references
+    out = tmp_path / "exp"
+    r = run_cli(*_experiment_args(cfg, out, 80, "--cluster", "local", "--workers", "2", "--quiet"), timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "up to 2 at once on Dask cluster local (2 workers)" in r.stderr  # the default K on 2 workers
+    for a, rep in RUNS:
+        assert store_contents(out / a / f"rep-{rep:02d}") == alone[(a, rep)], (a, rep)
+
+
+def _state(out: Path) -> dict[str, tuple[str, int]]:
+    """status and committed generations of every store under a campaign (read as another process)."""
+    found = {}
+    for p in sorted(out.rglob("run.sqlite")):
+        try:
+            c = sqlite3.connect(f"file:{p}?mode=ro", uri=True, timeout=1)
+            status = c.execute("SELECT value FROM meta WHERE key = 'status'").fetchone()[0]
+            gens = c.execute("SELECT COUNT(*) FROM generations").fetchone()[0]
+            c.close()
+        except sqlite3.Error:
+            continue
+        found[p.parent.relative_to(out).as_posix()] = (status, int(gens))
+    return found
+
+
+def test_a_killed_concurrent_experiment_resumes_every_unfinished_run(tmp_path: Path) -> None:
+    cfg = write_config(tmp_path / "c.yaml", evaluation={"warmup": 0.2, "duration": 1.0})
+    out = tmp_path / "exp"
+    args = (
+        "experiment",
+        "--config",
+        str(cfg),
+        "--repetitions",
+        "1",
+        "--algorithms",
+        "ea,nsga2",
+        "--evaluations",
+        "400",
+        "--seed",
+        "8",
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+        "--concurrent",
+        "2",
+        "--quiet",
+    )
+    proc = modbot_process(*args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        # both runs are in flight once each store holds a committed generation
+        wait_until(
+            lambda: (len(s := _state(out)) == 2 and all(g >= 1 for _, g in s.values())) or proc.poll() is not None,
+            "a committed generation in both runs",
+        )
+        assert proc.poll() is None, "the experiment ended before it could be killed"
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    at_kill = _state(out)
+    assert sorted(at_kill) == ["ea/rep-00", "nsga2/rep-00"]
+    assert all(status == "running" for status, _ in at_kill.values()), at_kill  # both cut mid-run
+    r = run_cli(*args)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.count("resuming after generation") == 2
+    for algorithm in ("ea", "nsga2"):
+        ref = _alone(tmp_path / f"alone-{algorithm}", cfg, algorithm, 8, 0, 400)
+        assert store_contents(out / algorithm / "rep-00") == store_contents(ref), algorithm
+
+
+class _Workers(Evaluator):
+    """An evaluator that only has a size (default_concurrency reads nothing else)."""
+
+    def __init__(self, workers: int, concurrent: bool = True) -> None:
+        self.workers = workers
+        self.concurrent = concurrent
+
+    def evaluate(self, genomes: object, settings: EvalSettings, on_done: object = None) -> list[EvaluationResult]:  # type: ignore[override]
+        raise AssertionError("not used")
+
+
+def test_default_concurrency_keeps_every_worker_busy() -> None:
+    jobs = [Job(Path(f"r{i}"), resolve_config("ea"), i, f"r{i}") for i in range(90)]
+    assert default_concurrency(_Workers(64), jobs) == 2
+    assert default_concurrency(_Workers(256), jobs) == 6
+    assert default_concurrency(_Workers(2), jobs) == 2
+    assert default_concurrency(_Workers(256), jobs[:3]) == 3  # never more than the runs
+    assert default_concurrency(_Workers(1), jobs) == default_concurrency(_Workers(8, False), jobs) == 1
+
+
+def test_bad_concurrency_is_one_line(tmp_path: Path) -> None:
+    cfg = write_config(tmp_path / "c.yaml")
+    r = run_main(*_experiment_args(cfg, tmp_path / "a", 40, "--workers", "1", "--concurrent", "0"))
+    assert_one_line_error(r, "--concurrent must be at least 1")
+    r = run_main(*_experiment_args(cfg, tmp_path / "b", 40, "--workers", "1", "--concurrent", "2"))
+    assert_one_line_error(r, "--concurrent 2 needs --workers 2 or more")
