@@ -18,7 +18,7 @@ from pathlib import Path
 from modbot.config import resolve_config
 from modbot.genome.io import genome_to_json
 from modbot.genome.tree import Genome
-from modbot.search.evaluators import Evaluator
+from modbot.search.evaluators import Evaluator, OnDone
 from modbot.search.runner import EvolutionRun
 from modbot.simulation.evaluate import EvalSettings, EvaluationResult
 from modbot.simulation.phenotype import realise
@@ -28,7 +28,9 @@ from modbot.storage import RunStore
 class StandInEvaluator(Evaluator):
     """Real descriptors, pseudo-random but deterministic fitness in [0, 1) (no physics)."""
 
-    def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
+    def evaluate(
+        self, genomes: Sequence[Genome], settings: EvalSettings, on_done: OnDone | None = None
+    ) -> list[EvaluationResult]:
         out = []
         for g in genomes:
             ph = realise(g)

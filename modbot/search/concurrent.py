@@ -1,25 +1,33 @@
-"""Several runs of a campaign in flight at once on one evaluator, so a cluster stays busy.
+"""Several runs of a campaign in flight at once on shared workers, so a cluster stays busy.
 
 One run alone leaves workers idle: while it waits for the slowest robots of a batch, and
 while it selects and commits between batches, nothing else is queued; with results reused
-a batch also holds fewer simulations than workers. Here up to K runs proceed at once, one
-thread each, all submitting to the same evaluator (one Dask client or process pool), whose
-queue then always holds work. Each run keeps its own RNG, cache and store, and its results
-come back in its own submission order, so every run is identical to the same run alone.
-Runs are started in campaign order; a run that is already finished (or stalled) is
-skipped, an unfinished one resumed: a killed campaign restarted continues every run.
+a batch also holds fewer simulations than workers. Here up to K runs proceed at once, all
+submitting to the same workers (a Dask cluster's scheduler, or one local process pool),
+whose queue then always holds work: on a cluster each run in flight is a process with its
+own client (so the runs' own Python work is not serialised by one GIL), on a local pool a
+thread. Each run keeps its own RNG, cache and store, and its results come back in its own
+submission order, so every run is identical to the same run alone. Runs are started in
+campaign order; a run that is already finished (or stalled) is skipped, an unfinished one
+resumed: a killed campaign restarted continues every run.
 """
 
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
 import queue
+import signal
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
+from modbot.errors import ModbotError
 from modbot.search.campaign import Job, job_status, open_job
 from modbot.search.evaluators import Evaluator
+from modbot.search.lifetime import die_with_parent
 from modbot.search.runner import EvaluationProgress, EvolutionRun, Progress, RunSummary
 from modbot.storage import ENDED
 
@@ -88,6 +96,32 @@ def default_concurrency(evaluator: Evaluator, jobs: Sequence[Job]) -> int:
     return max(1, min(len(jobs), max(2, math.ceil(4 * evaluator.workers / batch))))
 
 
+def run_one(
+    index: int,
+    job: Job,
+    evaluator: Evaluator,
+    on_event: Callable[[Event], None],
+    should_stop: Callable[[], bool],
+) -> RunSummary | None:
+    """Run (or resume, or skip when ended) one job of a campaign, reporting its events."""
+    status = job_status(job)
+    if status in ENDED:
+        assert status is not None
+        on_event(JobSkipped(index, job, status))
+        return None
+    with open_job(job) as store:
+        run = EvolutionRun(job.config, job.seed, store)
+        on_event(JobStarted(index, job, run.evaluations, run.resumed_from))
+        summary = run.run(
+            evaluator,
+            lambda p: on_event(JobGeneration(index, job, p)),
+            on_evaluation=lambda p: on_event(JobEvaluated(index, job, p)),
+            should_stop=should_stop,
+        )
+    on_event(JobEnded(index, job, summary))
+    return summary
+
+
 def run_jobs(
     jobs: Sequence[Job],
     evaluator: Evaluator,
@@ -97,36 +131,34 @@ def run_jobs(
 ) -> list[RunSummary | None]:
     """Run every job, at most ``concurrent`` at once; the summary of each (None if skipped).
 
-    ``on_event`` is called from the runs' threads (it must be thread-safe). The first error
-    of any run stops the others after their generation in flight and is raised here; so is
-    a KeyboardInterrupt of the calling thread (``stop`` is set, committed work stays).
+    On a Dask cluster each run in flight is a process of its own with its own client of
+    the cluster's scheduler: a run's main-process work (variation, selection, commits; a
+    few hundred ms per generation) then uses its own core instead of sharing the GIL with
+    every other run. On a local pool the runs are threads sharing the pool. ``on_event``
+    is called in this process (from the runs' threads for a pool: it must be thread-safe).
+    The first error of any run stops the others after their generation in flight and is
+    raised here; so is a KeyboardInterrupt (committed work stays).
     """
     if concurrent < 1:
         raise ValueError("concurrent must be at least 1")
-    stop = stop or threading.Event()
+    address = getattr(evaluator, "scheduler_address", None)
+    if concurrent > 1 and isinstance(address, str):
+        return _in_processes(jobs, address, concurrent, on_event)
+    return _in_threads(jobs, evaluator, concurrent, on_event, stop or threading.Event())
+
+
+def _in_threads(
+    jobs: Sequence[Job],
+    evaluator: Evaluator,
+    concurrent: int,
+    on_event: Callable[[Event], None],
+    stop: threading.Event,
+) -> list[RunSummary | None]:
     todo: queue.SimpleQueue[tuple[int, Job]] = queue.SimpleQueue()
     for item in enumerate(jobs):
         todo.put(item)
     summaries: list[RunSummary | None] = [None] * len(jobs)
     errors: list[BaseException] = []
-
-    def one(index: int, job: Job) -> RunSummary | None:
-        status = job_status(job)
-        if status in ENDED:
-            assert status is not None
-            on_event(JobSkipped(index, job, status))
-            return None
-        with open_job(job) as store:
-            run = EvolutionRun(job.config, job.seed, store)
-            on_event(JobStarted(index, job, run.evaluations, run.resumed_from))
-            summary = run.run(
-                evaluator,
-                lambda p: on_event(JobGeneration(index, job, p)),
-                on_evaluation=lambda p: on_event(JobEvaluated(index, job, p)),
-                should_stop=stop.is_set,
-            )
-        on_event(JobEnded(index, job, summary))
-        return summary
 
     def worker() -> None:
         while not stop.is_set():
@@ -135,7 +167,7 @@ def run_jobs(
             except queue.Empty:
                 return
             try:
-                summaries[index] = one(index, job)
+                summaries[index] = run_one(index, job, evaluator, on_event, stop.is_set)
             except BaseException as exc:  # noqa: BLE001 - handed to the calling thread
                 errors.append(exc)
                 stop.set()
@@ -155,4 +187,87 @@ def run_jobs(
         raise
     if errors:
         raise errors[0]
+    return summaries
+
+
+# ---- one process per run in flight (Dask clusters) ---------------------------------------
+def _portable(exc: BaseException) -> BaseException:
+    """The error as the parent can receive it (a ModbotError keeps its class and message)."""
+    if isinstance(exc, ModbotError):
+        return exc
+    return ModbotError(f"a run failed: {type(exc).__name__}: {exc}")
+
+
+def _process_main(address: str, jobs: Any, events: Any, stop: Any, parent: int) -> None:
+    """A child process: run jobs from the queue on its own client of the cluster."""
+    die_with_parent()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the campaign
+    if os.getppid() != parent:  # the parent died before the death signal was armed
+        return
+    from modbot.search.evaluators import DaskEvaluator
+
+    try:
+        with DaskEvaluator(address) as evaluator:
+            while not stop.is_set():
+                item = jobs.get()
+                if item is None:
+                    break
+                index, job = item
+                run_one(index, job, evaluator, lambda e: events.put(("event", e)), stop.is_set)
+    except BaseException as exc:  # noqa: BLE001 - reported to the parent
+        events.put(("error", _portable(exc)))
+    events.put(("exit", None))
+
+
+def _in_processes(
+    jobs: Sequence[Job], address: str, concurrent: int, on_event: Callable[[Event], None]
+) -> list[RunSummary | None]:
+    ctx = multiprocessing.get_context("spawn")
+    todo: Any = ctx.Queue()
+    events: Any = ctx.Queue()
+    stop = ctx.Event()
+    n = min(concurrent, len(jobs))
+    for item in enumerate(jobs):
+        todo.put(item)
+    for _ in range(n):
+        todo.put(None)
+    procs = [
+        ctx.Process(target=_process_main, args=(address, todo, events, stop, os.getpid()), daemon=True)
+        for _ in range(n)
+    ]
+    for p in procs:
+        p.start()
+    summaries: list[RunSummary | None] = [None] * len(jobs)
+    error: BaseException | None = None
+    exited = 0
+    try:
+        while exited < n:
+            try:
+                kind, payload = events.get(timeout=0.5)
+            except queue.Empty:
+                dead = [p.exitcode for p in procs if p.exitcode not in (None, 0)]
+                if dead:
+                    raise ModbotError(f"a run process died (exit code {dead[0]}); restart to resume") from None
+                continue
+            if kind == "event":
+                if isinstance(payload, JobEnded):
+                    summaries[payload.index] = payload.summary
+                on_event(payload)
+            elif kind == "error":
+                error = error or payload
+                stop.set()
+            else:
+                exited += 1
+    except BaseException:
+        stop.set()
+        for p in procs:
+            p.terminate()
+        raise
+    finally:
+        for p in procs:
+            p.join(timeout=30)
+            if p.is_alive():
+                p.terminate()
+    if error is not None:
+        raise error
     return summaries

@@ -16,11 +16,13 @@ import os
 import signal
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from multiprocessing import forkserver
 from typing import Any
 
 from modbot.errors import ModbotError
 from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.tree import Genome
+from modbot.search.lifetime import POOL_PARENT, die_with_parent
 from modbot.simulation.evaluate import EvalSettings, EvaluationResult, evaluate
 
 
@@ -30,8 +32,10 @@ def evaluate_dict(genome: dict[str, Any], settings: EvalSettings) -> EvaluationR
 
 
 def _worker_init() -> None:
-    """Workers leave Ctrl-C to the main process, which stops the run cleanly."""
+    """Workers leave Ctrl-C to the main process, which stops the run cleanly, and die with
+    their forkserver (which dies with the main process), even after a kill -9."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent()
 
 
 def _evaluate_chunk(genomes: list[dict[str, Any]], settings: EvalSettings) -> list[EvaluationResult]:
@@ -90,8 +94,13 @@ class SerialEvaluator(Evaluator):
         return "1 local worker"
 
 
-def _chunks(items: list[Any], n_chunks: int) -> list[list[Any]]:
-    size = max(1, -(-len(items) // n_chunks))
+def chunk_size(n: int, workers: int, smallest: int = 1) -> int:
+    """Robots per task for a batch of n: about 16 tasks per worker (so the largest-first
+    order evens the workers out), but never fewer robots than ``smallest``."""
+    return max(smallest, -(-n // (workers * 16)))
+
+
+def _chunks(items: list[Any], size: int) -> list[list[Any]]:
     return [items[i : i + size] for i in range(0, len(items), size)]
 
 
@@ -119,14 +128,22 @@ def _scatter_back(order: list[int], parts: Any) -> list[EvaluationResult]:
 
 
 class LocalPoolEvaluator(Evaluator):
-    """A pool of worker processes on this machine (default: one per core)."""
+    """A pool of worker processes on this machine (default: one per core).
+
+    Create it in a thread that outlives it (the CLI's main thread): its processes are
+    tied to that thread's process so a killed modbot leaves none behind.
+    """
 
     concurrent = True
 
     def __init__(self, workers: int | None = None) -> None:
         self.workers = workers or os.cpu_count() or 1
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["modbot.search.evaluators"])
+        os.environ[POOL_PARENT] = str(os.getpid())
+        ctx.set_forkserver_preload(["modbot.search._pool_preload", "modbot.search.evaluators"])
+        # Start the forkserver now, from this thread: it dies with the thread that started it
+        # (see `lifetime`), and run threads of a campaign come and go.
+        forkserver.ensure_running()
         self._pool: ProcessPoolExecutor | None = ProcessPoolExecutor(
             self.workers, mp_context=ctx, initializer=_worker_init
         )
@@ -138,7 +155,7 @@ class LocalPoolEvaluator(Evaluator):
         pool = self._pool
         assert pool is not None, "evaluator is closed"
         order = _largest_first(genomes)
-        chunks = _chunks([genome_to_dict(genomes[i]) for i in order], self.workers * 16)
+        chunks = _chunks([genome_to_dict(genomes[i]) for i in order], chunk_size(len(order), self.workers))
         futures: list[Future[list[EvaluationResult]]] = [pool.submit(_evaluate_chunk, c, settings) for c in chunks]
         return _scatter_back(order, _collect(futures, as_completed, on_done))
 
@@ -152,6 +169,17 @@ class LocalPoolEvaluator(Evaluator):
     def description(self) -> str:
         """What a progress line says about the backend."""
         return f"{self.workers} local workers"
+
+
+def dask_task_robots(workers: int) -> int:
+    """The fewest robots per Dask task on a cluster of that many workers.
+
+    The scheduler hands out tasks one at a time (about 2 ms each measured on a busy 2-core
+    machine, `benchmarks/campaign_scale.py`), so one robot per task would cap a large
+    cluster: tasks hold enough robots that W workers ask the scheduler at most ~W / (32 x
+    robot cost) times a second, i.e. one robot up to 32 workers, 2 at 64, 8 at 256.
+    """
+    return max(1, -(-workers // 32))
 
 
 class DaskEvaluator(Evaluator):
@@ -179,6 +207,11 @@ class DaskEvaluator(Evaluator):
         self.address = address
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
+    @property
+    def scheduler_address(self) -> str:
+        """Where other processes reach this cluster's scheduler (`tcp://...`, also for 'local')."""
+        return str(self._cluster.scheduler_address if self._cluster is not None else self._client.scheduler.address)
+
     def evaluate(
         self, genomes: Sequence[Genome], settings: EvalSettings, on_done: OnDone | None = None
     ) -> list[EvaluationResult]:
@@ -188,7 +221,8 @@ class DaskEvaluator(Evaluator):
         if not genomes:
             return []
         order = _largest_first(genomes)
-        chunks = _chunks([genome_to_dict(genomes[i]) for i in order], self.workers * 16)
+        size = chunk_size(len(order), self.workers, dask_task_robots(self.workers))
+        chunks = _chunks([genome_to_dict(genomes[i]) for i in order], size)
         futures = self._client.map(_evaluate_chunk, chunks, settings=settings, pure=False)
         if not on_done:
             return _scatter_back(order, self._client.gather(futures))

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sqlite3
 import time
 from collections.abc import Iterable, Sequence
@@ -102,6 +103,26 @@ def _none_if_nan(value: float) -> float | None:
     return None if math.isnan(value) else value
 
 
+def _lock_for_writing(path: Path) -> int | None:
+    """An exclusive advisory lock on the store file for as long as one writer has it open,
+    so two processes never continue the same run (a second `--resume`, or an experiment
+    restarted while a run of the old one is still going). The kernel drops it when the
+    process dies, even by kill -9. None where flock does not exist (not POSIX)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        return None
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise StoreError(
+            f"{path.parent} is being written by another modbot process; wait for it to end or stop it first"
+        ) from None
+    return fd
+
+
 def _connect(path: Path, readonly: bool) -> sqlite3.Connection:
     """A connection that, when readonly, refuses every write (SQLite may still recover a
     transaction a killed run left behind, which only restores the last committed state)."""
@@ -120,6 +141,13 @@ class RunStore:
         self._conn = conn
         self.readonly = readonly
         self._meta_cache: dict[str, str] | None = None
+        self._lock: int | None = None
+        if not readonly:
+            try:
+                self._lock = _lock_for_writing(path)
+            except StoreError:
+                conn.close()
+                raise
 
     # ---- opening ---------------------------------------------------------------------
     @classmethod
@@ -195,8 +223,11 @@ class RunStore:
         return store
 
     def close(self) -> None:
-        """Close the connection (what is committed stays committed)."""
+        """Close the connection (what is committed stays committed) and release the lock."""
         self._conn.close()
+        if self._lock is not None:
+            os.close(self._lock)
+            self._lock = None
 
     def __enter__(self) -> Self:
         return self

@@ -114,7 +114,12 @@ def _state(out: Path) -> dict[str, tuple[str, int]]:
     return found
 
 
-def test_a_killed_concurrent_experiment_resumes_every_unfinished_run(tmp_path: Path) -> None:
+@pytest.mark.parametrize(
+    "backend", [("--workers", "2"), ("--cluster", "local", "--workers", "2")], ids=["pool-threads", "dask-processes"]
+)
+def test_a_killed_concurrent_experiment_resumes_every_unfinished_run(tmp_path: Path, backend: tuple[str, ...]) -> None:
+    if "--cluster" in backend:
+        pytest.importorskip("dask.distributed")
     cfg = write_config(tmp_path / "c.yaml", evaluation={"warmup": 0.2, "duration": 1.0})
     out = tmp_path / "exp"
     args = (
@@ -131,8 +136,7 @@ def test_a_killed_concurrent_experiment_resumes_every_unfinished_run(tmp_path: P
         "8",
         "--out",
         str(out),
-        "--workers",
-        "2",
+        *backend,
         "--concurrent",
         "2",
         "--quiet",
@@ -151,7 +155,9 @@ def test_a_killed_concurrent_experiment_resumes_every_unfinished_run(tmp_path: P
     at_kill = _state(out)
     assert sorted(at_kill) == ["ea/rep-00", "nsga2/rep-00"]
     assert all(status == "running" for status, _ in at_kill.values()), at_kill  # both cut mid-run
-    r = run_cli(*args)
+    # a process of the killed campaign still writing a run would hold its store's lock and
+    # make the restart fail: every helper process died with the campaign
+    r = run_cli(*args, timeout=300)
     assert r.returncode == 0, r.stderr
     assert r.stderr.count("resuming after generation") == 2
     for algorithm in ("ea", "nsga2"):

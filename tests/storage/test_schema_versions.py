@@ -114,3 +114,18 @@ def test_a_store_killed_while_being_created_is_created_again(tmp_path: Path) -> 
     assert not is_blank(garbage / "run.sqlite")
     with pytest.raises(StoreError, match="already holds a run"):
         RunStore.create(garbage, algorithm="ea", seed=1, config={})
+
+
+def test_one_writer_at_a_time(tmp_path: Path) -> None:
+    """Two processes never continue the same run: the second writer is refused in one line
+    (the kernel releases the lock when the first dies, even by kill -9)."""
+    run = write_store(tmp_path / "run")
+    with RunStore.open(run, readonly=False):
+        with pytest.raises(StoreError, match="being written by another modbot process"):
+            RunStore.open(run, readonly=False)
+        with RunStore.open(run) as reader:  # readers are never locked out
+            assert reader.last_generation() == 2
+        r = run_main("evolve", "--resume", "--out", run)
+        assert_one_line_error(r, "being written by another modbot process")
+    with RunStore.open(run, readonly=False) as store:  # released on close
+        assert store.last_generation() == 2
