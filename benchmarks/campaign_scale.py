@@ -145,23 +145,37 @@ def simulate(
     sched: float,
     worker_overhead: float,
     smallest_chunk: int,
+    main_mode: str = "processes",
     seed: int = 0,
 ) -> Outcome:
-    """Wall time and utilisation of the campaign under modbot's scheduling (see the module doc)."""
+    """Wall time and utilisation of the campaign under modbot's scheduling (module doc).
+
+    ``main_mode`` says where a run's own work between batches runs: "processes" (each run
+    in flight on a core of its own: modbot on a cluster), "threads" (all runs share one
+    core, the GIL) or "shared" (on the workers' own cores: one machine, as in the check).
+    """
     rng = np.random.default_rng(seed)
-    free = [0.0] * workers
-    heapq.heapify(free)
-    sched_free = 0.0
-    busy = 0.0
+    free = [0.0] * workers  # when each worker (core) is next free
+    sched_free = gil_free = busy = end = 0.0
     waiting = list(range(len(plans)))[::-1]
     gen = [0] * len(plans)
-    events: list[tuple[float, int]] = []
+    events: list[tuple[float, int, int]] = []  # (time, 0 = main step due / 1 = batch submitted, run)
     for _ in range(min(concurrent, len(plans))):
-        r = waiting.pop()
-        heapq.heappush(events, (main[plans[r].algorithm], r))
-    end = 0.0
+        heapq.heappush(events, (0.0, 0, waiting.pop()))
     while events:
-        t, r = heapq.heappop(events)
+        t, kind, r = heapq.heappop(events)
+        if kind == 0:  # the run selects, varies and commits, then submits its next batch
+            cost = main[plans[r].algorithm]
+            if main_mode == "threads":
+                gil_free = max(t, gil_free) + cost
+                ready = gil_free
+            elif main_mode == "shared":
+                ready = max(t, heapq.heappop(free)) + cost
+                heapq.heappush(free, ready)
+            else:
+                ready = t + cost
+            heapq.heappush(events, (ready, 1, r))
+            continue
         n = plans[r].simulated[gen[r]]
         done = t
         if n:
@@ -177,22 +191,25 @@ def simulate(
                 done = max(done, finish)
         gen[r] += 1
         if gen[r] < len(plans[r].simulated):
-            heapq.heappush(events, (done + main[plans[r].algorithm], r))
+            heapq.heappush(events, (done, 0, r))
         else:
             end = max(end, done)
             if waiting:
-                nxt = waiting.pop()
-                heapq.heappush(events, (done + main[plans[nxt].algorithm], nxt))
+                heapq.heappush(events, (done, 0, waiting.pop()))
     return Outcome(end, busy / (workers * end))
 
 
 class _Size(Evaluator):
-    """What default_concurrency reads of a cluster: its number of workers."""
+    """What default_concurrency reads of a cluster: its workers and robots per task."""
 
     concurrent = True
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
+
+    @property
+    def task_robots(self) -> int:
+        return dask_task_robots(self.workers)
 
     def evaluate(self, genomes, settings, on_done=None):  # type: ignore[no-untyped-def]
         raise AssertionError("the model does not evaluate")
@@ -225,8 +242,12 @@ def check(sched: float, worker_overhead: float, evaluations: int) -> None:
     with tempfile.TemporaryDirectory() as tmp, DaskEvaluator("local", 2) as evaluator:
         evaluator.evaluate([random_genome(np.random.default_rng(0))], settings)  # warm up
         k_default = default_concurrency(evaluator, campaign_jobs(Path(tmp), evaluations, user))
-        measured = {k: real_campaign(Path(tmp) / f"k{k}", evaluations, user, k, evaluator) for k in (1, 2, 3)}
-        jobs = campaign_jobs(Path(tmp) / "k1", evaluations, user)
+        measured: dict[int, float] = {}
+        for rep in range(2):  # interleaved, best of two: the machine may be shared
+            for k in (1, 2, 3):
+                wall = real_campaign(Path(tmp) / f"k{k}-{rep}", evaluations, user, k, evaluator)
+                measured[k] = min(wall, measured.get(k, wall))
+        jobs = campaign_jobs(Path(tmp) / "k1-0", evaluations, user)
         plans = []
         for job in jobs:
             with RunStore.open(job.out) as s:
@@ -235,10 +256,11 @@ def check(sched: float, worker_overhead: float, evaluations: int) -> None:
     print("  main process per generation: " + ", ".join(f"{a} {1e3 * t:.0f} ms" for a, t in main.items()))
     smallest = dask_task_robots(2)
     for k in (1, 2, 3):
-        model = simulate(plans, 2, k, costs, main, sched, worker_overhead, smallest)
+        # one 2-core machine: the runs' own work takes turns with the workers on its cores
+        model = simulate(plans, 2, k, costs, main, sched, worker_overhead, smallest, "shared")
         tag = " (default)" if k == k_default else ""
         print(
-            f"  {k} run(s) in flight{tag}: measured {measured[k]:6.1f} s, model {model.wall:6.1f} s "
+            f"  {k} run(s) in flight{tag:<10}: measured {measured[k]:6.1f} s, model {model.wall:6.1f} s "
             f"({100 * (model.wall / measured[k] - 1):+.0f} %), model utilisation {100 * model.utilisation:.0f} %"
         )
 
@@ -250,6 +272,7 @@ def main() -> None:
     ap.add_argument("--robots", type=int, default=80, help="random robots timed for the cost distribution")
     ap.add_argument("--check-evaluations", type=int, default=600, help="budget of each run of the check")
     ap.add_argument("--skip-check", action="store_true", help="model only, no real LocalCluster campaign")
+    ap.add_argument("--concurrency", default="", help="more runs-in-flight counts to model, e.g. 4,8,16")
     args = ap.parse_args()
 
     costs = robot_costs(EvalSettings(), args.robots, seed=7)
@@ -285,17 +308,21 @@ def main() -> None:
         )
     )
     fake_jobs = [Job(Path("."), resolve_config(p.algorithm), 0, "") for p in plans]
+    extra = [int(k) for k in args.concurrency.split(",") if k]
     for w in (64, 256):
         smallest = dask_task_robots(w)
         k_default = default_concurrency(_Size(w), fake_jobs)
-        print(f"  {w} workers (tasks of at least {smallest} robot(s)); ideal {work / w / 3600:.2f} h")
-        for label, k in (("one run at a time", 1), (f"{k_default} in flight (default)", k_default)):
-            t0 = time.perf_counter()
-            o = simulate(plans, w, k, costs, main, sched, worker_overhead, smallest)
-            print(
-                f"    {label:<24} utilisation {100 * o.utilisation:5.1f} %   wall {o.wall / 3600:6.2f} h"
-                f"   (simulated in {time.perf_counter() - t0:.0f} s)"
-            )
+        print(
+            f"  {w} workers (tasks of at least {smallest} robot(s)); "
+            f"all simulation spread evenly: {work / w / 3600:.2f} h"
+        )
+        rows = [("one run at a time", 1, "processes"), (f"{k_default} in flight (default)", k_default, "processes")]
+        rows.append((f"{k_default} in flight as threads", k_default, "threads"))
+        rows += [(f"{k} in flight", k, "processes") for k in extra]
+        rows += [(f"{k} in flight as threads", k, "threads") for k in extra]
+        for label, k, mode in rows:
+            o = simulate(plans, w, k, costs, main, sched, worker_overhead, smallest, mode)
+            print(f"    {label:<28} utilisation {100 * o.utilisation:5.1f} %   wall {o.wall / 3600:6.2f} h")
     if not args.skip_check:
         check(sched, worker_overhead, args.check_evaluations)
 

@@ -261,8 +261,9 @@ def _common(p: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="K",
-        help="runs in flight at once on the shared workers (default: enough to keep every worker busy, "
-        "max(2, 4 x workers / batch size); 1 with a single worker)",
+        help="runs in flight at once on the shared workers; on a cluster each is a process (default: enough "
+        "to keep every worker busy, max(2, 10 x workers x robots per task / batch size), e.g. 7 on 64 "
+        "workers; 1 with a single worker)",
     )
     add_backend_arguments(p)
 

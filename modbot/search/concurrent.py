@@ -84,16 +84,19 @@ Event = JobStarted | JobSkipped | JobEvaluated | JobGeneration | JobEnded
 def default_concurrency(evaluator: Evaluator, jobs: Sequence[Job]) -> int:
     """Runs in flight by default: enough for every worker to find queued work.
 
-    With a batch of b children, about b/2 of which are new robots (the issue's measured
-    reuse shares are 55-73 %), K runs keep about K*b/2 simulations queued; K = 4 * workers
-    / b, and at least 2 so one run's selection and commit overlap another's batch. The
-    campaign_scale benchmark projects the utilisation this gives on 64 and 256 workers.
-    An evaluator that cannot be shared between threads runs one run at a time.
+    A run in flight keeps about (batch x new share) / task_robots tasks queued per
+    generation (about 80 new robots of a batch of 200), and between two batches it leaves
+    the workers for its own selection and commit. `benchmarks/campaign_scale.py` models the
+    campaign: about 10 x workers x task_robots / batch runs keep >= 90 % of the workers busy
+    (7 on 64 workers; all 90 of a paper campaign on 256). At least 2, so one run's own work
+    overlaps another's batch; never more than the runs; 1 when the evaluator cannot be
+    shared (one local worker).
     """
     if not evaluator.concurrent or evaluator.workers < 2 or not jobs:
         return 1
     batch = min(j.config.batch_size for j in jobs)
-    return max(1, min(len(jobs), max(2, math.ceil(4 * evaluator.workers / batch))))
+    wanted = math.ceil(10 * evaluator.workers * evaluator.task_robots / batch)
+    return max(1, min(len(jobs), max(2, wanted)))
 
 
 def run_one(

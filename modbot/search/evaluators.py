@@ -53,6 +53,11 @@ class Evaluator(abc.ABC):
     #: True when several threads may call `evaluate` at once (the pools and Dask).
     concurrent: bool = False
 
+    @property
+    def task_robots(self) -> int:
+        """The fewest robots this evaluator puts in one task (more on large Dask clusters)."""
+        return 1
+
     @abc.abstractmethod
     def evaluate(
         self, genomes: Sequence[Genome], settings: EvalSettings, on_done: OnDone | None = None
@@ -208,6 +213,11 @@ class DaskEvaluator(Evaluator):
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
     @property
+    def task_robots(self) -> int:
+        """The fewest robots per task on this cluster (`dask_task_robots`)."""
+        return dask_task_robots(self.workers)
+
+    @property
     def scheduler_address(self) -> str:
         """Where other processes reach this cluster's scheduler (`tcp://...`, also for 'local')."""
         return str(self._cluster.scheduler_address if self._cluster is not None else self._client.scheduler.address)
@@ -221,7 +231,7 @@ class DaskEvaluator(Evaluator):
         if not genomes:
             return []
         order = _largest_first(genomes)
-        size = chunk_size(len(order), self.workers, dask_task_robots(self.workers))
+        size = chunk_size(len(order), self.workers, self.task_robots)
         chunks = _chunks([genome_to_dict(genomes[i]) for i in order], size)
         futures = self._client.map(_evaluate_chunk, chunks, settings=settings, pure=False)
         if not on_done:

@@ -166,22 +166,31 @@ def test_a_killed_concurrent_experiment_resumes_every_unfinished_run(tmp_path: P
 
 
 class _Workers(Evaluator):
-    """An evaluator that only has a size (default_concurrency reads nothing else)."""
+    """An evaluator that only has a size and a task size (all default_concurrency reads)."""
 
-    def __init__(self, workers: int, concurrent: bool = True) -> None:
+    def __init__(self, workers: int, concurrent: bool = True, task_robots: int = 1) -> None:
         self.workers = workers
         self.concurrent = concurrent
+        self._task_robots = task_robots
+
+    @property
+    def task_robots(self) -> int:
+        return self._task_robots
 
     def evaluate(self, genomes: object, settings: EvalSettings, on_done: object = None) -> list[EvaluationResult]:  # type: ignore[override]
         raise AssertionError("not used")
 
 
 def test_default_concurrency_keeps_every_worker_busy() -> None:
+    from modbot.search.evaluators import dask_task_robots
+
     jobs = [Job(Path(f"r{i}"), resolve_config("ea"), i, f"r{i}") for i in range(90)]
-    assert default_concurrency(_Workers(64), jobs) == 2
-    assert default_concurrency(_Workers(256), jobs) == 6
+    assert [dask_task_robots(w) for w in (2, 32, 64, 256)] == [1, 1, 2, 8]
+    assert default_concurrency(_Workers(64, task_robots=2), jobs) == 7  # ceil(10 x 64 x 2 / 200)
+    assert default_concurrency(_Workers(256, task_robots=8), jobs) == 90  # every run of the campaign
+    assert default_concurrency(_Workers(64), jobs) == 4
     assert default_concurrency(_Workers(2), jobs) == 2
-    assert default_concurrency(_Workers(256), jobs[:3]) == 3  # never more than the runs
+    assert default_concurrency(_Workers(256, task_robots=8), jobs[:3]) == 3  # never more than the runs
     assert default_concurrency(_Workers(1), jobs) == default_concurrency(_Workers(8, False), jobs) == 1
 
 
