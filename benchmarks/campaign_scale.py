@@ -64,9 +64,11 @@ def robot_costs(settings: EvalSettings, n: int, seed: int) -> np.ndarray:
     return np.array([c for _, c in out])
 
 
-def dask_overheads() -> tuple[float, float]:
-    """(scheduler seconds per task, worker seconds per task) on a 2-worker LocalCluster."""
-    from dask.distributed import Client, LocalCluster
+def dask_overheads() -> tuple[float, float, float]:
+    """On a 2-worker LocalCluster: (scheduler seconds per task, worker seconds per task,
+    seconds a run waits per batch beyond its tasks: submitting and collecting a batch of
+    32 no-op tasks the way DaskEvaluator does, map + as_completed + result)."""
+    from dask.distributed import Client, LocalCluster, as_completed
 
     with (
         LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
@@ -81,7 +83,13 @@ def dask_overheads() -> tuple[float, float]:
         t0 = time.perf_counter()
         client.gather(client.map(_sleep, [nap] * n, pure=False))
         worker = max(0.0, 2 * (time.perf_counter() - t0) / n - nap)
-    return sched, worker
+        reps = 20
+        t0 = time.perf_counter()
+        for _ in range(reps):
+            for f in as_completed(client.map(_noop, range(32), pure=False)):
+                f.result()
+        batch = max(0.0, (time.perf_counter() - t0) / reps - 32 * sched)
+    return sched, worker, batch
 
 
 def _noop(x: object) -> object:
@@ -146,6 +154,7 @@ def simulate(
     worker_overhead: float,
     smallest_chunk: int,
     main_mode: str = "processes",
+    batch_overhead: float = 0.0,
     seed: int = 0,
 ) -> Outcome:
     """Wall time and utilisation of the campaign under modbot's scheduling (module doc).
@@ -189,6 +198,7 @@ def simulate(
                 heapq.heappush(free, finish)
                 busy += work
                 done = max(done, finish)
+        done += batch_overhead if n else 0.0
         gen[r] += 1
         if gen[r] < len(plans[r].simulated):
             heapq.heappush(events, (done, 0, r))
@@ -228,7 +238,7 @@ def real_campaign(root: Path, evaluations: int, user: dict[str, object], k: int,
     return time.perf_counter() - t0
 
 
-def check(sched: float, worker_overhead: float, evaluations: int) -> None:
+def check(sched: float, worker_overhead: float, batch: float, evaluations: int) -> None:
     user: dict[str, object] = {
         "evaluation": {"warmup": 0.5, "duration": 2.5},
         "map-elites": {"initial_population": 200},
@@ -243,8 +253,14 @@ def check(sched: float, worker_overhead: float, evaluations: int) -> None:
         evaluator.evaluate([random_genome(np.random.default_rng(0))], settings)  # warm up
         k_default = default_concurrency(evaluator, campaign_jobs(Path(tmp), evaluations, user))
         measured: dict[int, float] = {}
+        effective: list[float] = []
+        rng = np.random.default_rng(5)
+        calibration = [random_genome(rng) for _ in range(64)]
         for rep in range(2):  # interleaved, best of two: the machine may be shared
             for k in (1, 2, 3):
+                t0 = time.perf_counter()  # a robot's cost on these workers, just now
+                evaluator.evaluate(calibration, settings)
+                effective.append(2 * (time.perf_counter() - t0) / len(calibration))
                 wall = real_campaign(Path(tmp) / f"k{k}-{rep}", evaluations, user, k, evaluator)
                 measured[k] = min(wall, measured.get(k, wall))
         jobs = campaign_jobs(Path(tmp) / "k1-0", evaluations, user)
@@ -254,10 +270,14 @@ def check(sched: float, worker_overhead: float, evaluations: int) -> None:
                 plans.append(Plan(job.config.algorithm, tuple(int(x) for x in s.generation_arrays().simulated)))
         main = main_times([(j.out, j.config, j.seed) for j in jobs], Path(tmp))
     print("  main process per generation: " + ", ".join(f"{a} {1e3 * t:.0f} ms" for a, t in main.items()))
+    # the cost distribution's shape from single robots, its scale from the cluster's own
+    # throughput measured between the campaigns (which includes the per-task overhead)
+    costs = costs * (float(np.median(effective)) / costs.mean())
+    print(f"  robot cost on the cluster's workers between the campaigns: {1e3 * costs.mean():.1f} ms")
     smallest = dask_task_robots(2)
     for k in (1, 2, 3):
         # one 2-core machine: the runs' own work takes turns with the workers on its cores
-        model = simulate(plans, 2, k, costs, main, sched, worker_overhead, smallest, "shared")
+        model = simulate(plans, 2, k, costs, main, sched, 0.0, smallest, "shared", batch)
         tag = " (default)" if k == k_default else ""
         print(
             f"  {k} run(s) in flight{tag:<10}: measured {measured[k]:6.1f} s, model {model.wall:6.1f} s "
@@ -273,17 +293,22 @@ def main() -> None:
     ap.add_argument("--check-evaluations", type=int, default=600, help="budget of each run of the check")
     ap.add_argument("--skip-check", action="store_true", help="model only, no real LocalCluster campaign")
     ap.add_argument("--concurrency", default="", help="more runs-in-flight counts to model, e.g. 4,8,16")
+    ap.add_argument("--check-only", action="store_true", help="only the check on a real LocalCluster")
     args = ap.parse_args()
 
+    sched, worker_overhead, batch = dask_overheads()
+    print(
+        f"Dask LocalCluster (2 workers): scheduler {1e3 * sched:.2f} ms per task "
+        f"({1 / sched:.0f} tasks/s), worker overhead {1e3 * worker_overhead:.2f} ms per task, "
+        f"{1e3 * batch:.0f} ms per batch to submit and collect"
+    )
+    if args.check_only:
+        check(sched, worker_overhead, batch, args.check_evaluations)
+        return
     costs = robot_costs(EvalSettings(), args.robots, seed=7)
-    sched, worker_overhead = dask_overheads()
     print(
         f"robot cost (22 s evaluation, {args.robots} random robots): mean {1e3 * costs.mean():.0f} ms, "
         f"median {1e3 * np.median(costs):.0f} ms, largest {1e3 * costs.max():.0f} ms"
-    )
-    print(
-        f"Dask LocalCluster (2 workers): scheduler {1e3 * sched:.2f} ms per task "
-        f"({1 / sched:.0f} tasks/s), worker overhead {1e3 * worker_overhead:.2f} ms per task"
     )
     # main-process time per generation at the paper's batch sizes (measured on short runs)
     with tempfile.TemporaryDirectory() as tmp:
@@ -321,10 +346,10 @@ def main() -> None:
         rows += [(f"{k} in flight", k, "processes") for k in extra]
         rows += [(f"{k} in flight as threads", k, "threads") for k in extra]
         for label, k, mode in rows:
-            o = simulate(plans, w, k, costs, main, sched, worker_overhead, smallest, mode)
+            o = simulate(plans, w, k, costs, main, sched, worker_overhead, smallest, mode, batch)
             print(f"    {label:<28} utilisation {100 * o.utilisation:5.1f} %   wall {o.wall / 3600:6.2f} h")
     if not args.skip_check:
-        check(sched, worker_overhead, args.check_evaluations)
+        check(sched, worker_overhead, batch, args.check_evaluations)
 
 
 if __name__ == "__main__":

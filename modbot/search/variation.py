@@ -36,7 +36,12 @@ class VariationRates:
 def make_child(
     first: Genome, pick_mate: Callable[[], Genome], rates: VariationRates, rng: np.random.Generator, limits: Limits
 ) -> Genome:
-    """One child of `first` (and of a mate drawn only when crossover happens)."""
+    """One child of `first` (and of a mate drawn only when crossover happens).
+
+    A child no operator touched is `first` itself, not a copy: genomes are never changed in
+    place (every operator returns a new tree), and its result is reused anyway, so a deep
+    copy per clone (about half the children) would only cost main-process time.
+    """
     child = first
     if rng.random() < rates.crossover:
         child, _ = crossover(first, pick_mate(), rng, limits)
@@ -44,4 +49,4 @@ def make_child(
         child, _ = mutate_morphology(child, rng, limits)
     if rng.random() < rates.controller_mutation:
         child = mutate_controller(child, rng, rates.controller_sigma)
-    return child.copy() if child is first else child
+    return child

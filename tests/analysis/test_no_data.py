@@ -97,3 +97,19 @@ def test_the_report_command_leaks_no_warning(budgets: Path, tmp_path: Path) -> N
     assert r.returncode == 0, r.stderr
     assert r.stderr == ""  # no library warning, and no progress bar when stderr is not a terminal
     assert re.search(r"report of 6 runs \(0 skipped, \d with no data at \d+ evaluations\)", r.stdout), r.stdout
+
+
+def test_show_prints_reuse_counts_and_why_a_run_stopped(budgets: Path) -> None:
+    from helpers import run_main
+
+    run = budgets / "nsga2" / "rep-01"
+    with RunStore.open(run) as s:
+        g = s.generation_arrays()
+        reason = s.stop_reason
+    r = run_main("show", run)
+    assert r.returncode == 0, r.stderr
+    simulated, reused = int(g.simulated.sum()), int(g.reused.sum())
+    assert "status     stalled (no new robot)" in r.stdout and f"stopped    {reason}" in r.stdout
+    assert f"children   {simulated + reused}: {simulated} simulated, {reused} reused" in r.stdout
+    assert "last gen   40 children: 0 simulated, 40 reused" in r.stdout
+    assert f"evaluations {simulated} / 40" in r.stdout
