@@ -11,7 +11,7 @@ statistics table and the page name it as having no data there.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +20,7 @@ from modbot.analysis import figures as F
 from modbot.analysis.heatmaps import HeatmapData, draw_heatmaps, heatmap_data
 from modbot.analysis.loading import RunData, by_algorithm, display_name, load_runs
 from modbot.analysis.metrics import METRICS, band, common_evaluations, evaluation_grid, value_at
-from modbot.analysis.page import FigureEntry, write_html, write_markdown
+from modbot.analysis.page import FigureEntry, MediaEntry, write_html, write_markdown
 from modbot.analysis.statistics import Statistics, compute_statistics
 from modbot.analysis.tables import Table, runs_table, statistics_tables
 from modbot.errors import ModbotError
@@ -45,6 +45,11 @@ class Report:
     heatmaps: list[HeatmapData]
     files: list[Path]
     missing: dict[str, list[RunData]]
+    media: list[MediaEntry] = field(default_factory=list)
+
+
+#: Makes the report's animations: (runs, figures folder, warn) -> the entries it wrote.
+MediaMaker = Callable[[Sequence[RunData], Path, Callable[[str], None]], list[MediaEntry]]
 
 
 def check_out_dir(out: Path) -> None:
@@ -81,10 +86,12 @@ def build_report(
     out_dir: str | Path,
     warn: Callable[[str], None] = lambda s: None,
     progress: Callable[[int, int], None] | None = None,
+    media: MediaMaker | None = None,
 ) -> Report:
     """Write the whole report for the runs under ``dirs`` into ``out_dir``.
 
-    ``progress(done, total)`` follows the reading of the stores (the slow part with many runs).
+    ``progress(done, total)`` follows the reading of the stores (the slow part with many runs);
+    ``media`` adds animations (the CLI passes modbot.viewing.report_media.best_elite_gifs).
     """
     out = Path(out_dir)
     check_out_dir(out)
@@ -203,8 +210,10 @@ def build_report(
         "Children reused: " + ", ".join(shares) + "."
     )
     warnings = [f"{s.path}: {s.reason}" for s in skipped]
+    clips = media(runs, fig_dir, warn) if media is not None else []
+    files += [fig_dir / c.file for c in clips]
     title = "modbot report"
-    write_markdown(out / "report.md", title, intro, figures, tables, stats.notes, warnings)
-    write_html(out / "report.html", title, intro, figures, tables, stats.notes, warnings, fig_dir)
+    write_markdown(out / "report.md", title, intro, figures, tables, stats.notes, warnings, clips)
+    write_html(out / "report.html", title, intro, figures, tables, stats.notes, warnings, fig_dir, clips)
     files += [out / "report.md", out / "report.html"]
-    return Report(out, runs, skipped, at, figures, tables, stats, heat, files, missing)
+    return Report(out, runs, skipped, at, figures, tables, stats, heat, files, missing, clips)

@@ -13,11 +13,9 @@ from types import FrameType
 from typing import TYPE_CHECKING
 
 from modbot.cli.evolve import Interrupted, RunStalledError, add_backend_arguments
-from modbot.config.schema import read_config_file
 from modbot.errors import ConfigError
-from modbot.storage import STALLED
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # the search stack loads when a campaign starts, not for --help
     from tqdm import tqdm
 
     from modbot.search.campaign import Job
@@ -131,6 +129,8 @@ class CampaignDisplay:
             f"{s.evaluations} evaluations, {s.reused} of {s.children} children reused",
             err=False,
         )
+        from modbot.storage import STALLED
+
         if s.status == STALLED:
             self.stalled.append(event.job.label)
             self._say(f"{self._tag(i)}: stopped: {s.stop_reason}")
@@ -181,6 +181,7 @@ def check_stalled(stalled: list[str]) -> None:
 
 
 def _experiment(args: argparse.Namespace) -> int:
+    from modbot.config.schema import read_config_file
     from modbot.search.campaign import check_manifest, experiment_jobs, parse_algorithms
 
     user = read_config_file(args.config) if args.config else {}
@@ -206,6 +207,7 @@ def _experiment(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
+    from modbot.config.schema import read_config_file
     from modbot.search.campaign import SWEEP_GRID, check_manifest, parse_algorithms, rank_sweep, sweep_jobs
 
     user = read_config_file(args.config) if args.config else {}
@@ -249,10 +251,14 @@ def _common(p: argparse.ArgumentParser) -> None:
         "--config",
         type=Path,
         default=None,
-        help="YAML: shared keys, plus optional sections named ea / nsga2 / map-elites",
+        help="YAML: shared keys, plus optional sections named ea / nsga2 / map-elites (default: none)",
     )
-    p.add_argument("--algorithms", default="ea,nsga2,map-elites", help="comma-separated (default: all three)")
-    p.add_argument("--evaluations", type=int, default=None, help="evaluation budget of every run")
+    p.add_argument(
+        "--algorithms", default="ea,nsga2,map-elites", help="comma-separated algorithms (default: all three)"
+    )
+    p.add_argument(
+        "--evaluations", type=int, default=None, help="evaluation budget of every run (default: the config's)"
+    )
     p.add_argument("--seed", type=int, default=0, help="master seed; run seeds derive from it (default 0)")
     p.add_argument("--out", type=Path, required=True, help="campaign folder (one run folder per run inside)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -269,10 +275,26 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("experiment", help="run every repetition of every algorithm (resumable)")
+    p = sub.add_parser(
+        "experiment",
+        help="run every repetition of every algorithm (resumable)",
+        description="The paper's experiment: --repetitions runs of each algorithm, each with its own seed "
+        "derived from --seed, into OUT/<algorithm>/rep-NN/ (one run folder each, as `modbot evolve` "
+        "writes). Run the same command again to resume: finished runs are skipped, unfinished ones "
+        "continue. Analyse the result with `modbot report OUT --out REPORT`.",
+    )
     _common(p)
     p.add_argument("--repetitions", type=int, default=30, help="runs per algorithm (default 30)")
     p.set_defaults(func=_experiment)
-    p = sub.add_parser("sweep", help="Table I parameter search: 81 settings per algorithm, ranked")
+    p = sub.add_parser(
+        "sweep",
+        help="Table I parameter search: 81 settings per algorithm, ranked",
+        description="The paper's Table I parameter search. For each algorithm it runs one run per "
+        "combination of morphological mutation, crossover and controller mutation in {0.05, 0.1, 0.2} "
+        "and controller sigma in {0.01, 0.05, 0.1} (3^4 = 81 settings), all with the algorithm's seed, "
+        "into OUT/<algorithm>/<setting>/. Then it ranks the settings of each algorithm by final max "
+        "fitness (ties: QD-score), prints the ranking and writes it to OUT/sweep.csv. Resumable like "
+        "`experiment`.",
+    )
     _common(p)
     p.set_defaults(func=_sweep)

@@ -8,17 +8,20 @@ import dataclasses
 import datetime as dt
 import signal
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING
 
-from modbot.config.schema import ALGORITHMS, RunConfig, read_config_file, resolve_config
+from modbot.cli.parsing import ALGORITHM_CHOICES
 from modbot.errors import ConfigError, ModbotError
-from modbot.storage import FINISHED, STALLED, RunStore, store_path
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # the run's modules load when a run starts, not for --help
+    from modbot.config.schema import RunConfig
     from modbot.search.evaluators import Evaluator
     from modbot.search.runner import EvaluationProgress, EvolutionRun, Progress, RunSummary
+    from modbot.storage import RunStore
+    from modbot.viewing.run_stream import RunStream
 
 
 class Interrupted(ModbotError):
@@ -45,6 +48,9 @@ def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConf
     A larger --evaluations extends the run (the returned config has the new budget; the
     store is changed only once the run is known to be able to use it, in `extend`).
     """
+    from modbot.config.schema import resolve_config
+    from modbot.storage import STALLED, RunStore, store_path
+
     store = RunStore.open(out, readonly=False)
     try:
         config = resolve_config(store.algorithm, store.config(), source=str(store_path(out)))
@@ -82,13 +88,17 @@ def extend(run: EvolutionRun, out: Path) -> None:
 
 def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]:
     """A fresh store for a new run, from --algorithm / --config / --evaluations / --seed."""
+    import numpy as np
+
+    from modbot.config.schema import read_config_file, resolve_config
+    from modbot.storage import RunStore
+
     if not args.algorithm and not args.config:
         raise ConfigError("choose --algorithm (ea, nsga2 or map-elites) or give a --config with an 'algorithm' key")
     user = read_config_file(args.config) if args.config else {}
     config = resolve_config(
         args.algorithm, user, {"evaluations": args.evaluations}, source=str(args.config or "command line")
     )
-    import numpy as np
 
     seed = int(np.random.SeedSequence().generate_state(1)[0] % (2**31)) if args.seed is None else args.seed
     if seed < 0:
@@ -136,16 +146,26 @@ class _ProgressBar:
         self.bar.close()
 
 
-def run_with_signals(run: EvolutionRun, evaluator: Evaluator, progress: bool) -> RunSummary:
-    """Run; SIGTERM behaves like Ctrl-C: the committed generations stay, the one in flight goes."""
+def run_with_signals(
+    run: EvolutionRun, evaluator: Evaluator, progress: bool, also: Callable[[Progress], None] | None = None
+) -> RunSummary:
+    """Run; SIGTERM behaves like Ctrl-C: the committed generations stay, the one in flight goes.
+
+    `also` is called after each generation too (the live view of `--rerun` / `--spawn`)."""
 
     def _term(signum: int, frame: FrameType | None) -> None:
         raise KeyboardInterrupt
 
     old = signal.signal(signal.SIGTERM, _term)
     bar = _ProgressBar(run.config.evaluations, run.evaluations, progress)
+
+    def _both(p: Progress) -> None:
+        bar(p)
+        if also is not None:
+            also(p)
+
     try:
-        return run.run(evaluator, bar, on_evaluation=bar.evaluation)
+        return run.run(evaluator, _both, on_evaluation=bar.evaluation)
     except KeyboardInterrupt:
         raise Interrupted(
             f"interrupted after generation {run.gen - 1}; nothing committed is lost. "
@@ -166,6 +186,8 @@ def print_summary(summary: RunSummary, out: Path, algorithm: str, seed: int) -> 
         f"  best fitness {best}, coverage {100 * summary.coverage:.1f}% ({summary.filled} cells), "
         f"QD-score {summary.qd_score:.3f}"
     )
+    from modbot.storage import FINISHED
+
     if summary.stop_reason and summary.status == FINISHED:
         print(f"  stopped early: {summary.stop_reason}")
     print(f"  run stored in {out}  (see it with: modbot show {out})")
@@ -174,6 +196,7 @@ def print_summary(summary: RunSummary, out: Path, algorithm: str, seed: int) -> 
 def _evolve(args: argparse.Namespace) -> int:
     from modbot.search.evaluators import make_evaluator
     from modbot.search.runner import EvolutionRun
+    from modbot.storage import FINISHED, STALLED
 
     if args.resume:
         if args.out is None:
@@ -189,17 +212,34 @@ def _evolve(args: argparse.Namespace) -> int:
             print(f"{out} is already finished ({run.evaluations} of {config.evaluations} evaluations); nothing to do")
             return 0
         with make_evaluator(args.workers, args.cluster) as evaluator:
+            live = open_live_view(args, run)
             where = f"resuming after generation {run.resumed_from}, " if run.resumed_from is not None else ""
             print(
                 f"{config.algorithm}: seed {seed}, {where}{config.evaluations} evaluations on "
                 f"{evaluator.description} -> {out}",
                 file=sys.stderr,
             )
-            summary = run_with_signals(run, evaluator, progress=not args.quiet)
+            try:
+                summary = run_with_signals(run, evaluator, progress=not args.quiet, also=live)
+            finally:
+                if live is not None:
+                    live.close()
     print_summary(summary, out, config.algorithm, seed)
     if summary.status == STALLED:
         raise RunStalledError(f"{summary.stop_reason}; the run is kept in {out}")
     return 0
+
+
+def open_live_view(args: argparse.Namespace, run: EvolutionRun) -> RunStream | None:
+    """The Rerun live view of `--rerun FILE.rrd` / `--spawn`, or None."""
+    if args.rerun is None and not args.spawn:
+        return None
+    from modbot.viewing.run_stream import RunStream
+
+    stream = RunStream(run.repertoire, run.store, path=args.rerun, spawn=args.spawn)
+    for warning in stream.warnings:
+        print(f"modbot: warning: {warning}", file=sys.stderr)
+    return stream
 
 
 def add_backend_arguments(p: argparse.ArgumentParser) -> None:
@@ -208,24 +248,50 @@ def add_backend_arguments(p: argparse.ArgumentParser) -> None:
         "--cluster",
         default=None,
         metavar="ADDRESS",
-        help="evaluate on a Dask cluster: tcp://HOST:8786, or 'local' for a LocalCluster",
+        help="evaluate on a Dask cluster: tcp://HOST:8786, or 'local' for a LocalCluster "
+        "(default: a local process pool)",
     )
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("evolve", help="evolve robots with EA, NSGA-II or MAP-Elites")
-    p.add_argument("--algorithm", choices=ALGORITHMS, default=None)
-    p.add_argument("--config", type=Path, default=None, help="YAML config (overrides the algorithm's defaults)")
+    p = sub.add_parser(
+        "evolve",
+        help="evolve robots with EA, NSGA-II or MAP-Elites",
+        description="One run of one algorithm into a run folder (run.sqlite: every generation, every "
+        "evaluation, the repertoire, a checkpoint). The configuration is the algorithm's defaults (the "
+        "paper's Table III; print them with `modbot config show ALGORITHM`) with --config and "
+        "--evaluations on top. Ctrl-C or a kill keeps every committed generation: continue with "
+        "--resume --out DIR, which ends exactly where an uninterrupted run would.",
+    )
+    p.add_argument("--algorithm", choices=ALGORITHM_CHOICES, default=None, help=ALGORITHM_HELP)
+    p.add_argument(
+        "--config", type=Path, default=None, help="YAML config (overrides the algorithm's defaults; default: none)"
+    )
     p.add_argument(
         "--evaluations",
         type=int,
         default=None,
         help="budget of simulations; a child identical to an evaluated robot reuses its result and is not "
-        "counted (default: the config's, 100000). With --resume, a larger N extends the run",
+        "counted (default: the config's, the paper's 100000). With --resume, a larger N extends the run",
     )
     p.add_argument("--seed", type=int, default=None, help="random seed (default: drawn and stored)")
     p.add_argument("--out", type=Path, default=None, help="run folder (default: a new folder under ./runs/)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out (default: start a new run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_backend_arguments(p)
+    p.add_argument(
+        "--rerun",
+        type=Path,
+        default=None,
+        metavar="FILE.rrd",
+        help="also record a live view of the run to this Rerun file: per generation max and mean fitness, "
+        "coverage, QD-score and the repertoire heatmap (default: none)",
+    )
+    p.add_argument("--spawn", action="store_true", help="stream that live view to a Rerun viewer (started if needed)")
     p.set_defaults(func=_evolve)
+
+
+ALGORITHM_HELP = (
+    "ea (single-objective EA), nsga2 (NSGA-II with module-count diversity), map-elites (MAP-Elites over "
+    "the (m, j) grid) (default: the 'algorithm' key of --config)"
+)

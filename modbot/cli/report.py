@@ -42,8 +42,13 @@ def _report(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     bar = _ReadingBar(not args.quiet and sys.stderr.isatty())
+    media = None
+    if args.gifs:
+        from modbot.viewing.report_media import best_elite_gifs
+
+        media = best_elite_gifs
     try:
-        rep = build_report(args.dirs, args.out, warn=_warn, progress=bar)
+        rep = build_report(args.dirs, args.out, warn=_warn, progress=bar, media=media)
     finally:
         bar.close()
     if not args.quiet:
@@ -65,10 +70,16 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "Unreadable runs are skipped with a warning; run folders are only read.",
     )
     p.add_argument("dirs", nargs="+", metavar="DIR", type=Path, help="run folders or experiment folders")
-    p.add_argument("--out", required=True, type=Path, metavar="REPORT_DIR", help="folder for the report")
+    p.add_argument("--out", required=True, type=Path, metavar="REPORT_DIR", help="folder for the report (required)")
     p.add_argument(
         "--quiet",
         action="store_true",
         help="print nothing but warnings and errors (default: a summary line, and on a terminal a progress bar)",
+    )
+    p.add_argument(
+        "--gifs",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="a short GIF of the best elite of each algorithm on the page (rendered off-screen)",
     )
     p.set_defaults(func=_report)
