@@ -1,7 +1,9 @@
 """The run store: one embedded SQLite database per run (`run.sqlite` in the run folder).
 
-It keeps the resolved config, seed and modbot version, per-generation statistics,
-(generation, fitness, m, j) of every evaluation, the population's descriptors per
+It keeps the resolved config, seed and modbot version, per-generation statistics (with
+the number of children simulated and reused), (generation, fitness, m, j) of every child,
+the result of every distinct robot simulated (keyed by the hash of its canonical form, so
+a resumed run rebuilds its cache of results), the population's descriptors per
 generation, the repertoire's elites as they improve and one checkpoint. Each generation is
 written in a single transaction, so a run killed at any instant loses at most the generation
 in flight. Genomes and checkpoints are zlib-compressed JSON: parsed and validated on the way
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sqlite3
 import time
 from collections.abc import Iterable, Sequence
@@ -37,6 +40,7 @@ from modbot.storage.rows import (
     GenerationArrays,
     GenerationRow,
     PopulationRow,
+    ResultRow,
     RunInfo,
     as_fitness,
     as_int,
@@ -49,11 +53,15 @@ from modbot.storage.schema import (
     FINISHED,
     FORMAT,
     GENERATION_COLUMNS,
+    GENERATION_COLUMNS_V1,
     RUNNING,
     SCHEMA,
     SCHEMA_VERSION,
+    STALLED,
     STORE_NAME,
+    is_blank,
     pack,
+    schema_version,
     store_path,
     unpack,
     validate_store,
@@ -64,9 +72,12 @@ from modbot.storage.schema import (
 class GenerationRecord:
     """Everything one generation adds to the store (written in one transaction).
 
-    ``fitness_m_j`` holds (fitness or None, m, j) of each evaluation in batch order,
+    ``fitness_m_j`` holds (fitness or None, m, j) of each child in batch order,
     ``population`` the population's cell counts and ``new_elites`` the elites that entered
-    their cell this generation.
+    their cell this generation. ``evaluations`` is the cumulative number of simulations;
+    of the ``batch`` children ``simulated`` were simulated (default: all) and ``reused``
+    took the result of an identical robot; ``results`` are the robots simulated this
+    generation, one row each, kept so a resumed run can reuse them too.
     """
 
     gen: int
@@ -83,10 +94,33 @@ class GenerationRecord:
     population: dict[tuple[int, int], int]
     new_elites: Sequence[Elite]
     checkpoint: dict[str, Any]
+    simulated: int | None = None
+    reused: int = 0
+    results: Sequence[ResultRow] = ()
 
 
 def _none_if_nan(value: float) -> float | None:
     return None if math.isnan(value) else value
+
+
+def _lock_for_writing(path: Path) -> int | None:
+    """An exclusive advisory lock on the store file for as long as one writer has it open,
+    so two processes never continue the same run (a second `--resume`, or an experiment
+    restarted while a run of the old one is still going). The kernel drops it when the
+    process dies, even by kill -9. None where flock does not exist (not POSIX)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        return None
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise StoreError(
+            f"{path.parent} is being written by another modbot process; wait for it to end or stop it first"
+        ) from None
+    return fd
 
 
 def _connect(path: Path, readonly: bool) -> sqlite3.Connection:
@@ -107,6 +141,13 @@ class RunStore:
         self._conn = conn
         self.readonly = readonly
         self._meta_cache: dict[str, str] | None = None
+        self._lock: int | None = None
+        if not readonly:
+            try:
+                self._lock = _lock_for_writing(path)
+            except StoreError:
+                conn.close()
+                raise
 
     # ---- opening ---------------------------------------------------------------------
     @classmethod
@@ -120,7 +161,7 @@ class RunStore:
         """
         d = Path(run_dir)
         path = store_path(d)
-        if path.exists():
+        if path.exists() and not is_blank(path):
             raise StoreError(f"{d} already holds a run; use --resume to continue it or choose another --out")
         try:
             d.mkdir(parents=True, exist_ok=True)
@@ -129,8 +170,11 @@ class RunStore:
             raise StoreError(f"cannot create a run store in {d}: {exc}") from None
         conn.execute("PRAGMA journal_mode=WAL")
         conn.execute("PRAGMA synchronous=NORMAL")
-        with conn:
-            conn.executescript(SCHEMA)
+        with conn:  # the schema and the metadata in one transaction: a kill leaves a blank file at worst
+            conn.execute("BEGIN")
+            for statement in SCHEMA.split(";"):
+                if statement.strip():
+                    conn.execute(statement)
             meta = {
                 "format": FORMAT,
                 "schema_version": str(SCHEMA_VERSION),
@@ -164,6 +208,13 @@ class RunStore:
         except StoreError:
             conn.close()
             raise
+        if not readonly and schema_version(meta) < SCHEMA_VERSION:
+            conn.close()
+            raise StoreError(
+                f"{path}: this run was written by modbot {meta.get('modbot_version', '?')} (store schema "
+                f"{schema_version(meta)}), which simulated every child; this modbot reads it (report, show, "
+                "cells, assemble) but cannot continue it: start a new run"
+            )
         if not readonly:
             conn.execute("PRAGMA query_only = OFF")
             conn.execute("PRAGMA synchronous=NORMAL")
@@ -172,8 +223,11 @@ class RunStore:
         return store
 
     def close(self) -> None:
-        """Close the connection (what is committed stays committed)."""
+        """Close the connection (what is committed stays committed) and release the lock."""
         self._conn.close()
+        if self._lock is not None:
+            os.close(self._lock)
+            self._lock = None
 
     def __enter__(self) -> Self:
         return self
@@ -212,6 +266,16 @@ class RunStore:
     def status(self) -> str:
         """RUNNING until the budget is spent, then FINISHED."""
         return self._meta_value("status")
+
+    @property
+    def schema_version(self) -> int:
+        """The store's schema version (1: every child simulated, no results table)."""
+        return schema_version(self.meta())
+
+    @property
+    def stop_reason(self) -> str | None:
+        """Why an ended run stopped before spending its budget (None when it did not)."""
+        return self.meta().get("stop_reason")
 
     @property
     def created(self) -> float | None:
@@ -255,12 +319,37 @@ class RunStore:
             modbot_version=self.meta().get("modbot_version"),
             budget=budget,
             max_modules=self.max_modules,
+            stop_reason=self.stop_reason,
+            schema_version=self.schema_version,
         )
 
-    def mark_finished(self) -> None:
-        """Record that the run spent its budget."""
+    def mark_finished(self, reason: str | None = None) -> None:
+        """Record that the run ended as configured: it spent its budget (or, with ``reason``,
+        reached its max_generations)."""
+        self._set_status(FINISHED, reason)
+
+    def mark_stalled(self, reason: str) -> None:
+        """Record that the run stopped because it could not make new robots (``reason`` says how)."""
+        self._set_status(STALLED, reason)
+
+    def _set_status(self, status: str, reason: str | None) -> None:
         with self._conn:
-            self._conn.execute("UPDATE meta SET value = ? WHERE key = 'status'", (FINISHED,))
+            self._conn.execute("UPDATE meta SET value = ? WHERE key = 'status'", (status,))
+            self._conn.execute("DELETE FROM meta WHERE key = 'stop_reason'")
+            if reason is not None:
+                self._conn.execute("INSERT INTO meta VALUES ('stop_reason', ?)", (reason,))
+        self._meta_cache = None
+
+    def extend_budget(self, config: dict[str, Any]) -> None:
+        """Store the config of a run being extended (a larger budget) and mark it running again.
+
+        The new config must differ from the stored one in ``evaluations`` only; the caller
+        checks that. Written in one transaction, so a kill leaves either the old or new budget.
+        """
+        with self._conn:
+            self._conn.execute("UPDATE meta SET value = ? WHERE key = 'config'", (json.dumps(config, sort_keys=True),))
+            self._conn.execute("UPDATE meta SET value = ? WHERE key = 'status'", (RUNNING,))
+            self._conn.execute("DELETE FROM meta WHERE key = 'stop_reason'")
         self._meta_cache = None
 
     # ---- writing ---------------------------------------------------------------------
@@ -270,7 +359,7 @@ class RunStore:
             with self._conn:
                 c = self._conn
                 c.execute(
-                    "INSERT INTO generations VALUES (?,?,?,?,?,?,?,?,?,?)",
+                    "INSERT INTO generations VALUES (?,?,?,?,?,?,?,?,?,?,?,?)",
                     (
                         rec.gen,
                         rec.evaluations,
@@ -282,7 +371,13 @@ class RunStore:
                         rec.invalid,
                         rec.batch,
                         rec.wall_time,
+                        rec.batch if rec.simulated is None else rec.simulated,
+                        rec.reused,
                     ),
+                )
+                c.executemany(
+                    "INSERT INTO results VALUES (?,?,?,?,?,?,?)",
+                    ((r.key, rec.gen, r.fitness, r.m, r.j, r.size, r.reason) for r in rec.results),
                 )
                 c.executemany(
                     "INSERT INTO evaluations VALUES (?,?,?,?,?)",
@@ -347,21 +442,48 @@ class RunStore:
                 batch=b,
                 wall_time=w,
             )
-            for g, e, mx, mn, qd, cov, fl, inv, b, w in zip(*(getattr(a, c).tolist() for c in GENERATION_COLUMNS))
+            for g, e, mx, mn, qd, cov, fl, inv, b, w in zip(*(getattr(a, c).tolist() for c in GENERATION_COLUMNS_V1))
         ]
 
     def generation_arrays(self) -> GenerationArrays:
         """The generations table as numpy columns (what the analysis reads)."""
-        return GenerationArrays(
-            **self._columns(
-                "generations",
-                GENERATION_COLUMNS,
-                key=("gen",),
-                order="gen",
-                ints=("gen", "evaluations", "filled", "invalid", "batch"),
-                nullable=("max_fitness", "mean_fitness"),
-            )
+        v1 = self.schema_version < 2
+        cols = self._columns(
+            "generations",
+            GENERATION_COLUMNS_V1 if v1 else GENERATION_COLUMNS,
+            key=("gen",),
+            order="gen",
+            ints=("gen", "evaluations", "filled", "invalid", "batch", "simulated", "reused"),
+            nullable=("max_fitness", "mean_fitness"),
         )
+        if v1:  # before reuse every child was simulated
+            cols["simulated"], cols["reused"] = cols["batch"].copy(), np.zeros_like(cols["batch"])
+        return GenerationArrays(**cols)
+
+    def results(self, up_to_gen: int | None = None) -> list[ResultRow]:
+        """Every distinct robot the run simulated, by generation (none in a schema 1 store)."""
+        if self.schema_version < 2:
+            return []
+        cond, params = self._up_to(up_to_gen)
+        where, out = str(self.path), []
+        for key, gen, fit, m, j, size, reason in self._query(
+            f"SELECT key, gen, fitness, m, j, size, reason FROM results{cond} ORDER BY gen, key", params
+        ):
+            at = f"results row (gen={gen!r})"
+            if not isinstance(key, bytes) or not isinstance(reason, str):
+                raise damaged(where, f"{at}: key or reason has the wrong type")
+            out.append(
+                ResultRow(
+                    key,
+                    as_int(gen, where, f"{at}: gen"),
+                    None if fit is None else as_fitness(fit, where, f"{at}: fitness"),
+                    as_int(m, where, f"{at}: m"),
+                    as_int(j, where, f"{at}: j"),
+                    as_int(size, where, f"{at}: size"),
+                    reason,
+                )
+            )
+        return out
 
     def evaluations(self) -> list[EvaluationRow]:
         """Every evaluation: (gen, idx, fitness or None, m, j), in order."""

@@ -16,6 +16,29 @@ def write_config(path: Path, **overrides: object) -> Path:
     return path
 
 
+def store_contents(run_dir: Path) -> dict[str, list]:
+    """Every table of a run store that must not depend on how, where or in how many
+    sittings it ran (wall times and the creation time left out)."""
+    import sqlite3
+
+    c = sqlite3.connect(run_dir / "run.sqlite")
+    try:
+        return {
+            "generations": c.execute(
+                "SELECT gen, evaluations, max_fitness, mean_fitness, qd_score, coverage, "
+                "filled, invalid, batch, simulated, reused FROM generations ORDER BY gen"
+            ).fetchall(),
+            "evaluations": c.execute("SELECT * FROM evaluations ORDER BY gen, idx").fetchall(),
+            "results": c.execute("SELECT * FROM results ORDER BY key").fetchall(),
+            "population": c.execute("SELECT * FROM population ORDER BY gen, m, j").fetchall(),
+            "elites": c.execute("SELECT * FROM elites ORDER BY m, j, gen").fetchall(),
+            "checkpoint": c.execute("SELECT * FROM checkpoint").fetchall(),
+            "meta": c.execute("SELECT key, value FROM meta WHERE key NOT IN ('created') ORDER BY key").fetchall(),
+        }
+    finally:
+        c.close()
+
+
 def tiny_run(base: Path, algorithm: str = "map-elites", seed: int = 1) -> Path:
     """A real run of TINY (60 evaluations, about 2 s) in base/run; returns the run folder."""
     from helpers.cli import run_main
