@@ -1,5 +1,11 @@
-"""Reading the files users hand to modbot (genomes, configs, robot files, bench configs):
-every failure becomes one line of the caller's error type that names the file.
+"""Reading the files users hand to modbot (genomes, configs, robot files, bench configs),
+and writing the files modbot hands back: every failure becomes one line of the caller's
+error type that names the file.
+
+Output files are written to a temporary file in the target's own folder and renamed into
+place (:func:`write_output`, :func:`temporary_output` + :func:`publish`): a reader never sees
+half a file, a symlink planted at the target is replaced and never followed, and a folder
+that cannot be written is an error, never a silent fallback to a shared temporary folder.
 
 Every loader goes through here, so the limits below hold for all of them. They are far
 above what any real file needs (a genome of 20 modules is a few kB and nests about 12
@@ -20,9 +26,11 @@ eta), checked by the genome reader for every genome wherever it comes from.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import stat
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -241,3 +249,74 @@ def parse_json(text: str, source: str | None, error: type[ModbotError]) -> Any:
         raise error(_prefix(source, f"not valid JSON (nested more than {MAX_NESTING} levels deep)")) from None
     _checked(data, source, error)
     return data
+
+
+# ---- writing ----------------------------------------------------------------------------
+def check_output_path(path: str | Path, what: str, error: type[ModbotError]) -> None:
+    """Refuse an output file that could not be written, before anything is created: a
+    folder where the file should be, or a folder (or its nearest existing parent) that is
+    not a writable folder."""
+    p = Path(path)
+    if p.is_dir():
+        raise error(f"cannot write the {what} {p}: it is a folder; give a file name")
+    folder = p.parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise error(f"cannot write the {what} {p}: {folder} is not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise error(f"cannot write the {what} {p}: {folder} is not writable")
+
+
+def temporary_output(path: str | Path, what: str, error: type[ModbotError], *, make_folder: bool = False) -> Path:
+    """A new, empty temporary file next to `path` (same folder, hidden name), to be renamed
+    onto `path` by :func:`publish` once complete.
+
+    Created exclusively (never through a symlink someone planted), in the folder the user
+    named and nowhere else: when that folder cannot be written the error says so, there is
+    no fallback to a shared temporary folder. The folder is created first if `make_folder`.
+    """
+    p = Path(path)
+    if p.is_dir():
+        raise error(f"cannot write the {what} {p}: it is a folder; give a file name")
+    try:
+        if make_folder:
+            p.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".part", dir=p.parent)
+    except OSError as exc:
+        raise error(f"cannot write the {what} in {p.parent}/: {exc.strerror or exc}") from None
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.fchmod(fd, 0o666 & ~umask)  # an ordinary new file, not mkstemp's 0600
+    finally:
+        os.close(fd)
+    return Path(name)
+
+
+def publish(temporary: Path, path: str | Path) -> None:
+    """Rename a finished temporary file onto `path` (a symlink there is replaced, not followed)."""
+    os.replace(temporary, path)
+
+
+def discard(temporary: Path) -> None:
+    """Remove a temporary output that will not be published."""
+    with contextlib.suppress(FileNotFoundError):
+        temporary.unlink()
+
+
+def write_output(
+    path: str | Path, data: str | bytes, what: str, error: type[ModbotError], *, make_folder: bool = False
+) -> Path:
+    """Write a whole output file atomically: readers see the old file or the new one, never
+    half of it, and a symlink at `path` is replaced rather than written through. The folder
+    must exist unless `make_folder`."""
+    p = Path(path)
+    tmp = temporary_output(p, what, error, make_folder=make_folder)
+    try:
+        tmp.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
+        publish(tmp, p)
+    except OSError as exc:
+        discard(tmp)
+        raise error(f"cannot write the {what} {p}: {exc.strerror or exc}") from None
+    return p

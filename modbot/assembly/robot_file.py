@@ -39,7 +39,7 @@ from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.tree import Genome
 from modbot.hardware.control_tables import MODELS
 from modbot.simulation.phenotype import Phenotype, realise
-from modbot.userfiles import parse_json, parse_yaml, read_user_file
+from modbot.userfiles import parse_json, parse_yaml, read_user_file, write_output
 from modbot.validation import Value, excerpt
 
 FORMAT = "modbot-robot"
@@ -189,12 +189,7 @@ def save_robot_file(robot: RobotFile, path: str | Path) -> Path:
     """Write a robot file (JSON if the name ends in .json, else YAML); returns the path."""
     p = Path(path)
     text = dump_robot(robot, "json" if p.suffix.lower() == ".json" else "yaml")
-    try:
-        p.parent.mkdir(parents=True, exist_ok=True)
-        p.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise RobotFileError(f"{p}: cannot write robot file ({exc.strerror or exc})") from None
-    return p
+    return write_output(p, text, "robot file", RobotFileError, make_folder=True)
 
 
 # ---- reading --------------------------------------------------------------------------

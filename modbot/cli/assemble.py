@@ -15,10 +15,9 @@ OVERVIEW = "robot.png"
 
 
 def _write(path: Path, text: str) -> None:
-    try:
-        path.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise ModbotError(f"cannot write {path}: {exc.strerror or exc}") from None
+    from modbot.userfiles import write_output
+
+    write_output(path, text, "file", ModbotError)
 
 
 def _assemble(args: argparse.Namespace) -> int:

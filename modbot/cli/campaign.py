@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import signal
 import sys
 import threading
@@ -12,13 +13,15 @@ from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING
 
-from modbot.cli.evolve import Interrupted, RunStalledError, add_backend_arguments
+from modbot.cli import bench_args
+from modbot.cli.evolve import Interrupted, RunStalledError, add_backend_arguments, check_backend
 from modbot.errors import ConfigError
 
 if TYPE_CHECKING:  # the search stack loads when a campaign starts, not for --help
     from tqdm import tqdm
 
     from modbot.search.campaign import Job
+    from modbot.search.cluster import ClusterSecurity
     from modbot.search.concurrent import Event
     from modbot.search.evaluators import Evaluator
 
@@ -180,26 +183,39 @@ def check_stalled(stalled: list[str]) -> None:
         )
 
 
+def check_campaign_arguments(args: argparse.Namespace) -> ClusterSecurity | None:
+    """The backend and the campaign folder, checked before anything is created or started."""
+    security = check_backend(args)
+    if args.concurrent is not None and args.concurrent < 1:
+        raise ConfigError(f"--concurrent must be at least 1, got {args.concurrent}")
+    if args.out.exists() and not args.out.is_dir():
+        raise ConfigError(f"--out {args.out} is a file, not a campaign folder")
+    from modbot.userfiles import check_output_path
+
+    check_output_path(args.out / "campaign.json", "campaign folder", ConfigError)
+    return security
+
+
 def _experiment(args: argparse.Namespace) -> int:
     from modbot.config.schema import read_config_file
     from modbot.search.campaign import check_manifest, experiment_jobs, parse_algorithms
 
+    security = check_campaign_arguments(args)
     user = read_config_file(args.config) if args.config else {}
     algorithms = parse_algorithms(args.algorithms)
     jobs = experiment_jobs(args.out, user, algorithms, args.repetitions, args.seed, args.evaluations)
-    check_manifest(
-        args.out,
-        {
-            "kind": "experiment",
-            "algorithms": algorithms,
-            "repetitions": args.repetitions,
-            "seed": args.seed,
-            "configs": {j.config.algorithm: j.config.to_dict() for j in jobs},
-        },
-    )
+    manifest = {
+        "kind": "experiment",
+        "algorithms": algorithms,
+        "repetitions": args.repetitions,
+        "seed": args.seed,
+        "configs": {j.config.algorithm: j.config.to_dict() for j in jobs},
+    }
+    check_manifest(args.out, manifest, write=False)
     from modbot.search.evaluators import make_evaluator
 
-    with make_evaluator(args.workers, args.cluster) as evaluator:
+    with make_evaluator(args.workers, args.cluster, security) as evaluator:
+        check_manifest(args.out, manifest)  # the first state: every argument was good, the workers are up
         stalled = run_campaign(jobs, evaluator, args.concurrent, not args.quiet)
     print(f"experiment complete: {len(jobs)} runs in {args.out}  (analyse with: modbot report {args.out} --out report)")
     check_stalled(stalled)
@@ -210,29 +226,31 @@ def _sweep(args: argparse.Namespace) -> int:
     from modbot.config.schema import read_config_file
     from modbot.search.campaign import SWEEP_GRID, check_manifest, parse_algorithms, rank_sweep, sweep_jobs
 
+    security = check_campaign_arguments(args)
     user = read_config_file(args.config) if args.config else {}
     algorithms = parse_algorithms(args.algorithms)
     jobs = sweep_jobs(args.out, user, algorithms, args.seed, args.evaluations)
-    check_manifest(
-        args.out,
-        {
-            "kind": "sweep",
-            "algorithms": algorithms,
-            "seed": args.seed,
-            "configs": {j.label: j.config.to_dict() for j in jobs},
-        },
-    )
+    manifest = {
+        "kind": "sweep",
+        "algorithms": algorithms,
+        "seed": args.seed,
+        "configs": {j.label: j.config.to_dict() for j in jobs},
+    }
+    check_manifest(args.out, manifest, write=False)
     from modbot.search.evaluators import make_evaluator
+    from modbot.userfiles import write_output
 
-    with make_evaluator(args.workers, args.cluster) as evaluator:
+    with make_evaluator(args.workers, args.cluster, security) as evaluator:
+        check_manifest(args.out, manifest)  # the first state: every argument was good, the workers are up
         stalled = run_campaign(jobs, evaluator, args.concurrent, not args.quiet)
     rows = rank_sweep(jobs)
     csv_path = args.out / "sweep.csv"
     fields = ["algorithm", "rank", *SWEEP_GRID, "max_fitness", "qd_score", "coverage", "run"]
-    with csv_path.open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=fields)
-        writer.writeheader()
-        writer.writerows(rows)
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=fields)
+    writer.writeheader()
+    writer.writerows(rows)
+    write_output(csv_path, text.getvalue(), "sweep ranking", ConfigError)
     print(f"{'algorithm':<11} {'rank':>4} {'morph':>6} {'cross':>6} {'ctrl':>6} {'sigma':>6} {'max fit':>9} {'QD':>8}")
     for r in rows:
         fit = "-" if r["max_fitness"] is None else f"{r['max_fitness']:.4f}"
@@ -259,7 +277,9 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--evaluations", type=int, default=None, help="evaluation budget of every run (default: the config's)"
     )
-    p.add_argument("--seed", type=int, default=0, help="master seed; run seeds derive from it (default 0)")
+    p.add_argument(
+        "--seed", type=bench_args.seed, default=0, help="master seed, 0..2**32-1; run seeds derive from it (default 0)"
+    )
     p.add_argument("--out", type=Path, required=True, help="campaign folder (one run folder per run inside)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument(

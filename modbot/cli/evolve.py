@@ -13,11 +13,13 @@ from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING
 
+from modbot.cli import bench_args
 from modbot.cli.parsing import ALGORITHM_CHOICES
 from modbot.errors import ConfigError, ModbotError
 
 if TYPE_CHECKING:  # the run's modules load when a run starts, not for --help
     from modbot.config.schema import RunConfig
+    from modbot.search.cluster import ClusterSecurity
     from modbot.search.evaluators import Evaluator
     from modbot.search.runner import EvaluationProgress, EvolutionRun, Progress, RunSummary
     from modbot.storage import RunStore
@@ -86,12 +88,14 @@ def extend(run: EvolutionRun, out: Path) -> None:
     run.store.extend_budget(run.config.to_dict())
 
 
-def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]:
-    """A fresh store for a new run, from --algorithm / --config / --evaluations / --seed."""
+def new_run(args: argparse.Namespace) -> tuple[RunConfig, int, Path]:
+    """Config, seed and run folder of a new run, from --algorithm / --config / --evaluations /
+    --seed / --out, all checked; nothing is created yet (`create_store` does, once the
+    evaluator is up)."""
     import numpy as np
 
     from modbot.config.schema import read_config_file, resolve_config
-    from modbot.storage import RunStore
+    from modbot.storage import is_blank, store_path
 
     if not args.algorithm and not args.config:
         raise ConfigError("choose --algorithm (ea, nsga2 or map-elites) or give a --config with an 'algorithm' key")
@@ -99,13 +103,45 @@ def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]
     config = resolve_config(
         args.algorithm, user, {"evaluations": args.evaluations}, source=str(args.config or "command line")
     )
-
     seed = int(np.random.SeedSequence().generate_state(1)[0] % (2**31)) if args.seed is None else args.seed
-    if seed < 0:
-        raise ConfigError(f"--seed must be >= 0, got {seed}")
-    out = args.out or default_run_dir(config.algorithm, seed)
-    store = RunStore.create(out, algorithm=config.algorithm, seed=seed, config=config.to_dict())
-    return store, config, seed, out
+    out: Path = args.out or default_run_dir(config.algorithm, seed)
+    check_run_folder(out)
+    path = store_path(out)
+    if path.exists() and not is_blank(path):
+        from modbot.storage.atomic import already_a_run
+
+        raise already_a_run(out)
+    return config, seed, out
+
+
+def check_run_folder(out: Path) -> None:
+    """Refuse a --out that cannot become a run folder (a file, or under one, or not writable)."""
+    from modbot.userfiles import check_output_path
+
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file, not a run folder")
+    check_output_path(out / "run.sqlite", "run store", ConfigError)
+
+
+def create_store(out: Path, config: RunConfig, seed: int) -> RunStore:
+    """The new run's store, created atomically (complete or absent, one winner of a race)."""
+    from modbot.storage import RunStore
+
+    return RunStore.create(out, algorithm=config.algorithm, seed=seed, config=config.to_dict())
+
+
+def check_backend(args: argparse.Namespace) -> ClusterSecurity | None:
+    """--workers, --cluster and --cluster-security, checked before anything is created or
+    started; the cluster's TLS security (None: Dask's own configuration)."""
+    from modbot.search.cluster import check_address, load_security
+
+    if args.cluster is not None:
+        check_address(args.cluster)
+    if args.cluster_security is None:
+        return None
+    if args.cluster is None:
+        raise ConfigError("--cluster-security goes with --cluster (a Dask cluster's TLS files)")
+    return load_security(args.cluster_security)
 
 
 class _ProgressBar:
@@ -167,9 +203,13 @@ def run_with_signals(
     try:
         return run.run(evaluator, _both, on_evaluation=bar.evaluation)
     except KeyboardInterrupt:
+        done = (
+            "before its first generation was committed"
+            if run.gen <= 0
+            else f"after generation {run.gen - 1}; nothing committed is lost"
+        )
         raise Interrupted(
-            f"interrupted after generation {run.gen - 1}; nothing committed is lost. "
-            f"Continue with: modbot evolve --resume --out {run.store.path.parent}"
+            f"interrupted {done}. Continue with: modbot evolve --resume --out {run.store.path.parent}"
         ) from None
     finally:
         bar.close()
@@ -198,20 +238,32 @@ def _evolve(args: argparse.Namespace) -> int:
     from modbot.search.runner import EvolutionRun
     from modbot.storage import FINISHED, STALLED
 
+    security = check_backend(args)
+    if args.rerun is not None:
+        from modbot.userfiles import check_output_path
+
+        check_output_path(args.rerun, "live view", ConfigError)
     if args.resume:
         if args.out is None:
             raise ConfigError("--resume needs --out DIR (the run to continue)")
         store, config, seed = resume_store(args.out, args)
         out = args.out
     else:
-        store, config, seed, out = new_store(args)
-    with store:
-        run = EvolutionRun(config, seed, store)
-        extend(run, out)
-        if store.status == FINISHED:
-            print(f"{out} is already finished ({run.evaluations} of {config.evaluations} evaluations); nothing to do")
-            return 0
-        with make_evaluator(args.workers, args.cluster) as evaluator:
+        config, seed, out = new_run(args)
+        store = None
+    try:
+        if store is not None:
+            run = EvolutionRun(config, seed, store)
+            extend(run, out)
+            if store.status == FINISHED:
+                print(
+                    f"{out} is already finished ({run.evaluations} of {config.evaluations} evaluations); nothing to do"
+                )
+                return 0
+        with make_evaluator(args.workers, args.cluster, security) as evaluator:
+            if store is None:  # every argument was good and the evaluator is up: now the store
+                store = create_store(out, config, seed)
+                run = EvolutionRun(config, seed, store)
             live = open_live_view(args, run)
             where = f"resuming after generation {run.resumed_from}, " if run.resumed_from is not None else ""
             print(
@@ -224,6 +276,9 @@ def _evolve(args: argparse.Namespace) -> int:
             finally:
                 if live is not None:
                     live.close()
+    finally:
+        if store is not None:
+            store.close()
     print_summary(summary, out, config.algorithm, seed)
     if summary.status == STALLED:
         raise RunStalledError(f"{summary.stop_reason}; the run is kept in {out}")
@@ -243,13 +298,23 @@ def open_live_view(args: argparse.Namespace, run: EvolutionRun) -> RunStream | N
 
 
 def add_backend_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    p.add_argument("--workers", type=bench_args.workers, default=None, help="worker processes (default: one per core)")
     p.add_argument(
         "--cluster",
         default=None,
         metavar="ADDRESS",
-        help="evaluate on a Dask cluster: tcp://HOST:8786, or 'local' for a LocalCluster "
-        "(default: a local process pool)",
+        help="evaluate on a Dask cluster: tcp://HOST:8786 or tls://HOST:8786, or 'local' for a LocalCluster "
+        "(default: a local process pool). Anyone who can reach a scheduler can run code on its workers: "
+        "trusted networks only, see docs/search.md",
+    )
+    p.add_argument(
+        "--cluster-security",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="YAML naming the cluster's TLS files (tls_ca_file, tls_client_cert, tls_client_key; see "
+        "docs/search.md); encryption and client certificates are then required (default: Dask's own "
+        "configuration)",
     )
 
 
@@ -274,7 +339,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="budget of simulations; a child identical to an evaluated robot reuses its result and is not "
         "counted (default: the config's, the paper's 100000). With --resume, a larger N extends the run",
     )
-    p.add_argument("--seed", type=int, default=None, help="random seed (default: drawn and stored)")
+    p.add_argument(
+        "--seed", type=bench_args.seed, default=None, help="random seed, 0..2**32-1 (default: drawn and stored)"
+    )
     p.add_argument("--out", type=Path, default=None, help="run folder (default: a new folder under ./runs/)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out (default: start a new run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -9,6 +9,7 @@ from pathlib import Path
 from modbot.cli import bench_args
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.errors import ModbotError
+from modbot.userfiles import write_output
 
 
 def _random(args: argparse.Namespace) -> int:
@@ -52,7 +53,7 @@ def _export(args: argparse.Namespace) -> int:
 
     choice = robot_from_args(args)
     xml = to_mjcf(choice.robot.phenotype(), choice.settings.resolved_physics())
-    _write_checked(args.output, lambda p: Path(p).write_text(xml, encoding="utf-8"))
+    _write_checked(args.output, lambda p: write_output(p, xml, "MJCF file", ModbotError))
     print(
         f"wrote {args.output} with the keyframe {START_KEY!r} (open it with: python -m mujoco.viewer "
         f"--mjcf {args.output}, or watch it move with: modbot view ...)"

@@ -21,7 +21,7 @@ from modbot.control.wave import PARAM_NAMES, PARAM_RANGES
 from modbot.errors import GenomeError
 from modbot.genome.library import MAX_DEPTH, MAX_MODULES, MODULE_TYPES, RECT, SERVO, sockets_of
 from modbot.genome.tree import Genome, ModuleNode
-from modbot.userfiles import parse_json, read_user_file
+from modbot.userfiles import parse_json, read_user_file, write_output
 from modbot.validation import Value, Wording, excerpt
 
 FORMAT = "modbot-genome"
@@ -135,4 +135,4 @@ def save_genome(genome: Genome, path: str | Path, meta: dict[str, Any] | None = 
     d = genome_to_dict(genome)
     if meta:
         d["meta"] = meta
-    Path(path).write_text(json.dumps(d, indent=2) + "\n", encoding="utf-8")
+    write_output(path, json.dumps(d, indent=2) + "\n", "genome file", GenomeError)

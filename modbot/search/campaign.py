@@ -19,6 +19,7 @@ import numpy as np
 from modbot.config.schema import ALGORITHMS, RunConfig, resolve_config
 from modbot.errors import ConfigError
 from modbot.storage import RunStore, is_blank, store_path
+from modbot.userfiles import parse_json, read_user_file, write_output
 
 MANIFEST = "campaign.json"
 
@@ -66,19 +67,23 @@ def parse_algorithms(text: str) -> list[str]:
     return algos
 
 
-def check_manifest(out: Path, manifest: dict[str, Any]) -> None:
-    """Write the manifest on first use; on restart refuse settings that differ."""
+def check_manifest(out: Path, manifest: dict[str, Any], *, write: bool = True) -> None:
+    """Write the manifest on first use (unless not `write`: only check); on restart refuse
+    settings that differ."""
     path = out / MANIFEST
     if path.exists():
         try:
-            old = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError):
+            old = parse_json(read_user_file(path, "campaign manifest", ConfigError), str(path), ConfigError)
+        except ConfigError:
             raise ConfigError(f"{path} is unreadable; move it away to start a new campaign there") from None
         if old != manifest:
             raise ConfigError(f"{out} holds a campaign with other settings ({path}); use another --out")
         return
-    out.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+    if not write:
+        return
+    write_output(
+        path, json.dumps(manifest, indent=2, sort_keys=True) + "\n", "campaign manifest", ConfigError, make_folder=True
+    )
 
 
 def experiment_jobs(

@@ -25,9 +25,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from modbot.errors import ModbotError
+from modbot.lifetime import die_with_parent
 from modbot.search.campaign import Job, job_status, open_job
+from modbot.search.cluster import ClusterSecurity
 from modbot.search.evaluators import Evaluator
-from modbot.search.lifetime import die_with_parent
 from modbot.search.runner import EvaluationProgress, EvolutionRun, Progress, RunSummary
 from modbot.storage import ENDED
 
@@ -146,7 +147,7 @@ def run_jobs(
         raise ValueError("concurrent must be at least 1")
     address = getattr(evaluator, "scheduler_address", None)
     if concurrent > 1 and isinstance(address, str):
-        return _in_processes(jobs, address, concurrent, on_event)
+        return _in_processes(jobs, address, getattr(evaluator, "security", None), concurrent, on_event)
     return _in_threads(jobs, evaluator, concurrent, on_event, stop or threading.Event())
 
 
@@ -201,7 +202,9 @@ def _portable(exc: BaseException) -> BaseException:
     return ModbotError(f"a run failed: {type(exc).__name__}: {exc}")
 
 
-def _process_main(address: str, jobs: Any, events: Any, stop: Any, parent: int) -> None:
+def _process_main(
+    address: str, security: ClusterSecurity | None, jobs: Any, events: Any, stop: Any, parent: int
+) -> None:
     """A child process: run jobs from the queue on its own client of the cluster."""
     die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the campaign
@@ -210,7 +213,7 @@ def _process_main(address: str, jobs: Any, events: Any, stop: Any, parent: int) 
     from modbot.search.evaluators import DaskEvaluator
 
     try:
-        with DaskEvaluator(address) as evaluator:
+        with DaskEvaluator(address, security=security) as evaluator:
             while not stop.is_set():
                 item = jobs.get()
                 if item is None:
@@ -223,7 +226,11 @@ def _process_main(address: str, jobs: Any, events: Any, stop: Any, parent: int) 
 
 
 def _in_processes(
-    jobs: Sequence[Job], address: str, concurrent: int, on_event: Callable[[Event], None]
+    jobs: Sequence[Job],
+    address: str,
+    security: ClusterSecurity | None,
+    concurrent: int,
+    on_event: Callable[[Event], None],
 ) -> list[RunSummary | None]:
     ctx = multiprocessing.get_context("spawn")
     todo: Any = ctx.Queue()
@@ -235,7 +242,7 @@ def _in_processes(
     for _ in range(n):
         todo.put(None)
     procs = [
-        ctx.Process(target=_process_main, args=(address, todo, events, stop, os.getpid()), daemon=True)
+        ctx.Process(target=_process_main, args=(address, security, todo, events, stop, os.getpid()), daemon=True)
         for _ in range(n)
     ]
     for p in procs:

@@ -19,11 +19,13 @@ from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from multiprocessing import forkserver
 from typing import Any
 
-from modbot.errors import ModbotError
+from modbot.errors import ModbotError, one_line
 from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.tree import Genome
-from modbot.search.lifetime import POOL_PARENT, die_with_parent
+from modbot.lifetime import POOL_PARENT, detach_stdio, die_with_parent
+from modbot.search.cluster import ClusterSecurity, check_address
 from modbot.simulation.evaluate import EvalSettings, EvaluationResult, evaluate
+from modbot.validation import excerpt
 
 
 def evaluate_dict(genome: dict[str, Any], settings: EvalSettings) -> EvaluationResult:
@@ -32,10 +34,12 @@ def evaluate_dict(genome: dict[str, Any], settings: EvalSettings) -> EvaluationR
 
 
 def _worker_init() -> None:
-    """Workers leave Ctrl-C to the main process, which stops the run cleanly, and die with
-    their forkserver (which dies with the main process), even after a kill -9."""
+    """Workers leave Ctrl-C to the main process, which stops the run cleanly, die with their
+    forkserver (which dies with the main process), even after a kill -9, and do not hold
+    the terminal (results and errors travel back through the pool, not through stderr)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     die_with_parent()
+    detach_stdio()
 
 
 def _evaluate_chunk(genomes: list[dict[str, Any]], settings: EvalSettings) -> list[EvaluationResult]:
@@ -145,7 +149,7 @@ class LocalPoolEvaluator(Evaluator):
         self.workers = workers or os.cpu_count() or 1
         ctx = multiprocessing.get_context("forkserver")
         os.environ[POOL_PARENT] = str(os.getpid())
-        ctx.set_forkserver_preload(["modbot.search._pool_preload", "modbot.search.evaluators"])
+        ctx.set_forkserver_preload(["modbot.lifetime.pool_preload", "modbot.search.evaluators"])
         # Start the forkserver now, from this thread: it dies with the thread that started it
         # (see `lifetime`), and run threads of a campaign come and go.
         forkserver.ensure_running()
@@ -192,7 +196,8 @@ class DaskEvaluator(Evaluator):
 
     concurrent = True
 
-    def __init__(self, address: str, workers: int | None = None) -> None:
+    def __init__(self, address: str, workers: int | None = None, security: ClusterSecurity | None = None) -> None:
+        check_address(address)
         try:
             from dask.distributed import Client, LocalCluster
         except ImportError:
@@ -200,15 +205,24 @@ class DaskEvaluator(Evaluator):
         # dask ships partial annotations; the client and cluster are used through a few calls only
         self._cluster: Any = None
         self._client: Any = None
+        self.security = security
         try:
             if address == "local":
                 n = workers or os.cpu_count() or 1
-                self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
-                self._client = Client(self._cluster)
+                tls: dict[str, Any] = {}
+                if security is not None:
+                    tls = {"security": security.local_cluster(), "protocol": "tls://"}
+                self._cluster = LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, **tls
+                )
+                self._client = Client(self._cluster, **({"security": security.client()} if security else {}))
             else:
-                self._client = Client(address, timeout="20s")
-        except (OSError, TimeoutError) as exc:
-            raise ModbotError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+                extra = {"security": security.client()} if security is not None else {}
+                self._client = Client(address, timeout="20s", **extra)
+        except (OSError, TimeoutError, ValueError, TypeError) as exc:
+            self.close()
+            why = one_line(str(exc) or type(exc).__name__, 200)
+            raise ModbotError(f"cannot reach the Dask scheduler at {excerpt(address)}: {why}") from None
         self.address = address
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
@@ -257,11 +271,13 @@ class DaskEvaluator(Evaluator):
         return f"Dask cluster {self.address} ({self.workers} workers)"
 
 
-def make_evaluator(workers: int | None = None, cluster: str | None = None) -> Evaluator:
+def make_evaluator(
+    workers: int | None = None, cluster: str | None = None, security: ClusterSecurity | None = None
+) -> Evaluator:
     """The backend the command line asked for: Dask with --cluster, else a local pool."""
     if workers is not None and workers < 1:
         raise ModbotError(f"--workers must be at least 1, got {workers}")
     if cluster:
-        return DaskEvaluator(cluster, workers)
+        return DaskEvaluator(cluster, workers, security)
     n = workers or os.cpu_count() or 1
     return SerialEvaluator() if n == 1 else LocalPoolEvaluator(n)

@@ -34,6 +34,7 @@ from modbot.errors import ModbotError, StoreError
 from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.library import MAX_MODULES
 from modbot.repertoire import Cell, Elite, Repertoire
+from modbot.storage.atomic import already_a_run, build_atomically
 from modbot.storage.rows import (
     EliteArrays,
     EvaluationRow,
@@ -123,6 +124,17 @@ def _lock_for_writing(path: Path) -> int | None:
     return fd
 
 
+def _fill_new_store(conn: sqlite3.Connection, meta: dict[str, str]) -> None:
+    """The schema and the metadata of a new store, in one transaction."""
+    conn.execute("PRAGMA journal_mode=WAL")
+    with conn:
+        conn.execute("BEGIN")
+        for statement in SCHEMA.split(";"):
+            if statement.strip():
+                conn.execute(statement)
+        conn.executemany("INSERT INTO meta VALUES (?, ?)", meta.items())
+
+
 def _connect(path: Path, readonly: bool) -> sqlite3.Connection:
     """A connection that, when readonly, refuses every write (SQLite may still recover a
     transaction a killed run left behind, which only restores the last committed state)."""
@@ -156,36 +168,36 @@ class RunStore:
     ) -> RunStore:
         """Create the folder and a fresh store; StoreError if the folder already holds a run.
 
-        ``created`` (seconds since the epoch, default now) is when the run counts as started:
-        the newest run is the one created last.
+        The store is built complete in a temporary file next to it and then linked into
+        place, so a run killed at any instant leaves either a complete store (resumable) or
+        none; of two processes creating the same store at once exactly one wins, the other
+        gets the "already holds a run" error. ``created`` (seconds since the epoch, default
+        now) is when the run counts as started: the newest run is the one created last.
         """
         d = Path(run_dir)
         path = store_path(d)
         if path.exists() and not is_blank(path):
-            raise StoreError(f"{d} already holds a run; use --resume to continue it or choose another --out")
+            raise already_a_run(d)
         try:
             d.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(f"cannot create a run store in {d}: {exc.strerror or exc}") from None
+        meta = {
+            "format": FORMAT,
+            "schema_version": str(SCHEMA_VERSION),
+            "modbot_version": __version__,
+            "algorithm": algorithm,
+            "seed": str(seed),
+            "config": json.dumps(config, sort_keys=True),
+            "status": RUNNING,
+            "created": str(time.time() if created is None else created),
+        }
+        build_atomically(path, lambda conn: _fill_new_store(conn, meta))
+        try:
             conn = sqlite3.connect(path, timeout=30)
-        except (OSError, sqlite3.Error) as exc:
-            raise StoreError(f"cannot create a run store in {d}: {exc}") from None
-        conn.execute("PRAGMA journal_mode=WAL")
-        conn.execute("PRAGMA synchronous=NORMAL")
-        with conn:  # the schema and the metadata in one transaction: a kill leaves a blank file at worst
-            conn.execute("BEGIN")
-            for statement in SCHEMA.split(";"):
-                if statement.strip():
-                    conn.execute(statement)
-            meta = {
-                "format": FORMAT,
-                "schema_version": str(SCHEMA_VERSION),
-                "modbot_version": __version__,
-                "algorithm": algorithm,
-                "seed": str(seed),
-                "config": json.dumps(config, sort_keys=True),
-                "status": RUNNING,
-                "created": str(time.time() if created is None else created),
-            }
-            conn.executemany("INSERT INTO meta VALUES (?, ?)", meta.items())
+            conn.execute("PRAGMA synchronous=NORMAL")
+        except sqlite3.Error as exc:
+            raise StoreError(f"cannot open the new run store in {d}: {exc}") from None
         return cls(path, conn, readonly=False)
 
     @classmethod

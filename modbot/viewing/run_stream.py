@@ -15,8 +15,10 @@ from typing import Protocol
 
 import numpy as np
 
+from modbot.errors import ModbotError
 from modbot.repertoire import Repertoire
 from modbot.storage import RunStore
+from modbot.userfiles import discard, publish, temporary_output
 
 APPLICATION_ID = "modbot"
 
@@ -59,14 +61,15 @@ class RunStream:
         run_name = store.path.parent.name
         self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=f"run-{run_name}")
         sinks: list[rr.sinks.LogSinkLike] = []
+        self._partial: Path | None = None
         if path is not None:
+            # written under a temporary name next to the target and renamed at the end: a
+            # symlink planted at the target is replaced, never written through
             try:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                with path.open("ab"):
-                    pass
-                sinks.append(rr.FileSink(str(path)))
-            except OSError as exc:
-                self.warnings.append(f"cannot write the live view to {path} ({exc.strerror or exc})")
+                self._partial = temporary_output(path, "live view", ModbotError, make_folder=True)
+                sinks.append(rr.FileSink(str(self._partial)))
+            except ModbotError as exc:
+                self.warnings.append(f"cannot write the live view to {path} ({exc})")
         if spawn:
             try:
                 self.rec.spawn(connect=False)
@@ -100,8 +103,15 @@ class RunStream:
         self.rec.log("repertoire/heatmap", rr.Tensor(heatmap(self.repertoire), dim_names=("m", "j")))
 
     def close(self) -> None:
-        """Flush and close (idempotent)."""
+        """Flush and close, and put the file in place (idempotent)."""
         if self.active:
             self.active = False
             self.rec.flush()
             self.rec.disconnect()
+        if self._partial is not None and self.path is not None:
+            partial, self._partial = self._partial, None
+            try:
+                publish(partial, self.path)
+            except OSError as exc:
+                discard(partial)
+                raise ModbotError(f"cannot put the live view in place at {self.path}: {exc.strerror or exc}") from None
