@@ -238,11 +238,7 @@ def _evolve(args: argparse.Namespace) -> int:
     from modbot.search.runner import EvolutionRun
     from modbot.storage import FINISHED, STALLED
 
-    security = check_backend(args)
-    if args.rerun is not None:
-        from modbot.userfiles import check_output_path
-
-        check_output_path(args.rerun, "live view", ConfigError)
+    security = check_backend(args)  # an unwritable --rerun is a warning (the run matters more)
     if args.resume:
         if args.out is None:
             raise ConfigError("--resume needs --out DIR (the run to continue)")
