@@ -55,6 +55,7 @@ def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConf
 
     store = RunStore.open(out, readonly=False)
     try:
+        store.verify()  # continue only an intact store: a damaged value is one line, nothing written
         config = resolve_config(store.algorithm, store.config(), source=str(store_path(out)))
         if args.config is not None:
             raise ConfigError(f"{out} keeps its own configuration; --config cannot change a run being resumed")

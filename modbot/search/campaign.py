@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from modbot.config.schema import ALGORITHMS, RunConfig, resolve_config
-from modbot.errors import ConfigError
+from modbot.errors import ConfigError, ModbotError
 from modbot.storage import RunStore, is_blank, store_path
 from modbot.userfiles import parse_json, read_user_file, write_output
 
@@ -151,8 +151,9 @@ def open_job(job: Job) -> RunStore:
     if store_path(job.out).exists() and not is_blank(store_path(job.out)):
         store = RunStore.open(job.out, readonly=False)
         try:
+            store.verify()
             _check_job(job, store)
-        except ConfigError:
+        except ModbotError:
             store.close()
             raise
         return store

@@ -16,6 +16,7 @@ import numpy as np
 
 from modbot.errors import StoreError
 from modbot.storage.schema import SCHEMA_VERSION
+from modbot.validation import excerpt
 
 
 class GenerationRow(TypedDict):
@@ -136,7 +137,7 @@ def damaged(where: str, what: str) -> StoreError:
 def as_int(value: Any, where: str, what: str) -> int:
     """An INTEGER column's value, or StoreError."""
     if isinstance(value, bool) or not isinstance(value, int):
-        raise damaged(where, f"{what} is {value!r}, expected an integer")
+        raise damaged(where, f"{what} is {excerpt(value)}, expected an integer")
     return value
 
 
@@ -145,7 +146,7 @@ def as_float(value: Any, where: str, what: str, *, nullable: bool = False) -> fl
     if value is None and nullable:
         return None
     if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
-        raise damaged(where, f"{what} is {value!r}, expected a number")
+        raise damaged(where, f"{what} is {excerpt(value)}, expected a number")
     return float(value)
 
 
@@ -153,13 +154,13 @@ def as_fitness(value: Any, where: str, what: str) -> float:
     """An elite's fitness: a finite number."""
     f = as_float(value, where, what)
     if f is None or not math.isfinite(f):
-        raise damaged(where, f"{what} is {f!r}, expected a finite number")
+        raise damaged(where, f"{what} is {excerpt(f)}, expected a finite number")
     return f
 
 
 def row_label(table: str, names: Sequence[str], key: Sequence[str], row: Sequence[Any]) -> str:
     """How a message names a row: by its key, e.g. ``elites row (m=3, j=2, gen=1)``."""
-    return f"{table} row (" + ", ".join(f"{k}={row[names.index(k)]!r}" for k in key) + ")"
+    return f"{table} row (" + ", ".join(f"{k}={excerpt(row[names.index(k)])}" for k in key) + ")"
 
 
 def columns(
@@ -182,14 +183,14 @@ def columns(
         bad = next((i for i, v in enumerate(col) if not _numeric(v, name in nullable)), None)
         if bad is not None:
             at = row_label(table, names, key, rows[bad])
-            raise damaged(where, f"{at}: {name} is {col[bad]!r}, expected a number")
+            raise damaged(where, f"{at}: {name} is {excerpt(col[bad])}, expected a number")
         arr = np.array([np.nan if v is None else v for v in col], dtype=float)
         if name in ints:
             frac = np.flatnonzero(~np.isfinite(arr) | (arr != np.round(arr)))
             if frac.size:
                 i = int(frac[0])
                 raise damaged(
-                    where, f"{row_label(table, names, key, rows[i])}: {name} is {col[i]!r}, expected an integer"
+                    where, f"{row_label(table, names, key, rows[i])}: {name} is {excerpt(col[i])}, expected an integer"
                 )
             out[name] = arr.astype(np.int64)
         else:

@@ -55,10 +55,12 @@ from modbot.storage.schema import (
     FORMAT,
     GENERATION_COLUMNS,
     GENERATION_COLUMNS_V1,
+    KNOWN_ALGORITHMS,
     RUNNING,
     SCHEMA,
     SCHEMA_VERSION,
     STALLED,
+    STATUSES,
     STORE_NAME,
     is_blank,
     pack,
@@ -67,6 +69,7 @@ from modbot.storage.schema import (
     unpack,
     validate_store,
 )
+from modbot.validation import excerpt
 
 
 @dataclass(frozen=True)
@@ -258,12 +261,17 @@ class RunStore:
         try:
             return self.meta()[key]
         except KeyError:
-            raise StoreError(f"{self.path}: run store metadata is incomplete (no {key!r})") from None
+            raise StoreError(f"{self.path}: run store metadata is incomplete (no {excerpt(key)})") from None
 
     @property
     def algorithm(self) -> str:
         """The algorithm the run uses ("ea", "nsga2", "map-elites")."""
-        return self._meta_value("algorithm")
+        value = self._meta_value("algorithm")
+        if value not in KNOWN_ALGORITHMS:
+            raise damaged(
+                str(self.path), f"algorithm is {excerpt(value)}, expected one of {', '.join(KNOWN_ALGORITHMS)}"
+            )
+        return value
 
     @property
     def seed(self) -> int:
@@ -272,12 +280,30 @@ class RunStore:
         try:
             return int(value)
         except ValueError:
-            raise damaged(str(self.path), f"seed is {value!r}, expected an integer") from None
+            raise damaged(str(self.path), f"seed is {excerpt(value)}, expected an integer") from None
 
     @property
     def status(self) -> str:
-        """RUNNING until the budget is spent, then FINISHED."""
-        return self._meta_value("status")
+        """RUNNING until the budget is spent, then FINISHED (or STALLED)."""
+        value = self._meta_value("status")
+        if value not in STATUSES:
+            raise damaged(str(self.path), f"status is {excerpt(value)}, expected one of {', '.join(STATUSES)}")
+        return value
+
+    def verify(self) -> None:
+        """Read every table through the checked readers (StoreError at the first damaged
+        value), so a run is continued only from a store that is intact throughout."""
+        self.info()
+        checkpoint, last = self.checkpoint(), self.last_generation()
+        if (None if checkpoint is None else checkpoint[0]) != last:
+            at = "none" if checkpoint is None else f"generation {checkpoint[0]}"
+            raise damaged(str(self.path), f"the checkpoint ({at}) is not of the last committed generation ({last})")
+        self.generation_arrays()
+        self.evaluations()
+        self.population_array()
+        self.elite_history()
+        if self.schema_version >= 2:
+            self.results()
 
     @property
     def schema_version(self) -> int:
@@ -312,17 +338,17 @@ class RunStore:
         """The run's module limit (limits.max_modules of its config; 20 when absent)."""
         limits = self.config().get("limits", {})
         if not isinstance(limits, dict):
-            raise damaged(str(self.path), f"limits in the stored config is {limits!r}, expected a mapping")
+            raise damaged(str(self.path), f"limits in the stored config is {excerpt(limits)}, expected a mapping")
         value = limits.get("max_modules", MAX_MODULES)
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise damaged(str(self.path), f"limits.max_modules is {value!r}, expected an integer >= 1")
+            raise damaged(str(self.path), f"limits.max_modules is {excerpt(value)}, expected an integer >= 1")
         return value
 
     def info(self) -> RunInfo:
         """Algorithm, seed, status, creation time, version, evaluation budget and module limit."""
         budget = self.config().get("evaluations")
         if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int)):
-            raise damaged(str(self.path), f"evaluations in the stored config is {budget!r}, expected an integer")
+            raise damaged(str(self.path), f"evaluations in the stored config is {excerpt(budget)}, expected an integer")
         return RunInfo(
             algorithm=self.algorithm,
             seed=self.seed,
@@ -481,7 +507,7 @@ class RunStore:
         for key, gen, fit, m, j, size, reason in self._query(
             f"SELECT key, gen, fitness, m, j, size, reason FROM results{cond} ORDER BY gen, key", params
         ):
-            at = f"results row (gen={gen!r})"
+            at = f"results row (gen={excerpt(gen)})"
             if not isinstance(key, bytes) or not isinstance(reason, str):
                 raise damaged(where, f"{at}: key or reason has the wrong type")
             out.append(
@@ -532,7 +558,9 @@ class RunStore:
         if bad.size:
             i = int(bad[0])
             at = row_label("elites", names, ("m", "j", "gen"), [cols[c][i].item() for c in names])
-            raise damaged(str(self.path), f"{at}: fitness is {float(cols['fitness'][i])!r}, expected a finite number")
+            raise damaged(
+                str(self.path), f"{at}: fitness is {excerpt(float(cols['fitness'][i]))}, expected a finite number"
+            )
         return EliteArrays(
             rows=np.stack([cols["gen"], cols["m"], cols["j"]], axis=1).reshape(-1, 3), fitness=cols["fitness"]
         )
@@ -569,7 +597,7 @@ class RunStore:
         for m, j, gen, fit, blob in self._query(
             f"SELECT m, j, gen, fitness, genome FROM elites{cond} ORDER BY m, j, gen", params
         ):
-            at = f"elites row (m={m!r}, j={j!r}, gen={gen!r})"
+            at = f"elites row (m={excerpt(m)}, j={excerpt(j)}, gen={excerpt(gen)})"
             cell = (as_int(m, where, f"{at}: m"), as_int(j, where, f"{at}: j"))
             out.append((cell, as_int(gen, where, f"{at}: gen"), as_fitness(fit, where, f"{at}: fitness"), blob))
         return out

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from modbot.errors import StoreError
+from modbot.validation import excerpt
 
 #: The file a run folder holds.
 STORE_NAME = "run.sqlite"
@@ -31,6 +32,10 @@ OLDEST_READABLE = 1
 RUNNING, FINISHED, STALLED = "running", "finished", "stalled"
 #: Statuses of a run that will not continue.
 ENDED = frozenset({FINISHED, STALLED})
+#: Every status a store may record.
+STATUSES = (RUNNING, FINISHED, STALLED)
+#: The algorithms a store may name (`modbot.config.schema.ALGORITHMS`; a test keeps them equal).
+KNOWN_ALGORITHMS = ("ea", "nsga2", "map-elites")
 
 SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -130,7 +135,9 @@ def validate_store(conn: sqlite3.Connection, path: Path, check: bool) -> dict[st
     try:
         version = int(meta.get("schema_version", "0"))
     except (TypeError, ValueError):
-        raise StoreError(f"{path}: incomplete or unknown run store (schema {meta.get('schema_version')!r})") from None
+        raise StoreError(
+            f"{path}: incomplete or unknown run store (schema {excerpt(meta.get('schema_version'))})"
+        ) from None
     if version > SCHEMA_VERSION:
         raise StoreError(
             f"{path}: run store schema {version} is newer than this modbot reads ({SCHEMA_VERSION}); upgrade modbot"
