@@ -211,6 +211,11 @@ class RunStore:
         path = d if d.is_file() else store_path(d)
         if not path.exists():
             raise StoreError(f"{d}: no modbot run here (no {STORE_NAME})")
+        if is_blank(path):
+            raise StoreError(
+                f"{path}: holds no run yet (a run was killed while an older modbot created it); "
+                "start the run again without --resume"
+            )
         try:
             conn = _connect(path, readonly=True)
         except sqlite3.Error as exc:

@@ -1,0 +1,373 @@
+"""The catalogue of bad inputs (issue 10): every class of failure a tester found, through the
+command line, in-process.
+
+Each case builds its files in a fresh folder, runs one `modbot` command there and asserts
+the promise: the expected exit code, exactly one `modbot: error:` line on stderr that says
+what is wrong (short, no traceback), and every file that was there before byte-identical
+afterwards with nothing added (no run folder, no store, no manifest left behind).
+The cases that need a real process (kill -9, Ctrl-C, pool workers) are in
+tests/search/test_hardening.py; the loaders' property tests in tests/config.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sqlite3
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from helpers import assert_one_line_error, run_main
+from helpers.store import write_store
+from modbot.assembly.robot_file import dump_robot, robot_from_genome
+from modbot.genome.io import genome_to_dict
+from modbot.genome.operators import random_genome
+
+GENOME = genome_to_dict(random_genome(np.random.default_rng(3)))
+ROBOT = dump_robot(robot_from_genome(random_genome(np.random.default_rng(4))))
+HARDWARE = (Path(__file__).parents[2] / "hardware_configs" / "emerge_ax18a_u2d2.yaml").read_text()
+TINY = "evaluations: 40\ninitial_population: 20\nbatch_size: 20\nevaluation: {warmup: 0.2, duration: 0.5}\n"
+#: A YAML alias bomb: 9 ** 9 values if expanded, 400 bytes as written.
+BOMB = "a0: &a0 [x, x, x, x, x, x, x, x, x]\n" + "".join(
+    f"a{k}: &a{k} [{', '.join([f'*a{k - 1}'] * 9)}]\n" for k in range(1, 9)
+)
+HUGE_INT = "9" * 5000
+#: The longest error line any case may print (the issue saw a 312 MB one).
+MAX_LINE = 400
+
+
+@dataclass(frozen=True)
+class Case:
+    """One bad input: files to write (name -> text, or a callable of the folder), the command
+    (``{d}`` is the folder), the exit code and words the error line must contain."""
+
+    id: str
+    argv: tuple[str, ...]
+    words: str
+    files: dict[str, str | Callable[[Path], None]]
+    code: int = 2
+
+
+def case(id: str, argv: str, words: str, code: int = 2, **files: str | Callable[[Path], None]) -> Case:
+    return Case(id, tuple(argv.split()), words, {k.replace("__", "."): v for k, v in files.items()}, code)
+
+
+def _genome(**robot_changes: object) -> str:
+    d = json.loads(json.dumps(GENOME))
+    d["robot"].update(robot_changes)
+    return json.dumps(d)
+
+
+def _servo_genome(param: str, value: str) -> str:
+    wave = {"amplitude": 0.5, "frequency": 1.0, "phase": 0.0, "offset": 0.0}
+    text = json.dumps(
+        {
+            "format": "modbot-genome",
+            "version": 1,
+            "robot": {"type": "rect", "children": {"+x": {"type": "servo", "controller": wave}}},
+        }
+    )
+    return text.replace(f'"{param}": {json.dumps(wave[param])}', f'"{param}": {value}')
+
+
+def _store(edit: str) -> Callable[[Path], None]:
+    def build(d: Path) -> None:
+        write_store(d / "run")
+        c = sqlite3.connect(d / "run" / "run.sqlite")
+        with c:
+            c.execute(edit)
+        c.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        c.close()
+
+    return build
+
+
+def _blank_store(d: Path) -> None:
+    (d / "run").mkdir()
+    (d / "run" / "run.sqlite").write_bytes(b"")
+
+
+def _fifo(d: Path) -> None:
+    os.mkfifo(d / "c.yaml")
+
+
+DAMAGE = {
+    "seed-text": ("UPDATE meta SET value = 'abc' WHERE key = 'seed'", "seed is 'abc'"),
+    "config-not-json": ("UPDATE meta SET value = '{oops' WHERE key = 'config'", "stored config is not JSON"),
+    "no-status": ("DELETE FROM meta WHERE key = 'status'", "no 'status'"),
+    "text-in-numbers": ("UPDATE elites SET fitness = 'abc'", "fitness is 'abc'"),
+    "unknown-algorithm": ("UPDATE meta SET value = 'pso' WHERE key = 'algorithm'", "algorithm is 'pso'"),
+}
+
+CASES = [
+    # 1. a kill in the first milliseconds of an older modbot left a blank store
+    case("blank-store-resume", "evolve --resume --out {d}/run --quiet", "start the run again", files=_blank_store),
+    # 2. non-finite values
+    *(
+        case(
+            f"config-nan-{key}",
+            "evolve --algorithm ea --config {d}/c.yaml --out {d}/run --quiet",
+            f"'{key}' must be a finite float",
+            c__yaml=TINY + f"{key}: .nan\n",
+        )
+        for key in ("crossover", "controller_sigma", "morphological_mutation")
+    ),
+    case(
+        "config-nan-duration",
+        "evolve --algorithm map-elites --config {d}/c.yaml --out {d}/run",
+        "'evaluation.duration' must be a finite float",
+        c__yaml="evaluation: {duration: .nan}\n",
+    ),
+    case(
+        "config-nan-timestep",
+        "evolve --algorithm nsga2 --config {d}/c.yaml --out {d}/run",
+        "'evaluation.timestep' must be a finite float",
+        c__yaml="evaluation: {timestep: .nan}\n",
+    ),
+    case(
+        "config-inf-budget",
+        "config show ea --config {d}/c.yaml",
+        "'evaluations' must be int",
+        c__yaml="evaluations: .inf\n",
+    ),
+    case("servo-angle-nan", "servos move --port {d}/tty --id 1 --angle nan", "--angle: nan is not a finite"),
+    case(
+        "play-duration-nan",
+        "play --sim {d}/g.json --duration nan",
+        "--duration: nan is not a finite",
+        g__json=_genome(),
+    ),
+    case(
+        "play-duration-negative", "play --sim {d}/g.json --duration -5", "--duration: -5 is outside", g__json=_genome()
+    ),
+    case("play-duration-huge", "play --sim {d}/g.json --duration 1e9", "--duration: 1e9 is outside", g__json=_genome()),
+    case("play-rate-negative", "play --sim {d}/g.json --rate -50", "--rate: -50 is outside", g__json=_genome()),
+    case(
+        "play-ramp-negative", "play --sim {d}/g.json --ramp-speed -1", "--ramp-speed: -1 is outside", g__json=_genome()
+    ),
+    case("firmware-duration-nan", "firmware {d}/g.json --duration nan --out {d}/fw", "finite", g__json=_genome()),
+    case("view-speed-nan", "view {d}/g.json --speed nan", "--speed", g__json=_genome()),
+    case("video-seconds-inf", "video {d}/g.json -o {d}/v.gif --seconds inf", "--seconds", g__json=_genome()),
+    case(
+        "genome-nan",
+        "evaluate {d}/g.json",
+        "amplitude: expected a finite number",
+        g__json=_servo_genome("amplitude", "NaN"),
+    ),
+    case(
+        "genome-inf", "evaluate {d}/g.json", "phase: expected a finite number", g__json=_servo_genome("phase", "1e400")
+    ),
+    case(
+        "robot-nan-offset",
+        "evaluate {d}/r.yaml",
+        "offset: expected a finite number",
+        r__yaml=ROBOT.replace("offset: 0.0", "offset: .nan", 1),
+    ),
+    case(
+        "hardware-nan-latency",
+        "play --hardware {d}/h.yaml {d}/g.json --port {d}/tty",
+        "latency_ms: expected a finite number",
+        h__yaml=HARDWARE.replace("latency_ms: 16", "latency_ms: .nan"),
+        g__json=_genome(),
+    ),
+    # 4. unbounded user files
+    case("genome-deep", "evaluate {d}/g.json", "nested", g__json="[" * 100_000 + "]" * 100_000),
+    case(
+        "genome-deep-modules",
+        "evaluate {d}/g.json",
+        "deeper than the depth limit",
+        g__json=json.dumps(
+            {
+                "format": "modbot-genome",
+                "version": 1,
+                "robot": json.loads('{"type": "rect", "children": {"+x": ' * 30 + '{"type": "rect"}' + "}}" * 30),
+            }
+        ),
+    ),
+    case("config-deep", "config show ea --config {d}/c.yaml", "nested", c__yaml="a: " + "[" * 5000 + "]" * 5000),
+    case("robot-deep", "evaluate {d}/r.yaml", "nested", r__yaml="a: " + "{b: " * 5000 + "1" + "}" * 5000),
+    case(
+        "genome-huge-int",
+        "evaluate {d}/g.json",
+        "an integer of 5000 digits",
+        g__json=_genome(orientation=0).replace('"orientation": 0', f'"orientation": {HUGE_INT}', 1),
+    ),
+    case(
+        "config-huge-int",
+        "config show ea --config {d}/c.yaml",
+        "an integer of 5000 digits",
+        c__yaml=f"evaluations: {HUGE_INT}\n",
+    ),
+    case(
+        "robot-huge-int",
+        "evaluate {d}/r.yaml",
+        "an integer of 5000 digits",
+        r__yaml=ROBOT.replace("servo_id: 1", f"servo_id: {HUGE_INT}", 1),
+    ),
+    case(
+        "hardware-huge-int",
+        "play --hardware {d}/h.yaml {d}/g.json --port {d}/tty",
+        "an integer of 5000 digits",
+        h__yaml=HARDWARE.replace("retries: 3", f"retries: {HUGE_INT}"),
+        g__json=_genome(),
+    ),
+    case("config-alias-bomb", "config show ea --config {d}/c.yaml", "aliases", c__yaml=BOMB + "crossover: *a8\n"),
+    case("robot-alias-bomb", "evaluate {d}/r.yaml", "aliases", r__yaml=BOMB + ROBOT),
+    case(
+        "hardware-alias-bomb",
+        "play --hardware {d}/h.yaml {d}/g.json --port {d}/tty",
+        "aliases",
+        h__yaml=BOMB + HARDWARE.replace("port: /dev/ttyUSB0", "port: *a8"),
+        g__json=_genome(),
+    ),
+    case("config-recursive-alias", "config show ea --config {d}/c.yaml", "contains itself", c__yaml="a: &a [*a]\n"),
+    case(
+        "config-too-large",
+        "evolve --algorithm ea --config {d}/c.yaml --out {d}/run",
+        "too large for a config file",
+        c__yaml=TINY + "# " + "x" * (2 << 20) + "\n",
+    ),
+    case(
+        "config-long-string", "config show ea --config {d}/c.yaml", "a string of", c__yaml="a: " + "x" * 50_000 + "\n"
+    ),
+    case("config-fifo", "config show ea --config {d}/c.yaml", "not a regular file", files=_fifo),
+    case("config-not-utf8", "config show ea --config {d}/c.yaml", "not UTF-8", c__yaml="crossover: \udcff\n"),
+    case(
+        "config-duplicate-key",
+        "config show ea --config {d}/c.yaml",
+        "duplicate key 'crossover'",
+        c__yaml="crossover: 0.1\ncrossover: 0.9\n",
+    ),
+    case(
+        "hardware-duplicate-key",
+        "play --hardware {d}/h.yaml {d}/g.json --port {d}/tty",
+        "duplicate key 'retries'",
+        h__yaml=HARDWARE.replace("retries: 3", "retries: 3\nretries: 5"),
+        g__json=_genome(),
+    ),
+    case(
+        "genome-duplicate-key",
+        "evaluate {d}/g.json",
+        "duplicate key 'robot'",
+        g__json=_genome()[:-1] + ', "robot": {}}',
+    ),
+    case(
+        "genome-lone-surrogate",
+        "evaluate {d}/g.json",
+        "not valid Unicode",
+        g__json=_genome(type="X").replace('"X"', '"\\ud800"'),
+    ),
+    case("robot-unhashable-key", "evaluate {d}/r.yaml", "unhashable key", r__yaml="? [1, 2]\n: 3\n"),
+    # 5. a damaged store's metadata: one line, nothing modified
+    *(
+        case(f"store-{name}-{cmd.split()[0]}", cmd, words, files=_store(sql))
+        for name, (sql, words) in DAMAGE.items()
+        for cmd in ("cells --run {d}/run", "show {d}/run", "evolve --resume --out {d}/run --quiet --workers 1")
+    ),
+    case(
+        "store-checkpoint-mismatch",
+        "evolve --resume --out {d}/run --quiet",
+        "checkpoint",
+        files=_store("UPDATE checkpoint SET gen = 0"),
+    ),
+    # 6. failing arguments leave no state
+    case("workers-0", "evolve --algorithm ea --workers 0 --out {d}/run", "--workers: 0 is outside 1..1024"),
+    case("workers-negative", "experiment --algorithms ea --workers -2 --out {d}/exp", "--workers: -2 is outside"),
+    case(
+        "cluster-not-an-address",
+        "evolve --algorithm ea --cluster not-an-address --out {d}/run",
+        "not a scheduler address",
+    ),
+    case("cluster-no-port", "experiment --cluster tcp://somewhere --out {d}/exp", "not a scheduler address"),
+    case("cluster-bad-port", "evolve --algorithm ea --cluster tcp://h:99999 --out {d}/run", "port must be in 1..65535"),
+    case("cluster-unknown-scheme", "sweep --cluster smtp://h:25 --out {d}/exp", "unknown protocol 'smtp'"),
+    case(
+        "cluster-security-alone",
+        "evolve --algorithm ea --cluster-security {d}/s.yaml --out {d}/run",
+        "goes with --cluster",
+        s__yaml="tls_ca_file: ca.pem\n",
+    ),
+    case(
+        "cluster-security-missing-file",
+        "evolve --algorithm ea --cluster local --cluster-security {d}/s.yaml --out {d}/run",
+        "no such TLS file",
+        s__yaml="tls_ca_file: ca.pem\ntls_client_cert: c.pem\n",
+    ),
+    case("experiment-out-is-a-file", "experiment --out {d}/f.txt", "is a file, not a campaign folder", f__txt="x"),
+    case("evolve-out-is-a-file", "evolve --algorithm ea --out {d}/f.txt", "is a file, not a run folder", f__txt="x"),
+    case("evolve-out-under-a-file", "evolve --algorithm ea --out {d}/f.txt/run", "is not a folder", f__txt="x"),
+    case("random-seed-negative", "random --seed -1 -o {d}/g.json", "--seed: -1 is outside"),
+    case("evolve-seed-huge", "evolve --algorithm ea --seed 99999999999999999999 --out {d}/run", "--seed"),
+    case("experiment-seed-negative", "experiment --seed -1 --out {d}/exp", "--seed: -1 is outside"),
+    case("experiment-concurrent-0", "experiment --concurrent 0 --out {d}/exp", "--concurrent must be at least 1"),
+    case("scan-huge-range", "servos scan --port {d}/tty --ids 0-100000000000", "IDs must be distinct and in 0..253"),
+    case("set-id-negative", "servos set-id --port {d}/tty -- -5 2", "OLD: -5 is outside 0..253"),
+    case("unknown-command", "frobnicate", "invalid choice: 'frobnicate'"),
+    case("unknown-option", "cells --colour", "unrecognized arguments: --colour"),
+    case("missing-argument", "random", "the following arguments are required: -o/--output"),
+    case("long-argument", "random --seed " + "7" * 100_000 + " -o {d}/g.json", "is not a whole number"),
+    case("random-into-missing-folder", "random -o {d}/missing/g.json", "cannot write"),
+]
+
+
+def _snapshot(root: Path) -> dict[str, str]:
+    """Every file and folder under root with a digest of its bytes (folders: 'dir')."""
+    out = {}
+    for p in sorted(root.rglob("*")):
+        rel = p.relative_to(root).as_posix()
+        if p.is_symlink():
+            out[rel] = "link:" + os.readlink(p)
+        elif p.is_dir():
+            out[rel] = "dir"
+        elif p.is_file():
+            out[rel] = hashlib.sha256(p.read_bytes()).hexdigest()
+        else:
+            out[rel] = "special"
+    return out
+
+
+@pytest.mark.parametrize("c", CASES, ids=[c.id for c in CASES])
+def test_every_bad_input_is_one_short_line_and_leaves_everything_as_it_was(
+    c: Case, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    d = tmp_path / "case"
+    d.mkdir()
+    for name, content in c.files.items():
+        if callable(content):
+            content(d)
+        else:
+            (d / name).write_bytes(content.encode("utf-8", "surrogateescape"))
+    monkeypatch.chdir(d)  # nothing may appear under ./runs or ./recordings either
+    before = _snapshot(d)
+    result = run_main(*(a.replace("{d}", str(d)) for a in c.argv))
+    line = assert_one_line_error(result, c.words)
+    assert result.returncode == c.code, result
+    assert len(line) <= MAX_LINE, f"{len(line)} characters"
+    assert _snapshot(d) == before
+
+
+def test_the_catalogue_covers_every_command_with_user_input() -> None:
+    """Each command that reads a user file or a numeric option is in the catalogue."""
+    commands = {c.argv[0] for c in CASES}
+    expected = {"evolve", "experiment", "sweep", "config", "servos", "play", "firmware", "view", "video"}
+    assert expected | {"evaluate", "cells", "show", "random"} <= commands
+
+
+def test_config_files_are_shipped_and_pass() -> None:
+    """The shipped configs read through the same limits as users' files."""
+    from modbot.config.schema import ALGORITHMS, resolve_config
+    from modbot.hardware.hardware_config import load_hardware_config
+    from modbot.storage.schema import KNOWN_ALGORITHMS
+
+    assert tuple(ALGORITHMS) == KNOWN_ALGORITHMS
+    for algorithm in ALGORITHMS:
+        assert resources.files("modbot.config").joinpath(f"{algorithm}.yaml").is_file()
+        resolve_config(algorithm)
+    for path in (Path(__file__).parents[2] / "hardware_configs").glob("*.yaml"):
+        load_hardware_config(path)
