@@ -106,7 +106,7 @@ def excerpt(value: Any, limit: int = EXCERPT) -> str:
 
 
 def _key_text(key: Any) -> str:
-    text = key if isinstance(key, str) else excerpt(key)
+    text = key if isinstance(key, str) and key.isprintable() else excerpt(key)  # a line break stays escaped
     return text if len(text) <= EXCERPT else text[: EXCERPT - 3] + "..."
 
 
