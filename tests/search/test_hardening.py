@@ -179,8 +179,8 @@ def test_ctrl_c_during_start_up_is_one_line_and_leaves_no_traceback(tmp_path: Pa
     cfg = write_config(tmp_path / "c.yaml", evaluations=2000)
     out = tmp_path / "run"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "modbot", "evolve", "--algorithm", "ea", "--config", str(cfg), "--out", str(out),
-         "--workers", "2", "--quiet"],  # fmt: skip
+        [sys.executable, "-m", "modbot", "evolve", "--algorithm", "ea", "--config", str(cfg), "--out", str(out)]
+        + ["--workers", "2", "--quiet"],  # noqa: RUF005
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
