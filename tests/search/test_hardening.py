@@ -178,9 +178,9 @@ def test_ctrl_c_during_start_up_is_one_line_and_leaves_no_traceback(tmp_path: Pa
     """SIGINT to the whole process group (what the terminal sends) while the pool starts."""
     cfg = write_config(tmp_path / "c.yaml", evaluations=2000)
     out = tmp_path / "run"
+    argv = ["evolve", "--algorithm", "ea", "--config", str(cfg), "--out", str(out), "--workers", "2", "--quiet"]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "modbot", "evolve", "--algorithm", "ea", "--config", str(cfg), "--out", str(out)]
-        + ["--workers", "2", "--quiet"],  # noqa: RUF005
+        [sys.executable, "-m", "modbot", *argv],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
