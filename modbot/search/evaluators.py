@@ -219,7 +219,7 @@ class DaskEvaluator(Evaluator):
             else:
                 extra = {"security": security.client()} if security is not None else {}
                 self._client = Client(address, timeout="20s", **extra)
-        except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        except (OSError, TimeoutError, ValueError, TypeError, RuntimeError) as exc:  # Dask's ways of saying "no"
             self.close()
             why = one_line(str(exc) or type(exc).__name__, 200)
             raise ModbotError(f"cannot reach the Dask scheduler at {excerpt(address)}: {why}") from None
