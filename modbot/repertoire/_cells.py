@@ -83,9 +83,10 @@ def parse_cell(text: str) -> Cell:
 
     Feasibility is not checked here: it depends on the run's ``max_modules``.
     """
-    match = _CELL_RE.match(text)
-    if not match:
-        raise CellError(f"cannot read cell {text!r}: write it as M,J (non-movable modules, joints), e.g. 3,2")
+    match = _CELL_RE.match(text) if len(text) <= 40 else None  # a cell is a few digits, never thousands
+    if not match or len(match.group(1)) > 6 or len(match.group(2)) > 6:
+        shown = text if len(text) <= 40 else text[:37] + "..."
+        raise CellError(f"cannot read cell {shown!r}: write it as M,J (non-movable modules, joints), e.g. 3,2")
     return int(match.group(1)), int(match.group(2))
 
 

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from helpers import assert_one_line_error, run_main
 from helpers.store import write_store
@@ -91,6 +92,23 @@ def _store(edit: str) -> Callable[[Path], None]:
 def _blank_store(d: Path) -> None:
     (d / "run").mkdir()
     (d / "run" / "run.sqlite").write_bytes(b"")
+
+
+def _robot_of_damaged_run(d: Path) -> None:
+    """A robot file taken from a run whose store was damaged since: an error, not a silent
+    fallback to the default evaluation settings (a robot whose run is gone gets those, with
+    a warning)."""
+    _store("UPDATE meta SET value = '{oops' WHERE key = 'config'")(d)
+    data = yaml.safe_load(ROBOT)
+    data["provenance"] = {
+        "run": str(d / "run"),
+        "algorithm": "map-elites",
+        "seed": 7,
+        "cell": [1, 0],
+        "fitness": 0.1,
+        "generation": 0,
+    }
+    (d / "r.yaml").write_text(yaml.safe_dump(data))
 
 
 def _fifo(d: Path) -> None:
@@ -313,6 +331,13 @@ CASES = [
     case("missing-argument", "random", "the following arguments are required: -o/--output"),
     case("long-argument", "random --seed " + "7" * 100_000 + " -o {d}/g.json", "is not a whole number"),
     case("random-into-missing-folder", "random -o {d}/missing/g.json", "cannot write"),
+    case(
+        "assemble-huge-cell",
+        "assemble " + "9" * 5000 + ",1 --run {d}/run",
+        "cannot read cell",
+        files=_store("SELECT 1"),
+    ),
+    case("robot-of-a-damaged-run", "evaluate {d}/r.yaml", "stored config is not JSON", files=_robot_of_damaged_run),
 ]
 
 
@@ -371,3 +396,14 @@ def test_config_files_are_shipped_and_pass() -> None:
         resolve_config(algorithm)
     for path in (Path(__file__).parents[2] / "hardware_configs").glob("*.yaml"):
         load_hardware_config(path)
+
+
+def test_outputs_replace_a_planted_symlink_instead_of_writing_through_it(tmp_path: Path) -> None:
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    target = tmp_path / "g.json"
+    target.symlink_to(victim)
+    assert run_main("random", "--seed", "1", "-o", target).returncode == 0
+    assert victim.read_text() == "precious" and not target.is_symlink()
+    assert json.loads(target.read_text())["format"] == "modbot-genome"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.json", "victim.txt"]  # no temporary left

@@ -222,3 +222,25 @@ def test_an_unexpected_exception_is_exit_1_and_one_line_naming_the_traceback_fil
     monkeypatch.setenv("MODBOT_DEBUG", "1")
     r = run_main("random", "-o", tmp_path / "g.json")
     assert r.returncode == 1 and "Traceback" in r.stderr and r.stderr.strip().endswith("ValueError: high <= 0")
+
+
+def test_an_interrupt_before_the_first_commit_says_so_and_the_run_resumes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from modbot.search.runner import EvolutionRun
+
+    cfg = write_config(tmp_path / "c.yaml", evaluations=40)
+    out = tmp_path / "run"
+    real_run = EvolutionRun.run
+
+    def interrupted(self: EvolutionRun, *args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(EvolutionRun, "run", interrupted)
+    argv = ("evolve", "--algorithm", "ea", "--config", cfg, "--seed", "6", "--out", out, "--workers", "1", "--quiet")
+    r = run_main(*argv)
+    assert r.returncode == 130 and "Traceback" not in r.stderr
+    last = r.stderr.strip().splitlines()[-1]
+    assert "before its first generation was committed" in last and "generation -1" not in last
+    monkeypatch.setattr(EvolutionRun, "run", real_run)
+    assert run_main("evolve", "--resume", "--out", out, "--workers", "1", "--quiet").returncode == 0
