@@ -1,7 +1,7 @@
 """What reusing results saves, per algorithm on the shipped configs (full 22 s evaluations).
 
 Each algorithm runs the same generations twice from the same seed, side by side in one
-process: "before" simulates every child (what modbot did before issue 13, when every
+process (one generation of each in turn): "before" simulates every child (what modbot did before issue 13, when every
 child counted as an evaluation) and "after" reuses the result of a child identical to a
 robot already evaluated. Both runs are the same run (the same children, elites and
 statistics: checked), so the difference is only what is simulated and how long it takes.
@@ -19,6 +19,7 @@ import argparse
 import sqlite3
 import tempfile
 import time
+from contextlib import ExitStack
 from pathlib import Path
 
 from modbot.config import resolve_config
@@ -41,20 +42,26 @@ def children_tables(path: Path) -> list[list[tuple[object, ...]]]:
 
 
 def measure(algorithm: str, generations: int, workers: int, seed: int, root: Path) -> dict[str, object]:
+    """Both runs advance one generation at a time, alternately, so a busy machine slows both alike."""
     cfg = resolve_config(algorithm)
-    out: dict[str, object] = {}
-    with make_evaluator(workers) as evaluator:
+    names = (("before", False), ("after", True))
+    walls = {name: 0.0 for name, _ in names}
+    with make_evaluator(workers) as evaluator, ExitStack() as stack:
         evaluator.evaluate([], cfg.eval_settings)
-        for name, reuse in (("before", False), ("after", True)):
+        runs = {}
+        for name, reuse in names:
             path = root / f"{algorithm}-{name}"
-            with RunStore.create(path, algorithm=algorithm, seed=seed, config=cfg.to_dict()) as store:
-                run = EvolutionRun(cfg, seed, store, reuse=reuse)
+            store = stack.enter_context(RunStore.create(path, algorithm=algorithm, seed=seed, config=cfg.to_dict()))
+            runs[name] = EvolutionRun(cfg, seed, store, reuse=reuse)
+        for _ in range(generations):
+            for name, run in runs.items():
                 t0 = time.perf_counter()
-                for _ in range(generations):
-                    run.step(evaluator)
-                wall = time.perf_counter() - t0
-                new = len(run.cache)
-            out[name] = {"children": run.children, "simulated": run.evaluations, "new": new, "wall": wall}
+                run.step(evaluator)
+                walls[name] += time.perf_counter() - t0
+    out: dict[str, object] = {
+        name: {"children": run.children, "simulated": run.evaluations, "new": len(run.cache), "wall": walls[name]}
+        for name, run in runs.items()
+    }
     out["identical"] = children_tables(root / f"{algorithm}-before") == children_tables(root / f"{algorithm}-after")
     return out
 
