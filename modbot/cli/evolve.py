@@ -136,6 +136,10 @@ def check_backend(args: argparse.Namespace) -> ClusterSecurity | None:
     started; the cluster's TLS security (None: Dask's own configuration)."""
     from modbot.search.cluster import check_address, load_security
 
+    if args.workers is not None and not 1 <= args.workers <= bench_args.MAX_WORKERS:
+        if args.workers < 1:
+            raise ConfigError(f"--workers must be at least 1, got {args.workers}")
+        raise ConfigError(f"--workers {args.workers} is more than {bench_args.MAX_WORKERS}")
     if args.cluster is not None:
         check_address(args.cluster)
     if args.cluster_security is None:
@@ -295,7 +299,7 @@ def open_live_view(args: argparse.Namespace, run: EvolutionRun) -> RunStream | N
 
 
 def add_backend_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--workers", type=bench_args.workers, default=None, help="worker processes (default: one per core)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes, 1..1024 (default: one per core)")
     p.add_argument(
         "--cluster",
         default=None,

@@ -295,8 +295,12 @@ CASES = [
         files=_store("UPDATE checkpoint SET gen = 0"),
     ),
     # 6. failing arguments leave no state
-    case("workers-0", "evolve --algorithm ea --workers 0 --out {d}/run", "--workers: 0 is outside 1..1024"),
-    case("workers-negative", "experiment --algorithms ea --workers -2 --out {d}/exp", "--workers: -2 is outside"),
+    case("workers-0", "evolve --algorithm ea --workers 0 --out {d}/run", "--workers must be at least 1, got 0"),
+    case(
+        "workers-negative",
+        "experiment --algorithms ea --workers -2 --out {d}/exp",
+        "--workers must be at least 1, got -2",
+    ),
     case(
         "cluster-not-an-address",
         "evolve --algorithm ea --cluster not-an-address --out {d}/run",
