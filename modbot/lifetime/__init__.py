@@ -13,8 +13,11 @@ can arm itself (`modbot.lifetime.pool_preload`) before it loads anything heavy.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
+import sys
+from collections.abc import Iterator
 
 #: Set (to its pid) by a process that starts a local pool, so the pool's forkserver knows
 #: it was started by modbot and may arm the death signal (see `arm_forkserver`).
@@ -47,6 +50,37 @@ def detach_stdio() -> None:
     finally:
         if null > 2:
             os.close(null)
+
+
+@contextlib.contextmanager
+def children_detached() -> Iterator[None]:
+    """Processes started inside get /dev/null as stdin, stdout and stderr (this process's own
+    are put back on the way out), so a helper cannot write to the terminal even while its
+    interpreter starts, before any of modbot's code runs in it (a Ctrl-C then would print
+    Python's own fatal-error report)."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            stream.flush()
+    saved: list[tuple[int, int]] = []
+    try:
+        null = os.open(os.devnull, os.O_RDWR)
+    except OSError:
+        yield
+        return
+    try:
+        for fd in (0, 1, 2):
+            try:
+                saved.append((fd, os.dup(fd)))
+                os.dup2(null, fd)
+            except OSError:
+                continue
+        yield
+    finally:
+        for fd, copy in saved:
+            with contextlib.suppress(OSError):
+                os.dup2(copy, fd)
+            os.close(copy)
+        os.close(null)
 
 
 def arm_forkserver() -> None:

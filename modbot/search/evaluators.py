@@ -22,7 +22,7 @@ from typing import Any
 from modbot.errors import ModbotError, one_line
 from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.tree import Genome
-from modbot.lifetime import POOL_PARENT, detach_stdio, die_with_parent
+from modbot.lifetime import POOL_PARENT, children_detached, detach_stdio, die_with_parent
 from modbot.search.cluster import ClusterSecurity, check_address
 from modbot.simulation.evaluate import EvalSettings, EvaluationResult, evaluate
 from modbot.validation import excerpt
@@ -152,7 +152,8 @@ class LocalPoolEvaluator(Evaluator):
         ctx.set_forkserver_preload(["modbot.lifetime.pool_preload", "modbot.search.evaluators"])
         # Start the forkserver now, from this thread: it dies with the thread that started it
         # (see `lifetime`), and run threads of a campaign come and go.
-        forkserver.ensure_running()
+        with children_detached():  # the forkserver (and the workers it forks) never hold the terminal
+            forkserver.ensure_running()
         self._pool: ProcessPoolExecutor | None = ProcessPoolExecutor(
             self.workers, mp_context=ctx, initializer=_worker_init
         )

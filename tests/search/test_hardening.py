@@ -151,6 +151,20 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
+def _forkserver_loading(pid: int) -> bool:
+    """True once the pool's forkserver of `pid` is loading MuJoCo (its preload: the moment a
+    Ctrl-C used to make it print a traceback of its own)."""
+    for child in _descendants(pid):
+        try:
+            if b"multiprocessing.forkserver" not in Path(f"/proc/{child}/cmdline").read_bytes():
+                continue
+            if "mujoco" in Path(f"/proc/{child}/maps").read_text():
+                return True
+        except OSError:
+            continue
+    return False
+
+
 needs_proc = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc (Linux)")
 
 
@@ -188,7 +202,7 @@ def test_ctrl_c_during_start_up_is_one_line_and_leaves_no_traceback(tmp_path: Pa
         env={**os.environ, "PYTHONUNBUFFERED": "1"},
     )
     try:
-        wait_until(lambda: _descendants(proc.pid) or proc.poll() is not None, "the pool's forkserver")
+        wait_until(lambda: _forkserver_loading(proc.pid) or proc.poll() is not None, "the forkserver's preload")
         os.killpg(proc.pid, signal.SIGINT)
         _, err = proc.communicate(timeout=120)
     finally:
