@@ -62,4 +62,12 @@ modules:
       # an estimate of the right order that also keeps the stiff joint stable at dt = 5 ms.
       armature: 0.001
       # Back-EMF: a DC motor's torque falls linearly from stall torque at rest to zero at
-      # no-load speed, i.e. a viscous damping of stall_torque / no_load_speed on the joint.
+      # no-load speed, i.e. a viscous damping of stall_torque / no_load_speed on the joint
+      # (derived from the two keys above; it has no key of its own).
+      # Dry friction (N·m) of the gearbox: the joint sticks until the drive exceeds it, like
+      # the AX's compliance margin (a dead band of frictionloss / kp around the goal). The
+      # shipped servo has none; `modbot calibrate` measures it (docs/calibration.md).
+      frictionloss: 0.0
+      # Dead time (s) between a goal and the servo acting on it (bus, firmware). Simulated
+      # with MuJoCo's actuator delay (linear interpolation of the control history); 0 = none.
+      delay: 0.0

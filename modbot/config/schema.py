@@ -12,6 +12,7 @@ from typing import Any
 
 import yaml
 
+from modbot.config.servo_profile import ServoProfile, load_servo_profile, parse_servo_profile
 from modbot.errors import ConfigError
 from modbot.genome.operators import Limits
 from modbot.simulation.evaluate import EvalSettings
@@ -36,7 +37,7 @@ _TOP_KEYS = (
     "evaluation",
     "limits",
 )
-_EVALUATION_KEYS = ("warmup", "duration", "timestep")
+_EVALUATION_KEYS = ("warmup", "duration", "timestep", "servo_profile")
 _LIMITS_KEYS = ("max_modules", "max_depth")
 
 #: Config messages quote the key and use Python's type names, as they always have:
@@ -59,15 +60,18 @@ WORDING = Wording(
 
 @dataclass(frozen=True, kw_only=True)
 class EvaluationConfig:
-    """How each robot is evaluated: warm-up and measured seconds, and the physics step (s)."""
+    """How each robot is evaluated: warm-up and measured seconds, the physics step (s), and
+    the servo (None: the shipped one of sim_models/modules.yaml; else a calibrated profile)."""
 
     warmup: float
     duration: float
     timestep: float
+    servo_profile: ServoProfile | None = None
 
     def settings(self) -> EvalSettings:
-        """The simulator's settings for these durations and this timestep."""
-        return EvalSettings(self.warmup, self.duration, default_physics().with_timestep(self.timestep))
+        """The simulator's settings for these durations, this timestep and this servo."""
+        servo = self.servo_profile.actuator if self.servo_profile is not None else None
+        return EvalSettings(self.warmup, self.duration, default_physics().with_timestep(self.timestep), servo)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -140,6 +144,8 @@ class RunConfig:
         )
         ev = self.evaluation
         d["evaluation"] = {"warmup": ev.warmup, "duration": ev.duration, "timestep": ev.timestep}
+        if ev.servo_profile is not None:  # the whole profile, so a resumed run keeps its servo
+            d["evaluation"]["servo_profile"] = ev.servo_profile.to_dict()
         d["limits"] = {"max_modules": self.limits.max_modules, "max_depth": self.limits.max_depth}
         return d
 
@@ -154,6 +160,21 @@ def _evaluation(value: Value) -> EvaluationConfig:
         warmup=s["warmup"].number(lo=0.0, hi=60.0),
         duration=s["duration"].number(lo=0.001, hi=3600.0),
         timestep=s["timestep"].number(lo=0.0001, hi=0.005),
+        servo_profile=_servo_profile(s.get("servo_profile")),
+    )
+
+
+def _servo_profile(value: Value) -> ServoProfile | None:
+    """`servo_profile:` is a profile file's path (read now, relative to the current folder)
+    or, in a stored config, the profile's content; null or absent: the shipped servo."""
+    if value.is_null:
+        return None
+    if isinstance(value.raw, str):
+        return load_servo_profile(value.string(nonempty=True))
+    if isinstance(value.raw, dict):
+        return parse_servo_profile(value.raw, f"{value.source}: {value.path}", ConfigError)
+    raise value.fail(
+        f"must be a servo profile file (from modbot calibrate) or its content, got {type(value.raw).__name__}"
     )
 
 

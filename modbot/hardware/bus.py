@@ -208,6 +208,12 @@ class ServoBus(abc.ABC):
             masked(state.position), masked(state.load), masked(state.voltage), masked(state.temperature), state.time
         )
 
+    def sample_times(self, started: float, ended: float, joints: Sequence[int]) -> np.ndarray:
+        """When each of `joints` (read in this order between `started` and `ended`) took its
+        sample: the default is at once, at `started` (a simulator, or one instruction that
+        every servo answers from the same instant)."""
+        return np.full(len(joints), started, dtype=float)
+
     def cap_speed(self, rad_s: float | None) -> None:  # noqa: B027 - optional hook, no-op by default
         """Limit every joint's speed in the servo itself (None: the configured limit again)."""
 

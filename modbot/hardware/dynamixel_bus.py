@@ -231,6 +231,14 @@ class DynamixelBus(ServoBus):
                 load[j] = channel.sign * self._load_fraction(model, block, start)
         return JointState(self.converter.to_rad(ticks), load, volt, temp, self.clock())
 
+    def sample_times(self, started: float, ended: float, joints: Sequence[int]) -> np.ndarray:
+        """Protocol 2.0 reads every servo with one SYNC_READ: each samples when the instruction
+        arrives, at `started`. Protocol 1.0 reads servo after servo, each READ waiting for its
+        reply (and the adapter's latency): servo k of n samples about k/n of the way through."""
+        if self.protocol == 2 or not joints:
+            return super().sample_times(started, ended, joints)
+        return started + np.arange(len(joints)) * (ended - started) / len(joints)
+
     def _read_blocks(self, channels: Sequence[ServoChannel]) -> dict[int, list[int]]:
         if not channels:
             return {}

@@ -65,10 +65,19 @@ class HardwareConfig:
     return_delay_us: int = FACTORY_RETURN_DELAY_US
     reply_timeout_ms: float | None = None
     limits: SafetyLimits | None = None
+    joint_limits: tuple[float, float] = JOINT_LIMITS  # of a servo the `servos` list does not name
 
     @property
     def servo_model(self) -> ServoModel:
         return get_model(self.model)
+
+    def channel(self, servo_id: int) -> ServoChannel:
+        """The channel of a servo: its `servos` entry, else the model's defaults with the
+        config's joint limits (a servo on the bench that no robot joint maps yet)."""
+        for c in self.channels:
+            if c.servo_id == servo_id:
+                return c
+        return ServoChannel(servo_id, self.servo_model, limits=self.joint_limits)
 
     @property
     def safety_limits(self) -> SafetyLimits:
@@ -194,6 +203,7 @@ def parse_hardware_config(data: Any, source: str = "<dict>") -> HardwareConfig:
         return_delay_us=return_delay,
         reply_timeout_ms=reply_timeout,
         limits=safety,
+        joint_limits=default_limits,
     )
 
 

@@ -22,16 +22,32 @@ import math
 from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
-from modbot.control.wave import WaveController
 from modbot.errors import HardwareError
 from modbot.hardware.bus import JointState, ServoBus, VerifyReport
 from modbot.hardware.errors import BusLostError, CommError, LimitExceededError
 from modbot.hardware.limits import LimitGuard, SafetyLimits, preflight
 from modbot.hardware.rate_guard import RateGuard, RateReport
 from modbot.hardware.signals import StopSignals
+
+
+class Setpoints(Protocol):
+    """What `play` plays: setpoints from time (WaveController; a calibration's excitation)."""
+
+    @property
+    def n_joints(self) -> int: ...
+
+    def setpoints(self, t: float) -> np.ndarray:
+        """Joint angles (rad) at t s since the start (the bus clamps them)."""
+        ...
+
+    def start_pose(self) -> np.ndarray:
+        """The setpoints at t = 0: the pose the ramp goes to."""
+        ...
+
 
 TickCallback = Callable[[float, np.ndarray, JointState], None]
 GapCallback = Callable[[float, np.ndarray], None]
@@ -51,7 +67,10 @@ class PlaybackLog:
     times: (T,) measured s since the wave started, the time each tick's setpoints were
     computed for; commanded: (T, J) rad, clamped goals sent; measured/load/voltage/
     temperature: (T, J), NaN where not read this tick or the tick failed; failed: (T,) the
-    ticks whose read-back failed (gaps). rate: the rate guard's report.
+    ticks whose read-back failed (gaps). rate: the rate guard's report. sent: (T,) s since the
+    wave started at which each tick's goals had been written; sampled: (T, J) when each
+    measured angle was sampled (the bus's estimate, `ServoBus.sample_times`), NaN where
+    not read. The tracking and the sim-vs-real comparison use these two.
     """
 
     times: np.ndarray
@@ -67,6 +86,8 @@ class PlaybackLog:
     failed: np.ndarray | None = None
     rate: RateReport | None = None
     reads_per_tick: int = 0
+    sent: np.ndarray | None = None
+    sampled: np.ndarray | None = None
 
 
 def ramp_poses(start: np.ndarray, goal: np.ndarray, speed: float, period: float) -> np.ndarray:
@@ -198,7 +219,7 @@ def _bus_lost(bus: ServoBus, exc: BusLostError, where: str) -> BusLostError:
 
 def play(
     bus: ServoBus,
-    controller: WaveController,
+    controller: Setpoints,
     duration: float,
     *,
     control_rate_hz: float = 50.0,
@@ -244,6 +265,8 @@ def play(
     commanded_rows: list[np.ndarray] = []
     state_rows: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
     failed_rows: list[bool] = []
+    sent_rows: list[float] = []
+    sampled_rows: list[np.ndarray] = []
     guard = RateGuard(control_rate_hz, on_warning=warn)
     watch = LimitGuard(limits, bus.ids) if limits is not None else None
     failed_in_a_row = failed_total = 0
@@ -289,6 +312,7 @@ def play(
                 joints = [(rotation + i) % n for i in range(k_read)]
                 rotation = (rotation + k_read) % n
                 times.append(t)
+                sent_rows.append(t + written)
                 commanded_rows.append(commanded)
                 guard.tick(t)
                 read_from = schedule.now()
@@ -300,6 +324,7 @@ def play(
                     failed_total += 1
                     nan = np.full(n, np.nan)
                     state_rows.append((nan, nan, nan, nan))
+                    sampled_rows.append(nan)
                     failed_rows.append(True)
                     if on_gap is not None:
                         on_gap(t, commanded)
@@ -309,7 +334,11 @@ def play(
                         ) from None
                     continue
                 failed_in_a_row = 0
-                work.append(written + schedule.now() - read_from)
+                read_to = schedule.now()
+                work.append(written + read_to - read_from)
+                when = np.full(n, np.nan)
+                when[joints] = bus.sample_times(read_from - t0, read_to - t0, joints)
+                sampled_rows.append(np.where(np.isfinite(state.position), when, np.nan))
                 state_rows.append((state.position, state.load, state.voltage, state.temperature))
                 failed_rows.append(False)
                 last_seen = np.where(np.isfinite(state.position), state.position, last_seen)
@@ -355,6 +384,8 @@ def play(
         failed=np.asarray(failed_rows, dtype=bool),
         rate=guard.report(),
         reads_per_tick=k_read,
+        sent=np.asarray(sent_rows, dtype=float),
+        sampled=np.vstack(sampled_rows) if rows else np.empty((0, n)),
     )
 
 

@@ -18,6 +18,7 @@ from modbot.control.wave import wave_setpoints
 from modbot.genome.library import ModuleLibrary, ModuleType, load_library
 from modbot.simulation.phenotype import Phenotype
 from modbot.simulation.physics import PhysicsSettings, default_physics
+from modbot.simulation.servo import ServoParams, apply_servo, shipped_servo
 
 _INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -79,11 +80,16 @@ def _add_box(
 
 
 def build_spec(
-    phenotype: Phenotype, physics: PhysicsSettings | None = None, library: ModuleLibrary | None = None
+    phenotype: Phenotype,
+    physics: PhysicsSettings | None = None,
+    library: ModuleLibrary | None = None,
+    servo: ServoParams | None = None,
 ) -> mujoco.MjSpec:
-    """The MjSpec of a realised robot on a flat floor (not yet compiled)."""
+    """The MjSpec of a realised robot on a flat floor (not yet compiled); every joint is
+    `servo` (default: the shipped servo of sim_models/modules.yaml)."""
     lib = library or load_library()
     ph = physics or default_physics()
+    params = servo or shipped_servo()
     spec = mujoco.MjSpec()
     spec.modelname = "modbot_robot"
     spec.option.timestep = ph.timestep
@@ -156,28 +162,33 @@ def build_spec(
             mtype.moving_rgba or mtype.rgba,
             f"m{pm.index}_moving",
         )
-        act = mtype.actuator
-        joint = moving.add_joint()
-        joint.name = f"j{pm.index}"
-        joint.type = mujoco.mjtJoint.mjJNT_HINGE
-        joint.axis = mtype.joint_axis
-        joint.pos = mtype.joint_position
-        joint.range = mtype.joint_range
-        joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
-        joint.damping = [act["stall_torque"] / act["no_load_speed"], 0.0, 0.0]
-        joint.armature = act["armature"]
-        actuator = spec.add_actuator()
-        actuator.name = f"a{pm.index}"
-        actuator.target = joint.name
-        actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        actuator.set_to_position(kp=act["stall_torque"] / act["compliance_slope"])
-        actuator.ctrlrange = mtype.joint_range
-        actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        actuator.forcerange = [-act["stall_torque"], act["stall_torque"]]
-        actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        joint, actuator = add_servo_joint(spec, moving, mtype, f"{pm.index}")
+        apply_servo(joint, actuator, params, ph.timestep)
         bodies.append(moving)
         world_of.append((pm.rotation.astype(float), pm.position))
     return spec
+
+
+def add_servo_joint(
+    spec: mujoco.MjSpec, moving: mujoco.MjsBody, mtype: ModuleType, suffix: str
+) -> tuple[mujoco.MjsJoint, mujoco.MjsActuator]:
+    """The hinge of a servo module's moving half and the actuator on it (`j<suffix>`,
+    `a<suffix>`), joint range and control range from the catalogue; apply_servo does the rest."""
+    assert mtype.joint_range is not None
+    joint = moving.add_joint()
+    joint.name = f"j{suffix}"
+    joint.type = mujoco.mjtJoint.mjJNT_HINGE
+    joint.axis = mtype.joint_axis
+    joint.pos = mtype.joint_position
+    joint.range = mtype.joint_range
+    joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+    actuator = spec.add_actuator()
+    actuator.name = f"a{suffix}"
+    actuator.target = joint.name
+    actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
+    actuator.ctrlrange = mtype.joint_range
+    actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    return joint, actuator
 
 
 def build_model(
@@ -185,10 +196,12 @@ def build_model(
     physics: PhysicsSettings | None = None,
     library: ModuleLibrary | None = None,
     decorate: Callable[[mujoco.MjSpec], None] | None = None,
+    servo: ServoParams | None = None,
 ) -> RobotModel:
     """Compile the robot; module i is carried by body module_bodies[i]. `decorate` may
-    change the spec's appearance before it is compiled (the viewer's floor grid)."""
-    spec = build_spec(phenotype, physics, library)
+    change the spec's appearance before it is compiled (the viewer's floor grid); `servo`
+    replaces the shipped servo (a calibrated profile)."""
+    spec = build_spec(phenotype, physics, library, servo)
     if decorate is not None:
         decorate(spec)
     model = spec.compile()

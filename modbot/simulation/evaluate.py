@@ -20,6 +20,7 @@ from modbot.genome.tree import Genome
 from modbot.simulation.builder import RobotModel, build_model
 from modbot.simulation.phenotype import Phenotype, realise
 from modbot.simulation.physics import PhysicsSettings, default_physics
+from modbot.simulation.servo import ServoParams
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
@@ -27,11 +28,14 @@ _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQ
 
 @dataclass(frozen=True)
 class EvalSettings:
-    """Durations of an evaluation (paper Table III); tests may shorten them."""
+    """Durations of an evaluation (paper Table III), the physics, and the servo every joint
+    is (None: the shipped one; a run with a calibrated servo profile sets it); tests may
+    shorten the durations."""
 
     warmup: float = 2.0
     duration: float = 20.0
     physics: PhysicsSettings | None = None
+    servo: ServoParams | None = None
 
     @property
     def total(self) -> float:
@@ -108,7 +112,7 @@ def evaluate_phenotype(phenotype: Phenotype, settings: EvalSettings = EvalSettin
     m, j = phenotype.descriptors
     ph = settings.resolved_physics()
     try:
-        robot = build_model(phenotype, ph)
+        robot = build_model(phenotype, ph, servo=settings.servo)
         times, xyz, warned = root_trajectory(robot, settings)
     except Exception as exc:  # noqa: BLE001 - a model MuJoCo rejects must not crash a run
         return EvaluationResult(None, m, j, phenotype.size, f"simulation failed: {exc}")

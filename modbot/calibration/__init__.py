@@ -1,0 +1,1 @@
+"""Servo calibration: excite one servo on the bench, fit the simulated servo to it."""
