@@ -21,6 +21,7 @@ from modbot.analysis.metrics import METRICS, band, common_evaluations, evaluatio
 from modbot.analysis.page import FigureEntry, MediaEntry, write_html, write_markdown
 from modbot.analysis.statistics import Statistics, compute_statistics
 from modbot.analysis.tables import Table, runs_table, statistics_tables
+from modbot.analysis.transfer import report_section, transfer_figure
 from modbot.errors import ModbotError
 from modbot.storage import Skipped, is_run
 
@@ -153,6 +154,16 @@ def build_report(
 
     stats = compute_statistics(finals, {a: display_name(a) for a in groups})
     tables = [runs_table(runs), *statistics_tables(stats, at)]
+    servo_lines, transfer, gaps = report_section([r.path for r in runs])  # the servo, the bench logs
+    if transfer is not None:
+        tables.append(transfer)
+        add(
+            "transfer",
+            transfer_figure(gaps),
+            "Reality gap",
+            "Distance measured on the bench (mean over trials, ± sd) against the simulated fitness, one point "
+            "per robot (its cell); on the dashed line the simulation is exact.",
+        )
     for t in tables:
         files.extend(t.write(tab_dir))
 
@@ -165,6 +176,7 @@ def build_report(
         f"cumulative evaluations, an algorithm's curve cut where its shortest run ends); final values "
         f"are compared at {at} evaluations, the largest count every run reached.",
     ]
+    intro += servo_lines
     if n_running:
         intro.append(
             f"{n_running} run(s) still in progress are included up to their last committed generation "

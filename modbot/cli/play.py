@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
+from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
 from modbot.errors import ModbotError
 
 if TYPE_CHECKING:  # MuJoCo, Rerun and the serial stack load when a play starts, not for --help
@@ -58,7 +59,13 @@ def _report(outcome: PlayOutcome, what: str) -> None:
         f"{what}: {played} control ticks played ({log.failed_ticks} failed){timing}, ramp {log.ramp_duration:.1f} s, "
         f"torque released"
     )
+    for joint in outcome.tracking:
+        print(f"tracking {joint.text()}")
+    for gap in outcome.sim_gap:
+        print(f"sim vs real {gap.text()}")
     print(f"recording: {outcome.recording}  (view it with: rerun {outcome.recording})")
+    if outcome.tracking_file is not None:
+        print(f"tracking: {outcome.tracking_file}")
 
 
 def _play(args: argparse.Namespace) -> int:
@@ -70,11 +77,17 @@ def _play(args: argparse.Namespace) -> int:
         raise ModbotError("--sim plays in MuJoCo; leave out --port")
     if args.sim and args.strict_rate:
         raise ModbotError("--strict-rate is about a bench's bus; leave it out with --sim")
+    if args.sim and args.with_sim:
+        raise ModbotError("--with-sim goes with a play on the bench (--port); --sim alone plays in MuJoCo")
+    if args.servo_profile is not None and not (args.sim or args.with_sim):
+        raise ModbotError("--servo-profile is the simulated servo: give it with --sim or --with-sim")
+    profile = servo_profile_from_args(args)
     config = load_hardware_config(args.hardware) if args.hardware is not None and not args.sim else None
     choice = robot_from_args(args, model=config.model if config is not None else None)  # a cell takes the bench's model
     robot = choice.robot
+    settings = choice.settings if profile is None else dataclasses.replace(choice.settings, servo=profile.actuator)
+    servo_label = profile.label() if profile is not None else ("the run's servo" if settings.servo else None)
     if args.sim:
-        settings = choice.settings
         duration = args.duration if args.duration is not None else settings.total
         recording = _recording_path(args, choice.name, "sim")
         try:
@@ -87,6 +100,7 @@ def _play(args: argparse.Namespace) -> int:
                 physics=settings.resolved_physics(),
                 spawn=args.spawn,
                 ramp_speed=args.ramp_speed,
+                servo=settings.servo,
             )
         except KeyboardInterrupt:
             raise PlaybackInterrupted(f"interrupted; the recording of what was played is in {recording}") from None
@@ -122,6 +136,10 @@ def _play(args: argparse.Namespace) -> int:
             strict_rate=args.strict_rate,
             on_info=_info,
             on_warning=_warn,
+            with_sim=args.with_sim,
+            physics=settings.resolved_physics(),
+            servo=settings.servo,
+            servo_label=servo_label,
         )
     except KeyboardInterrupt:
         raise PlaybackInterrupted(
@@ -138,7 +156,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="Play a robot time-true: setpoints follow the measured time, so a slow bus samples "
         "the gait more coarsely but never plays it slower. On a bench the bus budget is printed before "
         "anything moves, the bus is checked against the robot, torque is ramped to the start pose and released "
-        "on every way out; --sim plays through the MuJoCo backend of the same servo layer; both are recorded "
+        "on every way out, and the tracking (commanded vs measured angle per joint: RMS, max, lag) is printed "
+        "and written next to the recording; --with-sim also replays the play in MuJoCo and reports the "
+        "sim-vs-real difference; --sim plays through the MuJoCo backend of the same servo layer; both are recorded "
         "to Rerun. Exit codes: 0 played, 2 bad input, 3 hardware problem, 4 the bus was lost "
         "(some servos may hold torque), 130 interrupted (torque released).",
     )
@@ -187,4 +207,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="recording file, written in place at the end (default: ./recordings/<robot>-<real|sim>-<time>.rrd)",
     )
     p.add_argument("--spawn", action="store_true", help="also stream to a Rerun viewer (default: file only)")
+    p.add_argument(
+        "--with-sim",
+        action="store_true",
+        help="after a play on the bench, replay its goals on the same ticks in MuJoCo: a sim/ tree beside real/ "
+        "in the recording and the RMS sim-vs-real difference per joint (default: off)",
+    )
+    add_servo_profile_argument(p, default="the run's servo for a cell or its robot file, else the shipped one")
     p.set_defaults(func=_play)

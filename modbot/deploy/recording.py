@@ -8,7 +8,9 @@ and a `time` timeline (the measured time since the wave started), under the root
 and `sim/`: open both files in one viewer and they line up in one recording. Only ticks
 actually sent are recorded; a joint's measured streams have a row only where it was read
 (a rotating read-back reads some joints per tick), a failed tick is a NaN row (a gap) and a
-1 in `<root>/bus/failed_tick`; real plays also carry a `wall_clock` timeline.
+1 in `<root>/bus/failed_tick`; real plays also carry a `wall_clock` timeline, and their
+tracking (`real/joints/<id>/error`, `real/tracking`). `play --with-sim` adds the simulated
+replay of the same ticks as a `sim/` tree in the same file (`PlayRecorder.companion`).
 
 The file is written under a temporary name in the target folder and renamed into place
 when the recorder closes (on every exit path), so a reader never sees half a file and a
@@ -99,23 +101,28 @@ class PlayRecorder:
         spawn: bool = False,
         chunk_ticks: int = 50,
         wall_clock: bool = False,
+        _stream: rr.RecordingStream | None = None,
     ) -> None:
         self.robot = robot
         self.root = root
         self.path = path
-        self._partial = open_recording_file(path)
         self.warnings: list[str] = []
         self.chunk_ticks = chunk_ticks
         self.wall_clock = wall_clock
-        self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(robot))
-        sinks: list[rr.sinks.LogSinkLike] = [rr.FileSink(str(self._partial))]
-        if spawn:
-            try:
-                self.rec.spawn(connect=False)
-                sinks.append(rr.GrpcSink())
-            except Exception as exc:  # noqa: BLE001 - no viewer binary / no display: keep the file
-                self.warnings.append(f"no Rerun viewer could be started ({exc}); recording to {self.path} only")
-        self.rec.set_sinks(*sinks)
+        self._owner = _stream is None
+        if _stream is not None:  # a companion tree in another recorder's file
+            self.rec = _stream
+        else:
+            self._partial = open_recording_file(path)
+            self.rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(robot))
+            sinks: list[rr.sinks.LogSinkLike] = [rr.FileSink(str(self._partial))]
+            if spawn:
+                try:
+                    self.rec.spawn(connect=False)
+                    sinks.append(rr.GrpcSink())
+                except Exception as exc:  # noqa: BLE001 - no viewer binary / no display: keep the file
+                    self.warnings.append(f"no Rerun viewer could be started ({exc}); recording to {self.path} only")
+            self.rec.set_sinks(*sinks)
         self._joint_names = [f"id{j.servo_id}" for j in robot.joints]
         self._joints = _Buffer()
         self._walls: list[float] = []
@@ -123,6 +130,24 @@ class PlayRecorder:
         self._root_path: list[np.ndarray] = []
         self._closed = False
         self._log_structure()
+
+    def companion(self, root: str) -> PlayRecorder:
+        """Another entity tree (e.g. `sim/` beside `real/`) in this recorder's file, on the
+        same timeline; close it before this one."""
+        return PlayRecorder(self.robot, root, self.path, chunk_ticks=self.chunk_ticks, _stream=self.rec)
+
+    def log_tracking(self, times: np.ndarray, errors: np.ndarray, summary: str) -> None:
+        """The tracking of the play: each joint's measured minus commanded angle over time
+        (`<root>/joints/<id>/error`, where it was read) and the summary as a text document."""
+        for k, name in enumerate(self._joint_names):
+            keep = np.isfinite(errors[:, k])
+            if keep.any():
+                self.rec.send_columns(
+                    f"{self.root}/joints/{name}/error",
+                    indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(times)[keep])],
+                    columns=rr.Scalars.columns(scalars=errors[keep, k]),
+                )
+        self.rec.log(f"{self.root}/tracking", rr.TextDocument(summary, media_type=rr.MediaType.MARKDOWN), static=True)
 
     # --- static content ---------------------------------------------------------------
     def _log_structure(self) -> None:
@@ -247,6 +272,8 @@ class PlayRecorder:
         self._flush_poses()
         if len(self._root_path) > 1:
             self.rec.log(f"{self.root}/world/root_path", rr.LineStrips3D([np.array(self._root_path)]), static=True)
+        if not self._owner:
+            return  # a companion: the owner flushes and moves the file
         self.rec.flush()
         self.rec.disconnect()
         os.replace(self._partial, self.path)  # replaces a symlink at the target, never follows it

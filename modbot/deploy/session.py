@@ -11,6 +11,7 @@ are held off while it closes.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +22,7 @@ from modbot.assembly.robot_file import RobotFile
 from modbot.control.wave import WaveController
 from modbot.deploy.channels import expected_models, robot_channels
 from modbot.deploy.recording import PlayRecorder
+from modbot.deploy.sim_replay import JointGap, SimReplay, replay_log, sim_vs_real
 from modbot.hardware.adapter import read_latency_timer
 from modbot.hardware.budget import RatePlan, bus_budget, plan_rate
 from modbot.hardware.bus import JointState
@@ -32,8 +34,10 @@ from modbot.hardware.mujoco_bus import MujocoBus
 from modbot.hardware.pacing import Clock
 from modbot.hardware.playback import PlaybackLog, play
 from modbot.hardware.signals import StopSignals
+from modbot.hardware.tracking import JointTracking, errors, track
 from modbot.simulation.builder import build_model
 from modbot.simulation.physics import PhysicsSettings, default_physics
+from modbot.simulation.servo import ServoParams
 
 Say = Callable[[str], None]
 
@@ -51,6 +55,34 @@ class PlayOutcome:
     warnings: tuple[str, ...]
     root_displacement: float | None = None  # simulation: XY distance from warm-up end to the end
     plan: RatePlan | None = None
+    tracking: tuple[JointTracking, ...] = ()  # hardware: commanded vs measured, per joint
+    sim_gap: tuple[JointGap, ...] = ()  # --with-sim: simulated vs measured, per joint
+    tracking_file: Path | None = None  # the JSON of both, next to the recording
+
+
+def tracking_path(recording: Path) -> Path:
+    """Where the tracking of a play goes: next to its recording, `<name>.tracking.json`."""
+    return recording.with_name(recording.stem + ".tracking.json")
+
+
+def _tracking_doc(
+    recording: Path, tracking: tuple[JointTracking, ...], gap: tuple[JointGap, ...], servo: str | None
+) -> dict[str, object]:
+    doc: dict[str, object] = {"recording": recording.name, "tracking": [j.to_dict() for j in tracking]}
+    if gap:
+        doc["sim_vs_real"] = {"servo": servo or "shipped", "joints": [g.to_dict() for g in gap]}
+    return doc
+
+
+def _summary(tracking: tuple[JointTracking, ...], gap: tuple[JointGap, ...]) -> str:
+    lines = ["| servo | samples | RMS error (rad) | max error (rad) | lag (ms) |", "|---|---|---|---|---|"]
+    for j in tracking:
+        lag = "-" if j.lag is None else f"{1000 * j.lag:.0f}"
+        lines.append(f"| ID {j.servo_id} | {j.samples} | {j.rms:.4f} | {j.max:.4f} | {lag} |")
+    if gap:
+        lines += ["", "Simulated vs measured:", "", "| servo | samples | RMS (rad) | max (rad) |", "|---|---|---|---|"]
+        lines += [f"| ID {g.servo_id} | {g.samples} | {g.rms:.4f} | {g.max:.4f} |" for g in gap]
+    return "\n".join(lines)
 
 
 @dataclass(frozen=True)
@@ -108,13 +140,20 @@ def play_on_hardware(
     on_warning: Say = _quiet,
     serial_factory: SerialFactory | None = None,
     clock: Clock | None = None,
+    with_sim: bool = False,
+    physics: PhysicsSettings | None = None,
+    servo: ServoParams | None = None,
+    servo_label: str | None = None,
 ) -> PlayOutcome:
     """Plan (budget, said through on_info before anything moves), verify, set up, ramp,
-    play, release torque; record to Rerun.
+    play, release torque; record to Rerun; work out the tracking (recorded, and written to
+    `<recording>.tracking.json`).
 
     The bus is the config's (make_bus: baud, retries, latency, return delay, speed and
     torque limits) on `port`, driving the robot's joints with the bench's calibration; the
-    config's safety limits stop the play.
+    config's safety limits stop the play. `with_sim` then replays the play's goals in
+    MuJoCo (`physics`, `servo`: None is the shipped one) into a `sim/` tree of the same
+    recording and compares the simulated with the measured angles.
     """
     bench = plan_bench_play(robot, port, config, duration, strict_rate=strict_rate)
     for line in bench.info:
@@ -140,10 +179,38 @@ def play_on_hardware(
                     on_warning=on_warning,
                     on_info=on_info,
                 )
+            ids = [c.servo_id for c in bench.channels]
+            tracking = track(log, ids)
+            gap: tuple[JointGap, ...] = ()
+            if with_sim:
+                replay = replay_log(robot, log, physics, servo)
+                gap = sim_vs_real(log, replay, ids)
+                _record_replay(recorder.companion("sim"), log, replay)
+            recorder.log_tracking(log.times, errors(log), _summary(tracking, gap))
         finally:
             StopSignals.hold()
             recorder.close()
-    return PlayOutcome(log, recorder.path, tuple(recorder.warnings), plan=bench.plan)
+    doc = _tracking_doc(recorder.path, tracking, gap, servo_label)
+    written: Path | None = tracking_path(recorder.path)
+    try:
+        tracking_path(recorder.path).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+    except OSError as exc:
+        on_warning(f"cannot write {tracking_path(recorder.path)}: {exc.strerror or exc}")
+        written = None
+    warnings = tuple(recorder.warnings)
+    return PlayOutcome(
+        log, recorder.path, warnings, plan=bench.plan, tracking=tracking, sim_gap=gap, tracking_file=written
+    )
+
+
+def _record_replay(sim: PlayRecorder, log: PlaybackLog, replay: SimReplay) -> None:
+    """The simulated replay as the `sim/` tree: joints on the real ticks, module poses."""
+    n = log.commanded.shape[1]
+    for k, t in enumerate(log.times):
+        nan = np.full(n, np.nan)
+        sim.joint_tick(float(t), log.commanded[k], JointState(replay.angles[k], nan, nan, nan.copy(), float(t)))
+        sim.pose_tick(float(t), replay.positions[k], replay.quats[k])
+    sim.close()
 
 
 def play_in_simulation(
@@ -156,15 +223,17 @@ def play_in_simulation(
     physics: PhysicsSettings | None = None,
     spawn: bool = False,
     ramp_speed: float | None = None,
+    servo: ServoParams | None = None,
 ) -> PlayOutcome:
-    """Play through the MuJoCo backend and record joints, module poses and the root's path.
+    """Play through the MuJoCo backend and record joints, module poses and the root's path;
+    `servo` replaces the shipped simulated servo (a calibrated profile).
 
     By default the control rate is the physics rate and there is no ramp, exactly like the
     fitness evaluation, so the root's displacement between `warmup` and the end is the
     elite's fitness. A hardware-like play (e.g. 50 Hz with a ramp) is one option away.
     """
     ph = physics or default_physics()
-    robot_model = build_model(robot.phenotype(), ph)
+    robot_model = build_model(robot.phenotype(), ph, servo=servo)
     bus = MujocoBus(robot_model, robot_channels(robot))
     rate = rate_hz or 1.0 / ph.timestep
     roots: list[np.ndarray] = []

@@ -1,10 +1,12 @@
 """Run stores (one SQLite database per run) and finding runs on disk.
 
 All of modbot's SQL lives in this package: `RunStore` writes a generation at a time and
-reads through typed, checked methods; `discovery` finds runs and opens a run's repertoire.
+reads through typed, checked methods; `discovery` finds runs and opens a run's repertoire;
+`bench_log` keeps a run's transfer log (real plays and the distances measured).
 It imports `modbot.repertoire` and `modbot.genome`, nothing above them.
 """
 
+from modbot.storage.bench_log import BENCH_LOG_NAME, BenchLog, Measurement, has_bench_log, read_measurements
 from modbot.storage.discovery import (
     DEFAULT_RUNS_ROOT,
     NoRunError,
@@ -30,24 +32,29 @@ from modbot.storage.run_store import GenerationRecord, RunStore
 from modbot.storage.schema import FINISHED, RUNNING, STORE_NAME, store_path
 
 __all__ = [
+    "BENCH_LOG_NAME",
     "DEFAULT_RUNS_ROOT",
     "FINISHED",
     "RUNNING",
     "STORE_NAME",
+    "BenchLog",
     "EliteArrays",
     "EvaluationRow",
     "GenerationArrays",
     "GenerationRecord",
     "GenerationRow",
+    "Measurement",
     "NoRunError",
     "PopulationRow",
     "RunInfo",
     "RunStore",
     "Skipped",
     "find_stores",
+    "has_bench_log",
     "is_run",
     "newest_run",
     "open_archive",
+    "read_measurements",
     "resolve_run",
     "run_created",
     "run_name",

@@ -242,6 +242,15 @@ class RunStore:
             raise damaged(str(self.path), f"limits.max_modules is {value!r}, expected an integer >= 1")
         return value
 
+    def servo_profile(self) -> dict[str, Any] | None:
+        """The calibrated servo profile the run simulates (the content its config keeps under
+        evaluation.servo_profile), None for the shipped servo."""
+        evaluation = self.config().get("evaluation", {})
+        profile = evaluation.get("servo_profile") if isinstance(evaluation, dict) else None
+        if profile is not None and not isinstance(profile, dict):
+            raise damaged(str(self.path), f"evaluation.servo_profile in the stored config is {profile!r}")
+        return profile
+
     def info(self) -> RunInfo:
         """Algorithm, seed, status, creation time, version, evaluation budget and module limit."""
         budget = self.config().get("evaluations")

@@ -1,0 +1,169 @@
+"""The transfer log of a run: real plays of its robots and the distance they walked.
+
+A small SQLite file next to the run's store (`RUN/bench.sqlite`, apart from run.sqlite so a
+run being evolved is never locked by a bench session). Each entry is one play of a cell's
+robot on the bench: the cell, the fitness the simulation gave it, one distance per trial
+(a tape measure or a motion-capture system), the robot file that was played, the servo
+profile its fitness was simulated with, a note, and when. `modbot gap add` writes it,
+`modbot gap` and `modbot report` read it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from modbot.errors import StoreError
+
+BENCH_LOG_NAME = "bench.sqlite"
+FORMAT = "modbot-bench-log"
+VERSION = 1
+_SCHEMA = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE plays (
+    id INTEGER PRIMARY KEY, m INTEGER NOT NULL, j INTEGER NOT NULL, simulated REAL,
+    recorded REAL NOT NULL, robot TEXT NOT NULL, servo_profile TEXT, note TEXT NOT NULL);
+CREATE TABLE trials (
+    play INTEGER NOT NULL REFERENCES plays(id), k INTEGER NOT NULL, distance REAL NOT NULL,
+    PRIMARY KEY (play, k)) WITHOUT ROWID;
+"""
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """One play on the bench: the cell, its simulated fitness (m), the measured distance of
+    every trial (m), when (s since the epoch), the robot file played (its mapping), the
+    servo profile its fitness was simulated with (None: the shipped servo), a note."""
+
+    cell: tuple[int, int]
+    simulated: float | None
+    distances: tuple[float, ...]
+    recorded: float
+    robot: dict[str, Any]
+    servo_profile: str | None = None
+    note: str = ""
+
+
+def bench_log_path(run_dir: str | Path) -> Path:
+    """The bench log of a run folder (it may not exist yet)."""
+    return Path(run_dir) / BENCH_LOG_NAME
+
+
+def has_bench_log(run_dir: str | Path) -> bool:
+    return bench_log_path(run_dir).is_file()
+
+
+class BenchLog:
+    """One run's bench log; `open(run_dir, create=True)` makes it on first use and may
+    write, `open(run_dir)` only reads."""
+
+    def __init__(self, path: Path, conn: sqlite3.Connection) -> None:
+        self.path = path
+        self._conn = conn
+
+    @classmethod
+    def open(cls, run_dir: str | Path, *, create: bool = False) -> BenchLog:
+        path = bench_log_path(run_dir)
+        fresh = not path.exists()
+        if fresh and not create:
+            raise StoreError(f"{Path(run_dir)}: no bench log yet (add a measurement: modbot gap add CELL --run ...)")
+        try:
+            if create:
+                conn = sqlite3.connect(path, timeout=30)
+            else:  # reading (gap, report): never write into a run folder
+                conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True, timeout=30)
+            if fresh:
+                with conn:
+                    conn.executescript(_SCHEMA)
+                    conn.executemany("INSERT INTO meta VALUES (?, ?)", [("format", FORMAT), ("version", str(VERSION))])
+            meta = dict(conn.execute("SELECT key, value FROM meta").fetchall())
+        except sqlite3.Error as exc:
+            raise StoreError(f"{path}: cannot open the bench log ({exc})") from None
+        if meta.get("format") != FORMAT:
+            conn.close()
+            raise StoreError(f"{path}: not a modbot bench log")
+        if int(meta.get("version", "0")) > VERSION:
+            conn.close()
+            raise StoreError(f"{path}: bench log version {meta['version']} is newer than this modbot reads; upgrade")
+        return cls(path, conn)
+
+    def close(self) -> None:
+        self._conn.close()
+
+    def __enter__(self) -> BenchLog:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def add(
+        self,
+        cell: tuple[int, int],
+        simulated: float | None,
+        distances: Sequence[float],
+        robot: dict[str, Any],
+        *,
+        servo_profile: str | None = None,
+        note: str = "",
+        recorded: float | None = None,
+    ) -> int:
+        """Store one play's trials (at least one, finite, >= 0 m); returns its number."""
+        if not distances or not all(math.isfinite(d) and d >= 0 for d in distances):
+            raise ValueError(f"distances must be finite and >= 0, at least one: {list(distances)}")
+        with self._conn:
+            cur = self._conn.execute(
+                "INSERT INTO plays (m, j, simulated, recorded, robot, servo_profile, note) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?)",
+                (
+                    int(cell[0]),
+                    int(cell[1]),
+                    simulated,
+                    time.time() if recorded is None else recorded,
+                    json.dumps(robot, sort_keys=True),
+                    servo_profile,
+                    note,
+                ),
+            )
+            play = int(cur.lastrowid or 0)
+            self._conn.executemany(
+                "INSERT INTO trials VALUES (?, ?, ?)", [(play, k, float(d)) for k, d in enumerate(distances)]
+            )
+        return play
+
+    def measurements(self) -> list[Measurement]:
+        """Every play, oldest first."""
+        try:
+            plays = self._conn.execute(
+                "SELECT id, m, j, simulated, recorded, robot, servo_profile, note FROM plays ORDER BY id"
+            ).fetchall()
+            trials: dict[int, list[float]] = {}
+            for play, _k, distance in self._conn.execute("SELECT play, k, distance FROM trials ORDER BY play, k"):
+                trials.setdefault(int(play), []).append(float(distance))
+            return [
+                Measurement(
+                    (int(m), int(j)),
+                    None if sim is None else float(sim),
+                    tuple(trials.get(int(pid), ())),
+                    float(rec),
+                    json.loads(robot),
+                    profile,
+                    str(note),
+                )
+                for pid, m, j, sim, rec, robot, profile, note in plays
+            ]
+        except (sqlite3.Error, ValueError, TypeError) as exc:
+            raise StoreError(f"{self.path}: the bench log is damaged ({exc})") from None
+
+
+def read_measurements(run_dir: str | Path) -> list[Measurement]:
+    """The measurements of a run (none when it has no bench log)."""
+    if not has_bench_log(run_dir):
+        return []
+    with BenchLog.open(run_dir) as log:
+        return log.measurements()
