@@ -73,3 +73,44 @@ speed = number("rad/s", lo=0.0, hi=MAX_SPEED_RAD_S, lo_open=True)
 angle = number("rad", lo=-MAX_ANGLE_RAD, hi=MAX_ANGLE_RAD)
 latency = number("ms", lo=0.0, hi=1000.0)
 servo_id = integer("a servo ID", lo=0, hi=253)
+
+
+#: Heaviest load arm and longest arm a calibration takes (kg, m): a bench, not a crane.
+MAX_LOAD_KG = 5.0
+MAX_ARM_M = 1.0
+#: Longest distance a bench measurement may be (m).
+MAX_DISTANCE_M = 1000.0
+
+
+def load(text: str) -> tuple[float, float]:
+    """A load arm KG@M: (mass kg, arm m), both finite and positive."""
+    mass_text, at, arm_text = text.partition("@")
+    if not at:
+        raise argparse.ArgumentTypeError(f"{text!r} is not KG@M (a mass at a distance, e.g. 0.2@0.1)")
+    mass = number("kg", lo=0.0, hi=MAX_LOAD_KG, lo_open=True)(mass_text)
+    arm = number("m", lo=0.0, hi=MAX_ARM_M, lo_open=True)(arm_text)
+    return mass, arm
+
+
+def id_list(text: str) -> list[int]:
+    """Servo IDs: `1`, `1,2,3` or `1-4` (each 0..253, none twice)."""
+    ids: list[int] = []
+    for part in text.split(","):
+        first, dash, last = part.strip().partition("-")
+        span = [servo_id(first)] if not dash else list(range(servo_id(first), servo_id(last) + 1))
+        if not span:
+            raise argparse.ArgumentTypeError(f"{part!r} is an empty range of IDs")
+        ids += span
+    if len(set(ids)) != len(ids):
+        raise argparse.ArgumentTypeError(f"{text!r} names a servo twice")
+    return ids
+
+
+def distances(text: str) -> list[float]:
+    """Measured distances in m: `0.42` or `0.42,0.40,0.45` (each finite, >= 0)."""
+    parse = number("m", lo=0.0, hi=MAX_DISTANCE_M)
+    return [parse(part.strip()) for part in text.split(",")]
+
+
+calibration_seconds = number("seconds", lo=6.0, hi=600.0)
+fit_evaluations = integer("simulations", lo=1, hi=1000)

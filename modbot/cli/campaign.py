@@ -6,9 +6,10 @@ import argparse
 import csv
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from modbot.cli.evolve import add_backend_arguments, run_with_signals
+from modbot.cli.servo_args import add_servo_profile_argument
 
 if TYPE_CHECKING:  # the search stack loads when a campaign starts, not for --help
     from modbot.search.campaign import Job
@@ -37,12 +38,22 @@ def run_jobs(jobs: list[Job], evaluator: Evaluator, progress: bool) -> None:
         )
 
 
-def _experiment(args: argparse.Namespace) -> int:
+def user_config(args: argparse.Namespace) -> dict[str, Any]:
+    """--config's mapping, with --servo-profile as its evaluation.servo_profile."""
     from modbot.config.schema import read_config_file
+
+    user = read_config_file(args.config) if args.config else {}
+    evaluation = user.get("evaluation", {})
+    if args.servo_profile is not None and isinstance(evaluation, dict):
+        user = {**user, "evaluation": {**evaluation, "servo_profile": str(args.servo_profile)}}
+    return user
+
+
+def _experiment(args: argparse.Namespace) -> int:
     from modbot.search.campaign import check_manifest, experiment_jobs, parse_algorithms
     from modbot.search.evaluators import make_evaluator
 
-    user = read_config_file(args.config) if args.config else {}
+    user = user_config(args)
     algorithms = parse_algorithms(args.algorithms)
     jobs = experiment_jobs(args.out, user, algorithms, args.repetitions, args.seed, args.evaluations)
     check_manifest(
@@ -62,11 +73,10 @@ def _experiment(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from modbot.config.schema import read_config_file
     from modbot.search.campaign import SWEEP_GRID, check_manifest, parse_algorithms, rank_sweep, sweep_jobs
     from modbot.search.evaluators import make_evaluator
 
-    user = read_config_file(args.config) if args.config else {}
+    user = user_config(args)
     algorithms = parse_algorithms(args.algorithms)
     jobs = sweep_jobs(args.out, user, algorithms, args.seed, args.evaluations)
     check_manifest(
@@ -115,6 +125,7 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="master seed; run seeds derive from it (default 0)")
     p.add_argument("--out", type=Path, required=True, help="campaign folder (one run folder per run inside)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    add_servo_profile_argument(p, default="the config's evaluation.servo_profile, else the shipped servo")
     add_backend_arguments(p)
 
 

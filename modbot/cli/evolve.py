@@ -12,6 +12,7 @@ from types import FrameType
 from typing import TYPE_CHECKING
 
 from modbot.cli.parsing import ALGORITHM_CHOICES
+from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
 from modbot.errors import ConfigError, ModbotError
 
 if TYPE_CHECKING:  # the run's modules load when a run starts, not for --help
@@ -52,6 +53,13 @@ def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConf
             raise ConfigError(f"{out} was started with --evaluations {config.evaluations}, not {args.evaluations}")
         if args.seed is not None and args.seed != store.seed:
             raise ConfigError(f"{out} was started with --seed {store.seed}, not {args.seed}")
+        profile = servo_profile_from_args(args)
+        stored = config.evaluation.servo_profile
+        if profile is not None and (stored is None or profile.actuator != stored.actuator):
+            raise ConfigError(
+                f"{out} simulates {'the shipped servo' if stored is None else stored.label()}; "
+                "--servo-profile cannot change a run being resumed"
+            )
     except ModbotError:
         store.close()
         raise
@@ -68,9 +76,10 @@ def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]
     if not args.algorithm and not args.config:
         raise ConfigError("choose --algorithm (ea, nsga2 or map-elites) or give a --config with an 'algorithm' key")
     user = read_config_file(args.config) if args.config else {}
-    config = resolve_config(
-        args.algorithm, user, {"evaluations": args.evaluations}, source=str(args.config or "command line")
-    )
+    overrides: dict[str, object] = {"evaluations": args.evaluations}
+    if args.servo_profile is not None:
+        overrides["evaluation"] = {"servo_profile": str(args.servo_profile)}
+    config = resolve_config(args.algorithm, user, overrides, source=str(args.config or "command line"))
     seed = int(np.random.SeedSequence().generate_state(1)[0] % (2**31)) if args.seed is None else args.seed
     if seed < 0:
         raise ConfigError(f"--seed must be >= 0, got {seed}")
@@ -171,6 +180,8 @@ def _evolve(args: argparse.Namespace) -> int:
                 f"{evaluator.description} -> {out}",
                 file=sys.stderr,
             )
+            if config.evaluation.servo_profile is not None:
+                print(f"  servo: {config.evaluation.servo_profile.label()}", file=sys.stderr)
             try:
                 summary = run_with_signals(run, evaluator, progress=not args.quiet, also=live)
             finally:
@@ -224,6 +235,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--out", type=Path, default=None, help="run folder (default: a new folder under ./runs/)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_servo_profile_argument(p, default="the config's evaluation.servo_profile, else the shipped servo")
     add_backend_arguments(p)
     p.add_argument(
         "--rerun",

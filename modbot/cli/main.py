@@ -33,6 +33,8 @@ COMMAND_MODULES: tuple[str, ...] = (
     "video",  # video: MP4 / GIF of a robot, rendered off-screen
     "play",  # play a cell's elite on the robot or in MuJoCo, logged to Rerun
     "pose",  # assembly check: one joint at a time, on the bench or as pictures
+    "calibrate",  # servo calibration on the bench: a servo profile
+    "gap",  # the transfer log: measured distance against simulated fitness
     "firmware",  # Arduino sketch for untethered playback
 )
 

@@ -7,6 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
+from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
 from modbot.errors import ModbotError
 
 
@@ -25,11 +26,15 @@ def _random(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
+    import dataclasses
+
     from modbot.simulation.evaluate import evaluate_phenotype
 
+    profile = servo_profile_from_args(args)
     choice = robot_from_args(args)
     phenotype = choice.robot.phenotype()
-    result = evaluate_phenotype(phenotype, choice.settings)
+    settings = choice.settings if profile is None else dataclasses.replace(choice.settings, servo=profile.actuator)
+    result = evaluate_phenotype(phenotype, settings)
     m, j = result.m, result.j
     if result.valid:
         print(f"fitness {result.fitness:.4f} m  descriptors (m, j) = ({m}, {j})  realised modules {result.size}")
@@ -37,6 +42,10 @@ def _evaluate(args: argparse.Namespace) -> int:
         print(f"fitness invalid ({result.reason})  descriptors (m, j) = ({m}, {j})  realised modules {result.size}")
     for path, why in phenotype.dropped:
         print(f"  not realised: {path} ({why})")
+    if profile is not None:
+        print(f"  servo: {profile.label()}")
+    elif settings.servo is not None:
+        print("  servo: the calibrated profile of its run")
     if choice.recorded_fitness is not None:
         s = choice.settings
         print(
@@ -86,6 +95,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "when the simulation is invalid (unstable).",
     )
     add_robot_arguments(p)
+    add_servo_profile_argument(p, default="the run's servo for a cell or its robot file, else the shipped one")
     p.set_defaults(func=_evaluate)
 
     p = sub.add_parser(

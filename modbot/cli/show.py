@@ -11,6 +11,7 @@ from pathlib import Path
 def summary_lines(run_dir: Path) -> tuple[list[str], str]:
     from modbot.analysis.loading import display_name, load_run
     from modbot.analysis.terminal import render_heatmap, use_colour
+    from modbot.analysis.transfer import run_servo_text
 
     run = load_run(run_dir)
     rep = run.repertoire()
@@ -25,6 +26,7 @@ def summary_lines(run_dir: Path) -> tuple[list[str], str]:
         f"best fitness {'invalid (no valid robot yet)' if best != best else f'{best:.4f}'} m",
         f"coverage   {100 * run.coverage[-1]:.1f}% ({int(run.filled[-1])} of {run.n_cells} cells)",
         f"QD-score   {run.qd_score[-1]:.4f}",
+        f"servo      {run_servo_text(run_dir)}",
     ]
     return lines, render_heatmap(
         rep,
