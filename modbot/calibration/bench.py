@@ -20,7 +20,7 @@ import numpy as np
 import yaml
 
 from modbot.calibration.excitation import DEFAULT_SECONDS, excitation
-from modbot.calibration.fit import FitResult, fit_servo, rms
+from modbot.calibration.fit import MAX_EVALUATIONS, FitResult, fit_servo, rms
 from modbot.calibration.record import BenchRecord, data_path, save_records
 from modbot.config.servo_profile import ServoProfile, median_profile
 from modbot.errors import ModbotError
@@ -132,12 +132,11 @@ def profile_of(
     on_info: Say = _quiet,
 ) -> tuple[ServoProfile, tuple[tuple[int, FitResult], ...]]:
     """Fit every servo's records, combine them (median), and describe the fit."""
-    options = {} if max_evaluations is None else {"max_evaluations": max_evaluations}
     fits: list[tuple[int, FitResult]] = []
     singles: list[ServoProfile] = []
     for servo_id in dict.fromkeys(r.servo_id for r in records):
         mine = [r for r in records if r.servo_id == servo_id]
-        result = fit_servo(mine, start, **options)  # type: ignore[arg-type]
+        result = fit_servo(mine, start, max_evaluations=max_evaluations or MAX_EVALUATIONS)
         fits.append((servo_id, result))
         on_info(
             f"ID {servo_id}: RMS {result.rms_before:.4f} rad with the shipped servo, {result.rms_after:.4f} rad "

@@ -32,7 +32,7 @@ from modbot.simulation.servo_bench import Load, bench_model, simulate_bench
 BOUNDS: dict[str, tuple[float, float, bool, float]] = {
     "compliance_slope": (0.01, 1.5, True, 1.0),
     "no_load_speed": (0.3, 40.0, True, 1.0),
-    "armature": (2e-5, 0.05, True, 1.0),
+    "armature": (2e-5, 0.5, True, 1.0),
     "frictionloss": (0.0, 1.0, False, 0.1),
     "delay": (0.0, 0.15, False, 0.01),
     "stall_torque": (0.05, 10.0, True, 1.0),
@@ -43,10 +43,11 @@ LOADED = (*UNLOADED, "stall_torque")
 DIFF_STEP = 1e-2
 #: Default budget of the local fit (evaluations of the residual, Jacobians not counted).
 MAX_EVALUATIONS = 40
-#: The grid of starting points (delays s, armatures kg·m², frictions as shares of the stall
-#: torque), simulated in one batch; the local fit starts from the best of them.
+#: The grid of starting points, simulated in one batch; the local fit starts from the best of
+#: them. Delays (s); time constants of the speed's response (s), i.e. armature / damping,
+#: since a servo's lag is what the armature buys; frictions as shares of the stall torque.
 START_DELAYS = (0.0, 0.025, 0.05, 0.1)
-START_ARMATURES = (0.001, 0.005, 0.02)
+START_TIME_CONSTANTS = (0.005, 0.02, 0.05, 0.1)
 START_FRICTIONS = (0.0, 0.05, 0.15)
 
 
@@ -71,6 +72,7 @@ class _Problem:
         self.records, self.start, self.keys, self.physics = list(records), start, tuple(keys), physics
         self.loads = list(dict.fromkeys(r.load for r in self.records))  # in order: the same sum every time
         self.rollouts = 0
+        self._last: tuple[bytes, np.ndarray] | None = None
         self.lower = np.array([self._coord(k, BOUNDS[k][0]) for k in self.keys])
         self.upper = np.array([self._coord(k, BOUNDS[k][1]) for k in self.keys])
 
@@ -106,7 +108,12 @@ class _Problem:
         return np.concatenate(parts, axis=1)
 
     def fun(self, x: np.ndarray) -> np.ndarray:
-        return np.asarray(self.residuals([x])[0], dtype=float)
+        """The residual at x (the last one is kept: least_squares asks for the Jacobian at
+        the point it has just evaluated)."""
+        key = np.asarray(x, dtype=float).tobytes()
+        if self._last is None or self._last[0] != key:
+            self._last = (key, np.asarray(self.residuals([x])[0], dtype=float))
+        return self._last[1]
 
     def jac(self, x: np.ndarray) -> np.ndarray:
         steps = np.where(x + DIFF_STEP <= self.upper, DIFF_STEP, -DIFF_STEP)
@@ -124,14 +131,16 @@ def top_speed(records: Sequence[BenchRecord]) -> float:
 
 def _starts(start: ServoParams, records: Sequence[BenchRecord]) -> list[ServoParams]:
     """Starting points for the local fit: the measured top speed, and a grid of delays,
-    armatures (lags) and frictions (dead bands) around the shipped servo."""
+    lags (the armature of each time constant) and frictions (dead bands)."""
     top = float(np.clip(top_speed(records), BOUNDS["no_load_speed"][0], BOUNDS["no_load_speed"][1]))
+    lo, hi = BOUNDS["armature"][:2]
     out = [start]
     for delay in START_DELAYS:
-        for armature in START_ARMATURES:
+        for tau in START_TIME_CONSTANTS:
             for share in START_FRICTIONS:
                 friction = share * start.stall_torque
                 speed = min(top * start.stall_torque / (start.stall_torque - friction), BOUNDS["no_load_speed"][1])
+                armature = float(np.clip(tau * start.stall_torque / speed, lo, hi))  # tau = armature / damping
                 out.append(replace(start, delay=delay, armature=armature, frictionloss=friction, no_load_speed=speed))
     return out
 
