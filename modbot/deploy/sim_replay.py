@@ -1,7 +1,8 @@
 """The same play in MuJoCo: a real play's goals, on its own tick times, through the simulator.
 
 After a play on the bench, the robot's MuJoCo model (with the shipped servo or a calibrated
-profile) starts at rest in the start pose the bench ramped to, holds each goal the bench sent
+profile) starts at rest in the start pose the bench ramped to (held for SETTLE_S first, so it
+stands on the floor as the real robot did), holds each goal the bench sent
 from the physics step it was sent in, and is read at the instants the bench read its servos
 (simulation.replay: one rollout). Per joint, the RMS difference between the simulated and
 the measured angles is the reality gap of the servo model on this gait.
@@ -23,6 +24,10 @@ from modbot.simulation.builder import build_model, start_pose_qpos
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos, sample
 from modbot.simulation.servo import ServoParams
+
+#: How long the simulated robot holds the start pose before t = 0 (s): it is built just
+#: above the floor, and the bench's robot stood at rest there after its ramp.
+SETTLE_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -74,7 +79,9 @@ def replay_log(
     end = max(float(finite.max()) if finite.size else 0.0, float(log.times.max()) if n else 0.0) + dt
     qpos0, start = start_pose_qpos(model, built.phenotype)
     controls = goal_controls(sent, log.commanded, dt, end) if n else np.tile(start, (1, 1))
-    qpos = rollout_qpos([model], initial_state(model, qpos0, controls[0]), controls)[0]  # (nstep + 1, nq)
+    settle = int(round(SETTLE_S / dt))  # the robot comes to rest on the floor in its start pose first
+    held = np.tile(controls[0], (settle, 1))
+    qpos = rollout_qpos([model], initial_state(model, qpos0, controls[0]), np.vstack([held, controls]))[0][settle:]
     qadr = [int(model.jnt_qposadr[model.actuator_trnid[a, 0]]) for a in range(model.nu)]
     angles = np.full(log.measured.shape, np.nan)
     for j, adr in enumerate(qadr):

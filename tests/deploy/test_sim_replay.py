@@ -1,0 +1,107 @@
+"""Sim vs real (issue 12 item 2): a play's goals replayed in MuJoCo on the play's own tick
+times. A MuJoCo play replayed through the same servo comes back to within a fraction of a
+tick, another servo does not; on an emulated bench, `play_on_hardware(with_sim=True)`
+writes the tracking JSON and one recording with the real/ and sim/ trees on one timeline."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from helpers.clock import FakeClock
+from helpers.hardware import robot_file
+from modbot.assembly.robot_file import RobotFile, load_robot_file
+from modbot.deploy.recording import TIMELINE
+from modbot.deploy.session import play_in_simulation, play_on_hardware, tracking_path
+from modbot.deploy.sim_replay import replay_log, sim_vs_real
+from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
+from modbot.hardware.hardware_config import parse_hardware_config
+from modbot.simulation.servo import shipped_servo
+
+SLOW = dataclasses.replace(shipped_servo(), no_load_speed=1.5, delay=0.04)
+
+
+@pytest.fixture(scope="module")
+def robot(tmp_path_factory: pytest.TempPathFactory) -> RobotFile:
+    return load_robot_file(robot_file(tmp_path_factory.mktemp("replay") / "robot.yaml", 3))
+
+
+def test_a_mujoco_play_replays_onto_itself_and_not_onto_another_servo(robot: RobotFile, tmp_path: Path) -> None:
+    played = play_in_simulation(robot, 3.0, tmp_path / "sim.rrd", rate_hz=50.0, ramp_speed=1.0).log
+    ids = [j.servo_id for j in robot.joints]
+    same = sim_vs_real(played, replay_log(robot, played), ids)
+    other = sim_vs_real(played, replay_log(robot, played, servo=SLOW), ids)
+    assert [g.samples for g in same] == [len(played.times)] * 3
+    assert max(g.rms for g in same) < 0.003  # the replay is the play, to well under a tick
+    assert min(g.rms for g in other) > 5 * max(g.rms for g in same)
+
+
+def _rows(path: Path) -> tuple[dict[str, int], dict[str, set[str]]]:
+    rows: dict[str, int] = {}
+    timelines: dict[str, set[str]] = {}
+    for chunk in RrdReader(path).stream().collect().stream():
+        rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+        timelines.setdefault(chunk.entity_path, set()).update(chunk.timeline_names)
+    return rows, timelines
+
+
+def test_a_bench_play_with_sim_has_tracking_json_and_both_trees_on_one_timeline(
+    robot: RobotFile, tmp_path: Path
+) -> None:
+    clock = FakeClock(tick=1e-6)
+    emulated = EmulatedBus.with_ids([1, 2, 3], "AX-18A", clock=clock, timing=BusTiming(latency_s=0.001))
+    late = emulated.servo(3)
+    late.dynamics = dataclasses.replace(late.dynamics, dead_time_s=0.1)
+    config = parse_hardware_config(
+        {"port": "bench0", "model": "AX-18A", "latency_ms": 1, "servos": [{"id": i} for i in (1, 2, 3)]}, "bench.yaml"
+    )
+    recording = tmp_path / "real.rrd"
+    outcome = play_on_hardware(
+        robot, "bench0", config, 4.0, recording, ramp_speed=5.0,
+        serial_factory=FakeSerialFactory(emulated, clock=clock), clock=clock, with_sim=True,
+        servo_label="the shipped servo",
+    )  # fmt: skip
+    assert not any(s.torque_enabled for s in emulated.servos)
+    ticks = len(outcome.log.times)
+    assert [t.servo_id for t in outcome.tracking] == [1, 2, 3] and [g.servo_id for g in outcome.sim_gap] == [1, 2, 3]
+    lags = [t.lag for t in outcome.tracking]
+    assert None not in lags and lags[2] - lags[0] == pytest.approx(0.1, abs=0.02)  # type: ignore[operator]
+    assert all(g.samples == ticks and np.isfinite(g.rms) for g in outcome.sim_gap)
+    # the JSON next to the recording says the same
+    assert outcome.tracking_file == tracking_path(recording) == tmp_path / "real.tracking.json"
+    doc = json.loads(outcome.tracking_file.read_text())
+    assert doc["recording"] == "real.rrd"
+    assert [j["lag_s"] for j in doc["tracking"]] == pytest.approx(lags)
+    assert doc["sim_vs_real"]["servo"] == "the shipped servo"
+    assert [j["rms_rad"] for j in doc["sim_vs_real"]["joints"]] == pytest.approx([g.rms for g in outcome.sim_gap])
+    # one recording: real/ and sim/ trees, each joint's streams on the same `time` timeline
+    rows, timelines = _rows(recording)
+    for i in (1, 2, 3):
+        for stream in ("real/joints/id{}/measured", "sim/joints/id{}/measured", "real/joints/id{}/error"):
+            path = "/" + stream.format(i)
+            assert rows[path] == ticks and TIMELINE in timelines[path], path
+    assert rows["/sim/robot/structure"] == 1 and rows["/real/tracking"] == 1
+    assert rows["/sim/world/modules"] == ticks
+    assert not list(tmp_path.glob(".real.rrd*"))  # written in place at the end
+
+
+def test_a_bench_play_without_sim_still_tracks(robot: RobotFile, tmp_path: Path) -> None:
+    clock = FakeClock(tick=1e-6)
+    emulated = EmulatedBus.with_ids([1, 2, 3], "AX-18A", clock=clock)
+    config = parse_hardware_config(
+        {"port": "bench0", "model": "AX-18A", "servos": [{"id": i} for i in (1, 2, 3)]}, "bench.yaml"
+    )
+    outcome = play_on_hardware(
+        robot, "bench0", config, 2.0, tmp_path / "r.rrd", ramp_speed=5.0,
+        serial_factory=FakeSerialFactory(emulated, clock=clock), clock=clock,
+    )  # fmt: skip
+    assert len(outcome.tracking) == 3 and outcome.sim_gap == ()
+    doc = json.loads((tmp_path / "r.tracking.json").read_text())
+    assert "sim_vs_real" not in doc and len(doc["tracking"]) == 3
+    rows, _ = _rows(tmp_path / "r.rrd")
+    assert not any(p.startswith("/sim/") for p in rows)
