@@ -1,8 +1,10 @@
-"""`modbot evolve`: one run of EA, NSGA-II or MAP-Elites into a run store, resumable."""
+"""`modbot evolve`: one run of EA, NSGA-II or MAP-Elites into a run store, resumable and
+extensible (`--resume --evaluations N` with a larger N continues a finished run)."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime as dt
 import signal
 import sys
@@ -18,13 +20,17 @@ from modbot.errors import ConfigError, ModbotError
 if TYPE_CHECKING:  # the run's modules load when a run starts, not for --help
     from modbot.config.schema import RunConfig
     from modbot.search.evaluators import Evaluator
-    from modbot.search.runner import EvolutionRun, Progress, RunSummary
+    from modbot.search.runner import EvaluationProgress, EvolutionRun, Progress, RunSummary
     from modbot.storage import RunStore
     from modbot.viewing.run_stream import RunStream
 
 
 class Interrupted(ModbotError):
     exit_code = 130
+
+
+class RunStalledError(ModbotError):
+    """A run stopped because it made no new robot for too long (it cannot spend its budget)."""
 
 
 def default_run_dir(algorithm: str, seed: int, root: Path = Path("runs")) -> Path:
@@ -38,9 +44,13 @@ def default_run_dir(algorithm: str, seed: int, root: Path = Path("runs")) -> Pat
 
 
 def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConfig, int]:
-    """The existing store to continue; its stored config and seed win, conflicts are errors."""
+    """The existing store to continue; its stored config and seed win, conflicts are errors.
+
+    A larger --evaluations extends the run (the returned config has the new budget; the
+    store is changed only once the run is known to be able to use it, in `extend`).
+    """
     from modbot.config.schema import resolve_config
-    from modbot.storage import RunStore, store_path
+    from modbot.storage import STALLED, RunStore, store_path
 
     store = RunStore.open(out, readonly=False)
     try:
@@ -49,8 +59,11 @@ def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConf
             raise ConfigError(f"{out} keeps its own configuration; --config cannot change a run being resumed")
         if args.algorithm is not None and args.algorithm != config.algorithm:
             raise ConfigError(f"{out} is a {config.algorithm} run, not {args.algorithm}")
-        if args.evaluations is not None and args.evaluations != config.evaluations:
-            raise ConfigError(f"{out} was started with --evaluations {config.evaluations}, not {args.evaluations}")
+        if args.evaluations is not None and args.evaluations < config.evaluations:
+            raise ConfigError(
+                f"{out} has a budget of {config.evaluations} evaluations; a run can be extended to a "
+                f"larger budget, not cut to {args.evaluations}"
+            )
         if args.seed is not None and args.seed != store.seed:
             raise ConfigError(f"{out} was started with --seed {store.seed}, not {args.seed}")
         profile = servo_profile_from_args(args)
@@ -60,10 +73,25 @@ def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConf
                 f"{out} simulates {'the shipped servo' if stored is None else stored.label()}; "
                 "--servo-profile cannot change a run being resumed"
             )
+        if store.status == STALLED:
+            raise RunStalledError(f"{out} stopped without spending its budget: {store.stop_reason}")
+        if args.evaluations is not None:
+            config = dataclasses.replace(config, evaluations=args.evaluations)
     except ModbotError:
         store.close()
         raise
     return store, config, store.seed
+
+
+def extend(run: EvolutionRun, out: Path) -> None:
+    """Record a larger budget in the store of a run being extended, if it can use it."""
+    stored = run.store.config()
+    if stored.get("evaluations") == run.config.evaluations:
+        return
+    end = run.ending()
+    if end is not None and end[1] is not None:  # it ended for another reason than its budget
+        raise ConfigError(f"{out} cannot be extended: it {end[1]}")
+    run.store.extend_budget(run.config.to_dict())
 
 
 def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]:
@@ -80,6 +108,7 @@ def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]
     if args.servo_profile is not None:
         overrides["evaluation"] = {"servo_profile": str(args.servo_profile)}
     config = resolve_config(args.algorithm, user, overrides, source=str(args.config or "command line"))
+
     seed = int(np.random.SeedSequence().generate_state(1)[0] % (2**31)) if args.seed is None else args.seed
     if seed < 0:
         raise ConfigError(f"--seed must be >= 0, got {seed}")
@@ -89,7 +118,8 @@ def new_store(args: argparse.Namespace) -> tuple[RunStore, RunConfig, int, Path]
 
 
 class _ProgressBar:
-    """tqdm bar over evaluations, with generation, best fitness, coverage, QD-score and ETA."""
+    """tqdm bar over the budget of simulations, advancing per finished simulation, with the
+    generation, best fitness, coverage, QD-score, share of children reused, and the ETA."""
 
     def __init__(self, budget: int, done: int, enabled: bool) -> None:
         from tqdm import tqdm
@@ -103,11 +133,21 @@ class _ProgressBar:
             file=sys.stderr,
             smoothing=0.1,
         )
+        self.children = 0
+        self.reused = 0
+
+    def evaluation(self, p: EvaluationProgress) -> None:
+        """One or more simulations finished."""
+        self.bar.update(p.evaluations - self.bar.n)
 
     def __call__(self, p: Progress) -> None:
+        """A generation was committed."""
+        self.children += p.simulated + p.reused
+        self.reused += p.reused
         best = "-" if p.best is None else f"{p.best:.3f}"
+        share = f" reused {100 * self.reused / self.children:.0f}%" if self.children else ""
         self.bar.set_postfix_str(
-            f"gen {p.gen} best {best} m cov {100 * p.coverage:.1f}% QD {p.qd_score:.2f}", refresh=False
+            f"gen {p.gen} best {best} m cov {100 * p.coverage:.1f}% QD {p.qd_score:.2f}{share}", refresh=False
         )
         self.bar.update(p.evaluations - self.bar.n)
 
@@ -134,7 +174,7 @@ def run_with_signals(
             also(p)
 
     try:
-        return run.run(evaluator, _both)
+        return run.run(evaluator, _both, on_evaluation=bar.evaluation)
     except KeyboardInterrupt:
         raise Interrupted(
             f"interrupted after generation {run.gen - 1}; nothing committed is lost. "
@@ -147,18 +187,25 @@ def run_with_signals(
 
 def print_summary(summary: RunSummary, out: Path, algorithm: str, seed: int) -> None:
     best = "none valid" if summary.best is None else f"{summary.best:.4f} m"
-    print(f"{algorithm} seed {seed}: {summary.evaluations} evaluations in {summary.generations} generations")
+    print(
+        f"{algorithm} seed {seed}: {summary.evaluations} evaluations (robots simulated) in "
+        f"{summary.generations} generations; {summary.reused} of {summary.children} children reused a result"
+    )
     print(
         f"  best fitness {best}, coverage {100 * summary.coverage:.1f}% ({summary.filled} cells), "
         f"QD-score {summary.qd_score:.3f}"
     )
+    from modbot.storage import FINISHED
+
+    if summary.stop_reason and summary.status == FINISHED:
+        print(f"  stopped early: {summary.stop_reason}")
     print(f"  run stored in {out}  (see it with: modbot show {out})")
 
 
 def _evolve(args: argparse.Namespace) -> int:
     from modbot.search.evaluators import make_evaluator
     from modbot.search.runner import EvolutionRun
-    from modbot.storage import FINISHED
+    from modbot.storage import FINISHED, STALLED
 
     if args.resume:
         if args.out is None:
@@ -168,10 +215,11 @@ def _evolve(args: argparse.Namespace) -> int:
     else:
         store, config, seed, out = new_store(args)
     with store:
-        if store.status == FINISHED:
-            print(f"{out} is already finished ({config.evaluations} evaluations); nothing to do")
-            return 0
         run = EvolutionRun(config, seed, store)
+        extend(run, out)
+        if store.status == FINISHED:
+            print(f"{out} is already finished ({run.evaluations} of {config.evaluations} evaluations); nothing to do")
+            return 0
         with make_evaluator(args.workers, args.cluster) as evaluator:
             live = open_live_view(args, run)
             where = f"resuming after generation {run.resumed_from}, " if run.resumed_from is not None else ""
@@ -188,6 +236,8 @@ def _evolve(args: argparse.Namespace) -> int:
                 if live is not None:
                     live.close()
     print_summary(summary, out, config.algorithm, seed)
+    if summary.status == STALLED:
+        raise RunStalledError(f"{summary.stop_reason}; the run is kept in {out}")
     return 0
 
 
@@ -229,11 +279,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--config", type=Path, default=None, help="YAML config (overrides the algorithm's defaults; default: none)"
     )
     p.add_argument(
-        "--evaluations", type=int, default=None, help="evaluation budget (default: the config's, the paper's 100000)"
+        "--evaluations",
+        type=int,
+        default=None,
+        help="budget of simulations; a child identical to an evaluated robot reuses its result and is not "
+        "counted (default: the config's, the paper's 100000). With --resume, a larger N extends the run",
     )
     p.add_argument("--seed", type=int, default=None, help="random seed (default: drawn and stored)")
     p.add_argument("--out", type=Path, default=None, help="run folder (default: a new folder under ./runs/)")
-    p.add_argument("--resume", action="store_true", help="continue the run in --out")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out (default: start a new run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_servo_profile_argument(p, default="the config's evaluation.servo_profile, else the shipped servo")
     add_backend_arguments(p)

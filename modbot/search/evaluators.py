@@ -2,7 +2,10 @@
 
 Robots travel as genome dictionaries and results come back in input order, so a run is
 the same whatever the backend and the number of workers: all randomness stays in the
-main process and each evaluation is deterministic.
+main process and each evaluation is deterministic. An evaluator reports completions as
+they happen (``on_done(n)``: n more robots finished) so progress moves per evaluation;
+the results it returns are still in batch order. One evaluator may serve several runs
+from several threads at once (`modbot experiment --concurrent`): each call is independent.
 """
 
 from __future__ import annotations
@@ -11,13 +14,15 @@ import abc
 import multiprocessing
 import os
 import signal
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from multiprocessing import forkserver
 from typing import Any
 
 from modbot.errors import ModbotError
 from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.tree import Genome
+from modbot.search.lifetime import POOL_PARENT, die_with_parent
 from modbot.simulation.evaluate import EvalSettings, EvaluationResult, evaluate
 
 
@@ -27,22 +32,37 @@ def evaluate_dict(genome: dict[str, Any], settings: EvalSettings) -> EvaluationR
 
 
 def _worker_init() -> None:
-    """Workers leave Ctrl-C to the main process, which stops the run cleanly."""
+    """Workers leave Ctrl-C to the main process, which stops the run cleanly, and die with
+    their forkserver (which dies with the main process), even after a kill -9."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    die_with_parent()
 
 
 def _evaluate_chunk(genomes: list[dict[str, Any]], settings: EvalSettings) -> list[EvaluationResult]:
     return [evaluate_dict(g, settings) for g in genomes]
 
 
+#: Called with the number of robots that just finished evaluating.
+OnDone = Callable[[int], None]
+
+
 class Evaluator(abc.ABC):
     """Evaluates batches of robots; results in the order of the batch."""
 
     workers: int = 1
+    #: True when several threads may call `evaluate` at once (the pools and Dask).
+    concurrent: bool = False
+
+    @property
+    def task_robots(self) -> int:
+        """The fewest robots this evaluator puts in one task (more on large Dask clusters)."""
+        return 1
 
     @abc.abstractmethod
-    def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
-        """Evaluate every genome."""
+    def evaluate(
+        self, genomes: Sequence[Genome], settings: EvalSettings, on_done: OnDone | None = None
+    ) -> list[EvaluationResult]:
+        """Evaluate every genome; ``on_done(n)`` after every n that finish."""
 
     def close(self) -> None:  # noqa: B027 - nothing to release by default
         """Release workers (idempotent)."""
@@ -62,9 +82,16 @@ class Evaluator(abc.ABC):
 class SerialEvaluator(Evaluator):
     """Everything in this process (one worker): no start-up cost."""
 
-    def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
+    def evaluate(
+        self, genomes: Sequence[Genome], settings: EvalSettings, on_done: OnDone | None = None
+    ) -> list[EvaluationResult]:
         """Evaluate in order, in this process."""
-        return [evaluate(g, settings) for g in genomes]
+        out = []
+        for g in genomes:
+            out.append(evaluate(g, settings))
+            if on_done:
+                on_done(1)
+        return out
 
     @property
     def description(self) -> str:
@@ -72,8 +99,13 @@ class SerialEvaluator(Evaluator):
         return "1 local worker"
 
 
-def _chunks(items: list[Any], n_chunks: int) -> list[list[Any]]:
-    size = max(1, -(-len(items) // n_chunks))
+def chunk_size(n: int, workers: int, smallest: int = 1) -> int:
+    """Robots per task for a batch of n: about 16 tasks per worker (so the largest-first
+    order evens the workers out), but never fewer robots than ``smallest``."""
+    return max(smallest, -(-n // (workers * 16)))
+
+
+def _chunks(items: list[Any], size: int) -> list[list[Any]]:
     return [items[i : i + size] for i in range(0, len(items), size)]
 
 
@@ -82,6 +114,14 @@ def _largest_first(genomes: Sequence[Genome]) -> list[int]:
     with a long one at the end (longest-processing-time-first scheduling)."""
     sizes = [g.size() for g in genomes]
     return sorted(range(len(genomes)), key=lambda i: -sizes[i])
+
+
+def _collect(futures: list[Any], done_iter: Callable[[list[Any]], Any], on_done: OnDone | None) -> list[Any]:
+    """Each future's result in submission order, reporting each chunk as it completes."""
+    if on_done:
+        for f in done_iter(futures):
+            on_done(len(f.result()))
+    return [f.result() for f in futures]
 
 
 def _scatter_back(order: list[int], parts: Any) -> list[EvaluationResult]:
@@ -93,22 +133,36 @@ def _scatter_back(order: list[int], parts: Any) -> list[EvaluationResult]:
 
 
 class LocalPoolEvaluator(Evaluator):
-    """A pool of worker processes on this machine (default: one per core)."""
+    """A pool of worker processes on this machine (default: one per core).
+
+    Create it in a thread that outlives it (the CLI's main thread): its processes are
+    tied to that thread's process so a killed modbot leaves none behind.
+    """
+
+    concurrent = True
 
     def __init__(self, workers: int | None = None) -> None:
         self.workers = workers or os.cpu_count() or 1
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["modbot.search.evaluators"])
+        os.environ[POOL_PARENT] = str(os.getpid())
+        ctx.set_forkserver_preload(["modbot.search._pool_preload", "modbot.search.evaluators"])
+        # Start the forkserver now, from this thread: it dies with the thread that started it
+        # (see `lifetime`), and run threads of a campaign come and go.
+        forkserver.ensure_running()
         self._pool: ProcessPoolExecutor | None = ProcessPoolExecutor(
             self.workers, mp_context=ctx, initializer=_worker_init
         )
 
-    def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
+    def evaluate(
+        self, genomes: Sequence[Genome], settings: EvalSettings, on_done: OnDone | None = None
+    ) -> list[EvaluationResult]:
         """Evaluate in the pool, largest robots first; results in batch order."""
-        assert self._pool is not None, "evaluator is closed"
+        pool = self._pool
+        assert pool is not None, "evaluator is closed"
         order = _largest_first(genomes)
-        chunks = _chunks([genome_to_dict(genomes[i]) for i in order], self.workers * 16)
-        return _scatter_back(order, self._pool.map(_evaluate_chunk, chunks, [settings] * len(chunks)))
+        chunks = _chunks([genome_to_dict(genomes[i]) for i in order], chunk_size(len(order), self.workers))
+        futures: list[Future[list[EvaluationResult]]] = [pool.submit(_evaluate_chunk, c, settings) for c in chunks]
+        return _scatter_back(order, _collect(futures, as_completed, on_done))
 
     def close(self) -> None:
         """Shut the worker processes down (idempotent)."""
@@ -122,8 +176,21 @@ class LocalPoolEvaluator(Evaluator):
         return f"{self.workers} local workers"
 
 
+def dask_task_robots(workers: int) -> int:
+    """The fewest robots per Dask task on a cluster of that many workers.
+
+    The scheduler hands out tasks one at a time (about 2 ms each measured on a busy 2-core
+    machine, `benchmarks/campaign_scale.py`), so one robot per task would cap a large
+    cluster: tasks hold enough robots that W workers ask the scheduler at most ~W / (32 x
+    robot cost) times a second, i.e. one robot up to 32 workers, 2 at 64, 8 at 256.
+    """
+    return max(1, -(-workers // 32))
+
+
 class DaskEvaluator(Evaluator):
     """A Dask distributed cluster: `tcp://HOST:8786`, or 'local' for a LocalCluster here."""
+
+    concurrent = True
 
     def __init__(self, address: str, workers: int | None = None) -> None:
         try:
@@ -145,12 +212,35 @@ class DaskEvaluator(Evaluator):
         self.address = address
         self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
 
-    def evaluate(self, genomes: Sequence[Genome], settings: EvalSettings) -> list[EvaluationResult]:
+    @property
+    def task_robots(self) -> int:
+        """The fewest robots per task on this cluster (`dask_task_robots`)."""
+        return dask_task_robots(self.workers)
+
+    @property
+    def scheduler_address(self) -> str:
+        """Where other processes reach this cluster's scheduler (`tcp://...`, also for 'local')."""
+        return str(self._cluster.scheduler_address if self._cluster is not None else self._client.scheduler.address)
+
+    def evaluate(
+        self, genomes: Sequence[Genome], settings: EvalSettings, on_done: OnDone | None = None
+    ) -> list[EvaluationResult]:
         """Evaluate on the cluster, largest robots first; results in batch order."""
+        from dask.distributed import as_completed as dask_completed
+
+        if not genomes:
+            return []
         order = _largest_first(genomes)
-        chunks = _chunks([genome_to_dict(genomes[i]) for i in order], self.workers * 16)
+        size = chunk_size(len(order), self.workers, self.task_robots)
+        chunks = _chunks([genome_to_dict(genomes[i]) for i in order], size)
         futures = self._client.map(_evaluate_chunk, chunks, settings=settings, pure=False)
-        return _scatter_back(order, self._client.gather(futures))
+        if not on_done:
+            return _scatter_back(order, self._client.gather(futures))
+        parts: dict[str, list[EvaluationResult]] = {}
+        for f in dask_completed(futures):
+            parts[f.key] = f.result()
+            on_done(len(parts[f.key]))
+        return _scatter_back(order, [parts[f.key] for f in futures])
 
     def close(self) -> None:
         """Close the client and, for 'local', the cluster (idempotent)."""

@@ -26,16 +26,29 @@ from modbot.storage.rows import (
     GenerationArrays,
     GenerationRow,
     PopulationRow,
+    ResultRow,
     RunInfo,
 )
 from modbot.storage.run_store import GenerationRecord, RunStore
-from modbot.storage.schema import FINISHED, RUNNING, STORE_NAME, store_path
+from modbot.storage.schema import (
+    ENDED,
+    FINISHED,
+    RUNNING,
+    SCHEMA_VERSION,
+    STALLED,
+    STORE_NAME,
+    is_blank,
+    store_path,
+)
 
 __all__ = [
     "BENCH_LOG_NAME",
     "DEFAULT_RUNS_ROOT",
+    "ENDED",
     "FINISHED",
     "RUNNING",
+    "SCHEMA_VERSION",
+    "STALLED",
     "STORE_NAME",
     "BenchLog",
     "EliteArrays",
@@ -46,11 +59,13 @@ __all__ = [
     "Measurement",
     "NoRunError",
     "PopulationRow",
+    "ResultRow",
     "RunInfo",
     "RunStore",
     "Skipped",
     "find_stores",
     "has_bench_log",
+    "is_blank",
     "is_run",
     "newest_run",
     "open_archive",
