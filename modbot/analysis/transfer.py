@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 from modbot.analysis.tables import Table
 from modbot.errors import ModbotError
-from modbot.storage import Measurement, RunStore, read_measurements
+from modbot.storage import STORE_NAME, Measurement, RunStore, read_measurements
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -139,9 +139,15 @@ def mean_ratio(gaps: Sequence[CellGap]) -> float | None:
     return statistics.fmean(ratios) if ratios else None
 
 
-def report_section(run_dirs: Sequence[Path]) -> tuple[list[str], Table | None, list[CellGap]]:
+def run_folder(path: Path) -> Path:
+    """The run folder of a run's path as the report holds it (its store file or the folder)."""
+    return path.parent if path.name == STORE_NAME and path.is_file() else path
+
+
+def report_section(runs: Sequence[Path]) -> tuple[list[str], Table | None, list[CellGap]]:
     """What `modbot report` adds: a line on the servo the runs simulated, and the transfer
-    table and its points when any run has a bench log."""
+    table and its points when any run has a bench log (runs: folders or store files)."""
+    run_dirs = [run_folder(p) for p in runs]
     servos: dict[str, list[str]] = {}
     for d in run_dirs:
         servos.setdefault(run_servo_text(d), []).append(str(d))

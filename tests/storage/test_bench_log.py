@@ -1,0 +1,68 @@
+"""The transfer log of a run (issue 12 item 5): a small SQLite file next to the run store,
+written only by `gap add`, read-only for everyone else, with one-line errors for a missing,
+damaged or newer file."""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+import pytest
+
+from modbot.errors import StoreError
+from modbot.storage import BENCH_LOG_NAME, BenchLog, has_bench_log, read_measurements
+
+
+def test_plays_and_their_trials_round_trip(tmp_path: Path) -> None:
+    robot = {"format": "modbot-robot", "joints": [1, 2]}
+    with BenchLog.open(tmp_path, create=True) as log:
+        first = log.add((3, 2), 1.25, [0.41, 0.43, 0.40], robot, servo_profile='{"actuator": {}}', note="lab floor",
+                        recorded=1000.0)  # fmt: skip
+        second = log.add((1, 0), None, [0.0], {"x": 1}, recorded=2000.0)
+    assert (first, second) == (1, 2) and has_bench_log(tmp_path) and (tmp_path / BENCH_LOG_NAME).is_file()
+    a, b = read_measurements(tmp_path)
+    assert a.cell == (3, 2) and a.simulated == 1.25 and a.distances == (0.41, 0.43, 0.40) and a.recorded == 1000.0
+    assert a.robot == robot and a.servo_profile == '{"actuator": {}}' and a.note == "lab floor"
+    assert b.cell == (1, 0) and b.simulated is None and b.distances == (0.0,) and b.servo_profile is None
+    with BenchLog.open(tmp_path, create=True) as log, pytest.raises(ValueError, match="finite and >= 0"):
+        log.add((1, 0), 1.0, [float("nan")], {})
+    with BenchLog.open(tmp_path, create=True) as log, pytest.raises(ValueError, match="at least one"):
+        log.add((1, 0), 1.0, [], {})
+    assert len(read_measurements(tmp_path)) == 2  # nothing half-written
+
+
+def test_reading_never_creates_or_writes_a_log(tmp_path: Path) -> None:
+    assert read_measurements(tmp_path) == [] and not has_bench_log(tmp_path)
+    with pytest.raises(StoreError, match="no bench log yet") as info:
+        BenchLog.open(tmp_path)
+    assert "\n" not in str(info.value) and not (tmp_path / BENCH_LOG_NAME).exists()
+    with BenchLog.open(tmp_path, create=True) as log:
+        log.add((2, 1), 0.5, [0.3], {})
+    with BenchLog.open(tmp_path) as log, pytest.raises(sqlite3.OperationalError, match="readonly"):
+        log._conn.execute("DELETE FROM plays")
+
+
+def test_a_damaged_or_newer_log_is_one_line(tmp_path: Path) -> None:
+    (tmp_path / BENCH_LOG_NAME).write_bytes(b"not a database at all" * 20)
+    with pytest.raises(StoreError) as info:
+        read_measurements(tmp_path)
+    assert "cannot open the bench log" in str(info.value) and "\n" not in str(info.value)
+    other = tmp_path / "other"
+    other.mkdir()
+    with BenchLog.open(other, create=True):
+        pass
+    c = sqlite3.connect(other / BENCH_LOG_NAME)
+    with c:
+        c.execute("UPDATE meta SET value = '99' WHERE key = 'version'")
+    c.close()
+    with pytest.raises(StoreError, match="bench log version 99 is newer than this modbot reads"):
+        read_measurements(other)
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    c = sqlite3.connect(foreign / BENCH_LOG_NAME)
+    with c:
+        c.execute("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)")
+        c.execute("INSERT INTO meta VALUES ('format', 'something else')")
+    c.close()
+    with pytest.raises(StoreError, match="not a modbot bench log"):
+        read_measurements(foreign)
