@@ -26,7 +26,7 @@ from modbot.config.servo_profile import ServoProfile, median_profile
 from modbot.errors import ModbotError
 from modbot.hardware.budget import bus_budget, plan_rate
 from modbot.hardware.dynamixel_link import SerialFactory
-from modbot.hardware.errors import HardwareConfigError
+from modbot.hardware.errors import BusMismatchError, HardwareConfigError
 from modbot.hardware.hardware_config import HardwareConfig
 from modbot.hardware.pacing import Clock
 from modbot.hardware.playback import play
@@ -94,18 +94,25 @@ def excite(
         + (f", load {load.text()}" if load is not None else ", no load")
     )
     bus = config.make_bus(port, serial_factory, channels=[channel], clock=clock)
-    with bus:
-        log = play(
-            bus,
-            motion,
-            motion.duration,
-            control_rate_hz=plan.rate_hz,
-            ramp_speed=ramp_speed,
-            expected={servo_id: config.model},
-            limits=config.safety_limits,
-            on_info=on_info,
-            on_warning=on_warning,
-        )
+    try:
+        with bus:
+            log = play(
+                bus,
+                motion,
+                motion.duration,
+                control_rate_hz=plan.rate_hz,
+                ramp_speed=ramp_speed,
+                expected={servo_id: config.model},
+                limits=config.safety_limits,
+                on_info=on_info,
+                on_warning=on_warning,
+            )
+    except BusMismatchError as exc:  # the bus's words are about a robot; this is one servo on a bench
+        raise BusMismatchError(
+            f"{port}: the servo to calibrate is not there as configured: {exc.report.summary()} "
+            f"(find it with: modbot servos scan --port {port})",
+            exc.report,
+        ) from None
     record = BenchRecord.from_log(log, servo_id, config.model, load)
     if record.sample_times.size < 10:
         raise ModbotError(f"ID {servo_id}: only {record.sample_times.size} angles were read back; nothing to fit")

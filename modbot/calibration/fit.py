@@ -178,8 +178,9 @@ def fit_servo(
         xtol=1e-6,
         ftol=1e-8,
     )
-    fitted = problem.params(result.x)
-    after = rms(problem.fun(result.x))
+    x = np.where(result.x - problem.lower < 1e-9, problem.lower, result.x)  # at a bound: the bound
+    fitted = problem.params(x)
+    after = rms(problem.fun(x))
     if not after <= before:  # never hand back something worse than the start
         fitted, after = start, before
     return FitResult(fitted, before, after, clock() - began, problem.rollouts)

@@ -12,12 +12,13 @@ DEFAULT_SECONDS = 30.0
 DEFAULT_EVALUATIONS = 40
 
 
-def _describe(params: object) -> str:
+def _describe(params: object, loaded: bool = True) -> str:
     from modbot.simulation.servo import ServoParams
 
     assert isinstance(params, ServoParams)
+    torque = "" if loaded else " (the datasheet's x torque_limit: measured only with --load)"
     return (
-        f"stall_torque {params.stall_torque:.3g} N·m, no_load_speed {params.no_load_speed:.3g} rad/s, "
+        f"stall_torque {params.stall_torque:.3g} N·m{torque}, no_load_speed {params.no_load_speed:.3g} rad/s, "
         f"compliance_slope {params.compliance_slope:.3g} rad, armature {params.armature:.3g} kg·m², "
         f"frictionloss {params.frictionloss:.3g} N·m, delay {1000 * params.delay:.0f} ms"
     )
@@ -78,7 +79,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         f"RMS sim-vs-bench over the excitation: {fit['rms_before']:.4f} rad with the shipped servo, "
         f"{fit['rms_after']:.4f} rad with the profile"
     )
-    print(f"fitted: {_describe(result.profile.actuator)}")
+    print(f"fitted: {_describe(result.profile.actuator, loaded=load is not None)}")
     print(f"profile: {result.path}  data: {result.data}  (use it with: --servo-profile {result.path})")
     return 0
 

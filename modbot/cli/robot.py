@@ -48,9 +48,10 @@ def _evaluate(args: argparse.Namespace) -> int:
         print("  servo: the calibrated profile of its run")
     if choice.recorded_fitness is not None:
         s = choice.settings
+        servo = "" if settings.servo == s.servo else ", with the run's own servo"
         print(
             f"  fitness recorded by its run: {choice.recorded_fitness:.4f} m "
-            f"(evaluated as in the run: {s.warmup:g} s warm-up + {s.duration:g} s)"
+            f"(evaluated as in the run: {s.warmup:g} s warm-up + {s.duration:g} s{servo})"
         )
     return 0 if result.valid else 1
 
