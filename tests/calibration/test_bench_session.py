@@ -14,11 +14,13 @@ import pytest
 from helpers.clock import FakeClock
 from modbot.calibration.bench import calibrate, check_bench_limits, excite, start_servo
 from modbot.calibration.excitation import MARGIN
+from modbot.calibration.record import load_records
 from modbot.config.servo_profile import load_servo_profile
 from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
 from modbot.hardware.errors import BusMismatchError, HardwareConfigError, ServoSetupError
 from modbot.hardware.hardware_config import HardwareConfig, parse_hardware_config
 from modbot.simulation.servo import shipped_servo
+from modbot.simulation.servo_bench import Load
 
 LIMITS = {"speed_limit": 3.0, "torque_limit": 0.7}
 
@@ -93,3 +95,23 @@ def test_the_fit_starts_from_the_shipped_servo_at_the_bench_torque_limit() -> No
     config = bench([1], **LIMITS)[0]
     start = start_servo(config)
     assert start == dataclasses.replace(shipped_servo(), stall_torque=0.7 * shipped_servo().stall_torque)
+
+
+def test_a_loaded_session_records_its_load_and_fits_the_stall_torque(tmp_path: Path) -> None:
+    config, _, factory, clock = bench([1], **LIMITS)
+    result = calibrate(
+        config, "bench0", [1], tmp_path / "p.yaml", seconds=6.0, load=Load(0.2, 0.1), max_evaluations=3,
+        serial_factory=factory, clock=clock,
+    )  # fmt: skip
+    profile = load_servo_profile(result.path)
+    assert profile.fit["load"] == "0.2 kg at 0.1 m"
+    (record,) = load_records(result.data)
+    assert record.load == Load(0.2, 0.1)
+    assert profile.actuator.stall_torque != pytest.approx(start_servo(config).stall_torque)  # free with a load
+
+
+def test_the_command_line_defaults_are_the_librarys() -> None:
+    from modbot.calibration import excitation, fit
+    from modbot.cli import calibrate as cli
+
+    assert cli.DEFAULT_SECONDS == excitation.DEFAULT_SECONDS and cli.DEFAULT_EVALUATIONS == fit.MAX_EVALUATIONS
