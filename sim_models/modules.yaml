@@ -69,5 +69,6 @@ modules:
       # shipped servo has none; `modbot calibrate` measures it (docs/calibration.md).
       frictionloss: 0.0
       # Dead time (s) between a goal and the servo acting on it (bus, firmware). Simulated
-      # with MuJoCo's actuator delay (linear interpolation of the control history); 0 = none.
+      # with MuJoCo's actuator delay (linear interpolation of the control history); 0 = none,
+      # anything above 0 is at least one physics step.
       delay: 0.0

@@ -9,6 +9,11 @@ load arm makes it observable (unloaded, torque and inertia only appear as their 
 the stall torque stays at the datasheet's, scaled by the bench's torque limit). Bounded,
 in log space for the positive scales; the Jacobian's columns are simulated in one batched
 `mujoco.rollout`.
+
+The dead time is two fits: MuJoCo's actuator delay is smooth in the delay from one physics
+step up, but any delay above 0 and below a step acts as a whole step. So the fit without a
+dead time (delay 0: no control history) and the fit with one (delay from one timestep up)
+each start from the best point of the grid in their branch, and the better one is kept.
 """
 
 from __future__ import annotations
@@ -64,16 +69,23 @@ class FitResult:
 
 
 class _Problem:
-    """The records, the fitted keys and the map between parameters and coordinates."""
+    """The records, the fitted keys and the map between parameters and coordinates
+    (`min_delay`: the delay's lower bound, when it is fitted)."""
 
     def __init__(
-        self, records: Sequence[BenchRecord], start: ServoParams, keys: Sequence[str], physics: PhysicsSettings
+        self,
+        records: Sequence[BenchRecord],
+        start: ServoParams,
+        keys: Sequence[str],
+        physics: PhysicsSettings,
+        min_delay: float = 0.0,
     ) -> None:
         self.records, self.start, self.keys, self.physics = list(records), start, tuple(keys), physics
         self.loads = list(dict.fromkeys(r.load for r in self.records))  # in order: the same sum every time
         self.rollouts = 0
         self._last: tuple[bytes, np.ndarray] | None = None
-        self.lower = np.array([self._coord(k, BOUNDS[k][0]) for k in self.keys])
+        low = {k: min_delay if k == "delay" else BOUNDS[k][0] for k in self.keys}
+        self.lower = np.array([self._coord(k, low[k]) for k in self.keys])
         self.upper = np.array([self._coord(k, BOUNDS[k][1]) for k in self.keys])
 
     def _coord(self, key: str, value: float) -> float:
@@ -158,29 +170,45 @@ def fit_servo(
     clock: Callable[[], float] = time.perf_counter,
 ) -> FitResult:
     """Fit `start`'s free parameters to the records (the stall torque too when every record
-    carried a load); the RMS errors are over every measured sample."""
+    carried a load); the RMS errors are over every measured sample. `max_evaluations` is
+    the budget of each of the two local fits."""
     if not records or any(r.sample_times.size < 10 for r in records):
         raise ValueError("a fit needs records with at least 10 measured samples")
     began = clock()
+    ph = physics or default_physics()
     keys = LOADED if all(r.load is not None for r in records) else UNLOADED
-    problem = _Problem(records, start, keys, physics or default_physics())
-    before = rms(problem.fun(problem.x_of(start)))
-    candidates = [problem.x_of(p) for p in _starts(start, records)]
-    x0 = candidates[int(np.argmin([rms(r) for r in problem.residuals(candidates)]))]
-    result = least_squares(
-        problem.fun,
-        x0,
-        jac=problem.jac,
-        bounds=(problem.lower, problem.upper),
-        method="trf",
-        x_scale="jac",
-        max_nfev=max_evaluations,
-        xtol=1e-6,
-        ftol=1e-8,
-    )
-    x = np.where(result.x - problem.lower < 1e-9, problem.lower, result.x)  # at a bound: the bound
-    fitted = problem.params(x)
-    after = rms(problem.fun(x))
+    grid = _Problem(records, start, keys, ph)
+    before = rms(grid.fun(grid.x_of(start)))
+    starts = _starts(start, records)
+    scores = [rms(r) for r in grid.residuals([grid.x_of(p) for p in starts])]
+    rollouts = grid.rollouts
+    best: tuple[float, ServoParams] | None = None
+    for delayed in (False, True):
+        branch = [k for k, p in enumerate(starts) if (p.delay > 0) == delayed]
+        if not branch:
+            continue
+        first = starts[min(branch, key=lambda k: scores[k])]
+        if delayed:  # smooth from one step up
+            problem = _Problem(records, first, keys, ph, min_delay=ph.timestep)
+        else:  # no dead time: the delay is not a coordinate at all
+            problem = _Problem(records, replace(first, delay=0.0), [k for k in keys if k != "delay"], ph)
+        result = least_squares(
+            problem.fun,
+            problem.x_of(first),
+            jac=problem.jac,
+            bounds=(problem.lower, problem.upper),
+            method="trf",
+            x_scale="jac",
+            max_nfev=max_evaluations,
+            xtol=1e-6,
+            ftol=1e-8,
+        )
+        after = rms(problem.fun(result.x))
+        rollouts += problem.rollouts
+        if best is None or after < best[0]:
+            best = (after, problem.params(result.x))
+    assert best is not None
+    after, fitted = best
     if not after <= before:  # never hand back something worse than the start
         fitted, after = start, before
-    return FitResult(fitted, before, after, clock() - began, problem.rollouts)
+    return FitResult(fitted, before, after, clock() - began, rollouts)

@@ -40,7 +40,9 @@ class ServoParams:
     damping cancels the stall torque (damping = stall_torque / no_load_speed).
     compliance_slope: rad from the goal at which the drive reaches stall torque
     (kp = stall_torque / compliance_slope). armature: reflected rotor inertia (kg·m²).
-    frictionloss: dry friction of the joint (N·m). delay: dead time of the goal (s).
+    frictionloss: dry friction of the joint (N·m). delay: dead time of the goal (s; MuJoCo's
+    actuator delay, interpolated from one physics step up: any delay above 0 and below one
+    timestep acts as one timestep).
     """
 
     model: str

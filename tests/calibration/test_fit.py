@@ -61,6 +61,7 @@ def test_unloaded_the_stall_torque_is_not_fitted_and_the_start_is_never_made_wor
     assert result.params.stall_torque == start.stall_torque
     assert result.rms_after < result.rms_before / 5
     assert result.params.no_load_speed == pytest.approx(3.0, rel=0.15)
+    assert result.params.delay == pytest.approx(0.02, abs=0.003)
     # a record the start already matches to the tick: nothing worse comes back
     exact = synthetic_record(start, None, seconds=6.0)
     again = fit_servo([exact], start, max_evaluations=3)

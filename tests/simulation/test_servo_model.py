@@ -111,6 +111,22 @@ def test_the_top_speed_is_the_no_load_speed_and_a_delay_shifts_the_response() ->
     assert np.array_equal(alone, b)  # the batch simulates each model as on its own
 
 
+def test_a_delay_acts_from_one_physics_step_up_and_is_smooth_above_it() -> None:
+    """What the fit's two branches rely on (calibration/fit.py): above 0 and up to a
+    timestep a delay is one step; from there on it interpolates between steps."""
+    t = np.arange(0.0, 1.0, 0.005)
+    goals = 0.5 * np.sin(2 * np.pi * t)
+
+    def run(delay: float) -> np.ndarray:
+        servo = dataclasses.replace(shipped_servo(), no_load_speed=3.0, delay=delay)
+        return simulate_bench([bench_model(servo, max_delay=0.15)], t, goals, t, 0.0)[0]
+
+    none, tiny, one, half_more, two = (run(d) for d in (0.0, 1e-6, 0.005, 0.0075, 0.01))
+    assert np.array_equal(none, run(0.0)) and np.abs(tiny - none).max() > 1e-3
+    assert np.array_equal(tiny, one)
+    assert np.allclose(half_more, (one + two) / 2, atol=2e-4) and np.abs(two - one).max() > 1e-3
+
+
 def test_goal_controls_hold_each_goal_from_the_step_it_was_sent_in_and_samples_interpolate() -> None:
     sent = np.array([0.0, 0.012, 0.02])
     controls = goal_controls(sent, np.array([1.0, 2.0, 3.0]), 0.005, 0.03)
