@@ -10,9 +10,10 @@ import threading
 from collections.abc import Sequence
 from pathlib import Path
 from types import FrameType
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from modbot.cli.evolve import Interrupted, RunStalledError, add_backend_arguments
+from modbot.cli.servo_args import add_servo_profile_argument
 from modbot.errors import ConfigError
 
 if TYPE_CHECKING:  # the search stack loads when a campaign starts, not for --help
@@ -180,11 +181,21 @@ def check_stalled(stalled: list[str]) -> None:
         )
 
 
-def _experiment(args: argparse.Namespace) -> int:
+def user_config(args: argparse.Namespace) -> dict[str, Any]:
+    """--config's mapping, with --servo-profile as its evaluation.servo_profile."""
     from modbot.config.schema import read_config_file
-    from modbot.search.campaign import check_manifest, experiment_jobs, parse_algorithms
 
     user = read_config_file(args.config) if args.config else {}
+    evaluation = user.get("evaluation", {})
+    if args.servo_profile is not None and isinstance(evaluation, dict):
+        user = {**user, "evaluation": {**evaluation, "servo_profile": str(args.servo_profile)}}
+    return user
+
+
+def _experiment(args: argparse.Namespace) -> int:
+    from modbot.search.campaign import check_manifest, experiment_jobs, parse_algorithms
+
+    user = user_config(args)
     algorithms = parse_algorithms(args.algorithms)
     jobs = experiment_jobs(args.out, user, algorithms, args.repetitions, args.seed, args.evaluations)
     check_manifest(
@@ -207,10 +218,9 @@ def _experiment(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from modbot.config.schema import read_config_file
     from modbot.search.campaign import SWEEP_GRID, check_manifest, parse_algorithms, rank_sweep, sweep_jobs
 
-    user = read_config_file(args.config) if args.config else {}
+    user = user_config(args)
     algorithms = parse_algorithms(args.algorithms)
     jobs = sweep_jobs(args.out, user, algorithms, args.seed, args.evaluations)
     check_manifest(
@@ -271,6 +281,7 @@ def _common(p: argparse.ArgumentParser) -> None:
         "to keep every worker busy, max(2, 10 x workers x robots per task / batch size), e.g. 7 on 64 "
         "workers; 1 with a single worker)",
     )
+    add_servo_profile_argument(p, default="the config's evaluation.servo_profile, else the shipped servo")
     add_backend_arguments(p)
 
 

@@ -3,9 +3,10 @@ its result.
 
 Identity is decided on a canonical form, not on objects: the genome's dictionary as JSON
 with sorted keys (floats written as Python's shortest round-trip repr, so every bit of a
-controller parameter counts) together with the evaluation settings (durations and every
-physics setting). The simulation is deterministic, so an identical robot would get the
-identical result; simulating it again would only spend budget. The cache of one run is
+controller parameter counts) together with the evaluation settings (durations, every
+physics setting, and the simulated servo when a calibrated profile replaces the shipped
+one). The simulation is deterministic, so an identical robot would get the identical
+result; simulating it again would only spend budget. The cache of one run is
 rebuilt from its store's ``results`` table on resume, so a resumed run reuses exactly what
 an uninterrupted one would.
 """
@@ -28,9 +29,13 @@ KEY_BYTES = 16
 
 
 def canonical_settings(settings: EvalSettings) -> str:
-    """The evaluation settings as canonical JSON (the physics resolved to its values)."""
-    full = dataclasses.replace(settings, physics=settings.resolved_physics())
-    return json.dumps(dataclasses.asdict(full), sort_keys=True, separators=(",", ":"))
+    """The evaluation settings as canonical JSON (the physics resolved to its values; the
+    servo's parameters when a calibrated profile replaces the shipped one, nothing for the
+    shipped servo, so the keys of runs stored before servo profiles stay what they were)."""
+    full = dataclasses.asdict(dataclasses.replace(settings, physics=settings.resolved_physics()))
+    if full["servo"] is None:
+        del full["servo"]
+    return json.dumps(full, sort_keys=True, separators=(",", ":"))
 
 
 def canonical_genome(genome: Genome) -> str:
