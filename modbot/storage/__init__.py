@@ -1,10 +1,12 @@
 """Run stores (one SQLite database per run) and finding runs on disk.
 
 All of modbot's SQL lives in this package: `RunStore` writes a generation at a time and
-reads through typed, checked methods; `discovery` finds runs and opens a run's repertoire.
+reads through typed, checked methods; `discovery` finds runs and opens a run's repertoire;
+`bench_log` keeps a run's transfer log (real plays and the distances measured).
 It imports `modbot.repertoire` and `modbot.genome`, nothing above them.
 """
 
+from modbot.storage.bench_log import BENCH_LOG_NAME, BenchLog, Measurement, has_bench_log, read_measurements
 from modbot.storage.discovery import (
     DEFAULT_RUNS_ROOT,
     NoRunError,
@@ -40,6 +42,7 @@ from modbot.storage.schema import (
 )
 
 __all__ = [
+    "BENCH_LOG_NAME",
     "DEFAULT_RUNS_ROOT",
     "ENDED",
     "FINISHED",
@@ -47,11 +50,13 @@ __all__ = [
     "SCHEMA_VERSION",
     "STALLED",
     "STORE_NAME",
+    "BenchLog",
     "EliteArrays",
     "EvaluationRow",
     "GenerationArrays",
     "GenerationRecord",
     "GenerationRow",
+    "Measurement",
     "NoRunError",
     "PopulationRow",
     "ResultRow",
@@ -59,10 +64,12 @@ __all__ = [
     "RunStore",
     "Skipped",
     "find_stores",
+    "has_bench_log",
     "is_blank",
     "is_run",
     "newest_run",
     "open_archive",
+    "read_measurements",
     "resolve_run",
     "run_created",
     "run_name",

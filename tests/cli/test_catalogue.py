@@ -111,6 +111,19 @@ def _robot_of_damaged_run(d: Path) -> None:
     (d / "r.yaml").write_text(yaml.safe_dump(data))
 
 
+def _profile(path: Path, prefix: str = "", **actuator: str) -> None:
+    """A servo profile (the shipped servo's values) with some actuator values as YAML text."""
+    from modbot.config.servo_profile import ServoProfile
+    from modbot.simulation.servo import shipped_servo
+
+    text = yaml.safe_dump(ServoProfile(shipped_servo()).to_dict(), sort_keys=False)
+    for key, value in actuator.items():
+        text = "\n".join(
+            f"  {key}: {value}" if line.strip().startswith(f"{key}:") else line for line in text.splitlines()
+        )
+    path.write_text(prefix + text + "\n")
+
+
 def _fifo(d: Path) -> None:
     os.mkfifo(d / "c.yaml")
 
@@ -335,6 +348,76 @@ CASES = [
     case("missing-argument", "random", "the following arguments are required: -o/--output"),
     case("long-argument", "random --seed " + "7" * 100_000 + " -o {d}/g.json", "is not a whole number"),
     case("random-into-missing-folder", "random -o {d}/missing/g.json", "cannot write"),
+    # servo calibration (issue 12): calibrate, gap, --servo-profile and the profile files
+    case("calibrate-load-nan", "calibrate --id 1 --load nan@0.1 --out {d}/p.yaml", "--load: nan is not a finite"),
+    case("calibrate-load-arm-negative", "calibrate --id 1 --load 0.2@-1 --out {d}/p.yaml", "--load: -1 is outside"),
+    case("calibrate-load-garbage", "calibrate --id 1 --load heavy --out {d}/p.yaml", "is not KG@M"),
+    case("calibrate-ids-huge", "calibrate --id 0-100000000000 --out {d}/p.yaml", "outside 0..253"),
+    case("calibrate-seconds-nan", "calibrate --id 1 --seconds nan --out {d}/p.yaml", "--seconds: nan is not a finite"),
+    case(
+        "calibrate-fit-zero", "calibrate --id 1 --fit-evaluations 0 --out {d}/p.yaml", "--fit-evaluations: 0 is outside"
+    ),
+    case("calibrate-no-hardware", "calibrate --id 1 --out {d}/p.yaml", "needs the bench's limits"),
+    case(
+        "calibrate-combine-nan-profile",
+        "calibrate --combine {d}/a.yaml --out {d}/p.yaml",
+        "actuator.stall_torque",
+        files=lambda d: _profile(d / "a.yaml", stall_torque=".nan"),
+    ),
+    case(
+        "calibrate-combine-bomb",
+        "calibrate --combine {d}/a.yaml --out {d}/p.yaml",
+        "aliases",
+        files=lambda d: _profile(d / "a.yaml", stall_torque="*a8", prefix=BOMB),
+    ),
+    case(
+        "calibrate-combine-huge-int",
+        "calibrate --combine {d}/a.yaml --out {d}/p.yaml",
+        "an integer of 5000 digits",
+        files=lambda d: _profile(d / "a.yaml", stall_torque=HUGE_INT),
+    ),
+    case(
+        "evolve-servo-profile-nan",
+        "evolve --algorithm ea --servo-profile {d}/a.yaml --out {d}/run",
+        "actuator.delay",
+        files=lambda d: _profile(d / "a.yaml", delay=".nan"),
+    ),
+    case(
+        "play-servo-profile-duplicate",
+        "play --sim {d}/g.json --servo-profile {d}/a.yaml",
+        "duplicate key 'delay'",
+        files=lambda d: (_profile(d / "a.yaml", delay="0.01\n  delay: 0.02"), (d / "g.json").write_text(_genome())),
+    ),
+    case(
+        "evaluate-servo-profile-missing",
+        "evaluate {d}/g.json --servo-profile {d}/none.yaml",
+        "no such servo profile",
+        g__json=_genome(),
+    ),
+    case(
+        "gap-measured-nan",
+        "gap add 1,0 --run {d}/run --measured nan",
+        "--measured: nan is not a finite",
+        files=_store("SELECT 1"),
+    ),
+    case(
+        "gap-measured-negative",
+        "gap add 1,0 --run {d}/run --measured -1",
+        "--measured: -1 is outside",
+        files=_store("SELECT 1"),
+    ),
+    case(
+        "gap-damaged-run",
+        "gap add 1,0 --run {d}/run --measured 0.4",
+        "seed is 'abc'",
+        files=_store("UPDATE meta SET value = 'abc' WHERE key = 'seed'"),
+    ),
+    case(
+        "gap-huge-cell",
+        "gap add " + "9" * 5000 + ",1 --run {d}/run --measured 0.4",
+        "cannot read cell",
+        files=_store("SELECT 1"),
+    ),
     case(
         "assemble-huge-cell",
         "assemble " + "9" * 5000 + ",1 --run {d}/run",
@@ -384,7 +467,19 @@ def test_every_bad_input_is_one_short_line_and_leaves_everything_as_it_was(
 def test_the_catalogue_covers_every_command_with_user_input() -> None:
     """Each command that reads a user file or a numeric option is in the catalogue."""
     commands = {c.argv[0] for c in CASES}
-    expected = {"evolve", "experiment", "sweep", "config", "servos", "play", "firmware", "view", "video"}
+    expected = {
+        "evolve",
+        "experiment",
+        "sweep",
+        "config",
+        "servos",
+        "play",
+        "firmware",
+        "view",
+        "video",
+        "calibrate",
+        "gap",
+    }
     assert expected | {"evaluate", "cells", "show", "random"} <= commands
 
 

@@ -1,5 +1,6 @@
-"""Property tests of every user-file loader (issue 10): any JSON or YAML document, or any
-text at all, either loads or raises the project's one-line error type, never anything else.
+"""Property tests of every user-file loader (issue 10: genomes, robot files, run configs,
+hardware configs, servo profiles): any JSON or YAML document, or any text at all, either
+loads or raises the project's one-line error type, never anything else.
 
 Documents are drawn two ways: arbitrary JSON-like values, and a valid file of the loader's
 kind with one value replaced by an arbitrary one (which reaches the checks deep inside a
@@ -19,10 +20,12 @@ from hypothesis import strategies as st
 
 from modbot.assembly.robot_file import load_robot_file, robot_from_genome, robot_to_dict
 from modbot.config.schema import read_config_file, resolve_config
+from modbot.config.servo_profile import ServoProfile, load_servo_profile
 from modbot.errors import ModbotError
 from modbot.genome.io import genome_to_dict, load_genome
 from modbot.genome.operators import random_genome
 from modbot.hardware.hardware_config import load_hardware_config
+from modbot.simulation.servo import shipped_servo
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 
@@ -42,6 +45,7 @@ documents = st.recursive(
 GENOME = genome_to_dict(random_genome(np.random.default_rng(5)))
 ROBOT = robot_to_dict(robot_from_genome(random_genome(np.random.default_rng(6))))
 HARDWARE = yaml.safe_load((Path(__file__).parents[2] / "hardware_configs" / "emerge_ax18a_u2d2.yaml").read_text())
+PROFILE = ServoProfile(shipped_servo()).to_dict()
 CONFIG = {"algorithm": "map-elites", "evaluations": 40, "crossover": 0.1, "evaluation": {"duration": 0.5}}
 
 
@@ -120,9 +124,21 @@ def test_hardware_configs(tmp_path: Path, doc: Any) -> None:
 
 
 @SETTINGS
-@given(st.text(max_size=200), st.sampled_from(["g.json", "r.yaml", "c.yaml", "h.yaml"]))
+@given(st.one_of(documents, mutations(PROFILE)))
+def test_servo_profiles(tmp_path: Path, doc: Any) -> None:
+    _loads_or_one_line_error(load_servo_profile, _write(tmp_path, "p.yaml", doc, as_yaml=True))
+
+
+@SETTINGS
+@given(st.text(max_size=200), st.sampled_from(["g.json", "r.yaml", "c.yaml", "h.yaml", "p.yaml"]))
 def test_any_text_at_all(tmp_path: Path, text: str, name: str) -> None:
     p = tmp_path / name
     p.write_text(text, encoding="utf-8", errors="surrogateescape")
-    load = {"g.json": load_genome, "r.yaml": load_robot_file, "c.yaml": _config, "h.yaml": load_hardware_config}[name]
+    load = {
+        "g.json": load_genome,
+        "r.yaml": load_robot_file,
+        "c.yaml": _config,
+        "h.yaml": load_hardware_config,
+        "p.yaml": load_servo_profile,
+    }[name]
     _loads_or_one_line_error(load, p)

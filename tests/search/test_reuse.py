@@ -3,6 +3,7 @@ budget of simulations, max_generations, the stall rule and per-evaluation progre
 
 from __future__ import annotations
 
+import dataclasses
 import sqlite3
 from pathlib import Path
 
@@ -21,6 +22,7 @@ from modbot.search.reuse import ResultCache, canonical_genome, result_key
 from modbot.search.runner import STALL_GENERATIONS, EvaluationProgress, EvolutionRun, Progress
 from modbot.simulation.evaluate import EvalSettings, evaluate
 from modbot.simulation.physics import default_physics
+from modbot.simulation.servo import shipped_servo
 from modbot.storage import FINISHED, STALLED, RunStore
 
 FAST = {"evaluation": {"warmup": 0.1, "duration": 0.3}, "initial_population": 20, "batch_size": 20}
@@ -65,6 +67,15 @@ def test_the_key_sees_every_bit_of_a_parameter_and_the_settings() -> None:
     assert (
         ResultCache(cfg.eval_settings)._settings_text != ResultCache(resolve_config("ea").eval_settings)._settings_text
     )
+
+
+def test_a_calibrated_servo_is_part_of_the_key_and_the_shipped_one_keeps_the_old_keys() -> None:
+    plain = ResultCache(EvalSettings(0.1, 0.3))._settings_text
+    shipped = ResultCache(EvalSettings(0.1, 0.3, servo=shipped_servo()))._settings_text
+    slower = ResultCache(EvalSettings(0.1, 0.3, servo=dataclasses.replace(shipped_servo(), delay=0.02)))._settings_text
+    assert '"servo"' not in plain  # as before servo profiles: stored keys of older runs still match
+    assert len({plain, shipped, slower}) == 3
+    assert result_key(_walker(), slower) != result_key(_walker(), shipped)
 
 
 def test_twins_in_one_batch_are_simulated_once_and_known_robots_not_at_all() -> None:
