@@ -68,11 +68,12 @@ def sweep_stale(path: Path) -> None:
             os.close(fd)
 
 
-def build_atomically(path: Path, fill: Callable[[sqlite3.Connection], None]) -> None:
+def build_atomically(path: Path, fill: Callable[[sqlite3.Connection], None], *, exist_ok: bool = False) -> None:
     """Build the SQLite database `path` with `fill` and put it in place, complete.
 
     StoreError "already holds a run" when `path` exists (unless it is a blank file that an
-    older modbot killed while creating it: that one is replaced), or when the folder cannot
+    older modbot killed while creating it: that one is replaced; or `exist_ok`: then the
+    one that is there, made by someone else meanwhile, is kept), or when the folder cannot
     be written.
     """
     sweep_stale(path)
@@ -91,7 +92,11 @@ def build_atomically(path: Path, fill: Callable[[sqlite3.Connection], None]) -> 
                 conn.close()
         except sqlite3.Error as exc:
             raise StoreError(f"cannot create a run store in {path.parent}: {exc}") from None
-        _publish(tmp, path)
+        try:
+            _publish(tmp, path)
+        except StoreError:
+            if not (exist_ok and path.exists()):
+                raise
     finally:
         _remove(tmp)
         os.close(fd)

@@ -20,6 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from modbot.errors import StoreError
+from modbot.storage.atomic import build_atomically
+from modbot.validation import excerpt
 
 BENCH_LOG_NAME = "bench.sqlite"
 FORMAT = "modbot-bench-log"
@@ -59,6 +61,16 @@ def has_bench_log(run_dir: str | Path) -> bool:
     return bench_log_path(run_dir).is_file()
 
 
+def _fill(conn: sqlite3.Connection) -> None:
+    """The schema and metadata of a new bench log, in one transaction."""
+    with conn:
+        conn.execute("BEGIN")
+        for statement in _SCHEMA.split(";"):
+            if statement.strip():
+                conn.execute(statement)
+        conn.executemany("INSERT INTO meta VALUES (?, ?)", [("format", FORMAT), ("version", str(VERSION))])
+
+
 class BenchLog:
     """One run's bench log; `open(run_dir, create=True)` makes it on first use and may
     write, `open(run_dir)` only reads."""
@@ -73,22 +85,24 @@ class BenchLog:
         fresh = not path.exists()
         if fresh and not create:
             raise StoreError(f"{Path(run_dir)}: no bench log yet (add a measurement: modbot gap add CELL --run ...)")
+        if fresh:  # built complete next to its name and linked into place: a kill leaves all or nothing
+            build_atomically(path, _fill, exist_ok=True)
         try:
             if create:
                 conn = sqlite3.connect(path, timeout=30)
             else:  # reading (gap, report): never write into a run folder
                 conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True, timeout=30)
-            if fresh:
-                with conn:
-                    conn.executescript(_SCHEMA)
-                    conn.executemany("INSERT INTO meta VALUES (?, ?)", [("format", FORMAT), ("version", str(VERSION))])
             meta = dict(conn.execute("SELECT key, value FROM meta").fetchall())
         except sqlite3.Error as exc:
             raise StoreError(f"{path}: cannot open the bench log ({exc})") from None
         if meta.get("format") != FORMAT:
             conn.close()
             raise StoreError(f"{path}: not a modbot bench log")
-        if int(meta.get("version", "0")) > VERSION:
+        version = str(meta.get("version", "0"))
+        if not version.isdigit():
+            conn.close()
+            raise StoreError(f"{path}: bench log is damaged: version is {excerpt(version)}, expected an integer")
+        if int(version) > VERSION:
             conn.close()
             raise StoreError(f"{path}: bench log version {meta['version']} is newer than this modbot reads; upgrade")
         return cls(path, conn)
