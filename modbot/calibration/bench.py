@@ -32,6 +32,7 @@ from modbot.hardware.pacing import Clock
 from modbot.hardware.playback import play
 from modbot.simulation.servo import ServoParams, shipped_servo
 from modbot.simulation.servo_bench import Load, bench_model, simulate_bench
+from modbot.userfiles import write_output
 
 Say = Callable[[str], None]
 #: Default speed (rad/s) of the ramp to the excitation's start.
@@ -187,12 +188,7 @@ def write_profile(profile: ServoProfile, path: Path) -> Path:
     """The profile as YAML (the data file is written next to it by the caller)."""
     text = "# modbot servo profile (modbot calibrate); use it with --servo-profile " + path.name + "\n"
     text += yaml.safe_dump(profile.to_dict(), sort_keys=False)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text, encoding="utf-8")
-    except OSError as exc:
-        raise ModbotError(f"cannot write {path}: {exc.strerror or exc}") from None
-    return path
+    return write_output(path, text, "servo profile", ModbotError, make_folder=True)
 
 
 def calibrate(

@@ -18,6 +18,7 @@ import numpy as np
 from modbot.errors import ModbotError
 from modbot.hardware.playback import PlaybackLog
 from modbot.simulation.servo_bench import Load
+from modbot.userfiles import parse_json, read_user_file, write_output
 
 DATA_FORMAT = "modbot-calibration-data"
 
@@ -71,6 +72,10 @@ class BenchRecord:
         )
 
 
+#: Largest calibration data file read back (the samples of a few servos' ten-minute benches).
+DATA_MAX_BYTES = 64 << 20
+
+
 def data_path(profile: Path) -> Path:
     """Where the recorded data of a profile goes: next to it, `<name>.data.json`."""
     return profile.with_name(profile.stem + ".data.json")
@@ -79,17 +84,15 @@ def data_path(profile: Path) -> Path:
 def save_records(records: Sequence[BenchRecord], path: Path) -> Path:
     """Write the records as JSON (one file for every servo of a calibration)."""
     doc = {"format": DATA_FORMAT, "version": 1, "servos": [r.to_dict() for r in records]}
-    try:
-        path.write_text(json.dumps(doc, separators=(",", ":")) + "\n", encoding="utf-8")
-    except OSError as exc:
-        raise ModbotError(f"cannot write {path}: {exc.strerror or exc}") from None
-    return path
+    return write_output(path, json.dumps(doc, separators=(",", ":")) + "\n", "calibration data", ModbotError)
 
 
 def load_records(path: Path) -> list[BenchRecord]:
     """The records of a calibration data file."""
+    doc = parse_json(
+        read_user_file(path, "calibration data file", ModbotError, max_bytes=DATA_MAX_BYTES), str(path), ModbotError
+    )
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
         if doc.get("format") != DATA_FORMAT:
             raise ValueError("not a calibration data file")
         return [BenchRecord.from_dict(d) for d in doc["servos"]]

@@ -101,7 +101,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "3 hardware problem (missing servo, wheel mode, a fault), 4 the bus was lost, 130 interrupted "
         "(torque released). See docs/calibration.md.",
     )
-    bench_args.one_line_errors(p)
     p.add_argument("--port", default=None, help="serial port of the bench, e.g. /dev/ttyUSB0 (default: the config's)")
     p.add_argument(
         "--id",

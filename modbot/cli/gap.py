@@ -88,7 +88,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "the measured distance (mean ± sd over trials) and their ratio. `modbot report` includes the table and "
         "a scatter plot when a bench log exists. Measure over the run's evaluation window (docs/calibration.md).",
     )
-    bench_args.one_line_errors(p)
     p.add_argument("--run", type=Path, default=None, metavar="DIR", help="the run (default: the newest under ./runs/)")
     p.set_defaults(func=_list)
     actions = p.add_subparsers(dest="gap_command", metavar="add")
@@ -99,7 +98,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "each trial (m), the simulated fitness the run gave it, the robot file played, the servo profile the run "
         "simulated, the date and an optional note.",
     )
-    bench_args.one_line_errors(add)
     add.add_argument("cell", metavar="CELL", help="the cell M,J of the robot that was played, e.g. 3,2")
     add.add_argument("--run", type=Path, required=True, metavar="DIR", help="the run the robot came from")
     add.add_argument(

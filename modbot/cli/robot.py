@@ -6,9 +6,11 @@ import argparse
 from collections.abc import Callable
 from pathlib import Path
 
+from modbot.cli import bench_args
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
 from modbot.errors import ModbotError
+from modbot.userfiles import write_output
 
 
 def _random(args: argparse.Namespace) -> int:
@@ -61,7 +63,7 @@ def _export(args: argparse.Namespace) -> int:
 
     choice = robot_from_args(args)
     xml = to_mjcf(choice.robot.phenotype(), choice.settings.resolved_physics())
-    _write_checked(args.output, lambda p: Path(p).write_text(xml, encoding="utf-8"))
+    _write_checked(args.output, lambda p: write_output(p, xml, "MJCF file", ModbotError))
     print(
         f"wrote {args.output} with the keyframe {START_KEY!r} (open it with: python -m mujoco.viewer "
         f"--mjcf {args.output}, or watch it move with: modbot view ...)"
@@ -83,7 +85,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="Write a random genome (SPEC §3: size uniform in [1, 20], modules at random free "
         "sockets, random wave parameters) to a JSON genome file, and print what it realises as.",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--seed", type=bench_args.seed, default=0, help="random seed, 0..2**32-1")
     p.add_argument("-o", "--output", type=Path, required=True, help="genome file to write (JSON)")
     p.set_defaults(func=_random)
 

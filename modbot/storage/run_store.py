@@ -34,6 +34,7 @@ from modbot.errors import ModbotError, StoreError
 from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.library import MAX_MODULES
 from modbot.repertoire import Cell, Elite, Repertoire
+from modbot.storage.atomic import already_a_run, build_atomically
 from modbot.storage.rows import (
     EliteArrays,
     EvaluationRow,
@@ -54,10 +55,12 @@ from modbot.storage.schema import (
     FORMAT,
     GENERATION_COLUMNS,
     GENERATION_COLUMNS_V1,
+    KNOWN_ALGORITHMS,
     RUNNING,
     SCHEMA,
     SCHEMA_VERSION,
     STALLED,
+    STATUSES,
     STORE_NAME,
     is_blank,
     pack,
@@ -66,6 +69,7 @@ from modbot.storage.schema import (
     unpack,
     validate_store,
 )
+from modbot.validation import excerpt
 
 
 @dataclass(frozen=True)
@@ -123,6 +127,17 @@ def _lock_for_writing(path: Path) -> int | None:
     return fd
 
 
+def _fill_new_store(conn: sqlite3.Connection, meta: dict[str, str]) -> None:
+    """The schema and the metadata of a new store, in one transaction."""
+    conn.execute("PRAGMA journal_mode=WAL")
+    with conn:
+        conn.execute("BEGIN")
+        for statement in SCHEMA.split(";"):
+            if statement.strip():
+                conn.execute(statement)
+        conn.executemany("INSERT INTO meta VALUES (?, ?)", meta.items())
+
+
 def _connect(path: Path, readonly: bool) -> sqlite3.Connection:
     """A connection that, when readonly, refuses every write (SQLite may still recover a
     transaction a killed run left behind, which only restores the last committed state)."""
@@ -156,36 +171,36 @@ class RunStore:
     ) -> RunStore:
         """Create the folder and a fresh store; StoreError if the folder already holds a run.
 
-        ``created`` (seconds since the epoch, default now) is when the run counts as started:
-        the newest run is the one created last.
+        The store is built complete in a temporary file next to it and then linked into
+        place, so a run killed at any instant leaves either a complete store (resumable) or
+        none; of two processes creating the same store at once exactly one wins, the other
+        gets the "already holds a run" error. ``created`` (seconds since the epoch, default
+        now) is when the run counts as started: the newest run is the one created last.
         """
         d = Path(run_dir)
         path = store_path(d)
         if path.exists() and not is_blank(path):
-            raise StoreError(f"{d} already holds a run; use --resume to continue it or choose another --out")
+            raise already_a_run(d)
         try:
             d.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(f"cannot create a run store in {d}: {exc.strerror or exc}") from None
+        meta = {
+            "format": FORMAT,
+            "schema_version": str(SCHEMA_VERSION),
+            "modbot_version": __version__,
+            "algorithm": algorithm,
+            "seed": str(seed),
+            "config": json.dumps(config, sort_keys=True),
+            "status": RUNNING,
+            "created": str(time.time() if created is None else created),
+        }
+        build_atomically(path, lambda conn: _fill_new_store(conn, meta))
+        try:
             conn = sqlite3.connect(path, timeout=30)
-        except (OSError, sqlite3.Error) as exc:
-            raise StoreError(f"cannot create a run store in {d}: {exc}") from None
-        conn.execute("PRAGMA journal_mode=WAL")
-        conn.execute("PRAGMA synchronous=NORMAL")
-        with conn:  # the schema and the metadata in one transaction: a kill leaves a blank file at worst
-            conn.execute("BEGIN")
-            for statement in SCHEMA.split(";"):
-                if statement.strip():
-                    conn.execute(statement)
-            meta = {
-                "format": FORMAT,
-                "schema_version": str(SCHEMA_VERSION),
-                "modbot_version": __version__,
-                "algorithm": algorithm,
-                "seed": str(seed),
-                "config": json.dumps(config, sort_keys=True),
-                "status": RUNNING,
-                "created": str(time.time() if created is None else created),
-            }
-            conn.executemany("INSERT INTO meta VALUES (?, ?)", meta.items())
+            conn.execute("PRAGMA synchronous=NORMAL")
+        except sqlite3.Error as exc:
+            raise StoreError(f"cannot open the new run store in {d}: {exc}") from None
         return cls(path, conn, readonly=False)
 
     @classmethod
@@ -196,6 +211,11 @@ class RunStore:
         path = d if d.is_file() else store_path(d)
         if not path.exists():
             raise StoreError(f"{d}: no modbot run here (no {STORE_NAME})")
+        if is_blank(path):
+            raise StoreError(
+                f"{path}: holds no run yet (a run was killed while an older modbot created it); "
+                "start the run again without --resume"
+            )
         try:
             conn = _connect(path, readonly=True)
         except sqlite3.Error as exc:
@@ -246,12 +266,17 @@ class RunStore:
         try:
             return self.meta()[key]
         except KeyError:
-            raise StoreError(f"{self.path}: run store metadata is incomplete (no {key!r})") from None
+            raise StoreError(f"{self.path}: run store metadata is incomplete (no {excerpt(key)})") from None
 
     @property
     def algorithm(self) -> str:
         """The algorithm the run uses ("ea", "nsga2", "map-elites")."""
-        return self._meta_value("algorithm")
+        value = self._meta_value("algorithm")
+        if value not in KNOWN_ALGORITHMS:
+            raise damaged(
+                str(self.path), f"algorithm is {excerpt(value)}, expected one of {', '.join(KNOWN_ALGORITHMS)}"
+            )
+        return value
 
     @property
     def seed(self) -> int:
@@ -260,12 +285,30 @@ class RunStore:
         try:
             return int(value)
         except ValueError:
-            raise damaged(str(self.path), f"seed is {value!r}, expected an integer") from None
+            raise damaged(str(self.path), f"seed is {excerpt(value)}, expected an integer") from None
 
     @property
     def status(self) -> str:
-        """RUNNING until the budget is spent, then FINISHED."""
-        return self._meta_value("status")
+        """RUNNING until the budget is spent, then FINISHED (or STALLED)."""
+        value = self._meta_value("status")
+        if value not in STATUSES:
+            raise damaged(str(self.path), f"status is {excerpt(value)}, expected one of {', '.join(STATUSES)}")
+        return value
+
+    def verify(self) -> None:
+        """Read every table through the checked readers (StoreError at the first damaged
+        value), so a run is continued only from a store that is intact throughout."""
+        self.info()
+        checkpoint, last = self.checkpoint(), self.last_generation()
+        if (None if checkpoint is None else checkpoint[0]) != last:
+            at = "none" if checkpoint is None else f"generation {checkpoint[0]}"
+            raise damaged(str(self.path), f"the checkpoint ({at}) is not of the last committed generation ({last})")
+        self.generation_arrays()
+        self.evaluations()
+        self.population_array()
+        self.elite_history()
+        if self.schema_version >= 2:
+            self.results()
 
     @property
     def schema_version(self) -> int:
@@ -300,10 +343,10 @@ class RunStore:
         """The run's module limit (limits.max_modules of its config; 20 when absent)."""
         limits = self.config().get("limits", {})
         if not isinstance(limits, dict):
-            raise damaged(str(self.path), f"limits in the stored config is {limits!r}, expected a mapping")
+            raise damaged(str(self.path), f"limits in the stored config is {excerpt(limits)}, expected a mapping")
         value = limits.get("max_modules", MAX_MODULES)
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise damaged(str(self.path), f"limits.max_modules is {value!r}, expected an integer >= 1")
+            raise damaged(str(self.path), f"limits.max_modules is {excerpt(value)}, expected an integer >= 1")
         return value
 
     def servo_profile(self) -> dict[str, Any] | None:
@@ -319,7 +362,7 @@ class RunStore:
         """Algorithm, seed, status, creation time, version, evaluation budget and module limit."""
         budget = self.config().get("evaluations")
         if budget is not None and (isinstance(budget, bool) or not isinstance(budget, int)):
-            raise damaged(str(self.path), f"evaluations in the stored config is {budget!r}, expected an integer")
+            raise damaged(str(self.path), f"evaluations in the stored config is {excerpt(budget)}, expected an integer")
         return RunInfo(
             algorithm=self.algorithm,
             seed=self.seed,
@@ -478,7 +521,7 @@ class RunStore:
         for key, gen, fit, m, j, size, reason in self._query(
             f"SELECT key, gen, fitness, m, j, size, reason FROM results{cond} ORDER BY gen, key", params
         ):
-            at = f"results row (gen={gen!r})"
+            at = f"results row (gen={excerpt(gen)})"
             if not isinstance(key, bytes) or not isinstance(reason, str):
                 raise damaged(where, f"{at}: key or reason has the wrong type")
             out.append(
@@ -529,7 +572,9 @@ class RunStore:
         if bad.size:
             i = int(bad[0])
             at = row_label("elites", names, ("m", "j", "gen"), [cols[c][i].item() for c in names])
-            raise damaged(str(self.path), f"{at}: fitness is {float(cols['fitness'][i])!r}, expected a finite number")
+            raise damaged(
+                str(self.path), f"{at}: fitness is {excerpt(float(cols['fitness'][i]))}, expected a finite number"
+            )
         return EliteArrays(
             rows=np.stack([cols["gen"], cols["m"], cols["j"]], axis=1).reshape(-1, 3), fitness=cols["fitness"]
         )
@@ -566,7 +611,7 @@ class RunStore:
         for m, j, gen, fit, blob in self._query(
             f"SELECT m, j, gen, fitness, genome FROM elites{cond} ORDER BY m, j, gen", params
         ):
-            at = f"elites row (m={m!r}, j={j!r}, gen={gen!r})"
+            at = f"elites row (m={excerpt(m)}, j={excerpt(j)}, gen={excerpt(gen)})"
             cell = (as_int(m, where, f"{at}: m"), as_int(j, where, f"{at}: j"))
             out.append((cell, as_int(gen, where, f"{at}: gen"), as_fitness(fit, where, f"{at}: fitness"), blob))
         return out
