@@ -79,6 +79,18 @@ def _add_box(
     body.inertia = _box_inertia(mass, size)
 
 
+def apply_physics(spec: mujoco.MjSpec, ph: PhysicsSettings) -> None:
+    """The solver settings of physics.yaml on a spec (every model modbot simulates uses them)."""
+    spec.option.timestep = ph.timestep
+    spec.option.integrator = _INTEGRATORS[ph.integrator]
+    spec.option.solver = _SOLVERS[ph.solver]
+    spec.option.iterations = ph.iterations
+    spec.option.ls_iterations = ph.ls_iterations
+    spec.option.tolerance = ph.tolerance
+    spec.option.cone = _CONES[ph.cone]
+    spec.option.gravity = ph.gravity
+
+
 def build_spec(
     phenotype: Phenotype,
     physics: PhysicsSettings | None = None,
@@ -92,14 +104,7 @@ def build_spec(
     params = servo or shipped_servo()
     spec = mujoco.MjSpec()
     spec.modelname = "modbot_robot"
-    spec.option.timestep = ph.timestep
-    spec.option.integrator = _INTEGRATORS[ph.integrator]
-    spec.option.solver = _SOLVERS[ph.solver]
-    spec.option.iterations = ph.iterations
-    spec.option.ls_iterations = ph.ls_iterations
-    spec.option.tolerance = ph.tolerance
-    spec.option.cone = _CONES[ph.cone]
-    spec.option.gravity = ph.gravity
+    apply_physics(spec, ph)
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     spec.compiler.degree = False  # every angle in sim_models/ is in radians
     spec.visual.global_.offwidth = 1280

@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from modbot.genome.library import SERVO, load_library
-from modbot.simulation.builder import _INTEGRATORS, _SOLVERS, _box_inertia, add_servo_joint
+from modbot.simulation.builder import _box_inertia, add_servo_joint, apply_physics
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos, sample
 from modbot.simulation.servo import ServoParams, apply_servo, history_samples
@@ -55,13 +55,7 @@ def bench_spec(
     ph = physics or default_physics()
     spec = mujoco.MjSpec()
     spec.modelname = "modbot_servo_bench"
-    spec.option.timestep = ph.timestep
-    spec.option.integrator = _INTEGRATORS[ph.integrator]
-    spec.option.solver = _SOLVERS[ph.solver]
-    spec.option.iterations = ph.iterations
-    spec.option.ls_iterations = ph.ls_iterations
-    spec.option.tolerance = ph.tolerance
-    spec.option.gravity = ph.gravity
+    apply_physics(spec, ph)
     spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     spec.compiler.degree = False

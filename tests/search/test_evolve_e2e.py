@@ -12,28 +12,9 @@ from pathlib import Path
 import pytest
 
 from helpers import assert_one_line_error, modbot_process, run_cli, wait_until
-from helpers.search import write_config
+from helpers.search import store_contents, write_config
 from modbot.errors import StoreError
 from modbot.storage import RunStore
-
-
-def contents(run_dir: Path) -> dict[str, list]:
-    """Everything a run stores that must not depend on how or where it ran."""
-    c = sqlite3.connect(run_dir / "run.sqlite")
-    try:
-        return {
-            "generations": c.execute(
-                "SELECT gen, evaluations, max_fitness, mean_fitness, qd_score, coverage, "
-                "filled, invalid, batch FROM generations ORDER BY gen"
-            ).fetchall(),
-            "evaluations": c.execute("SELECT * FROM evaluations ORDER BY gen, idx").fetchall(),
-            "population": c.execute("SELECT * FROM population ORDER BY gen, m, j").fetchall(),
-            "elites": c.execute("SELECT * FROM elites ORDER BY m, j, gen").fetchall(),
-            "checkpoint": c.execute("SELECT * FROM checkpoint").fetchall(),
-            "meta": c.execute("SELECT key, value FROM meta WHERE key NOT IN ('created') ORDER BY key").fetchall(),
-        }
-    finally:
-        c.close()
 
 
 @pytest.mark.parametrize("algorithm", ["ea", "nsga2", "map-elites"])
@@ -93,7 +74,7 @@ def test_same_seed_same_store_with_one_and_two_workers(tmp_path: Path) -> None:
             "--quiet",
         )
         assert r.returncode == 0, r.stderr
-    assert contents(tmp_path / "w1") == contents(tmp_path / "w2")
+    assert store_contents(tmp_path / "w1") == store_contents(tmp_path / "w2")
     r = run_cli(
         "evolve",
         "--algorithm",
@@ -108,7 +89,7 @@ def test_same_seed_same_store_with_one_and_two_workers(tmp_path: Path) -> None:
         "1",
         "--quiet",
     )
-    assert contents(tmp_path / "other")["evaluations"] != contents(tmp_path / "w1")["evaluations"]
+    assert store_contents(tmp_path / "other")["evaluations"] != store_contents(tmp_path / "w1")["evaluations"]
 
 
 def test_dask_local_cluster_matches_local_pool(tmp_path: Path) -> None:
@@ -131,7 +112,7 @@ def test_dask_local_cluster_matches_local_pool(tmp_path: Path) -> None:
         )
         assert r.returncode == 0, r.stderr
     assert "Dask cluster local" in r.stderr
-    assert contents(tmp_path / "pool") == contents(tmp_path / "dask")
+    assert store_contents(tmp_path / "pool") == store_contents(tmp_path / "dask")
 
 
 def _committed_generations(out: Path) -> int:
@@ -190,17 +171,17 @@ def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path: Path) -> None:
         proc.wait()
     committed = _committed_generations(out)
     assert 4 <= committed < 15, "the kill must interrupt the run part-way"
-    before = contents(out)
+    before = store_contents(out)
     with RunStore.open(out) as store:
         assert store.status == "running"
     # nothing committed is lost: what is there equals the reference's first generations
-    ref_rows = contents(ref)
+    ref_rows = store_contents(ref)
     assert before["generations"] == ref_rows["generations"][:committed]
     assert before["evaluations"] == ref_rows["evaluations"][: 20 * committed]
 
     r = run_cli("evolve", "--resume", "--out", str(out), "--workers", "2", "--quiet")
     assert r.returncode == 0, r.stderr
-    assert contents(out) == ref_rows
+    assert store_contents(out) == ref_rows
     r = run_cli("evolve", "--resume", "--out", str(out))
     assert r.returncode == 0 and "already finished" in r.stdout
 
@@ -331,10 +312,10 @@ def test_experiment_skips_finished_and_resumes(tmp_path: Path) -> None:
     assert runs == ["ea/rep-00", "ea/rep-01", "map-elites/rep-00", "map-elites/rep-01"]
     seeds = {RunStore.open(out / r_).seed for r_ in runs}
     assert len(seeds) == 4
-    first = contents(out / "ea" / "rep-01")
+    first = store_contents(out / "ea" / "rep-01")
     r = run_cli(*args)
     assert r.returncode == 0 and r.stderr.count("finished, skipped") == 4
-    assert contents(out / "ea" / "rep-01") == first
+    assert store_contents(out / "ea" / "rep-01") == first
     r = run_cli(
         "experiment",
         "--config",
