@@ -159,17 +159,38 @@ def check_backend(args: argparse.Namespace) -> ClusterSecurity | None:
 
 
 class _ProgressBar:
-    """tqdm bar over the budget of simulations, advancing per finished simulation, with the
-    generation, best fitness, coverage, QD-score, share of children reused, and the ETA."""
+    """Progress over the budget of simulations: on a terminal a tqdm bar advancing per
+    finished simulation, with the generation, best fitness, coverage, QD-score, share of
+    children reused and the ETA; into a log (stderr not a terminal: a cluster job, `2> log`)
+    one plain line per generation, at most one every `every` seconds, so a day-long run
+    writes a readable log instead of megabytes of bar redraws."""
 
-    def __init__(self, budget: int, done: int, enabled: bool) -> None:
+    def __init__(
+        self,
+        budget: int,
+        done: int,
+        enabled: bool,
+        *,
+        terminal: bool | None = None,
+        clock: Callable[[], float] | None = None,
+        every: float = 30.0,
+    ) -> None:
+        import time
+
         from tqdm import tqdm
 
+        terminal = sys.stderr.isatty() if terminal is None else terminal
+        self.log = enabled and not terminal
+        self.clock = clock or time.monotonic
+        self.every = every
+        self.started = self.clock()
+        self.last_line: float | None = None
+        self.budget = budget
         self.bar = tqdm(
             total=budget,
             initial=done,
             unit="eval",
-            disable=not enabled,
+            disable=not enabled or not terminal,
             dynamic_ncols=True,
             file=sys.stderr,
             smoothing=0.1,
@@ -177,9 +198,14 @@ class _ProgressBar:
         self.children = 0
         self.reused = 0
 
+    def _advance(self, evaluations: int) -> None:
+        if evaluations > (self.bar.total or 0):  # the last generation overshoots the budget
+            self.bar.total = evaluations
+        self.bar.update(evaluations - self.bar.n)
+
     def evaluation(self, p: EvaluationProgress) -> None:
         """One or more simulations finished."""
-        self.bar.update(p.evaluations - self.bar.n)
+        self._advance(p.evaluations)
 
     def __call__(self, p: Progress) -> None:
         """A generation was committed."""
@@ -187,10 +213,17 @@ class _ProgressBar:
         self.reused += p.reused
         best = "-" if p.best is None else f"{p.best:.3f}"
         share = f" reused {100 * self.reused / self.children:.0f}%" if self.children else ""
-        self.bar.set_postfix_str(
-            f"gen {p.gen} best {best} m cov {100 * p.coverage:.1f}% QD {p.qd_score:.2f}{share}", refresh=False
-        )
-        self.bar.update(p.evaluations - self.bar.n)
+        status = f"gen {p.gen} best {best} m cov {100 * p.coverage:.1f}% QD {p.qd_score:.2f}{share}"
+        self.bar.set_postfix_str(status, refresh=False)
+        self._advance(p.evaluations)
+        now = self.clock()
+        if self.log and (self.last_line is None or now - self.last_line >= self.every):
+            self.last_line = now
+            print(
+                f"{p.evaluations}/{self.budget} simulations after {now - self.started:.0f} s: {status}",
+                file=sys.stderr,
+                flush=True,
+            )
 
     def close(self) -> None:
         self.bar.close()

@@ -1,0 +1,45 @@
+"""evolve's progress: a bar on a terminal, a readable line per generation (throttled) in a log."""
+
+from __future__ import annotations
+
+import pytest
+
+from helpers import FakeClock
+from modbot.cli.evolve import _ProgressBar
+from modbot.search.runner import Progress
+
+
+def _generation(gen: int, evaluations: int) -> Progress:
+    return Progress(gen, evaluations, 400, 0.25, 0.5, 3.0, simulated=60, reused=40)
+
+
+def test_a_log_gets_one_plain_line_per_generation_at_most_every_30_s(capsys: pytest.CaptureFixture[str]) -> None:
+    clock = FakeClock(tick=0.0)
+    bar = _ProgressBar(400, 0, True, terminal=False, clock=clock, every=30.0)
+    for gen in range(7):
+        bar(_generation(gen, 100 * (gen + 1)))
+        clock.sleep(10.0)
+    bar.close()
+    lines = capsys.readouterr().err.splitlines()
+    # generations at 0, 10, ..., 60 s: lines at 0, 30 and 60 s, nothing else (no bar redraws)
+    assert lines == [
+        "100/400 simulations after 0 s: gen 0 best 0.250 m cov 50.0% QD 3.00 reused 40%",
+        "400/400 simulations after 30 s: gen 3 best 0.250 m cov 50.0% QD 3.00 reused 40%",
+        "700/400 simulations after 60 s: gen 6 best 0.250 m cov 50.0% QD 3.00 reused 40%",
+    ]
+
+
+def test_a_terminal_gets_the_bar_and_no_log_lines(capsys: pytest.CaptureFixture[str]) -> None:
+    bar = _ProgressBar(400, 0, True, terminal=True, clock=FakeClock(tick=0.0))
+    bar(_generation(0, 450))  # the last generation overshoots the budget: the bar grows with it
+    assert bar.bar.total == 450 and bar.bar.n == 450
+    bar.close()
+    err = capsys.readouterr().err
+    assert "simulations after" not in err and "450/450" in err
+
+
+def test_quiet_prints_nothing(capsys: pytest.CaptureFixture[str]) -> None:
+    bar = _ProgressBar(400, 0, False, terminal=False, clock=FakeClock(tick=0.0))
+    bar(_generation(0, 100))
+    bar.close()
+    assert capsys.readouterr().err == ""
