@@ -8,7 +8,7 @@ import io
 import signal
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING, Any
@@ -28,18 +28,38 @@ if TYPE_CHECKING:  # the search stack loads when a campaign starts, not for --he
 
 
 class CampaignDisplay:
-    """The progress of a campaign: one bar for the whole campaign (simulations of every run
-    against the sum of their budgets, with the campaign's ETA) and one bar per active run.
+    """The progress of a campaign: on a terminal one bar for the whole campaign (simulations
+    of every run against the sum of their budgets, with the campaign's ETA) and one bar per
+    active run; into a log (stderr not a terminal) a plain campaign line at most every
+    `every` seconds instead of bar redraws. The runs' start and end lines are printed either way.
 
     Called from the runs' threads; one lock keeps the bars consistent.
     """
 
-    def __init__(self, jobs: Sequence[Job], enabled: bool, slots: int) -> None:
+    def __init__(
+        self,
+        jobs: Sequence[Job],
+        enabled: bool,
+        slots: int,
+        *,
+        terminal: bool | None = None,
+        clock: Callable[[], float] | None = None,
+        every: float = 30.0,
+    ) -> None:
+        import time
+
         from tqdm import tqdm
 
+        terminal = sys.stderr.isatty() if terminal is None else terminal
         self._tqdm = tqdm
         self.jobs = jobs
-        self.enabled = enabled
+        self.enabled = enabled and terminal  # the bars
+        self.log = enabled and not terminal
+        self.clock = clock or time.monotonic
+        self.every = every
+        self.started = self.clock()
+        self.last_line: float | None = None
+        self.budget = sum(j.config.evaluations for j in jobs)
         self.lock = threading.Lock()
         self.n = len(jobs)
         self.done: dict[int, int] = {}  # simulations counted per run (capped at its budget)
@@ -48,10 +68,10 @@ class CampaignDisplay:
         self.bars: dict[int, tqdm] = {}
         self.free = list(range(1, slots + 1))
         self.total = tqdm(
-            total=sum(j.config.evaluations for j in jobs),
+            total=self.budget,
             unit="eval",
             desc="campaign",
-            disable=not enabled,
+            disable=not self.enabled,
             dynamic_ncols=True,
             file=sys.stderr,
             smoothing=0.05,
@@ -65,8 +85,13 @@ class CampaignDisplay:
         capped = min(evaluations, self.jobs[index].config.evaluations)
         self.total.update(capped - self.done.get(index, 0))
         self.done[index] = capped
-        active = len(self.bars)
-        self.total.set_postfix_str(f"{active} running, {self.finished}/{self.n} done", refresh=False)
+        state = f"{len(self.bars)} running, {self.finished}/{self.n} done"
+        self.total.set_postfix_str(state, refresh=False)
+        now = self.clock()
+        if self.log and (self.last_line is None or now - self.last_line >= self.every):
+            self.last_line = now
+            done = sum(self.done.values())
+            self._say(f"campaign: {done}/{self.budget} simulations after {now - self.started:.0f} s, {state}")
 
     def _say(self, line: str, err: bool = True) -> None:
         self._tqdm.write(line, file=sys.stderr if err else sys.stdout)

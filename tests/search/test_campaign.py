@@ -81,10 +81,11 @@ def test_concurrent_runs_on_a_pool_each_equal_the_run_alone(tmp_path: Path, refe
     assert "4 runs, up to 3 at once on 2 local workers" in r.stderr
     for a, rep in RUNS:
         assert store_contents(out / a / f"rep-{rep:02d}") == alone[(a, rep)], (a, rep)
-    # the progress has a bar for the campaign and one for every run while it is active
-    assert re.search(r"campaign:\s+\d+%\|.*running, \d/4 done", r.stderr)
+    # stderr is not a terminal here (a log): plain campaign lines and each run's start, no bar redraws
+    assert re.search(r"campaign: \d+/\d+ simulations after \d+ s, \d+ running, \d/4 done", r.stderr)
+    assert "%|" not in r.stderr
     for label in ("ea rep 0", "map-elites rep 0", "ea rep 1", "map-elites rep 1"):
-        assert f"{label}: starting" in r.stderr and re.search(rf"{label}:\s+\d+%\|", r.stderr), label
+        assert f"{label}: starting" in r.stderr, label
     assert r.stdout.count("children reused") == 4
 
 

@@ -1,6 +1,8 @@
-"""evolve's progress: a bar on a terminal, a readable line per generation (throttled) in a log."""
+"""Progress of evolve and experiment: bars on a terminal, readable throttled lines in a log."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import pytest
 
@@ -43,3 +45,31 @@ def test_quiet_prints_nothing(capsys: pytest.CaptureFixture[str]) -> None:
     bar(_generation(0, 100))
     bar.close()
     assert capsys.readouterr().err == ""
+
+
+def test_a_campaign_log_gets_a_plain_campaign_line_at_most_every_30_s(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from modbot.cli.campaign import CampaignDisplay
+    from modbot.config import resolve_config
+    from modbot.search.campaign import Job
+    from modbot.search.concurrent import JobEvaluated, JobStarted
+    from modbot.search.runner import EvaluationProgress
+
+    config = resolve_config("ea", {}, {"evaluations": 400})
+    jobs = [Job(tmp_path / f"r{i}", config, i, f"ea rep {i}") for i in range(2)]
+    clock = FakeClock(tick=0.0)
+    display = CampaignDisplay(jobs, True, 2, terminal=False, clock=clock, every=30.0)
+    for i, job in enumerate(jobs):
+        display(JobStarted(i, job, 0, None))
+    for k in range(1, 8):  # every 10 s a chunk of 50 simulations of run 0
+        clock.sleep(10.0)
+        display(JobEvaluated(0, jobs[0], EvaluationProgress(0, 50 * k, 400, 50 * k, 400)))
+    display.close()
+    err = capsys.readouterr().err
+    assert [line for line in err.splitlines() if line.startswith("campaign:")] == [
+        "campaign: 0/800 simulations after 0 s, 1 running, 0/2 done",
+        "campaign: 150/800 simulations after 30 s, 2 running, 0/2 done",
+        "campaign: 300/800 simulations after 60 s, 2 running, 0/2 done",
+    ]
+    assert "ea rep 0: starting" in err and "ea rep 1: starting" in err and "%|" not in err
