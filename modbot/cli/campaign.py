@@ -8,13 +8,14 @@ import io
 import signal
 import sys
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING, Any
 
 from modbot.cli import bench_args
 from modbot.cli.evolve import Interrupted, RunStalledError, add_backend_arguments, check_backend
+from modbot.cli.log_lines import LogLines
 from modbot.cli.servo_args import add_servo_profile_argument
 from modbot.errors import ConfigError
 
@@ -30,35 +31,19 @@ if TYPE_CHECKING:  # the search stack loads when a campaign starts, not for --he
 class CampaignDisplay:
     """The progress of a campaign: on a terminal one bar for the whole campaign (simulations
     of every run against the sum of their budgets, with the campaign's ETA) and one bar per
-    active run; into a log (stderr not a terminal) a plain campaign line at most every
-    `every` seconds instead of bar redraws. The runs' start and end lines are printed either way.
+    active run; into a log (stderr not a terminal) a plain campaign line at most every 30 s
+    (`LogLines`) instead of bar redraws. The runs' start and end lines are printed either way.
 
     Called from the runs' threads; one lock keeps the bars consistent.
     """
 
-    def __init__(
-        self,
-        jobs: Sequence[Job],
-        enabled: bool,
-        slots: int,
-        *,
-        terminal: bool | None = None,
-        clock: Callable[[], float] | None = None,
-        every: float = 30.0,
-    ) -> None:
-        import time
-
+    def __init__(self, jobs: Sequence[Job], enabled: bool, slots: int, lines: LogLines | None = None) -> None:
         from tqdm import tqdm
 
-        terminal = sys.stderr.isatty() if terminal is None else terminal
         self._tqdm = tqdm
         self.jobs = jobs
-        self.enabled = enabled and terminal  # the bars
-        self.log = enabled and not terminal
-        self.clock = clock or time.monotonic
-        self.every = every
-        self.started = self.clock()
-        self.last_line: float | None = None
+        self.lines = lines or LogLines(enabled)
+        self.enabled = self.lines.bars
         self.budget = sum(j.config.evaluations for j in jobs)
         self.lock = threading.Lock()
         self.n = len(jobs)
@@ -87,11 +72,9 @@ class CampaignDisplay:
         self.done[index] = capped
         state = f"{len(self.bars)} running, {self.finished}/{self.n} done"
         self.total.set_postfix_str(state, refresh=False)
-        now = self.clock()
-        if self.log and (self.last_line is None or now - self.last_line >= self.every):
-            self.last_line = now
-            done = sum(self.done.values())
-            self._say(f"campaign: {done}/{self.budget} simulations after {now - self.started:.0f} s, {state}")
+        elapsed = self.lines.due()
+        if elapsed is not None:
+            self._say(f"campaign: {sum(self.done.values())}/{self.budget} simulations after {elapsed:.0f} s, {state}")
 
     def _say(self, line: str, err: bool = True) -> None:
         self._tqdm.write(line, file=sys.stderr if err else sys.stdout)

@@ -14,6 +14,7 @@ from types import FrameType
 from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
+from modbot.cli.log_lines import LogLines
 from modbot.cli.parsing import ALGORITHM_CHOICES
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
 from modbot.errors import ConfigError, ModbotError
@@ -162,35 +163,18 @@ class _ProgressBar:
     """Progress over the budget of simulations: on a terminal a tqdm bar advancing per
     finished simulation, with the generation, best fitness, coverage, QD-score, share of
     children reused and the ETA; into a log (stderr not a terminal: a cluster job, `2> log`)
-    one plain line per generation, at most one every `every` seconds, so a day-long run
-    writes a readable log instead of megabytes of bar redraws."""
+    one plain line per generation, at most one every 30 s (`LogLines`)."""
 
-    def __init__(
-        self,
-        budget: int,
-        done: int,
-        enabled: bool,
-        *,
-        terminal: bool | None = None,
-        clock: Callable[[], float] | None = None,
-        every: float = 30.0,
-    ) -> None:
-        import time
-
+    def __init__(self, budget: int, done: int, enabled: bool, lines: LogLines | None = None) -> None:
         from tqdm import tqdm
 
-        terminal = sys.stderr.isatty() if terminal is None else terminal
-        self.log = enabled and not terminal
-        self.clock = clock or time.monotonic
-        self.every = every
-        self.started = self.clock()
-        self.last_line: float | None = None
+        self.lines = lines or LogLines(enabled)
         self.budget = budget
         self.bar = tqdm(
             total=budget,
             initial=done,
             unit="eval",
-            disable=not enabled or not terminal,
+            disable=not self.lines.bars,
             dynamic_ncols=True,
             file=sys.stderr,
             smoothing=0.1,
@@ -216,11 +200,10 @@ class _ProgressBar:
         status = f"gen {p.gen} best {best} m cov {100 * p.coverage:.1f}% QD {p.qd_score:.2f}{share}"
         self.bar.set_postfix_str(status, refresh=False)
         self._advance(p.evaluations)
-        now = self.clock()
-        if self.log and (self.last_line is None or now - self.last_line >= self.every):
-            self.last_line = now
+        elapsed = self.lines.due()
+        if elapsed is not None:
             print(
-                f"{p.evaluations}/{self.budget} simulations after {now - self.started:.0f} s: {status}",
+                f"{p.evaluations}/{self.budget} simulations after {elapsed:.0f} s: {status}",
                 file=sys.stderr,
                 flush=True,
             )

@@ -8,6 +8,7 @@ import pytest
 
 from helpers import FakeClock
 from modbot.cli.evolve import _ProgressBar
+from modbot.cli.log_lines import LogLines
 from modbot.search.runner import Progress
 
 
@@ -17,7 +18,7 @@ def _generation(gen: int, evaluations: int) -> Progress:
 
 def test_a_log_gets_one_plain_line_per_generation_at_most_every_30_s(capsys: pytest.CaptureFixture[str]) -> None:
     clock = FakeClock(tick=0.0)
-    bar = _ProgressBar(400, 0, True, terminal=False, clock=clock, every=30.0)
+    bar = _ProgressBar(400, 0, True, LogLines(True, terminal=False, clock=clock))
     for gen in range(7):
         bar(_generation(gen, 100 * (gen + 1)))
         clock.sleep(10.0)
@@ -32,7 +33,7 @@ def test_a_log_gets_one_plain_line_per_generation_at_most_every_30_s(capsys: pyt
 
 
 def test_a_terminal_gets_the_bar_and_no_log_lines(capsys: pytest.CaptureFixture[str]) -> None:
-    bar = _ProgressBar(400, 0, True, terminal=True, clock=FakeClock(tick=0.0))
+    bar = _ProgressBar(400, 0, True, LogLines(True, terminal=True, clock=FakeClock(tick=0.0)))
     bar(_generation(0, 450))  # the last generation overshoots the budget: the bar grows with it
     assert bar.bar.total == 450 and bar.bar.n == 450
     bar.close()
@@ -41,7 +42,7 @@ def test_a_terminal_gets_the_bar_and_no_log_lines(capsys: pytest.CaptureFixture[
 
 
 def test_quiet_prints_nothing(capsys: pytest.CaptureFixture[str]) -> None:
-    bar = _ProgressBar(400, 0, False, terminal=False, clock=FakeClock(tick=0.0))
+    bar = _ProgressBar(400, 0, False, LogLines(False, terminal=False, clock=FakeClock(tick=0.0)))
     bar(_generation(0, 100))
     bar.close()
     assert capsys.readouterr().err == ""
@@ -59,7 +60,7 @@ def test_a_campaign_log_gets_a_plain_campaign_line_at_most_every_30_s(
     config = resolve_config("ea", {}, {"evaluations": 400})
     jobs = [Job(tmp_path / f"r{i}", config, i, f"ea rep {i}") for i in range(2)]
     clock = FakeClock(tick=0.0)
-    display = CampaignDisplay(jobs, True, 2, terminal=False, clock=clock, every=30.0)
+    display = CampaignDisplay(jobs, True, 2, LogLines(True, terminal=False, clock=clock))
     for i, job in enumerate(jobs):
         display(JobStarted(i, job, 0, None))
     for k in range(1, 8):  # every 10 s a chunk of 50 simulations of run 0
