@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import sys
+from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
@@ -118,6 +120,16 @@ def _link(args: argparse.Namespace, open_it: bool = True) -> DynamixelLink:
     return link
 
 
+@contextlib.contextmanager
+def _open_link(args: argparse.Namespace) -> Iterator[DynamixelLink]:
+    """The open bus of a servo tool, closed on every way out."""
+    link = _link(args)
+    try:
+        yield link
+    finally:
+        link.close()
+
+
 def _interrupted() -> ModbotError:
     from modbot.hardware.errors import PlaybackInterrupted
 
@@ -135,11 +147,8 @@ def _scan(args: argparse.Namespace) -> int:
         found = scan_all_bauds(link, ids, on_baud=lambda b: print(f"trying {b} baud ...", file=sys.stderr))
         where = f"protocol {args.protocol}.0, any baud rate"
     else:
-        link = _link(args)
-        try:
+        with _open_link(args) as link:
             found = scan(link, ids)
-        finally:
-            link.close()
         where = f"protocol {args.protocol}.0, {args.baud} baud"
     if not found:
         raise HardwareError(f"no servos answered on {args.port} ({where}); try --baud all or --protocol 2")
@@ -157,11 +166,8 @@ def _scan(args: argparse.Namespace) -> int:
 def _info(args: argparse.Namespace) -> int:
     from modbot.hardware.servo_tools import info
 
-    link = _link(args)
-    try:
+    with _open_link(args) as link:
         model, rows = info(link, args.servo_id)
-    finally:
-        link.close()
     print(f"ID {args.servo_id}: {model} on {args.port}")
     print(f"{'addr':>4}  {'field':<24} {'value':>8}  meaning")
     for row in rows:
@@ -172,11 +178,8 @@ def _info(args: argparse.Namespace) -> int:
 def _set_id(args: argparse.Namespace) -> int:
     from modbot.hardware.servo_tools import set_id
 
-    link = _link(args)
-    try:
+    with _open_link(args) as link:
         model = set_id(link, args.old, args.new)
-    finally:
-        link.close()
     print(f"{model} ID {args.old} -> {args.new}")
     return 0
 
@@ -184,11 +187,8 @@ def _set_id(args: argparse.Namespace) -> int:
 def _set_baud(args: argparse.Namespace) -> int:
     from modbot.hardware.servo_tools import set_baud
 
-    link = _link(args)
-    try:
+    with _open_link(args) as link:
         model = set_baud(link, args.servo_id, args.new_baud)
-    finally:
-        link.close()
     print(f"{model} ID {args.servo_id}: {args.baud} -> {args.new_baud} baud (talk to it with --baud {args.new_baud})")
     return 0
 
@@ -196,11 +196,8 @@ def _set_baud(args: argparse.Namespace) -> int:
 def _joint_mode(args: argparse.Namespace) -> int:
     from modbot.hardware.servo_tools import joint_mode
 
-    link = _link(args)
-    try:
+    with _open_link(args) as link:
         done = joint_mode(link, args.servo_id)
-    finally:
-        link.close()
     print(f"ID {args.servo_id}: joint mode over the whole travel ({', '.join(done)})")
     return 0
 
@@ -208,11 +205,8 @@ def _joint_mode(args: argparse.Namespace) -> int:
 def _reboot(args: argparse.Namespace) -> int:
     from modbot.hardware.servo_tools import reboot
 
-    link = _link(args)
-    try:
+    with _open_link(args) as link:
         model = reboot(link, args.servo_id)
-    finally:
-        link.close()
     print(f"{model} ID {args.servo_id} rebooted (torque is off)")
     return 0
 
@@ -220,13 +214,11 @@ def _reboot(args: argparse.Namespace) -> int:
 def _move(args: argparse.Namespace) -> int:
     from modbot.hardware.servo_tools import move
 
-    link = _link(args)
-    try:
-        commanded, reached = move(link, args.servo_id, args.angle, args.hold, args.speed)
-    except KeyboardInterrupt:
-        raise _interrupted() from None
-    finally:
-        link.close()
+    with _open_link(args) as link:
+        try:
+            commanded, reached = move(link, args.servo_id, args.angle, args.hold, args.speed)
+        except KeyboardInterrupt:
+            raise _interrupted() from None
     note = "" if commanded == args.angle else f" (clamped from {args.angle:+.3f})"
     print(f"ID {args.servo_id}: commanded {commanded:+.3f} rad{note}, reached {reached:+.3f} rad; torque released")
     return 0

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from dataclasses import field as dc_field
 from types import MappingProxyType
 
@@ -180,23 +180,14 @@ AX_12A = ServoModel(
     supply_v=(9.0, 12.0),
     torque_default=1023,
 )
-AX_18A = ServoModel(
+#: The AX-18A is an AX-12A with a faster motor: same control table and units.
+AX_18A = replace(
+    AX_12A,
     name="AX-18A",
     model_number=18,
-    protocol=1,
     manual_url="https://emanual.robotis.com/docs/en/dxl/ax/ax-18a/",
-    table=MappingProxyType(dict(_AX_TABLE)),
-    ticks=1024,
-    span_deg=300.0,
-    centre=512,
-    speed_field="moving_speed",
-    speed_unit_rpm=0.111,
     max_speed_rad_s=_rpm_to_rad_s(97.0),
-    torque_field="torque_limit",
-    torque_max=1023,
-    voltage_field="present_voltage",
     temperature_limit_c=75,
-    supply_v=(9.0, 12.0),
     torque_default=983,
 )
 XL430_W250 = ServoModel(
