@@ -44,6 +44,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "pose",  # assembly check: one joint at a time, on the bench or as pictures
     "calibrate",  # servo calibration on the bench: a servo profile
     "gap",  # the transfer log: measured distance against simulated fitness
+    "markers",  # the printable robot marker and floor board (camera tracking)
     "firmware",  # Arduino sketch for untethered playback
 )
 

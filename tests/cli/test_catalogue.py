@@ -418,6 +418,10 @@ CASES = [
         "cannot read cell",
         files=_store("SELECT 1"),
     ),
+    # camera tracking (issue 21): the marker sheet and the tracker
+    case("markers-huge", "markers --out {d}/m.pdf --marker-mm 400", "--marker-mm: 400 is outside"),
+    case("markers-nan", "markers --out {d}/m.pdf --marker-mm nan", "--marker-mm: nan is not a finite"),
+    case("markers-into-folder", "markers --out {d}", "is a folder"),
     case(
         "assemble-huge-cell",
         "assemble " + "9" * 5000 + ",1 --run {d}/run",
@@ -479,6 +483,7 @@ def test_the_catalogue_covers_every_command_with_user_input() -> None:
         "video",
         "calibrate",
         "gap",
+        "markers",
     }
     assert expected | {"evaluate", "cells", "show", "random"} <= commands
 

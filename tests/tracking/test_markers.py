@@ -17,7 +17,8 @@ def test_the_robot_marker_image_is_detected_as_the_robot_id() -> None:
     detector = cv2.aruco.ArucoDetector(markers.dictionary())
     corners, ids, _ = detector.detectMarkers(page)
     assert ids is not None and ids.ravel().tolist() == [markers.ROBOT_MARKER_ID]
-    side = np.linalg.norm(corners[0][0][1] - corners[0][0][0])
+    quad = np.asarray(corners[0]).reshape(4, 2)
+    side = np.linalg.norm(quad[1] - quad[0])
     assert side == pytest.approx(240 * 6 / 8, abs=1.5)  # the black square is 6/8 of the sticker
 
 

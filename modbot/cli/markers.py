@@ -1,0 +1,49 @@
+"""`modbot markers`: the printable sheet of the robot marker and the floor board."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from modbot.cli import bench_args
+
+
+def _markers(args: argparse.Namespace) -> int:
+    from modbot.tracking.markers import TrackingError, require_cv2
+    from modbot.tracking.sheet import marker_sheet
+    from modbot.userfiles import check_output_path, write_output
+
+    require_cv2()
+    check_output_path(args.out, "marker sheet", TrackingError)
+    pdf, layout = marker_sheet(args.marker_mm, args.paper)
+    write_output(args.out, pdf, "marker sheet", TrackingError)
+    print(
+        f"wrote {args.out}: the robot marker ({layout.marker_mm:g} mm black square, page 1) and the floor board "
+        f"({layout.board_box[2]:.0f} x {layout.board_box[3]:.0f} mm, page 2) on {args.paper.upper()}; "
+        "print at actual size (no scaling) and check the 100 mm bars"
+    )
+    return 0
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    from modbot.tracking.markers import DEFAULT_MARKER_MM
+
+    p = sub.add_parser(
+        "markers",
+        help="print the robot marker and the floor board for camera tracking (PDF, true scale)",
+        description="Write a PDF with the robot's ArUco marker (page 1: stick it on the root module's top face, "
+        "its arrow towards the robot's front) and the ChArUco floor board (page 2: tape it flat in the camera's "
+        "view). Print at actual size; `modbot track` and `modbot play --camera` find both. docs/tracking.md.",
+    )
+    p.add_argument(
+        "--out", type=Path, default=Path("markers.pdf"), metavar="PDF", help="the sheet (default: markers.pdf)"
+    )
+    p.add_argument(
+        "--marker-mm",
+        type=bench_args.number("marker size, mm", lo=10.0, hi=150.0),
+        default=DEFAULT_MARKER_MM,
+        metavar="MM",
+        help=f"side of the robot marker's black square (default: {DEFAULT_MARKER_MM:g}; 10..150)",
+    )
+    p.add_argument("--paper", choices=("a4", "letter"), default="a4", help="paper size (default: a4)")
+    p.set_defaults(func=_markers)
