@@ -45,6 +45,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "calibrate",  # servo calibration on the bench: a servo profile
     "gap",  # the transfer log: measured distance against simulated fitness
     "markers",  # the printable robot marker and floor board (camera tracking)
+    "track",  # camera tracking of the robot marker: a track and its distance
     "firmware",  # Arduino sketch for untethered playback
 )
 

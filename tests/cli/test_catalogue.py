@@ -422,6 +422,17 @@ CASES = [
     case("markers-huge", "markers --out {d}/m.pdf --marker-mm 400", "--marker-mm: 400 is outside"),
     case("markers-nan", "markers --out {d}/m.pdf --marker-mm nan", "--marker-mm: nan is not a finite"),
     case("markers-into-folder", "markers --out {d}", "is a folder"),
+    case("track-missing-file", "track {d}/none.avi --out {d}/t.csv", "no such video file"),
+    case("track-not-a-video", "track {d}/notes.avi --out {d}/t.csv", "as a video", notes__avi="not a video\n" * 50),
+    case("track-no-source", "track --out {d}/t.csv", "give a video SOURCE"),
+    case("track-seconds-nan", "track {d}/v.avi --seconds nan", "--seconds: nan is not a finite"),
+    case(
+        "track-bad-camera-file",
+        "track {d}/v.avi --camera-file {d}/c.yaml",
+        "c.yaml: version: required key is missing",
+        c__yaml="format: x\n",
+        v__avi="x",
+    ),
     case(
         "assemble-huge-cell",
         "assemble " + "9" * 5000 + ",1 --run {d}/run",
@@ -484,6 +495,7 @@ def test_the_catalogue_covers_every_command_with_user_input() -> None:
         "calibrate",
         "gap",
         "markers",
+        "track",
     }
     assert expected | {"evaluate", "cells", "show", "random"} <= commands
 

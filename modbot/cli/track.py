@@ -1,0 +1,125 @@
+"""`modbot track`: the robot marker's path on the floor from a video, a camera or a stream."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from modbot.cli import bench_args
+
+
+def _calibrate(args: argparse.Namespace) -> int:
+    from modbot.tracking.camera_file import calibrate, dump
+    from modbot.tracking.markers import TrackingError
+    from modbot.tracking.sources import VideoSource
+    from modbot.userfiles import check_output_path, write_output
+
+    out = args.out or Path("camera.yaml")
+    check_output_path(out, "camera file", TrackingError)
+    with VideoSource(args.calibrate_camera) as source:
+        intrinsics, rms, views = calibrate(gray for gray, _ in source.frames_for(args.seconds))
+    write_output(out, dump(intrinsics, rms, views), "camera file", TrackingError)
+    k = intrinsics.matrix
+    print(
+        f"wrote {out}: {intrinsics.size[0]}x{intrinsics.size[1]}, focal {k[0, 0]:.1f} px, centre "
+        f"({k[0, 2]:.1f}, {k[1, 2]:.1f}), fitted to {views} views with {rms:.3f} px RMS; "
+        f"use it with: modbot track SOURCE --camera-file {out}"
+    )
+    return 0
+
+
+def _track(args: argparse.Namespace) -> int:
+    from modbot.tracking.markers import TrackingError, require_cv2
+    from modbot.tracking.sources import VideoSource
+    from modbot.tracking.track import Tracker
+    from modbot.userfiles import check_output_path, write_output
+
+    require_cv2()
+    if args.source is None:
+        raise TrackingError("give a video SOURCE to track (a file, a camera index or a URL), or --calibrate-camera")
+    out = args.out or Path("track.csv")
+    check_output_path(out, "track", TrackingError)
+    intrinsics = None
+    if args.camera_file is not None:
+        from modbot.tracking.camera_file import load
+
+        intrinsics = load(args.camera_file)
+    tracker = Tracker(marker_mm=args.marker_mm, intrinsics=intrinsics)
+    with VideoSource(args.source) as source:
+        for gray, t in source.frames_for(args.seconds):
+            tracker.feed(gray, t)
+        timing = source.timing
+    track = tracker.finish()
+    write_output(out, track.csv(), "track", TrackingError)
+    floor = track.floor
+    seen = int(track.detected.sum())
+    print(
+        f"wrote {out}: {len(track.t)} frames over {track.t[-1]:.2f} s ({timing}); the marker in {seen} "
+        f"({100 * seen / len(track.t):.0f} %); the board by {floor.corners} corners "
+        f"({floor.reprojection_px:.2f} px), the marker {1000 * track.marker_height_m:.0f} mm above the floor"
+        + ("" if floor.intrinsics.calibrated else " (an uncalibrated camera: an estimate)")
+    )
+    window = track.window(start=args.start)
+    if window.distance_m is None:
+        raise TrackingError(window.summary())
+    print(window.summary())
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    return _calibrate(args) if args.calibrate_camera is not None else _track(args)
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    from modbot.tracking.markers import DEFAULT_MARKER_MM
+    from modbot.tracking.track import MAX_MISS_SHARE, WINDOW_END_S, WINDOW_START_S
+
+    p = sub.add_parser(
+        "track",
+        help="track the robot marker on the floor board from a video, a camera or a stream",
+        description="Find the floor board and the robot marker (`modbot markers`) in SOURCE (a video file, "
+        "a camera index such as 0, or a URL such as an MJPEG stream), write t, x, y, heading, detected per "
+        "frame (the floor frame of the board, m and rad; missed frames interpolated, detected 0) and print "
+        f"the distance and path over the fitness window ({WINDOW_START_S:g}..{WINDOW_END_S:g} s after the "
+        f"gait starts, --start). More than {100 * MAX_MISS_SHARE:.0f} %% of the window's frames without the "
+        "marker: no distance. `--calibrate-camera VIDEO` fits a camera file instead. docs/tracking.md.",
+    )
+    p.add_argument("source", nargs="?", metavar="SOURCE", help="video file, camera index or URL")
+    p.add_argument("--out", type=Path, default=None, metavar="FILE", help="the track CSV (default: track.csv)")
+    p.add_argument(
+        "--seconds",
+        type=bench_args.number("seconds of video", lo=0.0, hi=bench_args.MAX_SECONDS, lo_open=True),
+        default=None,
+        metavar="S",
+        help="stop after S seconds of the source (default: its end; a camera: give one)",
+    )
+    p.add_argument(
+        "--marker-mm",
+        type=bench_args.number("marker size, mm", lo=10.0, hi=150.0),
+        default=DEFAULT_MARKER_MM,
+        metavar="MM",
+        help=f"printed side of the robot marker's black square (default: {DEFAULT_MARKER_MM:g})",
+    )
+    p.add_argument(
+        "--start",
+        type=bench_args.number("gait start, s", lo=-WINDOW_END_S, hi=bench_args.MAX_SECONDS),
+        default=0.0,
+        metavar="S",
+        help="when the gait started, in the video's time (default: 0, its first frame; negative when the "
+        "video began later)",
+    )
+    p.add_argument(
+        "--camera-file",
+        type=Path,
+        default=None,
+        metavar="YAML",
+        help="intrinsics from --calibrate-camera (default: a pinhole guessed from the board's view)",
+    )
+    p.add_argument(
+        "--calibrate-camera",
+        default=None,
+        metavar="VIDEO",
+        help="fit the camera's intrinsics to a video of the board seen from many angles; writes --out "
+        "(default: camera.yaml)",
+    )
+    p.set_defaults(func=_run)
