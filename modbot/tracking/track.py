@@ -31,6 +31,10 @@ MAX_MISS_SHARE = 0.25
 #: The marker's measured size ratio is believed between these (a marker below the floor, or
 #: more than half-way up to the camera, means a wrong --marker-mm or a wrong board print).
 RATIO_RANGE = (0.97, 2.0)
+#: The window the marker is looked for in, around its last position: this many of its sides
+#: wide (at least ROI_MIN_PX); the whole frame when that fails.
+ROI_SIDES = 4.0
+ROI_MIN_PX = 96
 
 
 @dataclass(frozen=True)
@@ -155,18 +159,32 @@ class Tracker:
                 raise TrackingError(f"the camera file is for {w}x{h} images, this source gives {size[0]}x{size[1]}")
         elif size != self.size:
             raise TrackingError(f"the source changed its frame size mid-way ({self.size} to {size})")
-        corners, ids, _ = self._markers.detectMarkers(gray)
-        if not self._board.done:
-            self._board.add(gray, (corners, ids))
         quad = None
-        if ids is not None:
-            for c, i in zip(corners, np.asarray(ids).ravel().tolist()):
-                if i == ROBOT_MARKER_ID:
-                    quad = np.asarray(c, dtype=np.float64).reshape(4, 2)
-                    break
+        if self._board.done:
+            quad = self._near_last(gray)
+        if quad is None:
+            corners, ids, _ = self._markers.detectMarkers(gray)
+            if not self._board.done:
+                self._board.add(gray, (corners, ids))
+            quad = _robot_quad(corners, ids)
         obs = Observation(t, quad)
         self.observations.append(obs)
         return obs
+
+    def _near_last(self, gray: np.ndarray) -> np.ndarray | None:
+        """The marker looked for in a window around where the last frame had it (a few times
+        faster than the whole frame); None when the last frame missed it or this window does."""
+        last = self.observations[-1].corners if self.observations else None
+        if last is None:
+            return None
+        side = math.sqrt(quad_area(last))
+        half = int(max(ROI_MIN_PX, ROI_SIDES * side) / 2)
+        cx, cy = (int(round(v)) for v in last.mean(axis=0))
+        x0, y0 = max(0, cx - half), max(0, cy - half)
+        x1, y1 = min(gray.shape[1], cx + half), min(gray.shape[0], cy + half)
+        corners, ids, _ = self._markers.detectMarkers(gray[y0:y1, x0:x1])
+        quad = _robot_quad(corners, ids)
+        return None if quad is None else quad + np.array([x0, y0], dtype=np.float64)
 
     def live_position(self, obs: Observation) -> tuple[float, float, float] | None:
         """The floor position and heading of one observation with the ratio seen in it alone
@@ -206,6 +224,17 @@ class Tracker:
         x, y = _fill(t, x, ok), _fill(t, y, ok)
         heading = np.mod(_fill(t, heading, ok) + math.pi, 2 * math.pi) - math.pi
         return Track(t, x, y, heading, ok, floor, ratio)
+
+
+def _robot_quad(corners: object, ids: object) -> np.ndarray | None:
+    """The robot marker's corners (4 × 2) among a frame's detections, or None."""
+    if ids is None:
+        return None
+    for c, i in zip(corners, np.asarray(ids).ravel().tolist()):  # type: ignore[call-overload]
+        if i == ROBOT_MARKER_ID:
+            quad: np.ndarray = np.asarray(c, dtype=np.float64).reshape(4, 2)
+            return quad
+    return None
 
 
 def _heading(quad: np.ndarray) -> float:

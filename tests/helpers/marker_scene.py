@@ -121,7 +121,7 @@ def render_clip(
     )
     hand = world.add_body(name="hand", mocap=True)
     hand.add_geom(
-        type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.06, 0.06, 0.02], rgba=[0.8, 0.6, 0.5, 1], contype=0, conaffinity=0
+        type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.08, 0.08, 0.01], rgba=[0.8, 0.6, 0.5, 1], contype=0, conaffinity=0
     )
     world.add_light(
         pos=[0.4, 0.2, 3.0],
@@ -150,7 +150,7 @@ def render_clip(
             # the sticker's top edge is the box's +y side: the marker's front at yaw = +90 degrees
             data.mocap_quat[0] = [math.cos((yaw - math.pi / 2) / 2), 0, 0, math.sin((yaw - math.pi / 2) / 2)]
             inside = occluded is not None and occluded[0] <= t < occluded[1]
-            data.mocap_pos[1] = [x, y, BOX_HEIGHT + 0.15] if inside else [10.0, 10.0, 1.0]
+            data.mocap_pos[1] = [x, y, BOX_HEIGHT + 0.04] if inside else [10.0, 10.0, 1.0]
             mujoco.mj_forward(model, data)
             renderer.update_scene(data, camera="top")
             writer.write(np.ascontiguousarray(renderer.render()[:, :, ::-1]))
