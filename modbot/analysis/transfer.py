@@ -37,6 +37,7 @@ class CellGap:
     mean: float
     sd: float | None
     ratio: float | None
+    source: str = "tape"  # how the trials were measured: camera, tape, or camera+tape
 
     def row(self) -> list[object]:
         sd = "" if self.sd is None else f" ± {self.sd:.4f}"
@@ -47,23 +48,27 @@ class CellGap:
             self.trials,
             f"{self.mean:.4f}{sd}",
             "-" if self.ratio is None else round(self.ratio, 3),
+            self.source,
         ]
 
 
-HEADER = ["run", "cell", "simulated (m)", "trials", "measured (m, mean ± sd)", "measured / simulated"]
+HEADER = ["run", "cell", "simulated (m)", "trials", "measured (m, mean ± sd)", "measured / simulated", "source"]
 
 
 def cell_gaps(measurements: Sequence[Measurement], run: str = "") -> list[CellGap]:
     """Trials pooled per (cell, simulated fitness), in cell order."""
     groups: dict[tuple[tuple[int, int], float | None], list[float]] = {}
+    sources: dict[tuple[tuple[int, int], float | None], set[str]] = {}
     for m in measurements:
         groups.setdefault((m.cell, m.simulated), []).extend(m.distances)
+        sources.setdefault((m.cell, m.simulated), set()).add(m.source)
     out = []
-    for (cell, simulated), distances in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1] or 0.0)):
+    for key, distances in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1] or 0.0)):
+        cell, simulated = key
         mean = statistics.fmean(distances)
         sd = statistics.stdev(distances) if len(distances) > 1 else None
         ratio = mean / simulated if simulated else None
-        out.append(CellGap(run, cell, simulated, len(distances), mean, sd, ratio))
+        out.append(CellGap(run, cell, simulated, len(distances), mean, sd, ratio, "+".join(sorted(sources[key]))))
     return out
 
 

@@ -4,8 +4,13 @@ A small SQLite file next to the run's store (`RUN/bench.sqlite`, apart from run.
 run being evolved is never locked by a bench session). Each entry is one play of a cell's
 robot on the bench: the cell, the fitness the simulation gave it, one distance per trial
 (a tape measure or a motion-capture system), the robot file that was played, the servo
-profile its fitness was simulated with, a note, and when. `modbot gap add` writes it,
-`modbot gap` and `modbot report` read it.
+profile its fitness was simulated with, a note, when, and how the distance was measured
+(`source`: "tape" when typed in with `modbot gap add`, "camera" when `modbot play --camera`
+tracked it). `modbot gap add` and `play --camera` write it, `modbot gap` and `modbot report`
+read it.
+
+Versions: 1 had no source (its plays read as "tape"); 2 adds it. A version-1 log is
+brought to version 2 when it is next written to (one ALTER TABLE, in one transaction).
 """
 
 from __future__ import annotations
@@ -25,12 +30,16 @@ from modbot.validation import excerpt
 
 BENCH_LOG_NAME = "bench.sqlite"
 FORMAT = "modbot-bench-log"
-VERSION = 1
-_SCHEMA = """
+VERSION = 2
+#: How a distance was measured.
+SOURCES = ("tape", "camera")
+_SOURCE_COLUMN = "source TEXT NOT NULL DEFAULT 'tape'"
+_SCHEMA = f"""
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE plays (
     id INTEGER PRIMARY KEY, m INTEGER NOT NULL, j INTEGER NOT NULL, simulated REAL,
-    recorded REAL NOT NULL, robot TEXT NOT NULL, servo_profile TEXT, note TEXT NOT NULL);
+    recorded REAL NOT NULL, robot TEXT NOT NULL, servo_profile TEXT, note TEXT NOT NULL,
+    {_SOURCE_COLUMN});
 CREATE TABLE trials (
     play INTEGER NOT NULL REFERENCES plays(id), k INTEGER NOT NULL, distance REAL NOT NULL,
     PRIMARY KEY (play, k)) WITHOUT ROWID;
@@ -50,6 +59,7 @@ class Measurement:
     robot: dict[str, Any]
     servo_profile: str | None = None
     note: str = ""
+    source: str = "tape"
 
 
 def bench_log_path(run_dir: str | Path) -> Path:
@@ -75,9 +85,10 @@ class BenchLog:
     """One run's bench log; `open(run_dir, create=True)` makes it on first use and may
     write, `open(run_dir)` only reads."""
 
-    def __init__(self, path: Path, conn: sqlite3.Connection) -> None:
+    def __init__(self, path: Path, conn: sqlite3.Connection, version: int = VERSION) -> None:
         self.path = path
         self._conn = conn
+        self.version = version
 
     @classmethod
     def open(cls, run_dir: str | Path, *, create: bool = False) -> BenchLog:
@@ -105,7 +116,23 @@ class BenchLog:
         if int(version) > VERSION:
             conn.close()
             raise StoreError(f"{path}: bench log version {meta['version']} is newer than this modbot reads; upgrade")
-        return cls(path, conn)
+        log = cls(path, conn, int(version))
+        if create and log.version < VERSION:
+            log._upgrade()
+        return log
+
+    def _upgrade(self) -> None:
+        """Version 1 -> 2: the source column (every earlier play was typed in: "tape")."""
+        try:
+            with self._conn:
+                self._conn.execute("BEGIN IMMEDIATE")
+                columns = {row[1] for row in self._conn.execute("PRAGMA table_info(plays)")}
+                if "source" not in columns:
+                    self._conn.execute(f"ALTER TABLE plays ADD COLUMN {_SOURCE_COLUMN}")
+                self._conn.execute("UPDATE meta SET value = ? WHERE key = 'version'", (str(VERSION),))
+        except sqlite3.Error as exc:
+            raise StoreError(f"{self.path}: cannot bring the bench log to version {VERSION} ({exc})") from None
+        self.version = VERSION
 
     def close(self) -> None:
         self._conn.close()
@@ -126,14 +153,17 @@ class BenchLog:
         servo_profile: str | None = None,
         note: str = "",
         recorded: float | None = None,
+        source: str = "tape",
     ) -> int:
         """Store one play's trials (at least one, finite, >= 0 m); returns its number."""
         if not distances or not all(math.isfinite(d) and d >= 0 for d in distances):
             raise ValueError(f"distances must be finite and >= 0, at least one: {list(distances)}")
+        if source not in SOURCES:
+            raise ValueError(f"source must be one of {SOURCES}, not {source!r}")
         with self._conn:
             cur = self._conn.execute(
-                "INSERT INTO plays (m, j, simulated, recorded, robot, servo_profile, note) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?)",
+                "INSERT INTO plays (m, j, simulated, recorded, robot, servo_profile, note, source) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
                 (
                     int(cell[0]),
                     int(cell[1]),
@@ -142,6 +172,7 @@ class BenchLog:
                     json.dumps(robot, sort_keys=True),
                     servo_profile,
                     note,
+                    source,
                 ),
             )
             play = int(cur.lastrowid or 0)
@@ -153,8 +184,9 @@ class BenchLog:
     def measurements(self) -> list[Measurement]:
         """Every play, oldest first."""
         try:
+            source = "source" if self.version >= 2 else "'tape'"
             plays = self._conn.execute(
-                "SELECT id, m, j, simulated, recorded, robot, servo_profile, note FROM plays ORDER BY id"
+                f"SELECT id, m, j, simulated, recorded, robot, servo_profile, note, {source} FROM plays ORDER BY id"
             ).fetchall()
             trials: dict[int, list[float]] = {}
             for play, _k, distance in self._conn.execute("SELECT play, k, distance FROM trials ORDER BY play, k"):
@@ -168,8 +200,9 @@ class BenchLog:
                     json.loads(robot),
                     profile,
                     str(note),
+                    str(how),
                 )
-                for pid, m, j, sim, rec, robot, profile, note in plays
+                for pid, m, j, sim, rec, robot, profile, note, how in plays
             ]
         except (sqlite3.Error, ValueError, TypeError) as exc:
             raise StoreError(f"{self.path}: the bench log is damaged ({exc})") from None

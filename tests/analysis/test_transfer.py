@@ -30,7 +30,7 @@ def test_trials_pool_per_robot_and_the_ratio_is_measured_over_simulated() -> Non
     assert pooled.ratio == pytest.approx(0.5) and one.sd is None and one.ratio == pytest.approx(0.4)
     assert unknown.ratio is None and better.ratio == pytest.approx(0.5)  # a later elite of the cell: its own row
     assert mean_ratio(gaps) == pytest.approx((0.4 + 0.5 + 0.5) / 3)
-    assert pooled.row()[1:] == ["3,2", 1.0, 3, f"0.5000 ± {pooled.sd:.4f}", 0.5]
+    assert pooled.row()[1:] == ["3,2", 1.0, 3, f"0.5000 ± {pooled.sd:.4f}", 0.5, "tape"]
     assert servo_text(None) == "shipped servo (sim_models/modules.yaml)"
     assert servo_text({"source": "p.yaml", "fit": {"rms_before": 0.2, "rms_after": 0.01}}) == (
         "calibrated profile p.yaml (fit RMS 0.2000 -> 0.0100 rad)"
@@ -46,7 +46,7 @@ def test_the_report_has_the_transfer_table_and_scatter_when_a_bench_log_exists(r
             log.add(cell, elite.fitness, distances, {})
     report = build_report([tmp_path / "runs"], tmp_path / "report")
     (transfer,) = [t for t in report.tables if t.name == "transfer"]
-    assert len(transfer.rows) == 2 and transfer.header[-1] == "measured / simulated"
+    assert len(transfer.rows) == 2 and transfer.header[-2:] == ["measured / simulated", "source"]
     assert (tmp_path / "report" / "tables" / "transfer.csv").is_file()
     (figure,) = [f for f in report.figures if f.name == "transfer"]
     assert figure.title == "Reality gap" and list((tmp_path / "report").rglob("transfer.png"))

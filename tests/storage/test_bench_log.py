@@ -66,3 +66,35 @@ def test_a_damaged_or_newer_log_is_one_line(tmp_path: Path) -> None:
     c.close()
     with pytest.raises(StoreError, match="not a modbot bench log"):
         read_measurements(foreign)
+
+
+def test_a_version_1_log_reads_as_tape_and_is_upgraded_when_written(tmp_path: Path) -> None:
+    """Version 2 adds how a distance was measured; a log written by an older modbot keeps its
+    plays (measured with a tape) and gains the column on the next write."""
+    conn = sqlite3.connect(tmp_path / BENCH_LOG_NAME)
+    conn.executescript(
+        "CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);"
+        "CREATE TABLE plays (id INTEGER PRIMARY KEY, m INTEGER NOT NULL, j INTEGER NOT NULL, simulated REAL,"
+        " recorded REAL NOT NULL, robot TEXT NOT NULL, servo_profile TEXT, note TEXT NOT NULL);"
+        "CREATE TABLE trials (play INTEGER NOT NULL REFERENCES plays(id), k INTEGER NOT NULL,"
+        " distance REAL NOT NULL, PRIMARY KEY (play, k)) WITHOUT ROWID;"
+        "INSERT INTO meta VALUES ('format', 'modbot-bench-log'), ('version', '1');"
+        "INSERT INTO plays VALUES (1, 3, 2, 1.0, 1000.0, '{}', NULL, 'old');"
+        "INSERT INTO trials VALUES (1, 0, 0.4);"
+    )
+    conn.commit()
+    conn.close()
+    (old,) = read_measurements(tmp_path)
+    assert old.source == "tape" and old.distances == (0.4,)
+    with BenchLog.open(tmp_path) as log:
+        assert log.version == 1  # reading never writes
+    with BenchLog.open(tmp_path, create=True) as log:
+        assert log.version == 2
+        log.add((3, 2), 1.0, [0.45], {}, source="camera")
+        with pytest.raises(ValueError, match="source must be one of"):
+            log.add((3, 2), 1.0, [0.45], {}, source="guess")
+    assert [m.source for m in read_measurements(tmp_path)] == ["tape", "camera"]
+    from modbot.analysis.transfer import cell_gaps
+
+    (gap,) = cell_gaps(read_measurements(tmp_path))
+    assert gap.trials == 2 and gap.source == "camera+tape"
