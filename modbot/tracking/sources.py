@@ -83,7 +83,7 @@ class VideoSource:
             raise TrackingError(self._cannot_open())
         self.fps = float(self._cap.get(cv2.CAP_PROP_FPS) or 0.0)
         self.timing = "the file's frame times" if self.name.kind == "file" else "arrival times"
-        self._first_arrival: float | None = None
+        self.first_arrival: float | None = None
         self._last_t = -1.0
         self.frames = 0
 
@@ -112,9 +112,9 @@ class VideoSource:
             if t <= self._last_t:
                 t = self._last_t + (1.0 / self.fps if self.fps > 0 else 1e-3)
         else:
-            if self._first_arrival is None:
-                self._first_arrival = arrival
-            t = arrival - self._first_arrival
+            if self.first_arrival is None:
+                self.first_arrival = arrival
+            t = arrival - self.first_arrival
         self._last_t = t
         self.frames += 1
         return gray, t

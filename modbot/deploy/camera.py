@@ -1,0 +1,184 @@
+"""A camera beside a play: the distance the real robot walked, on the play's clock.
+
+The camera's frames are stamped on the host's monotonic clock (modbot.tracking.live); the
+play's times count from the start of the wave on the bus's clock. Each control tick tells
+the camera its play time t as it is handed over, on the same host: ``clock() - t`` is then
+the offset between the two plus the tick's own work so far, so the smallest value over all
+ticks is the offset (within the shortest tick's work, stated as the spread between that
+and the median). Frame times minus the offset are play times, and the fitness window is
+the paper's, 2..22 s after the gait started (t = 0 of the wave). A camera's own latency
+(exposure to arrival) is not known to modbot and not corrected; a video file's times are
+its own from the moment it was opened.
+
+Whatever the camera does, the play goes on: a failure is said in one line and the distance
+is missing, never an error of the play.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from modbot.errors import one_line
+
+if TYPE_CHECKING:
+    from modbot.deploy.recording import PlayRecorder
+    from modbot.tracking.live import LiveResult, LiveTracker
+    from modbot.tracking.track import Track, Window
+
+
+@dataclass(frozen=True)
+class CameraOutcome:
+    """What the camera measured in one play."""
+
+    source: str
+    distance_m: float | None
+    window: Window | None
+    offset_s: float | None  # host clock minus play time
+    offset_spread_s: float | None  # median minus minimum of the tick samples
+    timing: str
+    frames: int
+    detected: int
+    failure: str | None
+    track: Track | None = None
+
+    def line(self, simulated: float | None) -> str:
+        """One line for the terminal: the distance (with the simulated fitness) or why not."""
+        sim = "" if simulated is None else f"; simulated fitness {simulated:.4f} m"
+        if self.distance_m is None or self.window is None:
+            why = self.failure or (self.window.summary() if self.window is not None else "no track")
+            return f"camera {self.source}: the distance is missing ({why}){sim}"
+        offset = (
+            f"; play clock offset from {self.timing} within {1000 * (self.offset_spread_s or 0):.0f} ms"
+            if self.offset_s is not None
+            else ""
+        )
+        return f"camera {self.source}: {self.window.summary()}{sim}{offset}"
+
+    def to_dict(self) -> dict[str, Any]:
+        w = self.window
+        return {
+            "source": self.source,
+            "distance_m": self.distance_m,
+            "window_s": None if w is None else [w.start, w.end],
+            "window_cut_short": None if w is None else w.cut_short,
+            "path_m": None if w is None else w.path_m,
+            "frames_in_window": None if w is None else w.frames,
+            "missed_in_window": None if w is None else w.missed,
+            "frames": self.frames,
+            "detected": self.detected,
+            "timing": self.timing,
+            "offset_s": self.offset_s,
+            "offset_spread_s": self.offset_spread_s,
+            "failure": self.failure,
+        }
+
+
+class PlayCamera:
+    """Opens the source before the play (a bad one is an error before anything moves),
+    tracks while it runs, and gives a :class:`CameraOutcome` after it, whatever happened."""
+
+    def __init__(
+        self,
+        source: str,
+        *,
+        marker_mm: float,
+        camera_file: Path | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        _live: LiveTracker | None = None,
+    ) -> None:
+        from modbot.tracking.live import LiveTracker
+
+        intrinsics = None
+        if camera_file is not None:
+            from modbot.tracking.camera_file import load
+
+            intrinsics = load(camera_file)
+        self._clock = clock
+        self.live = _live or LiveTracker(source, marker_mm=marker_mm, intrinsics=intrinsics, clock=clock)
+        self.source = self.live.name
+        self._samples: list[float] = []
+
+    def start(self) -> None:
+        self.live.start()
+
+    def on_tick(self, t: float) -> None:
+        """Called by each control tick with its play time (s since the wave started)."""
+        self._samples.append(self._clock() - t)
+
+    def finish(self, recorder: PlayRecorder | None = None) -> CameraOutcome:
+        """Stop tracking; the outcome (and the camera's trees in the recording). Never raises."""
+        result = self.live.stop()
+        try:
+            outcome = self._outcome(result)
+        except Exception as exc:  # noqa: BLE001 - the camera never breaks the play
+            return CameraOutcome(self.source, None, None, None, None, result.timing, result.read, 0, one_line(str(exc)))
+        if recorder is not None:
+            try:
+                _record(recorder, outcome, result, outcome.offset_s)
+            except Exception as exc:  # noqa: BLE001 - nor the recording
+                recorder.warnings.append(one_line(f"the camera's frames were not recorded: {exc}"))
+        return outcome
+
+    def _outcome(self, result: LiveResult) -> CameraOutcome:
+        from modbot.tracking.track import Track
+
+        base = CameraOutcome(self.source, None, None, None, None, result.timing, result.read, 0, result.failure)
+        if not self._samples:
+            return replace(base, failure=result.failure or "the play sent no tick: no play clock to put frames on")
+        samples = np.asarray(self._samples)
+        offset = float(samples.min())
+        spread = float(np.median(samples) - offset)
+        base = replace(base, offset_s=offset, offset_spread_s=spread)
+        if result.track is None:
+            return base
+        raw = result.track
+        track = Track(raw.t - offset, raw.x, raw.y, raw.heading, raw.detected, raw.floor, raw.ratio)
+        detected = int(track.detected.sum())
+        base = replace(base, detected=detected, track=track)
+        from modbot.tracking.markers import TrackingError
+
+        try:
+            window = track.window(start=0.0)
+        except TrackingError as exc:
+            return replace(base, failure=base.failure or one_line(str(exc)))
+        failure = base.failure
+        distance = window.distance_m
+        if failure is not None and distance is not None and window.cut_short:
+            distance = None  # the camera died inside the window: what it saw is not the distance
+        return replace(base, window=window, distance_m=distance)
+
+
+def _record(recorder: PlayRecorder, outcome: CameraOutcome, result: LiveResult, offset: float | None) -> None:
+    """`<root>/camera/frame` (kept frames, detection drawn), `<root>/camera/x|y|heading` and
+    the path on the floor (`<root>/camera/floor_path`, the board's frame, z = 0), on the play's timeline."""
+    import rerun as rr
+
+    from modbot.deploy.recording import TIMELINE
+
+    rec, root = recorder.rec, recorder.root
+    if offset is not None:
+        for t, image in result.frames:
+            rec.set_time(TIMELINE, duration=max(0.0, t - offset))
+            rec.log(f"{root}/camera/frame", rr.Image(image))
+    track = outcome.track
+    if track is None:
+        return
+    keep = track.t >= 0
+    times = rr.TimeColumn(TIMELINE, duration=track.t[keep])
+    for name, values in (("x", track.x), ("y", track.y), ("heading", track.heading)):
+        rec.send_columns(f"{root}/camera/{name}", indexes=[times], columns=rr.Scalars.columns(scalars=values[keep]))
+    rec.send_columns(
+        f"{root}/camera/detected",
+        indexes=[times],
+        columns=rr.Scalars.columns(scalars=track.detected[keep].astype(float)),
+    )
+    points = np.column_stack([track.x[keep], track.y[keep], np.zeros(int(keep.sum()))])
+    if len(points) > 1 and all(math.isfinite(v) for v in points.ravel()):
+        rec.log(f"{root}/camera/floor_path", rr.LineStrips3D([points], colors=[[0, 200, 0]]), static=True)

@@ -1,0 +1,137 @@
+"""Tracking beside something else (a play): a thread reads a source and feeds a Tracker.
+
+Frames are stamped on the caller's clock: a camera's or a stream's on arrival, a video
+file's by its own frame times from the moment it was opened, and it is read at that pace
+(a file stands in for a camera that started when tracking did). Nothing the camera does
+reaches the caller as an exception: a source that stops, hangs or breaks mid-way ends the
+thread and leaves a one-line `failure`; :meth:`LiveTracker.stop` always returns.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from modbot.errors import one_line
+from modbot.tracking.floor import Intrinsics
+from modbot.tracking.markers import DEFAULT_MARKER_MM, TrackingError
+from modbot.tracking.sources import VideoSource
+from modbot.tracking.track import Observation, Track, Tracker
+
+#: Keep one frame (downsampled) for the recording every this many seconds.
+KEEP_EVERY_S = 0.5
+#: Side of the kept frames (pixels, the longer side).
+KEEP_SIDE = 320
+#: How long stop() waits for a reader stuck in a dead source (s).
+JOIN_TIMEOUT_S = 6.0
+
+
+@dataclass
+class LiveResult:
+    """What the camera gave: the track on the caller's clock (None when it failed), kept
+    frames (time, downsampled BGR image with the detection drawn), how times were taken,
+    the frames read, and the failure in one line (None when the source behaved)."""
+
+    track: Track | None
+    frames: list[tuple[float, np.ndarray]] = field(default_factory=list)
+    timing: str = ""
+    read: int = 0
+    failure: str | None = None
+
+
+class LiveTracker:
+    """Open the source now (a bad one is a TrackingError before anything starts), then track
+    in a thread from :meth:`start` to :meth:`stop`."""
+
+    def __init__(
+        self,
+        source: str,
+        *,
+        marker_mm: float = DEFAULT_MARKER_MM,
+        intrinsics: Intrinsics | None = None,
+        clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        self._clock, self._sleep = clock, sleep
+        self._source = VideoSource(source, clock=clock)
+        self._tracker = Tracker(marker_mm=marker_mm, intrinsics=intrinsics)
+        self._stop = threading.Event()
+        self._lock = threading.Lock()
+        self._thread = threading.Thread(target=self._run, name="modbot-camera", daemon=True)
+        self._frames: list[tuple[float, np.ndarray]] = []
+        self._failure: str | None = None
+        self._opened = clock()
+        self.name = self._source.name.shown()
+
+    def start(self) -> None:
+        self._opened = self._clock()
+        self._thread.start()
+
+    def _run(self) -> None:
+        is_file = self._source.name.kind == "file"
+        last_kept = -np.inf
+        try:
+            while not self._stop.is_set():
+                item = self._source.read()
+                if item is None:
+                    if not is_file:
+                        self._failure = f"the camera {self.name} stopped sending frames"
+                    return
+                gray, t = item
+                if is_file:  # its own frame times, from when tracking started, at their pace
+                    t = self._opened + t
+                    wait = t - self._clock()
+                    if wait > 0:
+                        self._sleep(wait)
+                else:  # its arrival time on the clock
+                    t = (self._source.first_arrival or self._opened) + t
+                with self._lock:
+                    obs = self._tracker.feed(gray, t)
+                if t - last_kept >= KEEP_EVERY_S:
+                    last_kept = t
+                    self._frames.append((t, _drawn(gray, obs)))
+        except TrackingError as exc:
+            self._failure = one_line(str(exc))
+        except Exception as exc:  # noqa: BLE001 - a camera must never break the play beside it
+            self._failure = one_line(f"the camera {self.name} failed: {type(exc).__name__}: {exc}")
+
+    def stop(self) -> LiveResult:
+        """Stop reading and return what was tracked; never raises."""
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(JOIN_TIMEOUT_S)
+        stuck = self._thread.is_alive()
+        if not stuck:
+            self._source.close()
+        failure = self._failure or (f"the camera {self.name} hung" if stuck else None)
+        timing = self._source.timing
+        with self._lock:
+            read = len(self._tracker.observations)
+            try:
+                track: Track | None = self._tracker.finish()
+            except TrackingError as exc:
+                track = None
+                failure = failure or one_line(str(exc))
+            except Exception as exc:  # noqa: BLE001 - as in _run
+                track = None
+                failure = failure or one_line(f"tracking failed: {type(exc).__name__}: {exc}")
+        return LiveResult(track, list(self._frames), timing, read, failure)
+
+
+def _drawn(gray: np.ndarray, obs: Observation) -> np.ndarray:
+    """A small colour copy of the frame with the marker's outline (green) when found."""
+    import cv2
+
+    scale = KEEP_SIDE / max(gray.shape[:2])
+    small = cv2.resize(gray, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA) if scale < 1 else gray
+    image: np.ndarray = cv2.cvtColor(small, cv2.COLOR_GRAY2RGB)
+    if obs.corners is not None:
+        quad = np.round(obs.corners * min(scale, 1.0)).astype(np.int32).reshape(-1, 1, 2)
+        cv2.polylines(image, [quad], True, (0, 200, 0), 2)
+        front = np.round((obs.corners[0] + obs.corners[1]) / 2 * min(scale, 1.0)).astype(int)
+        cv2.circle(image, (int(front[0]), int(front[1])), 3, (230, 60, 0), -1)
+    return image
