@@ -32,9 +32,9 @@ from modbot.calibration.fit import MAX_EVALUATIONS, rms
 from modbot.calibration.record import BenchRecord
 from modbot.control.wave import WaveController
 from modbot.hardware.control_tables import get_model
+from modbot.hardware.dynamixel.config import parse_hardware_config
 from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
-from modbot.hardware.hardware_config import parse_hardware_config
-from modbot.hardware.playback import play
+from modbot.hardware.playback.loop import play
 from modbot.simulation.servo import shipped_servo
 from modbot.simulation.servo_bench import bench_model, simulate_bench
 

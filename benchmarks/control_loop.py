@@ -25,11 +25,11 @@ import sys
 import numpy as np
 
 from modbot.control.wave import WaveController
-from modbot.hardware.budget import bus_budget, plan_rate
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import get_model
-from modbot.hardware.dynamixel_bus import DynamixelBus
-from modbot.hardware.playback import play
+from modbot.hardware.dynamixel.bus import DynamixelBus
+from modbot.hardware.playback.budget import bus_budget, plan_rate
+from modbot.hardware.playback.loop import play
 
 REQUESTED_HZ = 50.0
 CASES = [(m, n, lat) for m in ("AX-18A", "XL430-W250") for n in (4, 12) for lat in (1.0, 16.0)]

@@ -6,7 +6,7 @@
  *
  * The controller is the shared C core (modbot_wave.c, the same arithmetic as
  * modbot/control/wave.py); the robot comes from robot_params.h, written by
- * modbot.hardware.firmware.write_firmware together with a copy of the core, because the
+ * modbot.firmware.writer.write_firmware together with a copy of the core, because the
  * Arduino builder only compiles the files in this folder.
  *
  * Sequence, and why:

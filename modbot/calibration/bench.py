@@ -24,12 +24,12 @@ from modbot.calibration.fit import MAX_EVALUATIONS, FitResult, fit_servo, rms
 from modbot.calibration.record import BenchRecord, data_path, save_records
 from modbot.config.servo_profile import ServoProfile, median_profile
 from modbot.errors import ModbotError
-from modbot.hardware.budget import bus_budget, plan_rate
-from modbot.hardware.dynamixel_link import SerialFactory
+from modbot.hardware.dynamixel.config import HardwareConfig
+from modbot.hardware.dynamixel.link import SerialFactory
 from modbot.hardware.errors import BusMismatchError, HardwareConfigError
-from modbot.hardware.hardware_config import HardwareConfig
 from modbot.hardware.pacing import Clock
-from modbot.hardware.playback import play
+from modbot.hardware.playback.budget import bus_budget, plan_rate
+from modbot.hardware.playback.loop import play
 from modbot.simulation.servo import ServoParams, shipped_servo
 from modbot.simulation.servo_bench import Load, bench_model, simulate_bench
 from modbot.userfiles import write_output

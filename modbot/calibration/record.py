@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from modbot.errors import ModbotError
-from modbot.hardware.playback import PlaybackLog
+from modbot.hardware.playback.loop import PlaybackLog
 from modbot.simulation.servo_bench import Load
 from modbot.userfiles import parse_json, read_user_file, write_output
 

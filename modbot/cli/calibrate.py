@@ -42,8 +42,8 @@ def _calibrate(args: argparse.Namespace) -> int:
     if args.combine:
         return _combine(args)
     from modbot.calibration.bench import calibrate, check_bench_limits
+    from modbot.hardware.dynamixel.config import load_hardware_config
     from modbot.hardware.errors import PlaybackInterrupted
-    from modbot.hardware.hardware_config import load_hardware_config
     from modbot.simulation.servo_bench import Load
 
     if args.hardware is None:

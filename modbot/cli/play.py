@@ -17,7 +17,7 @@ from modbot.errors import ModbotError
 if TYPE_CHECKING:  # MuJoCo, Rerun and the serial stack load when a play starts, not for --help
     from modbot.assembly.robot_file import RobotFile
     from modbot.deploy.session import PlayOutcome
-    from modbot.hardware.hardware_config import HardwareConfig
+    from modbot.hardware.dynamixel.config import HardwareConfig
 
 #: Seconds of wave on hardware when --duration is not given.
 HARDWARE_DURATION = 20.0
@@ -27,7 +27,7 @@ def default_config(port: str, robot: RobotFile) -> HardwareConfig:
     """The bus a hardware config with only a port would describe (the loader's defaults:
     1 Mbps, 50 Hz, ...), with the robot file's own servo mapping and no bench calibration."""
     from modbot.assembly.robot_file import DEFAULT_MODEL
-    from modbot.hardware.hardware_config import parse_hardware_config
+    from modbot.hardware.dynamixel.config import parse_hardware_config
 
     model = robot.joints[0].model if robot.joints else DEFAULT_MODEL
     servos = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
@@ -70,8 +70,8 @@ def _report(outcome: PlayOutcome, what: str) -> None:
 
 def _play(args: argparse.Namespace) -> int:
     from modbot.deploy.session import play_in_simulation, play_on_hardware
+    from modbot.hardware.dynamixel.config import load_hardware_config
     from modbot.hardware.errors import PlaybackInterrupted
-    from modbot.hardware.hardware_config import load_hardware_config
 
     if args.sim and args.port:
         raise ModbotError("--sim plays in MuJoCo; leave out --port")

@@ -22,8 +22,8 @@ def _say(step: PoseStep) -> None:
 def _pose(args: argparse.Namespace) -> int:
     from modbot.deploy.channels import expected_models, robot_channels
     from modbot.deploy.pose import check_on_bus, pose_steps
+    from modbot.hardware.dynamixel.config import load_hardware_config
     from modbot.hardware.errors import PlaybackInterrupted
-    from modbot.hardware.hardware_config import load_hardware_config
 
     if args.sim == bool(args.port or args.hardware):
         raise ModbotError("say where: --port P (and/or --hardware CONFIG) on the bench, or --sim for pictures")

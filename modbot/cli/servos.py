@@ -13,7 +13,7 @@ from modbot.cli import bench_args
 from modbot.errors import ModbotError
 
 if TYPE_CHECKING:
-    from modbot.hardware.dynamixel_link import DynamixelLink
+    from modbot.hardware.dynamixel.link import DynamixelLink
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -100,7 +100,7 @@ def _baud_word(text: str) -> int | None:
 
 
 def _baud(args: argparse.Namespace) -> int:
-    from modbot.hardware.dynamixel_link import SUPPORTED_BAUDRATES
+    from modbot.hardware.dynamixel.link import SUPPORTED_BAUDRATES
 
     if args.baud is None:
         if args.servos_command != "scan":
@@ -112,7 +112,7 @@ def _baud(args: argparse.Namespace) -> int:
 
 
 def _link(args: argparse.Namespace, open_it: bool = True) -> DynamixelLink:
-    from modbot.hardware.dynamixel_link import DynamixelLink
+    from modbot.hardware.dynamixel.link import DynamixelLink
 
     link = DynamixelLink(args.port, protocol=args.protocol, baudrate=_baud(args), latency_ms=args.latency_ms)
     if open_it:
@@ -138,8 +138,8 @@ def _interrupted() -> ModbotError:
 
 def _scan(args: argparse.Namespace) -> int:
     from modbot.errors import HardwareError
+    from modbot.hardware.dynamixel.servo_tools import scan, scan_all_bauds
     from modbot.hardware.emulator.serve import parse_ids
-    from modbot.hardware.servo_tools import scan, scan_all_bauds
 
     ids = parse_ids(args.ids)
     if args.baud is None:
@@ -164,7 +164,7 @@ def _scan(args: argparse.Namespace) -> int:
 
 
 def _info(args: argparse.Namespace) -> int:
-    from modbot.hardware.servo_tools import info
+    from modbot.hardware.dynamixel.servo_tools import info
 
     with _open_link(args) as link:
         model, rows = info(link, args.servo_id)
@@ -176,7 +176,7 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _set_id(args: argparse.Namespace) -> int:
-    from modbot.hardware.servo_tools import set_id
+    from modbot.hardware.dynamixel.servo_tools import set_id
 
     with _open_link(args) as link:
         model = set_id(link, args.old, args.new)
@@ -185,7 +185,7 @@ def _set_id(args: argparse.Namespace) -> int:
 
 
 def _set_baud(args: argparse.Namespace) -> int:
-    from modbot.hardware.servo_tools import set_baud
+    from modbot.hardware.dynamixel.servo_tools import set_baud
 
     with _open_link(args) as link:
         model = set_baud(link, args.servo_id, args.new_baud)
@@ -194,7 +194,7 @@ def _set_baud(args: argparse.Namespace) -> int:
 
 
 def _joint_mode(args: argparse.Namespace) -> int:
-    from modbot.hardware.servo_tools import joint_mode
+    from modbot.hardware.dynamixel.servo_tools import joint_mode
 
     with _open_link(args) as link:
         done = joint_mode(link, args.servo_id)
@@ -203,7 +203,7 @@ def _joint_mode(args: argparse.Namespace) -> int:
 
 
 def _reboot(args: argparse.Namespace) -> int:
-    from modbot.hardware.servo_tools import reboot
+    from modbot.hardware.dynamixel.servo_tools import reboot
 
     with _open_link(args) as link:
         model = reboot(link, args.servo_id)
@@ -212,7 +212,7 @@ def _reboot(args: argparse.Namespace) -> int:
 
 
 def _move(args: argparse.Namespace) -> int:
-    from modbot.hardware.servo_tools import move
+    from modbot.hardware.dynamixel.servo_tools import move
 
     with _open_link(args) as link:
         try:

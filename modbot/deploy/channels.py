@@ -17,7 +17,7 @@ from modbot.assembly.robot_file import RobotFile
 from modbot.errors import ConfigError
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import get_model
-from modbot.hardware.hardware_config import HardwareConfig
+from modbot.hardware.dynamixel.config import HardwareConfig
 
 
 def robot_channels(robot: RobotFile, config: HardwareConfig | None = None) -> list[ServoChannel]:

@@ -19,9 +19,9 @@ from modbot.assembly.robot_file import RobotFile
 from modbot.genome.library import load_library
 from modbot.hardware.bus import ServoBus
 from modbot.hardware.errors import LimitExceededError
-from modbot.hardware.limits import SafetyLimits, preflight
-from modbot.hardware.playback import hold_pose, ramp_to, release_after_error
-from modbot.hardware.signals import StopSignals
+from modbot.hardware.playback.limits import SafetyLimits, preflight
+from modbot.hardware.playback.loop import hold_pose, ramp_to, release_after_error
+from modbot.hardware.playback.signals import StopSignals
 from modbot.simulation.phenotype import PlacedModule
 
 #: The test angle of one joint.

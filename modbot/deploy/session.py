@@ -23,18 +23,18 @@ from modbot.control.wave import WaveController
 from modbot.deploy.channels import expected_models, robot_channels
 from modbot.deploy.recording import PlayRecorder
 from modbot.deploy.sim_replay import JointGap, SimReplay, replay_log, sim_vs_real
-from modbot.hardware.adapter import read_latency_timer
-from modbot.hardware.budget import RatePlan, bus_budget, plan_rate
+from modbot.hardware.backends.mujoco_bus import MujocoBus
 from modbot.hardware.bus import JointState
 from modbot.hardware.channels import ServoChannel
-from modbot.hardware.clipping import gait_clipping
-from modbot.hardware.dynamixel_link import SerialFactory
-from modbot.hardware.hardware_config import HardwareConfig
-from modbot.hardware.mujoco_bus import MujocoBus
+from modbot.hardware.dynamixel.adapter import read_latency_timer
+from modbot.hardware.dynamixel.config import HardwareConfig
+from modbot.hardware.dynamixel.link import SerialFactory
 from modbot.hardware.pacing import Clock
-from modbot.hardware.playback import PlaybackLog, play
-from modbot.hardware.signals import StopSignals
-from modbot.hardware.tracking import JointTracking, errors, track
+from modbot.hardware.playback.budget import RatePlan, bus_budget, plan_rate
+from modbot.hardware.playback.clipping import gait_clipping
+from modbot.hardware.playback.loop import PlaybackLog, play
+from modbot.hardware.playback.signals import StopSignals
+from modbot.hardware.playback.tracking import JointTracking, errors, track
 from modbot.simulation.builder import build_model
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.servo import ServoParams

@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 
 from modbot.assembly.robot_file import RobotFile
-from modbot.hardware.playback import PlaybackLog
+from modbot.hardware.playback.loop import PlaybackLog
 from modbot.simulation.builder import build_model, start_pose_qpos
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos, sample

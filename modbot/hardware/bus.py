@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import TracebackType
 from typing import Self
 
@@ -33,6 +33,7 @@ import numpy as np
 
 from modbot.hardware.channels import ServoChannel, TickConverter
 from modbot.hardware.errors import BusMismatchError
+from modbot.hardware.verify import ServoMismatch, VerifyReport
 
 
 @dataclass(frozen=True)
@@ -54,44 +55,6 @@ class JointState:
         """State of n joints of which nothing is measured (all NaN), e.g. after a failed read."""
         nan = np.full(n, np.nan)
         return cls(nan.copy(), nan.copy(), nan.copy(), nan.copy(), time)
-
-
-@dataclass(frozen=True)
-class ServoMismatch:
-    """One expected servo that is present with the wrong model."""
-
-    servo_id: int
-    expected: str
-    found: str
-
-
-@dataclass(frozen=True)
-class VerifyReport:
-    """What :meth:`ServoBus.verify` found: every missing ID and every wrong model at once."""
-
-    expected: Mapping[int, str]
-    found: Mapping[int, str] = field(default_factory=dict)
-    missing: tuple[int, ...] = ()
-    wrong_model: tuple[ServoMismatch, ...] = ()
-
-    @property
-    def ok(self) -> bool:
-        """True when every expected servo answered with the expected model."""
-        return not self.missing and not self.wrong_model
-
-    def summary(self) -> str:
-        """One line naming every problem, or 'all N servos present'."""
-        if self.ok:
-            return f"all {len(self.expected)} servos present ({', '.join(map(str, self.expected))})"
-        parts = []
-        if self.missing:
-            parts.append("missing ID " + ", ".join(str(i) for i in self.missing))
-        if self.wrong_model:
-            parts.append(
-                "wrong model: "
-                + "; ".join(f"ID {m.servo_id} is {m.found}, expected {m.expected}" for m in self.wrong_model)
-            )
-        return "; ".join(parts)
 
 
 class ServoBus(abc.ABC):

@@ -2,12 +2,8 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from modbot.errors import ConfigError, HardwareError
-
-if TYPE_CHECKING:
-    from modbot.hardware.bus import VerifyReport
+from modbot.hardware.verify import VerifyReport
 
 
 class PortError(HardwareError):

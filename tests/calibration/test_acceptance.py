@@ -23,9 +23,9 @@ from modbot.calibration.record import BenchRecord, load_records
 from modbot.config.servo_profile import load_servo_profile
 from modbot.control.wave import WaveController
 from modbot.hardware.control_tables import get_model
+from modbot.hardware.dynamixel.config import HardwareConfig, parse_hardware_config
 from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
-from modbot.hardware.hardware_config import HardwareConfig, parse_hardware_config
-from modbot.hardware.playback import play
+from modbot.hardware.playback.loop import play
 from modbot.simulation.servo import ServoParams, shipped_servo
 from modbot.simulation.servo_bench import bench_model, simulate_bench
 

@@ -16,9 +16,9 @@ from modbot.calibration.bench import calibrate, check_bench_limits, excite, star
 from modbot.calibration.excitation import MARGIN
 from modbot.calibration.record import load_records
 from modbot.config.servo_profile import load_servo_profile
+from modbot.hardware.dynamixel.config import HardwareConfig, parse_hardware_config
 from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
 from modbot.hardware.errors import BusMismatchError, HardwareConfigError, ServoSetupError
-from modbot.hardware.hardware_config import HardwareConfig, parse_hardware_config
 from modbot.simulation.servo import shipped_servo
 from modbot.simulation.servo_bench import Load
 

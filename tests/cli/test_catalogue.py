@@ -486,7 +486,7 @@ def test_the_catalogue_covers_every_command_with_user_input() -> None:
 def test_config_files_are_shipped_and_pass() -> None:
     """The shipped configs read through the same limits as users' files."""
     from modbot.config.schema import ALGORITHMS, resolve_config
-    from modbot.hardware.hardware_config import load_hardware_config
+    from modbot.hardware.dynamixel.config import load_hardware_config
     from modbot.storage.schema import KNOWN_ALGORITHMS
 
     assert tuple(ALGORITHMS) == KNOWN_ALGORITHMS

@@ -24,7 +24,7 @@ from modbot.config.servo_profile import ServoProfile, load_servo_profile
 from modbot.errors import ModbotError
 from modbot.genome.io import genome_to_dict, load_genome
 from modbot.genome.operators import random_genome
-from modbot.hardware.hardware_config import load_hardware_config
+from modbot.hardware.dynamixel.config import load_hardware_config
 from modbot.simulation.servo import shipped_servo
 
 SETTINGS = settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -21,7 +21,7 @@ from modbot.control.wave import JOINT_LIMITS
 from modbot.deploy.channels import robot_channels
 from modbot.errors import ConfigError
 from modbot.genome.tree import Genome, rect, servo
-from modbot.hardware.hardware_config import HardwareConfig, parse_hardware_config
+from modbot.hardware.dynamixel.config import HardwareConfig, parse_hardware_config
 from modbot.simulation import phenotype as phenotype_module
 
 

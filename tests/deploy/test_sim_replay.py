@@ -19,8 +19,8 @@ from modbot.assembly.robot_file import RobotFile, load_robot_file
 from modbot.deploy.recording import TIMELINE
 from modbot.deploy.session import play_in_simulation, play_on_hardware, tracking_path
 from modbot.deploy.sim_replay import replay_log, sim_vs_real
+from modbot.hardware.dynamixel.config import parse_hardware_config
 from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
-from modbot.hardware.hardware_config import parse_hardware_config
 from modbot.simulation.servo import shipped_servo
 
 SLOW = dataclasses.replace(shipped_servo(), no_load_speed=1.5, delay=0.04)

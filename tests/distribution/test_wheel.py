@@ -94,7 +94,7 @@ def test_modbot_firmware_works_from_an_installed_wheel(tmp_path: Path) -> None:
     work = tmp_path / "elsewhere"
     work.mkdir()
     where = _run(
-        [python, "-c", "import modbot.hardware.firmware as f; print(f.FIRMWARE_SOURCE_DIR)"], cwd=work, env=env
+        [python, "-c", "import modbot.firmware.writer as f; print(f.FIRMWARE_SOURCE_DIR)"], cwd=work, env=env
     ).strip()
     assert Path(where).is_relative_to(purelib), where  # the wheel's copy, not the checkout's
 

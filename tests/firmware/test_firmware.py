@@ -18,7 +18,7 @@ import pytest
 
 from modbot.control.wave import JOINT_LIMITS, param_bounds, wave_setpoints
 from modbot.errors import ModbotError
-from modbot.hardware.firmware import (
+from modbot.firmware.writer import (
     FIRMWARE_SOURCE_DIR,
     FirmwareError,
     FirmwareJoint,

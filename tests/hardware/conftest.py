@@ -14,7 +14,7 @@ import pytest
 from helpers.hardware import fake_pacer
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import get_model
-from modbot.hardware.dynamixel_bus import DynamixelBus
+from modbot.hardware.dynamixel.bus import DynamixelBus
 from modbot.hardware.emulator import EmulatedBus, FakeSerialFactory, PtyEmulator
 
 

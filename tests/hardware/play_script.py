@@ -13,8 +13,8 @@ import numpy as np
 from modbot.control.wave import WaveController
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import AX_18A
-from modbot.hardware.dynamixel_bus import DynamixelBus
-from modbot.hardware.playback import play
+from modbot.hardware.dynamixel.bus import DynamixelBus
+from modbot.hardware.playback.loop import play
 
 faulthandler.register(signal.SIGUSR1)  # the test asks where a hung player is
 # Ctrl-C raises KeyboardInterrupt, as in a terminal, whatever this process inherited: a

@@ -14,10 +14,10 @@ from modbot.errors import HardwareError
 from modbot.hardware.bus import JointState, ServoBus
 from modbot.hardware.channels import ServoChannel, TickConverter
 from modbot.hardware.control_tables import AX_12A, AX_18A, XL430_W250
+from modbot.hardware.dynamixel.config import load_hardware_config
 from modbot.hardware.emulator import EmulatedBus, FakeSerialFactory
 from modbot.hardware.errors import BusMismatchError, InvalidGoalError
-from modbot.hardware.hardware_config import load_hardware_config
-from modbot.hardware.playback import play
+from modbot.hardware.playback.loop import play
 
 
 class RecordingBus(ServoBus):

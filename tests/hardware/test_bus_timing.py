@@ -9,11 +9,11 @@ import pytest
 
 from helpers.hardware import timed_bench
 from modbot.control.wave import WaveController
-from modbot.hardware.budget import bus_budget, plan_rate, read_bytes, sync_write_bytes
 from modbot.hardware.emulator import BusTiming, EmulatedBus
 from modbot.hardware.emulator.packets import encode_instruction
 from modbot.hardware.errors import RateBudgetError
-from modbot.hardware.playback import play
+from modbot.hardware.playback.budget import bus_budget, plan_rate, read_bytes, sync_write_bytes
+from modbot.hardware.playback.loop import play
 
 
 def wave(n: int, amplitude: float = 0.5, frequency: float = 2.0) -> WaveController:

@@ -13,10 +13,10 @@ import pytest
 from helpers.hardware import fake_pacer
 from modbot.hardware.bus import ServoBus
 from modbot.hardware.control_tables import AX_12A, AX_18A
-from modbot.hardware.dynamixel_link import DynamixelLink
+from modbot.hardware.dynamixel.link import DynamixelLink
+from modbot.hardware.dynamixel.servo_tools import scan, set_id
 from modbot.hardware.emulator import EmulatedBus, EmulatedServo, PtyEmulator, Reply
 from modbot.hardware.errors import BusMismatchError, CommError, ServoFaultError
-from modbot.hardware.servo_tools import scan, set_id
 
 
 def test_servo_bus_is_abstract() -> None:

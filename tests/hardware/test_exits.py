@@ -18,7 +18,7 @@ from helpers.hardware import bench_config, robot_file, timed_bench
 from modbot.control.wave import WaveController
 from modbot.hardware.emulator import EmulatedBus, PtyEmulator
 from modbot.hardware.errors import BusLostError, CommError
-from modbot.hardware.playback import play
+from modbot.hardware.playback.loop import play
 
 IDS = [1, 2, 3]
 

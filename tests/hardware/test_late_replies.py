@@ -12,8 +12,8 @@ import time
 
 import pytest
 
-from modbot.hardware.dynamixel_bus import DynamixelBus
-from modbot.hardware.dynamixel_link import DynamixelLink
+from modbot.hardware.dynamixel.bus import DynamixelBus
+from modbot.hardware.dynamixel.link import DynamixelLink
 from modbot.hardware.emulator import EmulatedBus, FakeSerial
 from modbot.hardware.errors import BusMismatchError
 

@@ -13,7 +13,7 @@ from helpers.hardware import CROSS_PROCESS_LATENCY_MS, fake_pacer
 from modbot.control.wave import WaveController
 from modbot.hardware.emulator import EmulatedBus, PtyEmulator
 from modbot.hardware.errors import BusMismatchError, CommError, ServoFaultError
-from modbot.hardware.playback import play, ramp_poses
+from modbot.hardware.playback.loop import play, ramp_poses
 
 SCRIPT = Path(__file__).with_name("play_script.py")
 

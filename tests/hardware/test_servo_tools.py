@@ -9,10 +9,10 @@ import pytest
 
 from helpers import FakeClock
 from modbot.errors import HardwareError
-from modbot.hardware.dynamixel_link import DynamixelLink
+from modbot.hardware.dynamixel.link import DynamixelLink
+from modbot.hardware.dynamixel.servo_tools import info, joint_mode, move, reboot, scan, scan_all_bauds, set_baud
 from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
 from modbot.hardware.errors import InvalidGoalError
-from modbot.hardware.servo_tools import info, joint_mode, move, reboot, scan, scan_all_bauds, set_baud
 
 
 def _link(emulated: EmulatedBus, clock: FakeClock, protocol: int = 1, baud: int = 1_000_000) -> DynamixelLink:

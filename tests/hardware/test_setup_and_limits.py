@@ -12,11 +12,11 @@ import pytest
 from helpers.hardware import timed_bench
 from modbot.control.wave import WaveController
 from modbot.hardware.channels import ServoChannel
-from modbot.hardware.clipping import gait_clipping
 from modbot.hardware.control_tables import AX_18A, XL430_W250
 from modbot.hardware.errors import LimitExceededError, ServoSetupError
-from modbot.hardware.limits import SafetyLimits
-from modbot.hardware.playback import play
+from modbot.hardware.playback.clipping import gait_clipping
+from modbot.hardware.playback.limits import SafetyLimits
+from modbot.hardware.playback.loop import play
 
 AX_LIMITS = SafetyLimits.for_model(AX_18A)
 

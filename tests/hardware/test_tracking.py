@@ -13,9 +13,9 @@ import pytest
 
 from helpers.hardware import timed_bench
 from modbot.control.wave import WaveController
-from modbot.hardware.bus import VerifyReport
-from modbot.hardware.playback import PlaybackLog, play
-from modbot.hardware.tracking import errors, lag_by_correlation, track
+from modbot.hardware.playback.loop import PlaybackLog, play
+from modbot.hardware.playback.tracking import errors, lag_by_correlation, track
+from modbot.hardware.verify import VerifyReport
 
 
 def log_of(times: np.ndarray, commanded: np.ndarray, measured: np.ndarray, **extra: object) -> PlaybackLog:

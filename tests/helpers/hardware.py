@@ -9,7 +9,7 @@ import yaml
 from helpers.clock import FakeClock
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import get_model
-from modbot.hardware.dynamixel_bus import DynamixelBus
+from modbot.hardware.dynamixel.bus import DynamixelBus
 from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
 from modbot.hardware.pacing import RealTimePacer
 

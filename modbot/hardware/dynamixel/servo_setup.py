@@ -19,7 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from modbot.hardware.channels import ServoChannel, TickConverter
-from modbot.hardware.dynamixel_link import DynamixelLink
+from modbot.hardware.dynamixel.link import DynamixelLink
 from modbot.hardware.errors import CommError, ServoSetupError
 
 STATUS_RETURN_ALL = 2

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from modbot.hardware.playback import PlaybackLog
+from modbot.hardware.playback.loop import PlaybackLog
 
 #: Longest lag looked for (s): far above a servo's, far below a gait's period (>= pi s).
 MAX_LAG_S = 0.5

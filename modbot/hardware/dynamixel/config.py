@@ -14,10 +14,10 @@ from typing import TYPE_CHECKING, Any
 from modbot.control.wave import JOINT_LIMITS
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import MODELS, ServoModel, get_model
-from modbot.hardware.dynamixel_link import SUPPORTED_BAUDRATES, SerialFactory
+from modbot.hardware.dynamixel.link import SUPPORTED_BAUDRATES, SerialFactory
 from modbot.hardware.errors import HardwareConfigError
-from modbot.hardware.limits import SafetyLimits
 from modbot.hardware.pacing import Clock
+from modbot.hardware.playback.limits import SafetyLimits
 from modbot.userfiles import parse_yaml, read_user_file
 from modbot.validation import Value, excerpt
 
@@ -98,7 +98,7 @@ class HardwareConfig:
         a robot's joints with this bench's calibration, from deploy.channels.robot_channels);
         clock replaces the monotonic clock (an emulated bench on a virtual clock).
         """
-        from modbot.hardware.dynamixel_bus import DynamixelBus
+        from modbot.hardware.dynamixel.bus import DynamixelBus
 
         return DynamixelBus(
             port or self.port,
@@ -118,7 +118,7 @@ class HardwareConfig:
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
-    from modbot.hardware.dynamixel_bus import DynamixelBus
+    from modbot.hardware.dynamixel.bus import DynamixelBus
 
 
 def _joint_limits(value: Value) -> tuple[float, float]:

@@ -1,6 +1,6 @@
 """Bytes on a Dynamixel bus: open the port, move named fields in a bounded retry loop.
 
-This is the serial middle layer shared by :class:`~modbot.hardware.dynamixel_bus.DynamixelBus`
+This is the serial middle layer shared by :class:`~modbot.hardware.dynamixel.bus.DynamixelBus`
 and the servo tools (scan, set-id, move). Public methods take field names and plain ints;
 every failure becomes a one-line HardwareError that names the port, the ID, the field and
 the number of tries. Nothing here prints or prompts.

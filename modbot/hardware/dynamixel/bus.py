@@ -18,15 +18,15 @@ from modbot.errors import HardwareError
 from modbot.hardware.bus import JointState, ServoBus
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import ServoModel, model_name
-from modbot.hardware.dynamixel_link import (
+from modbot.hardware.dynamixel.link import (
     DynamixelLink,
     SerialFactory,
     from_le,
     to_signed,
 )
+from modbot.hardware.dynamixel.servo_setup import prepare_servos
 from modbot.hardware.errors import BusLostError, CommError, ServoSetupError
 from modbot.hardware.pacing import Clock, RealTimePacer
-from modbot.hardware.servo_setup import prepare_servos
 
 #: First and last field of the per-tick state block of each protocol.
 STATE_BLOCK = {1: ("present_position", "present_temperature"), 2: ("present_load", "present_temperature")}

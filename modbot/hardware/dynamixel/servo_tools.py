@@ -24,10 +24,10 @@ from modbot.hardware.control_tables import (
     decode_bits,
     model_name,
 )
-from modbot.hardware.dynamixel_bus import speed_units
-from modbot.hardware.dynamixel_link import SUPPORTED_BAUDRATES, DynamixelLink, from_le, to_signed
+from modbot.hardware.dynamixel.bus import speed_units
+from modbot.hardware.dynamixel.link import SUPPORTED_BAUDRATES, DynamixelLink, from_le, to_signed
 from modbot.hardware.errors import CommError, InvalidGoalError, ServoFaultError
-from modbot.hardware.signals import StopSignals
+from modbot.hardware.playback.signals import StopSignals
 
 MAX_ID = 253
 #: Speed of a bench move unless told otherwise (rad/s): slow enough to stop by hand.

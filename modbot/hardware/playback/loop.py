@@ -27,11 +27,12 @@ from typing import Protocol
 import numpy as np
 
 from modbot.errors import HardwareError
-from modbot.hardware.bus import JointState, ServoBus, VerifyReport
+from modbot.hardware.bus import JointState, ServoBus
 from modbot.hardware.errors import BusLostError, CommError, LimitExceededError
-from modbot.hardware.limits import LimitGuard, SafetyLimits, preflight
-from modbot.hardware.rate_guard import RateGuard, RateReport
-from modbot.hardware.signals import StopSignals
+from modbot.hardware.playback.limits import LimitGuard, SafetyLimits, preflight
+from modbot.hardware.playback.rate_guard import RateGuard, RateReport
+from modbot.hardware.playback.signals import StopSignals
+from modbot.hardware.verify import VerifyReport
 
 
 class Setpoints(Protocol):
