@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime as dt
+import json
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -16,6 +17,8 @@ from modbot.errors import ModbotError
 
 if TYPE_CHECKING:  # MuJoCo, Rerun and the serial stack load when a play starts, not for --help
     from modbot.assembly.robot_file import RobotFile
+    from modbot.deploy.camera import CameraOutcome, PlayCamera
+    from modbot.deploy.robot_source import RobotChoice
     from modbot.deploy.session import PlayOutcome
     from modbot.hardware.dynamixel.config import HardwareConfig
 
@@ -77,6 +80,8 @@ def _play(args: argparse.Namespace) -> int:
         raise ModbotError("--sim plays in MuJoCo; leave out --port")
     if args.sim and args.strict_rate:
         raise ModbotError("--strict-rate is about a bench's bus; leave it out with --sim")
+    if args.sim and args.camera is not None:
+        raise ModbotError("--camera watches a robot on the bench (--port); leave it out with --sim")
     if args.sim and args.with_sim:
         raise ModbotError("--with-sim goes with a play on the bench (--port); --sim alone plays in MuJoCo")
     if args.servo_profile is not None and not (args.sim or args.with_sim):
@@ -124,6 +129,7 @@ def _play(args: argparse.Namespace) -> int:
     port = args.port or config.port
     duration = HARDWARE_DURATION if args.duration is None else args.duration
     recording = _recording_path(args, choice.name, "real")
+    camera = _open_camera(args)
     try:
         outcome = play_on_hardware(
             robot,
@@ -140,13 +146,65 @@ def _play(args: argparse.Namespace) -> int:
             physics=settings.resolved_physics(),
             servo=settings.servo,
             servo_label=servo_label,
+            camera=camera,
         )
     except KeyboardInterrupt:
         raise PlaybackInterrupted(
             f"interrupted; torque released; the recording of what was played is in {recording}"
         ) from None
     _report(outcome, f"robot on {port}")
+    if outcome.camera is not None:
+        print(outcome.camera.line(choice.recorded_fitness))
+        _log_camera_trial(args, choice, outcome.camera, outcome.recording)
     return 0
+
+
+def _open_camera(args: argparse.Namespace) -> PlayCamera | None:
+    """The camera of --camera, opened now: a source that cannot be opened is an error
+    before anything moves."""
+    if args.camera is None:
+        return None
+    from modbot.deploy.camera import PlayCamera
+    from modbot.tracking.markers import require_cv2
+
+    require_cv2()
+    return PlayCamera(args.camera, marker_mm=args.marker_mm, camera_file=args.camera_file)
+
+
+def _log_camera_trial(args: argparse.Namespace, choice: RobotChoice, camera: CameraOutcome, recording: Path) -> None:
+    """The camera's distance as a trial in the transfer log of the run the robot came from."""
+    if camera.distance_m is None:
+        return
+    from modbot.assembly.robot_file import robot_to_dict
+    from modbot.storage import BenchLog, RunStore
+    from modbot.storage.discovery import resolve_run
+
+    provenance = choice.robot.provenance
+    if provenance is not None and Path(provenance.run).is_dir():
+        run, cell = Path(provenance.run), tuple(provenance.cell)
+    elif choice.cell is not None:
+        run, cell = resolve_run(args.run), tuple(choice.cell)
+    else:
+        print("camera: not logged in a transfer log (the robot names no run on this machine)")
+        return
+    try:
+        with RunStore.open(run) as store:
+            profile = store.servo_profile()
+        with BenchLog.open(run, create=True) as log:
+            log.add(
+                (int(cell[0]), int(cell[1])),
+                choice.recorded_fitness,
+                [camera.distance_m],
+                robot_to_dict(choice.robot),
+                servo_profile=None if profile is None else json.dumps(profile, sort_keys=True),
+                note=f"play --camera {camera.source} ({recording.name})",
+                source="camera",
+            )
+            path = log.path
+    except ModbotError as exc:
+        _warn(f"the camera's distance was not logged: {exc}")
+        return
+    print(f"camera: logged as a trial of cell {cell[0]},{cell[1]} in {path} (see: modbot gap --run {run})")
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -213,4 +271,26 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "in the recording and the RMS sim-vs-real difference per joint (default: off)",
     )
     add_servo_profile_argument(p, default="the run's servo for a cell or its robot file, else the shipped one")
+    p.add_argument(
+        "--camera",
+        default=None,
+        metavar="SOURCE",
+        help="track the robot marker with a camera during the play (a camera index, a URL such as an MJPEG "
+        "stream, or a video file): the distance over the fitness window is printed, written to the tracking "
+        "JSON and logged in the run's transfer log (docs/tracking.md; default: no camera)",
+    )
+    p.add_argument(
+        "--marker-mm",
+        type=bench_args.number("marker size, mm", lo=10.0, hi=150.0),
+        default=60.0,
+        metavar="MM",
+        help="printed side of the robot marker's black square, with --camera (default: 60)",
+    )
+    p.add_argument(
+        "--camera-file",
+        type=Path,
+        default=None,
+        metavar="YAML",
+        help="the camera's intrinsics from `modbot track --calibrate-camera`, with --camera (default: a guess)",
+    )
     p.set_defaults(func=_play)

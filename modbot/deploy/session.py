@@ -20,6 +20,7 @@ import numpy as np
 
 from modbot.assembly.robot_file import RobotFile
 from modbot.control.wave import WaveController
+from modbot.deploy.camera import CameraOutcome, PlayCamera
 from modbot.deploy.channels import expected_models, robot_channels
 from modbot.deploy.recording import PlayRecorder
 from modbot.deploy.sim_replay import JointGap, SimReplay, replay_log, sim_vs_real
@@ -58,6 +59,7 @@ class PlayOutcome:
     tracking: tuple[JointTracking, ...] = ()  # hardware: commanded vs measured, per joint
     sim_gap: tuple[JointGap, ...] = ()  # --with-sim: simulated vs measured, per joint
     tracking_file: Path | None = None  # the JSON of both, next to the recording
+    camera: CameraOutcome | None = None  # --camera: the distance the camera measured (or why not)
 
 
 def tracking_path(recording: Path) -> Path:
@@ -144,10 +146,13 @@ def play_on_hardware(
     physics: PhysicsSettings | None = None,
     servo: ServoParams | None = None,
     servo_label: str | None = None,
+    camera: PlayCamera | None = None,
 ) -> PlayOutcome:
     """Plan (budget, said through on_info before anything moves), verify, set up, ramp,
     play, release torque; record to Rerun; work out the tracking (recorded, and written to
-    `<recording>.tracking.json`).
+    `<recording>.tracking.json`). A `camera` (opened by the caller) tracks the robot from
+    before the ramp to the end and adds its measured distance (deploy/camera.py); whatever
+    it does, the play and the torque release go on.
 
     The bus is the config's (make_bus: baud, retries, latency, return delay, speed and
     torque limits) on `port`, driving the robot's joints with the bench's calibration; the
@@ -163,7 +168,17 @@ def play_on_hardware(
     with StopSignals():
         recorder = PlayRecorder(robot, "real", recording, spawn=spawn, wall_clock=True)
         bus = config.make_bus(port, serial_factory, channels=bench.channels, clock=clock)
+        on_tick = recorder.joint_tick
+        if camera is not None:
+
+            def on_tick(t: float, commanded: np.ndarray, state: JointState) -> None:
+                camera.on_tick(t)
+                recorder.joint_tick(t, commanded, state)
+
+        seen: CameraOutcome | None = None
         try:
+            if camera is not None:
+                camera.start()  # before the ramp: the board is found while the robot gets ready
             with bus:
                 log = play(
                     bus,
@@ -173,7 +188,7 @@ def play_on_hardware(
                     reads_per_tick=bench.plan.reads_per_tick,
                     ramp_speed=ramp_speed,
                     expected=expected_models(robot),
-                    on_tick=recorder.joint_tick,
+                    on_tick=on_tick,
                     on_gap=recorder.gap,
                     limits=config.safety_limits,
                     on_warning=on_warning,
@@ -189,8 +204,12 @@ def play_on_hardware(
             recorder.log_tracking(log.times, errors(log), _summary(tracking, gap))
         finally:
             StopSignals.hold()
+            if camera is not None:
+                seen = camera.finish(recorder)
             recorder.close()
     doc = _tracking_doc(recorder.path, tracking, gap, servo_label)
+    if seen is not None:
+        doc["camera"] = seen.to_dict()
     written: Path | None = tracking_path(recorder.path)
     try:
         tracking_path(recorder.path).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
@@ -199,7 +218,14 @@ def play_on_hardware(
         written = None
     warnings = tuple(recorder.warnings)
     return PlayOutcome(
-        log, recorder.path, warnings, plan=bench.plan, tracking=tracking, sim_gap=gap, tracking_file=written
+        log,
+        recorder.path,
+        warnings,
+        plan=bench.plan,
+        tracking=tracking,
+        sim_gap=gap,
+        tracking_file=written,
+        camera=seen,
     )
 
 

@@ -2,7 +2,8 @@
 
 Frames are stamped on the caller's clock: a camera's or a stream's on arrival, a video
 file's by its own frame times from the moment it was opened, and it is read at that pace
-(a file stands in for a camera that started when tracking did). Nothing the camera does
+(a file stands in for a camera that started when tracking did, and its frames up to the
+moment tracking stops are all read). Nothing the camera does
 reaches the caller as an exception: a source that stops, hangs or breaks mid-way ends the
 thread and leaves a one-line `failure`; :meth:`LiveTracker.stop` always returns.
 """
@@ -65,6 +66,7 @@ class LiveTracker:
         self._frames: list[tuple[float, np.ndarray]] = []
         self._failure: str | None = None
         self._opened = clock()
+        self._until = float("inf")
         self.name = self._source.name.shown()
 
     def start(self) -> None:
@@ -75,7 +77,9 @@ class LiveTracker:
         is_file = self._source.name.kind == "file"
         last_kept = -np.inf
         try:
-            while not self._stop.is_set():
+            while True:
+                if self._stop.is_set() and not is_file:
+                    return
                 item = self._source.read()
                 if item is None:
                     if not is_file:
@@ -84,9 +88,8 @@ class LiveTracker:
                 gray, t = item
                 if is_file:  # its own frame times, from when tracking started, at their pace
                     t = self._opened + t
-                    wait = t - self._clock()
-                    if wait > 0:
-                        self._sleep(wait)
+                    if not self._paced(t):
+                        return
                 else:  # its arrival time on the clock
                     t = (self._source.first_arrival or self._opened) + t
                 with self._lock:
@@ -99,11 +102,23 @@ class LiveTracker:
         except Exception as exc:  # noqa: BLE001 - a camera must never break the play beside it
             self._failure = one_line(f"the camera {self.name} failed: {type(exc).__name__}: {exc}")
 
+    def _paced(self, t: float) -> bool:
+        """Wait until the clock reaches a file frame's time `t`; False when that lies after
+        stop() (the file's frames up to the stop are all read, whatever the machine's speed)."""
+        while True:
+            now = self._clock()
+            if self._stop.is_set() and t > self._until:
+                return False
+            if now >= t:
+                return True
+            self._sleep(min(t - now, 0.05))
+
     def stop(self) -> LiveResult:
         """Stop reading and return what was tracked; never raises."""
+        self._until = self._clock()
         self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join(JOIN_TIMEOUT_S)
+        if self._thread.is_alive():  # a file is read to the stop's time; a stream may hang
+            self._thread.join(None if self._source.name.kind == "file" else JOIN_TIMEOUT_S)
         stuck = self._thread.is_alive()
         if not stuck:
             self._source.close()

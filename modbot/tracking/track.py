@@ -103,7 +103,7 @@ class Track:
     def window(self, start: float = 0.0, begin_s: float = WINDOW_START_S, end_s: float = WINDOW_END_S) -> Window:
         """The fitness window `begin_s`..`end_s` after the gait started at `start` (track time)."""
         lo, hi = start + begin_s, start + end_s
-        cut = hi > self.t[-1] + 1e-9
+        cut = bool(hi > float(self.t[-1]) + 1e-9)
         hi = min(hi, float(self.t[-1]))
         if hi <= lo:
             raise TrackingError(
