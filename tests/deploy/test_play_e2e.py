@@ -3,6 +3,7 @@ evolve -> cells -> assemble -> play on a pty-emulated Dynamixel bus -> .rrd -> t
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 from collections.abc import Iterator
@@ -328,3 +329,30 @@ def test_the_assembly_check_as_pictures_and_on_the_bench(assembled, tmp_path: Pa
         # each servo went to +30 degrees (its goal register) at some point
         plus30 = 512 + round(np.radians(30) / emu.bus.servo(ids[0]).model.rad_per_tick)
         assert all(max(v for n, v in emu.bus.servo(i).writes if n == "goal_position") >= plus30 - 1 for i in ids)
+
+
+def test_play_with_a_camera_logs_the_measured_distance(assembled, emulator, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """`play --camera VIDEO` (issue 21): the video of the marker box (rendered here) is the
+    camera; the distance is printed with the simulated fitness, in the tracking JSON, and a
+    trial of the robot's cell in the run's transfer log, which `modbot gap` shows as camera."""
+    pytest.importorskip("cv2")
+    from helpers.marker_scene import render_clip, straight
+
+    home, robot_path = assembled
+    emu, _torque, ids = emulator
+    video = render_clip(tmp_path / "cam.avi", straight(speed=0.05), seconds=8.0, fps=8).path
+    rec, hw = tmp_path / "real.rrd", _hardware_config(tmp_path / "b.yaml", ids)
+    r = cli(
+        "play", "--robot", str(robot_path), "--port", emu.port, "--hardware", str(hw),
+        "--duration", "3.0", "--ramp-speed", "20", "--rerun", str(rec), "--camera", str(video), cwd=home,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert emu.bus.torque_states() == dict.fromkeys(ids, False)
+    line = next(x for x in r.stdout.splitlines() if x.startswith(f"camera {video}"))
+    assert "distance " in line and "simulated fitness" in line, line
+    doc = json.loads((tmp_path / "real.tracking.json").read_text())
+    assert doc["camera"]["distance_m"] > 0 and doc["camera"]["window_s"][0] == 2.0
+    assert "logged as a trial of cell" in r.stdout
+    g = cli("gap", "--run", "runs/me", cwd=home)
+    assert g.returncode == 0, g.stderr
+    assert g.stdout.splitlines()[1].split()[-1] == "source" and "camera" in g.stdout.splitlines()[2]
