@@ -62,6 +62,31 @@ def _quat_tilt(tilt_rad: float) -> list[float]:
     return [math.cos(tilt_rad / 2), math.sin(tilt_rad / 2), 0.0, 0.0]
 
 
+def _orbit_pose(
+    tilt_deg: float, azimuth_deg: float, height: float, look_at: tuple[float, float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """A camera `height / cos(tilt)` from `look_at`, tilted about its x axis, turned about z."""
+    tilt, az = math.radians(tilt_deg), math.radians(azimuth_deg)
+    qz = np.array([math.cos(az / 2), 0.0, 0.0, math.sin(az / 2)])
+    qx = np.array(_quat_tilt(tilt))
+    w1, x1, y1, z1 = qz
+    w2, x2, y2, z2 = qx
+    quat = np.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )
+    back = np.array([0.0, -math.sin(tilt), math.cos(tilt)])  # the camera's +z (it looks along -z), before the turn
+    turned = np.array(
+        [back[0] * math.cos(az) - back[1] * math.sin(az), back[0] * math.sin(az) + back[1] * math.cos(az), back[2]]
+    )
+    distance = height / math.cos(tilt)
+    return np.array([look_at[0], look_at[1], 0.0]) + distance * turned, quat
+
+
 def render_clip(
     out: Path,
     path: Path2D,
@@ -76,8 +101,11 @@ def render_clip(
     look_at: tuple[float, float] = (0.40, 0.20),
     occluded: tuple[float, float] | None = None,
     marker_mm: float = 60.0,
+    orbit: Callable[[float], tuple[float, float]] | None = None,
 ) -> Clip:
-    """Render `seconds` of `path` at `fps` into the AVI `out`; its truth per frame."""
+    """Render `seconds` of `path` at `fps` into the AVI `out`; its truth per frame. `orbit`
+    moves the camera: time -> (tilt from vertical, azimuth), both in degrees, at the same
+    distance from `look_at` (a calibration video)."""
     import cv2
     import mujoco
 
@@ -151,6 +179,8 @@ def render_clip(
             data.mocap_quat[0] = [math.cos((yaw - math.pi / 2) / 2), 0, 0, math.sin((yaw - math.pi / 2) / 2)]
             inside = occluded is not None and occluded[0] <= t < occluded[1]
             data.mocap_pos[1] = [x, y, BOX_HEIGHT + 0.04] if inside else [10.0, 10.0, 1.0]
+            if orbit is not None:
+                model.cam_pos[0], model.cam_quat[0] = _orbit_pose(*orbit(float(t)), height, look_at)
             mujoco.mj_forward(model, data)
             renderer.update_scene(data, camera="top")
             writer.write(np.ascontiguousarray(renderer.render()[:, :, ::-1]))

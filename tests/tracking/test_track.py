@@ -103,3 +103,26 @@ def test_without_opencv_every_camera_command_says_how_to_install(
         result = run_main(*argv)
         assert_one_line_error(result, 'pip install "modbot[camera]"')
         assert result.returncode == 2
+
+
+def test_a_calibration_video_gives_the_renderers_camera(tmp_path: Path) -> None:
+    """The camera orbits the board (tilt 10..40 degrees, all around); the fitted intrinsics are
+    MuJoCo's pinhole: focal length from the field of view, principal point at the centre."""
+    from helpers.marker_scene import spin
+
+    video = render_clip(
+        tmp_path / "calib.avi", spin(rate=0.0, where=(0.8, 0.8)), seconds=2.4, fps=10, height=0.45,
+        look_at=(0.12, 0.09), orbit=lambda t: (10.0 + 12.5 * t, 150.0 * t),
+    ).path  # fmt: skip
+    out = tmp_path / "camera.yaml"
+    result = run_main("track", "--calibrate-camera", video, "--out", out)
+    assert result.returncode == 0, result
+    from modbot.tracking.camera_file import load
+
+    camera = load(out)
+    focal = 240 / math.tan(math.radians(45.0 / 2))
+    assert camera.matrix[0, 0] == pytest.approx(focal, rel=0.03) and camera.matrix[1, 1] == pytest.approx(
+        focal, rel=0.03
+    )
+    assert camera.matrix[0, 2] == pytest.approx(320, abs=12) and camera.matrix[1, 2] == pytest.approx(240, abs=12)
+    assert camera.size == (640, 480)
