@@ -25,9 +25,21 @@ def _markers(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from modbot.tracking.markers import DEFAULT_MARKER_MM
+def add_marker_mm_argument(parser: argparse.ArgumentParser, what: str) -> None:
+    """--marker-mm, the robot marker's size (the same option on markers, track and play)."""
+    from modbot.tracking.markers import DEFAULT_MARKER_MM, MARKER_MM_RANGE
 
+    lo, hi = MARKER_MM_RANGE
+    parser.add_argument(
+        "--marker-mm",
+        type=bench_args.number("marker size, mm", lo=lo, hi=hi),
+        default=DEFAULT_MARKER_MM,
+        metavar="MM",
+        help=f"{what} (mm; default: {DEFAULT_MARKER_MM:g}; {lo:g}..{hi:g})",
+    )
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "markers",
         help="print the robot marker and the floor board for camera tracking (PDF, true scale)",
@@ -38,12 +50,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--out", type=Path, default=Path("markers.pdf"), metavar="PDF", help="the sheet (default: markers.pdf)"
     )
-    p.add_argument(
-        "--marker-mm",
-        type=bench_args.number("marker size, mm", lo=10.0, hi=150.0),
-        default=DEFAULT_MARKER_MM,
-        metavar="MM",
-        help=f"side of the robot marker's black square (default: {DEFAULT_MARKER_MM:g}; 10..150)",
-    )
+    add_marker_mm_argument(p, "side of the robot marker's black square to print")
     p.add_argument("--paper", choices=("a4", "letter"), default="a4", help="paper size (default: a4)")
     p.set_defaults(func=_markers)

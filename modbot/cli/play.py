@@ -11,6 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
+from modbot.cli.markers import add_marker_mm_argument
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
 from modbot.errors import ModbotError
@@ -279,13 +280,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "stream, or a video file): the distance over the fitness window is printed, written to the tracking "
         "JSON and logged in the run's transfer log (docs/tracking.md; default: no camera)",
     )
-    p.add_argument(
-        "--marker-mm",
-        type=bench_args.number("marker size, mm", lo=10.0, hi=150.0),
-        default=60.0,
-        metavar="MM",
-        help="printed side of the robot marker's black square, with --camera (default: 60)",
-    )
+    add_marker_mm_argument(p, "printed side of the robot marker's black square, with --camera")
     p.add_argument(
         "--camera-file",
         type=Path,

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from modbot.cli import bench_args
+from modbot.cli.markers import add_marker_mm_argument
 
 
 def _calibrate(args: argparse.Namespace) -> int:
@@ -71,7 +72,6 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from modbot.tracking.markers import DEFAULT_MARKER_MM
     from modbot.tracking.track import MAX_MISS_SHARE, WINDOW_END_S, WINDOW_START_S
 
     p = sub.add_parser(
@@ -93,13 +93,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="S",
         help="stop after S seconds of the source (default: its end; a camera: give one)",
     )
-    p.add_argument(
-        "--marker-mm",
-        type=bench_args.number("marker size, mm", lo=10.0, hi=150.0),
-        default=DEFAULT_MARKER_MM,
-        metavar="MM",
-        help=f"printed side of the robot marker's black square (default: {DEFAULT_MARKER_MM:g})",
-    )
+    add_marker_mm_argument(p, "printed side of the robot marker's black square")
     p.add_argument(
         "--start",
         type=bench_args.number("gait start, s", lo=-WINDOW_END_S, hi=bench_args.MAX_SECONDS),
