@@ -266,10 +266,14 @@ class BoardFinder:
 
 
 def marker_detector() -> Any:
-    """An ArucoDetector for the markers' dictionary with sub-pixel corner refinement."""
+    """An ArucoDetector for the markers' dictionary, its corners refined on the contour: the
+    edges' bias is then the most alike between the small board markers it is measured on and
+    the robot's marker it is removed from (benchmarks/tracking.py: the marker's size ratio
+    within 0.2 % looking straight down or 30° tilted, against 0.4 % and 1.2 % with the
+    corner refinement by gradients)."""
     cv2 = require_cv2()
     from modbot.tracking.markers import dictionary
 
     params = cv2.aruco.DetectorParameters()
-    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_SUBPIX
+    params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_CONTOUR
     return cv2.aruco.ArucoDetector(dictionary(), params)
