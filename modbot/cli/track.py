@@ -31,7 +31,7 @@ def _calibrate(args: argparse.Namespace) -> int:
 
 def _track(args: argparse.Namespace) -> int:
     from modbot.tracking.markers import TrackingError, require_cv2
-    from modbot.tracking.sources import VideoSource
+    from modbot.tracking.sources import SourceName, VideoSource
     from modbot.tracking.track import Tracker
     from modbot.userfiles import check_output_path, write_output
 
@@ -46,6 +46,8 @@ def _track(args: argparse.Namespace) -> int:
 
         intrinsics = load(args.camera_file)
     tracker = Tracker(marker_mm=args.marker_mm, intrinsics=intrinsics)
+    if args.seconds is None and SourceName.parse(args.source).kind != "file":
+        raise TrackingError("a camera or a stream does not end by itself: give --seconds S")
     with VideoSource(args.source) as source:
         for gray, t in source.frames_for(args.seconds):
             tracker.feed(gray, t)
@@ -91,7 +93,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         type=bench_args.number("seconds of video", lo=0.0, hi=bench_args.MAX_SECONDS, lo_open=True),
         default=None,
         metavar="S",
-        help="stop after S seconds of the source (default: its end; a camera: give one)",
+        help="stop after S seconds of the source (default: a file's end; required for a camera or a stream)",
     )
     add_marker_mm_argument(p, "printed side of the robot marker's black square")
     p.add_argument(

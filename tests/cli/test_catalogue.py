@@ -425,6 +425,7 @@ CASES = [
     case("track-missing-file", "track {d}/none.avi --out {d}/t.csv", "no such video file"),
     case("track-not-a-video", "track {d}/notes.avi --out {d}/t.csv", "as a video", notes__avi="not a video\n" * 50),
     case("track-no-source", "track --out {d}/t.csv", "give a video SOURCE"),
+    case("track-camera-forever", "track 0 --out {d}/t.csv", "give --seconds"),
     case("track-seconds-nan", "track {d}/v.avi --seconds nan", "--seconds: nan is not a finite"),
     case(
         "track-bad-camera-file",
