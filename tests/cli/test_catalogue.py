@@ -426,6 +426,10 @@ CASES = [
     case("track-not-a-video", "track {d}/notes.avi --out {d}/t.csv", "as a video", notes__avi="not a video\n" * 50),
     case("track-no-source", "track --out {d}/t.csv", "give a video SOURCE"),
     case("track-camera-forever", "track 0 --out {d}/t.csv", "give --seconds"),
+    case(
+        "play-camera-missing", "play {d}/g.json --port {d}/tty --camera {d}/no.avi", "no such video", g__json=_genome()
+    ),
+    case("play-camera-sim", "play --sim {d}/g.json --camera 0", "leave it out with --sim", g__json=_genome()),
     case("track-seconds-nan", "track {d}/v.avi --seconds nan", "--seconds: nan is not a finite"),
     case(
         "track-bad-camera-file",
