@@ -12,14 +12,14 @@ from __future__ import annotations
 
 import math
 import os
+import subprocess
+import sys
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 #: The marked box: its side and height (m); the sticker lies on its top face.
 BOX_SIDE = 0.09
@@ -105,14 +105,43 @@ def render_clip(
 ) -> Clip:
     """Render `seconds` of `path` at `fps` into the AVI `out`; its truth per frame. `orbit`
     moves the camera: time -> (tilt from vertical, azimuth), both in degrees, at the same
-    distance from `look_at` (a calibration video)."""
+    distance from `look_at` (a calibration video).
+
+    The frames are rendered in a child process: MuJoCo takes its OpenGL backend (EGL here)
+    when it is first imported, which in a test process may have happened long before."""
+    n = int(round(seconds * fps))
+    times = np.arange(n) / fps
+    truth = np.array([path(float(t)) for t in times]).reshape(n, 3)
+    hidden = np.array([occluded is not None and occluded[0] <= t < occluded[1] for t in times])
+    tilt = math.radians(tilt_deg)
+    fixed = (np.array([look_at[0], look_at[1] - height * math.tan(tilt), height]), np.array(_quat_tilt(tilt)))
+    poses = [_orbit_pose(*orbit(float(t)), height, look_at) if orbit is not None else fixed for t in times]
+    job = Path(tempfile.mkdtemp(prefix="marker-scene-")) / "job.npz"
+    cam_pos, cam_quat = np.array([p for p, _ in poses]), np.array([q for _, q in poses])
+    settings = np.array([fps, size[0], size[1], light, fovy, marker_mm])
+    np.savez(job, truth=truth, hidden=hidden, cam_pos=cam_pos, cam_quat=cam_quat, settings=settings, out=str(out))
+    tests = str(Path(__file__).parents[1])
+    code = f"import sys; sys.path.insert(0, {tests!r}); from helpers.marker_scene import _render; _render(sys.argv[1])"
+    done = subprocess.run(
+        [sys.executable, "-c", code, str(job)], env={**os.environ, "MUJOCO_GL": "egl", "PYOPENGL_PLATFORM": "egl"},
+        capture_output=True, text=True, check=False, timeout=600,
+    )  # fmt: skip
+    if done.returncode != 0:
+        raise RuntimeError(f"rendering the clip failed: {done.stderr[-2000:]}")
+    return Clip(out, times, truth, BOX_HEIGHT + 0.0005)
+
+
+def _render(job_path: str) -> None:
+    """Render a job of render_clip (in the child process)."""
     import cv2
     import mujoco
 
     from modbot.tracking import markers
 
-    w, h = size
-    tmp = Path(tempfile.mkdtemp(prefix="marker-scene-"))
+    job = np.load(job_path)
+    fps, w, h, light, fovy, marker_mm = job["settings"].tolist()
+    w, h = int(w), int(h)
+    tmp = Path(job_path).parent
     cv2.imwrite(str(tmp / "board.png"), markers.board_image(markers.FLOOR_BOARD, 8000.0))
     cv2.imwrite(str(tmp / "sticker.png"), markers.sticker_image(markers.ROBOT_MARKER_ID, 480))
     spec = mujoco.MjSpec()
@@ -138,11 +167,10 @@ def render_clip(
         rgba=[0.23, 0.32, 0.55, 1],
     )
     half = marker_mm / 1000.0 * 8 / 6 / 2
-    top = BOX_HEIGHT + 0.0005
     bot.add_geom(
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[half, half, 0.01],
-        pos=[0, 0, top],
+        pos=[0, 0, BOX_HEIGHT + 0.0005],
         material="sticker",
         contype=0,
         conaffinity=0,
@@ -160,31 +188,21 @@ def render_clip(
         specular=[0, 0, 0],
         castshadow=False,
     )
-    tilt = math.radians(tilt_deg)
-    cam_pos = [look_at[0], look_at[1] - height * math.tan(tilt), height]
-    world.add_camera(name="top", pos=cam_pos, quat=_quat_tilt(tilt), fovy=fovy)
+    world.add_camera(name="top", pos=job["cam_pos"][0].tolist(), quat=job["cam_quat"][0].tolist(), fovy=fovy)
     model = spec.compile()
     data = mujoco.MjData(model)
     renderer = mujoco.Renderer(model, h, w)
-    writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"MJPG"), fps, (w, h))
-    n = int(round(seconds * fps))
-    times = np.arange(n) / fps
-    truth = np.zeros((n, 3))
+    writer = cv2.VideoWriter(str(job["out"]), cv2.VideoWriter_fourcc(*"MJPG"), fps, (w, h))
     try:
-        for k, t in enumerate(times):
-            x, y, yaw = path(float(t))
-            truth[k] = x, y, yaw
+        for k, (x, y, yaw) in enumerate(job["truth"]):
             data.mocap_pos[0] = [x, y, 0.0]
             # the sticker's top edge is the box's +y side: the marker's front at yaw = +90 degrees
             data.mocap_quat[0] = [math.cos((yaw - math.pi / 2) / 2), 0, 0, math.sin((yaw - math.pi / 2) / 2)]
-            inside = occluded is not None and occluded[0] <= t < occluded[1]
-            data.mocap_pos[1] = [x, y, BOX_HEIGHT + 0.04] if inside else [10.0, 10.0, 1.0]
-            if orbit is not None:
-                model.cam_pos[0], model.cam_quat[0] = _orbit_pose(*orbit(float(t)), height, look_at)
+            data.mocap_pos[1] = [x, y, BOX_HEIGHT + 0.04] if job["hidden"][k] else [10.0, 10.0, 1.0]
+            model.cam_pos[0], model.cam_quat[0] = job["cam_pos"][k], job["cam_quat"][k]
             mujoco.mj_forward(model, data)
             renderer.update_scene(data, camera="top")
             writer.write(np.ascontiguousarray(renderer.render()[:, :, ::-1]))
     finally:
         writer.release()
         renderer.close()
-    return Clip(out, times, truth, top)

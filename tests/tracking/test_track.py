@@ -89,7 +89,7 @@ def test_bad_sources_are_one_line(tmp_path: Path) -> None:
         ("http://127.0.0.1:9/stream.mjpg", "cannot open the stream"),
         (tmp_path, "is not a video file"),
     ):
-        result = run_cli("track", source, "--out", tmp_path / "t.csv")
+        result = run_cli("track", source, "--out", tmp_path / "t.csv", "--seconds", "5")
         assert_one_line_error(result, words)
         assert result.returncode == 2
     assert not (tmp_path / "t.csv").exists()
