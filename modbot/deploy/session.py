@@ -216,16 +216,9 @@ def play_on_hardware(
     except OSError as exc:
         on_warning(f"cannot write {tracking_path(recorder.path)}: {exc.strerror or exc}")
         written = None
-    warnings = tuple(recorder.warnings)
+    said = tuple(recorder.warnings)
     return PlayOutcome(
-        log,
-        recorder.path,
-        warnings,
-        plan=bench.plan,
-        tracking=tracking,
-        sim_gap=gap,
-        tracking_file=written,
-        camera=seen,
+        log, recorder.path, said, plan=bench.plan, tracking=tracking, sim_gap=gap, tracking_file=written, camera=seen
     )
 
 
