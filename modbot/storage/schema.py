@@ -1,4 +1,5 @@
-"""The on-disk schema of a run store (schema version 2) and how blobs are packed.
+"""The on-disk schema of a run store (schema version 2), how a new one is filled, how an
+existing one is checked on opening, and how blobs are packed.
 
 Existing stores must keep opening: change this only additively, and bump SCHEMA_VERSION
 when a reader of the old version could no longer read the new one.
@@ -19,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from modbot.errors import StoreError
+from modbot.storage.connect import connect_immutable
 from modbot.validation import excerpt
 
 #: The file a run folder holds.
@@ -99,14 +101,32 @@ def unpack(blob: Any, what: str, where: str) -> Any:
         raise StoreError(f"{where}: corrupted {what} in the run store") from None
 
 
+def fill_new_store(conn: sqlite3.Connection, meta: dict[str, str]) -> None:
+    """The schema and the metadata of a new store, in one transaction."""
+    conn.execute("PRAGMA journal_mode=WAL")
+    with conn:
+        conn.execute("BEGIN")
+        for statement in SCHEMA.split(";"):
+            if statement.strip():
+                conn.execute(statement)
+        conn.executemany("INSERT INTO meta VALUES (?, ?)", meta.items())
+
+
 def is_blank(path: Path) -> bool:
     """True for a store file that holds nothing yet: empty, or a database without tables (a
-    run killed while creating its store leaves one; it is created again in its place)."""
+    run killed while creating its store leaves one; it is created again in its place).
+
+    Read as the file is on disk, creating nothing beside it (a reader that opened a WAL
+    store read-only would leave its ``-wal`` and ``-shm``); a store whose write-ahead log
+    holds changes is not blank.
+    """
     try:
         if path.stat().st_size == 0:
             return True
-        conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=30)
+        conn = connect_immutable(path)
     except (OSError, sqlite3.Error):
+        return False
+    if conn is None:
         return False
     try:
         return bool(conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0] == 0)
