@@ -7,6 +7,12 @@ processes creating the same store at once exactly one wins. A builder holds an e
 flock on its temporary file while it works, so the next creation in that folder removes
 the temporary files of builders that were killed (their lock died with them) and leaves
 the ones still being built alone.
+
+A temporary file is created and locked, and the leftovers are swept, under a short flock
+of the folder itself: a sweeper that found a builder's file in the instant between its
+creation and its lock would take it for a leftover and delete it (and its -wal) under the
+builder, whose SQLite then fails with "disk I/O error". A file is removed only while its
+name still names the file whose lock the sweeper holds.
 """
 
 from __future__ import annotations
@@ -15,7 +21,7 @@ import contextlib
 import os
 import secrets
 import sqlite3
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from modbot.errors import StoreError
@@ -54,18 +60,62 @@ def temp_names(path: Path) -> list[Path]:
     return sorted(path.parent.glob(f".{path.name}.*.tmp"))
 
 
+@contextlib.contextmanager
+def _folder_locked(folder: Path) -> Iterator[None]:
+    """An exclusive flock of the folder for a few system calls (none where a folder cannot be
+    locked: not POSIX, or a network file system that locks only files open for writing)."""
+    try:
+        import fcntl
+
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    except (ImportError, OSError):  # pragma: no cover - not POSIX, or an unreadable folder
+        yield
+        return
+    try:
+        with contextlib.suppress(OSError):  # a file system without flock on folders
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # drops the lock
+
+
+def _same_file(fd: int, name: Path) -> bool:
+    try:
+        a, b = os.fstat(fd), os.stat(name, follow_symlinks=False)
+    except OSError:
+        return False
+    return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
+
+
 def sweep_stale(path: Path) -> None:
-    """Remove the temporary files that killed builders of `path` left (no one holds their lock)."""
+    """Remove the temporary files that killed builders of `path` left (no one holds their
+    lock). Call it with the folder locked (`_folder_locked`)."""
     for tmp in temp_names(path):
         try:
             fd = os.open(tmp, os.O_RDONLY | os.O_NOFOLLOW)
         except OSError:
             continue
         try:
-            if _flock(fd):
+            if _flock(fd) and _same_file(fd, tmp):
                 _remove(tmp)
         finally:
             os.close(fd)
+
+
+def _new_locked_temp(path: Path) -> tuple[Path, int]:
+    """A fresh temporary file for building `path`, locked by this builder before any sweeper
+    can see it; the leftovers of killed builders are swept on the way."""
+    tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
+    with _folder_locked(path.parent):
+        sweep_stale(path)
+        try:
+            fd = os.open(tmp, os.O_RDWR | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
+        except OSError as exc:
+            raise StoreError(f"cannot create a run store in {path.parent}: {exc.strerror or exc}") from None
+        if not _flock(fd):  # pragma: no cover - a fresh file no one else can have locked
+            os.close(fd)
+            raise StoreError(f"cannot create a run store in {path.parent}: cannot lock {tmp.name}")
+    return tmp, fd
 
 
 def build_atomically(path: Path, fill: Callable[[sqlite3.Connection], None], *, exist_ok: bool = False) -> None:
@@ -76,14 +126,8 @@ def build_atomically(path: Path, fill: Callable[[sqlite3.Connection], None], *, 
     one that is there, made by someone else meanwhile, is kept), or when the folder cannot
     be written.
     """
-    sweep_stale(path)
-    tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
+    tmp, fd = _new_locked_temp(path)
     try:
-        fd = os.open(tmp, os.O_RDWR | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
-    except OSError as exc:
-        raise StoreError(f"cannot create a run store in {path.parent}: {exc.strerror or exc}") from None
-    try:
-        _flock(fd)
         try:
             conn = sqlite3.connect(tmp, timeout=30)
             try:

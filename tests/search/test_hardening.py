@@ -42,30 +42,36 @@ def test_limits_that_allow_only_the_root_end_cleanly(tmp_path: Path, limits: dic
 CONFIG = {"algorithm": "ea", "evaluations": 6}
 
 
+#: Rounds of the creators' race: a sweeper that deleted a builder's file between its
+#: creation and its lock failed about one round in eight, so luck passes 60 in < 1 in 1000.
+RACE_ROUNDS = 60
+
+
 def test_two_creators_of_one_store_have_exactly_one_winner(tmp_path: Path) -> None:
-    out = tmp_path / "run"
     n = 6
-    barrier = threading.Barrier(n)
-    outcomes: list[object] = [None] * n
+    for round_ in range(RACE_ROUNDS):
+        out = tmp_path / f"run{round_}"
+        barrier = threading.Barrier(n)
+        outcomes: list[object] = [None] * n
 
-    def create(k: int) -> None:
-        barrier.wait()
-        try:
-            RunStore.create(out, algorithm="ea", seed=k, config=CONFIG).close()
-            outcomes[k] = "won"
-        except StoreError as exc:
-            outcomes[k] = str(exc)
+        def create(k: int, out: Path = out, barrier: threading.Barrier = barrier, outcomes: list = outcomes) -> None:
+            barrier.wait()
+            try:
+                RunStore.create(out, algorithm="ea", seed=k, config=CONFIG).close()
+                outcomes[k] = "won"
+            except StoreError as exc:
+                outcomes[k] = str(exc)
 
-    threads = [threading.Thread(target=create, args=(k,)) for k in range(n)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    assert outcomes.count("won") == 1, outcomes
-    assert all(o == "won" or "already holds a run" in str(o) for o in outcomes), outcomes
-    with RunStore.open(out) as store:
-        assert store.seed == outcomes.index("won")
-    assert temp_names(out / "run.sqlite") == []
+        threads = [threading.Thread(target=create, args=(k,)) for k in range(n)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        assert outcomes.count("won") == 1, (round_, outcomes)
+        assert all(o == "won" or "already holds a run" in str(o) for o in outcomes), (round_, outcomes)
+        with RunStore.open(out) as store:
+            assert store.seed == outcomes.index("won")
+        assert sorted(p.name for p in out.iterdir()) == ["run.sqlite"], "no temporary file or side file is left"
 
 
 @pytest.mark.parametrize("step", ["build", "publish"])
