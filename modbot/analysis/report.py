@@ -97,6 +97,8 @@ def build_report(
     out = Path(out_dir)
     check_out_dir(out)
     runs, skipped = load_runs(dirs, warn, progress)
+    # the servo and the bench logs, read (and a damaged log refused) before anything is written
+    servo_lines, transfer, gaps = report_section([r.path for r in runs])
     try:
         (out / "figures").mkdir(parents=True, exist_ok=True)
         (out / "tables").mkdir(parents=True, exist_ok=True)
@@ -174,7 +176,6 @@ def build_report(
     stats = compute_statistics(finals, {a: display_name(a) for a in groups})
     absent = {a: len(rs) for a, rs in missing.items() if rs}
     tables = [runs_table(runs, at), *statistics_tables(stats, at, absent)]
-    servo_lines, transfer, gaps = report_section([r.path for r in runs])  # the servo, the bench logs
     if transfer is not None:
         tables.append(transfer)
         add(

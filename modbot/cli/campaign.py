@@ -155,17 +155,25 @@ class CampaignDisplay:
             self.total.close()
 
 
-def run_campaign(jobs: list[Job], evaluator: Evaluator, concurrent: int | None, progress: bool) -> list[str]:
-    """Run every job, several at once on a shared evaluator; finished ones are skipped and
-    unfinished ones resumed. SIGTERM behaves like Ctrl-C: committed generations stay.
-    Returns the labels of the runs that stalled."""
-    from modbot.search.concurrent import default_concurrency, run_jobs
+def campaign_concurrency(jobs: list[Job], evaluator: Evaluator, concurrent: int | None) -> int:
+    """How many runs are in flight at once: --concurrent (at most the number of runs) or the
+    default; refused when the evaluator cannot be shared. Checked before anything is written."""
+    from modbot.search.concurrent import default_concurrency
 
     if concurrent is not None and concurrent < 1:
         raise ConfigError(f"--concurrent must be at least 1, got {concurrent}")
-    k = default_concurrency(evaluator, jobs) if concurrent is None else concurrent
+    k = default_concurrency(evaluator, jobs) if concurrent is None else min(concurrent, max(1, len(jobs)))
     if k > 1 and not evaluator.concurrent:
-        raise ConfigError(f"--concurrent {k} needs --workers 2 or more (one worker runs one run at a time)")
+        raise ConfigError(f"--concurrent {concurrent} needs --workers 2 or more (one worker runs one run at a time)")
+    return k
+
+
+def run_campaign(jobs: list[Job], evaluator: Evaluator, k: int, progress: bool) -> list[str]:
+    """Run every job, ``k`` at once on a shared evaluator (`campaign_concurrency`); finished
+    ones are skipped and unfinished ones resumed. SIGTERM behaves like Ctrl-C: committed
+    generations stay. Returns the labels of the runs that stalled."""
+    from modbot.search.concurrent import run_jobs
+
     print(f"{len(jobs)} runs, up to {k} at once on {evaluator.description}", file=sys.stderr)
     display = CampaignDisplay(jobs, progress, k)
 
@@ -234,8 +242,9 @@ def _experiment(args: argparse.Namespace) -> int:
     from modbot.search.evaluators import make_evaluator
 
     with make_evaluator(args.workers, args.cluster, security) as evaluator:
+        k = campaign_concurrency(jobs, evaluator, args.concurrent)
         check_manifest(args.out, manifest)  # the first state: every argument was good, the workers are up
-        stalled = run_campaign(jobs, evaluator, args.concurrent, not args.quiet)
+        stalled = run_campaign(jobs, evaluator, k, not args.quiet)
     print(f"experiment complete: {len(jobs)} runs in {args.out}  (analyse with: modbot report {args.out} --out report)")
     check_stalled(stalled)
     return 0
@@ -259,8 +268,9 @@ def _sweep(args: argparse.Namespace) -> int:
     from modbot.userfiles import write_output
 
     with make_evaluator(args.workers, args.cluster, security) as evaluator:
+        k = campaign_concurrency(jobs, evaluator, args.concurrent)
         check_manifest(args.out, manifest)  # the first state: every argument was good, the workers are up
-        stalled = run_campaign(jobs, evaluator, args.concurrent, not args.quiet)
+        stalled = run_campaign(jobs, evaluator, k, not args.quiet)
     rows = rank_sweep(jobs)
     csv_path = args.out / "sweep.csv"
     fields = ["algorithm", "rank", *SWEEP_GRID, "max_fitness", "qd_score", "coverage", "run"]

@@ -22,6 +22,9 @@ from modbot.storage import RunStore, is_blank, store_path
 from modbot.userfiles import parse_json, read_user_file, write_output
 
 MANIFEST = "campaign.json"
+#: Most repetitions of an experiment (the paper runs 30): a run folder each, every one listed
+#: before the first starts, so a mistyped count is refused instead of filling the memory.
+MAX_REPETITIONS = 1000
 
 #: Table I of the paper: every combination is one sweep setting (3^4 = 81).
 SWEEP_GRID: dict[str, tuple[float, ...]] = {
@@ -90,8 +93,8 @@ def experiment_jobs(
     out: Path, user: dict[str, Any], algorithms: list[str], repetitions: int, master_seed: int, evaluations: int | None
 ) -> list[Job]:
     """Every repetition of every algorithm, repetitions outermost so algorithms advance together."""
-    if repetitions < 1:
-        raise ConfigError(f"--repetitions must be at least 1, got {repetitions}")
+    if not 1 <= repetitions <= MAX_REPETITIONS:
+        raise ConfigError(f"--repetitions must be 1..{MAX_REPETITIONS}, got {repetitions}")
     configs = {a: resolve_config(a, split_config(user, a), {"evaluations": evaluations}) for a in algorithms}
     return [
         Job(out / a / f"rep-{r:02d}", configs[a], derived_seed(master_seed, ALGORITHMS.index(a), r), f"{a} rep {r}")

@@ -145,6 +145,7 @@ def run_jobs(
     """
     if concurrent < 1:
         raise ValueError("concurrent must be at least 1")
+    concurrent = min(concurrent, max(1, len(jobs)))  # more would only be idle slots
     address = getattr(evaluator, "scheduler_address", None)
     if concurrent > 1 and isinstance(address, str):
         return _in_processes(jobs, address, getattr(evaluator, "security", None), concurrent, on_event)

@@ -21,11 +21,18 @@ from typing import Any
 
 from modbot.errors import StoreError
 from modbot.storage.atomic import build_atomically
+from modbot.storage.connect import refuse_read_only
 from modbot.validation import excerpt
 
 BENCH_LOG_NAME = "bench.sqlite"
 FORMAT = "modbot-bench-log"
 VERSION = 1
+#: Bounds of the values a bench log holds, checked when it is read: a cell index (as
+#: `modbot.repertoire.parse_cell` reads one), a distance or fitness (m), a time (s since the
+#: epoch, before the year 2286).
+MAX_INDEX = 999_999
+MAX_DISTANCE = 1e6
+MAX_TIME = 1e10
 _SCHEMA = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE plays (
@@ -85,6 +92,8 @@ class BenchLog:
         fresh = not path.exists()
         if fresh and not create:
             raise StoreError(f"{Path(run_dir)}: no bench log yet (add a measurement: modbot gap add CELL --run ...)")
+        if create:
+            refuse_read_only(path, "added to")
         if fresh:  # built complete next to its name and linked into place: a kill leaves all or nothing
             build_atomically(path, _fill, exist_ok=True)
         try:
@@ -130,49 +139,89 @@ class BenchLog:
         """Store one play's trials (at least one, finite, >= 0 m); returns its number."""
         if not distances or not all(math.isfinite(d) and d >= 0 for d in distances):
             raise ValueError(f"distances must be finite and >= 0, at least one: {list(distances)}")
-        with self._conn:
-            cur = self._conn.execute(
-                "INSERT INTO plays (m, j, simulated, recorded, robot, servo_profile, note) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?)",
-                (
-                    int(cell[0]),
-                    int(cell[1]),
-                    simulated,
-                    time.time() if recorded is None else recorded,
-                    json.dumps(robot, sort_keys=True),
-                    servo_profile,
-                    note,
-                ),
-            )
-            play = int(cur.lastrowid or 0)
-            self._conn.executemany(
-                "INSERT INTO trials VALUES (?, ?, ?)", [(play, k, float(d)) for k, d in enumerate(distances)]
-            )
+        try:
+            with self._conn:
+                cur = self._conn.execute(
+                    "INSERT INTO plays (m, j, simulated, recorded, robot, servo_profile, note) "
+                    "VALUES (?, ?, ?, ?, ?, ?, ?)",
+                    (
+                        int(cell[0]),
+                        int(cell[1]),
+                        simulated,
+                        time.time() if recorded is None else recorded,
+                        json.dumps(robot, sort_keys=True),
+                        servo_profile,
+                        note,
+                    ),
+                )
+                play = int(cur.lastrowid or 0)
+                self._conn.executemany(
+                    "INSERT INTO trials VALUES (?, ?, ?)", [(play, k, float(d)) for k, d in enumerate(distances)]
+                )
+        except sqlite3.Error as exc:
+            raise StoreError(f"{self.path}: cannot add to the bench log ({exc})") from None
         return play
 
     def measurements(self) -> list[Measurement]:
-        """Every play, oldest first."""
+        """Every play, oldest first; StoreError naming the play and the value when one is
+        not what `add` writes (the log is a user-editable file like the run store)."""
         try:
             plays = self._conn.execute(
                 "SELECT id, m, j, simulated, recorded, robot, servo_profile, note FROM plays ORDER BY id"
             ).fetchall()
             trials: dict[int, list[float]] = {}
-            for play, _k, distance in self._conn.execute("SELECT play, k, distance FROM trials ORDER BY play, k"):
-                trials.setdefault(int(play), []).append(float(distance))
-            return [
-                Measurement(
-                    (int(m), int(j)),
-                    None if sim is None else float(sim),
-                    tuple(trials.get(int(pid), ())),
-                    float(rec),
-                    json.loads(robot),
-                    profile,
-                    str(note),
+            for play, k, distance in self._conn.execute("SELECT play, k, distance FROM trials ORDER BY play, k"):
+                where = f"trials row (play={excerpt(play)}, k={excerpt(k)})"
+                trials.setdefault(_integer(self.path, play, where, "play"), []).append(
+                    _metres(self.path, distance, where)
                 )
-                for pid, m, j, sim, rec, robot, profile, note in plays
-            ]
-        except (sqlite3.Error, ValueError, TypeError) as exc:
+        except sqlite3.Error as exc:
             raise StoreError(f"{self.path}: the bench log is damaged ({exc})") from None
+        return [_measurement(self.path, row, trials) for row in plays]
+
+
+def _damaged(path: Path, what: str) -> StoreError:
+    return StoreError(f"{path}: bench log is damaged: {what}")
+
+
+def _integer(path: Path, value: Any, where: str, name: str, low: int = 0, high: int = MAX_INDEX) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+        raise _damaged(path, f"{where}: {name} is {excerpt(value)}, expected an integer in {low}..{high}")
+    return value
+
+
+def _number(path: Path, value: Any, where: str, name: str, low: float, high: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
+        raise _damaged(path, f"{where}: {name} is {excerpt(value)}, expected a number in {low:g}..{high:g}")
+    return float(value)
+
+
+def _metres(path: Path, value: Any, where: str) -> float:
+    return _number(path, value, where, "distance", 0.0, MAX_DISTANCE)
+
+
+def _measurement(path: Path, row: tuple[Any, ...], trials: dict[int, list[float]]) -> Measurement:
+    """One plays row as a Measurement, every value checked (a NaN is read back as NULL)."""
+    pid, m, j, sim, rec, robot, profile, note = row
+    where = f"plays row (id={excerpt(pid)})"
+    play = _integer(path, pid, where, "id", 0, 2**63 - 1)
+    cell = (_integer(path, m, where, "m"), _integer(path, j, where, "j"))
+    simulated = None if sim is None else _number(path, sim, where, "simulated", -MAX_DISTANCE, MAX_DISTANCE)
+    recorded = _number(path, rec, where, "recorded", 0.0, MAX_TIME)
+    try:
+        robot_dict = json.loads(robot) if isinstance(robot, str) else None
+    except (json.JSONDecodeError, RecursionError):
+        robot_dict = None
+    if not isinstance(robot_dict, dict):
+        raise _damaged(path, f"{where}: robot is {excerpt(robot)}, expected a robot file's mapping as JSON")
+    if profile is not None and not isinstance(profile, str):
+        raise _damaged(path, f"{where}: servo_profile is {excerpt(profile)}, expected text")
+    if not isinstance(note, str):
+        raise _damaged(path, f"{where}: note is {excerpt(note)}, expected text")
+    distances = tuple(trials.get(play, ()))
+    if not distances:
+        raise _damaged(path, f"{where}: the play has no trial")
+    return Measurement(cell, simulated, distances, recorded, robot_dict, profile, note)
 
 
 def read_measurements(run_dir: str | Path) -> list[Measurement]:

@@ -28,9 +28,9 @@ def side_file(path: Path, suffix: str) -> Path:
 
 
 def writable(path: Path) -> bool:
-    """True when this process may write ``path`` and create files beside it (False on a
-    read-only file system even for root, whom permissions do not stop)."""
-    return os.access(path, os.W_OK) and os.access(path.parent, os.W_OK)
+    """True when this process may write ``path`` (or create it) and create files beside it
+    (False on a read-only file system even for root, whom permissions do not stop)."""
+    return (not path.exists() or os.access(path, os.W_OK)) and os.access(path.parent, os.W_OK)
 
 
 def _hot_wal(path: Path) -> bool:

@@ -66,3 +66,45 @@ def test_a_damaged_or_newer_log_is_one_line(tmp_path: Path) -> None:
     c.close()
     with pytest.raises(StoreError, match="not a modbot bench log"):
         read_measurements(foreign)
+
+
+#: A value edited into a bench log behind modbot's back, and what the one error line says.
+DAMAGE = {
+    "recorded-huge": ("UPDATE plays SET recorded = 1e300", "recorded is 1e+300, expected a number in 0..1e+10"),
+    "recorded-text": ("UPDATE plays SET recorded = 'nan'", "recorded is 'nan', expected a number"),
+    "recorded-null-nan": ("UPDATE plays SET simulated = 'x'", "simulated is 'x', expected a number"),
+    "distance-infinite": ("UPDATE trials SET distance = 1e999", "distance is inf, expected a number in 0..1e+06"),
+    "distance-negative": ("UPDATE trials SET distance = -0.5", "distance is -0.5"),
+    "robot-a-list": ("UPDATE plays SET robot = '[]'", "robot is '[]', expected a robot file's mapping"),
+    "robot-not-json": ("UPDATE plays SET robot = '{oops'", "robot is '{oops'"),
+    "m-negative": ("UPDATE plays SET m = -5", "m is -5, expected an integer in 0..999999"),
+    "j-fractional": ("UPDATE plays SET j = 1.5", "j is 1.5, expected an integer"),
+    "note-a-blob": ("UPDATE plays SET note = x'00'", "note is b'\\x00', expected text"),
+    "no-trial": ("DELETE FROM trials", "the play has no trial"),
+    "trial-of-no-play": ("UPDATE trials SET play = 'one'", "play is 'one', expected an integer"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(DAMAGE))
+def test_a_damaged_log_is_read_value_by_value_and_is_one_line(tmp_path: Path, case: str) -> None:
+    from helpers import assert_one_line_error, run_main
+    from helpers.store import write_store
+
+    sql, words = DAMAGE[case]
+    run = write_store(tmp_path / "run")
+    with BenchLog.open(run, create=True) as log:
+        log.add((2, 1), 0.5, [0.3, 0.31], {"format": "modbot-robot"}, recorded=1000.0)
+    c = sqlite3.connect(run / BENCH_LOG_NAME)
+    with c:
+        c.execute(sql)
+    c.close()
+    before = (run / BENCH_LOG_NAME).read_bytes()
+    with pytest.raises(StoreError) as info:
+        read_measurements(run)
+    assert f"{run / BENCH_LOG_NAME}: bench log is damaged" in str(info.value) and words in str(info.value)
+    for argv in (("gap", "--run", run), ("report", run, "--out", tmp_path / "rep")):
+        result = run_main(*argv)
+        assert result.returncode == 2
+        assert_one_line_error(result, "bench log is damaged", words)
+    assert (run / BENCH_LOG_NAME).read_bytes() == before
+    assert sorted(p.name for p in run.iterdir()) == [BENCH_LOG_NAME, "run.sqlite"] and not (tmp_path / "rep").exists()
