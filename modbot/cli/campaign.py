@@ -10,7 +10,6 @@ import sys
 import threading
 from collections.abc import Sequence
 from pathlib import Path
-from types import FrameType
 from typing import TYPE_CHECKING, Any
 
 from modbot.cli import bench_args
@@ -177,10 +176,9 @@ def run_campaign(jobs: list[Job], evaluator: Evaluator, k: int, progress: bool) 
     print(f"{len(jobs)} runs, up to {k} at once on {evaluator.description}", file=sys.stderr)
     display = CampaignDisplay(jobs, progress, k)
 
-    def _term(signum: int, frame: FrameType | None) -> None:
-        raise KeyboardInterrupt
+    from modbot.simulation import interrupts
 
-    old = signal.signal(signal.SIGTERM, _term)
+    old = signal.signal(signal.SIGTERM, interrupts.interrupt)
     try:
         run_jobs(jobs, evaluator, k, display)
     except KeyboardInterrupt:

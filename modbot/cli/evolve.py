@@ -10,7 +10,6 @@ import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from types import FrameType
 from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
@@ -219,10 +218,9 @@ def run_with_signals(
 
     `also` is called after each generation too (the live view of `--rerun` / `--spawn`)."""
 
-    def _term(signum: int, frame: FrameType | None) -> None:
-        raise KeyboardInterrupt
+    from modbot.simulation import interrupts
 
-    old = signal.signal(signal.SIGTERM, _term)
+    old = signal.signal(signal.SIGTERM, interrupts.interrupt)
     bar = _ProgressBar(run.config.evaluations, run.evaluations, progress)
 
     def _both(p: Progress) -> None:

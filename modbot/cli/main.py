@@ -8,7 +8,8 @@ once; tests/cli/test_startup.py keeps it so.
 Every way out is one of the exit codes of docs/cli.md, the same for every command: a user's
 error (ModbotError) prints its one line and exits with its code; Ctrl-C is 130; anything else
 is a bug in modbot: one line that says so and where its traceback was written (exit 1), or
-the traceback itself with MODBOT_DEBUG=1.
+the traceback itself with MODBOT_DEBUG=1. SIGTERM is Ctrl-C from the first instruction on
+(`python -m modbot` installs its handler before importing anything else).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from collections.abc import Sequence
 from modbot import __version__
 from modbot.cli.parsing import ModbotParser, describe_commands
 from modbot.errors import ModbotError, one_line
+from modbot.simulation import interrupts
 
 #: Subcommand modules under modbot.cli; each defines register(subparsers).
 COMMAND_MODULES: tuple[str, ...] = (
@@ -101,6 +103,12 @@ def _internal_error(exc: BaseException) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; SIGTERM ends it like Ctrl-C (exit 130), from its first instruction."""
+    with interrupts.handled():
+        return _run(argv)
+
+
+def _run(argv: Sequence[str] | None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -117,6 +125,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit:
         raise
     except Exception as exc:  # noqa: BLE001 - the one place a bug is reported (MemoryError, RecursionError too)
+        if interrupts.pending():  # a signal that came out of a library as another error
+            _say("modbot: interrupted")
+            return EXIT_INTERRUPTED
         return _internal_error(exc)
 
 

@@ -17,12 +17,24 @@ from mujoco import rollout
 
 from modbot.control.wave import wave_setpoints
 from modbot.genome.tree import Genome
+from modbot.simulation import interrupts
 from modbot.simulation.builder import RobotModel, build_model
 from modbot.simulation.phenotype import Phenotype, realise
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.servo import ServoParams
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+#: What building and simulating a valid robot's model can raise: MuJoCo rejecting the model
+#: (ValueError from the compiler), its fatal and unexpected errors, a numeric failure. Not a
+#: TypeError or the like (a bug in modbot, or an interrupt that came out as one).
+SIMULATION_ERRORS: tuple[type[Exception], ...] = (
+    ValueError,
+    RuntimeError,
+    ArithmeticError,
+    MemoryError,
+    mujoco.FatalError,
+    mujoco.UnexpectedError,
+)
 _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)
 
 
@@ -114,7 +126,11 @@ def evaluate_phenotype(phenotype: Phenotype, settings: EvalSettings = EvalSettin
     try:
         robot = build_model(phenotype, ph, servo=settings.servo)
         times, xyz, warned = root_trajectory(robot, settings)
-    except Exception as exc:  # noqa: BLE001 - a model MuJoCo rejects must not crash a run
+    except Exception as exc:
+        if interrupts.pending():  # the error is how a signal came out of MuJoCo: not the robot's
+            raise KeyboardInterrupt from None
+        if not isinstance(exc, SIMULATION_ERRORS):  # a bug in modbot, not a robot MuJoCo rejects
+            raise
         return EvaluationResult(None, m, j, phenotype.size, f"simulation failed: {exc}")
     reason = _instability(times, xyz, warned, ph, ph.timestep)
     if reason:
