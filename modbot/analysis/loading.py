@@ -176,11 +176,11 @@ def load_runs(
     """Every readable run under ``dirs``; each skipped folder or store is passed to ``warn``,
     and ``progress(done, total)`` is called after each store is read.
 
-    Raises NoUsableRunsError when nothing readable remains.
+    Raises NoUsableRunsError when nothing readable remains: one line that says why when a
+    single folder or store was skipped (no warning before it), else after the warnings.
     """
     paths, skipped = find_stores(dirs)
-    for s in skipped:
-        warn(f"skipped {s.path}: {s.reason}")
+    warnings = [f"skipped {s.path}: {s.reason}" for s in skipped]
     runs: list[RunData] = []
     for k, p in enumerate(paths, 1):
         if progress:
@@ -190,11 +190,15 @@ def load_runs(
         except StoreError as exc:
             reason = str(exc)
             skipped.append(Skipped(p, reason))
-            warn(f"skipped {p}: {reason}" if str(p) not in reason else f"skipped: {reason}")
+            warnings.append(f"skipped {p}: {reason}" if str(p) not in reason else f"skipped: {reason}")
     if progress and paths:
         progress(len(paths), len(paths))
+    names = ", ".join(str(d) for d in dirs)
+    if not runs and len(skipped) == 1:
+        raise NoUsableRunsError(f"no readable modbot run in {names}: {warnings[0]}")
+    for line in warnings:
+        warn(line)
     if not runs:
-        names = ", ".join(str(d) for d in dirs)
         raise NoUsableRunsError(
             f"no readable modbot run in {names}" + (f" ({len(skipped)} skipped, see warnings above)" if skipped else "")
         )

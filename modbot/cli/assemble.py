@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
+from modbot.cli.lines import warn
 from modbot.cli.parsing import DEFAULT_SERVO_MODEL, SERVO_MODELS
 from modbot.errors import ModbotError
 
@@ -57,7 +57,7 @@ def _assemble(args: argparse.Namespace) -> int:
         ]
     outcome = render_pictures(robot.genome, pictures, servo_ids={j.path: j.servo_id for j in robot.joints})
     if not outcome.ok:
-        print(f"modbot: warning: no pictures (no off-screen OpenGL: {outcome.reason})", file=sys.stderr)
+        warn(f"no pictures (no off-screen OpenGL: {outcome.reason})")
     step_pics = {s.number: f"step-{s.number:02d}.png" for s in guide.steps} if outcome.ok and args.steps else {}
     _write(out / GUIDE_FILE, guide_markdown(guide, OVERVIEW if outcome.ok else None, step_pics, ROBOT_FILE))
 

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
+from modbot.cli.lines import warn
 from modbot.cli.log_lines import LogLines
 from modbot.cli.parsing import ALGORITHM_CHOICES
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
@@ -319,7 +320,7 @@ def open_live_view(args: argparse.Namespace, run: EvolutionRun) -> RunStream | N
 
     stream = RunStream(run.repertoire, run.store, path=args.rerun, spawn=args.spawn)
     for warning in stream.warnings:
-        print(f"modbot: warning: {warning}", file=sys.stderr)
+        warn(warning)
     return stream
 
 

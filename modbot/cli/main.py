@@ -15,7 +15,6 @@ the traceback itself with MODBOT_DEBUG=1. SIGTERM is Ctrl-C from the first instr
 from __future__ import annotations
 
 import argparse
-import contextlib
 import importlib
 import os
 import sys
@@ -24,6 +23,7 @@ import traceback
 from collections.abc import Sequence
 
 from modbot import __version__
+from modbot.cli.lines import say as _say
 from modbot.cli.parsing import ModbotParser, describe_commands
 from modbot.errors import ModbotError, one_line
 from modbot.simulation import interrupts
@@ -75,12 +75,6 @@ def build_parser() -> argparse.ArgumentParser:
         importlib.import_module(f"modbot.cli.{name}").register(sub)
     describe_commands(parser)
     return parser
-
-
-def _say(line: str) -> None:
-    """One line on stderr; a closed or broken stderr is not an error of its own."""
-    with contextlib.suppress(OSError, ValueError):
-        print(one_line(line), file=sys.stderr, flush=True)
 
 
 def _internal_error(exc: BaseException) -> int:

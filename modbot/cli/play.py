@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import datetime as dt
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
+from modbot.cli.lines import warn
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
 from modbot.errors import ModbotError
@@ -42,7 +42,7 @@ def _recording_path(args: argparse.Namespace, name: str, kind: str) -> Path:
 
 
 def _warn(line: str) -> None:
-    print(f"modbot: warning: {line}", file=sys.stderr, flush=True)
+    warn(line)
 
 
 def _info(line: str) -> None:

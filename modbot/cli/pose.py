@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
+from modbot.cli.lines import warn
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.errors import ModbotError
 
@@ -41,7 +41,7 @@ def _pose(args: argparse.Namespace) -> int:
             _say(step)
         outcome = render_poses(robot, steps, out)
         if not outcome.ok:
-            print(f"modbot: warning: no pictures (no off-screen OpenGL: {outcome.reason})", file=sys.stderr)
+            warn(f"no pictures (no off-screen OpenGL: {outcome.reason})")
             return 0
         print(f"wrote {len(outcome.files)} pictures to {out}/ ({outcome.backend}): compare the robot with them")
         return 0

@@ -8,9 +8,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-
-def _warn(msg: str) -> None:
-    print(f"modbot: warning: {msg}", file=sys.stderr)
+from modbot.cli.lines import warn
 
 
 class _ReadingBar:
@@ -48,7 +46,7 @@ def _report(args: argparse.Namespace) -> int:
 
         media = best_elite_gifs
     try:
-        rep = build_report(args.dirs, args.out, warn=_warn, progress=bar, media=media)
+        rep = build_report(args.dirs, args.out, warn=warn, progress=bar, media=media)
     finally:
         bar.close()
     if not args.quiet:

@@ -13,9 +13,10 @@ robot calls these two functions and nothing else.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+from modbot.cli.lines import warn
 
 if TYPE_CHECKING:
     from modbot.deploy.robot_source import RobotChoice
@@ -57,5 +58,5 @@ def robot_from_args(args: argparse.Namespace, *, model: str | None = None) -> Ro
 
     choice = choose_robot(args.robot, args.run, args.robot_file, **({"model": model} if model else {}))
     for warning in choice.warnings:
-        print(f"modbot: warning: {warning}", file=sys.stderr)
+        warn(warning)
     return choice

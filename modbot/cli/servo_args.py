@@ -28,9 +28,10 @@ def add_servo_profile_argument(parser: argparse.ArgumentParser, *, default: str)
 
 
 def servo_profile_from_args(args: argparse.Namespace) -> ServoProfile | None:
-    """The profile --servo-profile names, read and checked; None without the option."""
+    """The profile --servo-profile names, read and checked (of the simulated modules' servo
+    model); None without the option."""
     if args.servo_profile is None:
         return None
-    from modbot.config.servo_profile import load_servo_profile
+    from modbot.config.servo_profile import load_simulated_profile
 
-    return load_servo_profile(args.servo_profile)
+    return load_simulated_profile(args.servo_profile)

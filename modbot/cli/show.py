@@ -12,6 +12,7 @@ def summary_lines(run_dir: Path) -> tuple[list[str], str]:
     from modbot.analysis.loading import display_name, load_run
     from modbot.analysis.terminal import render_heatmap, use_colour
     from modbot.analysis.transfer import run_servo_text
+    from modbot.errors import one_line
 
     run = load_run(run_dir)
     rep = run.repertoire()
@@ -32,8 +33,8 @@ def summary_lines(run_dir: Path) -> tuple[list[str], str]:
         f"QD-score   {run.qd_score[-1]:.4f}",
         f"servo      {run_servo_text(run_dir)}",
     ]
-    if run.stop_reason:
-        lines.insert(4, f"stopped    {run.stop_reason}")
+    if run.stop_reason:  # text from the store: one line whatever it holds
+        lines.insert(4, f"stopped    {one_line(run.stop_reason)}")
     return lines, render_heatmap(
         rep,
         run.max_modules,

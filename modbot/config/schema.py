@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
-from modbot.config.servo_profile import ServoProfile, load_servo_profile, parse_servo_profile
+from modbot.config.servo_profile import ServoProfile, load_simulated_profile, parse_servo_profile
 from modbot.errors import ConfigError
 from modbot.genome.operators import Limits
 from modbot.userfiles import parse_yaml, read_user_file
@@ -187,7 +187,7 @@ def _servo_profile(value: Value) -> ServoProfile | None:
     if value.is_null:
         return None
     if isinstance(value.raw, str):
-        return load_servo_profile(value.string(nonempty=True))
+        return load_simulated_profile(value.string(nonempty=True))
     if isinstance(value.raw, dict):
         return parse_servo_profile(value.raw, f"{value.source}: {value.path}", ConfigError)
     raise value.fail(
@@ -236,14 +236,17 @@ def resolve_config(
     overrides: dict[str, Any] | None = None,
     source: str = "config",
 ) -> RunConfig:
-    """Defaults of the algorithm <- user file <- command-line overrides, then validate all."""
+    """Defaults of the algorithm <- user file <- command-line overrides, then validate all
+    (the user file with the defaults first, so a bad value in it is an error even where a
+    command-line option overrides it)."""
     user = dict(user or {})
     algo = algorithm or user.get("algorithm")
     if algo is None:
         raise ConfigError(f"{source}: no algorithm given (use --algorithm or an 'algorithm' key)")
     if user.get("algorithm", algo) != algo:
         raise ConfigError(f"{source}: 'algorithm' is {excerpt(user['algorithm'])} but --algorithm is {algo!r}")
-    merged = _merge(default_config(algo), user)
-    merged = _merge(merged, {k: v for k, v in (overrides or {}).items() if v is not None})
-    merged["algorithm"] = algo
-    return RunConfig.from_mapping(merged, source)
+    merged = {**_merge(default_config(algo), user), "algorithm": algo}
+    given = {k: v for k, v in (overrides or {}).items() if v is not None}
+    if given and user:  # the file's own values are checked too, also those an option replaces
+        RunConfig.from_mapping(merged, source)
+    return RunConfig.from_mapping(_merge(merged, given), source)

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from modbot.errors import ConfigError
-from modbot.simulation.servo import ServoParams
+from modbot.simulation.servo import ServoParams, shipped_servo
 from modbot.userfiles import parse_yaml, read_user_file
 from modbot.validation import Section, Value
 
@@ -27,6 +27,9 @@ VERSION = 1
 _TOP_KEYS = ("format", "version", "source", "actuator", "fit")
 _FIT_KEYS = ("servos", "load", "rms_before", "rms_after", "fit_seconds", "data", "hardware", "date", "per_servo")
 _PER_SERVO_KEYS = ("id", "actuator", "rms_before", "rms_after")
+#: The servo models modbot knows (their control tables; `modbot.cli.parsing.SERVO_MODELS`, a
+#: test keeps them equal).
+SERVO_MODELS = ("AX-12A", "AX-18A", "XL430-W250", "XM430-W350")
 #: Plausible range of every actuator value (SI units): a typo, not a servo, is outside.
 ACTUATOR_BOUNDS: dict[str, tuple[float, float, bool]] = {  # key: (low, high, low excluded)
     "stall_torque": (0.0, 100.0, True),
@@ -123,6 +126,24 @@ def load_servo_profile(path: str | Path) -> ServoProfile:
     p = Path(path)
     text = read_user_file(p, "servo profile", ServoProfileError)
     return parse_servo_profile(parse_yaml(text, str(p), ServoProfileError), str(p))
+
+
+def load_simulated_profile(path: str | Path) -> ServoProfile:
+    """A profile file to simulate the robots' joints with: a known model, and the model of the
+    servo the modules are built around (sim_models/modules.yaml), since a profile of another
+    servo (an XL430 on AX modules) would simulate a servo the robot does not have."""
+    profile = load_servo_profile(path)
+    model, simulated = profile.actuator.model, shipped_servo().model
+    if model not in SERVO_MODELS:
+        raise ServoProfileError(
+            f"{path}: actuator.model {model!r} is not a servo model modbot knows ({', '.join(SERVO_MODELS)})"
+        )
+    if model != simulated:
+        raise ServoProfileError(
+            f"{path}: a profile of the {model}, but the simulated modules have {simulated} servos; "
+            f"use a profile calibrated on an {simulated}"
+        )
+    return profile
 
 
 def median_profile(profiles: Sequence[ServoProfile], source: str = "") -> ServoProfile:

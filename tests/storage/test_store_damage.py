@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from helpers import assert_one_line_error, run_main
-from helpers.store import RECORDS, edit, genome
+from helpers.store import RECORDS, edit, genome, write_store
 from modbot.cli.main import main
 from modbot.config import resolve_config
 from modbot.errors import StoreError
@@ -157,7 +157,13 @@ def test_the_report_skips_a_damaged_run_with_a_warning(
 ) -> None:
     with edit(store_dir) as conn:
         conn.execute("UPDATE population SET m = 'x' WHERE gen = 0 AND m = 1")
-    assert main(["report", str(store_dir), "--out", str(tmp_path / "rep")]) != 0  # nothing readable left
+    # the only run is damaged: one line (issue 18), which says why
+    result = run_main("report", store_dir, "--out", tmp_path / "rep")
+    assert result.returncode != 0 and not (tmp_path / "rep").exists()
+    assert_one_line_error(result, "no readable modbot run", "population row (gen=0, m='x', j=0): m is 'x'")
+    # beside a readable run it is skipped with a warning, and the report is written
+    write_store(tmp_path / "good")
+    assert main(["report", str(store_dir), str(tmp_path / "good"), "--out", str(tmp_path / "rep"), "--no-gifs"]) == 0
     err = capsys.readouterr().err
     assert "modbot: warning: skipped" in err and "Traceback" not in err
     assert "population row (gen=0, m='x', j=0): m is 'x', expected a number" in err
