@@ -11,7 +11,6 @@ tests/search/test_hardening.py; the loaders' property tests in tests/config.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import sqlite3
@@ -25,6 +24,7 @@ import pytest
 import yaml
 
 from helpers import assert_one_line_error, run_main
+from helpers.files import snapshot
 from helpers.store import write_store
 from modbot.assembly.robot_file import dump_robot, robot_from_genome
 from modbot.genome.io import genome_to_dict
@@ -348,6 +348,58 @@ CASES = [
     case("missing-argument", "random", "the following arguments are required: -o/--output"),
     case("long-argument", "random --seed " + "7" * 100_000 + " -o {d}/g.json", "is not a whole number"),
     case("random-into-missing-folder", "random -o {d}/missing/g.json", "cannot write"),
+    # issue 18: a refusal leaves nothing (no -wal beside a run, no campaign.json), bounded work,
+    # config values checked under an option, servo profiles of the modules' model only
+    case(
+        "evolve-out-existing-run",
+        "evolve --algorithm ea --out {d}/run --quiet",
+        "already holds a run",
+        files=_store("SELECT 1"),
+    ),
+    case(
+        "experiment-concurrent-one-worker",
+        "experiment --algorithms ea --repetitions 2 --concurrent 2 --workers 1 --out {d}/exp --quiet",
+        "--concurrent 2 needs --workers 2",
+    ),
+    case(
+        "experiment-concurrent-huge",
+        "experiment --concurrent 1000000000 --workers 1 --out {d}/exp --quiet",
+        "--concurrent 1000000000 needs --workers 2",
+    ),
+    case("sweep-concurrent-one-worker", "sweep --concurrent 3 --workers 1 --out {d}/exp --quiet", "needs --workers 2"),
+    case("experiment-repetitions-huge", "experiment --repetitions 1000000000 --out {d}/exp", "1..1000"),
+    *(
+        case(
+            f"config-override-hides-{argv.split()[0]}",
+            argv,
+            "'evaluations' = -5 is out of range",
+            c__yaml="evaluations: -5\n",
+        )
+        for argv in (
+            "evolve --algorithm ea --config {d}/c.yaml --evaluations 60 --out {d}/run",
+            "config show ea --config {d}/c.yaml --evaluations 60",
+            "experiment --algorithms ea --config {d}/c.yaml --evaluations 60 --out {d}/exp",
+        )
+    ),
+    *(
+        case(
+            f"servo-profile-{name}-{argv.split()[0]}",
+            argv + " --servo-profile {d}/a.yaml",
+            words,
+            files=lambda d, model=model: (_profile(d / "a.yaml", model=model), (d / "g.json").write_text(_genome())),
+        )
+        for name, model, words in (
+            ("other-model", "XL430-W250", "profile of the XL430-W250, but the simulated modules have AX-18A servos"),
+            ("unknown-model", "AX-99Z", "'AX-99Z' is not a servo model modbot knows (AX-12A, AX-18A"),
+        )
+        for argv in ("evolve --algorithm ea --out {d}/run", "evaluate {d}/g.json", "experiment --out {d}/exp")
+    ),
+    case(
+        "report-only-run-damaged",
+        "report {d}/run --out {d}/rep",
+        "fitness is 'abc'",  # the reason in the one error line, no warning before it
+        files=_store("UPDATE elites SET fitness = 'abc'"),
+    ),
     # servo calibration (issue 12): calibrate, gap, --servo-profile and the profile files
     case("calibrate-load-nan", "calibrate --id 1 --load nan@0.1 --out {d}/p.yaml", "--load: nan is not a finite"),
     case("calibrate-load-arm-negative", "calibrate --id 1 --load 0.2@-1 --out {d}/p.yaml", "--load: -1 is outside"),
@@ -428,22 +480,6 @@ CASES = [
 ]
 
 
-def _snapshot(root: Path) -> dict[str, str]:
-    """Every file and folder under root with a digest of its bytes (folders: 'dir')."""
-    out = {}
-    for p in sorted(root.rglob("*")):
-        rel = p.relative_to(root).as_posix()
-        if p.is_symlink():
-            out[rel] = "link:" + os.readlink(p)
-        elif p.is_dir():
-            out[rel] = "dir"
-        elif p.is_file():
-            out[rel] = hashlib.sha256(p.read_bytes()).hexdigest()
-        else:
-            out[rel] = "special"
-    return out
-
-
 @pytest.mark.parametrize("c", CASES, ids=[c.id for c in CASES])
 def test_every_bad_input_is_one_short_line_and_leaves_everything_as_it_was(
     c: Case, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
@@ -456,12 +492,12 @@ def test_every_bad_input_is_one_short_line_and_leaves_everything_as_it_was(
         else:
             (d / name).write_bytes(content.encode("utf-8", "surrogateescape"))
     monkeypatch.chdir(d)  # nothing may appear under ./runs or ./recordings either
-    before = _snapshot(d)
+    before = snapshot(d)
     result = run_main(*(a.replace("{d}", str(d)) for a in c.argv))
     line = assert_one_line_error(result, c.words)
     assert result.returncode == c.code, result
     assert len(line) <= MAX_LINE, f"{len(line)} characters"
-    assert _snapshot(d) == before
+    assert snapshot(d) == before
 
 
 def test_the_catalogue_covers_every_command_with_user_input() -> None:
