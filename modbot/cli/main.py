@@ -9,7 +9,8 @@ Every way out is one of the exit codes of docs/cli.md, the same for every comman
 error (ModbotError) prints its one line and exits with its code; Ctrl-C is 130; anything else
 is a bug in modbot: one line that says so and where its traceback was written (exit 1), or
 the traceback itself with MODBOT_DEBUG=1. SIGTERM is Ctrl-C from the first instruction on
-(`python -m modbot` installs its handler before importing anything else).
+(`modbot.cli.entry`, the console script and `python -m modbot`, installs its handler before
+importing anything else).
 """
 
 from __future__ import annotations

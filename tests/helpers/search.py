@@ -39,14 +39,19 @@ def store_contents(run_dir: Path) -> dict[str, list]:
         c.close()
 
 
+def evolve_args(
+    config: Path, out: Path, *, algorithm: str = "ea", seed: int = 1, workers: int = 1, quiet: bool = True
+) -> tuple[str, ...]:
+    """The arguments of `modbot evolve` of ``config`` into ``out`` on local workers."""
+    argv = ("evolve", "--algorithm", algorithm, "--config", str(config), "--seed", str(seed), "--out", str(out))
+    return (*argv, "--workers", str(workers), *(("--quiet",) if quiet else ()))
+
+
 def tiny_run(base: Path, algorithm: str = "map-elites", seed: int = 1) -> Path:
     """A real run of TINY (60 evaluations, about 2 s) in base/run; returns the run folder."""
     from helpers.cli import run_main
 
     out = base / "run"
-    result = run_main(
-        "evolve", "--algorithm", algorithm, "--config", write_config(base / "tiny.yaml"), "--seed", str(seed),
-        "--out", out, "--workers", "1", "--quiet",
-    )  # fmt: skip
+    result = run_main(*evolve_args(write_config(base / "tiny.yaml"), out, algorithm=algorithm, seed=seed))
     assert result.returncode == 0, result.stderr
     return out

@@ -92,6 +92,26 @@ def write_store(
     return run_dir
 
 
+def store_with_checkpoint(run_dir: Path, config: dict[str, Any], state: dict[str, Any]) -> Path:
+    """A map-elites store of one generation (RECORDS[0]) whose checkpoint is ``state``."""
+    from dataclasses import replace
+
+    with RunStore.create(run_dir, algorithm="map-elites", seed=1, config=config) as store:
+        store.commit_generation(replace(RECORDS[0], checkpoint=state))
+    return run_dir
+
+
+def committed_generations(run_dir: Path) -> int:
+    """How many generations a store (maybe being written, maybe not there yet) has committed."""
+    try:
+        c = sqlite3.connect(run_dir / "run.sqlite", timeout=1)
+        n = c.execute("SELECT COUNT(*) FROM generations").fetchone()[0]
+        c.close()
+        return int(n)
+    except sqlite3.Error:
+        return 0
+
+
 @contextmanager
 def edit(run_dir: Path) -> Iterator[sqlite3.Connection]:
     """Change a store behind modbot's back (what a user with sqlite3 can do)."""

@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 from helpers import assert_one_line_error, modbot_process, run_cli, wait_until
-from helpers.search import store_contents, write_config
+from helpers.search import evolve_args, store_contents, write_config
+from helpers.store import committed_generations
 from modbot.errors import StoreError
 from modbot.storage import RunStore
 
@@ -21,9 +22,7 @@ from modbot.storage import RunStore
 def test_each_algorithm_through_the_cli(tmp_path: Path, algorithm: str) -> None:
     cfg = write_config(tmp_path / "c.yaml", initial_population=30 if algorithm == "map-elites" else 20)
     out = tmp_path / "run"
-    r = run_cli(
-        "evolve", "--algorithm", algorithm, "--config", str(cfg), "--seed", "3", "--out", str(out), "--workers", "1"
-    )
+    r = run_cli(*evolve_args(cfg, out, algorithm=algorithm, seed=3, quiet=False))
     assert r.returncode == 0, r.stderr
     assert "evaluations" in r.stdout and str(out) in r.stdout and "QD-score" in r.stdout
     with RunStore.open(out) as store:
@@ -58,37 +57,11 @@ def test_each_algorithm_through_the_cli(tmp_path: Path, algorithm: str) -> None:
 
 def test_same_seed_same_store_with_one_and_two_workers(tmp_path: Path) -> None:
     cfg = write_config(tmp_path / "c.yaml", evaluations=80)
-    for w in ("1", "2"):
-        r = run_cli(
-            "evolve",
-            "--algorithm",
-            "nsga2",
-            "--config",
-            str(cfg),
-            "--seed",
-            "11",
-            "--out",
-            str(tmp_path / f"w{w}"),
-            "--workers",
-            w,
-            "--quiet",
-        )
+    for w in (1, 2):
+        r = run_cli(*evolve_args(cfg, tmp_path / f"w{w}", algorithm="nsga2", seed=11, workers=w))
         assert r.returncode == 0, r.stderr
     assert store_contents(tmp_path / "w1") == store_contents(tmp_path / "w2")
-    r = run_cli(
-        "evolve",
-        "--algorithm",
-        "nsga2",
-        "--config",
-        str(cfg),
-        "--seed",
-        "12",
-        "--out",
-        str(tmp_path / "other"),
-        "--workers",
-        "1",
-        "--quiet",
-    )
+    r = run_cli(*evolve_args(cfg, tmp_path / "other", algorithm="nsga2", seed=12))
     assert store_contents(tmp_path / "other")["evaluations"] != store_contents(tmp_path / "w1")["evaluations"]
 
 
@@ -115,61 +88,23 @@ def test_dask_local_cluster_matches_local_pool(tmp_path: Path) -> None:
     assert store_contents(tmp_path / "pool") == store_contents(tmp_path / "dask")
 
 
-def _committed_generations(out: Path) -> int:
-    try:
-        c = sqlite3.connect(out / "run.sqlite", timeout=1)
-        n = c.execute("SELECT COUNT(*) FROM generations").fetchone()[0]
-        c.close()
-        return int(n)
-    except sqlite3.Error:
-        return 0
-
-
 def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path: Path) -> None:
     cfg = write_config(tmp_path / "c.yaml", evaluations=300, evaluation={"warmup": 0.2, "duration": 1.0})
     ref = tmp_path / "reference"
-    r = run_cli(
-        "evolve",
-        "--algorithm",
-        "ea",
-        "--config",
-        str(cfg),
-        "--seed",
-        "9",
-        "--out",
-        str(ref),
-        "--workers",
-        "1",
-        "--quiet",
-    )
+    r = run_cli(*evolve_args(cfg, ref, seed=9))
     assert r.returncode == 0, r.stderr
 
     out = tmp_path / "killed"
-    proc = modbot_process(
-        "evolve",
-        "--algorithm",
-        "ea",
-        "--config",
-        cfg,
-        "--seed",
-        "9",
-        "--out",
-        out,
-        "--workers",
-        "1",
-        "--quiet",
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    proc = modbot_process(*evolve_args(cfg, out, seed=9), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         # Kill as soon as the store shows 4 committed generations: the run is then inside the
         # next one's evaluations (a generation is one transaction), wherever exactly.
-        wait_until(lambda: _committed_generations(out) >= 4 or proc.poll() is not None, "4 committed generations")
+        wait_until(lambda: committed_generations(out) >= 4 or proc.poll() is not None, "4 committed generations")
         assert proc.poll() is None, "the run ended before it could be killed"
     finally:
         proc.send_signal(signal.SIGKILL)  # the crash under test (or the clean-up of a failed wait)
         proc.wait()
-    committed = _committed_generations(out)
+    committed = committed_generations(out)
     assert 4 <= committed < 15, "the kill must interrupt the run part-way"
     before = store_contents(out)
     with RunStore.open(out) as store:
@@ -186,14 +121,12 @@ def test_sigkill_then_resume_equals_uninterrupted_run(tmp_path: Path) -> None:
     assert r.returncode == 0 and "already finished" in r.stdout
 
 
-def test_sigterm_keeps_committed_generations(tmp_path: Path) -> None:
+def test_sigterm_keepscommitted_generations(tmp_path: Path) -> None:
     cfg = write_config(tmp_path / "c.yaml", evaluations=400, evaluation={"warmup": 0.2, "duration": 1.0})
     out = tmp_path / "run"
-    proc = modbot_process(
-        "evolve", "--algorithm", "map-elites", "--config", cfg, "--seed", "2", "--out", out, "--workers", "1", "--quiet"
-    )
+    proc = modbot_process(*evolve_args(cfg, out, algorithm="map-elites", seed=2))
     try:
-        wait_until(lambda: _committed_generations(out) >= 2 or proc.poll() is not None, "2 committed generations")
+        wait_until(lambda: committed_generations(out) >= 2 or proc.poll() is not None, "2 committed generations")
         assert proc.poll() is None, "the run ended before it could be stopped"
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=120)
@@ -203,28 +136,11 @@ def test_sigterm_keeps_committed_generations(tmp_path: Path) -> None:
             proc.communicate()
     assert proc.returncode == 130
     assert "modbot evolve --resume --out" in err and "Traceback" not in err
-    assert _committed_generations(out) >= 2
+    assert committed_generations(out) >= 2
 
 
-def test_resume_refuses_changed_settings(tmp_path: Path, tiny_config: Path) -> None:
-    out = tmp_path / "run"
-    assert (
-        run_cli(
-            "evolve",
-            "--algorithm",
-            "ea",
-            "--config",
-            str(tiny_config),
-            "--seed",
-            "1",
-            "--out",
-            str(out),
-            "--workers",
-            "1",
-            "--quiet",
-        ).returncode
-        == 0
-    )
+def test_resume_refuses_changed_settings(finished_run: Path, tiny_config: Path) -> None:
+    out = finished_run
     r = run_cli("evolve", "--resume", "--out", str(out), "--seed", "2")
     assert r.returncode != 0 and "was started with --seed 1" in r.stderr
     r = run_cli("evolve", "--resume", "--out", str(out), "--algorithm", "nsga2")
@@ -233,7 +149,7 @@ def test_resume_refuses_changed_settings(tmp_path: Path, tiny_config: Path) -> N
     assert r.returncode != 0 and "already holds a run" in r.stderr
 
 
-def test_bad_stores_each_get_their_own_error_and_stay_unchanged(tmp_path: Path, tiny_config: Path) -> None:
+def test_bad_stores_each_get_their_own_error_and_stay_unchanged(tmp_path: Path, finished_run: Path) -> None:
     empty = tmp_path / "empty"
     empty.mkdir()
     assert_one_line_error(run_cli("evolve", "--resume", "--out", str(empty)), "no modbot run here")
@@ -255,24 +171,7 @@ def test_bad_stores_each_get_their_own_error_and_stay_unchanged(tmp_path: Path, 
     assert_one_line_error(run_cli("evolve", "--resume", "--out", str(foreign)), "not a modbot run store")
     assert (foreign / "run.sqlite").read_bytes() == before
 
-    newer = tmp_path / "newer"
-    assert (
-        run_cli(
-            "evolve",
-            "--algorithm",
-            "ea",
-            "--config",
-            str(tiny_config),
-            "--seed",
-            "1",
-            "--out",
-            str(newer),
-            "--workers",
-            "1",
-            "--quiet",
-        ).returncode
-        == 0
-    )
+    newer = finished_run
     c = sqlite3.connect(newer / "run.sqlite")
     c.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
     c.commit()

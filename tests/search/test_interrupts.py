@@ -111,7 +111,7 @@ _SIGTERM_AT_IMPORT = textwrap.dedent(
 )
 
 
-@pytest.mark.parametrize("module", ["modbot.cli.main", "modbot.cli.evolve", "numpy", "mujoco"])
+@pytest.mark.parametrize("module", ["modbot.cli.main", "modbot.cli.parsing", "modbot.cli.evolve", "numpy", "mujoco"])
 def test_sigterm_while_evolve_starts_is_exit_130_and_leaves_nothing(tmp_path: Path, module: str) -> None:
     cfg = write_config(tmp_path / "c.yaml")
     out = tmp_path / "run"

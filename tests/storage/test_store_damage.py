@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import zlib
 from collections.abc import Callable
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -14,7 +13,7 @@ import numpy as np
 import pytest
 
 from helpers import assert_one_line_error, run_main
-from helpers.store import RECORDS, edit, genome, write_store
+from helpers.store import genome, store_with_checkpoint, write_store
 from modbot.cli.main import main
 from modbot.config import resolve_config
 from modbot.errors import StoreError
@@ -23,6 +22,7 @@ from modbot.search.runner import EvolutionRun
 from modbot.storage import RunStore, open_archive
 
 Read = Callable[[RunStore], Any]
+Damage = Callable[..., Path]
 
 #: (SQL that damages the store, the reads it must break, what the message says)
 CASES: dict[str, tuple[str, list[Read], str]] = {
@@ -115,11 +115,9 @@ _PARAMS = {
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_damaged_rows_raise_store_error(store_dir: Path, case: str) -> None:
+def test_damaged_rows_raise_store_error(damage: Damage, case: str) -> None:
     sql, reads, message = CASES[case]
-    with edit(store_dir) as conn:
-        conn.execute(sql, _PARAMS.get(case, ()))
-    with RunStore.open(store_dir) as store:
+    with RunStore.open(damage(sql, _PARAMS.get(case, ()))) as store:
         for read in reads:
             with pytest.raises(StoreError) as info:
                 read(store)
@@ -127,19 +125,16 @@ def test_damaged_rows_raise_store_error(store_dir: Path, case: str) -> None:
             assert message in text and str(store.path) in text and "\n" not in text
 
 
-def test_a_damaged_genome_only_breaks_the_reads_that_need_it(store_dir: Path) -> None:
-    with edit(store_dir) as conn:
-        conn.execute("UPDATE elites SET genome = x'00' WHERE m = 3")
-    with RunStore.open(store_dir) as store:
+def test_a_damaged_genome_only_breaks_the_reads_that_need_it(damage: Damage) -> None:
+    with RunStore.open(damage("UPDATE elites SET genome = x'00' WHERE m = 3")) as store:
         assert store.elite_arrays().rows.shape == (4, 3)  # the analysis reads no genome
         assert set(store.elites(up_to_gen=0)) == {(1, 0), (2, 1)}  # the bad row is from generation 1
         assert len(store.generations()) == 3
 
 
-def test_the_cli_reports_a_damaged_row_in_one_line(store_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    with edit(store_dir) as conn:
-        conn.execute("UPDATE elites SET fitness = 'fast' WHERE m = 3")
-        conn.execute("UPDATE generations SET coverage = 'all' WHERE gen = 2")
+def test_the_cli_reports_a_damaged_row_in_one_line(damage: Damage, capsys: pytest.CaptureFixture[str]) -> None:
+    damage("UPDATE elites SET fitness = 'fast' WHERE m = 3")
+    store_dir = damage("UPDATE generations SET coverage = 'all' WHERE gen = 2")
     with pytest.raises(StoreError, match="run store is damaged"):
         open_archive(store_dir)
     for argv in (
@@ -153,10 +148,9 @@ def test_the_cli_reports_a_damaged_row_in_one_line(store_dir: Path, capsys: pyte
 
 
 def test_the_report_skips_a_damaged_run_with_a_warning(
-    store_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    damage: Damage, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    with edit(store_dir) as conn:
-        conn.execute("UPDATE population SET m = 'x' WHERE gen = 0 AND m = 1")
+    store_dir = damage("UPDATE population SET m = 'x' WHERE gen = 0 AND m = 1")
     # the only run is damaged: one line (issue 18), which says why
     result = run_main("report", store_dir, "--out", tmp_path / "rep")
     assert result.returncode != 0 and not (tmp_path / "rep").exists()
@@ -188,8 +182,7 @@ def test_a_damaged_checkpoint_repertoire_is_an_unreadable_checkpoint(tmp_path: P
     }
     bad = [genome_to_dict(genome()) if v == "GENOME" else v for v in row]
     for name, rep in (("good", [good]), ("bad", [bad])):
-        with RunStore.create(tmp_path / name, algorithm="map-elites", seed=1, config=cfg.to_dict()) as store:
-            store.commit_generation(replace(RECORDS[0], checkpoint={**state, "repertoire": rep}))
+        store_with_checkpoint(tmp_path / name, cfg.to_dict(), {**state, "repertoire": rep})
     with RunStore.open(tmp_path / "good") as store:
         run = EvolutionRun(cfg, 1, store)
         assert run.resumed_from == 0 and run.repertoire.state() == [good] and run.repertoire.max_modules == 5
