@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from modbot.analysis.tables import Table
-from modbot.errors import ModbotError
+from modbot.errors import ModbotError, one_line
 from modbot.storage import STORE_NAME, Measurement, RunStore, read_measurements
 
 if TYPE_CHECKING:
@@ -75,7 +75,8 @@ def servo_text(profile: dict[str, Any] | None) -> str:
     before, after = fit.get("rms_before"), fit.get("rms_after")
     numbers = isinstance(before, (int, float)) and isinstance(after, (int, float))
     rms = f" (fit RMS {before:.4f} -> {after:.4f} rad)" if numbers else ""
-    return f"calibrated profile {profile.get('source') or 'inline'}{rms}"
+    source = one_line(str(profile.get("source") or "inline"), 200)  # text from a store: one short line
+    return f"calibrated profile {source}{rms}"
 
 
 def run_servo_text(run_dir: Path) -> str:

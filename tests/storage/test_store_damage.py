@@ -189,3 +189,22 @@ def test_a_damaged_checkpoint_repertoire_is_an_unreadable_checkpoint(tmp_path: P
     with RunStore.open(tmp_path / "bad") as store, pytest.raises(StoreError) as info:
         EvolutionRun(cfg, 1, store)
     assert "checkpoint of generation 0 is unreadable" in str(info.value) and problem in str(info.value)
+
+
+def test_text_from_a_store_reaches_the_terminal_as_one_line(damage: Damage, capsys: pytest.CaptureFixture[str]) -> None:
+    """SQLite keeps line breaks in text (an edited stop_reason, an error message with the
+    offending SQL on its own line): the terminal gets one line per message."""
+    from modbot.cli.lines import say, warn
+
+    damage("UPDATE meta SET value = 'finished' WHERE key = 'status'")
+    run = damage("INSERT INTO meta VALUES ('stop_reason', 'reached\nmodbot: error: forged')")
+    result = run_main("show", run)
+    assert result.returncode == 0, result.stderr
+    assert "stopped    reached modbot: error: forged" in result.stdout
+    assert not any(line.startswith("modbot: error") for line in result.stdout.splitlines())
+    say("modbot: error: near line 1:\nSELECT x\n^")
+    warn("skipped r: malformed\nschema")
+    assert (
+        capsys.readouterr().err
+        == "modbot: error: near line 1: SELECT x ^\nmodbot: warning: skipped r: malformed schema\n"
+    )
