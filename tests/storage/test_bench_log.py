@@ -102,7 +102,10 @@ def test_a_damaged_log_is_read_value_by_value_and_is_one_line(tmp_path: Path, ca
     with pytest.raises(StoreError) as info:
         read_measurements(run)
     assert f"{run / BENCH_LOG_NAME}: bench log is damaged" in str(info.value) and words in str(info.value)
-    for argv in (("gap", "--run", run), ("report", run, "--out", tmp_path / "rep")):
+    commands = [("gap", "--run", run)]
+    if case == "recorded-huge":  # the report reads the log through the same reader: once is enough
+        commands.append(("report", run, "--out", tmp_path / "rep", "--no-gifs"))
+    for argv in commands:
         result = run_main(*argv)
         assert result.returncode == 2
         assert_one_line_error(result, "bench log is damaged", words)
