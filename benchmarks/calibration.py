@@ -34,7 +34,7 @@ from modbot.control.wave import WaveController
 from modbot.hardware.control_tables import get_model
 from modbot.hardware.dynamixel.config import parse_hardware_config
 from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
-from modbot.hardware.playback.loop import play
+from modbot.hardware.playback.loop import PlayOptions, play
 from modbot.simulation.servo import shipped_servo
 from modbot.simulation.servo_bench import bench_model, simulate_bench
 
@@ -87,7 +87,9 @@ def case(model: str, dynamics: dict[str, float], seconds: float, evaluations: in
     total = time.perf_counter() - began
     bus = config.make_bus("bench0", factory, clock=clock)
     with bus:
-        log = play(bus, WaveController(np.array([HELD_OUT])), 10.0, control_rate_hz=50.0, ramp_speed=2.0)
+        log = play(
+            bus, WaveController(np.array([HELD_OUT])), PlayOptions(duration=10.0, control_rate_hz=50.0, ramp_speed=2.0)
+        )
     held = BenchRecord.from_log(log, 1, model)
     out = {}
     for name, params in (("before", shipped_servo()), ("after", result.profile.actuator)):

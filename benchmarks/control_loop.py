@@ -27,9 +27,9 @@ import numpy as np
 from modbot.control.wave import WaveController
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import get_model
-from modbot.hardware.dynamixel.bus import DynamixelBus
+from modbot.hardware.dynamixel.bus import BusSettings, DynamixelBus
 from modbot.hardware.playback.budget import bus_budget, plan_rate
-from modbot.hardware.playback.loop import play
+from modbot.hardware.playback.loop import PlayOptions, play
 
 REQUESTED_HZ = 50.0
 CASES = [(m, n, lat) for m in ("AX-18A", "XL430-W250") for n in (4, 12) for lat in (1.0, 16.0)]
@@ -53,14 +53,17 @@ def _case(model: str, n: int, latency_ms: float, seconds: float) -> dict[str, fl
         bus = DynamixelBus(
             port,
             [ServoChannel(i, spec) for i in range(1, n + 1)],
-            latency_ms=latency_ms,
-            reply_timeout_ms=2 * latency_ms + 40.0,
+            BusSettings(latency_ms=latency_ms, reply_timeout_ms=2 * latency_ms + 40.0),
         )
         controller = WaveController(np.array([[0.4, 2.0, 0.3 * k, 0.0] for k in range(n)]))
         out: dict[str, float] = {"predicted": plan.rate_hz, "reads": plan.reads_per_tick}
         with bus:
             for mode, rate, reads in (("planned", plan.rate_hz, plan.reads_per_tick), ("forced", REQUESTED_HZ, n)):
-                log = play(bus, controller, seconds, control_rate_hz=rate, reads_per_tick=reads, ramp_speed=50.0)
+                log = play(
+                    bus,
+                    controller,
+                    PlayOptions(duration=seconds, control_rate_hz=rate, reads_per_tick=reads, ramp_speed=50.0),
+                )
                 assert log.rate is not None
                 out[f"{mode}_hz"] = log.rate.achieved_hz
                 out[f"{mode}_p99"] = log.rate.p99_ms

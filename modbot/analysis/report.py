@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -145,31 +146,7 @@ def build_report(
         "fitness), runs that filled each cell, mean best fitness per filled cell; hatched = infeasible "
         "(m + j > max modules), white = never filled.",
     )
-    add(
-        "qd_score",
-        F.band_figure(bands["qd_score"], "QD-score (sum of elite fitness, m)", "QD-score"),
-        "QD-score over evaluations",
-        f"Sum of the fitness of the repertoire's elites; {ci}.",
-    )
-    add(
-        "coverage",
-        F.band_figure(bands["coverage"], "Cumulative coverage", "Coverage", percent=True),
-        "Coverage over evaluations",
-        f"Filled cells of the repertoire / feasible cells; {ci}.",
-    )
-    add(
-        "modules_total",
-        F.module_histograms(groups, ["total"]),
-        "Robot size in the population",
-        "Distribution of m + j in the population over time, all runs pooled; each bar normalised to one.",
-    )
-    add(
-        "modules_split",
-        F.module_histograms(groups, ["m", "j"]),
-        "Module types in the population",
-        "Distribution of non-movable (m) and joint (j) module counts in the population over time, "
-        "all runs pooled; each bar normalised to one.",
-    )
+    _population_figures(add, bands, groups, ci)
 
     stats = compute_statistics(finals, {a: display_name(a) for a in groups})
     absent = {a: len(rs) for a, rs in missing.items() if rs}
@@ -187,6 +164,25 @@ def build_report(
     for t in tables:
         files.extend(t.write(tab_dir))
 
+    intro = _intro(runs, groups, at, missing, servo_lines)
+    warnings = [f"{s.path}: {s.reason}" for s in skipped]
+    clips = media(runs, fig_dir, warn) if media is not None else []
+    files += [fig_dir / c.file for c in clips]
+    title = "modbot report"
+    write_markdown(out / "report.md", title, intro, figures, tables, stats.notes, warnings, clips)
+    write_html(out / "report.html", title, intro, figures, tables, stats.notes, warnings, fig_dir, clips)
+    files += [out / "report.md", out / "report.html"]
+    return Report(out, runs, skipped, at, figures, tables, stats, heat, files, missing, clips)
+
+
+def _intro(
+    runs: Sequence[RunData],
+    groups: dict[str, list[RunData]],
+    at: int,
+    missing: dict[str, list[RunData]],
+    servo_lines: list[str],
+) -> list[str]:
+    """The report's opening paragraphs: what was compared, how, and what is left out."""
     n_running = sum(not r.finished for r in runs)
     intro = [
         f"{len(runs)} runs of {len(groups)} algorithm(s): "
@@ -221,11 +217,35 @@ def build_report(
         "result without a simulation (per run: the simulated and reused columns of the runs table). "
         "Children reused: " + ", ".join(shares) + "."
     )
-    warnings = [f"{s.path}: {s.reason}" for s in skipped]
-    clips = media(runs, fig_dir, warn) if media is not None else []
-    files += [fig_dir / c.file for c in clips]
-    title = "modbot report"
-    write_markdown(out / "report.md", title, intro, figures, tables, stats.notes, warnings, clips)
-    write_html(out / "report.html", title, intro, figures, tables, stats.notes, warnings, fig_dir, clips)
-    files += [out / "report.md", out / "report.html"]
-    return Report(out, runs, skipped, at, figures, tables, stats, heat, files, missing, clips)
+    return intro
+
+
+def _population_figures(
+    add: Callable[[str, object, str, str], None], bands: dict[str, Any], groups: dict[str, list[RunData]], ci: str
+) -> None:
+    """QD-score and coverage over evaluations, and the population's module counts."""
+    add(
+        "qd_score",
+        F.band_figure(bands["qd_score"], "QD-score (sum of elite fitness, m)", "QD-score"),
+        "QD-score over evaluations",
+        f"Sum of the fitness of the repertoire's elites; {ci}.",
+    )
+    add(
+        "coverage",
+        F.band_figure(bands["coverage"], "Cumulative coverage", "Coverage", percent=True),
+        "Coverage over evaluations",
+        f"Filled cells of the repertoire / feasible cells; {ci}.",
+    )
+    add(
+        "modules_total",
+        F.module_histograms(groups, ["total"]),
+        "Robot size in the population",
+        "Distribution of m + j in the population over time, all runs pooled; each bar normalised to one.",
+    )
+    add(
+        "modules_split",
+        F.module_histograms(groups, ["m", "j"]),
+        "Module types in the population",
+        "Distribution of non-movable (m) and joint (j) module counts in the population over time, "
+        "all runs pooled; each bar normalised to one.",
+    )

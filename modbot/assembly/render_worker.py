@@ -134,6 +134,20 @@ def _draw_legend(draw: Any, entries: list[tuple[str, tuple[float, ...]]], height
     return out
 
 
+def _axis_labels(draw: Any, camera: Any, deco: dict[str, Any]) -> list[dict[str, Any]]:
+    """The axis names just beyond each axis's tip; their places, for the manifest."""
+    from modbot.viewing.overlay import label, to_rgb
+
+    axes = []
+    tips = camera.project(np.array(list(deco["axes"].values())))
+    origin_xy = camera.project(deco["origin"][None])[0]
+    for (name, _), xy in zip(deco["axes"].items(), tips):
+        out = xy + 14.0 * (xy - origin_xy) / max(1.0, float(np.linalg.norm(xy - origin_xy)))
+        label(draw, (out[0], out[1]), name, size=13, fill=(255, 255, 255), outline=to_rgb(AXIS_RGBA[name]))
+        axes.append({"axis": name, "xy": [float(out[0]), float(out[1])]})
+    return axes
+
+
 def _overlay(
     pixels: np.ndarray,
     camera: Any,
@@ -208,13 +222,7 @@ def _overlay(
                 "label_xy": [float(spot[0]), float(spot[1])],
             }
         )
-    axes = []
-    tips = camera.project(np.array(list(deco["axes"].values())))
-    origin_xy = camera.project(deco["origin"][None])[0]
-    for (name, _), xy in zip(deco["axes"].items(), tips):
-        out = xy + 14.0 * (xy - origin_xy) / max(1.0, float(np.linalg.norm(xy - origin_xy)))
-        label(draw, (out[0], out[1]), name, size=13, fill=(255, 255, 255), outline=to_rgb(AXIS_RGBA[name]))
-        axes.append({"axis": name, "xy": [float(out[0]), float(out[1])]})
+    axes = _axis_labels(draw, camera, deco)
     _start, end, direction = deco["front"]
     front_xy = camera.project(end[None])[0]
     label(draw, (front_xy[0], front_xy[1] - 14), "front", size=13, fill=(255, 248, 230), outline=to_rgb(FRONT_RGBA))

@@ -29,7 +29,7 @@ from modbot.hardware.dynamixel.link import SerialFactory
 from modbot.hardware.errors import BusMismatchError, HardwareConfigError
 from modbot.hardware.pacing import Clock
 from modbot.hardware.playback.budget import bus_budget, plan_rate
-from modbot.hardware.playback.loop import play
+from modbot.hardware.playback.loop import PlayOptions, play
 from modbot.simulation.servo import ServoParams, shipped_servo
 from modbot.simulation.servo_bench import Load, bench_model, simulate_bench
 from modbot.userfiles import write_output
@@ -100,13 +100,15 @@ def excite(
             log = play(
                 bus,
                 motion,
-                motion.duration,
-                control_rate_hz=plan.rate_hz,
-                ramp_speed=ramp_speed,
-                expected={servo_id: config.model},
-                limits=config.safety_limits,
-                on_info=on_info,
-                on_warning=on_warning,
+                PlayOptions(
+                    duration=motion.duration,
+                    control_rate_hz=plan.rate_hz,
+                    ramp_speed=ramp_speed,
+                    expected={servo_id: config.model},
+                    limits=config.safety_limits,
+                    on_info=on_info,
+                    on_warning=on_warning,
+                ),
             )
     except BusMismatchError as exc:  # the bus's words are about a robot; this is one servo on a bench
         raise BusMismatchError(

@@ -20,7 +20,7 @@ from modbot.genome.library import load_library
 from modbot.hardware.bus import ServoBus
 from modbot.hardware.errors import LimitExceededError
 from modbot.hardware.playback.limits import SafetyLimits, preflight
-from modbot.hardware.playback.loop import hold_pose, ramp_to, release_after_error
+from modbot.hardware.playback.loop import hold_pose, ramp_to, release_after_error, release_or_say, torque_ending
 from modbot.hardware.playback.signals import StopSignals
 from modbot.simulation.phenotype import PlacedModule
 
@@ -145,9 +145,9 @@ def check_on_bus(
                 hold_pose(bus, hold_s)
                 if step.joint is not None:
                     ramp_to(bus, zero, speed, MOVE_PERIOD)
-        except BaseException as exc:
+        except BaseException as exc:  # noqa: BLE001 - released, then re-raised with who may hold torque
             StopSignals.hold()
             release_after_error(bus, exc)
-            raise
+            raise torque_ending(bus, exc, "during the pose check") from None
         StopSignals.hold()
-        bus.release_torque()
+        release_or_say(bus)

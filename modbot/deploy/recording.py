@@ -170,16 +170,19 @@ class PlayRecorder:
 
     # --- per tick -----------------------------------------------------------------------
     def joint_tick(self, t: float, commanded: np.ndarray, state: JointState) -> None:
-        """One tick sent and read (joints not read this tick are NaN in `state`)."""
-        self._add(t, commanded, state.position, state.load, state.voltage, state.temperature, failed=False)
+        """One tick sent and read (joints not read this tick are NaN in `state`). The measured
+        streams are stamped when each joint was read (`state.sampled`, the wave's time, where
+        the play knows it), the commanded one at `t`."""
+        sampled = state.sampled if state.sampled is not None else np.full(len(self._joint_names), np.nan)
+        self._add(t, commanded, state.position, state.load, state.voltage, state.temperature, sampled, failed=False)
 
     def gap(self, t: float, commanded: np.ndarray) -> None:
         """One tick sent whose read-back failed: a gap in the measured streams."""
         nan = np.full(len(self._joint_names), np.nan)
-        self._add(t, commanded, nan, nan, nan, nan, failed=True)
+        self._add(t, commanded, nan, nan, nan, nan, nan, failed=True)
 
     def _add(self, t: float, commanded: np.ndarray, *measured: np.ndarray, failed: bool) -> None:
-        position, load, voltage, temperature = measured
+        position, load, voltage, temperature, sampled = measured
         self._joints.add(
             t,
             commanded=commanded,
@@ -187,6 +190,7 @@ class PlayRecorder:
             load=load,
             voltage=voltage,
             temperature=temperature,
+            sampled=sampled,
             failed=np.array([1.0 if failed else 0.0]),
         )
         self._walls.append(time.time())
@@ -200,8 +204,11 @@ class PlayRecorder:
         if len(self._poses.times) >= self.chunk_ticks:
             self._flush_poses()
 
-    def _index(self, rows: np.ndarray) -> list[rr.TimeColumn]:
+    def _index(self, rows: np.ndarray, stamps: np.ndarray | None = None) -> list[rr.TimeColumn]:
+        """The timelines of these rows: the tick's time, or `stamps` (per row) where finite."""
         times = np.asarray(self._joints.times)[rows]
+        if stamps is not None:
+            times = np.where(np.isfinite(stamps[rows]), stamps[rows], times)
         index = [rr.TimeColumn(TIMELINE, duration=times)]
         if self.wall_clock:
             index.append(rr.TimeColumn(WALL_CLOCK, timestamp=np.asarray(self._walls)[rows]))
@@ -213,8 +220,9 @@ class PlayRecorder:
             return
         every = np.ones(len(buf.times), dtype=bool)
         failed = np.vstack(buf.rows["failed"])[:, 0] > 0
+        sampled = np.vstack(buf.rows["sampled"])
         for stream, rows in buf.rows.items():
-            if stream == "failed":
+            if stream in ("failed", "sampled"):
                 continue
             values = np.vstack(rows)
             if stream in ("load", "voltage", "temperature") and np.isnan(values).all():
@@ -225,7 +233,7 @@ class PlayRecorder:
                     continue
                 self.rec.send_columns(
                     f"{self.root}/joints/{name}/{stream}",
-                    indexes=self._index(keep),
+                    indexes=self._index(keep, None if stream == "commanded" else sampled[:, k]),
                     columns=rr.Scalars.columns(scalars=values[keep, k]),
                 )
         self.rec.send_columns(

@@ -32,7 +32,7 @@ from modbot.hardware.dynamixel.link import SerialFactory
 from modbot.hardware.pacing import Clock
 from modbot.hardware.playback.budget import RatePlan, bus_budget, plan_rate
 from modbot.hardware.playback.clipping import gait_clipping
-from modbot.hardware.playback.loop import PlaybackLog, play
+from modbot.hardware.playback.loop import PlaybackLog, PlayOptions, play
 from modbot.hardware.playback.signals import StopSignals
 from modbot.hardware.playback.tracking import JointTracking, errors, track
 from modbot.simulation.builder import build_model
@@ -168,16 +168,18 @@ def play_on_hardware(
                 log = play(
                     bus,
                     WaveController(robot.wave_params()),
-                    duration,
-                    control_rate_hz=bench.plan.rate_hz,
-                    reads_per_tick=bench.plan.reads_per_tick,
-                    ramp_speed=ramp_speed,
-                    expected=expected_models(robot),
-                    on_tick=recorder.joint_tick,
-                    on_gap=recorder.gap,
-                    limits=config.safety_limits,
-                    on_warning=on_warning,
-                    on_info=on_info,
+                    PlayOptions(
+                        duration=duration,
+                        control_rate_hz=bench.plan.rate_hz,
+                        reads_per_tick=bench.plan.reads_per_tick,
+                        ramp_speed=ramp_speed,
+                        expected=expected_models(robot),
+                        on_tick=recorder.joint_tick,
+                        on_gap=recorder.gap,
+                        limits=config.safety_limits,
+                        on_warning=on_warning,
+                        on_info=on_info,
+                    ),
                 )
             ids = [c.servo_id for c in bench.channels]
             tracking = track(log, ids)
@@ -251,11 +253,13 @@ def play_in_simulation(
                 log = play(
                     bus,
                     WaveController(robot.wave_params()),
-                    duration,
-                    control_rate_hz=rate,
-                    ramp_speed=ramp_speed or float("inf"),
-                    expected=expected_models(robot),
-                    on_tick=on_tick,
+                    PlayOptions(
+                        duration=duration,
+                        control_rate_hz=rate,
+                        ramp_speed=ramp_speed or float("inf"),
+                        expected=expected_models(robot),
+                        on_tick=on_tick,
+                    ),
                 )
         finally:
             StopSignals.hold()

@@ -41,7 +41,10 @@ class JointState:
     """Measured state of every joint, in channel order; NaN where a backend cannot measure.
 
     position: rad; load: signed fraction of the servo's maximum (-1..1); voltage: V;
-    temperature: deg C; time: robot time (s) since the bus was opened.
+    temperature: deg C; time: robot time (s) since the bus was opened. sampled, where the
+    backend knows it: when each joint's values were sampled (s, on the same clock as `time`;
+    the playback loop hands `on_tick` the wave's time instead), NaN where not read; a retried
+    read is stamped with the try that answered.
     """
 
     position: np.ndarray
@@ -49,6 +52,7 @@ class JointState:
     voltage: np.ndarray
     temperature: np.ndarray
     time: float = float("nan")
+    sampled: np.ndarray | None = None
 
     @classmethod
     def unmeasured(cls, n: int, time: float = float("nan")) -> JointState:
@@ -167,8 +171,14 @@ class ServoBus(abc.ABC):
         def masked(values: np.ndarray) -> np.ndarray:
             return np.where(keep, values, np.nan)
 
+        sampled = None if state.sampled is None else masked(state.sampled)
         return JointState(
-            masked(state.position), masked(state.load), masked(state.voltage), masked(state.temperature), state.time
+            masked(state.position),
+            masked(state.load),
+            masked(state.voltage),
+            masked(state.temperature),
+            state.time,
+            sampled,
         )
 
     def sample_times(self, started: float, ended: float, joints: Sequence[int]) -> np.ndarray:

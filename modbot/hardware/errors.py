@@ -11,7 +11,15 @@ class PortError(HardwareError):
 
 
 class CommError(HardwareError):
-    """A servo did not answer correctly within the bounded number of tries."""
+    """A servo did not answer correctly within the bounded number of tries.
+
+    servo_id names the servo that failed when one did (a read, an acknowledged write), so the
+    playback loop can count failures per servo; None for a failure of the bus as a whole.
+    """
+
+    def __init__(self, message: str, servo_id: int | None = None) -> None:
+        super().__init__(message)
+        self.servo_id = servo_id
 
 
 class ServoFaultError(HardwareError):

@@ -4,6 +4,7 @@ evolve -> cells -> assemble -> play on a pty-emulated Dynamixel bus -> .rrd -> t
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 from collections.abc import Iterator
 from pathlib import Path
@@ -13,10 +14,10 @@ import pytest
 import yaml
 
 from helpers import CliResult, assert_one_line_error, run_cli
-from helpers.hardware import CROSS_PROCESS_REPLY_TIMEOUT_MS, bench_config
+from helpers.hardware import TorqueLog, bench_config, pty_bench
 from modbot.assembly.robot_file import load_robot_file
 from modbot.deploy.recording import read_root_path
-from modbot.hardware.emulator import EmulatedBus, PtyEmulator
+from modbot.hardware.emulator import PtyEmulator
 from modbot.storage import RunStore
 
 TINY = {"evaluations": 80, "initial_population": 40, "batch_size": 20, "evaluation": {"warmup": 0.2, "duration": 0.6}}
@@ -66,48 +67,17 @@ def assembled(run: Path) -> tuple[Path, Path]:
     return run, out / "robot.yaml"
 
 
-class _TorqueLog:
-    """Records every torque-enable write the emulated servos receive."""
-
-    def __init__(self, bus: EmulatedBus) -> None:
-        self.writes: list[tuple[int, int]] = []
-        for servo in bus.servos:
-            address = servo.model.table["torque_enable"][0]
-            original = servo.write
-
-            def write(addr: int, data: bytes, servo=servo, original=original, address=address) -> None:
-                if addr <= address < addr + len(data):
-                    self.writes.append((servo.servo_id, data[address - addr]))
-                original(addr, data)
-
-            servo.write = write  # type: ignore[method-assign]
-
-
-def _hardware_config(path: Path, ids: list[int], model: str = "AX-18A") -> Path:
-    path.write_text(
-        yaml.safe_dump(
-            {
-                "port": "/dev/null-replaced-by---port",
-                "baudrate": 1000000,
-                "protocol": 1,
-                "model": model,
-                "control_rate_hz": 50,
-                "retries": 2,
-                "latency_ms": 1,  # the budget's adapter latency; the window for a loaded machine:
-                "reply_timeout_ms": CROSS_PROCESS_REPLY_TIMEOUT_MS,
-                "servos": [{"id": i, "inverted": False, "offset": 0.0} for i in ids],
-            }
-        )
-    )
-    return path
-
-
 @pytest.fixture
-def emulator(assembled: tuple[Path, Path], no_gc_pauses: None) -> Iterator[tuple[PtyEmulator, _TorqueLog, list[int]]]:
-    robot = load_robot_file(assembled[1])
-    ids = list(robot.servo_ids)
-    with PtyEmulator(EmulatedBus.with_ids(ids, "AX-18A")) as emu:
-        yield emu, _TorqueLog(emu.bus), ids
+def emulator(assembled: tuple[Path, Path], no_gc_pauses: None) -> Iterator[tuple[PtyEmulator, TorqueLog, list[int]]]:
+    ids = list(load_robot_file(assembled[1]).servo_ids)
+    with pty_bench(ids) as (emu, torque):
+        yield emu, torque, ids
+
+
+def _play_on(robot: Path, port: str, config: Path, recording: Path, *extra: str, cwd: Path) -> CliResult:
+    """`modbot play` of a robot file on a bench, as a user runs it."""
+    args = ("play", "--robot", str(robot), "--port", port, "--hardware", str(config), "--rerun", str(recording))
+    return cli(*args, *extra, cwd=cwd)
 
 
 def test_cells_lists_the_store(run: Path) -> None:
@@ -132,28 +102,13 @@ def test_assemble_writes_guide_robot_file_and_picture(assembled: tuple[Path, Pat
 def test_play_on_the_emulated_bus_end_to_end(assembled, emulator, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     home, robot_path = assembled
     emu, torque, ids = emulator
-    hw = _hardware_config(tmp_path / "bench.yaml", ids)
+    hw = bench_config(tmp_path / "bench.yaml", ids)
     rec = tmp_path / "real.rrd"
-    r = cli(
-        "play",
-        "--robot",
-        str(robot_path),
-        "--port",
-        emu.port,
-        "--hardware",
-        str(hw),
-        "--duration",
-        "1.0",
-        "--ramp-speed",
-        "20",
-        "--rerun",
-        str(rec),
-        cwd=home,
-    )
+    r = _play_on(robot_path, emu.port, hw, rec, "--duration", "1.0", "--ramp-speed", "20", cwd=home)
     assert r.returncode == 0, r.stderr
     assert "torque released" in r.stdout
     # torque went on for every servo, and is off on every servo now
-    assert {sid for sid, v in torque.writes if v == 1} == set(ids)
+    assert torque.switched_on() == set(ids)
     assert emu.bus.torque_states() == dict.fromkeys(ids, False)
     assert torque.writes[-1][1] == 0
     # the goals moved the servos off their centre
@@ -171,9 +126,15 @@ def test_play_on_the_emulated_bus_end_to_end(assembled, emulator, tmp_path: Path
     rows: dict[str, int] = {}
     for chunk in RrdReader(rec).stream().collect().stream():
         rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+    # every tick sent is recorded, read or a gap: as many as the play says it sent (50 at
+    # 50 Hz for 1 s on an idle machine; a busy one drops late slots, the wave ends on time)
+    played = re.search(r"(\d+) control ticks played \((\d+) failed\)", r.stdout)
+    assert played is not None, r.stdout
+    sent = int(played.group(1)) + int(played.group(2))
+    assert 0 < sent <= 50
     for i in ids:
-        assert rows[f"/real/joints/id{i}/commanded"] == 50
-        assert rows[f"/real/joints/id{i}/measured"] == 50
+        assert rows[f"/real/joints/id{i}/commanded"] == sent
+        assert rows[f"/real/joints/id{i}/measured"] == sent
     assert rows["/real/robot/structure"] == 1
 
 
@@ -181,22 +142,9 @@ def test_play_on_the_emulated_bus_end_to_end(assembled, emulator, tmp_path: Path
 def test_missing_servo_nothing_moves(assembled, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     home, robot_path = assembled
     ids = list(load_robot_file(robot_path).servo_ids)
-    with PtyEmulator(EmulatedBus.with_ids(ids[:-1], "AX-18A")) as emu:
-        torque = _TorqueLog(emu.bus)
-        r = cli(
-            "play",
-            "--robot",
-            str(robot_path),
-            "--port",
-            emu.port,
-            "--hardware",
-            str(_hardware_config(tmp_path / "b.yaml", ids)),
-            "--duration",
-            "0.5",
-            "--rerun",
-            str(tmp_path / "m.rrd"),
-            cwd=home,
-        )
+    with pty_bench(ids[:-1]) as (emu, torque):
+        config = bench_config(tmp_path / "b.yaml", ids)
+        r = _play_on(robot_path, emu.port, config, tmp_path / "m.rrd", "--duration", "0.5", cwd=home)
         assert_one_line_error(r, f"missing ID {ids[-1]}")
         assert not any(v == 1 for _, v in torque.writes), "torque must never come on"
         assert all(emu.bus.servo(i).get("goal_position") == 512 for i in ids[:-1])
@@ -206,22 +154,9 @@ def test_missing_servo_nothing_moves(assembled, tmp_path: Path) -> None:  # type
 def test_wrong_model_nothing_moves(assembled, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
     home, robot_path = assembled
     ids = list(load_robot_file(robot_path).servo_ids)
-    with PtyEmulator(EmulatedBus.with_ids(ids, "AX-12A")) as emu:
-        torque = _TorqueLog(emu.bus)
-        r = cli(
-            "play",
-            "--robot",
-            str(robot_path),
-            "--port",
-            emu.port,
-            "--hardware",
-            str(_hardware_config(tmp_path / "b.yaml", ids)),
-            "--duration",
-            "0.5",
-            "--rerun",
-            str(tmp_path / "w.rrd"),
-            cwd=home,
-        )
+    with pty_bench(ids, "AX-12A") as (emu, torque):
+        config = bench_config(tmp_path / "b.yaml", ids)
+        r = _play_on(robot_path, emu.port, config, tmp_path / "w.rrd", "--duration", "0.5", cwd=home)
         assert_one_line_error(r, f"ID {ids[0]} is AX-12A, expected AX-18A")
         assert not any(v == 1 for _, v in torque.writes)
 
@@ -273,15 +208,14 @@ def test_a_cell_plays_on_xl430_servos_the_hardware_config_names(run: Path, tmp_p
     robot = load_robot_file(out / "robot.yaml")
     ids = list(robot.servo_ids)
     config = bench_config(tmp_path / "xl.yaml", ids, "XL430-W250")
-    with PtyEmulator(EmulatedBus.with_ids(ids, "XL430-W250")) as emu:
-        torque = _TorqueLog(emu.bus)
+    with pty_bench(ids, "XL430-W250") as (emu, torque):
         r = cli(
             "play", f"{m},{j}", "--run", "runs/me", "--hardware", str(config), "--port", emu.port,
             "--duration", "0.5", "--ramp-speed", "20", "--rerun", str(tmp_path / "xl.rrd"), cwd=run,
         )  # fmt: skip
         assert r.returncode == 0, r.stderr
         assert "protocol 2.0" in r.stdout and "one SYNC_READ" in r.stdout  # the budget, before anything moved
-        assert {sid for sid, v in torque.writes if v == 1} == set(ids)
+        assert torque.switched_on() == set(ids)
         assert emu.bus.torque_states() == dict.fromkeys(ids, False)
         assert any(emu.bus.servo(i).get("goal_position") != 2048 for i in ids)
 
@@ -315,15 +249,14 @@ def test_the_assembly_check_as_pictures_and_on_the_bench(assembled, tmp_path: Pa
     assert all(np.abs(p - pictures[0]).mean() > 0.5 for p in pictures[1:])  # each pose looks different
     assert r.stdout.count("to +30°") == len(robot.joints) and "guide step" in r.stdout
     ids = list(robot.servo_ids)
-    with PtyEmulator(EmulatedBus.with_ids(ids, "AX-18A")) as emu:
-        torque = _TorqueLog(emu.bus)
+    with pty_bench(ids) as (emu, torque):
         check = cli(
             "pose", "--robot", str(robot_path), "--port", emu.port, "--hardware",
             str(bench_config(tmp_path / "b.yaml", ids)), "--hold", "0.1", "--speed", "5", cwd=home,
         )  # fmt: skip
         assert check.returncode == 0, check.stderr
         assert "torque released" in check.stdout and check.stdout.count("pose ") >= len(ids) + 1
-        assert {sid for sid, v in torque.writes if v == 1} == set(ids)
+        assert torque.switched_on() == set(ids)
         assert emu.bus.torque_states() == dict.fromkeys(ids, False)
         # each servo went to +30 degrees (its goal register) at some point
         plus30 = 512 + round(np.radians(30) / emu.bus.servo(ids[0]).model.rad_per_tick)

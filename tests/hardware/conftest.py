@@ -11,7 +11,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from helpers.hardware import fake_pacer
+from helpers.hardware import dynamixel_bus, fake_pacer
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import get_model
 from modbot.hardware.dynamixel.bus import DynamixelBus
@@ -37,14 +37,14 @@ def xl_pty() -> Iterator[PtyEmulator]:
 
 def _pty_bus(emu: PtyEmulator, ids: list[int], model: str = "AX-18A", **kw: object) -> DynamixelBus:
     kw.setdefault("pacer", fake_pacer())
-    return DynamixelBus(emu.port, _make_channels(ids, model), latency_ms=3.0, serial_factory=emu.serial_factory(), **kw)  # type: ignore[arg-type]
+    kw.setdefault("latency_ms", 3.0)
+    return dynamixel_bus(emu.port, _make_channels(ids, model), serial_factory=emu.serial_factory(), **kw)
 
 
 def _fake_bus(emulated: EmulatedBus, ids: list[int], model: str = "AX-18A", **kw: object) -> DynamixelBus:
     kw.setdefault("pacer", fake_pacer())
-    return DynamixelBus(
-        "fake0", _make_channels(ids, model), serial_factory=FakeSerialFactory(emulated), latency_ms=1.0, **kw
-    )  # type: ignore[arg-type]
+    kw.setdefault("latency_ms", 1.0)
+    return dynamixel_bus("fake0", _make_channels(ids, model), serial_factory=FakeSerialFactory(emulated), **kw)
 
 
 @pytest.fixture

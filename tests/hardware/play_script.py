@@ -13,8 +13,8 @@ import numpy as np
 from modbot.control.wave import WaveController
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import AX_18A
-from modbot.hardware.dynamixel.bus import DynamixelBus
-from modbot.hardware.playback.loop import play
+from modbot.hardware.dynamixel.bus import BusSettings, DynamixelBus
+from modbot.hardware.playback.loop import PlayOptions, play
 
 faulthandler.register(signal.SIGUSR1)  # the test asks where a hung player is
 # Ctrl-C raises KeyboardInterrupt, as in a terminal, whatever this process inherited: a
@@ -22,7 +22,7 @@ faulthandler.register(signal.SIGUSR1)  # the test asks where a hung player is
 # would every process it starts.
 signal.signal(signal.SIGINT, signal.default_int_handler)
 port, latency_ms = sys.argv[1], float(sys.argv[2])
-bus = DynamixelBus(port, [ServoChannel(i, AX_18A) for i in (1, 2, 3)], latency_ms=latency_ms)
+bus = DynamixelBus(port, [ServoChannel(i, AX_18A) for i in (1, 2, 3)], BusSettings(latency_ms=latency_ms))
 controller = WaveController(np.array([[0.5, 1.0, 0.0, 0.0]] * 3))
 played = []
 
@@ -34,4 +34,4 @@ def on_tick(t, commanded, state):
 
 
 with bus:
-    play(bus, controller, 60.0, control_rate_hz=50, ramp_speed=5.0, on_tick=on_tick)
+    play(bus, controller, PlayOptions(duration=60.0, control_rate_hz=50, ramp_speed=5.0, on_tick=on_tick))

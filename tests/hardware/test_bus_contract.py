@@ -17,7 +17,7 @@ from modbot.hardware.control_tables import AX_12A, AX_18A, XL430_W250
 from modbot.hardware.dynamixel.config import load_hardware_config
 from modbot.hardware.emulator import EmulatedBus, FakeSerialFactory
 from modbot.hardware.errors import BusMismatchError, InvalidGoalError
-from modbot.hardware.playback.loop import play
+from modbot.hardware.playback.loop import PlayOptions, play
 
 
 class RecordingBus(ServoBus):
@@ -78,7 +78,7 @@ def test_playback_clamps_each_tick_once() -> None:
     points are planned inside the limits with the same clamp, once per play)."""
     bus = RecordingBus(_channels((-0.2, 0.2)), {1: "AX-18A"})
     controller = WaveController(np.array([[1.0, 2.0, 0.0, 0.0]]))
-    log = play(bus, controller, 0.5, control_rate_hz=50.0, ramp_speed=float("inf"))
+    log = play(bus, controller, PlayOptions(duration=0.5, control_rate_hz=50.0, ramp_speed=float("inf")))
     n_ticks = len(log.times)
     assert n_ticks == 25 and len(bus.sent) == n_ticks
     assert bus.clamps == n_ticks + 2

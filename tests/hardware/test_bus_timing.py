@@ -13,7 +13,7 @@ from modbot.hardware.emulator import BusTiming, EmulatedBus
 from modbot.hardware.emulator.packets import encode_instruction
 from modbot.hardware.errors import RateBudgetError
 from modbot.hardware.playback.budget import bus_budget, plan_rate, read_bytes, sync_write_bytes
-from modbot.hardware.playback.loop import play
+from modbot.hardware.playback.loop import PlayOptions, play
 
 
 def wave(n: int, amplitude: float = 0.5, frequency: float = 2.0) -> WaveController:
@@ -102,7 +102,7 @@ def test_a_slow_bus_samples_the_gait_coarsely_but_never_plays_it_slower() -> Non
     _emulated, bus, _clock = timed_bench([1, 2, 3], latency_s=0.016)
     controller = wave(3)
     with bus:
-        log = play(bus, controller, 3.0, control_rate_hz=50.0, ramp_speed=50.0)
+        log = play(bus, controller, PlayOptions(duration=3.0, control_rate_hz=50.0, ramp_speed=50.0))
     assert log.rate is not None
     assert log.rate.duration_s == pytest.approx(3.0, abs=0.1 + 0.06)  # ends on time (within max_lag + a tick)
     assert log.times[-1] < 3.0 + 0.25
@@ -119,11 +119,13 @@ def test_the_planned_rate_and_a_rotating_read_back_keep_time_exactly() -> None:
         log = play(
             bus,
             wave(3),
-            3.0,
-            control_rate_hz=plan.rate_hz,
-            reads_per_tick=plan.reads_per_tick,
-            ramp_speed=50.0,
-            on_warning=warnings.append,
+            PlayOptions(
+                duration=3.0,
+                control_rate_hz=plan.rate_hz,
+                reads_per_tick=plan.reads_per_tick,
+                ramp_speed=50.0,
+                on_warning=warnings.append,
+            ),
         )
     assert log.rate is not None and log.rate.skipped_slots == 0 and not warnings
     assert log.rate.duration_s == pytest.approx(3.0, rel=0.02)
@@ -145,7 +147,11 @@ def test_the_rate_guard_warns_live_below_90_percent_and_reports_at_the_end() -> 
 
     with bus:
         log = play(
-            bus, wave(2), 3.0, control_rate_hz=50.0, ramp_speed=50.0, on_tick=slow_down, on_warning=warnings.append
+            bus,
+            wave(2),
+            PlayOptions(
+                duration=3.0, control_rate_hz=50.0, ramp_speed=50.0, on_tick=slow_down, on_warning=warnings.append
+            ),
         )
     assert len(warnings) == 1 and "below 90% of the planned 50.0 Hz" in warnings[0]
     assert log.rate is not None and log.rate.skipped_slots > 0 and "late slots skipped" in log.rate.summary()

@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from helpers import assert_one_line_error, modbot_process, wait_until
+from helpers import assert_error_after_warnings, modbot_process, wait_until
 from helpers.hardware import bench_config, robot_file, timed_bench
 from modbot.control.wave import WaveController
 from modbot.hardware.emulator import EmulatedBus, PtyEmulator
 from modbot.hardware.errors import BusLostError, CommError
-from modbot.hardware.playback.loop import play
+from modbot.hardware.playback.loop import PlayOptions, play
 
 IDS = [1, 2, 3]
 
@@ -58,7 +58,7 @@ def test_the_port_vanishing_mid_play_is_one_line_exit_4_naming_who_holds_torque(
     emu.vanish()  # the USB cable is pulled
     code, err = _finish(proc)
     assert code == 4, err
-    line = assert_one_line_error(
+    line = assert_error_after_warnings(
         err, "lost the bus at t = ", "the port went away", "servos 1, 2, 3 may still hold torque"
     )
     assert "switch their power off" in line
@@ -84,7 +84,7 @@ def test_ctrl_c_exits_130_with_torque_released_and_a_second_one_cannot_cut_the_r
     code, err = _finish(proc)
     assert seconds, "the release never started"
     assert code == 130, err
-    assert_one_line_error(err, "interrupted; torque released")
+    assert_error_after_warnings(err, "interrupted; torque released")
     assert emu.bus.torque_states() == dict.fromkeys(IDS, False)
     assert all(s.torque_log[-1][1] is False for s in emu.bus.servos)
     assert (tmp_path / "play.rrd").exists() and not list(tmp_path.glob(".play.rrd.*"))
@@ -96,7 +96,7 @@ def test_sigterm_exits_130_with_torque_released(bench, tmp_path) -> None:  # typ
     proc.terminate()
     code, err = _finish(proc)
     assert code == 130, err
-    assert_one_line_error(err, "stopped by SIGTERM")
+    assert_error_after_warnings(err, "stopped by SIGTERM")
     assert emu.bus.torque_states() == dict.fromkeys(IDS, False)
 
 
@@ -104,7 +104,7 @@ def test_a_servo_that_dies_mid_play_stops_it_and_the_others_are_released() -> No
     emulated, bus, _ = timed_bench(IDS, latency_s=0.001, retries=2)
     emulated.servo(2).faults.stop_after_packets = 40
     with pytest.raises(CommError, match=r"failed ticks in a row .* ID 2 .*no reply") as info, bus:
-        play(bus, WaveController(np.array([[0.3, 2.0, 0.0, 0.0]] * 3)), 5.0, ramp_speed=50.0)
+        play(bus, WaveController(np.array([[0.3, 2.0, 0.0, 0.0]] * 3)), PlayOptions(duration=5.0, ramp_speed=50.0))
     assert "torque release also failed" in "".join(getattr(info.value, "__notes__", []))
     assert not emulated.servo(1).torque_enabled and not emulated.servo(3).torque_enabled
     assert info.value.exit_code == 3
@@ -114,7 +114,7 @@ def test_a_vanished_in_process_bus_is_bus_lost_with_the_servos_named() -> None:
     emulated, bus, _ = timed_bench(IDS, latency_s=0.001)
     emulated.vanish_after_packets = 60
     with pytest.raises(BusLostError) as info, bus:
-        play(bus, WaveController(np.array([[0.3, 2.0, 0.0, 0.0]] * 3)), 5.0, ramp_speed=50.0)
+        play(bus, WaveController(np.array([[0.3, 2.0, 0.0, 0.0]] * 3)), PlayOptions(duration=5.0, ramp_speed=50.0))
     assert info.value.exit_code == 4
     assert "servos 1, 2, 3 may still hold torque" in str(info.value) and "bench0" in str(info.value)
     emulated2, bus2, _ = timed_bench(IDS, latency_s=0.001)
@@ -122,6 +122,6 @@ def test_a_vanished_in_process_bus_is_bus_lost_with_the_servos_named() -> None:
     with pytest.raises(BusLostError, match="no servo had torque on"):
         bus2.open()
         try:
-            play(bus2, WaveController(np.zeros((3, 4))), 1.0)
+            play(bus2, WaveController(np.zeros((3, 4))), PlayOptions(duration=1.0))
         finally:
             bus2.close()

@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-from modbot.hardware.dynamixel.bus import DynamixelBus
+from modbot.hardware.dynamixel.bus import BusSettings, DynamixelBus
 from modbot.hardware.dynamixel.link import DynamixelLink
 from modbot.hardware.emulator import EmulatedBus, FakeSerial
 from modbot.hardware.errors import BusMismatchError
@@ -55,7 +55,8 @@ def test_late_ping_replies_make_a_servo_absent_not_a_crash() -> None:
 
 def test_verify_on_late_replies_is_a_mismatch_error(make_channels) -> None:
     emulated = EmulatedBus.with_ids([1, 2], "AX-18A")
-    bus = DynamixelBus("late0", make_channels([1, 2]), latency_ms=0.5, serial_factory=_late_factory(emulated))
+    settings = BusSettings(latency_ms=0.5)
+    bus = DynamixelBus("late0", make_channels([1, 2]), settings, serial_factory=_late_factory(emulated))
     with pytest.raises(BusMismatchError, match="missing ID 1, 2"), bus:
         bus.verify()
 

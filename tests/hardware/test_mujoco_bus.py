@@ -11,7 +11,7 @@ from modbot.hardware.backends.mujoco_bus import MujocoBus
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import AX_12A, AX_18A
 from modbot.hardware.errors import BusMismatchError
-from modbot.hardware.playback.loop import play
+from modbot.hardware.playback.loop import PlayOptions, play
 from modbot.simulation.builder import build_model
 from modbot.simulation.evaluate import evaluate
 from modbot.simulation.phenotype import realise
@@ -45,10 +45,7 @@ def _play_displacement(genome: Genome, rate_hz: float, ramp_speed: float) -> tup
         log = play(
             bus,
             WaveController(phenotype.wave_params()),
-            22.0,
-            control_rate_hz=rate_hz,
-            ramp_speed=ramp_speed,
-            on_tick=on_tick,
+            PlayOptions(duration=22.0, control_rate_hz=rate_hz, ramp_speed=ramp_speed, on_tick=on_tick),
         )
         assert log.completed and not bus.torque_enabled
     start, end = roots[2.0], roots[22.0]

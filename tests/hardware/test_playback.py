@@ -13,7 +13,7 @@ from helpers.hardware import CROSS_PROCESS_LATENCY_MS, fake_pacer
 from modbot.control.wave import WaveController
 from modbot.hardware.emulator import EmulatedBus, PtyEmulator
 from modbot.hardware.errors import BusMismatchError, CommError, ServoFaultError
-from modbot.hardware.playback.loop import play, ramp_poses
+from modbot.hardware.playback.loop import PlayOptions, play, ramp_poses
 
 SCRIPT = Path(__file__).with_name("play_script.py")
 
@@ -41,10 +41,12 @@ def test_play_logs_clamped_setpoints_and_releases_torque(fake_bus, fake_clock) -
         log = play(
             bus,
             controller,
-            0.3,
-            control_rate_hz=50,
-            ramp_speed=20.0,
-            on_tick=lambda t, c, s: seen.append((t, c.copy(), s.position.copy())),
+            PlayOptions(
+                duration=0.3,
+                control_rate_hz=50,
+                ramp_speed=20.0,
+                on_tick=lambda t, c, s: seen.append((t, c.copy(), s.position.copy())),
+            ),
         )
         played_for = fake_clock() - opened
     assert log.completed and log.commanded.shape == (15, 2) and len(seen) == 15
@@ -62,7 +64,9 @@ def test_ramp_moves_slowly_to_the_start_pose(fake_bus) -> None:
     emulated = EmulatedBus.with_ids([1], "AX-18A")
     bus = fake_bus(emulated, [1])
     with bus:
-        log = play(bus, wave(1, amplitude=0.0, offset=0.2), 0.02, control_rate_hz=50, ramp_speed=0.5)
+        log = play(
+            bus, wave(1, amplitude=0.0, offset=0.2), PlayOptions(duration=0.02, control_rate_hz=50, ramp_speed=0.5)
+        )
     assert log.ramp_duration == pytest.approx(0.4, abs=0.03)
     goals = [v for name, v in emulated.servo(1).writes if name == "goal_position"]
     step = np.abs(np.diff(goals)).max()
@@ -73,7 +77,7 @@ def test_play_refuses_to_move_on_a_mismatch(fake_bus) -> None:
     emulated = EmulatedBus.with_ids([1, 2], "AX-18A")
     bus = fake_bus(emulated, [1, 2, 3])
     with pytest.raises(BusMismatchError, match="missing ID 3"), bus:
-        play(bus, wave(3), 1.0)
+        play(bus, wave(3), PlayOptions(duration=1.0))
     assert all(not s.torque_log or s.torque_log[-1][1] is False for s in emulated.servos)
     assert not any(on for s in emulated.servos for _, on in s.torque_log)  # never enabled
 
@@ -86,7 +90,7 @@ def test_callback_exception_still_releases_torque(fake_bus) -> None:
         raise ValueError("logger broke")
 
     with bus, pytest.raises(ValueError, match="logger broke"):
-        play(bus, wave(2), 1.0, ramp_speed=50.0, on_tick=explode)
+        play(bus, wave(2), PlayOptions(duration=1.0, ramp_speed=50.0, on_tick=explode))
     assert emulated.torque_states() == {1: False, 2: False}
 
 
@@ -101,7 +105,7 @@ def test_comm_faults_stop_safely_after_bounded_ticks(fake_bus) -> None:
             emulated.servo(2).faults.silent = 2 * 3  # 3 failed ticks x 2 tries, then recover
 
     with bus:
-        log = play(bus, wave(2), 0.3, ramp_speed=50.0, on_tick=go_silent, max_failed_ticks=3)
+        log = play(bus, wave(2), PlayOptions(duration=0.3, ramp_speed=50.0, on_tick=go_silent, max_failed_ticks=3))
     assert log.completed and log.failed_ticks == 3
     assert np.isnan(log.measured[3:6]).all() and not np.isnan(log.measured[6:]).any()
 
@@ -109,7 +113,7 @@ def test_comm_faults_stop_safely_after_bounded_ticks(fake_bus) -> None:
         emulated.servo(2).faults.silent = -1  # for good
 
     with pytest.raises(CommError, match=r"after 3 failed ticks in a row.*ID 2"), bus:
-        play(bus, wave(2), 1.0, ramp_speed=50.0, on_tick=go_dead, max_failed_ticks=2)
+        play(bus, wave(2), PlayOptions(duration=1.0, ramp_speed=50.0, on_tick=go_dead, max_failed_ticks=2))
     assert emulated.servo(1).torque_enabled is False  # the live servo was released
 
 
@@ -121,7 +125,7 @@ def test_overload_stops_playback_immediately(fake_bus) -> None:
         emulated.servo(1).faults.error_bits = 0x20
 
     with pytest.raises(ServoFaultError, match="ID 1 reports overload"), bus:
-        play(bus, wave(2), 1.0, ramp_speed=50.0, on_tick=overload)
+        play(bus, wave(2), PlayOptions(duration=1.0, ramp_speed=50.0, on_tick=overload))
     assert emulated.torque_states() == {1: False, 2: False}
 
 

@@ -12,7 +12,7 @@ from modbot.errors import HardwareError
 from modbot.hardware.dynamixel.link import DynamixelLink
 from modbot.hardware.dynamixel.servo_tools import info, joint_mode, move, reboot, scan, scan_all_bauds, set_baud
 from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
-from modbot.hardware.errors import InvalidGoalError
+from modbot.hardware.errors import CommError, InvalidGoalError
 
 
 def _link(emulated: EmulatedBus, clock: FakeClock, protocol: int = 1, baud: int = 1_000_000) -> DynamixelLink:
@@ -95,3 +95,11 @@ def test_a_bench_move_sets_the_speed_limit_and_refuses_non_finite_angles() -> No
     commanded, _reached = move(link, 1, 0.5, hold=0.0, speed=2.0)
     assert commanded == 0.5 and emulated.servo(1).get("moving_speed") == round(2.0 * 60 / (2 * math.pi) / 0.111)
     assert emulated.servo(1).torque_enabled is False
+
+
+def test_a_bench_move_whose_release_is_not_acknowledged_says_the_servo_may_hold_torque() -> None:
+    emulated, clock = _bench([1])
+    link = _link(emulated, clock)
+    emulated.servo(1).faults.stop_after_packets = 5  # answers the move's writes, then falls silent
+    with pytest.raises(CommError, match=r"servo 1 may still hold torque.*switch its power off"):
+        move(link, 1, 0.5, hold=0.0, speed=2.0)

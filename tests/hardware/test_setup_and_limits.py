@@ -16,7 +16,7 @@ from modbot.hardware.control_tables import AX_18A, XL430_W250
 from modbot.hardware.errors import LimitExceededError, ServoSetupError
 from modbot.hardware.playback.clipping import gait_clipping
 from modbot.hardware.playback.limits import SafetyLimits
-from modbot.hardware.playback.loop import play
+from modbot.hardware.playback.loop import PlayOptions, play
 
 AX_LIMITS = SafetyLimits.for_model(AX_18A)
 
@@ -32,7 +32,7 @@ def test_set_up_writes_what_the_config_says_reads_it_back_and_spares_the_eeprom(
     emulated.servo(2).set_register("drive_mode", 1)  # reversed
     infos: list[str] = []
     with bus:
-        play(bus, wave(2), 0.1, ramp_speed=50.0, on_info=infos.append)
+        play(bus, wave(2), PlayOptions(duration=0.1, ramp_speed=50.0, on_info=infos.append))
     for servo in emulated.servos:
         assert servo.get("return_delay_time") == 0 and servo.get("status_return_level") == 2
         assert servo.get("operating_mode") == 3 and servo.get("drive_mode") == 0
@@ -41,7 +41,7 @@ def test_set_up_writes_what_the_config_says_reads_it_back_and_spares_the_eeprom(
     assert "ID 2: Drive Mode 1 -> 0" in text and "Return Delay Time (x 2 us) 250 -> 0" in text
     again: list[str] = []
     with bus:
-        play(bus, wave(2), 0.1, ramp_speed=50.0, on_info=again.append)
+        play(bus, wave(2), PlayOptions(duration=0.1, ramp_speed=50.0, on_info=again.append))
     assert again == []  # nothing differs: nothing is written to EEPROM again
 
 
@@ -50,7 +50,7 @@ def test_wheel_mode_and_cut_limits_are_refused_with_the_fix_and_nothing_moves() 
     emulated.servo(1).set_register("ccw_angle_limit", 0)  # CW = CCW = 0: wheel mode
     emulated.servo(3).set_register("ccw_angle_limit", 700)  # cuts +1.57 rad (needs 819)
     with pytest.raises(ServoSetupError) as info, bus:
-        play(bus, wave(3), 1.0, ramp_speed=50.0)
+        play(bus, wave(3), PlayOptions(duration=1.0, ramp_speed=50.0))
     msg = str(info.value)
     assert "\n" not in msg and "ID 1 is in wheel mode" in msg and "modbot servos joint-mode --port bench0 --id 1" in msg
     assert "ID 3's CW/CCW Angle Limit 0..700 ticks cut its joint range (it needs 205..819)" in msg
@@ -62,7 +62,7 @@ def test_x_series_position_limits_are_checked_too() -> None:
     emulated, bus, _ = timed_bench([1], "XL430-W250", latency_s=0.001)
     emulated.servo(1).set_register("min_position_limit", 2000)
     with pytest.raises(ServoSetupError, match=r"ID 1's Min/Max Position Limit 2000\.\.4095 ticks cut"), bus:
-        play(bus, wave(1), 1.0)
+        play(bus, wave(1), PlayOptions(duration=1.0))
 
 
 @pytest.mark.parametrize(
@@ -76,7 +76,7 @@ def test_a_hot_or_under_voltage_servo_is_refused_before_start(setting, words) ->
     emulated, bus, _ = timed_bench([1, 2], latency_s=0.001)
     getattr(emulated.servo(2), setting[0])(setting[1])
     with pytest.raises(LimitExceededError, match="refusing to start") as info, bus:
-        play(bus, wave(2), 1.0, limits=AX_LIMITS)
+        play(bus, wave(2), PlayOptions(duration=1.0, limits=AX_LIMITS))
     assert words in str(info.value) and info.value.servo_id == 2
     assert not any(on for s in emulated.servos for _, on in s.torque_log)
 
@@ -87,7 +87,11 @@ def test_heating_during_a_play_ramps_down_releases_torque_and_names_the_servo() 
     hot.set_temperature(60)
     hot.dynamics = replace(hot.dynamics, external_load=0.7, heating_c=40.0, thermal_time_s=3.0, ambient_c=60.0)
     with pytest.raises(LimitExceededError) as info, bus:
-        play(bus, wave(2, amplitude=0.0), 30.0, limits=replace(AX_LIMITS, max_load=0.95), ramp_speed=50.0)
+        play(
+            bus,
+            wave(2, amplitude=0.0),
+            PlayOptions(duration=30.0, limits=replace(AX_LIMITS, max_load=0.95), ramp_speed=50.0),
+        )
     assert info.value.servo_id == 2 and info.value.quantity == "temperature" and info.value.value >= 70
     assert "ID 2 is at 70 °C (limit 70 °C); ramped down, torque released" in str(info.value)
     assert emulated.torque_states() == {1: False, 2: False}
@@ -99,7 +103,7 @@ def test_a_sustained_load_stops_the_play() -> None:
     emulated, bus, _ = timed_bench([1, 2], latency_s=0.001)
     emulated.servo(1).dynamics = replace(emulated.servo(1).dynamics, external_load=0.9)
     with pytest.raises(LimitExceededError, match=r"ID 1 has held 90% load for 2\.0 s") as info, bus:
-        play(bus, wave(2, amplitude=0.0), 10.0, limits=AX_LIMITS, ramp_speed=50.0)
+        play(bus, wave(2, amplitude=0.0), PlayOptions(duration=10.0, limits=AX_LIMITS, ramp_speed=50.0))
     assert info.value.quantity == "load"
     assert emulated.torque_states() == {1: False, 2: False}
 
@@ -123,10 +127,12 @@ def test_a_servo_outside_its_range_is_brought_in_at_the_ramp_speed_never_stepped
         log = play(
             bus,
             wave(1, amplitude=0.0, offset=0.0),
-            0.1,
-            ramp_speed=0.5,
-            on_warning=warnings.append,
-            on_tick=lambda t, c, s: speeds.append(servo.get("moving_speed")),
+            PlayOptions(
+                duration=0.1,
+                ramp_speed=0.5,
+                on_warning=warnings.append,
+                on_tick=lambda t, c, s: speeds.append(servo.get("moving_speed")),
+            ),
         )
     assert any("outside the joint limits at start: ID 1 at -2.62 rad" in w for w in warnings)
     assert log.ramp_duration == pytest.approx(2.62 / 0.5, abs=0.05)  # the whole way at 0.5 rad/s

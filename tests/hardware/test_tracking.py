@@ -13,7 +13,7 @@ import pytest
 
 from helpers.hardware import timed_bench
 from modbot.control.wave import WaveController
-from modbot.hardware.playback.loop import PlaybackLog, play
+from modbot.hardware.playback.loop import PlaybackLog, PlayOptions, play
 from modbot.hardware.playback.tracking import errors, lag_by_correlation, track
 from modbot.hardware.verify import VerifyReport
 
@@ -70,7 +70,7 @@ def test_on_the_emulator_a_dead_time_is_measured_as_lag_and_protocol_1_samples_s
     slow.dynamics = dataclasses.replace(slow.dynamics, dead_time_s=0.08)
     controller = WaveController(np.array([[0.4, 2.0, 0.0, 0.0]] * 3))
     with bus:
-        log = play(bus, controller, 6.0, control_rate_hz=20.0, ramp_speed=50.0)
+        log = play(bus, controller, PlayOptions(duration=6.0, control_rate_hz=20.0, ramp_speed=50.0))
     assert log.sampled is not None and log.sent is not None
     # one READ after another: each servo's sample is later than the one before it in the tick
     assert np.all(np.diff(log.sampled, axis=1) > 0.003)
@@ -86,7 +86,9 @@ def test_protocol_2_samples_every_servo_at_the_sync_read() -> None:
     _, bus, _ = timed_bench([1, 2, 3], "XL430-W250", latency_s=0.004)
     with bus:
         log = play(
-            bus, WaveController(np.array([[0.4, 2.0, 0.0, 0.0]] * 3)), 1.0, control_rate_hz=20.0, ramp_speed=50.0
+            bus,
+            WaveController(np.array([[0.4, 2.0, 0.0, 0.0]] * 3)),
+            PlayOptions(duration=1.0, control_rate_hz=20.0, ramp_speed=50.0),
         )
     assert log.sampled is not None
     assert np.all(log.sampled == log.sampled[:, :1])

@@ -2,6 +2,7 @@
 
 from helpers.cli import (
     CliResult,
+    assert_error_after_warnings,
     assert_one_line_error,
     modbot_process,
     run_cli,
@@ -10,4 +11,13 @@ from helpers.cli import (
 from helpers.clock import FakeClock
 from helpers.waiting import wait_until
 
-__all__ = ["CliResult", "FakeClock", "assert_one_line_error", "modbot_process", "run_cli", "run_main", "wait_until"]
+__all__ = [
+    "CliResult",
+    "FakeClock",
+    "assert_error_after_warnings",
+    "assert_one_line_error",
+    "modbot_process",
+    "run_cli",
+    "run_main",
+    "wait_until",
+]

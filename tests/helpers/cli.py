@@ -79,6 +79,20 @@ def run_main(*args: str | Path) -> CliResult:
     return CliResult(code, out.getvalue(), err.getvalue())
 
 
+def assert_error_after_warnings(result: CliResult | str, *fragments: str) -> str:
+    """One error line as `assert_one_line_error` wants it, after any number of warning lines.
+
+    For a play in a subprocess: a busy machine may make it warn (the control rate dipped
+    below 90 %) before it ends; what must hold at any speed is the one error line.
+    """
+    stderr = result.stderr if isinstance(result, CliResult) else result
+    if isinstance(result, CliResult):
+        assert result.returncode != 0, f"exit code 0; stdout: {result.stdout!r}"
+    lines = stderr.strip().splitlines()
+    assert all(line.startswith("modbot: warning: ") for line in lines[:-1]), stderr
+    return assert_one_line_error(lines[-1] if lines else "", *fragments)
+
+
 def assert_one_line_error(result: CliResult | str, *fragments: str) -> str:
     """Exactly one stderr line, `modbot: error: ...` containing every fragment, no traceback.
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import dataclasses
+from collections.abc import Iterator
 from pathlib import Path
 
 import yaml
@@ -9,8 +12,8 @@ import yaml
 from helpers.clock import FakeClock
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import get_model
-from modbot.hardware.dynamixel.bus import DynamixelBus
-from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
+from modbot.hardware.dynamixel.bus import BusSettings, DynamixelBus
+from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory, PtyEmulator
 from modbot.hardware.pacing import RealTimePacer
 
 #: Adapter latency (ms) for a client that is not in the emulator's process (a `modbot`
@@ -22,6 +25,18 @@ CROSS_PROCESS_LATENCY_MS = 100
 #: The same reply window for a hardware config (its `reply_timeout_ms`), whose `latency_ms`
 #: then stays the adapter latency the bus budget plans with (an in-process pty: none).
 CROSS_PROCESS_REPLY_TIMEOUT_MS = 2 * CROSS_PROCESS_LATENCY_MS + 2
+
+
+_SETTINGS = {f.name for f in dataclasses.fields(BusSettings)}
+
+
+def dynamixel_bus(port: str, channels: list[ServoChannel], **options: object) -> DynamixelBus:
+    """A DynamixelBus from flat keyword options, as tests give them: the BusSettings fields
+    (latency_ms=, retries=, torque_limit=, ...) become its settings, the rest (serial_factory=,
+    pacer=, clock=) stay keywords."""
+    settings = BusSettings(**{k: v for k, v in options.items() if k in _SETTINGS})  # type: ignore[arg-type]
+    rest = {k: v for k, v in options.items() if k not in _SETTINGS}
+    return DynamixelBus(port, channels, settings, **rest)  # type: ignore[arg-type]
 
 
 def fake_pacer(clock: FakeClock | None = None) -> RealTimePacer:
@@ -45,14 +60,42 @@ def timed_bench(
     emulated = EmulatedBus.with_ids(ids, model, clock=clock, timing=BusTiming(latency_s=latency_s))
     spec = get_model(model)
     bus_options.setdefault("latency_ms", max(1.0, latency_s * 1000.0))
-    bus = DynamixelBus(
+    bus = dynamixel_bus(
         "bench0",
         [ServoChannel(i, spec) for i in ids],
         serial_factory=FakeSerialFactory(emulated, clock=clock),
         clock=clock,
-        **bus_options,  # type: ignore[arg-type]
+        **bus_options,
     )
     return emulated, bus, clock
+
+
+class TorqueLog:
+    """Records every torque-enable write the emulated servos receive: (servo ID, value)."""
+
+    def __init__(self, bus: EmulatedBus) -> None:
+        self.writes: list[tuple[int, int]] = []
+        for servo in bus.servos:
+            address = servo.model.table["torque_enable"][0]
+            original = servo.write
+
+            def write(addr: int, data: bytes, servo=servo, original=original, address=address) -> None:  # type: ignore[no-untyped-def]
+                if addr <= address < addr + len(data):
+                    self.writes.append((servo.servo_id, data[address - addr]))
+                original(addr, data)
+
+            servo.write = write  # type: ignore[method-assign]
+
+    def switched_on(self) -> set[int]:
+        """The servos whose torque was switched on at some point."""
+        return {sid for sid, v in self.writes if v == 1}
+
+
+@contextlib.contextmanager
+def pty_bench(ids: list[int], model: str = "AX-18A") -> Iterator[tuple[PtyEmulator, TorqueLog]]:
+    """An emulated bus on a pty for a `modbot` subprocess, with the log of its torque writes."""
+    with PtyEmulator(EmulatedBus.with_ids(ids, model)) as emu:
+        yield emu, TorqueLog(emu.bus)
 
 
 def robot_file(path: Path, n_servos: int = 3, model: str = "AX-18A") -> Path:

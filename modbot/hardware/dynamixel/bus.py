@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -46,28 +47,46 @@ def speed_units(model: ServoModel, rad_s: float | None) -> int:
     return max(1, min(1023 if model.protocol == 1 else 32767, round(rpm / model.speed_unit_rpm)))
 
 
-class DynamixelBus(ServoBus):
-    """Dynamixel servos on one serial port, all speaking the same protocol.
+@dataclass(frozen=True, kw_only=True)
+class BusSettings:
+    """How a Dynamixel bus talks and what it writes when torque comes on (one record, so the
+    bus takes one argument for them; `HardwareConfig.make_bus` fills it from a bench's file).
 
     speed_limit (rad/s) and torque_limit (fraction of maximum, 0..1) are written to every
     servo each time torque is enabled, and read back; None leaves the servo's own setting.
-    return_delay_us is written by :meth:`prepare` (None: left as it is). clock, when given,
-    is the one clock of the bus: its reply timeouts, its pacing and its measured time (a
-    virtual clock makes an emulated bus exact and instant); by default the monotonic clock.
+    return_delay_us is written at set-up (None: left as it is). reply_timeout_ms replaces
+    the SDK's reply window (2 x latency + 2 ms) where given.
+    """
+
+    baudrate: int = 1_000_000
+    retries: int = 3
+    latency_ms: float = 16.0
+    reply_timeout_ms: float | None = None
+    speed_limit: float | None = None
+    torque_limit: float | None = None
+    return_delay_us: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.speed_limit is not None and self.speed_limit <= 0:
+            raise ValueError("speed_limit must be > 0 rad/s")
+        if self.torque_limit is not None and not 0 < self.torque_limit <= 1:
+            raise ValueError("torque_limit must be in (0, 1]")
+
+
+class DynamixelBus(ServoBus):
+    """Dynamixel servos on one serial port, all speaking the same protocol, as `settings` say.
+
+    clock, when given, is the one clock of the bus: its reply timeouts, its pacing and its
+    measured time (a virtual clock makes an emulated bus exact and instant); by default the
+    monotonic clock. serial_factory replaces pyserial (an emulator's fake port).
     """
 
     def __init__(
         self,
         port: str,
         channels: Sequence[ServoChannel],
+        settings: BusSettings | None = None,
         *,
-        baudrate: int = 1_000_000,
-        retries: int = 3,
-        latency_ms: float = 16.0,
-        reply_timeout_ms: float | None = None,
-        speed_limit: float | None = None,
-        torque_limit: float | None = None,
-        return_delay_us: int | None = None,
         serial_factory: SerialFactory | None = None,
         pacer: RealTimePacer | None = None,
         clock: Clock | None = None,
@@ -77,22 +96,19 @@ class DynamixelBus(ServoBus):
         if len(protocols) != 1:
             raise ValueError("all servos on one bus must speak the same protocol")
         self.protocol = protocols.pop()
-        if speed_limit is not None and speed_limit <= 0:
-            raise ValueError("speed_limit must be > 0 rad/s")
-        if torque_limit is not None and not 0 < torque_limit <= 1:
-            raise ValueError("torque_limit must be in (0, 1]")
-        self.port = port
-        self.speed_limit, self.torque_limit = speed_limit, torque_limit
-        self.return_delay_us = return_delay_us
+        settings = settings or BusSettings()
+        self.port, self.settings = port, settings
+        self.speed_limit, self.torque_limit = settings.speed_limit, settings.torque_limit
+        self.return_delay_us = settings.return_delay_us
         self.link = DynamixelLink(
             port,
             protocol=self.protocol,
-            baudrate=baudrate,
-            retries=retries,
-            latency_ms=latency_ms,
+            baudrate=settings.baudrate,
+            retries=settings.retries,
+            latency_ms=settings.latency_ms,
             serial_factory=serial_factory,
             clock=clock,
-            reply_timeout_ms=reply_timeout_ms,
+            reply_timeout_ms=settings.reply_timeout_ms,
         )
         if pacer is None:
             pacer = RealTimePacer() if clock is None else RealTimePacer(clock=clock, sleep=clock.sleep)
@@ -215,11 +231,13 @@ class DynamixelBus(ServoBus):
         return self.read_joints(range(self.n_joints))
 
     def read_joints(self, joints: Sequence[int]) -> JointState:
-        """The state block of these joints only (indices); NaN for the others."""
+        """The state block of these joints only (indices); NaN for the others. Each joint is
+        stamped with the time its servo got the instruction of the try that answered (protocol
+        1.0 reads servo after servo; a protocol 2.0 SYNC_READ reaches every servo at once)."""
         wanted = [self.channels[j] for j in joints]
-        blocks = self._read_blocks(wanted)
+        blocks, stamps = self._read_blocks(wanted)
         n = self.n_joints
-        ticks, load, volt, temp = (np.full(n, np.nan) for _ in range(4))
+        ticks, load, volt, temp, sampled = (np.full(n, np.nan) for _ in range(5))
         for j in joints:
             channel = self.channels[j]
             model, block = channel.model, blocks[channel.servo_id]
@@ -227,27 +245,29 @@ class DynamixelBus(ServoBus):
             ticks[j] = _field_value(model, block, start, "present_position", signed=True)
             volt[j] = _field_value(model, block, start, model.voltage_field) * model.voltage_unit
             temp[j] = _field_value(model, block, start, "present_temperature")
+            sampled[j] = stamps[channel.servo_id]
             if model.load_field is not None:
                 load[j] = channel.sign * self._load_fraction(model, block, start)
-        return JointState(self.converter.to_rad(ticks), load, volt, temp, self.clock())
+        return JointState(self.converter.to_rad(ticks), load, volt, temp, self.clock(), sampled)
 
-    def sample_times(self, started: float, ended: float, joints: Sequence[int]) -> np.ndarray:
-        """Protocol 2.0 reads every servo with one SYNC_READ: each samples when the instruction
-        arrives, at `started`. Protocol 1.0 reads servo after servo, each READ waiting for its
-        reply (and the adapter's latency): servo k of n samples about k/n of the way through."""
-        if self.protocol == 2 or not joints:
-            return super().sample_times(started, ended, joints)
-        return started + np.arange(len(joints)) * (ended - started) / len(joints)
+    def _stamp(self) -> float:
+        """When the last instruction that was answered reached the bus, on the bus's clock."""
+        return self.clock() - self.link.sent_ago()
 
-    def _read_blocks(self, channels: Sequence[ServoChannel]) -> dict[int, list[int]]:
+    def _read_blocks(self, channels: Sequence[ServoChannel]) -> tuple[dict[int, list[int]], dict[int, float]]:
         if not channels:
-            return {}
+            return {}, {}
         if self.protocol == 2:
             model = channels[0].model
-            return self.link.sync_read(model, self._state_start, self._state_end, [c.servo_id for c in channels])
-        return {
-            c.servo_id: self.link.read_block(c.servo_id, c.model, self._state_start, self._state_end) for c in channels
-        }
+            blocks = self.link.sync_read(model, self._state_start, self._state_end, [c.servo_id for c in channels])
+            at = self._stamp()
+            return blocks, dict.fromkeys(blocks, at)
+        out: dict[int, list[int]] = {}
+        stamps: dict[int, float] = {}
+        for c in channels:
+            out[c.servo_id] = self.link.read_block(c.servo_id, c.model, self._state_start, self._state_end)
+            stamps[c.servo_id] = self._stamp()
+        return out, stamps
 
     @staticmethod
     def _load_fraction(model: ServoModel, block: Sequence[int], start: int) -> float:

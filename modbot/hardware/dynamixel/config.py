@@ -98,11 +98,9 @@ class HardwareConfig:
         a robot's joints with this bench's calibration, from deploy.channels.robot_channels);
         clock replaces the monotonic clock (an emulated bench on a virtual clock).
         """
-        from modbot.hardware.dynamixel.bus import DynamixelBus
+        from modbot.hardware.dynamixel.bus import BusSettings, DynamixelBus
 
-        return DynamixelBus(
-            port or self.port,
-            self.channels if channels is None else channels,
+        settings = BusSettings(
             baudrate=self.baudrate,
             retries=self.retries,
             latency_ms=self.latency_ms,
@@ -110,9 +108,9 @@ class HardwareConfig:
             speed_limit=self.speed_limit,
             torque_limit=self.torque_limit,
             return_delay_us=self.return_delay_us,
-            serial_factory=serial_factory,
-            clock=clock,
         )
+        channels = self.channels if channels is None else channels
+        return DynamixelBus(port or self.port, channels, settings, serial_factory=serial_factory, clock=clock)
 
 
 if TYPE_CHECKING:

@@ -197,6 +197,15 @@ class DynamixelLink:
             port, serial_factory or open_serial, latency_ms, clock or time.monotonic, reply_timeout_ms
         )
         self._packet = sdk.PacketHandler(float(protocol))
+        self._sent_at = float("nan")
+
+    def _now(self) -> float:
+        return (self._clock or time.monotonic)()
+
+    def sent_ago(self) -> float:
+        """Seconds since the instruction of the last try was sent (the try that answered, after
+        a successful transfer): when a read servo sampled, on the link's clock."""
+        return self._now() - self._sent_at
 
     def at_baudrate(self, baudrate: int) -> DynamixelLink:
         """A closed link like this one at another baud rate (same port, protocol and timing)."""
@@ -293,6 +302,7 @@ class DynamixelLink:
             self._handler.is_using = False
             if attempt and last in ("no reply", "corrupted reply"):
                 self._drain()
+            self._sent_at = self._now()
             payload, result, error = self._guard(call)
             if result != sdk.COMM_SUCCESS:
                 last = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
@@ -307,7 +317,10 @@ class DynamixelLink:
                     f"{self.port}: ID {servo_id} reports {', '.join(words)} ({what} {field})", sid, words
                 )
             return payload
-        raise CommError(f"{self.port}: ID {servo_id} {what} {field} failed after {self.retries} tries ({last})")
+        raise CommError(
+            f"{self.port}: ID {servo_id} {what} {field} failed after {self.retries} tries ({last})",
+            servo_id if isinstance(servo_id, int) else None,
+        )
 
     # --- single-servo transfers -----------------------------------------------------------
     def ping(self, servo_id: int, tries: int | None = None) -> int | None:
@@ -354,7 +367,7 @@ class DynamixelLink:
         )
         if len(data) != stop - start:
             raise CommError(
-                f"{self.port}: ID {servo_id} returned {len(data)} bytes for {first}, expected {stop - start}"
+                f"{self.port}: ID {servo_id} returned {len(data)} bytes for {first}, expected {stop - start}", servo_id
             )
         return [int(b) for b in data]
 
@@ -429,6 +442,7 @@ class DynamixelLink:
             self._handler.is_using = False
             if attempt:
                 self._drain()
+            self._sent_at = self._now()
             result = self._guard(group.txPacket)
             if result != sdk.COMM_SUCCESS:
                 last_words = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
@@ -454,7 +468,8 @@ class DynamixelLink:
             else:
                 return out
         raise CommError(
-            f"{self.port}: ID {failed} sync read {first}..{last} failed after {self.retries} tries ({last_words})"
+            f"{self.port}: ID {failed} sync read {first}..{last} failed after {self.retries} tries ({last_words})",
+            failed if failed >= 0 else None,
         )
 
     # --- instructions -------------------------------------------------------------------------

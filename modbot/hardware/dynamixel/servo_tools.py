@@ -26,7 +26,8 @@ from modbot.hardware.control_tables import (
 )
 from modbot.hardware.dynamixel.bus import speed_units
 from modbot.hardware.dynamixel.link import SUPPORTED_BAUDRATES, DynamixelLink, from_le, to_signed
-from modbot.hardware.errors import CommError, InvalidGoalError, ServoFaultError
+from modbot.hardware.errors import BusLostError, CommError, InvalidGoalError, ServoFaultError
+from modbot.hardware.playback.failures import torque_words
 from modbot.hardware.playback.signals import StopSignals
 
 MAX_ID = 253
@@ -243,8 +244,18 @@ def move(
             reached = link.read(servo_id, model, "present_position", signed=True)
         finally:
             StopSignals.hold()
-            link.write(servo_id, model, "torque_enable", 0, check_errors=False)
+            _release(link, servo_id, model)
     return commanded, float(conv.to_rad(np.array([reached]))[0])
+
+
+def _release(link: DynamixelLink, servo_id: int, model: ServoModel) -> None:
+    """Torque off, acknowledged; if it is not, the error says the servo may still hold torque."""
+    try:
+        link.write(servo_id, model, "torque_enable", 0, check_errors=False)
+    except BusLostError as exc:
+        raise BusLostError(f"{exc}; {torque_words((servo_id,))}") from None
+    except HardwareError as exc:
+        raise CommError(f"{exc}; {torque_words((servo_id,))}", servo_id) from None
 
 
 # ---- the control table in units ------------------------------------------------------------

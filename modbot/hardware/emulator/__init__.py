@@ -3,8 +3,9 @@
 from modbot.hardware.emulator.bus import EmulatedBus
 from modbot.hardware.emulator.dynamics import DYNAMICS, ServoDynamics, dynamics_for
 from modbot.hardware.emulator.fake_port import FakeSerial, FakeSerialFactory
+from modbot.hardware.emulator.faults import Faults
 from modbot.hardware.emulator.pty_server import PtyEmulator
-from modbot.hardware.emulator.servo import EmulatedServo, Faults
+from modbot.hardware.emulator.servo import EmulatedServo
 from modbot.hardware.emulator.timing import BusTiming, RealClock, Reply
 
 __all__ = [

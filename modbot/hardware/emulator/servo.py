@@ -13,7 +13,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 from modbot.hardware.control_tables import ServoModel, baud_from_register, bauds_match
 from modbot.hardware.emulator.dynamics import (
@@ -23,6 +23,7 @@ from modbot.hardware.emulator.dynamics import (
     ax_slope_ticks,
     dynamics_for,
 )
+from modbot.hardware.emulator.faults import Faults
 
 _TABLE_SIZE = 256
 _MAX_STEP_S = 0.001  # integration step of the motion model
@@ -30,35 +31,6 @@ _OVERHEATING, _VOLTAGE = 0x04, 0x01  # the same bit in AX status errors and X ha
 #: First RAM address of the X series: EEPROM below it is writable only with torque off.
 X_EEPROM_END = 64
 P2_ACCESS_ERROR = 7
-
-
-@dataclass
-class Faults:
-    """Faults to inject on one servo; reply counters count replies, -1 means 'always'.
-
-    silent: no reply at all. corrupt: reply with a broken checksum/CRC. drop_bytes: reply
-    with its last N bytes missing (drop_count replies). error_bits: protocol 1.0 status
-    error bits, or for protocol 2.0 the Hardware Error Status bits (the status then carries
-    the alert flag); injected bits also stop the motor. delay_s: every reply comes this much
-    later (a slow servo). stop_after_packets / stop_after_s: the servo answers that many
-    more replies / until its clock has run that long since the fault was set, then never
-    again (a servo that dies mid-play).
-    """
-
-    silent: int = 0
-    corrupt: int = 0
-    drop_bytes: int = 0
-    drop_count: int = 0
-    error_bits: int = 0
-    delay_s: float = 0.0
-    stop_after_packets: int | None = None
-    stop_after_s: float | None = None
-
-    @staticmethod
-    def _take(counter: int) -> tuple[bool, int]:
-        if counter == 0:
-            return False, 0
-        return True, counter if counter < 0 else counter - 1
 
 
 class EmulatedServo:

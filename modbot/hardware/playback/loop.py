@@ -1,23 +1,31 @@
-"""The playback loop every backend shares: verify, set up, ramp, play time-true, release torque.
+"""The control loop every backend shares: verify, set up, ramp, play time-true, ramp down, release.
 
-The loop is ros2_control's: it measures time on the bus's monotonic clock (a simulator's
-own time, or the scheduled time for a backend without a clock), computes the setpoints
-from the time since the wave started, writes them, waits for the next slot of an absolute
-schedule and reads the state (every joint, or a rotating subset of them). Nothing is
-computed from a tick count, so a slow bus samples the gait more coarsely but never plays
-it slower: a tick late by less than ``max_lag`` (a hiccup) is sent at once, later slots are
-dropped (counted in the rate report), and when the last three ticks each took longer than
-a period (a bus slower than the plan) a late slot is dropped at once; the wave ends on time.
+The loop is ros2_control's: one object (`ControlLoop`) with `start()`, `update(now, period)`
+per tick and `stop()`, configured by one frozen record (`PlayOptions`). Its phases are the
+ramp to the start pose, the wave, and the ramp-down that `stop()` always runs before the
+release; the error handling is written once, in `play`, around all of them.
+
+Time is measured on the bus's monotonic clock (a simulator's own time, or the scheduled time
+for a backend without a clock); the setpoints come from the time since the wave started,
+are written, the loop waits for the next slot of an absolute schedule and reads the state
+(every joint, or a rotating subset of them). Nothing is computed from a tick count, so a
+slow bus samples the gait more coarsely but never plays it slower: a tick late by less than
+``max_lag`` (a hiccup) is sent at once, later slots are dropped (counted in the rate
+report), and when the last three ticks each took longer than a period (a bus slower than
+the plan) a late slot is dropped at once; the wave ends on time.
 
 The same clamped WaveController computes setpoints here as in the fitness evaluation.
-Goals go to ``bus.write_goals`` as they are: the bus clamps them, once. Torque is released
-on every way out: normal end, Ctrl-C, SIGTERM (a second one cannot cut the release short),
-a servo past a temperature/voltage/load threshold (ramped down first), any error. When
-the port itself goes away, the error says which servos may still hold torque.
+Goals go to ``bus.write_goals`` as they are: the bus clamps them, once. Torque is ramped
+down and released on every way out: normal end, Ctrl-C, SIGTERM (a second one cannot cut
+the release short), a servo past a temperature/voltage/load threshold, a servo that fails
+more than ``max_failed_ticks`` reads in a row (counted per servo, so one dead servo among
+answering ones ends the play), any error. An ending whose torque-off was not acknowledged
+says which servos may still hold torque; so does a lost port.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from collections.abc import Callable, Mapping
@@ -26,13 +34,41 @@ from typing import Protocol
 
 import numpy as np
 
-from modbot.errors import HardwareError
+from modbot.errors import ModbotError
 from modbot.hardware.bus import JointState, ServoBus
-from modbot.hardware.errors import BusLostError, CommError, LimitExceededError
+from modbot.hardware.errors import BusLostError, CommError, LimitExceededError, PlaybackInterrupted
+from modbot.hardware.playback.failures import MAX_FAILED_READS, ServoFailures, torque_words
 from modbot.hardware.playback.limits import LimitGuard, SafetyLimits, preflight
-from modbot.hardware.playback.rate_guard import RateGuard, RateReport
+from modbot.hardware.playback.log import LogRows, PlaybackLog
+from modbot.hardware.playback.ramps import (
+    Ramp,
+    fade_torque,
+    hold_pose,
+    plan_ramp,
+    ramp_poses,
+    ramp_to,
+    restore_torque_limit,
+)
+from modbot.hardware.playback.rate_guard import RateGuard
+from modbot.hardware.playback.schedule import MAX_LAG_S, Schedule
 from modbot.hardware.playback.signals import StopSignals
 from modbot.hardware.verify import VerifyReport
+
+__all__ = [
+    "MAX_FAILED_READS",
+    "MAX_LAG_S",
+    "ControlLoop",
+    "PlayOptions",
+    "PlaybackLog",
+    "Setpoints",
+    "hold_pose",
+    "play",
+    "ramp_poses",
+    "ramp_to",
+    "release_after_error",
+    "release_or_say",
+    "torque_ending",
+]
 
 
 class Setpoints(Protocol):
@@ -50,344 +86,315 @@ class Setpoints(Protocol):
         ...
 
 
+#: on_tick(t, commanded, state): state.sampled is then in the wave's time (s since it started).
 TickCallback = Callable[[float, np.ndarray, JointState], None]
 GapCallback = Callable[[float, np.ndarray], None]
 EventCallback = Callable[[str], None]
 
-#: A tick later than this behind its slot drops the slots it missed instead of catching up.
-MAX_LAG_S = 0.25
-#: The torque fade of a ramp-down: fractions of the torque limit, one per step.
-RAMP_DOWN_STEPS = (0.75, 0.5, 0.25, 0.0)
-RAMP_DOWN_STEP_S = 0.1
+
+def _quiet(_line: str) -> None:
+    pass
 
 
-@dataclass(frozen=True)
-class PlaybackLog:
-    """What happened during the play phase, one row per control tick sent (channel order).
+@dataclass(frozen=True, kw_only=True)
+class PlayOptions:
+    """How a play runs: its length and rate, the ramp, the checks, and who hears about it.
 
-    times: (T,) measured s since the wave started, the time each tick's setpoints were
-    computed for; commanded: (T, J) rad, clamped goals sent; measured/load/voltage/
-    temperature: (T, J), NaN where not read this tick or the tick failed; failed: (T,) the
-    ticks whose read-back failed (gaps). rate: the rate guard's report. sent: (T,) s since the
-    wave started at which each tick's goals had been written; sampled: (T, J) when each
-    measured angle was sampled (the bus's estimate, `ServoBus.sample_times`), NaN where
-    not read. The tracking and the sim-vs-real comparison use these two.
+    reads_per_tick: joints read back per tick, in turn (None: all). max_failed_ticks: failed
+    reads in a row one servo may have, and failed ticks in a row the bus may have; one more
+    ends the play. on_tick(t, commanded, state) after each read, on_gap(t, commanded) for a
+    tick whose read failed, on_info the set-up's changes, on_warning live warnings (the rate
+    falls below 90 %, a joint starts outside its limits), in words.
     """
 
-    times: np.ndarray
-    commanded: np.ndarray
-    measured: np.ndarray
-    load: np.ndarray
-    voltage: np.ndarray
-    temperature: np.ndarray
-    report: VerifyReport
-    ramp_duration: float
-    failed_ticks: int
-    completed: bool
-    failed: np.ndarray | None = None
-    rate: RateReport | None = None
-    reads_per_tick: int = 0
-    sent: np.ndarray | None = None
-    sampled: np.ndarray | None = None
+    duration: float
+    control_rate_hz: float = 50.0
+    ramp_speed: float = 0.5
+    expected: Mapping[int, str] | None = None
+    max_failed_ticks: int = MAX_FAILED_READS
+    reads_per_tick: int | None = None
+    limits: SafetyLimits | None = None
+    max_lag: float = MAX_LAG_S
+    on_tick: TickCallback | None = None
+    on_gap: GapCallback | None = None
+    on_warning: EventCallback | None = None
+    on_info: EventCallback | None = None
+
+    def __post_init__(self) -> None:
+        rate, duration = self.control_rate_hz, self.duration
+        if not (math.isfinite(duration) and duration >= 0 and math.isfinite(rate) and rate > 0):
+            raise ValueError("duration must be >= 0 and control_rate_hz > 0 (both finite)")
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.control_rate_hz
 
 
-def ramp_poses(start: np.ndarray, goal: np.ndarray, speed: float, period: float) -> np.ndarray:
-    """Intermediate poses (K, J) from start to goal, no joint faster than `speed` rad/s.
+class ControlLoop:
+    """One play of `controller` on an open `bus`; see the module docstring.
 
-    Ends exactly at goal; empty when the robot is already there.
-    """
-    if speed <= 0:
-        raise ValueError("ramp speed must be > 0")
-    distance = float(np.max(np.abs(goal - start))) if start.size else 0.0
-    steps = int(math.ceil(distance / (speed * period)))
-    if steps == 0:
-        return np.empty((0, start.size))
-    fractions = np.arange(1, steps + 1) / steps
-    return start + np.outer(fractions, goal - start)
-
-
-class _Schedule:
-    """The slot grid of one loop on the bus's timeline, and the bus's measured time.
-
-    Slots lie on the bus's own schedule (``bus.schedule()``, advanced with ``bus.advance``),
-    so a pacing backend sleeps to exactly these deadlines. A slot missed by more than
-    max_lag is skipped, with every slot after it up to the first one still ahead: no burst
-    to catch up, no drift.
+    ``start()`` verifies the bus (BusMismatchError, nothing moves, on a mismatch), sets the
+    servos up, refuses a servo already past the limits, switches torque on and plans the
+    ramp; ``update(now, period)`` runs one tick of the current phase and says whether the
+    loop goes on; ``stop()`` ramps down (when torque came on) and releases torque.
     """
 
-    def __init__(self, bus: ServoBus, period: float, max_lag: float) -> None:
-        self.bus, self.period, self.max_lag = bus, period, max_lag
-        self.at = bus.schedule()
-        self.skipped = 0
+    def __init__(self, bus: ServoBus, controller: Setpoints, options: PlayOptions) -> None:
+        if controller.n_joints != bus.n_joints:
+            raise ValueError(f"controller has {controller.n_joints} joints, bus has {bus.n_joints}")
+        self.bus, self.controller, self.options = bus, controller, options
+        n = bus.n_joints
+        self.period = options.period
+        self.reads_per_tick = n if options.reads_per_tick is None else max(1, min(n, int(options.reads_per_tick)))
+        self._slots = int(round(options.duration * options.control_rate_hz))
+        self.phase = "idle"
+        self.where = "while checking the servos"
+        self.report: VerifyReport | None = None
+        self.ramp_duration = 0.0
+        self.completed = False
+        self.torque_switched_on = False
+        self._rows = LogRows(n)
+        self._warn, self._inform = options.on_warning or _quiet, options.on_info or _quiet
+        self._guard = RateGuard(options.control_rate_hz, on_warning=self._warn)
+        self._watch = LimitGuard(options.limits, bus.ids) if options.limits is not None else None
+        self._failures = ServoFailures(bus.ids)
+        self._failed_in_a_row = 0
+        self._schedule: Schedule | None = None
+        self._ramp: Ramp | None = None
+        self._ramp_began = self._ramp_first = self._t0 = 0.0
+        self._k = self._rotation = 0
+        self._work: deque[float] = deque(maxlen=3)  # how long the last ticks' transfers took
+        self._last_goal: np.ndarray | None = None
+        self._last_seen = np.full(n, np.nan)
+
+    # --- the three calls ---------------------------------------------------------------------
+    def start(self) -> None:
+        """Verify, set up, pre-flight, torque on; the ramp (or, with none, the wave) is next."""
+        bus, options = self.bus, self.options
+        self.report = bus.verify(options.expected)  # raises before any torque is applied
+        self.phase, self.where = "set-up", "during set-up"
+        for line in bus.prepare():
+            self._inform(f"set-up: {line}")
+        if options.limits is not None:
+            found = preflight(options.limits, bus.ids, bus.read_state())
+            if found:
+                first = found[0]
+                raise LimitExceededError(
+                    "refusing to start: " + "; ".join(b.message() for b in found) + "; nothing moved",
+                    first.servo_id,
+                    first.quantity,
+                    first.value,
+                )
+        self.torque_switched_on = True
+        bus.enable_torque()
+        self.where = "during the ramp to the start pose"
+        self._schedule = Schedule(bus, self.period)
+        goal = bus.clamp(self.controller.start_pose())
+        self._ramp = plan_ramp(bus, goal, options.ramp_speed, self.period, self._warn)
+        if self._ramp is None:
+            self._begin_wave()
+            return
+        self.phase = "ramp"
+        self._schedule.rebase()  # the ramp starts now: the set-up's time is not part of it
+        self.bus.cap_speed(options.ramp_speed)
+        self._ramp_began, self._ramp_first = self._schedule.now(), self._schedule.at
 
     def now(self) -> float:
-        measured = self.bus.clock()
-        return self.at if measured is None else measured
+        """The bus's measured time (s since it was opened), what `update` is given."""
+        if self._schedule is None:
+            raise RuntimeError("start() the loop first")
+        return self._schedule.now()
 
-    def rebase(self) -> None:
-        """Start the grid now if the schedule is more than half a period behind (a set-up
-        or a ramp took longer than planned), so a loop's first slot is its start."""
-        late = self.now() - self.at
-        if late > self.period / 2:
-            self.bus.advance(late)
-            self.at += late
+    def update(self, now: float, period: float) -> bool:
+        """One tick of the current phase at bus time `now`: its goals, the wait for the next
+        slot (the bus paces it), and in the wave the read-back. False once the wave is over."""
+        if self.phase == "ramp":
+            self._ramp_tick(now, period)
+            return True
+        if self.phase == "wave":
+            return self._wave_tick(now - self._t0, period)
+        return False
 
-    def next(self, catch_up: bool = True) -> int:
-        """Wait for the next slot (or the first one still ahead); returns the slots skipped.
+    def stop(self, error: BaseException | None = None) -> None:
+        """Ramp down and release torque, whatever happened before.
 
-        catch_up=False: a loop whose ticks take longer than a period cannot catch up, so
-        any late slot is skipped at once rather than after max_lag.
+        The ramp-down holds the last pose read and fades the torque out in steps
+        (RAMP_DOWN_STEPS) when the loop ends on `error` with torque on; at the wave's normal
+        end the last goal is already a hold, and torque is released at once. With `error`, a
+        failing release is noted on the error and never hides it; without, it raises, saying
+        which servos may still hold torque.
         """
-        target = self.at + self.period
-        late = self.now() - target
-        limit = self.max_lag if catch_up else 0.0
-        skipped = int(late // self.period) + 1 if late > limit else 0
-        target += skipped * self.period
-        self.bus.advance(target - self.at)
-        self.at = target
-        self.skipped += skipped
-        return skipped
+        if self.phase in ("idle", "stopped"):
+            return
+        self.phase = "stopped"
+        bus = self.bus
+        faded = error is not None and self.torque_switched_on
+        if faded:
+            hold = None  # nothing sent yet: the servos hold the pose they were in
+            if self._last_goal is not None:
+                hold = np.where(np.isfinite(self._last_seen), self._last_seen, self._last_goal)
+            fade_torque(bus, hold)
+        if error is not None:
+            release_after_error(bus, error)
+        else:
+            release_or_say(bus)
+        # a servo keeps a faded torque limit until powered off: give it back once torque is
+        # confirmed off, except after a limit breach (that servo stays limp until looked at)
+        if faded and not bus.torque_maybe_on() and not isinstance(error, LimitExceededError):
+            restore_torque_limit(bus)
 
-
-def ramp_to(
-    bus: ServoBus, goal: np.ndarray, speed: float, period: float, on_warning: EventCallback | None = None
-) -> float:
-    """Move from the present pose to `goal` at <= speed rad/s; returns the scheduled time it took.
-
-    Time-true like the wave (each pose from the measured time since the ramp began). A joint
-    that starts outside its limits is brought in at the ramp speed, never stepped: the servos'
-    own speed limit is set to the ramp speed while ramping (where the backend has one), the
-    goals run from the present pose along the clamp. Starts from the present pose as read.
-    """
-    schedule = _Schedule(bus, period, MAX_LAG_S)
-    present = bus.read_state().position
-    inside = bus.clamp(np.where(np.isfinite(present), present, goal))
-    outside = [
-        f"ID {c.servo_id} at {p:+.2f} rad" for c, p, q in zip(bus.channels, present, inside) if abs(p - q) > 1e-6
-    ]
-    if outside and on_warning is not None:
-        on_warning(
-            f"outside the joint limits at start: {', '.join(outside)}; brought in at {speed:g} rad/s (the servos' "
-            "own speed limit holds them to it)"
+    def log(self) -> PlaybackLog:
+        """Everything the wave sent and read, so far."""
+        if self.report is None:
+            raise RuntimeError("the loop never verified its bus")
+        return self._rows.log(
+            self.report, self.ramp_duration, self.completed, self._guard.report(), self.reads_per_tick
         )
-    start = np.where(np.isfinite(present), present, inside)
-    distance = float(np.max(np.abs(goal - start))) if start.size else 0.0
-    if distance == 0.0 or math.isinf(speed):
-        return 0.0  # already there, or no ramp asked for: the first tick goes straight to the wave
-    total = math.ceil(distance / (speed * period)) * period
-    bus.cap_speed(speed)
-    began, first = schedule.now(), schedule.at
-    while True:
-        fraction = min(1.0, (schedule.now() - began + period) / total)
-        bus.write_goals(start + fraction * (goal - start))  # clamped there: out-of-range joints wait at the limit
-        schedule.next()
-        if fraction >= 1.0:
-            break
-    bus.cap_speed(None)
-    return schedule.at - first
+
+    # --- phases ------------------------------------------------------------------------------
+    def _ramp_tick(self, now: float, period: float) -> None:
+        assert self._schedule is not None and self._ramp is not None
+        pose, last = self._ramp.pose(now - self._ramp_began, period)
+        self._last_goal = self.bus.write_goals(pose)  # clamped there: out-of-range joints wait at the limit
+        self._schedule.next()
+        if last:
+            self.bus.cap_speed(None)
+            self.ramp_duration = self._schedule.at - self._ramp_first
+            self._begin_wave()
+
+    def _begin_wave(self) -> None:
+        assert self._schedule is not None
+        self.phase = "wave"
+        self._schedule.max_lag = self.options.max_lag
+        self._schedule.rebase()
+        self._t0 = self._schedule.at
+
+    def _wave_tick(self, t: float, period: float) -> bool:
+        assert self._schedule is not None
+        bus, options, schedule, n = self.bus, self.options, self._schedule, self.bus.n_joints
+        if self._k >= self._slots:
+            return self._finish()
+        if t >= options.duration + options.max_lag:
+            self._guard.skipped += self._slots - self._k
+            return self._finish()
+        self.where = f"at t = {t:.2f} s of the wave"
+        commanded = bus.write_goals(self.controller.setpoints(t))  # clamps, once
+        self._last_goal = commanded
+        written = schedule.now() - self._t0 - t
+        # a loop can catch up a hiccup, not a bus slower than its period
+        skipped = schedule.next(catch_up=len(self._work) < 3 or min(self._work) < period)
+        self._guard.skipped += skipped
+        self._k += 1 + skipped
+        joints = [(self._rotation + i) % n for i in range(self.reads_per_tick)]
+        self._rotation = (self._rotation + self.reads_per_tick) % n
+        self._rows.tick(t, t + written, commanded)
+        self._guard.tick(t)
+        read_from = schedule.now()
+        try:
+            state = bus.read_state() if len(joints) == n else bus.read_joints(joints)
+        except CommError as exc:
+            self._read_failed(t, commanded, exc)
+            return True
+        read_to = schedule.now()
+        self._failed_in_a_row = 0
+        self._failures.answered(bus.ids[j] for j in joints)
+        self._work.append(written + read_to - read_from)
+        when = np.full(n, np.nan)
+        if state.sampled is not None:
+            when[joints] = state.sampled[joints] - self._t0
+        else:
+            when[joints] = bus.sample_times(read_from - self._t0, read_to - self._t0, joints)
+        self._rows.read(state, when)
+        self._last_seen = np.where(np.isfinite(state.position), state.position, self._last_seen)
+        self._check_limits(state, t)
+        if options.on_tick is not None:
+            options.on_tick(t, commanded, dataclasses.replace(state, sampled=self._rows.sampled[-1]))
+        return True
+
+    def _finish(self) -> bool:
+        self.completed = True
+        self.phase = "done"
+        return False
+
+    def _read_failed(self, t: float, commanded: np.ndarray, exc: CommError) -> None:
+        """A tick whose read-back failed: a gap; too many in a row, bus-wide or of one servo, end."""
+        self._work.append(math.inf)
+        self._failed_in_a_row += 1
+        self._rows.gap()
+        if self.options.on_gap is not None:
+            self.options.on_gap(t, commanded)
+        limit = self.options.max_failed_ticks
+        if self._failed_in_a_row > limit:
+            raise CommError(
+                f"playback stopped after {self._failed_in_a_row} failed ticks in a row at t={t:.2f} s: {exc}",
+                exc.servo_id,
+            ) from None
+        if exc.servo_id is not None and self._failures.failed(exc.servo_id) > limit:
+            raise CommError(
+                f"playback stopped at t={t:.2f} s: ID {exc.servo_id} failed {limit + 1} reads in a row ({exc})",
+                exc.servo_id,
+            ) from None
+
+    def _check_limits(self, state: JointState, t: float) -> None:
+        if self._watch is None:
+            return
+        breach = self._watch.check(state, t)
+        if breach is not None:
+            raise LimitExceededError(
+                f"stopped at t = {t:.2f} s: {breach.message()}; ramped down, torque released",
+                breach.servo_id,
+                breach.quantity,
+                breach.value,
+            )
 
 
-def hold_pose(bus: ServoBus, seconds: float) -> None:
-    """Let `seconds` pass on the bus (its goals stay), counted from now."""
-    if seconds <= 0:
-        return
-    schedule = _Schedule(bus, seconds, math.inf)
-    schedule.rebase()
-    schedule.next()
+def play(bus: ServoBus, controller: Setpoints, options: PlayOptions) -> PlaybackLog:
+    """Play `controller` on an open `bus` as `options` say; returns the log (ControlLoop)."""
+    loop = ControlLoop(bus, controller, options)
+    with StopSignals():
+        try:
+            loop.start()
+            while loop.update(loop.now(), loop.period):
+                pass
+        except BaseException as exc:  # noqa: BLE001 - every way out ramps down and releases, then re-raises
+            StopSignals.hold()  # from here on nothing may interrupt the ramp-down and release
+            loop.stop(exc)
+            raise torque_ending(bus, exc, loop.where) from None
+        StopSignals.hold()
+        loop.stop()
+    return loop.log()
 
 
-def _ramp_down(bus: ServoBus, hold: np.ndarray) -> None:
-    """Stop moving (hold the present pose) and fade the torque out before it is released."""
+def torque_ending(bus: ServoBus, exc: BaseException, where: str) -> BaseException:
+    """The error a move ends with (torque released after it), saying which servos may still
+    hold torque if any may: a lost port as BusLostError, a hardware error with the servos
+    added to its line, Ctrl-C as PlaybackInterrupted naming them."""
+    if isinstance(exc, BusLostError):
+        return _bus_lost(bus, exc, where)
+    held = bus.torque_maybe_on()
+    if not held:
+        return exc
+    if isinstance(exc, KeyboardInterrupt):
+        return PlaybackInterrupted(f"interrupted; {torque_words(held)}")
+    if isinstance(exc, ModbotError):
+        said = str(exc).removesuffix("; torque released").removesuffix(", torque released")
+        others = "the others ramped down and released; " if len(held) < bus.n_joints else ""
+        exc.args = (f"{said}; {others}{torque_words(held)}",)
+    return exc
+
+
+def release_or_say(bus: ServoBus) -> None:
+    """Release torque at a normal end; if that fails, the error says who may still hold it."""
     try:
-        bus.write_goals(hold)
-        schedule = _Schedule(bus, RAMP_DOWN_STEP_S, MAX_LAG_S)
-        for fraction in RAMP_DOWN_STEPS:
-            bus.limit_torque(fraction)
-            schedule.next()
-    except HardwareError:
-        pass  # the release follows whatever happens here
+        bus.release_torque()
+    except BusLostError as exc:
+        raise _bus_lost(bus, exc, "while releasing torque") from None
+    except ModbotError as exc:
+        raise CommError(f"{exc}; {torque_words(bus.torque_maybe_on())}") from None
 
 
 def _bus_lost(bus: ServoBus, exc: BusLostError, where: str) -> BusLostError:
-    held = bus.torque_maybe_on()
-    who = (
-        f"servo{'s' if len(held) > 1 else ''} {', '.join(map(str, held))} may still hold torque: switch their power off"
-        if held
-        else "no servo had torque on"
-    )
-    return BusLostError(f"lost the bus {where} ({exc}); {who}")
-
-
-def play(
-    bus: ServoBus,
-    controller: Setpoints,
-    duration: float,
-    *,
-    control_rate_hz: float = 50.0,
-    ramp_speed: float = 0.5,
-    expected: Mapping[int, str] | None = None,
-    on_tick: TickCallback | None = None,
-    max_failed_ticks: int = 3,
-    reads_per_tick: int | None = None,
-    limits: SafetyLimits | None = None,
-    on_warning: EventCallback | None = None,
-    on_info: EventCallback | None = None,
-    on_gap: GapCallback | None = None,
-    max_lag: float = MAX_LAG_S,
-) -> PlaybackLog:
-    """Play `controller` on an open `bus` for `duration` s; returns the log.
-
-    Verifies the bus (BusMismatchError, nothing moves, on a mismatch), sets the servos up
-    (bus.prepare), refuses a servo already past `limits`, ramps from the present pose to the
-    controller's start pose at <= ramp_speed rad/s, then plays time-true (module docstring)
-    at control_rate_hz, reading `reads_per_tick` joints per tick in turn (default: all) and
-    calling on_tick(t, commanded, state) after each read (on_gap(t, commanded) for a tick
-    whose read failed). A failed read is logged as NaN; more than `max_failed_ticks` in a row
-    stop with CommError. A servo past `limits` ramps the robot down and raises
-    LimitExceededError. on_info gets the set-up's changes, on_warning live warnings (the rate
-    falls below 90 %, a joint starts outside its limits), in words.
-    """
-    if controller.n_joints != bus.n_joints:
-        raise ValueError(f"controller has {controller.n_joints} joints, bus has {bus.n_joints}")
-    if not (math.isfinite(duration) and duration >= 0 and math.isfinite(control_rate_hz) and control_rate_hz > 0):
-        raise ValueError("duration must be >= 0 and control_rate_hz > 0 (both finite)")
-    n = bus.n_joints
-    k_read = n if reads_per_tick is None else max(1, min(n, int(reads_per_tick)))
-    period = 1.0 / control_rate_hz
-    n_slots = int(round(duration * control_rate_hz))
-    warn = on_warning or (lambda _line: None)
-    inform = on_info or (lambda _line: None)
-
-    try:
-        report = bus.verify(expected)  # raises before any torque is applied
-    except BusLostError as exc:
-        raise _bus_lost(bus, exc, "while checking the servos") from None
-    times: list[float] = []
-    commanded_rows: list[np.ndarray] = []
-    state_rows: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
-    failed_rows: list[bool] = []
-    sent_rows: list[float] = []
-    sampled_rows: list[np.ndarray] = []
-    guard = RateGuard(control_rate_hz, on_warning=warn)
-    watch = LimitGuard(limits, bus.ids) if limits is not None else None
-    failed_in_a_row = failed_total = 0
-    ramp_time = 0.0
-    completed = False
-    where = "during set-up"
-    t = 0.0
-    last_seen = np.full(n, np.nan)
-    with StopSignals():
-        try:
-            for line in bus.prepare():
-                inform(f"set-up: {line}")
-            if limits is not None:
-                found = preflight(limits, bus.ids, bus.read_state())
-                if found:
-                    first = found[0]
-                    raise LimitExceededError(
-                        "refusing to start: " + "; ".join(b.message() for b in found) + "; nothing moved",
-                        first.servo_id,
-                        first.quantity,
-                        first.value,
-                    )
-            bus.enable_torque()
-            where = "during the ramp to the start pose"
-            ramp_time = ramp_to(bus, bus.clamp(controller.start_pose()), ramp_speed, period, warn)
-            schedule = _Schedule(bus, period, max_lag)
-            schedule.rebase()
-            t0 = schedule.at
-            k = rotation = 0
-            work: deque[float] = deque(maxlen=3)  # how long the last ticks' transfers took
-            while k < n_slots:
-                t = schedule.now() - t0
-                if t >= duration + max_lag:
-                    guard.skipped += n_slots - k
-                    break
-                where = f"at t = {t:.2f} s of the wave"
-                commanded = bus.write_goals(controller.setpoints(t))  # clamps, once
-                written = schedule.now() - t0 - t
-                # a loop can catch up a hiccup, not a bus slower than its period
-                skipped = schedule.next(catch_up=len(work) < 3 or min(work) < period)
-                guard.skipped += skipped
-                k += 1 + skipped
-                joints = [(rotation + i) % n for i in range(k_read)]
-                rotation = (rotation + k_read) % n
-                times.append(t)
-                sent_rows.append(t + written)
-                commanded_rows.append(commanded)
-                guard.tick(t)
-                read_from = schedule.now()
-                try:
-                    state = bus.read_state() if k_read == n else bus.read_joints(joints)
-                except CommError as exc:
-                    work.append(math.inf)
-                    failed_in_a_row += 1
-                    failed_total += 1
-                    nan = np.full(n, np.nan)
-                    state_rows.append((nan, nan, nan, nan))
-                    sampled_rows.append(nan)
-                    failed_rows.append(True)
-                    if on_gap is not None:
-                        on_gap(t, commanded)
-                    if failed_in_a_row > max_failed_ticks:
-                        raise CommError(
-                            f"playback stopped after {failed_in_a_row} failed ticks in a row at t={t:.2f} s: {exc}"
-                        ) from None
-                    continue
-                failed_in_a_row = 0
-                read_to = schedule.now()
-                work.append(written + read_to - read_from)
-                when = np.full(n, np.nan)
-                when[joints] = bus.sample_times(read_from - t0, read_to - t0, joints)
-                sampled_rows.append(np.where(np.isfinite(state.position), when, np.nan))
-                state_rows.append((state.position, state.load, state.voltage, state.temperature))
-                failed_rows.append(False)
-                last_seen = np.where(np.isfinite(state.position), state.position, last_seen)
-                if watch is not None:
-                    breach = watch.check(state, t)
-                    if breach is not None:
-                        _ramp_down(bus, np.where(np.isfinite(last_seen), last_seen, commanded))
-                        raise LimitExceededError(
-                            f"stopped at t = {t:.2f} s: {breach.message()}; ramped down, torque released",
-                            breach.servo_id,
-                            breach.quantity,
-                            breach.value,
-                        )
-                if on_tick is not None:
-                    on_tick(t, commanded, state)
-            completed = True
-        except BusLostError as exc:
-            StopSignals.hold()
-            release_after_error(bus, exc)
-            raise _bus_lost(bus, exc, where) from None
-        except BaseException as exc:
-            StopSignals.hold()  # from here on nothing may interrupt the release
-            release_after_error(bus, exc)
-            raise
-        StopSignals.hold()
-        bus.release_torque()
-    rows = len(times)
-
-    def stack(i: int) -> np.ndarray:
-        return np.vstack([r[i] for r in state_rows]) if rows else np.empty((0, n))
-
-    return PlaybackLog(
-        times=np.asarray(times, dtype=float),
-        commanded=np.vstack(commanded_rows) if rows else np.empty((0, n)),
-        measured=stack(0),
-        load=stack(1),
-        voltage=stack(2),
-        temperature=stack(3),
-        report=report,
-        ramp_duration=ramp_time,
-        failed_ticks=failed_total,
-        completed=completed,
-        failed=np.asarray(failed_rows, dtype=bool),
-        rate=guard.report(),
-        reads_per_tick=k_read,
-        sent=np.asarray(sent_rows, dtype=float),
-        sampled=np.vstack(sampled_rows) if rows else np.empty((0, n)),
-    )
+    return BusLostError(f"lost the bus {where} ({exc}); {torque_words(bus.torque_maybe_on())}")
 
 
 def release_after_error(bus: ServoBus, exc: BaseException) -> None:
