@@ -100,6 +100,17 @@ def test_sigterm_exits_130_with_torque_released(bench, tmp_path) -> None:  # typ
     assert emu.bus.torque_states() == dict.fromkeys(IDS, False)
 
 
+def test_a_servo_that_falls_silent_under_modbot_play_is_exit_3_naming_it_and_its_torque(bench, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    emu, robot, config = bench
+    proc = _player(emu, robot, config, tmp_path)
+    emu.bus.servo(2).faults.silent = -1  # it still obeys, but never answers again
+    code, err = _finish(proc)
+    assert code == 3, err
+    line = assert_error_after_warnings(err, "playback stopped", "ID 2", "servo 2 may still hold torque")
+    assert "switch its power off" in line and "the others ramped down and released" in line
+    assert not emu.bus.servo(1).torque_enabled and not emu.bus.servo(3).torque_enabled
+
+
 def test_a_servo_that_dies_mid_play_stops_it_and_the_others_are_released() -> None:
     emulated, bus, _ = timed_bench(IDS, latency_s=0.001, retries=2)
     emulated.servo(2).faults.stop_after_packets = 40
