@@ -18,9 +18,7 @@ MAX_FUNCTION_LINES = 100
 MAX_HARDWARE_PARAMETERS = 10
 
 #: module (relative to modbot/) -> why it may be longer for now
-LONG_MODULES: dict[str, str] = {
-    "storage/run_store.py": "split on branch i18-store",
-}
+LONG_MODULES: dict[str, str] = {}
 #: "module:function" -> why it may be longer for now
 LONG_FUNCTIONS: dict[str, str] = {}
 #: "module:function" of hardware/ -> why it may take more parameters
