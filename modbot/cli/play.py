@@ -6,11 +6,11 @@ import argparse
 import dataclasses
 import datetime as dt
 import json
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
+from modbot.cli.lines import warn
 from modbot.cli.markers import add_marker_mm_argument
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
@@ -46,7 +46,7 @@ def _recording_path(args: argparse.Namespace, name: str, kind: str) -> Path:
 
 
 def _warn(line: str) -> None:
-    print(f"modbot: warning: {line}", file=sys.stderr, flush=True)
+    warn(line)
 
 
 def _info(line: str) -> None:
