@@ -30,7 +30,9 @@ import contextlib
 import json
 import os
 import stat
+import sys
 import tempfile
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -252,13 +254,49 @@ def parse_json(text: str, source: str | None, error: type[ModbotError]) -> Any:
 
 
 # ---- writing ----------------------------------------------------------------------------
-def check_output_path(path: str | Path, what: str, error: type[ModbotError]) -> None:
-    """Refuse an output file that could not be written, before anything is created: a
-    folder where the file should be, or a folder (or its nearest existing parent) that is
-    not a writable folder."""
-    p = Path(path)
-    if p.is_dir():
+#: The output name that means standard output, for the commands that accept it.
+STDOUT = "-"
+
+
+def is_stdout(path: str | Path) -> bool:
+    """True for the explicit ``-`` that asks for standard output."""
+    return str(path) == STDOUT
+
+
+def _refuse_existing(p: Path, what: str, error: type[ModbotError], *, stdout_ok: bool = False) -> None:
+    """Refuse an existing `p` that is not a plain regular file: a symbolic link (never written
+    through nor replaced: it may point into another run), a folder, or a device, FIFO or socket
+    (replacing /dev/full or blocking on a FIFO are both wrong). Only `lstat`: nothing is opened."""
+    try:
+        info = os.lstat(p)
+    except (FileNotFoundError, NotADirectoryError):  # not there (a file above it: the folder check says so)
+        return
+    except OSError as exc:
+        raise error(f"cannot write the {what} {p}: {exc.strerror or exc}") from None
+    if stat.S_ISLNK(info.st_mode):
+        raise error(
+            f"cannot write the {what} {p}: it is a symbolic link, and modbot never writes through one "
+            "(remove it or choose another name)"
+        )
+    if stat.S_ISDIR(info.st_mode):
         raise error(f"cannot write the {what} {p}: it is a folder; give a file name")
+    if not stat.S_ISREG(info.st_mode):
+        dash = f", or {STDOUT} for standard output" if stdout_ok else ""
+        raise error(
+            f"cannot write the {what} {p}: it is not a regular file (a device, FIFO or socket); "
+            f"choose another name{dash}"
+        )
+
+
+def check_output_path(path: str | Path, what: str, error: type[ModbotError], *, stdout_ok: bool = False) -> None:
+    """Refuse an output file that could not or must not be written, before anything is
+    created or anything moves: a symbolic link, a folder, a device or FIFO where the file
+    should be, or a folder (or its nearest existing parent) that is not a writable folder.
+    ``-`` (standard output) passes where `stdout_ok`."""
+    if stdout_ok and is_stdout(path):
+        return
+    p = Path(path)
+    _refuse_existing(p, what, error, stdout_ok=stdout_ok)
     folder = p.parent
     while not folder.exists() and folder != folder.parent:
         folder = folder.parent
@@ -268,21 +306,38 @@ def check_output_path(path: str | Path, what: str, error: type[ModbotError]) -> 
         raise error(f"cannot write the {what} {p}: {folder} is not writable")
 
 
+def check_outputs(paths: Iterable[str | Path], what: str, error: type[ModbotError]) -> None:
+    """:func:`check_output_path` for every file a command will write, all before the first."""
+    for path in paths:
+        check_output_path(path, what, error)
+
+
+def check_appendable(path: str | Path, what: str, error: type[ModbotError]) -> None:
+    """Refuse to open an existing file for appending or updating (a bench log, a run store)
+    when it, or one of SQLite's side files, is a symbolic link or not a regular file: the
+    same rule as for a new output, for files written in place."""
+    p = Path(path)
+    for name in (p, *(p.with_name(p.name + side) for side in ("-wal", "-shm", "-journal"))):
+        _refuse_existing(name, what, error)
+
+
 def temporary_output(path: str | Path, what: str, error: type[ModbotError], *, make_folder: bool = False) -> Path:
     """A new, empty temporary file next to `path` (same folder, hidden name), to be renamed
     onto `path` by :func:`publish` once complete.
 
-    Created exclusively (never through a symlink someone planted), in the folder the user
-    named and nowhere else: when that folder cannot be written the error says so, there is
-    no fallback to a shared temporary folder. The folder is created first if `make_folder`.
+    `path` is checked first (:func:`check_output_path`: no link, device or FIFO there). The
+    temporary file is created exclusively (never through a symlink someone planted), in the
+    folder the user named and nowhere else: when that folder cannot be written the error
+    says so, there is no fallback to a shared temporary folder. The folder is created first
+    if `make_folder`.
     """
     p = Path(path)
-    if p.is_dir():
-        raise error(f"cannot write the {what} {p}: it is a folder; give a file name")
+    _refuse_existing(p, what, error)
     try:
         if make_folder:
             p.parent.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".part", dir=p.parent)
+        # the target's suffix last, for writers that choose the format by it (Pillow, savefig)
+        fd, name = tempfile.mkstemp(prefix=f".{p.name}.", suffix=f".part{p.suffix}", dir=p.parent)
     except OSError as exc:
         raise error(f"cannot write the {what} in {p.parent}/: {exc.strerror or exc}") from None
     try:
@@ -294,9 +349,30 @@ def temporary_output(path: str | Path, what: str, error: type[ModbotError], *, m
     return Path(name)
 
 
-def publish(temporary: Path, path: str | Path) -> None:
-    """Rename a finished temporary file onto `path` (a symlink there is replaced, not followed)."""
-    os.replace(temporary, path)
+def publish(temporary: Path, path: str | Path, what: str = "output", error: type[ModbotError] = ModbotError) -> None:
+    """Put a finished temporary file in place as `path`: synced to disk first, then renamed.
+
+    `path` is checked again just before the rename (a link or device planted while the file
+    was being made is refused, the temporary file removed); an existing regular file is
+    replaced whole."""
+    p = Path(path)
+    try:
+        _refuse_existing(p, what, error)
+        fd = os.open(temporary, os.O_RDONLY | os.O_NOFOLLOW)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(temporary, p)
+    except BaseException:
+        discard(temporary)
+        raise
+    with contextlib.suppress(OSError):  # the rename itself on disk (where folders can be synced)
+        dfd = os.open(p.parent, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
 
 
 def discard(temporary: Path) -> None:
@@ -306,17 +382,91 @@ def discard(temporary: Path) -> None:
 
 
 def write_output(
-    path: str | Path, data: str | bytes, what: str, error: type[ModbotError], *, make_folder: bool = False
+    path: str | Path,
+    data: str | bytes,
+    what: str,
+    error: type[ModbotError],
+    *,
+    make_folder: bool = False,
+    stdout_ok: bool = False,
 ) -> Path:
     """Write a whole output file atomically: readers see the old file or the new one, never
-    half of it, and a symlink at `path` is replaced rather than written through. The folder
-    must exist unless `make_folder`."""
+    half of it; a symbolic link, a device or a FIFO at `path` is refused (one line, nothing
+    written). The folder must exist unless `make_folder`. ``-`` writes to standard output
+    where `stdout_ok` (the commands that document it)."""
+    if stdout_ok and is_stdout(path):
+        sys.stdout.write(data if isinstance(data, str) else data.decode("utf-8"))
+        sys.stdout.flush()
+        return Path(STDOUT)
     p = Path(path)
+    check_output_path(p, what, error, stdout_ok=stdout_ok)
     tmp = temporary_output(p, what, error, make_folder=make_folder)
     try:
         tmp.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
-        publish(tmp, p)
+        publish(tmp, p, what, error)
     except OSError as exc:
         discard(tmp)
         raise error(f"cannot write the {what} {p}: {exc.strerror or exc}") from None
     return p
+
+
+@contextlib.contextmanager
+def output_file(path: str | Path, what: str, error: type[ModbotError], *, make_folder: bool = False) -> Iterator[Path]:
+    """The temporary file to build `path` in (by name: an encoder, ``savefig``, ``Image.save``),
+    published when the block ends normally and removed when it raises."""
+    p = Path(path)
+    tmp = temporary_output(p, what, error, make_folder=make_folder)
+    try:
+        yield tmp
+    except BaseException:
+        discard(tmp)
+        raise
+    try:
+        publish(tmp, p, what, error)
+    except OSError as exc:
+        raise error(f"cannot write the {what} {p}: {exc.strerror or exc}") from None
+
+
+class StagedOutputs:
+    """Several outputs made together (often by name, in a child process: a renderer, an
+    encoder), each in its temporary file, published together when all are complete.
+
+    Every path is checked before the first temporary file is made, so a link or a device at
+    the last of them refuses the whole set with nothing created. Use as a context manager:
+    whatever is not published when the block ends is removed.
+    """
+
+    def __init__(
+        self, paths: Iterable[str | Path], what: str, error: type[ModbotError], *, make_folder: bool = False
+    ) -> None:
+        self.paths = [Path(p) for p in paths]
+        self.what, self.error = what, error
+        check_outputs(self.paths, what, error)
+        self.temporaries: list[Path] = []
+        try:
+            for p in self.paths:
+                self.temporaries.append(temporary_output(p, what, error, make_folder=make_folder))
+        except BaseException:
+            self.discard()
+            raise
+
+    def publish(self) -> None:
+        """Put every finished output in place (each re-checked just before its rename)."""
+        for tmp, p in zip(self.temporaries, self.paths):
+            try:
+                publish(tmp, p, self.what, self.error)
+            except OSError as exc:
+                self.discard()
+                raise self.error(f"cannot write the {self.what} {p}: {exc.strerror or exc}") from None
+        self.temporaries = []
+
+    def discard(self) -> None:
+        for tmp in self.temporaries:
+            discard(tmp)
+        self.temporaries = []
+
+    def __enter__(self) -> StagedOutputs:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.discard()

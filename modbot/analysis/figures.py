@@ -19,6 +19,8 @@ from matplotlib.figure import Figure
 
 from modbot.analysis.loading import RunData, display_name
 from modbot.analysis.metrics import Band
+from modbot.errors import ModbotError
+from modbot.userfiles import output_file
 
 OKABE_ITO = ["#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7", "#F0E442", "#000000"]
 LINESTYLES = ["-", "--", "-.", ":"]
@@ -44,12 +46,15 @@ def style(algorithm: str, index: int) -> tuple[str, str]:
 
 
 def save(fig: Figure, out_dir: Path, name: str) -> list[Path]:
-    """Write ``name``.png and ``name``.svg (reproducible: no timestamps) and close the figure."""
-    out_dir.mkdir(parents=True, exist_ok=True)
+    """Write ``name``.png and ``name``.svg (reproducible: no timestamps; through modbot's one
+    writer) and close the figure."""
     paths = [out_dir / f"{name}.png", out_dir / f"{name}.svg"]
-    fig.savefig(paths[0], metadata={"Software": None})
-    fig.savefig(paths[1], metadata={"Date": None})
-    plt.close(fig)
+    try:
+        for path, fmt, metadata in ((paths[0], "png", {"Software": None}), (paths[1], "svg", {"Date": None})):
+            with output_file(path, "figure", ModbotError, make_folder=True) as tmp:
+                fig.savefig(tmp, format=fmt, metadata=metadata)
+    finally:
+        plt.close(fig)
     return paths
 
 

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from modbot.analysis.tables import Table
+from modbot.errors import ModbotError
+from modbot.userfiles import write_output
 
 
 @dataclass(frozen=True)
@@ -95,7 +97,7 @@ def write_markdown(
         ]
     if notes:
         out += ["## Notes on the statistics", "", *[f"- {n}" for n in notes], ""]
-    path.write_text("\n".join(out))
+    write_output(path, "\n".join(out), "report", ModbotError)
 
 
 def write_html(
@@ -136,4 +138,4 @@ def write_html(
     if notes:
         parts.append("<h2>Notes on the statistics</h2><ul>" + "".join(f"<li>{e(n)}</li>" for n in notes) + "</ul>")
     parts.append("</body></html>")
-    path.write_text("\n".join(parts))
+    write_output(path, "\n".join(parts), "report", ModbotError)

@@ -26,6 +26,7 @@ from modbot.analysis.tables import Table, runs_table, statistics_tables
 from modbot.analysis.transfer import report_section, transfer_figure
 from modbot.errors import ModbotError
 from modbot.storage import Skipped, is_run
+from modbot.userfiles import check_outputs
 
 
 class ReportOutputError(ModbotError):
@@ -58,6 +59,19 @@ def check_out_dir(out: Path) -> None:
     for d in [out, *out.resolve().parents]:
         if is_run(d):
             raise ReportOutputError(f"--out {out} is inside the run folder {d}; choose a folder outside the runs")
+
+
+def check_report_outputs(out: Path) -> None:
+    """Refuse, before reading a run, a report folder where a page, or anything already in its
+    figures/ and tables/ (which hold only what the report writes), is a symbolic link, a
+    device or a FIFO: the report never writes through one (modbot.userfiles)."""
+    names = [out / "report.md", out / "report.html"]
+    for sub in (out / "figures", out / "tables"):
+        if sub.is_symlink() or (sub.exists() and not sub.is_dir()):
+            raise ReportOutputError(f"cannot write the report into {sub}: it is a symbolic link or not a folder")
+        if sub.is_dir():
+            names += sorted(sub.iterdir())
+    check_outputs(names, "report", ReportOutputError)
 
 
 def final_values(runs: Sequence[RunData], at: int) -> dict[str, dict[str, list[float]]]:
@@ -96,6 +110,7 @@ def build_report(
     """
     out = Path(out_dir)
     check_out_dir(out)
+    check_report_outputs(out)
     runs, skipped = load_runs(dirs, warn, progress)
     try:
         (out / "figures").mkdir(parents=True, exist_ok=True)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import html
+import io
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,6 +12,8 @@ from pathlib import Path
 from modbot.analysis.loading import RunData, display_name
 from modbot.analysis.metrics import METRICS
 from modbot.analysis.statistics import Statistics, a12_magnitude
+from modbot.errors import ModbotError
+from modbot.userfiles import write_output
 
 
 @dataclass(frozen=True)
@@ -23,13 +26,14 @@ class Table:
     rows: list[list[object]]
 
     def write(self, out_dir: Path) -> list[Path]:
-        out_dir.mkdir(parents=True, exist_ok=True)
+        """`name`.csv and `name`.md in `out_dir`, through modbot's one writer."""
         csv_path, md_path = out_dir / f"{self.name}.csv", out_dir / f"{self.name}.md"
-        with csv_path.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(self.header)
-            w.writerows(self.rows)
-        md_path.write_text(self.markdown() + "\n")
+        text = io.StringIO(newline="")
+        w = csv.writer(text)
+        w.writerow(self.header)
+        w.writerows(self.rows)
+        write_output(csv_path, text.getvalue(), "table", ModbotError, make_folder=True)
+        write_output(md_path, self.markdown() + "\n", "table", ModbotError, make_folder=True)
         return [csv_path, md_path]
 
     def markdown(self) -> str:

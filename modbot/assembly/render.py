@@ -3,7 +3,8 @@
 Rendering runs in a child process (`modbot.assembly.render_worker`) once per backend try
 (`modbot.viewing.gl`): MUJOCO_GL from the environment if set, then EGL, then OSMesa. When
 none works the caller gets a reason instead of pictures, so the guide and robot file are
-still written. Each picture comes back with its manifest: what the worker drew where
+still written. The pictures are made in temporary files and published through
+modbot's one writer (`modbot.userfiles`). Each picture comes back with its manifest: what the worker drew where
 (labels, highlight, face names, axes, front arrow, legend), see render_worker.
 """
 
@@ -14,8 +15,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from modbot.errors import ModbotError
 from modbot.genome.io import genome_to_dict
 from modbot.genome.tree import Genome
+from modbot.userfiles import StagedOutputs
 from modbot.viewing import gl
 
 BACKENDS: tuple[str, ...] = gl.BACKENDS
@@ -67,17 +70,25 @@ def render_pictures(
     """
     if not pictures:
         return RenderOutcome(None, (), "nothing to render")
-    job = {
-        "genome": genome_to_dict(genome),
-        "servo_ids": dict(servo_ids or {}),
-        "width": width,
-        "height": height,
-        "pictures": [
-            {"file": str(p.file), "modules": p.modules, "highlight": p.highlight, "title": p.title} for p in pictures
-        ],
-    }
-    outcome = gl.run_worker(WORKER, job, BACKENDS)
-    if not outcome.ok:
-        return RenderOutcome(None, (), outcome.reason)
-    manifests = tuple(m for m in outcome.result.get("manifests", []) if isinstance(m, dict))
+    with StagedOutputs([p.file for p in pictures], "picture", ModbotError) as staged:
+        names = {str(t): str(p.file) for t, p in zip(staged.temporaries, pictures)}
+        job = {
+            "genome": genome_to_dict(genome),
+            "servo_ids": dict(servo_ids or {}),
+            "width": width,
+            "height": height,
+            "pictures": [
+                {"file": str(t), "modules": p.modules, "highlight": p.highlight, "title": p.title}
+                for t, p in zip(staged.temporaries, pictures)
+            ],
+        }
+        outcome = gl.run_worker(WORKER, job, BACKENDS)
+        if not outcome.ok:
+            return RenderOutcome(None, (), outcome.reason)
+        staged.publish()
+    manifests = tuple(
+        {**m, "file": names.get(str(m.get("file")), m.get("file"))}
+        for m in outcome.result.get("manifests", [])
+        if isinstance(m, dict)
+    )
     return RenderOutcome(outcome.backend, tuple(p.file for p in pictures), None, manifests)

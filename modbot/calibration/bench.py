@@ -32,7 +32,7 @@ from modbot.hardware.pacing import Clock
 from modbot.hardware.playback import play
 from modbot.simulation.servo import ServoParams, shipped_servo
 from modbot.simulation.servo_bench import Load, bench_model, simulate_bench
-from modbot.userfiles import write_output
+from modbot.userfiles import check_outputs, write_output
 
 Say = Callable[[str], None]
 #: Default speed (rad/s) of the ramp to the excitation's start.
@@ -191,6 +191,12 @@ def write_profile(profile: ServoProfile, path: Path) -> Path:
     return write_output(path, text, "servo profile", ModbotError, make_folder=True)
 
 
+def check_calibration_outputs(out: Path) -> None:
+    """Refuse a profile path, or its data file next to it, that cannot or must not be written
+    (a folder, a link, a device, an unwritable folder): checked before the port is opened."""
+    check_outputs([out, data_path(out)], "servo profile", ModbotError)
+
+
 def calibrate(
     config: HardwareConfig,
     port: str,
@@ -212,6 +218,7 @@ def calibrate(
         raise ModbotError("give the ID of at least one servo to calibrate (--id N)")
     if not math.isfinite(seconds):
         raise ValueError("seconds must be finite")
+    check_calibration_outputs(out)  # before anything moves: a bad --out found after the excitation wastes it
     records = [
         excite(
             config,

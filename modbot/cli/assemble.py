@@ -27,6 +27,7 @@ def _assemble(args: argparse.Namespace) -> int:
     from modbot.assembly.robot_file import Provenance, robot_from_genome, save_robot_file
     from modbot.repertoire import parse_cell
     from modbot.storage import open_archive
+    from modbot.userfiles import check_outputs
 
     cell = parse_cell(args.cell)
     archive = open_archive(args.run)
@@ -42,19 +43,19 @@ def _assemble(args: argparse.Namespace) -> int:
             f"the run store and this modbot disagree on the body"
         )
     out: Path = args.out or Path("assembly") / f"{archive.name}-cell-{cell[0]}-{cell[1]}"
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ModbotError(f"cannot create {out}: {exc.strerror or exc}") from None
-    robot_path = save_robot_file(robot, out / ROBOT_FILE)
     guide = assembly_guide(robot)
-
     pictures = [Picture(out / OVERVIEW, len(guide.steps), None, overview_title(guide))]
     if args.steps:
         pictures += [
             Picture(out / f"step-{s.number:02d}.png", s.number, s.number - 1, step_title(s, len(guide.steps)))
             for s in guide.steps
         ]
+    check_outputs([out / ROBOT_FILE, out / GUIDE_FILE, *(p.file for p in pictures)], "file", ModbotError)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ModbotError(f"cannot create {out}: {exc.strerror or exc}") from None
+    robot_path = save_robot_file(robot, out / ROBOT_FILE)
     outcome = render_pictures(robot.genome, pictures, servo_ids={j.path: j.servo_id for j in robot.joints})
     if not outcome.ok:
         print(f"modbot: warning: no pictures (no off-screen OpenGL: {outcome.reason})", file=sys.stderr)

@@ -41,7 +41,7 @@ def _combine(args: argparse.Namespace) -> int:
 def _calibrate(args: argparse.Namespace) -> int:
     if args.combine:
         return _combine(args)
-    from modbot.calibration.bench import calibrate, check_bench_limits
+    from modbot.calibration.bench import calibrate, check_bench_limits, check_calibration_outputs
     from modbot.hardware.errors import PlaybackInterrupted
     from modbot.hardware.hardware_config import load_hardware_config
     from modbot.simulation.servo_bench import Load
@@ -55,6 +55,7 @@ def _calibrate(args: argparse.Namespace) -> int:
         raise ModbotError("say which servo to calibrate: --id N (or --id 1,2,3 for several, one after another)")
     if args.out.is_dir():
         raise ModbotError(f"--out {args.out} is a folder; give a file name such as {args.out}/servo-profile.yaml")
+    check_calibration_outputs(args.out)  # the profile and its data file, before the port is opened
     config = load_hardware_config(args.hardware)
     check_bench_limits(config)  # before the port is opened
     port = args.port or config.port

@@ -10,7 +10,7 @@ from modbot.cli import bench_args
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
 from modbot.errors import ModbotError
-from modbot.userfiles import write_output
+from modbot.userfiles import is_stdout, write_output
 
 
 def _random(args: argparse.Namespace) -> int:
@@ -21,9 +21,10 @@ def _random(args: argparse.Namespace) -> int:
     from modbot.simulation.phenotype import realise
 
     genome = random_genome(np.random.default_rng(args.seed))
-    _write_checked(args.output, lambda p: save_genome(genome, p, meta={"seed": args.seed}))
+    _write_checked(args.output, lambda p: save_genome(genome, p, meta={"seed": args.seed}, stdout_ok=True))
     m, j = realise(genome).descriptors
-    print(f"wrote {args.output}: {genome.size()} modules in the genome, realised (m, j) = ({m}, {j})")
+    if not is_stdout(args.output):  # on standard output the genome is all there is
+        print(f"wrote {args.output}: {genome.size()} modules in the genome, realised (m, j) = ({m}, {j})")
     return 0
 
 
@@ -63,7 +64,9 @@ def _export(args: argparse.Namespace) -> int:
 
     choice = robot_from_args(args)
     xml = to_mjcf(choice.robot.phenotype(), choice.settings.resolved_physics())
-    _write_checked(args.output, lambda p: write_output(p, xml, "MJCF file", ModbotError))
+    _write_checked(args.output, lambda p: write_output(p, xml, "MJCF file", ModbotError, stdout_ok=True))
+    if is_stdout(args.output):
+        return 0
     print(
         f"wrote {args.output} with the keyframe {START_KEY!r} (open it with: python -m mujoco.viewer "
         f"--mjcf {args.output}, or watch it move with: modbot view ...)"
@@ -86,7 +89,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "sockets, random wave parameters) to a JSON genome file, and print what it realises as.",
     )
     p.add_argument("--seed", type=bench_args.seed, default=0, help="random seed, 0..2**32-1")
-    p.add_argument("-o", "--output", type=Path, required=True, help="genome file to write (JSON)")
+    p.add_argument("-o", "--output", type=Path, required=True, help="genome file (JSON) to write; - for stdout")
     p.set_defaults(func=_random)
 
     p = sub.add_parser(
@@ -108,5 +111,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "joint at its controller's t = 0 setpoint), for MuJoCo's own tools.",
     )
     add_robot_arguments(p)
-    p.add_argument("-o", "--output", type=Path, required=True, help="MJCF file to write")
+    p.add_argument("-o", "--output", type=Path, required=True, help="MJCF file to write; - for standard output")
     p.set_defaults(func=_export)

@@ -46,7 +46,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
     p = sub.add_parser("scan", help="list every servo on the bus")
     common(p)
-    p.add_argument("--ids", default="0-253", help="IDs to probe (default 0-253)")
+    p.add_argument("--ids", default=None, help="IDs to probe (default every ID: 0-253 on protocol 1, 0-252 on 2)")
     p.set_defaults(func=_scan)
 
     p = sub.add_parser("info", help="a servo's whole control table, in units")
@@ -57,9 +57,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p = sub.add_parser("set-id", help="change a servo's ID (new servos ship with ID 1)")
     common(p)
     p.add_argument(
-        "old", type=bench_args.servo_id, metavar="OLD", help="the servo's present ID, 0..253 (a new servo has ID 1)"
+        "old",
+        type=bench_args.servo_id,
+        metavar="OLD",
+        help="the servo's present ID, 0..253 on protocol 1, 0..252 on 2 (a new servo has ID 1)",
     )
-    p.add_argument("new", type=bench_args.servo_id, metavar="NEW", help="the ID to give it, 0..253")
+    p.add_argument("new", type=bench_args.servo_id, metavar="NEW", help="the ID to give it (same ranges)")
     p.set_defaults(func=_set_id)
 
     p = sub.add_parser("baud", aliases=["set-baud"], help="put a servo on another baud rate")
@@ -111,9 +114,35 @@ def _baud(args: argparse.Namespace) -> int:
     return int(args.baud)
 
 
+def _check_arguments(args: argparse.Namespace) -> None:
+    """Every argument error of a servo tool, before the port is opened (exit 2): IDs in the
+    protocol's range, a new ID that differs, a baud rate the servos can be set to, a
+    protocol that has the instruction."""
+    from modbot.hardware.control_tables import baud_problem, servo_id_problem
+
+    ids = [("--id", getattr(args, "servo_id", None)), ("OLD", getattr(args, "old", None))]
+    ids.append(("NEW", getattr(args, "new", None)))
+    for name, value in ids:
+        problem = None if value is None else servo_id_problem(args.protocol, value)
+        if problem is not None:
+            raise ModbotError(f"{name}: {problem}")
+    if args.servos_command == "set-id" and args.old == args.new:
+        raise ModbotError(f"OLD and NEW are both {args.old}: give the servo a different ID")
+    if args.servos_command in ("baud", "set-baud"):
+        problem = baud_problem(args.protocol, args.new_baud)
+        if problem is not None:
+            raise ModbotError(f"--to: {problem}")
+    if args.servos_command == "reboot" and args.protocol != 2:
+        raise ModbotError(
+            "reboot is a protocol 2.0 instruction; protocol 1.0 servos (AX) have none: switch their power off "
+            "and on (an AX clears an error by itself once its cause is gone)"
+        )
+
+
 def _link(args: argparse.Namespace, open_it: bool = True) -> DynamixelLink:
     from modbot.hardware.dynamixel_link import DynamixelLink
 
+    _check_arguments(args)
     link = DynamixelLink(args.port, protocol=args.protocol, baudrate=_baud(args), latency_ms=args.latency_ms)
     if open_it:
         link.open()
@@ -138,10 +167,15 @@ def _interrupted() -> ModbotError:
 
 def _scan(args: argparse.Namespace) -> int:
     from modbot.errors import HardwareError
+    from modbot.hardware.control_tables import MAX_SERVO_ID, servo_id_problem
     from modbot.hardware.emulator.serve import parse_ids
     from modbot.hardware.servo_tools import scan, scan_all_bauds
 
-    ids = parse_ids(args.ids)
+    top = MAX_SERVO_ID[args.protocol]
+    ids = list(range(top + 1)) if args.ids is None else parse_ids(args.ids)
+    beyond = [i for i in ids if i > top]
+    if beyond:
+        raise ModbotError(f"--ids: {servo_id_problem(args.protocol, beyond[0])}")
     if args.baud is None:
         link = _link(args, open_it=False)
         found = scan_all_bauds(link, ids, on_baud=lambda b: print(f"trying {b} baud ...", file=sys.stderr))
@@ -151,7 +185,8 @@ def _scan(args: argparse.Namespace) -> int:
             found = scan(link, ids)
         where = f"protocol {args.protocol}.0, {args.baud} baud"
     if not found:
-        raise HardwareError(f"no servos answered on {args.port} ({where}); try --baud all or --protocol 2")
+        hints = ([] if args.baud is None else ["--baud all"]) + [f"--protocol {3 - args.protocol}"]
+        raise HardwareError(f"no servos answered on {args.port} ({where}); try {' or '.join(hints)}")
     print(f"{'ID':>3}  {'model':<12} {'firmware':>8} {'position':>8} {'rad':>7} {'voltage':>7} {'baud':>8}  alarm")
     for s in found:
         rad = "" if math.isnan(s.position_rad) else f"{s.position_rad:+.3f}"
@@ -167,11 +202,13 @@ def _info(args: argparse.Namespace) -> int:
     from modbot.hardware.servo_tools import info
 
     with _open_link(args) as link:
-        model, rows = info(link, args.servo_id)
-    print(f"ID {args.servo_id}: {model} on {args.port}")
+        model, rows, alarm = info(link, args.servo_id)
+    print(f"ID {args.servo_id}: {model} on {args.port}" + (f"  alarm: {alarm}" if alarm else ""))
     print(f"{'addr':>4}  {'field':<24} {'value':>8}  meaning")
     for row in rows:
         print(f"{row.address:>4}  {row.field:<24} {row.raw:>8}  {row.text}")
+    if alarm:
+        print(f"alarm: ID {args.servo_id} reports {alarm} (see the table; `servos reboot` clears a latched X error)")
     return 0
 
 

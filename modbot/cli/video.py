@@ -15,7 +15,8 @@ class NoRenderingError(ModbotError):
 
 
 def _video(args: argparse.Namespace) -> int:
-    from modbot.viewing.encode import require_encoder, video_format
+    from modbot.userfiles import check_outputs
+    from modbot.viewing.encode import VideoError, require_encoder, video_format
     from modbot.viewing.video import VideoSpec, make_video, parse_size
 
     outputs = [args.output]
@@ -25,6 +26,7 @@ def _video(args: argparse.Namespace) -> int:
             outputs.append(gif)
     for path in outputs:  # the encoder before the robot: a missing extra is the first thing said
         require_encoder(video_format(path))
+    check_outputs(outputs, "video", VideoError)  # no link, device or FIFO; before any simulation
     width, height = parse_size(args.size)
     choice = robot_from_args(args)
     seconds = choice.settings.total if args.seconds is None else args.seconds

@@ -13,7 +13,9 @@ from pathlib import Path
 from modbot.assembly.render import RenderOutcome
 from modbot.assembly.robot_file import RobotFile
 from modbot.deploy.pose import PoseStep
+from modbot.errors import ModbotError
 from modbot.genome.io import genome_to_dict
+from modbot.userfiles import StagedOutputs
 from modbot.viewing import gl
 
 
@@ -25,20 +27,22 @@ def picture_name(step: PoseStep) -> str:
 def render_poses(
     robot: RobotFile, steps: Sequence[PoseStep], out: Path, *, width: int = 800, height: int = 600
 ) -> RenderOutcome:
-    """One PNG per pose in `out` (created); never raises for GL trouble."""
-    out.mkdir(parents=True, exist_ok=True)
+    """One PNG per pose in `out` (created), through modbot's one writer; never raises for GL
+    trouble (ModbotError for an output that must not be written)."""
     by_path = {pm.path: pm.index for pm in robot.phenotype().modules}
     files = tuple(out / picture_name(s) for s in steps)
-    pictures = [
-        {
-            "file": str(out / picture_name(s)),
-            "pose": [float(a) for a in s.pose],
-            "highlight": None if s.joint is None else by_path[robot.joints[s.joint].path],
-        }
-        for s in steps
-    ]
-    job = {"genome": genome_to_dict(robot.genome), "width": width, "height": height, "pictures": pictures}
-    outcome = gl.run_worker("modbot.deploy.pose_worker", job)
-    if not outcome.ok:
-        return RenderOutcome(None, (), outcome.reason)
+    with StagedOutputs(files, "picture", ModbotError, make_folder=True) as staged:
+        pictures = [
+            {
+                "file": str(tmp),
+                "pose": [float(a) for a in s.pose],
+                "highlight": None if s.joint is None else by_path[robot.joints[s.joint].path],
+            }
+            for tmp, s in zip(staged.temporaries, steps)
+        ]
+        job = {"genome": genome_to_dict(robot.genome), "width": width, "height": height, "pictures": pictures}
+        outcome = gl.run_worker("modbot.deploy.pose_worker", job)
+        if not outcome.ok:
+            return RenderOutcome(None, (), outcome.reason)
+        staged.publish()
     return RenderOutcome(outcome.backend, files)

@@ -13,8 +13,8 @@ tracking (`real/joints/<id>/error`, `real/tracking`). `play --with-sim` adds the
 replay of the same ticks as a `sim/` tree in the same file (`PlayRecorder.companion`).
 
 The file is written under a temporary name in the target folder and renamed into place
-when the recorder closes (on every exit path), so a reader never sees half a file and a
-symlink planted at the target is replaced, never followed. A folder that cannot be written
+when the recorder closes (on every exit path), so a reader never sees half a file; a
+symlink, device or FIFO at the target is refused before anything moves. A folder that cannot be written
 is a one-line error before anything moves; there is no fallback location.
 """
 
@@ -22,8 +22,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +34,7 @@ from modbot.errors import ModbotError
 from modbot.genome.io import genome_to_dict
 from modbot.genome.library import load_library
 from modbot.hardware.bus import JointState
+from modbot.userfiles import check_output_path, publish, temporary_output
 
 APPLICATION_ID = "modbot"
 TIMELINE = "time"
@@ -53,25 +52,14 @@ WALL_CLOCK = "wall_clock"
 def open_recording_file(wanted: Path) -> Path:
     """A new temporary file next to `wanted` (same folder, hidden name), to rename at the end.
 
-    Raises ModbotError with one line when the folder cannot be created or written, or when
-    `wanted` is a folder: the recording goes where the user said or nowhere.
+    Through modbot's one writer (:mod:`modbot.userfiles`): ModbotError with one line when
+    the folder cannot be created or written, when `wanted` is a folder, or a symbolic link,
+    device or FIFO: the recording goes where the user said or nowhere.
     """
-    if wanted.is_dir():
+    if wanted.is_dir() and not wanted.is_symlink():
         raise ModbotError(f"cannot record to {wanted}: it is a folder; give a file name such as {wanted}/play.rrd")
-    folder = wanted.parent
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(prefix=f".{wanted.name}.", suffix=".part", dir=folder)
-    except OSError as exc:
-        raise ModbotError(
-            f"cannot write the recording in {folder}/: {exc.strerror or exc}; "
-            "give --rerun a file in a folder you can write"
-        ) from None
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(name, 0o666 & ~umask)  # as an ordinary new file, not mkstemp's 0600
-    return Path(name)
+    check_output_path(wanted, "recording", ModbotError)
+    return temporary_output(wanted, "recording", ModbotError, make_folder=True)
 
 
 @dataclass
@@ -276,7 +264,7 @@ class PlayRecorder:
             return  # a companion: the owner flushes and moves the file
         self.rec.flush()
         self.rec.disconnect()
-        os.replace(self._partial, self.path)  # replaces a symlink at the target, never follows it
+        publish(self._partial, self.path, "recording", ModbotError)  # a link planted meanwhile: refused
 
 
 def read_root_path(path: Path, root: str = "sim") -> tuple[np.ndarray, np.ndarray]:

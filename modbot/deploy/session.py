@@ -23,6 +23,7 @@ from modbot.control.wave import WaveController
 from modbot.deploy.channels import expected_models, robot_channels
 from modbot.deploy.recording import PlayRecorder
 from modbot.deploy.sim_replay import JointGap, SimReplay, replay_log, sim_vs_real
+from modbot.errors import ModbotError
 from modbot.hardware.adapter import read_latency_timer
 from modbot.hardware.budget import RatePlan, bus_budget, plan_rate
 from modbot.hardware.bus import JointState
@@ -38,6 +39,7 @@ from modbot.hardware.tracking import JointTracking, errors, track
 from modbot.simulation.builder import build_model
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.servo import ServoParams
+from modbot.userfiles import check_output_path, write_output
 
 Say = Callable[[str], None]
 
@@ -160,6 +162,7 @@ def play_on_hardware(
         on_info(line)
     for line in bench.warnings:
         on_warning(line)
+    check_output_path(tracking_path(recording), "tracking file", ModbotError)  # before anything moves
     with StopSignals():
         recorder = PlayRecorder(robot, "real", recording, spawn=spawn, wall_clock=True)
         bus = config.make_bus(port, serial_factory, channels=bench.channels, clock=clock)
@@ -193,9 +196,9 @@ def play_on_hardware(
     doc = _tracking_doc(recorder.path, tracking, gap, servo_label)
     written: Path | None = tracking_path(recorder.path)
     try:
-        tracking_path(recorder.path).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
-    except OSError as exc:
-        on_warning(f"cannot write {tracking_path(recorder.path)}: {exc.strerror or exc}")
+        write_output(tracking_path(recorder.path), json.dumps(doc, indent=2) + "\n", "tracking file", ModbotError)
+    except ModbotError as exc:  # the recording is written: say what is missing, keep the play's outcome
+        on_warning(str(exc))
         written = None
     warnings = tuple(recorder.warnings)
     return PlayOutcome(

@@ -130,9 +130,12 @@ def load_genome(path: str | Path) -> Genome:
         raise GenomeError(f"{p}: {exc}") from None
 
 
-def save_genome(genome: Genome, path: str | Path, meta: dict[str, Any] | None = None) -> None:
-    """Write a genome file (pretty JSON); `meta` is free-form provenance (seed, fitness, run)."""
+def save_genome(
+    genome: Genome, path: str | Path, meta: dict[str, Any] | None = None, *, stdout_ok: bool = False
+) -> None:
+    """Write a genome file (pretty JSON); `meta` is free-form provenance (seed, fitness, run);
+    ``-`` is standard output where `stdout_ok`."""
     d = genome_to_dict(genome)
     if meta:
         d["meta"] = meta
-    write_output(path, json.dumps(d, indent=2) + "\n", "genome file", GenomeError)
+    write_output(path, json.dumps(d, indent=2) + "\n", "genome file", GenomeError, stdout_ok=stdout_ok)

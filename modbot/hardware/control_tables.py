@@ -261,6 +261,33 @@ AX_BAUD_RATES: tuple[int, ...] = (1_000_000, 500_000, 400_000, 250_000, 200_000,
 BAUD_TOLERANCE = 0.03
 
 
+#: The broadcast ID of both protocols: every servo obeys it, none may have it.
+BROADCAST_ID = 254
+#: Highest ID a servo can have: protocol 1.0 allows 0..253; protocol 2.0 allows 0..252
+#: (its e-Manuals: 253 is reserved, 254 is broadcast).
+MAX_SERVO_ID: dict[int, int] = {1: 253, 2: 252}
+
+
+def servo_id_problem(protocol: int, servo_id: int) -> str | None:
+    """Why `servo_id` cannot be a servo's ID under `protocol` (None when it can)."""
+    top = MAX_SERVO_ID[protocol]
+    if 0 <= servo_id <= top:
+        return None
+    extra = " (254 is the broadcast ID)" if servo_id == BROADCAST_ID else ""
+    return f"ID {servo_id} is outside 0..{top}, the IDs of protocol {protocol}.0{extra}"
+
+
+def baud_problem(protocol: int, baudrate: int) -> str | None:
+    """Why a servo of `protocol` cannot be set to `baudrate` (None when it can)."""
+    if baudrate <= 0:
+        return f"{baudrate} is not a baud rate (e.g. 57600, 1000000)"
+    try:
+        baud_register(protocol, baudrate)
+    except KeyError as exc:
+        return str(exc.args[0])
+    return None
+
+
 def baud_rates(protocol: int) -> tuple[int, ...]:
     """Every baud rate a servo of this protocol can be set to (fastest first)."""
     if protocol == 1:
@@ -279,6 +306,8 @@ def baud_from_register(protocol: int, value: int) -> float:
 
 def baud_register(protocol: int, baudrate: int) -> int:
     """The Baud Rate register value for `baudrate`; KeyError when the servos cannot run at it."""
+    if baudrate <= 0:
+        raise KeyError(f"{baudrate} is not a baud rate")
     if protocol == 1:
         value = max(0, min(254, round(2_000_000 / baudrate) - 1))
         if abs(baud_from_register(1, value) - baudrate) / baudrate > BAUD_TOLERANCE:

@@ -26,8 +26,9 @@ from modbot.hardware.control_tables import (
     P2_HARDWARE_ERROR_BITS,
     ServoModel,
     decode_bits,
+    servo_id_problem,
 )
-from modbot.hardware.errors import BusLostError, CommError, PortError, ServoFaultError
+from modbot.hardware.errors import BusLostError, CommError, InvalidGoalError, PortError, ServoFaultError
 
 SerialFactory = Callable[[str, int], Any]
 T = TypeVar("T")
@@ -372,6 +373,7 @@ class DynamixelLink:
         check_errors=False accepts an acknowledged write from a servo that reports an error
         bit (releasing torque on an overloaded servo must succeed).
         """
+        self._check_id_value(field, value)
         address, size = model.field(field)
         data = _le_bytes(int(value), size)
 
@@ -381,9 +383,18 @@ class DynamixelLink:
 
         self._transfer("write", servo_id, field, call, model, check_errors)
 
+    def _check_id_value(self, field: str, value: int) -> None:
+        """The last guard before the ID register: an ID outside the protocol's range (254, the
+        broadcast ID; 253 on protocol 2.0) never reaches a servo."""
+        if field == "id":
+            problem = servo_id_problem(self.protocol, int(value))
+            if problem is not None:
+                raise InvalidGoalError(f"{self.port}: {problem}; nothing was written")
+
     def write_unacknowledged(self, servo_id: int, model: ServoModel, field: str, value: int) -> None:
         """Write without waiting for a status packet (e.g. the ID, whose reply comes from
         the new ID); the caller confirms the effect by pinging."""
+        self._check_id_value(field, value)
         address, size = model.field(field)
 
         def call() -> tuple[None, int, int]:

@@ -18,8 +18,7 @@ from __future__ import annotations
 
 import math
 import numbers
-import shutil
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -27,6 +26,7 @@ from pathlib import Path
 from modbot.control.wave import JOINT_LIMITS, PARAM_NAMES, PARAM_RANGES
 from modbot.errors import ModbotError
 from modbot.hardware.control_tables import MODELS, ServoModel, get_model
+from modbot.userfiles import check_outputs, write_output
 
 __all__ = [
     "FIRMWARE_PACKAGE",
@@ -337,13 +337,6 @@ def _missing(path: Path) -> FirmwareError:
     return FirmwareError(f"firmware source file {path} is missing; reinstall modbot (in a checkout: pip install -e .)")
 
 
-def _copy(files: Iterable[Path], dest: Path) -> None:
-    for src in files:
-        if not src.is_file():
-            raise _missing(src)
-        shutil.copyfile(src, dest / src.name)
-
-
 def write_firmware(
     out_dir: str | Path,
     joints: Sequence[FirmwareJoint],
@@ -386,14 +379,15 @@ def write_firmware(
         raise FirmwareError(f"output {out} exists and is not a directory")
     player_dir = out / _PLAYER
     bridge_dir = out / _BRIDGE
+    header_path = player_dir / "robot_params.h"
     try:
-        player_dir.mkdir(parents=True, exist_ok=True)
-        bridge_dir.mkdir(parents=True, exist_ok=True)
-        _copy([player_ino, *core], player_dir)
-        header_path = player_dir / "robot_params.h"
-        header_path.write_text(header, encoding="ascii")
-        _copy([bridge_ino], bridge_dir)
-        (bridge_dir / "bridge_config.h").write_text(_bridge_config(baud, float(protocol)), encoding="ascii")
+        contents: dict[Path, bytes] = {player_dir / f.name: f.read_bytes() for f in (player_ino, *core)}
+        contents[header_path] = header.encode("ascii")
+        contents[bridge_dir / bridge_ino.name] = bridge_ino.read_bytes()
+        contents[bridge_dir / "bridge_config.h"] = _bridge_config(baud, float(protocol)).encode("ascii")
     except OSError as exc:
-        raise FirmwareError(f"cannot write firmware into {out}: {exc.strerror or exc}") from exc
+        raise FirmwareError(f"cannot read the firmware sources in {src}: {exc.strerror or exc}") from exc
+    check_outputs(contents, "firmware file", FirmwareError)  # every file before the first (no links)
+    for path, data in contents.items():
+        write_output(path, data, "firmware file", FirmwareError, make_folder=True)
     return FirmwareFiles(player_dir=player_dir, bridge_dir=bridge_dir, header=header_path)

@@ -19,10 +19,12 @@ from modbot.hardware.control_tables import (
     P2_HARDWARE_ERROR_BITS,
     ServoModel,
     baud_from_register,
+    baud_problem,
     baud_rates,
     baud_register,
     decode_bits,
     model_name,
+    servo_id_problem,
 )
 from modbot.hardware.dynamixel_bus import speed_units
 from modbot.hardware.dynamixel_link import SUPPORTED_BAUDRATES, DynamixelLink, from_le, to_signed
@@ -121,11 +123,13 @@ def scan_all_bauds(
 
 
 def set_id(link: DynamixelLink, old: int, new: int) -> str:
-    """Change a servo's ID; refuses if `new` is out of 0..253 or already taken."""
-    if not 0 <= new <= MAX_ID:
-        raise HardwareError(f"new ID {new} is outside 0..{MAX_ID}")
+    """Change a servo's ID; refuses if `new` is outside the protocol's IDs (0..253 on 1.0,
+    0..252 on 2.0) or already taken."""
+    problem = servo_id_problem(link.protocol, new)
+    if problem is not None:
+        raise InvalidGoalError(f"new {problem}; nothing was written")
     if old == new:
-        raise HardwareError(f"servo already has ID {new}")
+        raise InvalidGoalError(f"servo already has ID {new}; nothing was written")
     number = link.ping(old)
     if number is None:
         raise HardwareError(f"{link.port}: no servo answers at ID {old}")
@@ -149,11 +153,11 @@ def set_baud(link: DynamixelLink, servo_id: int, baudrate: int) -> str:
 
     The link stays at its own rate: talk to the servo at the new one from now on.
     """
+    problem = baud_problem(link.protocol, baudrate)  # before a byte is sent (a 0 baud divided by zero)
+    if problem is not None:
+        raise HardwareError(problem)
     model = _answering(link, servo_id)
-    try:
-        value = baud_register(model.protocol, baudrate)
-    except KeyError as exc:
-        raise HardwareError(str(exc.args[0])) from None
+    value = baud_register(model.protocol, baudrate)
     if baudrate not in SUPPORTED_BAUDRATES:
         raise HardwareError(f"the adapter cannot run at {baudrate} baud: the servo would be unreachable")
     link.write(servo_id, model, "torque_enable", 0)  # the baud rate lives in EEPROM
@@ -327,16 +331,23 @@ def _in_units(model: ServoModel, field: str, value: int) -> str:
     return ""
 
 
-def info(link: DynamixelLink, servo_id: int) -> tuple[str, list[TableRow]]:
-    """(model name, every control-table field in address order with its value in units)."""
+def info(link: DynamixelLink, servo_id: int) -> tuple[str, list[TableRow], str]:
+    """(model name, every control-table field in address order with its value in units, the
+    alarm: the error bits the servo reports, "" when none). A servo with an error bit set is
+    read all the same, as `scan` lists it: its table is what tells why."""
     model = _answering(link, servo_id)
     fields = sorted(model.table.items(), key=lambda kv: kv[1][0])
     first, last = fields[0][0], fields[-1][0]
-    block = link.read_block(servo_id, model, first, last)
+    alarm = ""
+    try:
+        block = link.read_block(servo_id, model, first, last)
+    except ServoFaultError as exc:
+        alarm = ", ".join(exc.words)
+        block = link.read_block(servo_id, model, first, last, check_errors=False)
     start = fields[0][1][0]
     rows = []
     for name, (address, size) in fields:
         raw = from_le(block[address - start : address - start + size])
         value = to_signed(raw, size) if name in _SIGNED else raw
         rows.append(TableRow(name, address, value, _in_units(model, name, value)))
-    return model.name, rows
+    return model.name, rows, alarm

@@ -21,6 +21,7 @@ from typing import Any
 
 from modbot.errors import StoreError
 from modbot.storage.atomic import build_atomically
+from modbot.userfiles import check_appendable
 from modbot.validation import excerpt
 
 BENCH_LOG_NAME = "bench.sqlite"
@@ -82,6 +83,8 @@ class BenchLog:
     @classmethod
     def open(cls, run_dir: str | Path, *, create: bool = False) -> BenchLog:
         path = bench_log_path(run_dir)
+        if create:  # appended to in place: never through a link (another run's log), a device or a FIFO
+            check_appendable(path, "bench log", StoreError)
         fresh = not path.exists()
         if fresh and not create:
             raise StoreError(f"{Path(run_dir)}: no bench log yet (add a measurement: modbot gap add CELL --run ...)")

@@ -69,6 +69,7 @@ from modbot.storage.schema import (
     unpack,
     validate_store,
 )
+from modbot.userfiles import check_appendable
 from modbot.validation import excerpt
 
 
@@ -179,6 +180,7 @@ class RunStore:
         """
         d = Path(run_dir)
         path = store_path(d)
+        check_appendable(path, "run store", StoreError)  # never through a link, over a device or FIFO
         if path.exists() and not is_blank(path):
             raise already_a_run(d)
         try:
@@ -236,6 +238,11 @@ class RunStore:
                 "cells, assemble) but cannot continue it: start a new run"
             )
         if not readonly:
+            try:
+                check_appendable(path, "run store", StoreError)  # written in place: never through a link
+            except StoreError:
+                conn.close()
+                raise
             conn.execute("PRAGMA query_only = OFF")
             conn.execute("PRAGMA synchronous=NORMAL")
         store = cls(path, conn, readonly)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import importlib.util
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, BinaryIO, Protocol
 
 import numpy as np
 
@@ -79,38 +79,43 @@ class Mp4Writer:
 
 
 class GifWriter:
-    """An animated GIF that loops; keeps every k-th frame so it plays at <= GIF_MAX_FPS."""
+    """An animated GIF that loops, streamed: each kept frame is quantised, LZW-encoded and
+    written at once, so memory does not grow with the length (Pillow's ``save_all`` holds
+    every frame until the end). Keeps every k-th frame so it plays at <= GIF_MAX_FPS; each
+    frame carries its own 128-colour palette."""
 
     def __init__(self, path: Path, fps: int) -> None:
         self.path = path
         self.every = max(1, int(np.ceil(fps / GIF_MAX_FPS)))
         self.fps = fps / self.every
-        self._frames: list[Any] = []
+        self._duration = int(round(1000.0 / self.fps))
+        self._file: BinaryIO | None = None
         self._seen = 0
         self.frames = 0
 
     def write(self, frame: np.ndarray) -> None:
-        from PIL import Image
+        from PIL import GifImagePlugin, Image
 
         if self._seen % self.every == 0:
             image = Image.fromarray(np.ascontiguousarray(frame))
-            self._frames.append(image.quantize(colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE))
+            q = image.quantize(colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+            if self._file is None:
+                self._file = open(self.path, "wb")  # noqa: SIM115 - the staged temporary file, closed in close()
+                header, _ = GifImagePlugin.getheader(
+                    q.copy(), info={"loop": 0, "duration": self._duration, "optimize": False}
+                )
+                self._file.write(b"".join(header))
+            data = GifImagePlugin.getdata(q, duration=self._duration, disposal=1, include_color_table=True)
+            self._file.write(b"".join(bytes(d) for d in data))
             self.frames += 1
         self._seen += 1
 
     def close(self) -> None:
-        if not self._frames:
+        if self._file is None:
             return
-        first, *rest = self._frames
-        first.save(
-            self.path,
-            save_all=True,
-            append_images=rest,
-            duration=int(round(1000.0 / self.fps)),
-            loop=0,
-            optimize=False,
-            disposal=1,
-        )
+        self._file.write(b";")  # the GIF trailer
+        self._file.close()
+        self._file = None
 
 
 def open_writer(path: Path, fps: int, width: int, height: int) -> Mp4Writer | GifWriter:

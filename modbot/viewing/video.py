@@ -2,8 +2,11 @@
 
 The child (`modbot.viewing.video_worker`) simulates the robot exactly as the evaluation
 does and renders it with EGL, or OSMesa when EGL is missing (`modbot.viewing.gl`), so it
-works on a headless machine. Encoders are checked and output files opened here first, so
-a missing encoder or an unwritable path is one line before anything is simulated.
+works on a headless machine. Encoders and output paths are checked here first (modbot's one
+writer, `modbot.userfiles`: no link, device or FIFO, a writable folder), so a missing encoder or
+a bad path is one line before anything is simulated; the worker writes temporary files next to
+the outputs and streams every frame to its encoder, and they are renamed into place at the end.
+The frames x pixels of one video are bounded by MAX_PIXELS, refused before rendering starts.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from typing import Any
 from modbot.genome.io import genome_to_dict
 from modbot.genome.tree import Genome
 from modbot.simulation.evaluate import EvalSettings
+from modbot.userfiles import StagedOutputs
 from modbot.viewing import gl
 from modbot.viewing.encode import VideoError, require_encoder, video_format
 
@@ -26,6 +30,9 @@ BACKENDS: tuple[str, ...] = gl.BACKENDS
 WORKER = "modbot.viewing.video_worker"
 MAX_SECONDS = 600.0
 MAX_FPS = 120
+#: Most pixels one video may render (frames x width x height): 5 min of 1920x1080 at 30 fps
+#: fits (1.9e10), a 4096x4096 frame at 120 fps for 10 min (1.2e12, days of rendering) does not.
+MAX_PIXELS = 2 * 10**10
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -45,6 +52,17 @@ class VideoSpec:
         for name, v in (("width", self.width), ("height", self.height)):
             if not 64 <= v <= 4096 or v % 2:
                 raise VideoError(f"--size: the {name} must be an even number of pixels in 64..4096, got {v}")
+        pixels = self.frames * self.width * self.height
+        if pixels > MAX_PIXELS:
+            raise VideoError(
+                f"{self.frames} frames of {self.width}x{self.height} are {pixels:.2g} pixels to render, more "
+                f"than the {MAX_PIXELS:.0e} a video may have: shorten --seconds or lower --fps or --size"
+            )
+
+    @property
+    def frames(self) -> int:
+        """How many frames the worker renders (t = 0 to `seconds` inclusive)."""
+        return int(round(self.seconds * self.fps)) + 1
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -69,14 +87,6 @@ class VideoOutcome:
     @property
     def ok(self) -> bool:
         return self.backend is not None
-
-
-def _check_writable(path: Path) -> None:
-    try:
-        with path.open("wb"):
-            pass
-    except OSError as exc:
-        raise VideoError(f"cannot write {path}: {exc.strerror or exc}") from None
 
 
 def video_job(
@@ -112,12 +122,16 @@ def make_video(
         raise VideoError("no output file given")
     for path in outputs:
         require_encoder(video_format(path))
-    for path in outputs:
-        _check_writable(path)
-    outcome = gl.run_worker(WORKER, video_job(genome, settings, spec, outputs, title), backends or BACKENDS)
-    if not outcome.ok:
-        for path in outputs:  # the empty files the writability check left
-            if path.is_file() and path.stat().st_size == 0:
-                path.unlink()
-        return VideoOutcome(None, (), {}, outcome.reason)
-    return VideoOutcome(outcome.backend, tuple(outputs), outcome.result)
+    with StagedOutputs(outputs, "video", VideoError) as staged:  # nothing opened on the outputs themselves
+        job = video_job(genome, settings, spec, staged.temporaries, title)
+        outcome = gl.run_worker(WORKER, job, backends or BACKENDS)
+        if not outcome.ok:
+            return VideoOutcome(None, (), {}, outcome.reason)
+        staged.publish()
+    result = dict(outcome.result)
+    names = {str(t): str(p) for t, p in zip(job["outputs"], outputs)}
+    if isinstance(result.get("files"), list):
+        result["files"] = [names.get(str(f), f) for f in result["files"]]
+    if isinstance(result.get("frames_written"), dict):
+        result["frames_written"] = {names.get(k, k): v for k, v in result["frames_written"].items()}
+    return VideoOutcome(outcome.backend, tuple(outputs), result)

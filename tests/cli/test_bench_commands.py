@@ -69,7 +69,7 @@ def test_a_recording_goes_where_asked_through_a_temporary_file_or_nowhere(tmp_pa
         open_recording_file(tmp_path)
 
 
-def test_play_never_falls_back_to_the_temp_folder_or_follows_a_planted_symlink(tmp_path: Path) -> None:
+def test_play_never_falls_back_to_the_temp_folder_nor_writes_through_a_planted_symlink(tmp_path: Path) -> None:
     """Today's defect: an unwritable --rerun fell back to $TMPDIR/<name>, following a symlink
     planted there. Now: one line before anything moves, and the planted file is untouched."""
     planted_tmp = tmp_path / "tmp"
@@ -91,9 +91,10 @@ def test_play_never_falls_back_to_the_temp_folder_or_follows_a_planted_symlink(t
             os.environ["TMPDIR"] = old
     assert_one_line_error(result, "cannot write the recording in /proc/modbot-nowhere/")
     assert victim.read_text() == "precious"
-    # a symlink at the target itself is replaced by the recording, never written through
+    # a symlink at the target itself is refused before anything plays, never written through
     target = tmp_path / "out.rrd"
     target.symlink_to(victim)
-    ok = run_main("play", "--robot", robot, "--sim", "--duration", "0.05", "--rerun", target)
-    assert ok.returncode == 0, ok.stderr
-    assert victim.read_text() == "precious" and not target.is_symlink() and target.stat().st_size > 0
+    refused = run_main("play", "--robot", robot, "--sim", "--duration", "0.05", "--rerun", target)
+    assert refused.returncode == 2
+    assert_one_line_error(refused, "symbolic link")
+    assert victim.read_text() == "precious" and target.is_symlink()

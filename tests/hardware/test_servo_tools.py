@@ -36,16 +36,16 @@ def _bench(ids, model="AX-18A"):  # type: ignore[no-untyped-def]
 def test_info_reads_the_whole_control_table_in_units() -> None:
     emulated, clock = _bench([4])
     emulated.servo(4).set_register("return_delay_time", 10)
-    model, rows = info(_link(emulated, clock), 4)
+    model, rows, alarm = info(_link(emulated, clock), 4)
     by_name = {r.field: r for r in rows}
-    assert model == "AX-18A" and [r.address for r in rows] == sorted(r.address for r in rows)
+    assert model == "AX-18A" and alarm == "" and [r.address for r in rows] == sorted(r.address for r in rows)
     assert by_name["return_delay_time"].text == "20 us"
     assert by_name["baud_rate"].text == "1000000 baud"
     assert by_name["present_voltage"].text == "12.0 V" and by_name["temperature_limit"].text == "75 °C"
     assert by_name["shutdown"].text == "overheating, overload"
     assert by_name["present_position"].text.endswith("+0.000 rad from centre")
     xl, clock2 = _bench([1], "XL430-W250")
-    _, xrows = info(_link(xl, clock2, protocol=2), 1)
+    _, xrows, _ = info(_link(xl, clock2, protocol=2), 1)
     x = {r.field: r for r in xrows}
     assert x["operating_mode"].text == "position" and x["velocity_limit"].text == "60.7 rpm"
     assert x["drive_mode"].text == "normal direction, velocity-based profile"
