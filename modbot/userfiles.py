@@ -263,10 +263,11 @@ def is_stdout(path: str | Path) -> bool:
     return str(path) == STDOUT
 
 
-def _refuse_existing(p: Path, what: str, error: type[ModbotError], *, stdout_ok: bool = False) -> None:
+def refuse_special(path: str | Path, what: str, error: type[ModbotError], *, stdout_ok: bool = False) -> None:
     """Refuse an existing `p` that is not a plain regular file: a symbolic link (never written
     through nor replaced: it may point into another run), a folder, or a device, FIFO or socket
     (replacing /dev/full or blocking on a FIFO are both wrong). Only `lstat`: nothing is opened."""
+    p = Path(path)
     try:
         info = os.lstat(p)
     except (FileNotFoundError, NotADirectoryError):  # not there (a file above it: the folder check says so)
@@ -296,7 +297,7 @@ def check_output_path(path: str | Path, what: str, error: type[ModbotError], *, 
     if stdout_ok and is_stdout(path):
         return
     p = Path(path)
-    _refuse_existing(p, what, error, stdout_ok=stdout_ok)
+    refuse_special(p, what, error, stdout_ok=stdout_ok)
     folder = p.parent
     while not folder.exists() and folder != folder.parent:
         folder = folder.parent
@@ -318,7 +319,7 @@ def check_appendable(path: str | Path, what: str, error: type[ModbotError]) -> N
     same rule as for a new output, for files written in place."""
     p = Path(path)
     for name in (p, *(p.with_name(p.name + side) for side in ("-wal", "-shm", "-journal"))):
-        _refuse_existing(name, what, error)
+        refuse_special(name, what, error)
 
 
 def temporary_output(path: str | Path, what: str, error: type[ModbotError], *, make_folder: bool = False) -> Path:
@@ -332,7 +333,7 @@ def temporary_output(path: str | Path, what: str, error: type[ModbotError], *, m
     if `make_folder`.
     """
     p = Path(path)
-    _refuse_existing(p, what, error)
+    refuse_special(p, what, error)
     try:
         if make_folder:
             p.parent.mkdir(parents=True, exist_ok=True)
@@ -357,7 +358,7 @@ def publish(temporary: Path, path: str | Path, what: str = "output", error: type
     replaced whole."""
     p = Path(path)
     try:
-        _refuse_existing(p, what, error)
+        refuse_special(p, what, error)
         fd = os.open(temporary, os.O_RDONLY | os.O_NOFOLLOW)
         try:
             os.fsync(fd)

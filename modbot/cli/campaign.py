@@ -202,7 +202,19 @@ def check_campaign_arguments(args: argparse.Namespace) -> ClusterSecurity | None
     from modbot.userfiles import check_output_path
 
     check_output_path(args.out / "campaign.json", "campaign folder", ConfigError)
+    if getattr(args, "command", None) == "sweep":  # written at the end: found unwritable after the whole sweep is too late
+        check_output_path(args.out / "sweep.csv", "sweep ranking", ConfigError)
     return security
+
+
+def check_job_stores(jobs: Sequence[Any]) -> None:
+    """Every run store of a campaign is written in place: none may be a link or a device
+    (checked before the first run starts, not when its turn comes)."""
+    from modbot.storage import store_path
+    from modbot.userfiles import check_appendable
+
+    for job in jobs:
+        check_appendable(store_path(job.out), "run store", ConfigError)
 
 
 def user_config(args: argparse.Namespace) -> dict[str, Any]:
@@ -223,6 +235,7 @@ def _experiment(args: argparse.Namespace) -> int:
     user = user_config(args)
     algorithms = parse_algorithms(args.algorithms)
     jobs = experiment_jobs(args.out, user, algorithms, args.repetitions, args.seed, args.evaluations)
+    check_job_stores(jobs)
     manifest = {
         "kind": "experiment",
         "algorithms": algorithms,
@@ -248,6 +261,7 @@ def _sweep(args: argparse.Namespace) -> int:
     user = user_config(args)
     algorithms = parse_algorithms(args.algorithms)
     jobs = sweep_jobs(args.out, user, algorithms, args.seed, args.evaluations)
+    check_job_stores(jobs)
     manifest = {
         "kind": "sweep",
         "algorithms": algorithms,

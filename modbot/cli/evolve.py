@@ -269,6 +269,10 @@ def _evolve(args: argparse.Namespace) -> int:
     from modbot.storage import FINISHED, STALLED
 
     security = check_backend(args)  # an unwritable --rerun is a warning (the run matters more)
+    if args.rerun is not None:  # but a link, device or FIFO there is refused before anything starts
+        from modbot.userfiles import refuse_special
+
+        refuse_special(args.rerun, "live view", ConfigError)
     if args.resume:
         if args.out is None:
             raise ConfigError("--resume needs --out DIR (the run to continue)")

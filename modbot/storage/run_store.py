@@ -213,6 +213,10 @@ class RunStore:
         path = d if d.is_file() else store_path(d)
         if not path.exists():
             raise StoreError(f"{d}: no modbot run here (no {STORE_NAME})")
+        if not readonly:  # written in place: never through a link, a device or a FIFO (nothing opened yet)
+            check_appendable(path, "run store", StoreError)
+        elif not path.is_file():  # a FIFO would block SQLite, a device is no store
+            raise StoreError(f"{path}: not a regular file, so not a run store")
         if is_blank(path):
             raise StoreError(
                 f"{path}: holds no run yet (a run was killed while an older modbot created it); "
@@ -238,11 +242,6 @@ class RunStore:
                 "cells, assemble) but cannot continue it: start a new run"
             )
         if not readonly:
-            try:
-                check_appendable(path, "run store", StoreError)  # written in place: never through a link
-            except StoreError:
-                conn.close()
-                raise
             conn.execute("PRAGMA query_only = OFF")
             conn.execute("PRAGMA synchronous=NORMAL")
         store = cls(path, conn, readonly)

@@ -343,6 +343,25 @@ CASES = [
     case("experiment-concurrent-0", "experiment --concurrent 0 --out {d}/exp", "--concurrent must be at least 1"),
     case("scan-huge-range", "servos scan --port {d}/tty --ids 0-100000000000", "IDs must be distinct and in 0..253"),
     case("set-id-negative", "servos set-id --port {d}/tty -- -5 2", "OLD: -5 is outside 0..253"),
+    # servo tools (issue 18): IDs per protocol and argument errors, all before the port is opened
+    case(
+        "set-id-253-on-protocol-2", "servos set-id --port {d}/tty --protocol 2 1 253", "NEW: ID 253 is outside 0..252"
+    ),
+    case("set-id-broadcast", "servos set-id --port {d}/tty 1 254", "NEW: 254 is outside 0..253"),
+    case("set-id-same", "servos set-id --port {d}/tty 1 1", "give the servo a different ID"),
+    case("info-253-on-protocol-2", "servos info --port {d}/tty --protocol 2 --id 253", "outside 0..252"),
+    case("scan-253-on-protocol-2", "servos scan --port {d}/tty --protocol 2 --ids 250-253", "outside 0..252"),
+    case("baud-to-zero", "servos baud --port {d}/tty --id 1 --to 0", "--to: 0 is not a baud rate"),
+    case("baud-to-negative", "servos baud --port {d}/tty --id 1 --to=-57600", "--to: -57600 is not a baud rate"),
+    case("baud-to-odd", "servos baud --port {d}/tty --id 1 --to 123", "cannot run at 123 baud"),
+    case("baud-to-odd-protocol-2", "servos baud --port {d}/tty --protocol 2 --id 1 --to 250000", "cannot run at"),
+    case("reboot-protocol-1", "servos reboot --port {d}/tty --id 1", "reboot is a protocol 2.0 instruction"),
+    case(
+        "video-too-many-pixels",
+        "video {d}/g.json -o {d}/x.gif --size 4096x4096 --seconds 600 --fps 120",
+        "pixels to render",
+        g__json=_genome(),
+    ),
     case("unknown-command", "frobnicate", "invalid choice: 'frobnicate'"),
     case("unknown-option", "cells --colour", "unrecognized arguments: --colour"),
     case("missing-argument", "random", "the following arguments are required: -o/--output"),
@@ -497,12 +516,14 @@ def test_config_files_are_shipped_and_pass() -> None:
         load_hardware_config(path)
 
 
-def test_outputs_replace_a_planted_symlink_instead_of_writing_through_it(tmp_path: Path) -> None:
+def test_outputs_refuse_a_planted_symlink_instead_of_writing_through_it(tmp_path: Path) -> None:
+    """One case here; tests/cli/test_outputs.py plants a link at every output of every command."""
     victim = tmp_path / "victim.txt"
     victim.write_text("precious")
     target = tmp_path / "g.json"
     target.symlink_to(victim)
-    assert run_main("random", "--seed", "1", "-o", target).returncode == 0
-    assert victim.read_text() == "precious" and not target.is_symlink()
-    assert json.loads(target.read_text())["format"] == "modbot-genome"
+    result = run_main("random", "--seed", "1", "-o", target)
+    assert result.returncode == 2
+    assert_one_line_error(result, "symbolic link")
+    assert victim.read_text() == "precious" and target.is_symlink()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.json", "victim.txt"]  # no temporary left
