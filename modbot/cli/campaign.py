@@ -202,7 +202,7 @@ def check_campaign_arguments(args: argparse.Namespace) -> ClusterSecurity | None
     from modbot.userfiles import check_output_path
 
     check_output_path(args.out / "campaign.json", "campaign folder", ConfigError)
-    if getattr(args, "command", None) == "sweep":  # written at the end: found unwritable after the whole sweep is too late
+    if getattr(args, "command", None) == "sweep":  # written at the end: found unwritable then is too late
         check_output_path(args.out / "sweep.csv", "sweep ranking", ConfigError)
     return security
 

@@ -96,7 +96,7 @@ OUTPUTS = [
         (_tiny, _run),
         target="run/run.sqlite",
         folders=("new",),
-    ),  # fmt: skip
+    ),
     Out(
         "evolve-resume",
         "evolve --resume --out {d}/new --quiet --workers 1",
@@ -104,19 +104,19 @@ OUTPUTS = [
         (_run,),
         target="run/run.sqlite",
         folders=("new",),
-    ),  # fmt: skip
+    ),
     Out(
         "evolve-rerun",
         "evolve --algorithm ea --config {d}/c.yaml --out {d}/new --quiet --workers 1 --rerun {d}/live.rrd",
         "live.rrd",
         (_tiny,),
-    ),  # fmt: skip
+    ),
     Out(
         "experiment",
         "experiment --algorithms ea --repetitions 1 --evaluations 40 --workers 1 --quiet --out {d}/exp",
         "exp/campaign.json",
         folders=("exp",),
-    ),  # fmt: skip
+    ),
     Out(
         "experiment-run",
         "experiment --algorithms ea --repetitions 1 --evaluations 40 --workers 1 --quiet --out {d}/exp",
@@ -124,19 +124,19 @@ OUTPUTS = [
         (_run,),
         target="run/run.sqlite",
         folders=("exp", "exp/ea", "exp/ea/rep-00"),
-    ),  # fmt: skip
+    ),
     Out(
         "sweep",
         "sweep --algorithms ea --evaluations 40 --workers 1 --quiet --out {d}/exp",
         "exp/campaign.json",
         folders=("exp",),
-    ),  # fmt: skip
+    ),
     Out(
         "sweep-ranking",
         "sweep --algorithms ea --evaluations 40 --workers 1 --quiet --out {d}/exp",
         "exp/sweep.csv",
         folders=("exp",),
-    ),  # fmt: skip
+    ),
     *(
         Out(f"assemble-{name}", "assemble 2,1 --run {d}/run --out {d}/asm", f"asm/{name}", (_run,), folders=("asm",))
         for name in ("robot.yaml", "assembly.md", "robot.png", "step-02.png")
@@ -148,7 +148,7 @@ OUTPUTS = [
             f"rep/{name}",
             (_run,),
             folders=("rep", "rep/figures", "rep/tables"),
-        )  # fmt: skip
+        )
         for name in ("report.md", "report.html", "figures/max_fitness.png", "tables/runs.csv")
     ),
     Out("video", "video {d}/g.json -o {d}/v.gif --seconds 0.1 --size 64x64", "v.gif", G),
@@ -158,30 +158,30 @@ OUTPUTS = [
         "play --hardware {d}/h.yaml {d}/g.json --port {d}/tty --duration 0.1 --rerun {d}/p.rrd",
         "p.rrd",
         (*G, _hardware),
-    ),  # fmt: skip
+    ),
     Out(
         "play-tracking",
         "play --hardware {d}/h.yaml {d}/g.json --port {d}/tty --duration 0.1 --rerun {d}/p.rrd",
         "p.tracking.json",
         (*G, _hardware),
-    ),  # fmt: skip
+    ),
     Out("pose", "pose --sim {d}/g.json --out {d}/pose", "pose/pose-00-zero.png", G, folders=("pose",)),
     Out(
         "calibrate-profile",
         "calibrate --hardware {d}/h.yaml --port {d}/tty --id 1 --out {d}/p.yaml",
         "p.yaml",
         (_hardware,),
-    ),  # fmt: skip
+    ),
     Out(
         "calibrate-data",
         "calibrate --hardware {d}/h.yaml --port {d}/tty --id 1 --out {d}/p.yaml",
         "p.data.json",
         (_hardware,),
-    ),  # fmt: skip
+    ),
     Out("calibrate-combine", "calibrate --combine {d}/a.yaml --out {d}/p.yaml", "p.yaml", (_profile,)),
     Out(
         "gap", "gap add 2,1 --run {d}/run --measured 0.4", "run/bench.sqlite", (_two_runs,), target="other/bench.sqlite"
-    ),  # fmt: skip
+    ),
     *(
         Out(
             f"firmware-{name.split('/')[-1]}",
@@ -189,7 +189,7 @@ OUTPUTS = [
             f"fw/{name}",
             G,
             folders=("fw", *(f"fw/{name.split('/')[0]}",)),
-        )  # fmt: skip
+        )
         for name in ("modbot_bridge/bridge_config.h", "modbot_player/robot_params.h", "modbot_player/modbot_player.ino")
     ),
 ]

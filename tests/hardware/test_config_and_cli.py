@@ -104,6 +104,22 @@ def test_cli_scan_set_id_move_against_the_emulator() -> None:
         assert_one_line_error(absent, "no servo answers at ID 5")
 
 
+@pytest.mark.usefixtures("no_gc_pauses")
+def test_cli_info_shows_an_alarm_and_scan_names_the_other_protocol() -> None:
+    """Issue 18: info on a servo with an error bit shows its table and the alarm (as scan
+    lists it); a scan that finds nothing suggests the protocol it did not use."""
+    emulated = EmulatedBus.with_ids([1], "AX-18A")
+    emulated.servo(1).faults.error_bits = 0x20
+    with PtyEmulator(emulated) as emu:
+        common = ("--port", emu.port, "--latency-ms", str(CROSS_PROCESS_LATENCY_MS))
+        shown = run_cli("servos", "info", *common, "--id", "1")
+        assert shown.returncode == 0, shown.stderr
+        assert "alarm: overload" in shown.stdout.splitlines()[0] and "present_position" in shown.stdout
+        none = run_cli("servos", "scan", *common, "--protocol", "2", "--ids", "0-3")
+        line = assert_one_line_error(none, "no servos answered", "--protocol 1")
+        assert "--protocol 2" not in line and none.returncode == 3
+
+
 def test_emulator_command_prints_its_pty_and_serves() -> None:
     proc = modbot_process("emulator", "--ids", "4,5")
     try:

@@ -12,7 +12,7 @@ from modbot.errors import HardwareError
 from modbot.hardware.dynamixel_link import DynamixelLink
 from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
 from modbot.hardware.errors import InvalidGoalError
-from modbot.hardware.servo_tools import info, joint_mode, move, reboot, scan, scan_all_bauds, set_baud
+from modbot.hardware.servo_tools import info, joint_mode, move, reboot, scan, scan_all_bauds, set_baud, set_id
 
 
 def _link(emulated: EmulatedBus, clock: FakeClock, protocol: int = 1, baud: int = 1_000_000) -> DynamixelLink:
@@ -95,3 +95,40 @@ def test_a_bench_move_sets_the_speed_limit_and_refuses_non_finite_angles() -> No
     commanded, _reached = move(link, 1, 0.5, hold=0.0, speed=2.0)
     assert commanded == 0.5 and emulated.servo(1).get("moving_speed") == round(2.0 * 60 / (2 * math.pi) / 0.111)
     assert emulated.servo(1).torque_enabled is False
+
+
+@pytest.mark.parametrize("model,protocol,bits,words", [("AX-18A", 1, 0x20, "overload"), ("XL430-W250", 2, 0x04, "")])
+def test_info_on_a_servo_reporting_an_error_shows_the_table_and_the_alarm(
+    model: str, protocol: int, bits: int, words: str
+) -> None:
+    """As scan lists it (issue 18): the table is what tells why; the alarm names the bits."""
+    emulated, clock = _bench([2], model)
+    emulated.servo(2).faults.error_bits = bits
+    name, rows, alarm = info(_link(emulated, clock, protocol=protocol), 2)
+    assert name == model and len(rows) > 20
+    assert alarm and (words in alarm)
+
+
+def test_the_id_register_never_receives_an_id_outside_the_protocol() -> None:
+    """The last guard, where the value reaches the register: nothing is sent."""
+    from modbot.hardware.control_tables import get_model
+
+    for model, protocol, bad in (("AX-18A", 1, 254), ("XL430-W250", 2, 253), ("XL430-W250", 2, -1)):
+        emulated, clock = _bench([1], model)
+        link = _link(emulated, clock, protocol=protocol)
+        for write in (link.write, link.write_unacknowledged):
+            with pytest.raises(InvalidGoalError, match="nothing was written"):
+                write(1, get_model(model), "id", bad)
+        assert emulated.servo(1).writes == [] and emulated.servo(1).get("id") == 1
+    xl, xclock = _bench([1], "XL430-W250")
+    with pytest.raises(InvalidGoalError, match=r"outside 0\.\.252"):
+        set_id(_link(xl, xclock, protocol=2), 1, 253)
+    assert xl.servo(1).get("id") == 1
+
+
+def test_a_baud_rate_of_zero_is_refused_before_a_byte_is_sent() -> None:
+    emulated, clock = _bench([1])
+    for bad in (0, -57600, 123):
+        with pytest.raises(HardwareError, match="baud"):
+            set_baud(_link(emulated, clock), 1, bad)
+    assert emulated.servo(1).writes == []

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -110,3 +111,33 @@ def test_bad_video_arguments_are_one_line(args: list[str], fragment: str, tmp_pa
     save_genome(walker(), tmp_path / "g.json")
     args = [str(tmp_path / a) if a.startswith(("g.", "missing")) else a for a in args]
     assert_one_line_error(run_main("video", tmp_path / "g.json", *args), fragment)
+
+
+def test_a_gif_is_streamed_frame_by_frame_not_held_in_memory(tmp_path: Path) -> None:
+    """Issue 18: each kept frame is on disk once written (Pillow's save_all held them all)."""
+    from modbot.viewing.encode import GifWriter
+
+    path = tmp_path / "s.gif"
+    writer = GifWriter(path, fps=15)
+    sizes = []
+    for k in range(5):
+        writer.write(np.full((64, 96, 3), (40 * k, 255 - 40 * k, 7), np.uint8))
+        assert writer._file is not None
+        writer._file.flush()
+        sizes.append(path.stat().st_size)
+    writer.close()
+    assert all(a < b for a, b in itertools.pairwise(sizes)), sizes
+    gif = Image.open(path)
+    assert gif.n_frames == 5 and gif.size == (96, 64) and gif.info["duration"] == 60 and gif.info["loop"] == 0
+    for k in range(5):
+        gif.seek(k)
+        assert gif.convert("RGB").getpixel((10, 10)) == (40 * k, 255 - 40 * k, 7)
+
+
+def test_frames_times_pixels_are_bounded_before_rendering() -> None:
+    from modbot.viewing.encode import VideoError
+    from modbot.viewing.video import MAX_PIXELS, VideoSpec
+
+    assert VideoSpec(seconds=300, fps=30, width=1920, height=1080).frames * 1920 * 1080 <= MAX_PIXELS
+    with pytest.raises(VideoError, match="pixels to render"):
+        VideoSpec(seconds=600, fps=120, width=4096, height=4096)
