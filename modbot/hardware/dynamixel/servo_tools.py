@@ -26,10 +26,10 @@ from modbot.hardware.control_tables import (
     model_name,
     servo_id_problem,
 )
-from modbot.hardware.dynamixel_bus import speed_units
-from modbot.hardware.dynamixel_link import SUPPORTED_BAUDRATES, DynamixelLink, from_le, to_signed
+from modbot.hardware.dynamixel.bus import speed_units
+from modbot.hardware.dynamixel.link import SUPPORTED_BAUDRATES, DynamixelLink, from_le, to_signed
 from modbot.hardware.errors import CommError, InvalidGoalError, ServoFaultError
-from modbot.hardware.signals import StopSignals
+from modbot.hardware.playback.signals import StopSignals
 
 MAX_ID = 253
 #: Speed of a bench move unless told otherwise (rad/s): slow enough to stop by hand.
