@@ -86,6 +86,8 @@ class BenchLog:
         if create:  # appended to in place: never through a link (another run's log), a device or a FIFO
             check_appendable(path, "bench log", StoreError)
         fresh = not path.exists()
+        if not fresh and not path.is_file():  # a FIFO would block SQLite, a device is no log
+            raise StoreError(f"{path}: not a regular file, so not a bench log")
         if fresh and not create:
             raise StoreError(f"{Path(run_dir)}: no bench log yet (add a measurement: modbot gap add CELL --run ...)")
         if fresh:  # built complete next to its name and linked into place: a kill leaves all or nothing

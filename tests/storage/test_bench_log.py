@@ -4,6 +4,7 @@ damaged or newer file."""
 
 from __future__ import annotations
 
+import os
 import sqlite3
 from pathlib import Path
 
@@ -66,3 +67,21 @@ def test_a_damaged_or_newer_log_is_one_line(tmp_path: Path) -> None:
     c.close()
     with pytest.raises(StoreError, match="not a modbot bench log"):
         read_measurements(foreign)
+
+
+def test_a_fifo_or_a_link_in_place_of_the_bench_log_is_refused_without_blocking(tmp_path: Path) -> None:
+    """Issue 18: reading never opens a FIFO (SQLite would block on it); appending never goes
+    through a link (it pointed at another run's log)."""
+    run = tmp_path / "run"
+    run.mkdir()
+    os.mkfifo(run / "bench.sqlite")
+    for create in (False, True):
+        with pytest.raises(StoreError, match="not a regular file"):
+            BenchLog.open(run, create=create)
+    (run / "bench.sqlite").unlink()
+    other = tmp_path / "other.sqlite"
+    other.write_bytes(b"")
+    (run / "bench.sqlite").symlink_to(other)
+    with pytest.raises(StoreError, match="symbolic link"):
+        BenchLog.open(run, create=True)
+    assert other.read_bytes() == b""
