@@ -4,6 +4,7 @@ damaged or newer file."""
 
 from __future__ import annotations
 
+import os
 import sqlite3
 from pathlib import Path
 
@@ -144,3 +145,21 @@ def test_a_damaged_log_is_read_value_by_value_and_is_one_line(tmp_path: Path, ca
         assert_one_line_error(result, "bench log is damaged", words)
     assert (run / BENCH_LOG_NAME).read_bytes() == before
     assert sorted(p.name for p in run.iterdir()) == [BENCH_LOG_NAME, "run.sqlite"] and not (tmp_path / "rep").exists()
+
+
+def test_a_fifo_or_a_link_in_place_of_the_bench_log_is_refused_without_blocking(tmp_path: Path) -> None:
+    """Issue 18: reading never opens a FIFO (SQLite would block on it); appending never goes
+    through a link (it pointed at another run's log)."""
+    run = tmp_path / "run"
+    run.mkdir()
+    os.mkfifo(run / "bench.sqlite")
+    for create in (False, True):
+        with pytest.raises(StoreError, match="not a regular file"):
+            BenchLog.open(run, create=create)
+    (run / "bench.sqlite").unlink()
+    other = tmp_path / "other.sqlite"
+    other.write_bytes(b"")
+    (run / "bench.sqlite").symlink_to(other)
+    with pytest.raises(StoreError, match="symbolic link"):
+        BenchLog.open(run, create=True)
+    assert other.read_bytes() == b""
