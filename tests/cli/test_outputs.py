@@ -182,6 +182,9 @@ OUTPUTS = [
     Out(
         "gap", "gap add 2,1 --run {d}/run --measured 0.4", "run/bench.sqlite", (_two_runs,), target="other/bench.sqlite"
     ),
+    Out("markers", "markers --out {d}/m.pdf", "m.pdf"),
+    Out("track", "track {d}/v.avi --out {d}/t.csv", "t.csv"),
+    Out("track-calibrate-camera", "track --calibrate-camera {d}/v.avi --out {d}/c.yaml", "c.yaml"),
     *(
         Out(
             f"firmware-{name.split('/')[-1]}",
