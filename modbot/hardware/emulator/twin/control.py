@@ -1,0 +1,118 @@
+"""The twin's control channel: a line protocol on 127.0.0.1 TCP for tests and tools.
+
+One command per line, one reply line (``ok ...`` or ``error ...``); ``truth`` is followed
+by its rows. Commands (docs/twin.md):
+
+    ping                 ok twin
+    time                 ok <physics s> <s since the first torque enable, or nan>
+    pose                 ok <t> <x> <y> <z> <yaw>      the root now (m, rad)
+    truth [FROM]         ok <n>, then n lines t,x,y,z,yaw (rows with t >= FROM)
+    reset                ok                            the robot back at its start pose
+    save                 ok <path>                     write the --truth file now
+    status               ok steps=<n> rtf=<factor> frames=<n>
+    quit                 ok (closes this connection)
+"""
+
+from __future__ import annotations
+
+import math
+import socketserver
+import threading
+import time
+from collections.abc import Callable
+
+from modbot.hardware.emulator.twin.physics import Twin
+
+#: Longest command line accepted (bytes).
+MAX_LINE = 256
+
+
+class ControlServer:
+    """Serve the control channel of `twin` on 127.0.0.1:port (0: a free port)."""
+
+    def __init__(
+        self,
+        twin: Twin,
+        port: int = 0,
+        *,
+        save: Callable[[], str] | None = None,
+        frames: Callable[[], int] | None = None,
+    ) -> None:
+        self.twin = twin
+        self._save = save
+        self._frames = frames
+        self._wall0 = time.monotonic()
+        self._steps0 = twin.steps
+        owner = self
+
+        class Handler(socketserver.StreamRequestHandler):
+            def handle(self) -> None:
+                while True:
+                    line = self.rfile.readline(MAX_LINE + 1)
+                    if not line:
+                        return
+                    reply, more = owner.answer(line.decode("utf-8", "replace").strip())
+                    self.wfile.write((reply + "\n" + "".join(m + "\n" for m in more)).encode())
+                    if reply == "ok bye":
+                        return
+
+        class Server(socketserver.ThreadingTCPServer):
+            daemon_threads = True
+            allow_reuse_address = True
+
+        self._server = Server(("127.0.0.1", port), Handler)
+        self.address = f"127.0.0.1:{self._server.server_address[1]}"
+        self._thread = threading.Thread(target=self._server.serve_forever, name="twin-control", daemon=True)
+
+    def start(self) -> ControlServer:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._server.shutdown()
+        self._server.server_close()
+
+    def answer(self, line: str) -> tuple[str, list[str]]:
+        """The reply (and extra lines) to one command line."""
+        words = line.split()
+        if not words:
+            return "error empty command", []
+        cmd, args = words[0].lower(), words[1:]
+        twin = self.twin
+        if cmd == "ping":
+            return "ok twin", []
+        if cmd == "time":
+            with twin.lock:
+                since = math.nan if twin.truth_start is None else twin.time - twin.truth_start
+                return f"ok {twin.time:.4f} {since:.4f}", []
+        if cmd == "pose":
+            with twin.lock:
+                since = math.nan if twin.truth_start is None else twin.time - twin.truth_start
+                x, y, z, yaw = twin.root_pose()
+            return f"ok {since:.4f} {x:.6f} {y:.6f} {z:.6f} {yaw:.6f}", []
+        if cmd == "truth":
+            try:
+                start = float(args[0]) if args else -math.inf
+            except ValueError:
+                return f"error truth takes a time in s, not {args[0]!r}", []
+            with twin.lock:
+                rows = [r for r in twin.truth if r[0] >= start]
+            return f"ok {len(rows)}", [f"{t:.4f},{x:.6f},{y:.6f},{z:.6f},{yaw:.6f}" for t, x, y, z, yaw in rows]
+        if cmd == "reset":
+            twin.reset()
+            return "ok", []
+        if cmd == "save":
+            if self._save is None:
+                return "error no --truth file was given", []
+            try:
+                return f"ok {self._save()}", []
+            except Exception as exc:  # noqa: BLE001 - reported to the client, the twin goes on
+                return f"error {exc}", []
+        if cmd == "status":
+            wall = time.monotonic() - self._wall0
+            rtf = (twin.steps - self._steps0) * twin.timestep / wall if wall > 0 else math.nan
+            frames = self._frames() if self._frames else 0
+            return f"ok steps={twin.steps} rtf={rtf:.3f} frames={frames}", []
+        if cmd == "quit":
+            return "ok bye", []
+        return f"error unknown command {cmd!r} (ping, time, pose, truth, reset, save, status, quit)", []

@@ -1,0 +1,95 @@
+"""The twin's MuJoCo model: the search's robot (builder.build_spec) changed by a world file.
+
+The servo is the search's ServoParams (or a run's calibrated profile) through the same
+apply_servo, with the world's values and factors; the floor's friction, the modules' masses
+and inertias and the root's start position and heading come from the world. A `decorate`
+callback may add what only the camera sees (the markers) before the model is compiled.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from modbot.control.wave import wave_setpoints
+from modbot.hardware.emulator.twin.world import World
+from modbot.simulation.builder import build_spec
+from modbot.simulation.phenotype import Phenotype
+from modbot.simulation.physics import PhysicsSettings, default_physics
+from modbot.simulation.servo import ServoParams, shipped_servo
+
+
+@dataclass(frozen=True)
+class TwinModel:
+    """The compiled model, its servo, the root body and each joint's qpos/dof address."""
+
+    model: mujoco.MjModel
+    servo: ServoParams
+    root_body: int
+    qpos_adr: np.ndarray  # (J,) per actuator
+    dof_adr: np.ndarray  # (J,)
+    start_qpos: np.ndarray
+    start_ctrl: np.ndarray
+
+
+def _scale_masses(spec: mujoco.MjSpec, phenotype: Phenotype, world: World) -> None:
+    for pm in phenotype.modules:
+        mass_k, inertia_k = world.mass_factors(pm.path)
+        if mass_k == 1.0 and inertia_k == 1.0:
+            continue
+        names = [f"m{pm.index}"] + ([f"m{pm.index}_moving"] if pm.movable else [])
+        for name in names:
+            body = spec.body(name)
+            body.mass = body.mass * mass_k
+            body.inertia = np.asarray(body.inertia) * inertia_k
+
+
+def _place_root(spec: mujoco.MjSpec, phenotype: Phenotype, world: World) -> None:
+    x, y, heading = world.start
+    if x == 0.0 and y == 0.0 and heading == 0.0:
+        return
+    root = spec.body(f"m{phenotype.modules[0].index}")
+    turn = np.array([math.cos(heading / 2), 0.0, 0.0, math.sin(heading / 2)])
+    q = np.zeros(4)
+    mujoco.mju_mulQuat(q, turn, np.asarray(root.quat, dtype=float))
+    root.quat = q
+    pos = np.asarray(root.pos, dtype=float)
+    c, s = math.cos(heading), math.sin(heading)
+    root.pos = [c * pos[0] - s * pos[1] + x, s * pos[0] + c * pos[1] + y, pos[2]]
+
+
+def build_twin_model(
+    phenotype: Phenotype,
+    world: World,
+    physics: PhysicsSettings | None = None,
+    base_servo: ServoParams | None = None,
+    decorate: Callable[[mujoco.MjSpec], None] | None = None,
+    start: np.ndarray | None = None,
+) -> TwinModel:
+    """Compile the robot as the twin simulates it (see the module docstring); `start`:
+    the (J, 4) wave parameters whose t = 0 angles are the start pose (default: the genome's)."""
+    ph = physics or default_physics()
+    servo = world.servo(base_servo or shipped_servo())
+    spec = build_spec(phenotype, ph, servo=servo)
+    if world.floor_friction is not None:
+        floor = spec.geom("floor")
+        floor.friction = list(world.floor_friction)
+        floor.priority = 1  # the floor's friction is the contact's, whatever the modules'
+    _scale_masses(spec, phenotype, world)
+    _place_root(spec, phenotype, world)
+    if decorate is not None:
+        decorate(spec)
+    model = spec.compile()
+    joints = model.actuator_trnid[:, 0]
+    qpos_adr = np.array([model.jnt_qposadr[j] for j in joints], dtype=int)
+    dof_adr = np.array([model.jnt_dofadr[j] for j in joints], dtype=int)
+    params = phenotype.wave_params() if start is None else start
+    at_zero = wave_setpoints(params, 0.0).reshape(-1) if model.nu else np.zeros(0)
+    qpos = model.qpos0.copy()
+    qpos[qpos_adr] = at_zero
+    root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"m{phenotype.modules[0].index}")
+    return TwinModel(model, servo, root, qpos_adr, dof_adr, qpos, at_zero)

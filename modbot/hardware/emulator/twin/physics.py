@@ -1,0 +1,207 @@
+"""The bench twin's physics: one MuJoCo model of the robot, stepped on the twin's clock.
+
+Every emulated servo's registers become its joint's drive (:class:`Drives`, refreshed by the
+servo whenever it publishes); each physics step turns the drives into the position
+actuators' setpoint, gain and force range, and the joint states, actuator forces, the
+thermal model and the supply's sag come back out for the servos' present registers.
+
+The search's servo is a position actuator (kp = stall torque / compliance slope, force
+limited to the stall torque, back-EMF damping): with the factory registers and nothing in
+the world file, the twin's joint is exactly that. The registers act on top of it: Torque
+Enable off zeroes the actuator (the joint is limp: damping and friction only), the Torque
+Limit scales the force range relative to the factory value, a nonzero Moving Speed /
+Profile Velocity moves the setpoint toward the goal at most that fast, the compliance
+slope (AX) or Position P Gain (X) scales kp relative to the factory value, and the
+compliance margin beyond its factory 1 tick, the world's dead band and half its backlash
+are a dead band of the position error. The goal's dead time is MuJoCo's actuator delay.
+
+Physics advances only in :meth:`Twin.advance` (to the clock's present time, in whole
+timesteps), under one lock that the servos share: a real-time server calls it from a
+thread, a test from its virtual clock. Truth (root pose) is sampled every TRUTH_PERIOD_S
+from the first torque enable.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+
+from modbot.hardware.emulator.twin.model import TwinModel
+from modbot.hardware.emulator.twin.world import World
+from modbot.simulation.replay import initial_state
+
+#: Truth sampling period (s): 100 Hz on the twin's clock.
+TRUTH_PERIOD_S = 0.01
+_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+class Drives:
+    """What each servo's registers ask of its joint (joint frame, SI units), one array per
+    quantity (index = actuator): written by the servos, read by every physics step."""
+
+    def __init__(self, n: int, ambient_c: float) -> None:
+        self.enabled = np.zeros(n, dtype=bool)
+        self.goal = np.zeros(n)  # rad
+        self.kp_scale = np.ones(n)
+        self.force_scale = np.ones(n)
+        self.speed_cap = np.full(n, np.inf)  # rad/s
+        self.deadband = np.zeros(n)  # rad, from the registers (the world's is added)
+        self.external = np.zeros(n)  # fraction of stall torque an outside load puts on the joint
+        self.heating_c = np.full(n, 45.0)
+        self.thermal_time_s = np.full(n, 90.0)
+        self.ambient_c = np.full(n, float(ambient_c))
+        self.changed = True  # gains or force limits to copy into the model
+
+
+def yaw_of(quat: np.ndarray) -> float:
+    """Heading (rad, about +z) of a wxyz quaternion."""
+    w, x, y, z = (float(v) for v in quat)
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+class Twin:
+    """The robot's physics on a clock, the joints driven by :class:`Drives`."""
+
+    def __init__(self, built: TwinModel, world: World, clock: Callable[[], float], temperature: float = 32.0) -> None:
+        self.built = built
+        self.world = world
+        self.model = built.model
+        self.data = mujoco.MjData(self.model)
+        self.clock = clock
+        self.lock = threading.RLock()
+        n = self.model.nu
+        self.n = n
+        self.drives = Drives(n, temperature)
+        self._kp = float(built.servo.kp)
+        self._stall = float(built.servo.stall_torque)
+        self._world_band = world.deadband + world.backlash / 2.0
+        self.setpoint = np.zeros(n)
+        self.force = np.zeros(n)  # actuator force (N·m) of the last step
+        self.temperature = np.full(n, float(temperature))
+        self.bus_voltage = world.supply.voltage
+        self.truth: list[tuple[float, float, float, float, float]] = []
+        self.truth_start: float | None = None  # physics time of the first torque enable
+        self._next_truth = 0.0
+        self._was_enabled = np.zeros(n, dtype=bool)
+        self.steps = 0
+        self._origin = clock()
+        self.reset()
+
+    # --- time -----------------------------------------------------------------------------
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    @property
+    def time(self) -> float:
+        """Physics time (s since the twin started)."""
+        return self.steps * self.timestep
+
+    def advance(self, now: float | None = None, max_steps: int | None = None) -> int:
+        """Step the physics up to the clock's present time (or `now`); returns the steps taken."""
+        with self.lock:
+            target = int(math.floor(((self.clock() if now is None else now) - self._origin) / self.timestep + 1e-9))
+            todo = target - self.steps
+            if max_steps is not None:
+                todo = min(todo, max_steps)
+            for _ in range(max(0, todo)):
+                self._step()
+            return max(0, todo)
+
+    # --- one step --------------------------------------------------------------------------
+    def _step(self) -> None:
+        m, d, dt, dr = self.model, self.data, self.timestep, self.drives
+        q = d.qpos[self.built.qpos_adr]
+        enabled = dr.enabled.copy()
+        newly = enabled & ~self._was_enabled
+        self.setpoint[newly] = q[newly]  # a servo starts from where its horn is
+        self._was_enabled = enabled
+        step = dr.speed_cap * dt
+        self.setpoint = np.where(enabled, self.setpoint + np.clip(dr.goal - self.setpoint, -step, step), q)
+        band = dr.deadband + self._world_band
+        err = self.setpoint - q
+        d.ctrl[:] = np.where(np.abs(err) > band, self.setpoint - np.sign(err) * band, q)
+        if dr.changed:
+            dr.changed = False
+            kp = self._kp * dr.kp_scale * dr.enabled
+            m.actuator_gainprm[:, 0] = kp
+            m.actuator_biasprm[:, 1] = -kp
+            m.actuator_forcerange[:, 0] = -self._stall * dr.force_scale
+            m.actuator_forcerange[:, 1] = self._stall * dr.force_scale
+            d.qfrc_applied[self.built.dof_adr] = self._stall * dr.external
+        if self.truth_start is None and enabled.any():
+            self.truth_start = self.time
+            self._next_truth = self.time
+        mujoco.mj_step(m, d)
+        self.steps += 1
+        self.force = d.actuator_force.copy()
+        self._thermal(dt)
+        self._sample_truth()
+
+    def _thermal(self, dt: float) -> None:
+        load = np.clip(self.force / self._stall, -1.0, 1.0)
+        dr = self.drives
+        tau = np.maximum(dr.thermal_time_s, 1e-6)
+        self.temperature += (dr.ambient_c + dr.heating_c * load**2 - self.temperature) * (1.0 - np.exp(-dt / tau))
+        s = self.world.supply
+        current = self.n * s.idle_current + s.stall_current * float(np.abs(load).sum())
+        self.bus_voltage = max(0.0, s.voltage - s.resistance * current)
+
+    def _sample_truth(self) -> None:
+        if self.truth_start is None:
+            return
+        while self.time + 1e-9 >= self._next_truth:
+            x, y, z, yaw = self.root_pose()
+            self.truth.append((self._next_truth - self.truth_start, x, y, z, yaw))
+            self._next_truth += TRUTH_PERIOD_S
+
+    # --- state ----------------------------------------------------------------------------
+    def root_pose(self) -> tuple[float, float, float, float]:
+        """(x, y, z, yaw) of the root module now (yaw about +z, rad)."""
+        with self.lock:
+            body = self.built.root_body
+            pos = self.data.xpos[body]
+            return float(pos[0]), float(pos[1]), float(pos[2]), yaw_of(self.data.xquat[body])
+
+    def joint(self, k: int) -> tuple[float, float, float]:
+        """(angle rad, speed rad/s, load as a signed fraction of the stall torque) of joint k."""
+        d = self.data
+        q = float(d.qpos[self.built.qpos_adr[k]])
+        v = float(d.qvel[self.built.dof_adr[k]])
+        return q, v, max(-1.0, min(1.0, float(self.force[k]) / self._stall))
+
+    def snapshot(self) -> np.ndarray:
+        """A copy of qpos (what a renderer needs)."""
+        with self.lock:
+            return self.data.qpos.copy()
+
+    def reset(self) -> None:
+        """Put the robot back in its start pose at rest (as a person carries it back):
+        root at the world's start, joints at the gait's t = 0 angles, lifted onto the floor."""
+        with self.lock:
+            b = self.built
+            q = self.data.qpos
+            state = initial_state(self.model, b.start_qpos, b.start_ctrl)
+            mujoco.mj_setState(self.model, self.data, state, _STATE)
+            self.data.time = self.time
+            mujoco.mj_kinematics(self.model, self.data)
+            q[2] += 0.001 - _lowest_point(self.model, self.data) if self.model.jnt_type[0] == 0 else 0.0
+            self.data.qvel[:] = 0.0
+            mujoco.mj_forward(self.model, self.data)
+            self.setpoint = q[b.qpos_adr].copy()
+
+
+def _lowest_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
+    """Lowest z of every box geom of the robot (the floor plane excluded)."""
+    low = math.inf
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+    for g in range(model.ngeom):
+        if model.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX or model.geom_bodyid[g] == 0:
+            continue
+        corners = (signs * model.geom_size[g]) @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g]
+        low = min(low, float(corners[:, 2].min()))
+    return 0.0 if low == math.inf else low

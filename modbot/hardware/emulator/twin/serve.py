@@ -1,0 +1,160 @@
+"""`modbot emulator --robot ROBOT`: serve the bench twin on a pty until interrupted.
+
+The physics runs in its own thread on the real clock (time.monotonic), the bus on a pty
+as the plain emulator's does (same timing, same faults), the control channel and the
+camera beside them. stdout: the pty path on the first line (as the plain emulator), then
+``control 127.0.0.1:PORT`` and ``camera URL``; the truth file is written on the way out.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TextIO
+
+from modbot.assembly.robot_file import RobotFile
+from modbot.errors import ModbotError
+from modbot.hardware.control_tables import baud_register
+from modbot.hardware.emulator.fault_spec import apply_fault
+from modbot.hardware.emulator.pty_server import PtyEmulator
+from modbot.hardware.emulator.serve import EmulatorSettings
+from modbot.hardware.emulator.timing import BusTiming
+from modbot.hardware.emulator.twin.build import TwinBench, build_twin
+from modbot.hardware.emulator.twin.camera import CameraSettings, TwinCamera
+from modbot.hardware.emulator.twin.control import ControlServer
+from modbot.hardware.emulator.twin.physics import Twin
+from modbot.hardware.emulator.twin.scene import decorate_scene
+from modbot.hardware.emulator.twin.truth import write_truth
+from modbot.hardware.emulator.twin.world import World
+from modbot.simulation.physics import PhysicsSettings
+from modbot.simulation.servo import ServoParams
+from modbot.userfiles import check_output_path
+
+
+@dataclass(frozen=True)
+class TwinSettings:
+    """What the twin serves besides the bus."""
+
+    world: World
+    truth: Path | None = None
+    camera: CameraSettings | None = None
+    control_port: int = 0
+    physics: PhysicsSettings | None = None
+    servo: ServoParams | None = None
+
+
+class PhysicsThread:
+    """Advance the twin to the real clock every half timestep (catching up if it fell behind)."""
+
+    def __init__(self, twin: Twin) -> None:
+        self.twin = twin
+        self._stop = threading.Event()
+        self.error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="twin-physics", daemon=True)
+
+    def _run(self) -> None:
+        try:
+            while not self._stop.wait(self.twin.timestep / 2):
+                self.twin.advance()
+        except BaseException as exc:  # noqa: BLE001 - reported by serve
+            self.error = exc
+
+    def start(self) -> PhysicsThread:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5)
+
+
+def build_served_twin(robot: RobotFile, emulator: EmulatorSettings, twin: TwinSettings) -> tuple[TwinBench, list[str]]:
+    """The twin on the real clock with the emulator's wire timing, baud, return delay, faults."""
+    if not 0 <= emulator.return_delay_us <= 508:
+        raise ModbotError(f"return delay {emulator.return_delay_us} us is outside 0..508 us")
+    if not 0.0 <= emulator.latency_ms <= 1000.0:
+        raise ModbotError(f"latency {emulator.latency_ms} ms is outside 0..1000 ms")
+    timing = BusTiming(latency_s=emulator.latency_ms / 1000.0, baudrate=emulator.baudrate)
+    decorate = decorate_scene(robot.phenotype(), twin.world) if twin.camera is not None else None
+    bench = build_twin(
+        robot, twin.world, time.monotonic, physics=twin.physics, servo=twin.servo, timing=timing, decorate=decorate
+    )
+    for servo in bench.bus.servos:
+        try:
+            servo.set_baud_register(baud_register(servo.model.protocol, emulator.baudrate))
+        except KeyError as exc:
+            raise ModbotError(str(exc.args[0])) from None
+        servo.set_register("return_delay_time", emulator.return_delay_us // 2)
+    start = time.monotonic()
+    return bench, [apply_fault(bench.bus, f, start) for f in emulator.faults]
+
+
+def serve_twin(robot: RobotFile, emulator: EmulatorSettings, settings: TwinSettings, out: TextIO = sys.stdout) -> int:
+    """Serve until SIGINT/SIGTERM (see the module docstring); 0 when stopped."""
+    if settings.truth is not None:
+        check_output_path(settings.truth, "truth file", ModbotError)
+    bench, faults = build_served_twin(robot, emulator, settings)
+    twin = bench.twin
+
+    def save() -> str:
+        assert settings.truth is not None
+        with twin.lock:
+            rows = list(twin.truth)
+        return str(write_truth(settings.truth, rows))
+
+    done = threading.Event()
+    old = signal.signal(signal.SIGTERM, lambda *_: done.set())
+    physics = PhysicsThread(twin).start()
+    camera = TwinCamera(twin, settings.camera).start() if settings.camera is not None else None
+    control = ControlServer(
+        twin,
+        settings.control_port,
+        save=save if settings.truth is not None else None,
+        frames=(lambda: camera.frames) if camera is not None else None,
+    ).start()
+    try:
+        with PtyEmulator(bench.bus) as emulator_pty:
+            print(emulator_pty.port, file=out, flush=True)
+            print(f"control {control.address}", file=out, flush=True)
+            if camera is not None:
+                print(f"camera {camera.url}", file=out, flush=True)
+            ids = ",".join(str(s.servo_id) for s in bench.bus.servos)
+            print(
+                f"bench twin of {len(bench.bus.servos)} servos (IDs {ids}, {bench.bus.servos[0].model.name}, "
+                f"protocol {bench.bus.protocol}.0, adapter latency {emulator.latency_ms:g} ms"
+                + (f"; world {settings.world.source}" if settings.world.source else "; the search's world")
+                + (f"; faults: {'; '.join(faults)}" if faults else "")
+                + (
+                    f"; camera {settings.camera.width}x{settings.camera.height} at {settings.camera.fps:g} fps"
+                    f" ({camera.backend})"
+                    if camera is not None and settings.camera is not None
+                    else ""
+                )
+                + f") on {emulator_pty.port}; Ctrl-C to stop",
+                file=sys.stderr,
+                flush=True,
+            )
+            try:
+                while not done.wait(0.2):
+                    if physics.error is not None:
+                        raise ModbotError(f"the twin's physics failed: {physics.error}")
+                    if emulator_pty.closed:
+                        print("the emulated port vanished (as the fault said); stopping", file=sys.stderr, flush=True)
+                        break
+            except KeyboardInterrupt:
+                pass
+    finally:
+        signal.signal(signal.SIGTERM, old)
+        physics.stop()
+        control.stop()
+        if camera is not None:
+            camera.stop()
+    if settings.truth is not None:
+        print(f"wrote {save()} ({len(twin.truth)} poses)", file=sys.stderr, flush=True)
+    torque = ", ".join(f"{i}:{'on' if on else 'off'}" for i, on in bench.bus.torque_states().items())
+    print(f"stopped; torque {torque}", file=sys.stderr, flush=True)
+    return 0
