@@ -69,7 +69,8 @@ class ControlServer:
         return self
 
     def stop(self) -> None:
-        self._server.shutdown()
+        if self._thread.is_alive():
+            self._server.shutdown()
         self._server.server_close()
 
     def answer(self, line: str) -> tuple[str, list[str]]:

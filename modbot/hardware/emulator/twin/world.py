@@ -28,6 +28,8 @@ _MODULE = ("scale", "inertia_scale")
 _SERVO = ("actuator", "scale", "backlash", "deadband")
 _SUPPLY = ("voltage", "resistance", "stall_current", "idle_current")
 _START = ("x", "y", "heading")
+#: How a world file names the root module (its path is empty).
+ROOT_KEY = "root"
 #: Largest factor a world may put on a mass, inertia, friction or servo value.
 MAX_SCALE = 10.0
 
@@ -134,7 +136,9 @@ def parse_world(data: Any, source: str) -> World:
         inertia_scale = _factor(m["inertia_scale"]) if "inertia_scale" in m else 1.0
         if "modules" in m:
             for key, item in m["modules"].mapping().entries():
-                path = item.child(key, "path").string() if not isinstance(key, str) else key
+                if not isinstance(key, str):
+                    raise item.fail("a module is named by its path as a string, e.g. '+x/+y' (the root: root)")
+                path = "" if key == ROOT_KEY else key
                 e = item.mapping(allowed=_MODULE)
                 per_module[path] = (
                     _factor(e["scale"]) if "scale" in e else 1.0,

@@ -1,0 +1,292 @@
+"""The bench twin in-process on a virtual clock: registers drive joints, physics fills registers."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from helpers import FakeClock
+from modbot.assembly.robot_file import RobotFile, robot_from_genome
+from modbot.genome.tree import Genome, rect, servo
+from modbot.hardware.emulator.twin.build import TwinBench, build_twin
+from modbot.hardware.emulator.twin.control import ControlServer
+from modbot.hardware.emulator.twin.physics import TRUTH_PERIOD_S
+from modbot.hardware.emulator.twin.servo import TwinServo
+from modbot.hardware.emulator.twin.truth import read_truth, write_truth
+from modbot.hardware.emulator.twin.world import World, WorldError, load_world, parse_world
+from modbot.simulation.servo import shipped_servo
+
+ROOT = Path(__file__).resolve().parents[2]
+PERTURBED = ROOT / "sim_models" / "worlds" / "perturbed.yaml"
+
+
+def walker() -> RobotFile:
+    """A cube with a servo on +x carrying a cube, and one on +z (two joints, IDs 1, 2)."""
+    g = Genome(
+        rect(0, **{"+x": servo((0.5, 1.0, 0.0, 0.1), 1, **{"+x": rect()}), "+z": servo((-0.3, 1.5, 0.2, 0.0), 0)})
+    )
+    return robot_from_genome(g)
+
+
+def twin(world: World | None = None, robot: RobotFile | None = None) -> tuple[TwinBench, FakeClock]:
+    clock = FakeClock(tick=0.0)
+    return build_twin(robot or walker(), world or World(), clock), clock
+
+
+def write(s: TwinServo, name: str, value: int) -> None:
+    address, size = s.model.field(name)
+    s.write(address, int(value).to_bytes(size, "little"))
+
+
+def read(s: TwinServo, name: str) -> int:
+    address, size = s.model.field(name)
+    return int.from_bytes(s.read(address, size), "little")
+
+
+def signed_ax(value: int) -> int:
+    return -(value & 0x3FF) if value & 0x400 else value & 0x3FF
+
+
+def push_back(s: TwinServo, load: float = -0.8) -> None:
+    """A hand (or an obstacle) pushing the horn toward lower ticks with `load` of the stall torque."""
+    s.dynamics = replace(s.dynamics, external_load=load)
+    s.update()
+
+
+def stall(s: TwinServo) -> None:
+    """Torque on, goal 100 ticks up, the horn held back: the motor pushes at ~80 % of stall."""
+    write(s, "torque_enable", 1)
+    write(s, "goal_position", read(s, "present_position") + 100)
+    push_back(s)
+
+
+def run(clock: FakeClock, s: TwinServo, seconds: float, dt: float = 0.02) -> None:
+    for _ in range(int(round(seconds / dt))):
+        clock.advance(dt)
+        s.update()
+
+
+def test_goal_moves_the_joint_and_fills_the_present_registers() -> None:
+    bench, clock = twin()
+    s = bench.servos()[0]
+    start = read(s, "present_position")
+    write(s, "torque_enable", 1)
+    write(s, "goal_position", start + 150)
+    clock.advance(0.03)
+    assert read(s, "moving") == 1
+    assert signed_ax(read(s, "present_speed")) > 100  # toward higher ticks
+    assert start < read(s, "present_position") < start + 150
+    run(clock, s, 1.0)
+    assert abs(read(s, "present_position") - (start + 150)) <= 3
+    assert read(s, "moving") == 0
+    q = bench.twin.joint(0)[0]
+    assert q == pytest.approx((start + 150 - 512) * s.model.rad_per_tick, abs=4 * s.model.rad_per_tick)
+
+
+def test_present_load_is_the_actuator_force_in_register_units_and_sign() -> None:
+    for inverted in (False, True):
+        robot = walker()
+        joints = (replace(robot.joints[0], inverted=inverted), robot.joints[1])
+        bench, clock = twin(robot=RobotFile(genome=robot.genome, joints=joints))
+        s = bench.servos()[0]
+        stall(s)
+        run(clock, s, 1.0)
+        force = float(bench.twin.force[0])
+        load = signed_ax(read(s, "present_load"))
+        assert abs(force) > 0.7 * shipped_servo().stall_torque  # the hand, plus the weight it carries
+        assert load == pytest.approx((-1 if inverted else 1) * force / shipped_servo().stall_torque * 1023, abs=2)
+        assert load > 0  # pushing toward the higher goal ticks, whichever way the servo is mounted
+
+
+def test_torque_off_makes_the_joint_limp() -> None:
+    bench, clock = twin()
+    s = bench.servos()[0]
+    write(s, "torque_enable", 1)
+    run(clock, s, 0.5)
+    held = read(s, "present_position")
+    push_back(s, -0.3)  # a hand on the horn
+    run(clock, s, 0.5)
+    assert abs(read(s, "present_position") - held) <= 10  # the motor holds against it
+    write(s, "torque_enable", 0)
+    run(clock, s, 0.5)
+    assert held - read(s, "present_position") > 30  # limp: the hand turns it
+    assert read(s, "present_load") == 0
+    assert bench.twin.model.actuator_gainprm[0, 0] == 0.0
+
+
+def test_a_stalled_servo_heats_and_a_resting_one_does_not() -> None:
+    bench, clock = twin()
+    stalled, free = bench.servos()
+    for s in (stalled, free):
+        s.dynamics = replace(s.dynamics, thermal_time_s=10.0)  # a faster thermal model, same law
+    write(free, "torque_enable", 1)
+    stall(stalled)
+    for _ in range(30):
+        clock.advance(1.0)
+        stalled.update()
+    assert read(stalled, "present_temperature") > 32 + 20
+    assert read(free, "present_temperature") < 32 + 5
+
+
+def test_the_supply_sags_with_the_current_drawn() -> None:
+    world = parse_world({"supply": {"voltage": 12.0, "resistance": 0.5}}, "w")
+    bench, clock = twin(world)
+    s = bench.servos()[0]
+    write(s, "torque_enable", 1)
+    run(clock, s, 0.5)
+    rest = read(s, "present_voltage")
+    stall(s)
+    run(clock, s, 0.5)
+    stalled = read(s, "present_voltage")
+    assert rest >= 118
+    assert stalled <= rest - 6  # 0.8 x 2.2 A more through 0.5 ohm
+    ideal, clock2 = twin(parse_world({"supply": {"resistance": 0.0}}, "w"))
+    t = ideal.servos()[0]
+    stall(t)
+    run(clock2, t, 0.5)
+    assert read(t, "present_voltage") == 120
+
+
+def _steady_error(world: World) -> float:
+    bench, clock = twin(world)
+    s = bench.servos()[0]
+    write(s, "torque_enable", 1)
+    goal = read(s, "present_position") + 100
+    write(s, "goal_position", goal)
+    run(clock, s, 1.0)
+    return abs(goal - s.position)
+
+
+def _travel_time(world: World, ticks: int = 200) -> float:
+    bench, clock = twin(world)
+    s = bench.servos()[0]
+    write(s, "torque_enable", 1)
+    run(clock, s, 0.2)
+    goal = read(s, "present_position") + ticks
+    write(s, "goal_position", goal)
+    t = 0.0
+    while abs(goal - s.position) > 10 and t < 3.0:
+        clock.advance(0.005)
+        t += 0.005
+    return t
+
+
+def test_each_world_field_changes_what_it_should() -> None:
+    base, _ = twin()
+    m0 = base.twin.model
+    floor = mujoco.mj_name2id(m0, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+
+    w = twin(parse_world({"floor": {"friction_scale": 0.5}}, "w"))[0].twin.model
+    assert w.geom_friction[floor] == pytest.approx(m0.geom_friction[floor] * 0.5)
+    assert w.geom_priority[floor] == 1
+    w = twin(parse_world({"floor": {"friction": [0.3, 0.01, 0.001]}}, "w"))[0].twin.model
+    assert w.geom_friction[floor] == pytest.approx([0.3, 0.01, 0.001])
+
+    w = twin(parse_world({"mass": {"scale": 1.5}}, "w"))[0].twin.model
+    assert w.body_mass[1:].sum() == pytest.approx(1.5 * m0.body_mass[1:].sum())
+    assert w.body_inertia[1] == pytest.approx(1.5 * m0.body_inertia[1])
+    w = twin(parse_world({"mass": {"inertia_scale": 2.0}}, "w"))[0].twin.model
+    assert w.body_inertia[1] == pytest.approx(2.0 * m0.body_inertia[1])
+    assert w.body_mass[1] == pytest.approx(m0.body_mass[1])
+    w = twin(parse_world({"mass": {"modules": {"root": {"scale": 2.0}}}}, "w"))[0].twin.model
+    assert w.body_mass[1] == pytest.approx(2.0 * m0.body_mass[1])  # the root only
+    assert w.body_mass[2:].sum() == pytest.approx(m0.body_mass[2:].sum())
+
+    w = twin(parse_world({"servo": {"scale": {"no_load_speed": 0.5}}}, "w"))[0].twin.model
+    assert w.dof_damping[6] == pytest.approx(2.0 * m0.dof_damping[6])
+    w = twin(parse_world({"servo": {"actuator": {"stall_torque": 1.0}}}, "w"))[0].twin.model
+    assert w.actuator_forcerange[0, 1] == pytest.approx(983 / 983 * 1.0)
+    w = twin(parse_world({"servo": {"actuator": {"delay": 0.02}}}, "w"))[0].twin.model
+    assert w.actuator_delay[0] == pytest.approx(0.02)
+    assert _travel_time(parse_world({"servo": {"scale": {"no_load_speed": 0.5}}}, "w")) > 1.5 * _travel_time(World())
+
+    plain = _steady_error(World())
+    assert _steady_error(parse_world({"servo": {"deadband": 0.05}}, "w")) > plain + 5
+    assert _steady_error(parse_world({"servo": {"backlash": 0.1}}, "w")) > plain + 5
+
+    v = twin(parse_world({"supply": {"voltage": 9.0, "resistance": 0.0}}, "w"))[0].servos()[0]
+    assert read(v, "present_voltage") == 90
+
+    moved = twin(parse_world({"start": {"x": 0.5, "y": -0.2, "heading": 90}}, "w"))[0].twin
+    x, y, _, yaw = moved.root_pose()
+    x0, y0, _, yaw0 = base.twin.root_pose()
+    assert (x - x0, y - y0) == pytest.approx((0.5, -0.2), abs=2e-3)
+    assert math.remainder(yaw - yaw0 - math.pi / 2, 2 * math.pi) == pytest.approx(0.0, abs=1e-3)
+
+
+def test_world_files_are_validated_and_the_example_loads(tmp_path: Path) -> None:
+    world = load_world(PERTURBED)
+    assert world.floor_friction is not None and world.servo_scale["no_load_speed"] == pytest.approx(0.7)
+    assert world.actuator["delay"] == pytest.approx(0.02) and world.mass_scale == pytest.approx(1.15)
+    assert parse_world(None, "w") == World(source="w")
+    for bad, words in (
+        ({"floor": {"frction": 1}}, "frction"),
+        ({"mass": {"scale": 0}}, "mass.scale"),
+        ({"servo": {"scale": {"no_load_speed": -1}}}, "no_load_speed"),
+        ({"servo": {"actuator": {"stall_torque": "strong"}}}, "stall_torque"),
+        ({"supply": {"resistance": math.nan}}, "resistance"),
+        ({"format": "modbot-robot"}, "not a twin world"),
+    ):
+        with pytest.raises(WorldError, match=words):
+            parse_world(bad, "w.yaml")
+    (tmp_path / "w.yaml").write_text("floor: [1, 2\n")
+    with pytest.raises(WorldError, match="w.yaml"):
+        load_world(tmp_path / "w.yaml")
+
+
+def test_truth_starts_at_the_first_torque_enable_at_100_hz(tmp_path: Path) -> None:
+    bench, clock = twin()
+    s = bench.servos()[0]
+    run(clock, s, 0.5)
+    assert bench.twin.truth == []
+    write(s, "torque_enable", 1)
+    write(s, "goal_position", 700)
+    run(clock, s, 1.0)
+    rows = bench.twin.truth
+    times = np.array([r[0] for r in rows])
+    assert times[0] == pytest.approx(0.0, abs=bench.twin.timestep)
+    assert np.diff(times) == pytest.approx(TRUTH_PERIOD_S)
+    assert times[-1] == pytest.approx(1.0, abs=0.02)
+    assert rows[-1][1:] == pytest.approx(bench.twin.root_pose(), abs=5e-3)
+    path = write_truth(tmp_path / "truth.csv", rows)
+    again = read_truth(path)
+    assert len(again) == len(rows) and again[-1] == pytest.approx(rows[-1], abs=1e-5)
+
+
+def test_reset_carries_the_robot_back_to_its_start_pose() -> None:
+    bench, clock = twin(parse_world({"start": {"x": 0.2}}, "w"))
+    start = bench.twin.root_pose()
+    s = bench.servos()[0]
+    write(s, "torque_enable", 1)
+    bench.twin.data.qpos[0] += 0.4  # somebody pushed it away
+    bench.twin.data.qpos[1] -= 0.3
+    run(clock, s, 0.5)
+    assert bench.twin.root_pose()[0] - start[0] > 0.3
+    control = ControlServer(bench.twin)
+    try:
+        assert control.answer("reset") == ("ok", [])
+        assert bench.twin.root_pose() == pytest.approx(start, abs=2e-3)
+        reply, rows = control.answer("truth 0.25")
+        assert reply == f"ok {len(rows)}" and rows and float(rows[0].split(",")[0]) >= 0.25
+        assert control.answer("pose")[0].startswith("ok ")
+        assert control.answer("fly")[0].startswith("error unknown command")
+        assert control.answer("save")[0] == "error no --truth file was given"
+    finally:
+        control.stop()
+
+
+def test_the_twin_speaks_protocol_2() -> None:
+    robot = robot_from_genome(walker().genome, model="XL430-W250")
+    bench, clock = twin(robot=robot)
+    s = bench.servos()[0]
+    write(s, "torque_enable", 1)
+    start = read(s, "present_position")
+    write(s, "goal_position", start + 300)
+    run(clock, s, 1.0)
+    assert abs(read(s, "present_position") - (start + 300)) <= 5
+    assert bench.bus.protocol == 2
