@@ -6,7 +6,7 @@ model is replaced. ``update`` advances the twin's physics to the clock's time an
 the joint back (present position and speed in ticks, load from the actuator force as a
 signed fraction of the stall torque, + toward higher ticks, the twin's temperature and
 bus voltage); every publish hands the registers to the twin as the joint's
-:class:`~modbot.hardware.emulator.twin.physics.Drive`.
+:class:`~modbot.twin.physics.Drive`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from dataclasses import replace
 from modbot.hardware.control_tables import ServoModel
 from modbot.hardware.emulator.dynamics import X_DEFAULT_P_GAIN, ax_slope_ticks
 from modbot.hardware.emulator.servo import EmulatedServo
-from modbot.hardware.emulator.twin.physics import Twin
+from modbot.twin.physics import Twin
 
 #: The AX's factory Compliance Slope register and margin: the search's servo at these.
 AX_FACTORY_SLOPE = 32

@@ -29,13 +29,13 @@ from typing import IO
 import mujoco
 
 from modbot.errors import ModbotError
-from modbot.hardware.emulator.twin.physics import Twin
+from modbot.twin.physics import Twin
 from modbot.viewing.gl import backends_to_try
 
 #: The fixed overhead camera the twin adds to its scene.
 CAMERA_NAME = "twin_overhead"
 BOUNDARY = "modbotframe"
-WORKER = "modbot.hardware.emulator.twin.camera_worker"
+WORKER = "modbot.twin.camera_worker"
 
 
 class CameraError(ModbotError):

@@ -30,8 +30,8 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from modbot.hardware.emulator.twin.model import TwinModel
-from modbot.hardware.emulator.twin.world import World
+from modbot.twin.model import TwinModel
+from modbot.twin.world import World
 from modbot.simulation.replay import initial_state
 
 #: Truth sampling period (s): 100 Hz on the twin's clock.

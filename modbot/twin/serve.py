@@ -23,13 +23,13 @@ from modbot.hardware.emulator.fault_spec import apply_fault
 from modbot.hardware.emulator.pty_server import PtyEmulator
 from modbot.hardware.emulator.serve import EmulatorSettings
 from modbot.hardware.emulator.timing import BusTiming
-from modbot.hardware.emulator.twin.build import TwinBench, build_twin
-from modbot.hardware.emulator.twin.camera import CameraSettings, TwinCamera
-from modbot.hardware.emulator.twin.control import ControlServer
-from modbot.hardware.emulator.twin.physics import Twin
-from modbot.hardware.emulator.twin.scene import decorate_scene
-from modbot.hardware.emulator.twin.truth import write_truth
-from modbot.hardware.emulator.twin.world import World
+from modbot.twin.build import TwinBench, build_twin
+from modbot.twin.camera import CameraSettings, TwinCamera
+from modbot.twin.control import ControlServer
+from modbot.twin.physics import Twin
+from modbot.twin.scene import decorate_scene
+from modbot.twin.truth import write_truth
+from modbot.twin.world import World
 from modbot.simulation.physics import PhysicsSettings
 from modbot.simulation.servo import ServoParams
 from modbot.userfiles import check_output_path

@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from modbot.genome.library import load_library
-from modbot.hardware.emulator.twin.world import World
+from modbot.twin.world import World
 from modbot.simulation.phenotype import Phenotype
 
 CAMERA_NAME = "twin_overhead"

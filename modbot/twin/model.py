@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 
 from modbot.control.wave import wave_setpoints
-from modbot.hardware.emulator.twin.world import World
+from modbot.twin.world import World
 from modbot.simulation.builder import build_spec
 from modbot.simulation.phenotype import Phenotype
 from modbot.simulation.physics import PhysicsSettings, default_physics

@@ -21,7 +21,7 @@ import threading
 import time
 from collections.abc import Callable
 
-from modbot.hardware.emulator.twin.physics import Twin
+from modbot.twin.physics import Twin
 
 #: Longest command line accepted (bytes).
 MAX_LINE = 256
