@@ -30,10 +30,9 @@ import mujoco
 
 from modbot.errors import ModbotError
 from modbot.twin.physics import Twin
+from modbot.twin.scene import CAMERA_NAME
 from modbot.viewing.gl import backends_to_try
 
-#: The fixed overhead camera the twin adds to its scene.
-CAMERA_NAME = "twin_overhead"
 BOUNDARY = "modbotframe"
 WORKER = "modbot.twin.camera_worker"
 

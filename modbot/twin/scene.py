@@ -19,8 +19,10 @@ from modbot.simulation.phenotype import Phenotype
 
 CAMERA_NAME = "twin_overhead"
 #: Height of the overhead camera above the floor (m) and its vertical field of view (deg).
-CAMERA_HEIGHT = 1.6
+CAMERA_HEIGHT = 1.2
 CAMERA_FOVY = 45.0
+#: Resolution of the board's texture (pixels per metre of board).
+BOARD_PIXELS_PER_M = 4000.0
 
 
 def _camera(spec: mujoco.MjSpec, world: World) -> None:
@@ -29,10 +31,14 @@ def _camera(spec: mujoco.MjSpec, world: World) -> None:
     cam.pos = [world.start[0], world.start[1], CAMERA_HEIGHT]
     cam.quat = [1.0, 0.0, 0.0, 0.0]  # looks straight down (-z), image up = +y
     cam.fovy = CAMERA_FOVY
-    light = spec.worldbody.add_light()
-    light.pos = [world.start[0], world.start[1], 3.0]
-    light.dir = [0.0, 0.0, -1.0]
-    light.diffuse = [0.6, 0.6, 0.6]
+    # a bench's even room light: a dim headlight, no shadows (cheap to render, no dark patches)
+    spec.visual.headlight.diffuse = [0.25, 0.25, 0.25]
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.specular = [0.0, 0.0, 0.0]
+    for light in spec.lights:
+        light.castshadow = False
+        light.diffuse = [0.45, 0.45, 0.45]
+        light.specular = [0.05, 0.05, 0.05]
 
 
 def _textured_box(
@@ -44,7 +50,7 @@ def _textured_box(
     tex.name = f"{name}_tex"
     tex.type = mujoco.mjtTexture.mjTEXTURE_2D
     tex.width, tex.height, tex.nchannel = rgb.shape[1], rgb.shape[0], 3
-    tex.data = rgb[::-1].tobytes()  # MuJoCo's texture rows go bottom-up
+    tex.data = rgb.tobytes()  # row 0 first: the image as it reads, seen from above
     mat = spec.add_material()
     mat.name = f"{name}_mat"
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
@@ -71,14 +77,19 @@ def decorate_scene(phenotype: Phenotype, world: World) -> Callable[[mujoco.MjSpe
             from modbot.tracking import markers
         except ImportError:
             return
+        try:
+            markers.require_cv2()
+        except markers.TrackingError:
+            return  # no OpenCV: the camera shows the robot without markers
         root = phenotype.modules[0]
         top = float(load_library()[root.type].size[2]) / 2.0
-        side = markers.DEFAULT_MARKER_MM / 1000.0
-        pixels = 240
-        image = markers.marker_image(markers.ROBOT_MARKER_ID, pixels, border_bits=1)
+        # the sticker: the marker's black square of DEFAULT_MARKER_MM and its white quiet zone
+        total = markers.MARKER_BITS + 2 * markers.QUIET_BITS
+        side = markers.DEFAULT_MARKER_MM / 1000.0 * total / markers.MARKER_BITS
+        image = markers.sticker_image(markers.ROBOT_MARKER_ID, 40 * total)
         _textured_box(spec, spec.body(f"m{root.index}"), "robot_marker", image, (side, side), [0.0, 0.0, top + 0.0004])
-        board = markers.board_image(markers.FLOOR_BOARD, 2000.0)
-        bw, bh = board.shape[1] / 2000.0, board.shape[0] / 2000.0
+        board = markers.board_image(markers.FLOOR_BOARD, BOARD_PIXELS_PER_M)
+        bw, bh = markers.FLOOR_BOARD.size_m
         cx, cy = board_centre(world, (bw, bh))
         _textured_box(spec, spec.worldbody, "floor_board", board, (bw, bh), [cx, cy, 0.0004])
 
@@ -87,4 +98,4 @@ def decorate_scene(phenotype: Phenotype, world: World) -> Callable[[mujoco.MjSpe
 
 def board_centre(world: World, size: tuple[float, float]) -> tuple[float, float]:
     """Where the board lies: beside the start, below it in the image, inside the camera's view."""
-    return world.start[0], world.start[1] - 0.35 - size[1] / 2.0
+    return world.start[0], world.start[1] - 0.15 - size[1] / 2.0
