@@ -1,0 +1,113 @@
+"""`modbot emulator --robot` end to end: a play over its pty, the control channel, the truth
+file and two frames of its camera over plain HTTP (load-independent assertions only)."""
+
+from __future__ import annotations
+
+import socket
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from helpers import assert_one_line_error, modbot_process, run_cli, run_main
+from helpers.hardware import bench_config
+from modbot.assembly.robot_file import robot_from_genome, save_robot_file
+from modbot.genome.tree import Genome, rect, servo
+from modbot.twin.truth import read_truth
+
+#: A cube with servos on +x (carrying a cube) and -y: the root's top face is free for the marker.
+GENOME = Genome(
+    rect(0, **{"+x": servo((0.5, 1.0, 0.0, 0.1), 1, **{"+x": rect()}), "-y": servo((0.3, 1.0, 0.5, 0.0), 0)})
+)
+
+
+def _control(address: str, command: str) -> list[str]:
+    host, port = address.rsplit(":", 1)
+    with socket.create_connection((host, int(port)), timeout=30) as s:
+        f = s.makefile("rw")
+        f.write(command + "\n")
+        f.flush()
+        first = f.readline().strip()
+        lines = [first]
+        if command.startswith("truth") and first.startswith("ok "):
+            lines += [f.readline().strip() for _ in range(int(first.split()[1]))]
+        return lines
+
+
+def _frames(url: str, count: int) -> list[bytes]:
+    """The first `count` JPEG frames of an MJPEG stream, read with a plain HTTP client."""
+    out = []
+    with urllib.request.urlopen(url, timeout=60) as r:
+        assert r.headers["Content-Type"].startswith("multipart/x-mixed-replace")
+        while len(out) < count:
+            line = r.readline()
+            if line.lower().startswith(b"content-length:"):
+                size = int(line.split(b":")[1])
+                r.readline()
+                out.append(r.read(size))
+    return out
+
+
+def test_play_on_the_twin_with_its_camera_control_channel_and_truth(tmp_path: Path) -> None:
+    robot = save_robot_file(robot_from_genome(GENOME), tmp_path / "robot.yaml")
+    truth = tmp_path / "truth.csv"
+    proc = modbot_process("emulator", "--robot", robot, "--truth", truth, "--camera", "0", "--camera-fps", "5")
+    try:
+        assert proc.stdout is not None
+        port = proc.stdout.readline().strip()
+        control = proc.stdout.readline().strip().removeprefix("control ")
+        url = proc.stdout.readline().strip().removeprefix("camera ")
+        assert port.startswith("/dev/") and url.startswith("http://127.0.0.1:")
+        assert _control(control, "ping") == ["ok twin"]
+
+        jpegs = _frames(url, 2)
+        assert all(j[:2] == b"\xff\xd8" and j[-2:] == b"\xff\xd9" for j in jpegs)
+        cv2 = pytest.importorskip("cv2")
+        from modbot.tracking import markers
+
+        image = cv2.imdecode(np.frombuffer(jpegs[-1], np.uint8), cv2.IMREAD_GRAYSCALE)
+        _, ids, _ = cv2.aruco.ArucoDetector(markers.dictionary()).detectMarkers(image)
+        assert ids is not None and markers.ROBOT_MARKER_ID in ids.ravel()
+
+        config = bench_config(tmp_path / "bench.yaml", [1, 2])
+        played = run_cli(
+            "play",
+            robot,
+            "--port",
+            port,
+            "--hardware",
+            config,
+            "--duration",
+            "1.5",
+            "--rerun",
+            tmp_path / "r.rrd",
+            "--with-sim",
+        )
+        assert played.returncode == 0, played.stderr
+        assert "torque released" in played.stdout + played.stderr
+        assert "sim vs real ID 1" in played.stdout + played.stderr
+        rows = _control(control, "truth")
+        assert rows[0].startswith("ok ") and int(rows[0].split()[1]) >= 50
+        assert _control(control, "reset") == ["ok"]
+        assert _control(control, "save")[0] == f"ok {truth}"
+    finally:
+        proc.terminate()
+        proc.wait(timeout=60)
+    assert proc.returncode == 0
+    samples = read_truth(truth)
+    t = np.array([r[0] for r in samples])
+    assert t[0] == pytest.approx(0.0) and np.allclose(np.diff(t), 0.01)
+
+
+def test_bad_twin_arguments_are_one_line(tmp_path: Path) -> None:
+    robot = save_robot_file(robot_from_genome(GENOME), tmp_path / "robot.yaml")
+    assert_one_line_error(run_main("emulator", "--robot", robot, "--ids", "1,2"), "either --robot")
+    world = tmp_path / "w.yaml"
+    world.write_text("floor: {friction_scale: -1}\n")
+    r = run_main("emulator", "--robot", robot, "--world", world)
+    assert r.returncode == 2
+    assert_one_line_error(r, "w.yaml", "friction_scale")
+    assert_one_line_error(run_main("emulator", "--robot", tmp_path / "none.json"), "none.json")
+    r = run_main("emulator", "--robot", robot, "--camera", "99999")
+    assert_one_line_error(r, "camera port 99999")
