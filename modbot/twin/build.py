@@ -17,12 +17,12 @@ from modbot.errors import ModbotError
 from modbot.hardware.control_tables import get_model
 from modbot.hardware.emulator.bus import EmulatedBus
 from modbot.hardware.emulator.timing import BusTiming
+from modbot.simulation.physics import PhysicsSettings
+from modbot.simulation.servo import ServoParams
 from modbot.twin.model import build_twin_model
 from modbot.twin.physics import Twin
 from modbot.twin.servo import TwinServo
 from modbot.twin.world import World
-from modbot.simulation.physics import PhysicsSettings
-from modbot.simulation.servo import ServoParams
 
 
 @dataclass

@@ -16,11 +16,11 @@ import mujoco
 import numpy as np
 
 from modbot.control.wave import wave_setpoints
-from modbot.twin.world import World
 from modbot.simulation.builder import build_spec
 from modbot.simulation.phenotype import Phenotype
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.servo import ServoParams, shipped_servo
+from modbot.twin.world import World
 
 
 @dataclass(frozen=True)

@@ -30,9 +30,9 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
+from modbot.simulation.replay import initial_state
 from modbot.twin.model import TwinModel
 from modbot.twin.world import World
-from modbot.simulation.replay import initial_state
 
 #: Truth sampling period (s): 100 Hz on the twin's clock.
 TRUTH_PERIOD_S = 0.01
@@ -177,7 +177,8 @@ class Twin:
     def snapshot(self) -> np.ndarray:
         """A copy of qpos (what a renderer needs)."""
         with self.lock:
-            return self.data.qpos.copy()
+            qpos: np.ndarray = self.data.qpos.copy()
+            return qpos
 
     def reset(self) -> None:
         """Put the robot back in its start pose at rest (as a person carries it back):

@@ -23,6 +23,8 @@ from modbot.hardware.emulator.fault_spec import apply_fault
 from modbot.hardware.emulator.pty_server import PtyEmulator
 from modbot.hardware.emulator.serve import EmulatorSettings
 from modbot.hardware.emulator.timing import BusTiming
+from modbot.simulation.physics import PhysicsSettings
+from modbot.simulation.servo import ServoParams
 from modbot.twin.build import TwinBench, build_twin
 from modbot.twin.camera import CameraSettings, TwinCamera
 from modbot.twin.control import ControlServer
@@ -30,8 +32,6 @@ from modbot.twin.physics import Twin
 from modbot.twin.scene import decorate_scene
 from modbot.twin.truth import write_truth
 from modbot.twin.world import World
-from modbot.simulation.physics import PhysicsSettings
-from modbot.simulation.servo import ServoParams
 from modbot.userfiles import check_output_path
 
 

@@ -79,7 +79,15 @@ class World:
         values.update(self.actuator)
         for key, factor in self.servo_scale.items():
             values[key] *= factor
-        return replace(base, **values)
+        return replace(
+            base,
+            stall_torque=values["stall_torque"],
+            no_load_speed=values["no_load_speed"],
+            compliance_slope=values["compliance_slope"],
+            armature=values["armature"],
+            frictionloss=values["frictionloss"],
+            delay=values["delay"],
+        )
 
     def mass_factors(self, path: str) -> tuple[float, float]:
         """(mass, inertia) factors of the module at `path` (inertia follows mass by default)."""

@@ -13,13 +13,13 @@ import pytest
 from helpers import FakeClock
 from modbot.assembly.robot_file import RobotFile, robot_from_genome
 from modbot.genome.tree import Genome, rect, servo
+from modbot.simulation.servo import shipped_servo
 from modbot.twin.build import TwinBench, build_twin
 from modbot.twin.control import ControlServer
 from modbot.twin.physics import TRUTH_PERIOD_S
 from modbot.twin.servo import TwinServo
 from modbot.twin.truth import read_truth, write_truth
 from modbot.twin.world import World, WorldError, load_world, parse_world
-from modbot.simulation.servo import shipped_servo
 
 ROOT = Path(__file__).resolve().parents[2]
 PERTURBED = ROOT / "sim_models" / "worlds" / "perturbed.yaml"
@@ -235,7 +235,7 @@ def test_world_files_are_validated_and_the_example_loads(tmp_path: Path) -> None
         with pytest.raises(WorldError, match=words):
             parse_world(bad, "w.yaml")
     (tmp_path / "w.yaml").write_text("floor: [1, 2\n")
-    with pytest.raises(WorldError, match="w.yaml"):
+    with pytest.raises(WorldError, match=r"w\.yaml"):
         load_world(tmp_path / "w.yaml")
 
 
