@@ -7,9 +7,12 @@ by its rows. Commands (docs/twin.md):
     time                 ok <physics s> <s since the first torque enable, or nan>
     pose                 ok <t> <x> <y> <z> <yaw>      the root now (m, rad)
     truth [FROM]         ok <n>, then n lines t,x,y,z,yaw (rows with t >= FROM)
+    state T              ok <t> <nq> <nv>, then one line of qpos and qvel (comma-separated): the
+                         full state at the kept truth instant nearest T (the last 120 s)
     reset                ok                            the robot back at its start pose
     save                 ok <path>                     write the --truth file now
-    status               ok steps=<n> rtf=<factor> frames=<n>
+    status               ok steps=<n> rtf=<physics s per wall s> lag=<s behind the clock>
+                         max_lag=<largest backlog since the last status, s> frames=<n>
     quit                 ok (closes this connection)
 """
 
@@ -99,6 +102,16 @@ class ControlServer:
             with twin.lock:
                 rows = [r for r in twin.truth if r[0] >= start]
             return f"ok {len(rows)}", [f"{t:.4f},{x:.6f},{y:.6f},{z:.6f},{yaw:.6f}" for t, x, y, z, yaw in rows]
+        if cmd == "state":
+            try:
+                wanted = float(args[0])
+            except (IndexError, ValueError):
+                return "error state takes a time in s since the first torque enable", []
+            found = twin.state_at(wanted)
+            if found is None:
+                return "error no state yet (the truth starts at the first torque enable)", []
+            t, state = found
+            return f"ok {t:.4f} {twin.model.nq} {twin.model.nv}", [",".join(f"{v:.9g}" for v in state)]
         if cmd == "reset":
             twin.reset()
             return "ok", []
@@ -113,7 +126,9 @@ class ControlServer:
             wall = time.monotonic() - self._wall0
             rtf = (twin.steps - self._steps0) * twin.timestep / wall if wall > 0 else math.nan
             frames = self._frames() if self._frames else 0
-            return f"ok steps={twin.steps} rtf={rtf:.3f} frames={frames}", []
+            lag, max_lag = twin.lag(), twin.max_lag
+            twin.max_lag = 0.0
+            return f"ok steps={twin.steps} rtf={rtf:.3f} lag={lag:.4f} max_lag={max_lag:.4f} frames={frames}", []
         if cmd == "quit":
             return "ok bye", []
         return f"error unknown command {cmd!r} (ping, time, pose, truth, reset, save, status, quit)", []

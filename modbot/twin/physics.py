@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import threading
+from collections import deque
 from collections.abc import Callable
 
 import mujoco
@@ -36,6 +37,8 @@ from modbot.twin.world import World
 
 #: Truth sampling period (s): 100 Hz on the twin's clock.
 TRUTH_PERIOD_S = 0.01
+#: How much of the full state (qpos, qvel) history the twin keeps (s).
+STATE_SECONDS = 120.0
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
@@ -84,10 +87,14 @@ class Twin:
         self.temperature = np.full(n, float(temperature))
         self.bus_voltage = world.supply.voltage
         self.truth: list[tuple[float, float, float, float, float]] = []
+        #: (t, qpos + qvel) at the truth's instants, the last STATE_SECONDS of them: where a
+        #: replay can start from exactly the twin's pose
+        self.states: deque[tuple[float, np.ndarray]] = deque(maxlen=int(STATE_SECONDS / TRUTH_PERIOD_S))
         self.truth_start: float | None = None  # physics time of the first torque enable
         self._next_truth = 0.0
         self._was_enabled = np.zeros(n, dtype=bool)
         self.steps = 0
+        self.max_lag = 0.0  # the largest backlog one advance() has caught up (s)
         self._origin = clock()
         self.reset()
 
@@ -108,9 +115,15 @@ class Twin:
             todo = target - self.steps
             if max_steps is not None:
                 todo = min(todo, max_steps)
+            self.max_lag = max(self.max_lag, todo * self.timestep)
             for _ in range(max(0, todo)):
                 self._step()
             return max(0, todo)
+
+    def lag(self) -> float:
+        """How far the physics is behind the clock now (s)."""
+        with self.lock:
+            return max(0.0, self.clock() - self._origin - self.time)
 
     # --- one step --------------------------------------------------------------------------
     def _step(self) -> None:
@@ -156,7 +169,9 @@ class Twin:
             return
         while self.time + 1e-9 >= self._next_truth:
             x, y, z, yaw = self.root_pose()
-            self.truth.append((self._next_truth - self.truth_start, x, y, z, yaw))
+            t = self._next_truth - self.truth_start
+            self.truth.append((t, x, y, z, yaw))
+            self.states.append((t, np.concatenate([self.data.qpos, self.data.qvel])))
             self._next_truth += TRUTH_PERIOD_S
 
     # --- state ----------------------------------------------------------------------------
@@ -173,6 +188,13 @@ class Twin:
         q = float(d.qpos[self.built.qpos_adr[k]])
         v = float(d.qvel[self.built.dof_adr[k]])
         return q, v, max(-1.0, min(1.0, float(self.force[k]) / self._stall))
+
+    def state_at(self, t: float) -> tuple[float, np.ndarray] | None:
+        """(t, qpos + qvel) of the kept truth instant nearest `t` (None before any)."""
+        with self.lock:
+            if not self.states:
+                return None
+            return min(self.states, key=lambda item: abs(item[0] - t))
 
     def snapshot(self) -> np.ndarray:
         """A copy of qpos (what a renderer needs)."""

@@ -1,0 +1,278 @@
+"""How faithful the bench twin is, how a perturbed world shows a gap, and whether it keeps real time.
+
+For the best elites of a run (default: a tiny MAP-Elites run made here), each elite is
+played on the twin exactly as `modbot play CELL --run RUN --port TWIN --duration 22
+--with-sim` plays it (the same session function, in this process; the twin is a
+`modbot emulator --robot CELL --run RUN` subprocess with a 1 ms adapter latency), and the
+root's XY distance over the fitness window (2..22 s after the gait starts) is taken
+
+* from the twin's truth (the `truth` command of its control channel; the gait starts
+  `ramp` seconds after the first torque enable, where the truth's clock starts),
+* from MuJoCo's replay of the play's own goal log (what `--with-sim` simulates: the
+  search's model, started at rest in the start pose, each goal held from the step it was
+  sent in),
+* and the run's stored fitness (the evaluation: a new setpoint every 5 ms physics step).
+
+twin/replay - 1 is what the twin adds; replay/stored - 1 is the control path (50 Hz goals
+over a bus, the ramp, the pose the robot starts from), which the twin does not cause. The
+same table follows with a world file (default sim_models/worlds/perturbed.yaml), with the
+mean per-joint sim-vs-real RMS that `--with-sim` reports. Last, real time: a 20-module
+robot on the twin with the camera at 640x480 and 10 fps while a play runs: the achieved
+real-time factor of the physics, its largest backlog, and the camera's frame rate.
+
+    python benchmarks/twin_fidelity.py [--run DIR] [--elites 10] [--world FILE] [--skip-realtime]
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from modbot.assembly.robot_file import RobotFile, robot_from_genome, save_robot_file
+from modbot.deploy.robot_source import choose_robot
+from modbot.deploy.session import play_on_hardware
+from modbot.deploy.sim_replay import replay_log
+from modbot.genome.tree import Genome, ModuleNode, rect, servo
+from modbot.hardware.dynamixel.config import parse_hardware_config
+from modbot.hardware.playback.loop import PlaybackLog
+from modbot.simulation.builder import build_model
+from modbot.simulation.physics import default_physics
+from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos
+from modbot.storage import open_archive
+
+ROOT = Path(__file__).resolve().parents[1]
+PERTURBED = ROOT / "sim_models" / "worlds" / "perturbed.yaml"
+TINY_RUN = "evaluations: 400\ninitial_population: 100\nbatch_size: 50\n"
+DURATION = 22.0
+#: How long the host waits for a reply: the twin is another process on a busy machine.
+REPLY_MS = 150.0
+WINDOW = (2.0, 22.0)
+ENV = {**os.environ, "PYTHONUNBUFFERED": "1", "RERUN_ANALYTICS": "off"}
+
+
+def make_run(out: Path) -> Path:
+    """A tiny MAP-Elites run at `out` (made once; later calls reuse it)."""
+    if out.exists():
+        return out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cfg = out.parent / "twin-fidelity-tiny.yaml"
+    cfg.write_text(TINY_RUN)
+    cmd = [sys.executable, "-m", "modbot", "evolve", "--algorithm", "map-elites", "--config", str(cfg)]
+    cmd += ["--seed", "1", "--out", str(out), "--workers", "2", "--quiet"]
+    subprocess.run(cmd, check=True, env=ENV)
+    return out
+
+
+class Twin:
+    """A `modbot emulator --robot` subprocess and its control channel."""
+
+    def __init__(self, robot: str, run: Path | None, world: Path | None, camera: bool = False) -> None:
+        cmd = [sys.executable, "-m", "modbot", "emulator", "--robot", robot, "--latency-ms", "1"]
+        cmd += ["--run", str(run)] if run is not None else []
+        cmd += ["--world", str(world)] if world is not None else []
+        cmd += ["--camera", "0", "--camera-fps", "10", "--camera-size", "640x480"] if camera else []
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=ENV)
+        assert self.proc.stdout is not None
+        self.port = self.proc.stdout.readline().strip()
+        host, port = self.proc.stdout.readline().strip().removeprefix("control ").rsplit(":", 1)
+        self.camera = self.proc.stdout.readline().strip().removeprefix("camera ") if camera else ""
+        self._sock = socket.create_connection((host, int(port)), timeout=60)
+        self._f = self._sock.makefile("rw")
+
+    def ask(self, command: str) -> list[str]:
+        self._f.write(command + "\n")
+        self._f.flush()
+        first = self._f.readline().strip()
+        if not first.startswith("ok"):
+            raise RuntimeError(f"twin: {command}: {first}")
+        if command.startswith("truth"):
+            return [first] + [self._f.readline().strip() for _ in range(int(first.split()[1]))]
+        if command.startswith("state"):
+            return [first, self._f.readline().strip()]
+        return [first]
+
+    def truth(self) -> np.ndarray:
+        rows = self.ask("truth")[1:]
+        return np.array([[float(v) for v in r.split(",")] for r in rows]).reshape(-1, 5)
+
+    def close(self) -> None:
+        self._sock.close()
+        self.proc.terminate()
+        self.proc.wait(timeout=60)
+
+
+def window_distance(t: np.ndarray, xy: np.ndarray, start: float) -> float:
+    a = [np.interp(start + WINDOW[0], t, xy[:, k]) for k in range(2)]
+    b = [np.interp(start + min(WINDOW[1], t[-1] - start), t, xy[:, k]) for k in range(2)]
+    return float(math.hypot(b[0] - a[0], b[1] - a[1]))
+
+
+def replay_from(robot: RobotFile, log: PlaybackLog, state: np.ndarray) -> float:
+    """Root distance over the window of MuJoCo's replay of the log's goals (the search's
+    model and servo), started from the twin's full state at the gait's start."""
+    ph = default_physics()
+    model = build_model(robot.phenotype(), ph).model
+    dt = ph.timestep
+    held = log.commanded[0]
+    state0 = initial_state(model, state[: model.nq], held)
+    qvel = np.empty(model.nv)
+    qvel[:] = state[model.nq :]
+    data = mujoco.MjData(model)
+    mujoco.mj_setState(model, data, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    data.qvel[:] = qvel
+    mujoco.mj_getState(model, data, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    sent = log.sent if log.sent is not None else log.times
+    controls = goal_controls(sent, log.commanded, dt, float(log.times[-1]) + dt)
+    qpos = rollout_qpos([model], state0, controls)[0]
+    t = np.arange(qpos.shape[0]) * dt
+    return window_distance(t, qpos[:, :2], 0.0)
+
+
+def play_on_twin(
+    robot: RobotFile, twin: Twin, recording: Path, limits: dict[str, float] | None = None
+) -> tuple[float, float, float, float]:
+    """(twin distance, replay from the twin's pose, --with-sim replay, mean sim-vs-real RMS
+    rad) of one play."""
+    servos = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
+    config = parse_hardware_config(
+        {
+            "port": twin.port,
+            "model": robot.joints[0].model,
+            "latency_ms": 1,
+            "reply_timeout_ms": REPLY_MS,
+            **({"limits": limits} if limits else {}),
+            "servos": servos,
+        },
+        "benchmark",
+    )
+    twin.ask("reset")
+    outcome = play_on_hardware(robot, twin.port, config, DURATION, recording, with_sim=True)
+    log = outcome.log
+    truth = twin.truth()
+    twin_d = window_distance(truth[:, 0], truth[:, 1:3], log.ramp_duration)
+    _, line = twin.ask(f"state {log.ramp_duration}")
+    same_pose = replay_from(robot, log, np.array([float(v) for v in line.split(",")]))
+    replay = replay_log(robot, log)
+    sim_d = window_distance(log.times, replay.positions[:, 0, :2], 0.0)
+    rms = [g.rms for g in outcome.sim_gap if g.samples]
+    return twin_d, same_pose, sim_d, float(np.mean(rms)) if rms else math.nan
+
+
+Row = tuple[str, float, float, float, float, float]
+
+
+def table(title: str, rows: Sequence[Row], tolerance: float) -> None:
+    print(f"\n{title}")
+    print(
+        f"{'cell':>7} {'stored m':>9} {'with-sim m':>10} {'replay m':>9} {'twin m':>8} {'twin/replay':>12} "
+        f"{'with-sim/stored':>16} {'RMS rad':>8}"
+    )
+    within = 0
+    for cell, stored, with_sim, same, twin_d, rms in rows:
+        ratio = twin_d / same - 1 if same > 0 else math.nan
+        control = with_sim / stored - 1 if stored > 0 else math.nan
+        within += abs(ratio) <= tolerance
+        print(
+            f"{cell:>7} {stored:9.3f} {with_sim:10.3f} {same:9.3f} {twin_d:8.3f} {ratio:+11.1%} "
+            f"{control:+15.1%} {rms:8.3f}"
+        )
+    print(f"twin within {tolerance:.0%} of the replay from its own pose: {within} of {len(rows)}")
+
+
+def fidelity(
+    run: Path, cells: list[tuple[int, int]], stored: dict[tuple[int, int], float], world: Path | None, folder: Path
+) -> list[Row]:
+    rows = []
+    for m, j in cells:
+        name = f"{m},{j}"
+        robot = choose_robot(name, run).robot
+        twin = Twin(name, run, world)
+        try:
+            twin_d, same, with_sim, rms = play_on_twin(robot, twin, folder / f"{m}-{j}.rrd")
+        finally:
+            twin.close()
+        rows.append((name, stored[(m, j)], with_sim, same, twin_d, rms))
+        print(f"  {name}: twin {twin_d:.3f} m, replay {same:.3f} m, with-sim {with_sim:.3f} m", file=sys.stderr)
+    return rows
+
+
+def big_robot() -> RobotFile:
+    """20 modules, 14 joints: five arms of a servo, a cube and one or two servos."""
+
+    def arm(k: int) -> ModuleNode:
+        tips = {"+y": servo((0.3, 1.0, 0.5, 0.0), 0)}
+        if k < 4:  # the fifth arm carries one tip: 20 modules in all
+            tips["-y"] = servo((0.3, 1.0, 0.2, 0.0), 0)
+        return servo((0.4, 1.0, 0.3 * k, 0.0), 0, **{"+x": rect(**tips)})
+
+    genome = Genome(rect(0, **{s: arm(i) for i, s in enumerate(("+x", "-x", "+y", "-y", "+z"))}))
+    robot = robot_from_genome(genome)
+    assert robot.phenotype().size == 20
+    return robot
+
+
+@contextlib.contextmanager
+def elapsed() -> Iterator[list[float]]:
+    box = [time.monotonic()]
+    yield box
+    box[0] = time.monotonic() - box[0]
+
+
+def realtime(folder: Path) -> None:
+    robot = big_robot()
+    path = save_robot_file(robot, folder / "big.yaml")
+    twin = Twin(str(path), None, None, camera=True)
+    try:
+        twin.ask("status")
+        frames0 = int(twin.ask("status")[0].split("frames=")[1])
+        with elapsed() as wall:
+            # its servos hold heavy arms: a long stall is what this robot does, not a fault here
+            play_on_twin(robot, twin, folder / "big.rrd", {"max_load_s": 3600.0})
+        status = dict(kv.split("=") for kv in twin.ask("status")[0].split()[1:])
+    finally:
+        twin.close()
+    fps = (int(status["frames"]) - frames0) / wall[0]
+    print(f"\nreal time: 20 modules ({len(robot.joints)} joints), camera 640x480 at 10 fps, a {DURATION:g} s play")
+    print(
+        f"  physics real-time factor {float(status['rtf']):.3f} (since the twin started), largest backlog "
+        f"{1000 * float(status['max_lag']):.1f} ms during the play; camera {fps:.1f} fps over {wall[0]:.1f} s"
+    )
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "--run", type=Path, default=None, help="a run (default: a tiny MAP-Elites run made in ./twin-fidelity-run)"
+    )
+    parser.add_argument("--elites", type=int, default=10)
+    parser.add_argument("--world", type=Path, default=PERTURBED)
+    parser.add_argument("--skip-realtime", action="store_true")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory(prefix="twin-fidelity-") as tmp:
+        folder = Path(tmp)
+        run = args.run or make_run(Path("twin-fidelity-run").resolve())
+        archive = open_archive(run)
+        cells = archive.filled()[: args.elites]
+        stored = {c: archive.elite(c).fitness for c in cells}
+        print(f"run {run} ({archive.algorithm}, seed {archive.seed}): the {len(cells)} best elites")
+        table("no world file (the search's physics and servo):", fidelity(run, cells, stored, None, folder), 0.02)
+        table(f"world {args.world.name}:", fidelity(run, cells, stored, args.world, folder), 0.02)
+        if not args.skip_realtime:
+            realtime(folder)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
