@@ -79,7 +79,8 @@ def build_served_twin(robot: RobotFile, emulator: EmulatorSettings, twin: TwinSe
     if not 0.0 <= emulator.latency_ms <= 1000.0:
         raise ModbotError(f"latency {emulator.latency_ms} ms is outside 0..1000 ms")
     timing = BusTiming(latency_s=emulator.latency_ms / 1000.0, baudrate=emulator.baudrate)
-    decorate = decorate_scene(robot.phenotype(), twin.world) if twin.camera is not None else None
+    camera = twin.camera
+    decorate = decorate_scene(robot.phenotype(), twin.world, (camera.width, camera.height)) if camera else None
     bench = build_twin(
         robot, twin.world, time.monotonic, physics=twin.physics, servo=twin.servo, timing=timing, decorate=decorate
     )
