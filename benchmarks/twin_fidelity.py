@@ -6,11 +6,13 @@ played on the twin exactly as `modbot play CELL --run RUN --port TWIN --duration
 `modbot emulator --robot CELL --run RUN` subprocess with a 1 ms adapter latency), and the
 root's XY distance over the fitness window (2..22 s after the gait starts) is taken
 
-* from the twin's truth (the `truth` command of its control channel; the gait starts
-  `ramp` seconds after the first torque enable, where the truth's clock starts),
-* from MuJoCo's replay of the play's own goal log (what `--with-sim` simulates: the
-  search's model, started at rest in the start pose, each goal held from the step it was
-  sent in),
+* from the twin's truth (the `truth` command of its control channel; the gait starts where
+  the wave's goals reached the twin: `goals`, their median offset from the log's send times),
+* from MuJoCo's replay of the play's own goal log started from the twin's own full state at
+  the gait's start (`state`; the search's model and servo, each goal held from the step it
+  was sent in): "replay",
+* from the `--with-sim` replay of the same log (started at rest in the start pose after a
+  1 s settle, as `modbot play --with-sim` simulates it): "with-sim",
 * and the run's stored fitness (the evaluation: a new setpoint every 5 ms physics step).
 
 twin/replay - 1 is what the twin adds; replay/stored - 1 is the control path (50 Hz goals
@@ -39,17 +41,20 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from mujoco import rollout
 
 from modbot.assembly.robot_file import RobotFile, robot_from_genome, save_robot_file
 from modbot.deploy.robot_source import choose_robot
 from modbot.deploy.session import play_on_hardware
 from modbot.deploy.sim_replay import replay_log
 from modbot.genome.tree import Genome, ModuleNode, rect, servo
+from modbot.hardware.channels import ServoChannel, TickConverter
+from modbot.hardware.control_tables import get_model
 from modbot.hardware.dynamixel.config import parse_hardware_config
 from modbot.hardware.playback.loop import PlaybackLog
 from modbot.simulation.builder import build_model
 from modbot.simulation.physics import default_physics
-from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos
+from modbot.simulation.replay import goal_controls, initial_state
 from modbot.storage import open_archive
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -99,7 +104,7 @@ class Twin:
             raise RuntimeError(f"twin: {command}: {first}")
         if command.startswith("truth"):
             return [first] + [self._f.readline().strip() for _ in range(int(first.split()[1]))]
-        if command.startswith("state"):
+        if command.startswith(("state", "goals")):
             return [first, self._f.readline().strip()]
         return [first]
 
@@ -119,32 +124,51 @@ def window_distance(t: np.ndarray, xy: np.ndarray, start: float) -> float:
     return float(math.hypot(b[0] - a[0], b[1] - a[1]))
 
 
-def replay_from(robot: RobotFile, log: PlaybackLog, state: np.ndarray) -> float:
-    """Root distance over the window of MuJoCo's replay of the log's goals (the search's
-    model and servo), started from the twin's full state at the gait's start."""
+def replay_from(
+    robot: RobotFile, log: PlaybackLog, state: np.ndarray, shift: float, arrivals: np.ndarray | None = None
+) -> float:
+    """Root distance over the window of MuJoCo's replay of the goals the twin received (the
+    log's, in the servos' ticks), on the search's model and servo, started from the twin's
+    exact state `shift` s before the gait started (negative: after), each goal held from
+    the step it was sent in (at `arrivals` instead: the times it reached the twin)."""
     ph = default_physics()
     model = build_model(robot.phenotype(), ph).model
     dt = ph.timestep
-    held = log.commanded[0]
-    state0 = initial_state(model, state[: model.nq], held)
-    qvel = np.empty(model.nv)
-    qvel[:] = state[model.nq :]
+    n = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    channels = [ServoChannel(j.servo_id, get_model(j.model), j.inverted, j.offset) for j in robot.joints]
+    ticks = TickConverter(channels)
+    goals = np.array([ticks.to_rad(ticks.to_ticks(g)) for g in log.commanded])
+    sent = (log.sent if log.sent is not None else log.times) + shift
+    if arrivals is not None:
+        sent = np.asarray(arrivals, dtype=float)
+    controls = goal_controls(sent, goals, dt, float(sent[-1]) + dt)
     data = mujoco.MjData(model)
-    mujoco.mj_setState(model, data, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    data.qvel[:] = qvel
-    mujoco.mj_getState(model, data, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    physics, warm = state[: state.size - model.nv], state[state.size - model.nv :]
+    if physics.size != n:  # a world with another servo (its delay's history): carry qpos and qvel over
+        start = initial_state(model, physics[1 : 1 + model.nq], goals[0])
+        start[1 + model.nq : 1 + model.nq + model.nv] = physics[1 + model.nq : 1 + model.nq + model.nv]
+        physics = start
+    out = np.empty((1, controls.shape[0], n))
+    rollout.rollout(model, data, physics[None], controls[None], initial_warmstart=warm[None], state=out)
+    xy = np.vstack([state[1:3], out[0, :, 1:3]])  # FULLPHYSICS: [time, qpos...]; the root's x, y first
+    return window_distance(np.arange(xy.shape[0]) * dt, xy, shift)
+
+
+def gait_start(twin: Twin, log: PlaybackLog) -> tuple[float, np.ndarray]:
+    """When the gait started on the twin's truth clock, and when each of the wave's goals
+    reached the twin (its first servo): the median offset of those arrivals from the log's
+    send times."""
+    arrivals = np.array([float(v) for v in twin.ask("goals")[1].split(",") if v])
     sent = log.sent if log.sent is not None else log.times
-    controls = goal_controls(sent, log.commanded, dt, float(log.times[-1]) + dt)
-    qpos = rollout_qpos([model], state0, controls)[0]
-    t = np.arange(qpos.shape[0]) * dt
-    return window_distance(t, qpos[:, :2], 0.0)
+    n = min(len(arrivals), len(sent))
+    return float(np.median(arrivals[-n:] - sent[-n:])), arrivals[-n:]
 
 
 def play_on_twin(
     robot: RobotFile, twin: Twin, recording: Path, limits: dict[str, float] | None = None
-) -> tuple[float, float, float, float]:
-    """(twin distance, replay from the twin's pose, --with-sim replay, mean sim-vs-real RMS
-    rad) of one play."""
+) -> tuple[float, float, float, float, float]:
+    """(twin distance, replay from the twin's pose at the log's send times, the same at the
+    twin's arrival times, --with-sim replay, mean sim-vs-real RMS rad) of one play."""
     servos = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
     config = parse_hardware_config(
         {
@@ -161,32 +185,36 @@ def play_on_twin(
     outcome = play_on_hardware(robot, twin.port, config, DURATION, recording, with_sim=True)
     log = outcome.log
     truth = twin.truth()
-    twin_d = window_distance(truth[:, 0], truth[:, 1:3], log.ramp_duration)
-    _, line = twin.ask(f"state {log.ramp_duration}")
-    same_pose = replay_from(robot, log, np.array([float(v) for v in line.split(",")]))
+    start, arrivals = gait_start(twin, log)
+    twin_d = window_distance(truth[:, 0], truth[:, 1:3], start)
+    head, line = twin.ask(f"state {start}")
+    state, t_state = np.array([float(v) for v in line.split(",")]), float(head.split()[1])
+    same_pose = replay_from(robot, log, state, start - t_state)
+    arrived = replay_from(robot, log, state, start - t_state, arrivals - t_state)
     replay = replay_log(robot, log)
     sim_d = window_distance(log.times, replay.positions[:, 0, :2], 0.0)
     rms = [g.rms for g in outcome.sim_gap if g.samples]
-    return twin_d, same_pose, sim_d, float(np.mean(rms)) if rms else math.nan
+    return twin_d, same_pose, arrived, sim_d, float(np.mean(rms)) if rms else math.nan
 
 
-Row = tuple[str, float, float, float, float, float]
+Row = tuple[str, float, float, float, float, float, float]
 
 
 def table(title: str, rows: Sequence[Row], tolerance: float) -> None:
     print(f"\n{title}")
     print(
-        f"{'cell':>7} {'stored m':>9} {'with-sim m':>10} {'replay m':>9} {'twin m':>8} {'twin/replay':>12} "
-        f"{'with-sim/stored':>16} {'RMS rad':>8}"
+        f"{'cell':>7} {'stored m':>9} {'with-sim m':>10} {'replay m':>9} {'arrived m':>10} {'twin m':>8} "
+        f"{'twin/replay':>12} {'twin/arrived':>13} {'with-sim/stored':>16} {'RMS rad':>8}"
     )
     within = 0
-    for cell, stored, with_sim, same, twin_d, rms in rows:
+    for cell, stored, with_sim, same, arrived, twin_d, rms in rows:
         ratio = twin_d / same - 1 if same > 0 else math.nan
+        exact = twin_d / arrived - 1 if arrived > 0 else math.nan
         control = with_sim / stored - 1 if stored > 0 else math.nan
         within += abs(ratio) <= tolerance
         print(
-            f"{cell:>7} {stored:9.3f} {with_sim:10.3f} {same:9.3f} {twin_d:8.3f} {ratio:+11.1%} "
-            f"{control:+15.1%} {rms:8.3f}"
+            f"{cell:>7} {stored:9.3f} {with_sim:10.3f} {same:9.3f} {arrived:10.3f} {twin_d:8.3f} "
+            f"{ratio:+11.1%} {exact:+12.1%} {control:+15.1%} {rms:8.3f}"
         )
     print(f"twin within {tolerance:.0%} of the replay from its own pose: {within} of {len(rows)}")
 
@@ -200,11 +228,11 @@ def fidelity(
         robot = choose_robot(name, run).robot
         twin = Twin(name, run, world)
         try:
-            twin_d, same, with_sim, rms = play_on_twin(robot, twin, folder / f"{m}-{j}.rrd")
+            twin_d, same, arrived, with_sim, rms = play_on_twin(robot, twin, folder / f"{m}-{j}.rrd")
         finally:
             twin.close()
-        rows.append((name, stored[(m, j)], with_sim, same, twin_d, rms))
-        print(f"  {name}: twin {twin_d:.3f} m, replay {same:.3f} m, with-sim {with_sim:.3f} m", file=sys.stderr)
+        rows.append((name, stored[(m, j)], with_sim, same, arrived, twin_d, rms))
+        print(f"  {name}: twin {twin_d:.3f} m, replay {same:.3f} m, arrived {arrived:.3f} m", file=sys.stderr)
     return rows
 
 

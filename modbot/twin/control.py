@@ -7,8 +7,10 @@ by its rows. Commands (docs/twin.md):
     time                 ok <physics s> <s since the first torque enable, or nan>
     pose                 ok <t> <x> <y> <z> <yaw>      the root now (m, rad)
     truth [FROM]         ok <n>, then n lines t,x,y,z,yaw (rows with t >= FROM)
-    state T              ok <t> <nq> <nv>, then one line of qpos and qvel (comma-separated): the
-                         full state at the kept truth instant nearest T (the last 120 s)
+    state T              ok <t> <n> <nv>, then one line: MuJoCo's full physics state (n numbers,
+                         mjSTATE_FULLPHYSICS) and qacc_warmstart (nv) after the physics step
+                         nearest T (the last 120 s), exactly (17 digits)
+    goals [FROM]         ok <n>, then one line: the times a goal reached the first servo
     reset                ok                            the robot back at its start pose
     save                 ok <path>                     write the --truth file now
     status               ok steps=<n> rtf=<physics s per wall s> lag=<s behind the clock>
@@ -102,6 +104,14 @@ class ControlServer:
             with twin.lock:
                 rows = [r for r in twin.truth if r[0] >= start]
             return f"ok {len(rows)}", [f"{t:.4f},{x:.6f},{y:.6f},{z:.6f},{yaw:.6f}" for t, x, y, z, yaw in rows]
+        if cmd == "goals":
+            try:
+                start = float(args[0]) if args else -math.inf
+            except ValueError:
+                return f"error goals takes a time in s, not {args[0]!r}", []
+            with twin.lock:
+                times = [t for t in twin.goal_times if t >= start]
+            return f"ok {len(times)}", [",".join(f"{t:.4f}" for t in times)]
         if cmd == "state":
             try:
                 wanted = float(args[0])
@@ -111,7 +121,8 @@ class ControlServer:
             if found is None:
                 return "error no state yet (the truth starts at the first torque enable)", []
             t, state = found
-            return f"ok {t:.4f} {twin.model.nq} {twin.model.nv}", [",".join(f"{v:.9g}" for v in state)]
+            n = state.size - twin.model.nv
+            return f"ok {t:.4f} {n} {twin.model.nv}", [",".join(repr(float(v)) for v in state)]
         if cmd == "reset":
             twin.reset()
             return "ok", []
@@ -131,4 +142,4 @@ class ControlServer:
             return f"ok steps={twin.steps} rtf={rtf:.3f} lag={lag:.4f} max_lag={max_lag:.4f} frames={frames}", []
         if cmd == "quit":
             return "ok bye", []
-        return f"error unknown command {cmd!r} (ping, time, pose, truth, reset, save, status, quit)", []
+        return f"error unknown command {cmd!r} (ping, time, pose, truth, state, goals, reset, save, status, quit)", []

@@ -87,9 +87,13 @@ class Twin:
         self.temperature = np.full(n, float(temperature))
         self.bus_voltage = world.supply.voltage
         self.truth: list[tuple[float, float, float, float, float]] = []
-        #: (t, qpos + qvel) at the truth's instants, the last STATE_SECONDS of them: where a
-        #: replay can start from exactly the twin's pose
-        self.states: deque[tuple[float, np.ndarray]] = deque(maxlen=int(STATE_SECONDS / TRUTH_PERIOD_S))
+        #: (t, full physics state + qacc_warmstart) after every step since the first torque
+        #: enable, the last STATE_SECONDS of them: where a replay can start from exactly the
+        #: twin's state (mj_setState with mjSTATE_FULLPHYSICS, then the solver's warm start)
+        self._state_size = int(mujoco.mj_stateSize(built.model, _STATE))
+        self.states: deque[tuple[float, np.ndarray]] = deque(maxlen=int(STATE_SECONDS / built.model.opt.timestep))
+        #: truth times (s) at which a goal reached the first servo, the last STATE_SECONDS x 100
+        self.goal_times: deque[float] = deque(maxlen=int(STATE_SECONDS * 100))
         self.truth_start: float | None = None  # physics time of the first torque enable
         self._next_truth = 0.0
         self._was_enabled = np.zeros(n, dtype=bool)
@@ -108,10 +112,15 @@ class Twin:
         """Physics time (s since the twin started)."""
         return self.steps * self.timestep
 
-    def advance(self, now: float | None = None, max_steps: int | None = None) -> int:
-        """Step the physics up to the clock's present time (or `now`); returns the steps taken."""
+    def advance(self, now: float | None = None, max_steps: int | None = None, *, through: bool = False) -> int:
+        """Step the physics up to the clock's present time (or `now`); returns the steps taken.
+
+        `through`: also the step in progress, so that what is written now (a goal) acts from
+        the next step on, as the evaluation's and the replay's zero-order hold do.
+        """
         with self.lock:
-            target = int(math.floor(((self.clock() if now is None else now) - self._origin) / self.timestep + 1e-9))
+            x = ((self.clock() if now is None else now) - self._origin) / self.timestep
+            target = int(math.ceil(x - 1e-9)) if through else int(math.floor(x + 1e-9))
             todo = target - self.steps
             if max_steps is not None:
                 todo = min(todo, max_steps)
@@ -167,11 +176,13 @@ class Twin:
     def _sample_truth(self) -> None:
         if self.truth_start is None:
             return
+        state = np.empty(self._state_size + self.model.nv)
+        mujoco.mj_getState(self.model, self.data, state[: self._state_size], _STATE)
+        state[self._state_size :] = self.data.qacc_warmstart
+        self.states.append((self.time - self.truth_start, state))
         while self.time + 1e-9 >= self._next_truth:
             x, y, z, yaw = self.root_pose()
-            t = self._next_truth - self.truth_start
-            self.truth.append((t, x, y, z, yaw))
-            self.states.append((t, np.concatenate([self.data.qpos, self.data.qvel])))
+            self.truth.append((self._next_truth - self.truth_start, x, y, z, yaw))
             self._next_truth += TRUTH_PERIOD_S
 
     # --- state ----------------------------------------------------------------------------
@@ -189,8 +200,13 @@ class Twin:
         v = float(d.qvel[self.built.dof_adr[k]])
         return q, v, max(-1.0, min(1.0, float(self.force[k]) / self._stall))
 
+    def goal_arrived(self) -> None:
+        """A goal reached the first servo now (the time goes into goal_times)."""
+        if self.truth_start is not None:
+            self.goal_times.append(self.time - self.truth_start)
+
     def state_at(self, t: float) -> tuple[float, np.ndarray] | None:
-        """(t, qpos + qvel) of the kept truth instant nearest `t` (None before any)."""
+        """(t, full physics state + warm start) after the kept step nearest `t` (None before any)."""
         with self.lock:
             if not self.states:
                 return None

@@ -113,6 +113,15 @@ class TwinServo(EmulatedServo):
         d.thermal_time_s[k] = self.dynamics.thermal_time_s
         d.ambient_c[k] = self._ambient if self.dynamics.ambient_c is None else self.dynamics.ambient_c
 
+    def write(self, address: int, data: bytes) -> None:
+        """A write acts from the next physics step (the one in progress runs on the old registers)."""
+        with self._lock:
+            self.twin.advance(through=True)
+            super().write(address, data)
+            goal, size = self.model.field("goal_position")
+            if self.joint == 0 and address <= goal and goal + size <= address + len(data):
+                self.twin.goal_arrived()
+
     # --- what only the outside can do -------------------------------------------------------
     def set_voltage(self, volts: float) -> None:
         """This servo reads `volts` from now on (a fault: a bad connector, a low supply)."""
