@@ -290,3 +290,45 @@ def test_the_twin_speaks_protocol_2() -> None:
     run(clock, s, 1.0)
     assert abs(read(s, "present_position") - (start + 300)) <= 5
     assert bench.bus.protocol == 2
+
+
+def test_without_a_world_the_twin_is_the_searchs_simulation() -> None:
+    """Goals written at irregular times drive the twin exactly as MuJoCo's rollout of the
+    search's model drives the robot with each goal held from the step after it arrived."""
+    from mujoco import rollout
+
+    from modbot.control.wave import wave_setpoints
+    from modbot.simulation.builder import build_model
+    from modbot.simulation.physics import default_physics
+    from modbot.simulation.replay import goal_controls
+
+    robot = walker()
+    bench, clock = twin(robot=robot)
+    servos, tw = bench.servos(), bench.twin
+    for s in servos:
+        write(s, "torque_enable", 1)
+    run(clock, servos[0], 0.3)
+    t_state, state = tw.states[-1]
+    rpt = servos[0].model.rad_per_tick
+    goals = []
+    for k in range(150):
+        clock.advance(0.0123 if k % 2 else 0.0277)  # a jittery 50 Hz
+        ticks = np.rint(512 + wave_setpoints(robot.wave_params(), 0.02 * k).reshape(-1) / rpt)
+        for s, v in zip(servos, ticks, strict=True):
+            write(s, "goal_position", int(v))
+        goals.append((ticks - 512) * rpt)
+    run(clock, servos[0], 0.1)
+    model = build_model(robot.phenotype(), default_physics()).model
+    dt = model.opt.timestep
+    controls = goal_controls(np.array(tw.goal_times) - t_state, np.array(goals), dt, 3.0)
+    n = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    out = np.empty((1, controls.shape[0], n))
+    rollout.rollout(
+        model, mujoco.MjData(model), state[None, :n], controls[None], initial_warmstart=state[None, n:], state=out
+    )
+    simulated = {round(t_state + (k + 1) * dt, 6): out[0, k, 1 : 1 + model.nq] for k in range(controls.shape[0])}
+    compared = [
+        np.abs(simulated[round(t, 6)] - s[1 : 1 + model.nq]).max() for t, s in tw.states if round(t, 6) in simulated
+    ]
+    assert len(compared) > 400
+    assert max(compared) < 1e-9
