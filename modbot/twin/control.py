@@ -96,19 +96,16 @@ class ControlServer:
                 since = math.nan if twin.truth_start is None else twin.time - twin.truth_start
                 x, y, z, yaw = twin.root_pose()
             return f"ok {since:.4f} {x:.6f} {y:.6f} {z:.6f} {yaw:.6f}", []
-        if cmd == "truth":
+        if cmd in ("truth", "goals"):
             try:
                 start = float(args[0]) if args else -math.inf
             except ValueError:
-                return f"error truth takes a time in s, not {args[0]!r}", []
+                return f"error {cmd} takes a time in s, not {args[0]!r}", []
+        if cmd == "truth":
             with twin.lock:
                 rows = [r for r in twin.truth if r[0] >= start]
             return f"ok {len(rows)}", [f"{t:.4f},{x:.6f},{y:.6f},{z:.6f},{yaw:.6f}" for t, x, y, z, yaw in rows]
         if cmd == "goals":
-            try:
-                start = float(args[0]) if args else -math.inf
-            except ValueError:
-                return f"error goals takes a time in s, not {args[0]!r}", []
             with twin.lock:
                 times = [t for t in twin.goal_times if t >= start]
             return f"ok {len(times)}", [",".join(f"{t:.4f}" for t in times)]

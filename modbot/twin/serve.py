@@ -21,7 +21,7 @@ from modbot.errors import ModbotError
 from modbot.hardware.control_tables import baud_register
 from modbot.hardware.emulator.fault_spec import apply_fault
 from modbot.hardware.emulator.pty_server import PtyEmulator
-from modbot.hardware.emulator.serve import EmulatorSettings
+from modbot.hardware.emulator.serve import EmulatorSettings, wait_until_stopped
 from modbot.hardware.emulator.timing import BusTiming
 from modbot.simulation.physics import PhysicsSettings
 from modbot.simulation.servo import ServoParams
@@ -62,6 +62,11 @@ class PhysicsThread:
                 self.twin.advance()
         except BaseException as exc:  # noqa: BLE001 - reported by serve
             self.error = exc
+
+    def check(self) -> None:
+        """Raise if the physics thread failed."""
+        if self.error is not None:
+            raise ModbotError(f"the twin's physics failed: {self.error}")
 
     def start(self) -> PhysicsThread:
         self._thread.start()
@@ -139,15 +144,7 @@ def serve_twin(robot: RobotFile, emulator: EmulatorSettings, settings: TwinSetti
                 file=sys.stderr,
                 flush=True,
             )
-            try:
-                while not done.wait(0.2):
-                    if physics.error is not None:
-                        raise ModbotError(f"the twin's physics failed: {physics.error}")
-                    if emulator_pty.closed:
-                        print("the emulated port vanished (as the fault said); stopping", file=sys.stderr, flush=True)
-                        break
-            except KeyboardInterrupt:
-                pass
+            wait_until_stopped(done, emulator_pty, physics.check)
     finally:
         signal.signal(signal.SIGTERM, old)
         physics.stop()

@@ -7,7 +7,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TextIO
 
@@ -93,6 +93,19 @@ def settings_from_args(args: argparse.Namespace) -> EmulatorSettings:
     )
 
 
+def wait_until_stopped(done: threading.Event, emulator: PtyEmulator, check: Callable[[], None] | None = None) -> None:
+    """Serve until `done` is set, Ctrl-C, or the port vanishes (a fault); `check` may raise."""
+    try:
+        while not done.wait(0.2):
+            if check is not None:
+                check()
+            if emulator.closed:
+                print("the emulated port vanished (as the fault said); stopping", file=sys.stderr, flush=True)
+                return
+    except KeyboardInterrupt:
+        pass
+
+
 def serve(settings: EmulatorSettings, out: TextIO = sys.stdout) -> int:
     """Print the pty path, serve until SIGINT/SIGTERM, then print the final torque states."""
     bus, faults = build_bus(settings)
@@ -111,12 +124,7 @@ def serve(settings: EmulatorSettings, out: TextIO = sys.stdout) -> int:
             flush=True,
         )
         try:
-            while not done.wait(0.2):
-                if emulator.closed:
-                    print("the emulated port vanished (as the fault said); stopping", file=sys.stderr, flush=True)
-                    break
-        except KeyboardInterrupt:
-            pass
+            wait_until_stopped(done, emulator)
         finally:
             signal.signal(signal.SIGTERM, old)
     torque = ", ".join(f"{i}:{'on' if on else 'off'}" for i, on in bus.torque_states().items())
