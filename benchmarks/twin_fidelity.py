@@ -61,6 +61,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PERTURBED = ROOT / "sim_models" / "worlds" / "perturbed.yaml"
 TINY_RUN = "evaluations: 400\ninitial_population: 100\nbatch_size: 50\n"
 DURATION = 22.0
+#: Safety limits of the benchmark's plays: a load held for up to an hour is allowed.
+RELAXED = {"max_load_s": 3600.0}
 #: How long the host waits for a reply: the twin is another process on a busy machine.
 REPLY_MS = 150.0
 WINDOW = (2.0, 22.0)
@@ -228,7 +230,9 @@ def fidelity(
         robot = choose_robot(name, run).robot
         twin = Twin(name, run, world)
         try:
-            twin_d, same, arrived, with_sim, rms = play_on_twin(robot, twin, folder / f"{m}-{j}.rrd")
+            # a servo of some elites holds its full load for seconds (the twin shows it; the
+            # default limit would stop the play after 2 s): the comparison needs the whole gait
+            twin_d, same, arrived, with_sim, rms = play_on_twin(robot, twin, folder / f"{m}-{j}.rrd", RELAXED)
         finally:
             twin.close()
         rows.append((name, stored[(m, j)], with_sim, same, arrived, twin_d, rms))
@@ -267,7 +271,7 @@ def realtime(folder: Path) -> None:
         frames0 = int(twin.ask("status")[0].split("frames=")[1])
         with elapsed() as wall:
             # its servos hold heavy arms: a long stall is what this robot does, not a fault here
-            play_on_twin(robot, twin, folder / "big.rrd", {"max_load_s": 3600.0})
+            play_on_twin(robot, twin, folder / "big.rrd", RELAXED)
         status = dict(kv.split("=") for kv in twin.ask("status")[0].split()[1:])
     finally:
         twin.close()
