@@ -163,7 +163,11 @@ def gait_start(twin: Twin, log: PlaybackLog) -> tuple[float, np.ndarray]:
     arrivals = np.array([float(v) for v in twin.ask("goals")[1].split(",") if v])
     sent = log.sent if log.sent is not None else log.times
     n = min(len(arrivals), len(sent))
-    return float(np.median(arrivals[-n:] - sent[-n:])), arrivals[-n:]
+    # the ramp's goals come first and a stop may hold the pose after: the wave's run of
+    # arrivals is the one whose offsets from the send times are the steadiest
+    best = min(range(len(arrivals) - n + 1), key=lambda k: float(np.std(arrivals[k : k + n] - sent[:n])))
+    wave = arrivals[best : best + n]
+    return float(np.median(wave - sent[:n])), wave
 
 
 def play_on_twin(
