@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
+from modbot.cli.lines import warn
 from modbot.cli.parsing import DEFAULT_SERVO_MODEL, SERVO_MODELS
 from modbot.errors import ModbotError
 
@@ -27,6 +27,7 @@ def _assemble(args: argparse.Namespace) -> int:
     from modbot.assembly.robot_file import Provenance, robot_from_genome, save_robot_file
     from modbot.repertoire import parse_cell
     from modbot.storage import open_archive
+    from modbot.userfiles import check_outputs
 
     cell = parse_cell(args.cell)
     archive = open_archive(args.run)
@@ -42,22 +43,22 @@ def _assemble(args: argparse.Namespace) -> int:
             f"the run store and this modbot disagree on the body"
         )
     out: Path = args.out or Path("assembly") / f"{archive.name}-cell-{cell[0]}-{cell[1]}"
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ModbotError(f"cannot create {out}: {exc.strerror or exc}") from None
-    robot_path = save_robot_file(robot, out / ROBOT_FILE)
     guide = assembly_guide(robot)
-
     pictures = [Picture(out / OVERVIEW, len(guide.steps), None, overview_title(guide))]
     if args.steps:
         pictures += [
             Picture(out / f"step-{s.number:02d}.png", s.number, s.number - 1, step_title(s, len(guide.steps)))
             for s in guide.steps
         ]
+    check_outputs([out / ROBOT_FILE, out / GUIDE_FILE, *(p.file for p in pictures)], "file", ModbotError)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ModbotError(f"cannot create {out}: {exc.strerror or exc}") from None
+    robot_path = save_robot_file(robot, out / ROBOT_FILE)
     outcome = render_pictures(robot.genome, pictures, servo_ids={j.path: j.servo_id for j in robot.joints})
     if not outcome.ok:
-        print(f"modbot: warning: no pictures (no off-screen OpenGL: {outcome.reason})", file=sys.stderr)
+        warn(f"no pictures (no off-screen OpenGL: {outcome.reason})")
     step_pics = {s.number: f"step-{s.number:02d}.png" for s in guide.steps} if outcome.ok and args.steps else {}
     _write(out / GUIDE_FILE, guide_markdown(guide, OVERVIEW if outcome.ok else None, step_pics, ROBOT_FILE))
 

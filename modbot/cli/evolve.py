@@ -10,10 +10,10 @@ import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from types import FrameType
 from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
+from modbot.cli.lines import warn
 from modbot.cli.log_lines import LogLines
 from modbot.cli.parsing import ALGORITHM_CHOICES
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
@@ -219,10 +219,9 @@ def run_with_signals(
 
     `also` is called after each generation too (the live view of `--rerun` / `--spawn`)."""
 
-    def _term(signum: int, frame: FrameType | None) -> None:
-        raise KeyboardInterrupt
+    from modbot.simulation import interrupts
 
-    old = signal.signal(signal.SIGTERM, _term)
+    old = signal.signal(signal.SIGTERM, interrupts.interrupt)
     bar = _ProgressBar(run.config.evaluations, run.evaluations, progress)
 
     def _both(p: Progress) -> None:
@@ -269,6 +268,10 @@ def _evolve(args: argparse.Namespace) -> int:
     from modbot.storage import FINISHED, STALLED
 
     security = check_backend(args)  # an unwritable --rerun is a warning (the run matters more)
+    if args.rerun is not None:  # but a link, device or FIFO there is refused before anything starts
+        from modbot.userfiles import refuse_special
+
+        refuse_special(args.rerun, "live view", ConfigError)
     if args.resume:
         if args.out is None:
             raise ConfigError("--resume needs --out DIR (the run to continue)")
@@ -321,7 +324,7 @@ def open_live_view(args: argparse.Namespace, run: EvolutionRun) -> RunStream | N
 
     stream = RunStream(run.repertoire, run.store, path=args.rerun, spawn=args.spawn)
     for warning in stream.warnings:
-        print(f"modbot: warning: {warning}", file=sys.stderr)
+        warn(warning)
     return stream
 
 

@@ -11,7 +11,6 @@ tests/search/test_hardening.py; the loaders' property tests in tests/config.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import sqlite3
@@ -25,6 +24,7 @@ import pytest
 import yaml
 
 from helpers import assert_one_line_error, run_main
+from helpers.files import snapshot
 from helpers.store import write_store
 from modbot.assembly.robot_file import dump_robot, robot_from_genome
 from modbot.genome.io import genome_to_dict
@@ -343,11 +343,82 @@ CASES = [
     case("experiment-concurrent-0", "experiment --concurrent 0 --out {d}/exp", "--concurrent must be at least 1"),
     case("scan-huge-range", "servos scan --port {d}/tty --ids 0-100000000000", "IDs must be distinct and in 0..253"),
     case("set-id-negative", "servos set-id --port {d}/tty -- -5 2", "OLD: -5 is outside 0..253"),
+    # servo tools (issue 18): IDs per protocol and argument errors, all before the port is opened
+    case(
+        "set-id-253-on-protocol-2", "servos set-id --port {d}/tty --protocol 2 1 253", "NEW: ID 253 is outside 0..252"
+    ),
+    case("set-id-broadcast", "servos set-id --port {d}/tty 1 254", "NEW: 254 is outside 0..253"),
+    case("set-id-same", "servos set-id --port {d}/tty 1 1", "give the servo a different ID"),
+    case("info-253-on-protocol-2", "servos info --port {d}/tty --protocol 2 --id 253", "outside 0..252"),
+    case("scan-253-on-protocol-2", "servos scan --port {d}/tty --protocol 2 --ids 250-253", "outside 0..252"),
+    case("baud-to-zero", "servos baud --port {d}/tty --id 1 --to 0", "--to: 0 is not a baud rate"),
+    case("baud-to-negative", "servos baud --port {d}/tty --id 1 --to=-57600", "--to: -57600 is not a baud rate"),
+    case("baud-to-odd", "servos baud --port {d}/tty --id 1 --to 123", "cannot run at 123 baud"),
+    case("baud-to-odd-protocol-2", "servos baud --port {d}/tty --protocol 2 --id 1 --to 250000", "cannot run at"),
+    case("reboot-protocol-1", "servos reboot --port {d}/tty --id 1", "reboot is a protocol 2.0 instruction"),
+    case(
+        "video-too-many-pixels",
+        "video {d}/g.json -o {d}/x.gif --size 4096x4096 --seconds 600 --fps 120",
+        "pixels to render",
+        g__json=_genome(),
+    ),
     case("unknown-command", "frobnicate", "invalid choice: 'frobnicate'"),
     case("unknown-option", "cells --colour", "unrecognized arguments: --colour"),
     case("missing-argument", "random", "the following arguments are required: -o/--output"),
     case("long-argument", "random --seed " + "7" * 100_000 + " -o {d}/g.json", "is not a whole number"),
     case("random-into-missing-folder", "random -o {d}/missing/g.json", "cannot write"),
+    # issue 18: a refusal leaves nothing (no -wal beside a run, no campaign.json), bounded work,
+    # config values checked under an option, servo profiles of the modules' model only
+    case(
+        "evolve-out-existing-run",
+        "evolve --algorithm ea --out {d}/run --quiet",
+        "already holds a run",
+        files=_store("SELECT 1"),
+    ),
+    case(
+        "experiment-concurrent-one-worker",
+        "experiment --algorithms ea --repetitions 2 --concurrent 2 --workers 1 --out {d}/exp --quiet",
+        "--concurrent 2 needs --workers 2",
+    ),
+    case(
+        "experiment-concurrent-huge",
+        "experiment --concurrent 1000000000 --workers 1 --out {d}/exp --quiet",
+        "--concurrent 1000000000 needs --workers 2",
+    ),
+    case("sweep-concurrent-one-worker", "sweep --concurrent 3 --workers 1 --out {d}/exp --quiet", "needs --workers 2"),
+    case("experiment-repetitions-huge", "experiment --repetitions 1000000000 --out {d}/exp", "1..1000"),
+    *(
+        case(
+            f"config-override-hides-{argv.split()[0]}",
+            argv,
+            "'evaluations' = -5 is out of range",
+            c__yaml="evaluations: -5\n",
+        )
+        for argv in (
+            "evolve --algorithm ea --config {d}/c.yaml --evaluations 60 --out {d}/run",
+            "config show ea --config {d}/c.yaml --evaluations 60",
+            "experiment --algorithms ea --config {d}/c.yaml --evaluations 60 --out {d}/exp",
+        )
+    ),
+    *(
+        case(
+            f"servo-profile-{name}-{argv.split()[0]}",
+            argv + " --servo-profile {d}/a.yaml",
+            words,
+            files=lambda d, model=model: (_profile(d / "a.yaml", model=model), (d / "g.json").write_text(_genome())),
+        )
+        for name, model, words in (
+            ("other-model", "XL430-W250", "profile of the XL430-W250, but the simulated modules have AX-18A servos"),
+            ("unknown-model", "AX-99Z", "'AX-99Z' is not a servo model modbot knows (AX-12A, AX-18A"),
+        )
+        for argv in ("evolve --algorithm ea --out {d}/run", "evaluate {d}/g.json", "experiment --out {d}/exp")
+    ),
+    case(
+        "report-only-run-damaged",
+        "report {d}/run --out {d}/rep",
+        "fitness is 'abc'",  # the reason in the one error line, no warning before it
+        files=_store("UPDATE elites SET fitness = 'abc'"),
+    ),
     # servo calibration (issue 12): calibrate, gap, --servo-profile and the profile files
     case("calibrate-load-nan", "calibrate --id 1 --load nan@0.1 --out {d}/p.yaml", "--load: nan is not a finite"),
     case("calibrate-load-arm-negative", "calibrate --id 1 --load 0.2@-1 --out {d}/p.yaml", "--load: -1 is outside"),
@@ -428,22 +499,6 @@ CASES = [
 ]
 
 
-def _snapshot(root: Path) -> dict[str, str]:
-    """Every file and folder under root with a digest of its bytes (folders: 'dir')."""
-    out = {}
-    for p in sorted(root.rglob("*")):
-        rel = p.relative_to(root).as_posix()
-        if p.is_symlink():
-            out[rel] = "link:" + os.readlink(p)
-        elif p.is_dir():
-            out[rel] = "dir"
-        elif p.is_file():
-            out[rel] = hashlib.sha256(p.read_bytes()).hexdigest()
-        else:
-            out[rel] = "special"
-    return out
-
-
 @pytest.mark.parametrize("c", CASES, ids=[c.id for c in CASES])
 def test_every_bad_input_is_one_short_line_and_leaves_everything_as_it_was(
     c: Case, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
@@ -456,12 +511,12 @@ def test_every_bad_input_is_one_short_line_and_leaves_everything_as_it_was(
         else:
             (d / name).write_bytes(content.encode("utf-8", "surrogateescape"))
     monkeypatch.chdir(d)  # nothing may appear under ./runs or ./recordings either
-    before = _snapshot(d)
+    before = snapshot(d)
     result = run_main(*(a.replace("{d}", str(d)) for a in c.argv))
     line = assert_one_line_error(result, c.words)
     assert result.returncode == c.code, result
     assert len(line) <= MAX_LINE, f"{len(line)} characters"
-    assert _snapshot(d) == before
+    assert snapshot(d) == before
 
 
 def test_the_catalogue_covers_every_command_with_user_input() -> None:
@@ -497,12 +552,14 @@ def test_config_files_are_shipped_and_pass() -> None:
         load_hardware_config(path)
 
 
-def test_outputs_replace_a_planted_symlink_instead_of_writing_through_it(tmp_path: Path) -> None:
+def test_outputs_refuse_a_planted_symlink_instead_of_writing_through_it(tmp_path: Path) -> None:
+    """One case here; tests/cli/test_outputs.py plants a link at every output of every command."""
     victim = tmp_path / "victim.txt"
     victim.write_text("precious")
     target = tmp_path / "g.json"
     target.symlink_to(victim)
-    assert run_main("random", "--seed", "1", "-o", target).returncode == 0
-    assert victim.read_text() == "precious" and not target.is_symlink()
-    assert json.loads(target.read_text())["format"] == "modbot-genome"
+    result = run_main("random", "--seed", "1", "-o", target)
+    assert result.returncode == 2
+    assert_one_line_error(result, "symbolic link")
+    assert victim.read_text() == "precious" and target.is_symlink()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.json", "victim.txt"]  # no temporary left

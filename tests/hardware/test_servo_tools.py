@@ -10,7 +10,7 @@ import pytest
 from helpers import FakeClock
 from modbot.errors import HardwareError
 from modbot.hardware.dynamixel.link import DynamixelLink
-from modbot.hardware.dynamixel.servo_tools import info, joint_mode, move, reboot, scan, scan_all_bauds, set_baud
+from modbot.hardware.dynamixel.servo_tools import info, joint_mode, move, reboot, scan, scan_all_bauds, set_baud, set_id
 from modbot.hardware.emulator import BusTiming, EmulatedBus, FakeSerialFactory
 from modbot.hardware.errors import CommError, InvalidGoalError
 
@@ -36,16 +36,16 @@ def _bench(ids, model="AX-18A"):  # type: ignore[no-untyped-def]
 def test_info_reads_the_whole_control_table_in_units() -> None:
     emulated, clock = _bench([4])
     emulated.servo(4).set_register("return_delay_time", 10)
-    model, rows = info(_link(emulated, clock), 4)
+    model, rows, alarm = info(_link(emulated, clock), 4)
     by_name = {r.field: r for r in rows}
-    assert model == "AX-18A" and [r.address for r in rows] == sorted(r.address for r in rows)
+    assert model == "AX-18A" and alarm == "" and [r.address for r in rows] == sorted(r.address for r in rows)
     assert by_name["return_delay_time"].text == "20 us"
     assert by_name["baud_rate"].text == "1000000 baud"
     assert by_name["present_voltage"].text == "12.0 V" and by_name["temperature_limit"].text == "75 °C"
     assert by_name["shutdown"].text == "overheating, overload"
     assert by_name["present_position"].text.endswith("+0.000 rad from centre")
     xl, clock2 = _bench([1], "XL430-W250")
-    _, xrows = info(_link(xl, clock2, protocol=2), 1)
+    _, xrows, _ = info(_link(xl, clock2, protocol=2), 1)
     x = {r.field: r for r in xrows}
     assert x["operating_mode"].text == "position" and x["velocity_limit"].text == "60.7 rpm"
     assert x["drive_mode"].text == "normal direction, velocity-based profile"
@@ -103,3 +103,40 @@ def test_a_bench_move_whose_release_is_not_acknowledged_says_the_servo_may_hold_
     emulated.servo(1).faults.stop_after_packets = 5  # answers the move's writes, then falls silent
     with pytest.raises(CommError, match=r"servo 1 may still hold torque.*switch its power off"):
         move(link, 1, 0.5, hold=0.0, speed=2.0)
+
+
+@pytest.mark.parametrize("model,protocol,bits,words", [("AX-18A", 1, 0x20, "overload"), ("XL430-W250", 2, 0x04, "")])
+def test_info_on_a_servo_reporting_an_error_shows_the_table_and_the_alarm(
+    model: str, protocol: int, bits: int, words: str
+) -> None:
+    """As scan lists it (issue 18): the table is what tells why; the alarm names the bits."""
+    emulated, clock = _bench([2], model)
+    emulated.servo(2).faults.error_bits = bits
+    name, rows, alarm = info(_link(emulated, clock, protocol=protocol), 2)
+    assert name == model and len(rows) > 20
+    assert alarm and (words in alarm)
+
+
+def test_the_id_register_never_receives_an_id_outside_the_protocol() -> None:
+    """The last guard, where the value reaches the register: nothing is sent."""
+    from modbot.hardware.control_tables import get_model
+
+    for model, protocol, bad in (("AX-18A", 1, 254), ("XL430-W250", 2, 253), ("XL430-W250", 2, -1)):
+        emulated, clock = _bench([1], model)
+        link = _link(emulated, clock, protocol=protocol)
+        for write in (link.write, link.write_unacknowledged):
+            with pytest.raises(InvalidGoalError, match="nothing was written"):
+                write(1, get_model(model), "id", bad)
+        assert emulated.servo(1).writes == [] and emulated.servo(1).get("id") == 1
+    xl, xclock = _bench([1], "XL430-W250")
+    with pytest.raises(InvalidGoalError, match=r"outside 0\.\.252"):
+        set_id(_link(xl, xclock, protocol=2), 1, 253)
+    assert xl.servo(1).get("id") == 1
+
+
+def test_a_baud_rate_of_zero_is_refused_before_a_byte_is_sent() -> None:
+    emulated, clock = _bench([1])
+    for bad in (0, -57600, 123):
+        with pytest.raises(HardwareError, match="baud"):
+            set_baud(_link(emulated, clock), 1, bad)
+    assert emulated.servo(1).writes == []
