@@ -1,0 +1,108 @@
+"""What the twin's camera sees besides the robot: the overhead camera, lights, the robot
+marker on the root module's top face and the floor reference board.
+
+The marker and the board are drawn from :mod:`modbot.tracking.markers` (the one owner of
+their definitions, shared with `modbot markers` and `modbot track`) as textures on thin
+boxes that take part in no contact and carry no mass.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+
+from modbot.genome.library import load_library
+from modbot.simulation.phenotype import Phenotype
+from modbot.twin.world import World
+
+CAMERA_NAME = "twin_overhead"
+#: Height of the overhead camera above the floor (m) and its vertical field of view (deg).
+CAMERA_HEIGHT = 1.2
+CAMERA_FOVY = 45.0
+#: Resolution of the board's texture (pixels per metre of board).
+BOARD_PIXELS_PER_M = 4000.0
+
+
+def _camera(spec: mujoco.MjSpec, world: World) -> None:
+    cam = spec.worldbody.add_camera()
+    cam.name = CAMERA_NAME
+    cam.pos = [world.start[0], world.start[1], CAMERA_HEIGHT]
+    cam.quat = [1.0, 0.0, 0.0, 0.0]  # looks straight down (-z), image up = +y
+    cam.fovy = CAMERA_FOVY
+    # a bench's even room light: a dim headlight, no shadows (cheap to render, no dark patches)
+    spec.visual.headlight.diffuse = [0.25, 0.25, 0.25]
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.specular = [0.0, 0.0, 0.0]
+    for light in spec.lights:
+        light.castshadow = False
+        light.diffuse = [0.45, 0.45, 0.45]
+        light.specular = [0.05, 0.05, 0.05]
+
+
+def _textured_box(
+    spec: mujoco.MjSpec, body: mujoco.MjsBody, name: str, image: np.ndarray, size: tuple[float, float], pos: list[float]
+) -> None:
+    """A flat box of `size` (m) at `pos` in `body` showing `image` (grey or RGB uint8) on its top."""
+    rgb = np.ascontiguousarray(np.repeat(image[:, :, None], 3, axis=2) if image.ndim == 2 else image, dtype=np.uint8)
+    tex = spec.add_texture()
+    tex.name = f"{name}_tex"
+    tex.type = mujoco.mjtTexture.mjTEXTURE_2D
+    tex.width, tex.height, tex.nchannel = rgb.shape[1], rgb.shape[0], 3
+    tex.data = rgb.tobytes()  # row 0 first: the image as it reads, seen from above
+    mat = spec.add_material()
+    mat.name = f"{name}_mat"
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
+    mat.texrepeat = [1.0, 1.0]
+    mat.texuniform = False
+    geom = body.add_geom()
+    geom.name = name
+    geom.type = mujoco.mjtGeom.mjGEOM_BOX
+    geom.size = [size[0] / 2, size[1] / 2, 0.0004]
+    geom.pos = pos
+    geom.material = mat.name
+    geom.contype = 0
+    geom.conaffinity = 0
+    geom.mass = 0.0
+    geom.group = 1
+
+
+def decorate_scene(
+    phenotype: Phenotype, world: World, size: tuple[int, int] = (640, 480)
+) -> Callable[[mujoco.MjSpec], None]:
+    """A spec decorator that adds the camera for frames of `size` (w, h), and the markers
+    when OpenCV is there."""
+
+    def decorate(spec: mujoco.MjSpec) -> None:
+        _camera(spec, world)
+        # an off-screen buffer of the frame's size without multisampling: a third of the
+        # render time of the builder's 1280x960 x4 on a software renderer
+        spec.visual.global_.offwidth, spec.visual.global_.offheight = size
+        spec.visual.quality.offsamples = 0
+        try:
+            from modbot.tracking import markers
+        except ImportError:
+            return
+        try:
+            markers.require_cv2()
+        except markers.TrackingError:
+            return  # no OpenCV: the camera shows the robot without markers
+        root = phenotype.modules[0]
+        top = float(load_library()[root.type].size[2]) / 2.0
+        # the sticker: the marker's black square of DEFAULT_MARKER_MM and its white quiet zone
+        total = markers.MARKER_BITS + 2 * markers.QUIET_BITS
+        side = markers.DEFAULT_MARKER_MM / 1000.0 * total / markers.MARKER_BITS
+        image = markers.sticker_image(markers.ROBOT_MARKER_ID, 40 * total)
+        _textured_box(spec, spec.body(f"m{root.index}"), "robot_marker", image, (side, side), [0.0, 0.0, top + 0.0004])
+        board = markers.board_image(markers.FLOOR_BOARD, BOARD_PIXELS_PER_M)
+        bw, bh = markers.FLOOR_BOARD.size_m
+        cx, cy = board_centre(world, (bw, bh))
+        _textured_box(spec, spec.worldbody, "floor_board", board, (bw, bh), [cx, cy, 0.0004])
+
+    return decorate
+
+
+def board_centre(world: World, size: tuple[float, float]) -> tuple[float, float]:
+    """Where the board lies: beside the start, below it in the image, inside the camera's view."""
+    return world.start[0], world.start[1] - 0.15 - size[1] / 2.0
