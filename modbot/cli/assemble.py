@@ -7,29 +7,18 @@ import sys
 from pathlib import Path
 
 from modbot.cli.parsing import DEFAULT_SERVO_MODEL, SERVO_MODELS
-from modbot.errors import ModbotError
-
-ROBOT_FILE = "robot.yaml"
-GUIDE_FILE = "assembly.md"
-OVERVIEW = "robot.png"
-
-
-def _write(path: Path, text: str) -> None:
-    from modbot.userfiles import write_output
-
-    write_output(path, text, "file", ModbotError)
 
 
 def _assemble(args: argparse.Namespace) -> int:
+    from modbot.assembly.build import write_build_folder
     from modbot.assembly.errors import CellError
-    from modbot.assembly.instructions import assembly_guide, guide_markdown, guide_text, overview_title, step_title
-    from modbot.assembly.render import Picture, render_pictures
-    from modbot.assembly.robot_file import Provenance, robot_from_genome, save_robot_file
+    from modbot.assembly.instructions import guide_text
+    from modbot.assembly.robot_file import Provenance, robot_from_genome
     from modbot.repertoire import parse_cell
     from modbot.storage import open_archive
 
     cell = parse_cell(args.cell)
-    archive = open_archive(args.run)
+    archive = open_archive(args.run, newest=True)
     elite = archive.elite(cell)
     provenance = Provenance(
         str(archive.run_dir.resolve()), archive.algorithm, archive.seed, cell, elite.fitness, elite.generation
@@ -42,29 +31,14 @@ def _assemble(args: argparse.Namespace) -> int:
             f"the run store and this modbot disagree on the body"
         )
     out: Path = args.out or Path("assembly") / f"{archive.name}-cell-{cell[0]}-{cell[1]}"
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ModbotError(f"cannot create {out}: {exc.strerror or exc}") from None
-    robot_path = save_robot_file(robot, out / ROBOT_FILE)
-    guide = assembly_guide(robot)
-
-    pictures = [Picture(out / OVERVIEW, len(guide.steps), None, overview_title(guide))]
-    if args.steps:
-        pictures += [
-            Picture(out / f"step-{s.number:02d}.png", s.number, s.number - 1, step_title(s, len(guide.steps)))
-            for s in guide.steps
-        ]
-    outcome = render_pictures(robot.genome, pictures, servo_ids={j.path: j.servo_id for j in robot.joints})
+    built = write_build_folder(robot, out, steps=args.steps)
+    outcome = built.pictures
     if not outcome.ok:
         print(f"modbot: warning: no pictures (no off-screen OpenGL: {outcome.reason})", file=sys.stderr)
-    step_pics = {s.number: f"step-{s.number:02d}.png" for s in guide.steps} if outcome.ok and args.steps else {}
-    _write(out / GUIDE_FILE, guide_markdown(guide, OVERVIEW if outcome.ok else None, step_pics, ROBOT_FILE))
-
-    print(guide_text(guide), end="")
+    print(guide_text(built.guide), end="")
     print()
     print(
-        f"wrote {out / GUIDE_FILE}, {robot_path}"
+        f"wrote {built.guide_file}, {built.robot_file}"
         + (
             f" and {len(outcome.files)} picture{'s' if len(outcome.files) > 1 else ''} ({outcome.backend})"
             if outcome.ok

@@ -37,7 +37,7 @@ def cells_table(archive: RunArchive, sort: str = "cell") -> list[str]:
 def _cells(args: argparse.Namespace) -> int:
     from modbot.storage import open_archive
 
-    archive = open_archive(args.run)
+    archive = open_archive(args.run, newest=True)
     print("\n".join(cells_table(archive, args.sort)))
     return 0
 

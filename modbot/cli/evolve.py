@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import datetime as dt
 import signal
 import sys
 from collections.abc import Callable
@@ -24,6 +23,7 @@ if TYPE_CHECKING:  # the run's modules load when a run starts, not for --help
     from modbot.search.cluster import ClusterSecurity
     from modbot.search.evaluators import Evaluator
     from modbot.search.runner import EvaluationProgress, EvolutionRun, Progress, RunSummary
+    from modbot.search.start import NewRun
     from modbot.storage import RunStore
     from modbot.viewing.run_stream import RunStream
 
@@ -34,16 +34,6 @@ class Interrupted(ModbotError):
 
 class RunStalledError(ModbotError):
     """A run stopped because it made no new robot for too long (it cannot spend its budget)."""
-
-
-def default_run_dir(algorithm: str, seed: int, root: Path = Path("runs")) -> Path:
-    stamp = dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    base = root / f"{algorithm}-{stamp}-seed{seed}"
-    out, k = base, 1
-    while out.exists():
-        k += 1
-        out = base.with_name(f"{base.name}-{k}")
-    return out
 
 
 def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConfig, int]:
@@ -98,47 +88,20 @@ def extend(run: EvolutionRun, out: Path) -> None:
     run.store.extend_budget(run.config.to_dict())
 
 
-def new_run(args: argparse.Namespace) -> tuple[RunConfig, int, Path]:
+def new_run(args: argparse.Namespace) -> NewRun:
     """Config, seed and run folder of a new run, from --algorithm / --config / --evaluations /
-    --seed / --out, all checked; nothing is created yet (`create_store` does, once the
-    evaluator is up)."""
-    import numpy as np
+    --seed / --out / --servo-profile, all checked; nothing is created yet (`create_store`
+    does, once the evaluator is up)."""
+    from modbot.search.start import plan_run
 
-    from modbot.config.schema import read_config_file, resolve_config
-    from modbot.storage import is_blank, store_path
-
-    if not args.algorithm and not args.config:
-        raise ConfigError("choose --algorithm (ea, nsga2 or map-elites) or give a --config with an 'algorithm' key")
-    user = read_config_file(args.config) if args.config else {}
-    overrides: dict[str, object] = {"evaluations": args.evaluations}
-    if args.servo_profile is not None:
-        overrides["evaluation"] = {"servo_profile": str(args.servo_profile)}
-    config = resolve_config(args.algorithm, user, overrides, source=str(args.config or "command line"))
-    seed = int(np.random.SeedSequence().generate_state(1)[0] % (2**31)) if args.seed is None else args.seed
-    out: Path = args.out or default_run_dir(config.algorithm, seed)
-    check_run_folder(out)
-    path = store_path(out)
-    if path.exists() and not is_blank(path):
-        from modbot.storage.atomic import already_a_run
-
-        raise already_a_run(out)
-    return config, seed, out
-
-
-def check_run_folder(out: Path) -> None:
-    """Refuse a --out that cannot become a run folder (a file, or under one, or not writable)."""
-    from modbot.userfiles import check_output_path
-
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out} is a file, not a run folder")
-    check_output_path(out / "run.sqlite", "run store", ConfigError)
-
-
-def create_store(out: Path, config: RunConfig, seed: int) -> RunStore:
-    """The new run's store, created atomically (complete or absent, one winner of a race)."""
-    from modbot.storage import RunStore
-
-    return RunStore.create(out, algorithm=config.algorithm, seed=seed, config=config.to_dict())
+    return plan_run(
+        args.algorithm,
+        args.config,
+        evaluations=args.evaluations,
+        seed=args.seed,
+        out=args.out,
+        servo_profile=args.servo_profile,
+    )
 
 
 def check_backend(args: argparse.Namespace) -> ClusterSecurity | None:
@@ -275,7 +238,8 @@ def _evolve(args: argparse.Namespace) -> int:
         store, config, seed = resume_store(args.out, args)
         out = args.out
     else:
-        config, seed, out = new_run(args)
+        plan = new_run(args)
+        config, seed, out = plan.config, plan.seed, plan.out
         store = None
     try:
         if store is not None:
@@ -288,7 +252,9 @@ def _evolve(args: argparse.Namespace) -> int:
                 return 0
         with make_evaluator(args.workers, args.cluster, security) as evaluator:
             if store is None:  # every argument was good and the evaluator is up: now the store
-                store = create_store(out, config, seed)
+                from modbot.search.start import create_store
+
+                store = create_store(plan)
                 run = EvolutionRun(config, seed, store)
             live = open_live_view(args, run)
             where = f"resuming after generation {run.resumed_from}, " if run.resumed_from is not None else ""

@@ -45,6 +45,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "calibrate",  # servo calibration on the bench: a servo profile
     "gap",  # the transfer log: measured distance against simulated fitness
     "firmware",  # Arduino sketch for untethered playback
+    "export",  # a run's tables as CSV or Parquet
 )
 
 #: Exit codes of every command (docs/cli.md).

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import datetime as dt
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -12,33 +10,9 @@ from typing import TYPE_CHECKING
 from modbot.cli import bench_args
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
-from modbot.errors import ModbotError
 
 if TYPE_CHECKING:  # MuJoCo, Rerun and the serial stack load when a play starts, not for --help
-    from modbot.assembly.robot_file import RobotFile
     from modbot.deploy.session import PlayOutcome
-    from modbot.hardware.hardware_config import HardwareConfig
-
-#: Seconds of wave on hardware when --duration is not given.
-HARDWARE_DURATION = 20.0
-
-
-def default_config(port: str, robot: RobotFile) -> HardwareConfig:
-    """The bus a hardware config with only a port would describe (the loader's defaults:
-    1 Mbps, 50 Hz, ...), with the robot file's own servo mapping and no bench calibration."""
-    from modbot.assembly.robot_file import DEFAULT_MODEL
-    from modbot.hardware.hardware_config import parse_hardware_config
-
-    model = robot.joints[0].model if robot.joints else DEFAULT_MODEL
-    servos = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
-    return parse_hardware_config({"port": port, "model": model, "servos": servos}, "built-in defaults")
-
-
-def _recording_path(args: argparse.Namespace, name: str, kind: str) -> Path:
-    if args.rerun is not None:
-        return Path(args.rerun)
-    stamp = dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    return Path("recordings") / f"{name}-{kind}-{stamp}.rrd"
 
 
 def _warn(line: str) -> None:
@@ -69,83 +43,45 @@ def _report(outcome: PlayOutcome, what: str) -> None:
 
 
 def _play(args: argparse.Namespace) -> int:
-    from modbot.deploy.session import play_in_simulation, play_on_hardware
-    from modbot.hardware.errors import PlaybackInterrupted
+    from modbot.deploy.play_robot import check_play_options, play_robot
     from modbot.hardware.hardware_config import load_hardware_config
 
-    if args.sim and args.port:
-        raise ModbotError("--sim plays in MuJoCo; leave out --port")
-    if args.sim and args.strict_rate:
-        raise ModbotError("--strict-rate is about a bench's bus; leave it out with --sim")
-    if args.sim and args.with_sim:
-        raise ModbotError("--with-sim goes with a play on the bench (--port); --sim alone plays in MuJoCo")
-    if args.servo_profile is not None and not (args.sim or args.with_sim):
-        raise ModbotError("--servo-profile is the simulated servo: give it with --sim or --with-sim")
+    check_play_options(
+        sim=args.sim,
+        port=args.port,
+        strict_rate=args.strict_rate,
+        with_sim=args.with_sim,
+        profile=args.servo_profile is not None,
+    )
     profile = servo_profile_from_args(args)
     config = load_hardware_config(args.hardware) if args.hardware is not None and not args.sim else None
     choice = robot_from_args(args, model=config.model if config is not None else None)  # a cell takes the bench's model
-    robot = choice.robot
-    settings = choice.settings if profile is None else dataclasses.replace(choice.settings, servo=profile.actuator)
-    servo_label = profile.label() if profile is not None else ("the run's servo" if settings.servo else None)
-    if args.sim:
-        duration = args.duration if args.duration is not None else settings.total
-        recording = _recording_path(args, choice.name, "sim")
-        try:
-            outcome = play_in_simulation(
-                robot,
-                duration,
-                recording,
-                rate_hz=args.rate,
-                warmup=settings.warmup,
-                physics=settings.resolved_physics(),
-                spawn=args.spawn,
-                ramp_speed=args.ramp_speed,
-                servo=settings.servo,
-            )
-        except KeyboardInterrupt:
-            raise PlaybackInterrupted(f"interrupted; the recording of what was played is in {recording}") from None
-        _report(outcome, f"simulated {robot.phenotype().size}-module robot")
-        if outcome.root_displacement is not None:
-            line = (
-                f"root travelled {outcome.root_displacement:.4f} m from t = {settings.warmup:g} s to t = {duration:g} s"
-            )
-            if choice.recorded_fitness is not None:
-                line += f" (fitness in the run: {choice.recorded_fitness:.4f} m)"
-            print(line)
-        return 0
-    if config is None and not args.port:
-        raise ModbotError("give --port /dev/ttyUSB0 (and/or --hardware CONFIG), or --sim to play in MuJoCo")
-    if not robot.joints:
-        raise ModbotError("this robot has no joints: there is nothing to play")
-    if config is None:
-        config = default_config(args.port, robot)
-    if args.rate is not None:
-        config = dataclasses.replace(config, control_rate_hz=args.rate)
-    port = args.port or config.port
-    duration = HARDWARE_DURATION if args.duration is None else args.duration
-    recording = _recording_path(args, choice.name, "real")
-    try:
-        outcome = play_on_hardware(
-            robot,
-            port,
-            config,
-            duration,
-            recording,
-            spawn=args.spawn,
-            ramp_speed=args.ramp_speed or 0.5,
-            strict_rate=args.strict_rate,
-            on_info=_info,
-            on_warning=_warn,
-            with_sim=args.with_sim,
-            physics=settings.resolved_physics(),
-            servo=settings.servo,
-            servo_label=servo_label,
+    played = play_robot(
+        choice,
+        sim=args.sim,
+        port=args.port,
+        config=config,
+        duration=args.duration,
+        rate=args.rate,
+        ramp_speed=args.ramp_speed,
+        strict_rate=args.strict_rate,
+        recording=args.rerun,
+        spawn=args.spawn,
+        with_sim=args.with_sim,
+        profile=profile,
+        on_info=_info,
+        on_warning=_warn,
+    )
+    outcome = played.outcome
+    _report(outcome, played.what)
+    if played.sim and outcome.root_displacement is not None:
+        line = (
+            f"root travelled {outcome.root_displacement:.4f} m "
+            f"from t = {played.warmup:g} s to t = {played.duration:g} s"
         )
-    except KeyboardInterrupt:
-        raise PlaybackInterrupted(
-            f"interrupted; torque released; the recording of what was played is in {recording}"
-        ) from None
-    _report(outcome, f"robot on {port}")
+        if choice.recorded_fitness is not None:
+            line += f" (fitness in the run: {choice.recorded_fitness:.4f} m)"
+        print(line)
     return 0
 
 
@@ -176,7 +112,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--duration",
         type=bench_args.duration,
         default=None,
-        help=f"seconds of wave, at most {bench_args.MAX_SECONDS:g} (default: {HARDWARE_DURATION:g} on hardware, "
+        help=f"seconds of wave, at most {bench_args.MAX_SECONDS:g} (default: 20 on hardware, "
         "the run's 2 + 20 s in --sim)",
     )
     p.add_argument(

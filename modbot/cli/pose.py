@@ -45,7 +45,7 @@ def _pose(args: argparse.Namespace) -> int:
             return 0
         print(f"wrote {len(outcome.files)} pictures to {out}/ ({outcome.backend}): compare the robot with them")
         return 0
-    from modbot.cli.play import default_config
+    from modbot.deploy.play_robot import default_config
 
     if config is None:
         config = default_config(args.port, robot)

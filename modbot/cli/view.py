@@ -14,10 +14,7 @@ if TYPE_CHECKING:
 
 def robot_title(choice: RobotChoice) -> str:
     """One line saying which robot this is and the fitness its run recorded."""
-    what = choice.source or choice.name
-    if choice.recorded_fitness is None:
-        return what
-    return f"{what}: fitness in the run {choice.recorded_fitness:.4f} m"
+    return choice.title()
 
 
 def _view(args: argparse.Namespace) -> int:

@@ -9,6 +9,7 @@ evaluation settings of the run it came from and the fitness that run recorded.
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +25,7 @@ from modbot.assembly.robot_file import (
 from modbot.config.schema import resolve_config
 from modbot.errors import ModbotError
 from modbot.genome.io import load_genome
-from modbot.repertoire import Cell, parse_cell
+from modbot.repertoire import Cell, CellError, parse_cell
 from modbot.simulation.evaluate import EvalSettings
 from modbot.storage import RunStore, is_run, open_archive
 from modbot.userfiles import parse_json, read_user_file
@@ -55,6 +56,24 @@ class RobotChoice:
     source: str = ""
     cell: Cell | None = None
     warnings: tuple[str, ...] = ()
+
+    def title(self) -> str:
+        """One line saying which robot this is and the fitness its run recorded."""
+        what = self.source or self.name
+        if self.recorded_fitness is None:
+            return what
+        return f"{what}: fitness in the run {self.recorded_fitness:.4f} m"
+
+
+def check_cell(cell: object) -> Cell:
+    """A cell given as a pair of integers (m, j), checked; CellError otherwise."""
+    if (
+        isinstance(cell, tuple | list)
+        and len(cell) == 2
+        and all(isinstance(v, int) and not isinstance(v, bool) for v in cell)
+    ):
+        return (int(cell[0]), int(cell[1]))
+    raise CellError(f"a cell is a pair of whole numbers (m, j) or a string 'M,J', not {str(cell)[:40]!r}")
 
 
 def is_file_argument(text: str) -> bool:
@@ -110,10 +129,13 @@ def robot_from_file(path: Path, model: str = DEFAULT_MODEL) -> RobotChoice:
     )
 
 
-def robot_from_cell(cell: str, run: Path | None, model: str = DEFAULT_MODEL) -> RobotChoice:
-    """The elite of a cell of a run (default: the newest run under ./runs/)."""
-    wanted = parse_cell(cell)
-    archive = open_archive(run)
+def robot_from_cell(
+    cell: str | Cell, run: str | os.PathLike[str] | None, model: str = DEFAULT_MODEL, *, newest: bool = True
+) -> RobotChoice:
+    """The elite of a cell ("3,2" or (3, 2)) of a run; with ``run=None`` the newest run under
+    ./runs/ (the command line's default) unless ``newest`` is False, then an error."""
+    wanted = parse_cell(cell) if isinstance(cell, str) else check_cell(cell)
+    archive = open_archive(run, newest=newest)
     elite = archive.elite(wanted)
     prov = Provenance(
         str(archive.run_dir.resolve()), archive.algorithm, archive.seed, wanted, elite.fitness, elite.generation

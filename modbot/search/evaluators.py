@@ -272,12 +272,18 @@ class DaskEvaluator(Evaluator):
         return f"Dask cluster {self.address} ({self.workers} workers)"
 
 
+#: Most worker processes a local pool or a cluster is asked for.
+MAX_WORKERS = 1024
+
+
 def make_evaluator(
     workers: int | None = None, cluster: str | None = None, security: ClusterSecurity | None = None
 ) -> Evaluator:
     """The backend the command line asked for: Dask with --cluster, else a local pool."""
     if workers is not None and workers < 1:
         raise ModbotError(f"--workers must be at least 1, got {workers}")
+    if workers is not None and workers > MAX_WORKERS:
+        raise ModbotError(f"--workers {workers} is more than {MAX_WORKERS}")
     if cluster:
         return DaskEvaluator(cluster, workers, security)
     n = workers or os.cpu_count() or 1

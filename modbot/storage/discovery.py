@@ -73,15 +73,16 @@ def newest_run(root: Path = DEFAULT_RUNS_ROOT) -> Path:
     return max(runs, key=lambda p: (run_created(p), str(p)))
 
 
-def resolve_run(run: Path | None, root: Path = DEFAULT_RUNS_ROOT) -> Path:
+def resolve_run(run: str | os.PathLike[str] | None, root: Path = DEFAULT_RUNS_ROOT) -> Path:
     """The run folder to use: `run` itself (or the folder of a `run.sqlite`), or the newest
-    under root when run is None.
+    under root when run is None (the command line's default for --run).
 
     An experiment folder (runs below it, none in it) is refused with the list of its runs,
     because picking one silently would hide which repetition the robot came from.
     """
     if run is None:
         return newest_run(root)
+    run = Path(run)
     if run.is_file() and run.name == STORE_NAME:
         return run.parent
     if is_run(run):
@@ -103,9 +104,18 @@ def run_name(run_dir: Path) -> str:
     return path.name
 
 
-def open_archive(run: Path | None = None, root: Path = DEFAULT_RUNS_ROOT) -> RunArchive:
-    """A run's stored repertoire (the newest run under root when run is None), read-only,
-    over the run's own grid (its max_modules)."""
+def open_archive(
+    run: str | os.PathLike[str] | None, root: Path = DEFAULT_RUNS_ROOT, *, newest: bool = False
+) -> RunArchive:
+    """A run's stored repertoire, read-only, over the run's own grid (its max_modules).
+
+    ``run`` is a run folder (or its run.sqlite). The newest run under root is taken only
+    when asked: ``run=None`` with ``newest=True`` (the command line's default for --run);
+    ``run=None`` alone is an error rather than a guess, since the newest run may be another
+    one, or one still running.
+    """
+    if run is None and not newest:
+        raise NoRunError("no run named: give a run folder (or ask for the newest run under ./runs/)")
     run_dir = resolve_run(run, root)
     with RunStore.open(run_dir) as store:
         return RunArchive(

@@ -17,12 +17,13 @@ checked, so an edited or damaged row is a StoreError, never a crash further on.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import sqlite3
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Self
@@ -452,6 +453,20 @@ class RunStore:
         self._query("PRAGMA wal_checkpoint(TRUNCATE)")
 
     # ---- reading ---------------------------------------------------------------------
+    @contextlib.contextmanager
+    def snapshot(self) -> Iterator[None]:
+        """Reads inside see one committed state of the store, even while its run goes on
+        writing generations (one read transaction; nothing is written)."""
+        if self._conn.in_transaction:
+            yield
+            return
+        self._query("BEGIN")
+        try:
+            yield
+        finally:
+            with contextlib.suppress(sqlite3.Error):
+                self._conn.rollback()
+
     def _query(self, sql: str, params: Iterable[Any] = ()) -> list[tuple[Any, ...]]:
         try:
             return self._conn.execute(sql, tuple(params)).fetchall()

@@ -16,9 +16,9 @@ from modbot.assembly.robot_file import (
     robot_from_genome,
     save_robot_file,
 )
-from modbot.cli.play import default_config
 from modbot.control.wave import JOINT_LIMITS
 from modbot.deploy.channels import robot_channels
+from modbot.deploy.play_robot import default_config
 from modbot.errors import ConfigError
 from modbot.genome.tree import Genome, rect, servo
 from modbot.hardware.hardware_config import HardwareConfig, parse_hardware_config

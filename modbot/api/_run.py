@@ -1,0 +1,150 @@
+"""`Run`: one run folder, read-only; `open_run` opens one by its path.
+
+run = modbot.open_run("runs/quickstart")
+run.status, run.config.evaluations
+run.history(as_frame=True)        # a pandas DataFrame, one row per generation
+run.robot(run.best()).evaluate()
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal, overload
+
+if TYPE_CHECKING:
+    from modbot.api._robot import Robot
+    from modbot.config.schema import RunConfig
+    from modbot.repertoire import Elite, RunArchive
+    from modbot.storage import RunStore
+
+
+class Run:
+    """A run folder (its run.sqlite), read-only. Every read opens the store afresh, so a run
+    that is still going shows its latest committed generation. Made by `modbot.open_run`
+    and `modbot.evolve`."""
+
+    def __init__(self, path: Path) -> None:
+        self._path = path
+
+    def __repr__(self) -> str:
+        return f"Run({str(self._path)!r})"
+
+    def _store(self) -> RunStore:
+        from modbot.storage import RunStore
+
+        return RunStore.open(self._path)
+
+    def _archive(self) -> RunArchive:
+        from modbot.storage import open_archive
+
+        return open_archive(self._path)
+
+    @property
+    def path(self) -> Path:
+        """The run folder."""
+        return self._path
+
+    @property
+    def algorithm(self) -> str:
+        """``ea``, ``nsga2`` or ``map-elites``."""
+        with self._store() as store:
+            return store.algorithm
+
+    @property
+    def seed(self) -> int:
+        """The run's random seed."""
+        with self._store() as store:
+            return store.seed
+
+    @property
+    def status(self) -> str:
+        """``running`` (or stopped before its end: resumable), ``finished`` or ``stalled``."""
+        with self._store() as store:
+            return store.status
+
+    @property
+    def config(self) -> RunConfig:
+        """The run's configuration (frozen): ``config.evaluations``, ``config.evaluation``..."""
+        from modbot.config.schema import resolve_config
+
+        with self._store() as store:
+            return resolve_config(store.algorithm, store.config(), source=str(store.path))
+
+    @overload
+    def history(self, *, as_frame: Literal[False] = False) -> list[dict[str, Any]]: ...
+    @overload
+    def history(self, *, as_frame: Literal[True]) -> Any: ...
+    def history(self, *, as_frame: bool = False) -> list[dict[str, Any]] | Any:
+        """One record per committed generation (the columns of docs/export.md's
+        generations table: gen, evaluations, max_fitness, mean_fitness, qd_score, coverage...).
+
+            rows = run.history()                  # list of dicts
+            frame = run.history(as_frame=True)    # pandas DataFrame (needs pandas)
+        """
+        from modbot.storage.tables import generations_table
+
+        with self._store() as store:
+            table = generations_table(store)
+        if not as_frame:
+            return table.records()
+        return _frame(table.columns, table.rows)
+
+    def cells(self) -> list[tuple[int, int]]:
+        """The filled cells (m, j), sorted.
+
+        for cell in run.cells(): print(cell, run.elite(cell).fitness)
+        """
+        return sorted(self._archive().entries)
+
+    def best(self) -> tuple[int, int] | None:
+        """The cell of the best elite, None when the run has none yet."""
+        return self._archive().best()
+
+    def elite(self, cell: tuple[int, int] | str) -> Elite:
+        """The elite of a cell, ``(3, 2)`` or ``"3,2"``: fitness, generation, genome.
+
+        CellError when the cell is infeasible or empty (naming the nearest filled cells).
+        """
+        from modbot.deploy.robot_source import check_cell
+        from modbot.repertoire import parse_cell
+
+        return self._archive().elite(parse_cell(cell) if isinstance(cell, str) else check_cell(cell))
+
+    def robot(self, cell: tuple[int, int] | str, *, model: str | None = None) -> Robot:
+        """The elite of a cell as a robot (servo IDs assigned, ``model`` servos: AX-18A by default).
+
+        robot = run.robot((3, 2))
+        """
+        from modbot.api._robot import Robot
+        from modbot.deploy.robot_source import robot_from_cell
+
+        kwargs = {} if model is None else {"model": model}
+        return Robot(robot_from_cell(cell, self._path, newest=False, **kwargs), run=self._path)
+
+
+def _frame(columns: tuple[str, ...], rows: list[tuple[Any, ...]]) -> Any:
+    """A pandas DataFrame of the rows; ModbotError naming the install when pandas is missing."""
+    from modbot.errors import ModbotError
+
+    try:
+        import pandas as pd
+    except ImportError:
+        raise ModbotError("as_frame=True needs pandas: pip install pandas (or use the list of records)") from None
+    return pd.DataFrame.from_records(rows, columns=list(columns))
+
+
+def open_run(path: str | os.PathLike[str]) -> Run:
+    """Open the run in ``path`` (a run folder or its run.sqlite), checking that it is an
+    intact run; never a guess: an experiment folder or a folder without a run is an error.
+
+        run = modbot.open_run("runs/quickstart")
+    """
+    from modbot.storage import NoRunError, RunStore, resolve_run
+
+    if path is None:  # a typed call cannot, an untyped one may
+        raise NoRunError("open_run needs the path of a run folder")
+    run_dir = resolve_run(Path(path))
+    with RunStore.open(run_dir):
+        pass
+    return Run(run_dir)

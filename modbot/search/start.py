@@ -1,0 +1,98 @@
+"""Starting a new run: its configuration, seed and folder, all checked before anything is
+created; then its store. `modbot evolve` and `modbot.evolve` both start runs through here,
+so a run started from Python is the run the command would have started."""
+
+from __future__ import annotations
+
+import datetime as dt
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from modbot.config.schema import RunConfig, read_config_file, resolve_config
+from modbot.errors import ConfigError
+from modbot.storage import RunStore, is_blank, store_path
+from modbot.storage.atomic import already_a_run
+from modbot.userfiles import check_output_path
+
+#: Largest seed: numpy takes any, but a robot file keeps its run's seed as a JSON-safe integer.
+MAX_SEED = 2**32 - 1
+
+
+@dataclass(frozen=True)
+class NewRun:
+    """What a new run will be: its validated configuration, its seed and its folder."""
+
+    config: RunConfig
+    seed: int
+    out: Path
+
+
+def default_run_dir(algorithm: str, seed: int, root: Path = Path("runs")) -> Path:
+    """A new folder under root named after the algorithm, the time and the seed."""
+    stamp = dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    base = root / f"{algorithm}-{stamp}-seed{seed}"
+    out, k = base, 1
+    while out.exists():
+        k += 1
+        out = base.with_name(f"{base.name}-{k}")
+    return out
+
+
+def check_run_folder(out: Path) -> None:
+    """Refuse a run folder that cannot become one (a file, or under one, or not writable)."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file, not a run folder")
+    check_output_path(out / "run.sqlite", "run store", ConfigError)
+
+
+def check_seed(seed: object) -> int:
+    """A seed is a whole number in 0..2**32-1."""
+    if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed <= MAX_SEED:
+        raise ConfigError(f"the seed must be a whole number in 0..{MAX_SEED}, got {str(seed)[:40]}")
+    return seed
+
+
+def plan_run(
+    algorithm: str | None,
+    config: str | os.PathLike[str] | Mapping[str, Any] | None = None,
+    *,
+    evaluations: int | None = None,
+    seed: int | None = None,
+    out: str | os.PathLike[str] | None = None,
+    servo_profile: str | os.PathLike[str] | None = None,
+) -> NewRun:
+    """The algorithm's defaults <- ``config`` (a YAML file or a mapping) <- ``evaluations``
+    and ``servo_profile``, validated; the seed (drawn when None); the folder (a new one
+    under ./runs/ when None), which must not hold a run. Nothing is created yet."""
+    import numpy as np
+
+    if not algorithm and config is None:
+        raise ConfigError("choose --algorithm (ea, nsga2 or map-elites) or give a --config with an 'algorithm' key")
+    if config is None:
+        user: dict[str, Any] = {}
+        source = "command line"
+    elif isinstance(config, Mapping):
+        user, source = dict(config), "config mapping"
+    else:
+        user, source = read_config_file(Path(config)), os.fspath(config)
+    overrides: dict[str, object] = {"evaluations": evaluations}
+    if servo_profile is not None:
+        overrides["evaluation"] = {"servo_profile": os.fspath(servo_profile)}
+    resolved = resolve_config(algorithm, user, overrides, source=source)
+    if seed is None:
+        seed = int(np.random.SeedSequence().generate_state(1)[0] % (2**31))
+    seed = check_seed(seed)
+    folder = Path(out) if out is not None else default_run_dir(resolved.algorithm, seed)
+    check_run_folder(folder)
+    path = store_path(folder)
+    if path.exists() and not is_blank(path):
+        raise already_a_run(folder)
+    return NewRun(resolved, seed, folder)
+
+
+def create_store(run: NewRun) -> RunStore:
+    """The new run's store, created atomically (complete or absent, one winner of a race)."""
+    return RunStore.create(run.out, algorithm=run.config.algorithm, seed=run.seed, config=run.config.to_dict())
