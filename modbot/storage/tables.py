@@ -17,11 +17,11 @@ from modbot.storage.schema import GENERATION_COLUMNS
 #: The tables `modbot export` writes, in order.
 TABLE_NAMES = ("generations", "evaluations", "elites")
 EVALUATION_COLUMNS = ("gen", "idx", "fitness", "m", "j")
-ELITE_COLUMNS = ("m", "j", "fitness", "generation", "modules", "genome")
+ELITE_COLUMNS = ("m", "j", "fitness", "generation", "genome_modules", "genome")
 #: The type of the columns that are not floats.
 COLUMN_KINDS = {
     **dict.fromkeys(("gen", "evaluations", "filled", "invalid", "batch", "simulated", "reused"), "int"),
-    **dict.fromkeys(("idx", "m", "j", "generation", "modules"), "int"),
+    **dict.fromkeys(("idx", "m", "j", "generation", "genome_modules"), "int"),
     "genome": "str",
 }
 
@@ -78,6 +78,8 @@ def elites_table(store: RunStore) -> Table:
 
 
 def run_tables(store: RunStore) -> list[Table]:
-    """Every exported table of a run, read at once (one consistent view of the store)."""
+    """Every exported table of a run, read at once (one consistent view of the store, its
+    metadata checked)."""
     with store.snapshot():
+        store.info()  # the metadata too: a damaged one is an error, not an export of a guess
         return [generations_table(store), evaluations_table(store), elites_table(store)]

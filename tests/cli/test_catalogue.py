@@ -299,7 +299,12 @@ CASES = [
     *(
         case(f"store-{name}-{cmd.split()[0]}", cmd, words, files=_store(sql))
         for name, (sql, words) in DAMAGE.items()
-        for cmd in ("cells --run {d}/run", "show {d}/run", "evolve --resume --out {d}/run --quiet --workers 1")
+        for cmd in (
+            "cells --run {d}/run",
+            "show {d}/run",
+            "evolve --resume --out {d}/run --quiet --workers 1",
+            "export {d}/run --out {d}/tables",
+        )
     ),
     case(
         "store-checkpoint-mismatch",
@@ -425,6 +430,34 @@ CASES = [
         files=_store("SELECT 1"),
     ),
     case("robot-of-a-damaged-run", "evaluate {d}/r.yaml", "stored config is not JSON", files=_robot_of_damaged_run),
+    # modbot export (issue 23): the run is only read, nothing is written on a bad input
+    case("export-missing-run", "export {d}/none --out {d}/tables", "no such run folder"),
+    case("export-blank-store", "export {d}/run --out {d}/tables", "holds no run yet", files=_blank_store),
+    case(
+        "export-experiment",
+        "export {d} --out {d}/tables",
+        "is an experiment with 1 runs",
+        files=lambda d: write_store(d / "ea" / "rep-01"),
+    ),
+    case(
+        "export-out-is-a-file",
+        "export {d}/run --out {d}/f.txt",
+        "is a file, not a folder",
+        f__txt="x",
+        files=_store("SELECT 1"),
+    ),
+    case(
+        "export-unknown-format",
+        "export {d}/run --out {d}/t --format xlsx",
+        "invalid choice: 'xlsx'",
+        files=_store("SELECT 1"),
+    ),
+    case(
+        "export-not-a-store",
+        "export {d}/run --out {d}/tables",
+        "not a database",
+        files=lambda d: ((d / "run").mkdir(), (d / "run" / "run.sqlite").write_bytes(b"x" * 4096)),
+    ),
 ]
 
 
@@ -479,6 +512,7 @@ def test_the_catalogue_covers_every_command_with_user_input() -> None:
         "video",
         "calibrate",
         "gap",
+        "export",
     }
     assert expected | {"evaluate", "cells", "show", "random"} <= commands
 
