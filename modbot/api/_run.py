@@ -90,6 +90,17 @@ class Run:
             return table.records()
         return _frame(table.columns, table.rows)
 
+    def export(self, out: str | os.PathLike[str], *, format: str = "csv") -> list[Path]:
+        """Write the generations, evaluations and elites tables to ``out`` (docs/export.md),
+        as `modbot export` does; the files written.
+
+            run.export("tables")                       # tables/generations.csv, ...
+            run.export("tables", format="parquet")     # needs pyarrow
+        """
+        from modbot.analysis.export import export_run
+
+        return export_run(self._path, out, format)
+
     def cells(self) -> list[tuple[int, int]]:
         """The filled cells (m, j), sorted.
 
