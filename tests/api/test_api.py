@@ -222,3 +222,13 @@ def test_export_writes_the_tables_the_history_reads(run: modbot.Run, tmp_path: P
     first = run.elite(run.cells()[0])
     assert float(elites[0]["fitness"]) == first.fitness
     assert json.loads(elites[0]["genome"]) == genome_to_dict(first.genome)
+
+
+def test_every_public_name_is_in_the_docs() -> None:
+    """docs/api.md lists every name and docs/reference.md renders each one's docstrings
+    (`mkdocs build --strict` in .ci/run fails on a name that does not resolve)."""
+    docs = Path(__file__).parents[2] / "docs"
+    api, reference = (docs / "api.md").read_text(), (docs / "reference.md").read_text()
+    for name in set(PUBLIC) - {"__version__"}:
+        assert f"::: modbot.api.{name}\n" in reference, name
+        assert f"modbot.{name}(" in api or f"`{name}." in api, name
