@@ -117,10 +117,9 @@ class Run:
 
         CellError when the cell is infeasible or empty (naming the nearest filled cells).
         """
-        from modbot.deploy.robot_source import check_cell
-        from modbot.repertoire import parse_cell
+        from modbot.repertoire import as_cell
 
-        return self._archive().elite(parse_cell(cell) if isinstance(cell, str) else check_cell(cell))
+        return self._archive().elite(as_cell(cell))
 
     def robot(self, cell: tuple[int, int] | str, *, model: str | None = None) -> Robot:
         """The elite of a cell as a robot (servo IDs assigned, ``model`` servos: AX-18A by default).

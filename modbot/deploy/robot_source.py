@@ -25,7 +25,7 @@ from modbot.assembly.robot_file import (
 from modbot.config.schema import resolve_config
 from modbot.errors import ModbotError
 from modbot.genome.io import load_genome
-from modbot.repertoire import Cell, CellError, parse_cell
+from modbot.repertoire import Cell, as_cell
 from modbot.simulation.evaluate import EvalSettings
 from modbot.storage import RunStore, is_run, open_archive
 from modbot.userfiles import parse_json, read_user_file
@@ -63,17 +63,6 @@ class RobotChoice:
         if self.recorded_fitness is None:
             return what
         return f"{what}: fitness in the run {self.recorded_fitness:.4f} m"
-
-
-def check_cell(cell: object) -> Cell:
-    """A cell given as a pair of integers (m, j), checked; CellError otherwise."""
-    if (
-        isinstance(cell, tuple | list)
-        and len(cell) == 2
-        and all(isinstance(v, int) and not isinstance(v, bool) for v in cell)
-    ):
-        return (int(cell[0]), int(cell[1]))
-    raise CellError(f"a cell is a pair of whole numbers (m, j) or a string 'M,J', not {str(cell)[:40]!r}")
 
 
 def is_file_argument(text: str) -> bool:
@@ -134,7 +123,7 @@ def robot_from_cell(
 ) -> RobotChoice:
     """The elite of a cell ("3,2" or (3, 2)) of a run; with ``run=None`` the newest run under
     ./runs/ (the command line's default) unless ``newest`` is False, then an error."""
-    wanted = parse_cell(cell) if isinstance(cell, str) else check_cell(cell)
+    wanted = as_cell(cell)
     archive = open_archive(run, newest=newest)
     elite = archive.elite(wanted)
     prov = Provenance(

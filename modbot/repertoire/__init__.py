@@ -1,7 +1,7 @@
 """The repertoire and its cells: one home for the (m, j) grid of SPEC §6.
 
 - cells: `Cell`, `feasible_cells`, `cell_count`, `is_feasible`, `infeasible_reason` (the one
-  feasibility rule), `feasible_mask`, `cell_array`, `nearest_cells`, `parse_cell`,
+  feasibility rule), `feasible_mask`, `cell_array`, `nearest_cells`, `parse_cell`, `as_cell`,
   `format_cells`, `CellError`
 - `Elite`: the best robot of a cell (in memory, in the store, in `modbot assemble`)
 - `Repertoire(*, max_modules)`: the in-memory best-per-cell archive; `add` / `add_batch`
@@ -24,6 +24,7 @@ from modbot.repertoire._archive import (
 from modbot.repertoire._cells import (
     Cell,
     CellError,
+    as_cell,
     cell_array,
     cell_count,
     feasible_cells,
@@ -49,6 +50,7 @@ __all__ = [
     "Evaluated",
     "Repertoire",
     "RunArchive",
+    "as_cell",
     "cell_array",
     "cell_count",
     "feasible_cells",

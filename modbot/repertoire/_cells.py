@@ -90,6 +90,21 @@ def parse_cell(text: str) -> Cell:
     return int(match.group(1)), int(match.group(2))
 
 
+def as_cell(cell: object) -> Cell:
+    """A cell given as text (`parse_cell`) or as a pair of whole numbers ``(m, j)``, checked
+    the same way (at most 6 digits each); CellError otherwise."""
+    if isinstance(cell, str):
+        return parse_cell(cell)
+    if (
+        isinstance(cell, tuple | list)
+        and len(cell) == 2
+        and all(isinstance(v, int) and not isinstance(v, bool) and abs(v) < 10**6 for v in cell)
+    ):
+        return int(cell[0]), int(cell[1])
+    shown = str(cell) if len(str(cell)) <= 40 else str(cell)[:37] + "..."
+    raise CellError(f"cannot read cell {shown!r}: give it as (m, j), two whole numbers, or as 'M,J'")
+
+
 def format_cells(cells: Collection[Cell]) -> str:
     """`[(2, 2), (3, 1)]` -> `"2,2, 3,1"`, the way a user types cells."""
     return ", ".join(f"{m},{j}" for m, j in cells)

@@ -133,7 +133,7 @@ def test_cells_elite_and_robot(run: modbot.Run) -> None:
     assert robot.evaluate().fitness == robot.recorded_fitness  # evaluated as its run did: to the digit
     with pytest.raises(CellError, match="is infeasible"):
         run.elite((0, 3))
-    with pytest.raises(CellError, match="a pair of whole numbers"):
+    with pytest.raises(CellError, match="two whole numbers"):
         run.robot((1.5, 2))  # type: ignore[arg-type]
 
 
