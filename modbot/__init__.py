@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
+from modbot.version import __version__
 
 if TYPE_CHECKING:
     from modbot.api import Robot, Run, evolve, load_robot, open_run, play

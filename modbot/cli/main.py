@@ -22,9 +22,9 @@ import tempfile
 import traceback
 from collections.abc import Sequence
 
-from modbot import __version__
 from modbot.cli.parsing import ModbotParser, describe_commands
 from modbot.errors import ModbotError, one_line
+from modbot.version import __version__
 
 #: Subcommand modules under modbot.cli; each defines register(subparsers).
 COMMAND_MODULES: tuple[str, ...] = (

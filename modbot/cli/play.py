@@ -44,7 +44,7 @@ def _report(outcome: PlayOutcome, what: str) -> None:
 
 def _play(args: argparse.Namespace) -> int:
     from modbot.deploy.play_robot import check_play_options, play_robot
-    from modbot.hardware.hardware_config import load_hardware_config
+    from modbot.hardware.dynamixel.config import load_hardware_config
 
     check_play_options(
         sim=args.sim,

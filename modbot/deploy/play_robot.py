@@ -15,8 +15,8 @@ from modbot.config.servo_profile import ServoProfile
 from modbot.deploy.robot_source import RobotChoice
 from modbot.deploy.session import PlayOutcome, play_in_simulation, play_on_hardware
 from modbot.errors import ModbotError
+from modbot.hardware.dynamixel.config import HardwareConfig, parse_hardware_config
 from modbot.hardware.errors import PlaybackInterrupted
-from modbot.hardware.hardware_config import HardwareConfig, parse_hardware_config
 
 #: Seconds of wave on hardware when no duration is given.
 HARDWARE_DURATION = 20.0

@@ -30,7 +30,6 @@ from typing import Any, Self
 
 import numpy as np
 
-from modbot import __version__
 from modbot.errors import ModbotError, StoreError
 from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.library import MAX_MODULES
@@ -71,6 +70,7 @@ from modbot.storage.schema import (
     validate_store,
 )
 from modbot.validation import excerpt
+from modbot.version import __version__
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from modbot.deploy.channels import robot_channels
 from modbot.deploy.play_robot import default_config
 from modbot.errors import ConfigError
 from modbot.genome.tree import Genome, rect, servo
-from modbot.hardware.hardware_config import HardwareConfig, parse_hardware_config
+from modbot.hardware.dynamixel.config import HardwareConfig, parse_hardware_config
 from modbot.simulation import phenotype as phenotype_module
 
 
