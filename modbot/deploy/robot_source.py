@@ -27,7 +27,7 @@ from modbot.errors import ModbotError
 from modbot.genome.io import load_genome
 from modbot.repertoire import Cell, as_cell
 from modbot.simulation.evaluate import EvalSettings
-from modbot.storage import RunStore, is_run, open_archive
+from modbot.storage import RUNNING, RunStore, is_run, open_archive
 from modbot.userfiles import parse_json, read_user_file
 
 #: Suffixes that make a ROBOT argument a file even when the file does not exist (so a typo
@@ -131,6 +131,8 @@ def robot_from_cell(
     )
     robot = robot_from_genome(elite.genome, prov, model=model)
     settings, warnings = _run_settings(archive.run_dir)
+    if run is None and archive.status == RUNNING:  # the newest run was taken: say it is not done
+        warnings += (f"no --run given: took the newest run, {archive.run_dir}, which is still running",)
     return RobotChoice(
         robot,
         f"{archive.name}-cell-{wanted[0]}-{wanted[1]}",

@@ -99,6 +99,19 @@ def test_open_archive_takes_a_str_and_takes_the_newest_only_when_asked(
     assert open_archive(None, newest=True).run_dir == Path("runs/only")
 
 
+def test_the_command_lines_newest_run_says_when_it_is_still_running(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from modbot.deploy.robot_source import robot_from_cell
+
+    write_store(tmp_path / "runs" / "going")  # RUNNING: its last generation may come any moment
+    monkeypatch.chdir(tmp_path)
+    assert any("which is still running" in w for w in robot_from_cell("1,0", None).warnings)
+    assert not robot_from_cell("1,0", Path("runs/going")).warnings
+    with pytest.raises(NoRunError, match="no run named"):
+        robot_from_cell("1,0", None, newest=False)
+
+
 def test_history_as_records_and_as_a_frame(run: modbot.Run, monkeypatch: pytest.MonkeyPatch) -> None:
     rows = run.history()
     with open_run_store(run) as store:
