@@ -37,6 +37,10 @@ def test_the_public_names_and_a_lazy_import() -> None:
     assert sorted(modbot.__all__) == sorted(PUBLIC)
     for name in PUBLIC:
         assert getattr(modbot, name).__doc__, f"modbot.{name} has no docstring"
+    for cls in (modbot.Run, modbot.Robot):
+        for member, value in vars(cls).items():
+            if not member.startswith("_"):
+                assert (value.fget if isinstance(value, property) else value).__doc__, f"{cls.__name__}.{member}"
     code = "import sys, modbot; print(sorted(m for m in ('mujoco', 'numpy', 'modbot.api') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert ast.literal_eval(out) == [], "import modbot loads the API (or its stack) before it is used"
