@@ -27,6 +27,7 @@ def play(
     ramp_speed: float | None = None,
     strict_rate: bool = False,
     recording: str | os.PathLike[str] | None = None,
+    spawn: bool = False,
     with_sim: bool = False,
     servo_profile: str | os.PathLike[str] | None = None,
     on_info: Callable[[str], None] | None = None,
@@ -44,7 +45,8 @@ def play(
     is checked against the robot, torque ramps to the start pose and is released on every
     way out (20 s of wave by default); a cell's robot is built for the config's servo
     model. ``sim=True`` plays in MuJoCo (the run's 2 + 20 s by default). The recording
-    defaults to ./recordings/<robot>-<real|sim>-<time>.rrd.
+    defaults to ./recordings/<robot>-<real|sim>-<time>.rrd; ``spawn`` also streams it to a
+    Rerun viewer; ``with_sim`` replays a bench play in MuJoCo (``outcome.sim_gap``).
     """
     from modbot.api._robot import Robot, load_robot
     from modbot.config.servo_profile import load_servo_profile
@@ -66,6 +68,7 @@ def play(
         ramp_speed=ramp_speed,
         strict_rate=strict_rate,
         recording=Path(recording) if recording is not None else None,
+        spawn=spawn,
         with_sim=with_sim,
         profile=profile,
         on_info=on_info,
