@@ -1,5 +1,5 @@
-import sys
+"""`python -m modbot`."""
 
-from modbot.cli.main import main
+from modbot.cli.entry import run
 
-sys.exit(main())
+run()

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
+from modbot.cli.lines import warn
 from modbot.cli.parsing import DEFAULT_SERVO_MODEL, SERVO_MODELS
 
 
@@ -34,7 +34,7 @@ def _assemble(args: argparse.Namespace) -> int:
     built = write_build_folder(robot, out, steps=args.steps)
     outcome = built.pictures
     if not outcome.ok:
-        print(f"modbot: warning: no pictures (no off-screen OpenGL: {outcome.reason})", file=sys.stderr)
+        warn(f"no pictures (no off-screen OpenGL: {outcome.reason})")
     print(guide_text(built.guide), end="")
     print()
     print(
