@@ -16,7 +16,7 @@ from modbot.assembly.instructions import (
 from modbot.assembly.render import Picture, RenderOutcome, render_pictures
 from modbot.assembly.robot_file import RobotFile, save_robot_file
 from modbot.errors import ModbotError
-from modbot.userfiles import write_output
+from modbot.userfiles import check_outputs, write_output
 
 ROBOT_FILE = "robot.yaml"
 GUIDE_FILE = "assembly.md"
@@ -38,11 +38,6 @@ def write_build_folder(robot: RobotFile, out: Path, *, steps: bool = True) -> Bu
     """Write ``out``/robot.yaml, ``out``/assembly.md and the pictures (the whole robot, and
     one per step when ``steps``); without off-screen OpenGL the guide is written without
     pictures and ``pictures.reason`` says why."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ModbotError(f"cannot create {out}: {exc.strerror or exc}") from None
-    robot_path = save_robot_file(robot, out / ROBOT_FILE)
     guide = assembly_guide(robot)
     pictures = [Picture(out / OVERVIEW, len(guide.steps), None, overview_title(guide))]
     if steps:
@@ -50,6 +45,12 @@ def write_build_folder(robot: RobotFile, out: Path, *, steps: bool = True) -> Bu
             Picture(out / f"step-{s.number:02d}.png", s.number, s.number - 1, step_title(s, len(guide.steps)))
             for s in guide.steps
         ]
+    check_outputs([out / ROBOT_FILE, out / GUIDE_FILE, *(p.file for p in pictures)], "file", ModbotError)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ModbotError(f"cannot create {out}: {exc.strerror or exc}") from None
+    robot_path = save_robot_file(robot, out / ROBOT_FILE)
     outcome = render_pictures(robot.genome, pictures, servo_ids={j.path: j.servo_id for j in robot.joints})
     step_pics = {s.number: f"step-{s.number:02d}.png" for s in guide.steps} if outcome.ok and steps else {}
     text = guide_markdown(guide, OVERVIEW if outcome.ok else None, step_pics, ROBOT_FILE)

@@ -22,6 +22,7 @@ from typing import Any
 from modbot.errors import StoreError
 from modbot.storage.atomic import build_atomically
 from modbot.storage.connect import refuse_read_only
+from modbot.userfiles import check_appendable
 from modbot.validation import excerpt
 
 BENCH_LOG_NAME = "bench.sqlite"
@@ -89,7 +90,11 @@ class BenchLog:
     @classmethod
     def open(cls, run_dir: str | Path, *, create: bool = False) -> BenchLog:
         path = bench_log_path(run_dir)
+        if create:  # appended to in place: never through a link (another run's log), a device or a FIFO
+            check_appendable(path, "bench log", StoreError)
         fresh = not path.exists()
+        if not fresh and not path.is_file():  # a FIFO would block SQLite, a device is no log
+            raise StoreError(f"{path}: not a regular file, so not a bench log")
         if fresh and not create:
             raise StoreError(f"{Path(run_dir)}: no bench log yet (add a measurement: modbot gap add CELL --run ...)")
         if create:

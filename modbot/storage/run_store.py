@@ -47,6 +47,7 @@ from modbot.storage.schema import (
 )
 from modbot.storage.verify import verify
 from modbot.storage.writes import GenerationRecord
+from modbot.userfiles import check_appendable
 from modbot.version import __version__
 
 __all__ = ["GenerationRecord", "RunStore"]
@@ -84,6 +85,7 @@ class RunStore(StoreReads):
         """
         d = Path(run_dir)
         path = store_path(d)
+        check_appendable(path, "run store", StoreError)  # never through a link, over a device or FIFO
         if path.exists() and not is_blank(path):
             raise already_a_run(d)
         try:
@@ -120,6 +122,10 @@ class RunStore(StoreReads):
         path = d if d.is_file() else store_path(d)
         if not path.exists():
             raise StoreError(f"{d}: no modbot run here (no {STORE_NAME})")
+        if not readonly:  # written in place: never through a link, a device or a FIFO (nothing opened yet)
+            check_appendable(path, "run store", StoreError)
+        elif not path.is_file():  # a FIFO would block SQLite, a device is no store
+            raise StoreError(f"{path}: not a regular file, so not a run store")
         if is_blank(path):
             raise StoreError(
                 f"{path}: holds no run yet (a run was killed while an older modbot created it); "

@@ -83,11 +83,12 @@ def test_parquet_without_pyarrow_names_the_install(
     assert r.returncode == 2 and not (tmp_path / "p").exists()
 
 
-def test_a_planted_symlink_is_replaced_not_written_through(run_dir: Path, tmp_path: Path) -> None:
+def test_a_planted_symlink_is_refused_before_anything_is_written(run_dir: Path, tmp_path: Path) -> None:
     victim = tmp_path / "victim.txt"
     victim.write_text("precious")
     (tmp_path / "t").mkdir()
     (tmp_path / "t" / "elites.csv").symlink_to(victim)
-    assert run_main("export", run_dir, "--out", tmp_path / "t").returncode == 0
-    assert victim.read_text() == "precious" and not (tmp_path / "t" / "elites.csv").is_symlink()
-    assert sorted(p.name for p in (tmp_path / "t").iterdir()) == ["elites.csv", "evaluations.csv", "generations.csv"]
+    r = run_main("export", run_dir, "--out", tmp_path / "t")
+    assert_one_line_error(r, "symbolic link")
+    assert victim.read_text() == "precious" and (tmp_path / "t" / "elites.csv").is_symlink()
+    assert sorted(p.name for p in (tmp_path / "t").iterdir()) == ["elites.csv"]  # no table written before it
