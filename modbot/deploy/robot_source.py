@@ -9,6 +9,7 @@ evaluation settings of the run it came from and the fitness that run recorded.
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,9 +25,9 @@ from modbot.assembly.robot_file import (
 from modbot.config.schema import resolve_config
 from modbot.errors import ModbotError
 from modbot.genome.io import load_genome
-from modbot.repertoire import Cell, parse_cell
+from modbot.repertoire import Cell, as_cell
 from modbot.simulation.evaluate import EvalSettings
-from modbot.storage import RunStore, is_run, open_archive
+from modbot.storage import RUNNING, RunStore, is_run, open_archive
 from modbot.userfiles import parse_json, read_user_file
 
 #: Suffixes that make a ROBOT argument a file even when the file does not exist (so a typo
@@ -55,6 +56,13 @@ class RobotChoice:
     source: str = ""
     cell: Cell | None = None
     warnings: tuple[str, ...] = ()
+
+    def title(self) -> str:
+        """One line saying which robot this is and the fitness its run recorded."""
+        what = self.source or self.name
+        if self.recorded_fitness is None:
+            return what
+        return f"{what}: fitness in the run {self.recorded_fitness:.4f} m"
 
 
 def is_file_argument(text: str) -> bool:
@@ -110,16 +118,21 @@ def robot_from_file(path: Path, model: str = DEFAULT_MODEL) -> RobotChoice:
     )
 
 
-def robot_from_cell(cell: str, run: Path | None, model: str = DEFAULT_MODEL) -> RobotChoice:
-    """The elite of a cell of a run (default: the newest run under ./runs/)."""
-    wanted = parse_cell(cell)
-    archive = open_archive(run)
+def robot_from_cell(
+    cell: str | Cell, run: str | os.PathLike[str] | None, model: str = DEFAULT_MODEL, *, newest: bool = True
+) -> RobotChoice:
+    """The elite of a cell ("3,2" or (3, 2)) of a run; with ``run=None`` the newest run under
+    ./runs/ (the command line's default) unless ``newest`` is False, then an error."""
+    wanted = as_cell(cell)
+    archive = open_archive(run, newest=newest)
     elite = archive.elite(wanted)
     prov = Provenance(
         str(archive.run_dir.resolve()), archive.algorithm, archive.seed, wanted, elite.fitness, elite.generation
     )
     robot = robot_from_genome(elite.genome, prov, model=model)
     settings, warnings = _run_settings(archive.run_dir)
+    if run is None and archive.status == RUNNING:  # the newest run was taken: say it is not done
+        warnings += (f"no --run given: took the newest run, {archive.run_dir}, which is still running",)
     return RobotChoice(
         robot,
         f"{archive.name}-cell-{wanted[0]}-{wanted[1]}",

@@ -27,7 +27,6 @@ import time
 from pathlib import Path
 from typing import Any, Self
 
-from modbot import __version__
 from modbot.errors import StoreError
 from modbot.storage import writes
 from modbot.storage.atomic import already_a_run, build_atomically
@@ -49,6 +48,7 @@ from modbot.storage.schema import (
 from modbot.storage.verify import verify
 from modbot.storage.writes import GenerationRecord
 from modbot.userfiles import check_appendable
+from modbot.version import __version__
 
 __all__ = ["GenerationRecord", "RunStore"]
 
