@@ -25,6 +25,18 @@ double modbot_servo_angle(int direction, double zero_offset, double joint_rad)
     return (direction < 0 ? -joint_rad : joint_rad) + zero_offset;
 }
 
+/* Nearest integer, ties to even (numpy.rint's rule), for 0 <= x: written out because
+ * avr-libc has no rint() and the core must build for every Arduino board. x - floor(x) is exact. */
+static double modbot_round_half_even(double x)
+{
+    double f = floor(x);
+    double d = x - f;
+    if (d > 0.5 || (d == 0.5 && fmod(f, 2.0) != 0.0)) {
+        return f + 1.0;
+    }
+    return f;
+}
+
 int32_t modbot_rad_to_ticks(modbot_family family, int direction, double zero_offset,
                             double joint_rad)
 {
@@ -47,8 +59,9 @@ int32_t modbot_rad_to_ticks(modbot_family family, int direction, double zero_off
         joint_rad = 0.0;
     }
     ticks = centre + modbot_servo_angle(direction, zero_offset, joint_rad) / rad_per_tick;
-    /* Nearest tick (ties to even), then clamp: no out-of-range goal ever leaves the board. */
-    ticks = modbot_clamp(rint(ticks), 0.0, max_tick);
+    /* Clamp, then the nearest tick (ties to even; the same as rounding first, since the
+     * ends are whole ticks): no out-of-range goal ever leaves the board. */
+    ticks = modbot_round_half_even(modbot_clamp(ticks, 0.0, max_tick));
     return (int32_t)ticks;
 }
 

@@ -7,7 +7,9 @@ one line that names the file and the key, so a typo never silently becomes a def
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -207,9 +209,39 @@ def parse_hardware_config(data: Any, source: str = "<dict>") -> HardwareConfig:
     )
 
 
-def load_hardware_config(path: str | Path) -> HardwareConfig:
-    """Read and validate one hardware config file."""
-    p = Path(path)
+def shipped_hardware_configs() -> list[str]:
+    """Names of the configs shipped in the package (hardware_configs/*.yaml, `modbot.hardware_configs`)."""
+    folder = resources.files("modbot.hardware_configs")
+    return sorted(f.name.removesuffix(".yaml") for f in folder.iterdir() if f.name.endswith(".yaml"))
+
+
+def _shipped_name(path: str | os.PathLike[str]) -> str | None:
+    """The shipped config `path` names (a bare name, with or without .yaml, that is not a file here)."""
+    name = os.fspath(path)
+    p = Path(name)
+    if p.exists() or p.name != name or name in ("", ".", ".."):
+        return None
+    stem = name.removesuffix(".yaml")
+    if stem not in shipped_hardware_configs():
+        shipped = ", ".join(shipped_hardware_configs())
+        raise HardwareConfigError(f"{name}: no such hardware config file, nor a shipped one (shipped: {shipped})")
+    return stem
+
+
+def load_hardware_config(path: str | os.PathLike[str]) -> HardwareConfig:
+    """Read and validate one hardware config: a file, or a shipped config by name.
+
+    `--hardware emerge_ax18a_u2d2` so works from an installed wheel as well as in a checkout;
+    an existing file always wins, so a local file of that name is never shadowed.
+    """
+    stem = _shipped_name(path)
+    if stem is None:
+        return _load_file(Path(path))
+    with resources.as_file(resources.files("modbot.hardware_configs").joinpath(stem + ".yaml")) as found:
+        return _load_file(Path(found))
+
+
+def _load_file(p: Path) -> HardwareConfig:
     text = read_user_file(p, "hardware config", HardwareConfigError)
     data = parse_yaml(text, str(p), HardwareConfigError)
     return parse_hardware_config(data, str(p))
