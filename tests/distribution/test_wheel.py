@@ -1,4 +1,4 @@
-"""`modbot firmware` from an installed wheel, far from any checkout (issue 9 item 3).
+"""`modbot firmware` and `--hardware NAME` from an installed wheel, far from any checkout (issues 9, 23).
 
 The firmware sources are package data (`modbot.firmware_sources`, mapped from the top-level
 `firmware/` folder). This test builds a wheel from a copy of the sources, installs it into a
@@ -14,52 +14,25 @@ it if `modbot firmware` read the sources from the installed wheel, not from this
 
 from __future__ import annotations
 
-import os
-import shutil
 import site
-import subprocess
 import sys
 import uuid
 from pathlib import Path
 
 import pytest
 
+from helpers.wheel import build_wheel, clean_env, copy_sources
+from helpers.wheel import run as _run
 from modbot.assembly.robot_file import robot_from_genome, save_robot_file
 from modbot.genome.tree import Genome, rect, servo
 
-ROOT = Path(__file__).resolve().parents[2]
-#: What a wheel is built from: the project metadata and the three folders it maps.
-SOURCES = ("pyproject.toml", "README.md", "modbot", "sim_models", "firmware")
-
-
-def _run(cmd: list[str | Path], cwd: Path, env: dict[str, str]) -> str:
-    result = subprocess.run(
-        [str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=120, check=False
-    )
-    assert result.returncode == 0, f"{' '.join(map(str, cmd))} failed:\n{result.stdout}\n{result.stderr}"
-    return result.stdout
-
 
 def _offline_env() -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "PIP_", "VIRTUAL_ENV"))}
-    env.update(
-        PIP_NO_INDEX="1",
-        PIP_DISABLE_PIP_VERSION_CHECK="1",
-        PIP_NO_INPUT="1",
-        PIP_NO_CACHE_DIR="1",
-        RERUN_ANALYTICS="off",
-    )
-    return env
+    return clean_env(PIP_NO_INDEX="1", PIP_NO_CACHE_DIR="1")
 
 
 def _copy_sources(dest: Path, marker: str) -> None:
-    dest.mkdir()
-    for name in SOURCES:
-        src = ROOT / name
-        if src.is_dir():
-            shutil.copytree(src, dest / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-        else:
-            shutil.copyfile(src, dest / name)
+    copy_sources(dest)
     core = dest / "firmware" / "wave_core" / "modbot_wave.c"
     core.write_text(core.read_text() + f"/* {marker} */\n")
 
@@ -70,13 +43,7 @@ def test_modbot_firmware_works_from_an_installed_wheel(tmp_path: Path) -> None:
     marker = f"wheel-test-{uuid.uuid4().hex}"
     _copy_sources(tmp_path / "src", marker)
 
-    _run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-w", tmp_path / "dist", "."],
-        cwd=tmp_path / "src",
-        env=env,
-    )
-    wheels = list((tmp_path / "dist").glob("modbot-*.whl"))
-    assert len(wheels) == 1, wheels
+    wheel = build_wheel(tmp_path / "src", tmp_path / "dist")
 
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", venv], cwd=tmp_path, env=env)
@@ -86,7 +53,7 @@ def test_modbot_firmware_works_from_an_installed_wheel(tmp_path: Path) -> None:
     )
     (purelib / "_modbot_test_dependencies.pth").write_text("\n".join(site.getsitepackages()) + "\n")
     _run(
-        [sys.executable, "-m", "pip", "--python", python, "install", "--no-deps", "--no-index", wheels[0]],
+        [sys.executable, "-m", "pip", "--python", python, "install", "--no-deps", "--no-index", wheel],
         cwd=tmp_path,
         env=env,
     )
@@ -97,11 +64,37 @@ def test_modbot_firmware_works_from_an_installed_wheel(tmp_path: Path) -> None:
         [python, "-c", "import modbot.firmware.writer as f; print(f.FIRMWARE_SOURCE_DIR)"], cwd=work, env=env
     ).strip()
     assert Path(where).is_relative_to(purelib), where  # the wheel's copy, not the checkout's
+    shipped_config = _run(
+        [
+            python,
+            "-c",
+            "from modbot.hardware.dynamixel.config import load_hardware_config as load; "
+            "print(load('emerge_ax18a_u2d2').source)",
+        ],
+        cwd=work,
+        env=env,
+    ).strip()
+    assert Path(shipped_config).is_relative_to(purelib), shipped_config  # found by name in the wheel
 
     genome = Genome(rect(0, **{"+x": servo((0.5, 1.0, 0.0, 0.1), 0, **{"+x": servo((0.3, 1.0, 1.0, 0.0))})}))
     save_robot_file(robot_from_genome(genome), work / "robot.yaml")
     out = _run([venv / "bin" / "modbot", "firmware", "--robot", "robot.yaml", "--out", "fw"], cwd=work, env=env)
     assert "wrote" in out
+    out = _run(
+        [
+            venv / "bin" / "modbot",
+            "firmware",
+            "--robot",
+            "robot.yaml",
+            "--hardware",
+            "emerge_ax18a_u2d2",
+            "--out",
+            "fw2",
+        ],
+        cwd=work,
+        env=env,
+    )
+    assert "wrote" in out and "#define MODBOT_BAUD 1000000UL" in (work / "fw2/modbot_player/robot_params.h").read_text()
 
     player, bridge = work / "fw" / "modbot_player", work / "fw" / "modbot_bridge"
     assert {p.name for p in player.iterdir()} == {
