@@ -54,3 +54,21 @@ def build_wheel(src: Path, dist: Path) -> Path:
     wheels = list(dist.glob("modbot-*.whl"))
     assert len(wheels) == 1, wheels
     return wheels[0]
+
+
+def find_python(version: str) -> Path | None:
+    """An interpreter of this version (e.g. "3.13"): pythonX.Y on PATH if it runs, else pyenv's."""
+    candidates = [shutil.which(f"python{version}")]
+    candidates += sorted(str(p) for p in (Path.home() / ".pyenv" / "versions").glob(f"{version}.*/bin/python{version}"))
+    for candidate in candidates:
+        if candidate is None:
+            continue
+        probe = subprocess.run(
+            [candidate, "-c", "import sys; print('%d.%d' % sys.version_info[:2])"],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        if probe.returncode == 0 and probe.stdout.strip() == version:  # a pyenv shim may refuse to run
+            return Path(candidate)
+    return None
