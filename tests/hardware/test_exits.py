@@ -49,7 +49,10 @@ def _finish(proc: subprocess.Popen[str]) -> tuple[int, str]:
     except subprocess.TimeoutExpired:
         proc.kill()
         pytest.fail(f"the player did not stop:\n{proc.communicate()[1]}")
-    return proc.returncode, err
+    # A busy machine may make the player warn that its control rate dropped: load, not the exit
+    # under test, so that one warning is left out of the one-line check.
+    kept = [line for line in err.splitlines(keepends=True) if not line.startswith("modbot: warning: control rate")]
+    return proc.returncode, "".join(kept)
 
 
 def test_the_port_vanishing_mid_play_is_one_line_exit_4_naming_who_holds_torque(bench, tmp_path) -> None:  # type: ignore[no-untyped-def]
