@@ -22,9 +22,9 @@ import tempfile
 import traceback
 from collections.abc import Sequence
 
-from modbot import __version__
 from modbot.cli.parsing import ModbotParser, describe_commands
 from modbot.errors import ModbotError, one_line
+from modbot.version import __version__
 
 #: Subcommand modules under modbot.cli; each defines register(subparsers).
 COMMAND_MODULES: tuple[str, ...] = (
@@ -45,6 +45,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "calibrate",  # servo calibration on the bench: a servo profile
     "gap",  # the transfer log: measured distance against simulated fitness
     "firmware",  # Arduino sketch for untethered playback
+    "export",  # a run's tables as CSV or Parquet
 )
 
 #: Exit codes of every command (docs/cli.md).

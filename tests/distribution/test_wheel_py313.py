@@ -5,7 +5,9 @@ Python 3.13 virtual environment together with its dependencies at the versions C
 (constraints/py313.txt; from pip's cache or the index), and the README's way from a run to a
 robot is taken from a folder outside the checkout with that environment's `modbot`: a tiny
 `modbot evolve`, `modbot cells`, `modbot play CELL --sim`, and `modbot firmware` with the bench
-config named as in the README (`--hardware emerge_ax18a_u2d2`), which only the wheel can provide.
+config named as in the README (`--hardware emerge_ax18a_u2d2`), which only the wheel can provide;
+then the public API on that run (`modbot.open_run`, cells, history, a robot re-evaluated to the
+fitness the run recorded).
 
 Slow (a minute or more: the dependency install), so marked `slow`; the full suite on 3.11 runs
 it once in CI. Without a Python 3.13 it skips with the reason (fails with CI=true).
@@ -80,3 +82,14 @@ def test_readme_commands_from_the_wheel_on_python_313(venv313: Path, tmp_path: P
     assert "wrote" in out
     header = (work / "fw" / "modbot_player" / "robot_params.h").read_text()
     assert '#define MODBOT_SERVO_MODEL_NAME "AX-18A"' in header and "#define MODBOT_BAUD 1000000UL" in header
+
+    api = (
+        "import modbot\n"
+        "run = modbot.open_run('runs/w')\n"
+        f"robot = run.robot({cell!r})\n"
+        "print(run.status, len(run.cells()), len(run.history()) > 0,\n"
+        "      robot.recorded_fitness, robot.evaluate().fitness)\n"
+    )
+    status, n_cells, has_history, recorded, evaluated = run([venv313 / "python", "-c", api], work, env).split()
+    assert (status, int(n_cells), has_history) == ("finished", len(cells), "True")
+    assert float(evaluated) == float(recorded)  # the same simulation, deterministic
