@@ -30,6 +30,7 @@ HERE = Path(__file__).resolve().parent
 BOARD = HERE / "cortex_m3"
 T_END, DT = 22.0, 0.005  # a whole evaluation (SPEC §5), every 5 ms: 4401 instants
 TOLERANCE = 1e-6  # rad
+STRICT_C99 = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]  # as the host build in test_firmware.py
 QEMU = ["-M", "lm3s6965evb", "-cpu", "cortex-m3", "-nographic", "-monitor", "none", "-serial", "none"]
 
 # Three joints; the first saturates the upper clamp, the last the lower one, so the
@@ -53,12 +54,7 @@ def cross_compile(sketch: Path, out: Path) -> Path:
         gcc,
         "-mcpu=cortex-m3",
         "-mthumb",
-        "-std=c99",
-        "-O2",
-        "-Wall",
-        "-Wextra",
-        "-Werror",
-        "-pedantic",
+        *STRICT_C99,
         f"-I{sketch}",
         "--specs=rdimon.specs",  # newlib's semihosting syscalls
         "-nostartfiles",
