@@ -66,9 +66,7 @@ def test_readme_commands_from_the_wheel_on_python_313(venv313: Path, tmp_path: P
     )
     assert "run stored in runs/w" in out
 
-    cells = re.findall(
-        r"^\s+(\d+),(\d+)\s+[-\d.]+\s+\d+\s*$", run([modbot, "cells", "--run", "runs/w"], work, env), re.M
-    )
+    cells = re.findall(r"^\s+(\d+),(\d+)\s", run([modbot, "cells", "--run", "runs/w"], work, env), re.M)
     moving = [f"{m},{j}" for m, j in cells if int(j) > 0]
     assert moving, f"no cell with a joint in {cells}"
     cell = moving[0]
