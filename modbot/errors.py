@@ -34,6 +34,11 @@ class HardwareError(ModbotError):
 MAX_LINE = 400
 
 
+def counted(n: int, noun: str, plural: str | None = None) -> str:
+    """`n` and the noun in the number it takes: "1 generation", "2 generations", "0 runs"."""
+    return f"{n} {noun if n == 1 else (plural or noun + 's')}"
+
+
 def one_line(text: str, limit: int = MAX_LINE) -> str:
     """`text` as one line of at most `limit` characters (line breaks become spaces)."""
     flat = " ".join(str(text).splitlines()).strip()

@@ -10,6 +10,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
@@ -171,5 +172,6 @@ def module_histograms(runs: Mapping[str, Sequence[RunData]], kinds: Sequence[str
                 ax.set_ylabel(f"{display_name(alg)}\nfraction of population")
     sm = matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap)
     cax = fig.add_axes((right + 0.2 / width, 0.55 / height, 0.15 / width, 1 - 0.9 / height))
-    fig.colorbar(sm, cax=cax).set_label("Number of modules")
+    bar = fig.colorbar(sm, cax=cax, ticks=matplotlib.ticker.MaxNLocator(integer=True))  # counts: no 2.5
+    bar.set_label("Number of modules")
     return fig

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from modbot.analysis.loading import RunData, display_name
+from modbot.errors import counted
 from modbot.repertoire import cell_array, feasible_mask
 
 if TYPE_CHECKING:
@@ -147,7 +148,7 @@ def draw_heatmaps(data: Sequence[HeatmapData]) -> Figure:
             if r == 0:
                 title = f"{display_name(d.algorithm)}\n" + (d.no_data or f"seed {d.representative.seed}")
             else:
-                title = f"{display_name(d.algorithm)} ({d.n_runs} runs)"
+                title = f"{display_name(d.algorithm)} ({counted(d.n_runs, 'run')})"
             ax.set_title(title, fontsize=9)
             if r == 2:
                 ax.set_xlabel("m (non-movable modules)")

@@ -72,7 +72,9 @@ def band(runs: Sequence[RunData], metric: str, grid: np.ndarray) -> Band:
         empty = np.zeros(0)
         return Band(g, empty, empty, empty, len(runs))
     mean, low, high = mean_ci(samples)
-    return Band(g, mean, low, high, len(runs))
+    # every metric is >= 0 (a distance, a sum of distances, a fraction of cells): the t-interval
+    # of a few runs would reach below 0 (n = 2), a value no run can have
+    return Band(g, mean, np.maximum(low, 0.0), high, len(runs))
 
 
 def common_evaluations(runs: Sequence[RunData]) -> int:

@@ -24,7 +24,7 @@ from modbot.analysis.page import FigureEntry, MediaEntry, write_html, write_mark
 from modbot.analysis.statistics import Statistics, compute_statistics
 from modbot.analysis.tables import Table, runs_table, statistics_tables
 from modbot.analysis.transfer import report_section, transfer_figure
-from modbot.errors import ModbotError
+from modbot.errors import ModbotError, counted
 from modbot.storage import Skipped, is_run
 
 
@@ -189,7 +189,7 @@ def build_report(
 
     n_running = sum(not r.finished for r in runs)
     intro = [
-        f"{len(runs)} runs of {len(groups)} algorithm(s): "
+        f"{counted(len(runs), 'run')} of {counted(len(groups), 'algorithm')}: "
         + ", ".join(f"{display_name(a)} ({len(rs)})" for a, rs in groups.items())
         + ".",
         f"Curves are on a shared evaluation axis (each run as a step function of its generations' "
@@ -197,6 +197,10 @@ def build_report(
         f"are compared at {at} evaluations, the largest count every run reached.",
     ]
     intro += servo_lines
+    intro.append(
+        "The words used here (descriptors (m, j), repertoire, elite, coverage, QD-score, realised robot, "
+        "rect and servo modules) are explained in modbot's docs/glossary.md."
+    )
     if n_running:
         intro.append(
             f"{n_running} run(s) still in progress are included up to their last committed generation "

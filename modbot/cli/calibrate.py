@@ -46,13 +46,13 @@ def _calibrate(args: argparse.Namespace) -> int:
     from modbot.hardware.hardware_config import load_hardware_config
     from modbot.simulation.servo_bench import Load
 
+    if not args.ids:
+        raise ModbotError("say which servo to calibrate: --id N (or --id 1,2,3 for several, one after another)")
     if args.hardware is None:
         raise ConfigError(
             "a calibration needs the bench's limits: give --hardware CONFIG with speed_limit and torque_limit "
             "(docs/calibration.md)"
         )
-    if not args.ids:
-        raise ModbotError("say which servo to calibrate: --id N (or --id 1,2,3 for several, one after another)")
     if args.out.is_dir():
         raise ModbotError(f"--out {args.out} is a folder; give a file name such as {args.out}/servo-profile.yaml")
     config = load_hardware_config(args.hardware)
@@ -87,6 +87,9 @@ def _calibrate(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "calibrate",
+        usage="modbot calibrate --id N --hardware CONFIG --out PROFILE [--port PORT] [--load KG@M] [--seconds S]\n"
+        "                        [--ramp-speed RAD_S] [--fit-evaluations N]\n"
+        "       modbot calibrate --combine PROFILE [PROFILE ...] --out PROFILE",
         help="measure a servo on the bench and fit the simulated servo to it (a servo profile)",
         description="Bench identification of a servo: with the servo alone on the bench (unloaded, horn axis "
         "vertical; or with --load, a known mass hanging on an arm), play a safe sequence of holds, steps and "
@@ -107,13 +110,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         dest="ids",
         type=bench_args.id_list,
         default=None,
-        help="the servo(s) to calibrate: N, N,M,... or N-M, one after another (default: none; required)",
+        help="the servo(s) to calibrate: N, N,M,... or N-M, one after another (required to calibrate)",
     )
     p.add_argument(
         "--hardware",
         type=Path,
         default=None,
-        help="hardware config with speed_limit and torque_limit (default: none; required, a calibration "
+        help="hardware config with speed_limit and torque_limit (required to calibrate: a calibration "
         "refuses to run without the bench's limits)",
     )
     p.add_argument(

@@ -47,7 +47,7 @@ class CampaignDisplay:
         self.budget = sum(j.config.evaluations for j in jobs)
         self.lock = threading.Lock()
         self.n = len(jobs)
-        self.done: dict[int, int] = {}  # simulations counted per run (capped at its budget)
+        self.done: dict[int, int] = {}  # simulations counted per run (past its budget too)
         self.finished = 0
         self.stalled: list[str] = []
         self.bars: dict[int, tqdm] = {}
@@ -66,15 +66,22 @@ class CampaignDisplay:
     def _tag(self, index: int) -> str:
         return f"[{index + 1}/{self.n}] {self.jobs[index].label}"
 
+    def _expected(self) -> int:
+        """Simulations the campaign will have made: every run's budget, or what it has already
+        simulated past it (a generation is finished whole, so the last one overshoots)."""
+        return sum(max(j.config.evaluations, self.done.get(i, 0)) for i, j in enumerate(self.jobs))
+
     def _count(self, index: int, evaluations: int) -> None:
-        capped = min(evaluations, self.jobs[index].config.evaluations)
-        self.total.update(capped - self.done.get(index, 0))
-        self.done[index] = capped
+        self.done[index] = max(evaluations, self.done.get(index, 0))
+        self.total.total = self._expected()
+        self.total.update(sum(self.done.values()) - self.total.n)
         state = f"{len(self.bars)} running, {self.finished}/{self.n} done"
         self.total.set_postfix_str(state, refresh=False)
         elapsed = self.lines.due()
         if elapsed is not None:
-            self._say(f"campaign: {sum(self.done.values())}/{self.budget} simulations after {elapsed:.0f} s, {state}")
+            self._say(
+                f"campaign: {sum(self.done.values())}/{self._expected()} simulations after {elapsed:.0f} s, {state}"
+            )
 
     def _say(self, line: str, err: bool = True) -> None:
         self._tqdm.write(line, file=sys.stderr if err else sys.stdout)
@@ -93,8 +100,8 @@ class CampaignDisplay:
                 state = "starting" if event.resumed_from is None else f"resuming after generation {event.resumed_from}"
                 self._say(f"{self._tag(i)}: {state} (seed {job.seed}) -> {job.out}")
                 self.bars[i] = self._tqdm(
-                    total=job.config.evaluations,
-                    initial=min(event.evaluations, job.config.evaluations),
+                    total=max(job.config.evaluations, event.evaluations),
+                    initial=event.evaluations,
                     unit="eval",
                     desc=job.label,
                     disable=not self.enabled,
@@ -118,7 +125,9 @@ class CampaignDisplay:
     def _advance(self, i: int, evaluations: int) -> None:
         bar = self.bars.get(i)
         if bar is not None:
-            bar.update(min(evaluations, bar.total) - bar.n)
+            if evaluations > (bar.total or 0):  # the last generation overshoots the budget
+                bar.total = evaluations
+            bar.update(evaluations - bar.n)
         self._count(i, evaluations)
 
     def _end(self, i: int, event: Event) -> None:
@@ -323,7 +332,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "continue. Analyse the result with `modbot report OUT --out REPORT`.",
     )
     _common(p)
-    p.add_argument("--repetitions", type=int, default=30, help="runs per algorithm (default 30)")
+    p.add_argument(
+        "--repetitions",
+        type=int,
+        default=30,
+        help="runs per algorithm (default 30: with the paper's 100,000 "
+        "simulations per run about 306 core-hours, days on one machine; see docs/search.md)",
+    )
     p.set_defaults(func=_experiment)
     p = sub.add_parser(
         "sweep",

@@ -17,7 +17,7 @@ from modbot.cli import bench_args
 from modbot.cli.log_lines import LogLines
 from modbot.cli.parsing import ALGORITHM_CHOICES
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
-from modbot.errors import ConfigError, ModbotError
+from modbot.errors import ConfigError, ModbotError, counted
 
 if TYPE_CHECKING:  # the run's modules load when a run starts, not for --help
     from modbot.config.schema import RunConfig
@@ -170,6 +170,8 @@ class _ProgressBar:
 
         self.lines = lines or LogLines(enabled)
         self.budget = budget
+        if self.lines.log:  # a log hears at once that the run is under way, not after a first generation
+            print(f"{done}/{budget} simulations: started", file=sys.stderr, flush=True)
         self.bar = tqdm(
             total=budget,
             initial=done,
@@ -188,8 +190,17 @@ class _ProgressBar:
         self.bar.update(evaluations - self.bar.n)
 
     def evaluation(self, p: EvaluationProgress) -> None:
-        """One or more simulations finished."""
+        """One or more simulations finished: the bar moves; a log gets a line when one is due,
+        so a long generation (MAP-Elites' initial batch of 1,000 robots) is not silent."""
         self._advance(p.evaluations)
+        elapsed = self.lines.due()
+        if elapsed is not None:
+            print(
+                f"{p.evaluations}/{self.budget} simulations after {elapsed:.0f} s: gen {p.gen} "
+                f"{p.done}/{p.simulating} simulated",
+                file=sys.stderr,
+                flush=True,
+            )
 
     def __call__(self, p: Progress) -> None:
         """A generation was committed."""
@@ -246,11 +257,24 @@ def run_with_signals(
         signal.signal(signal.SIGTERM, old)
 
 
+def overshoot_note(initial: int, budget: int, done: int) -> str | None:
+    """Why a run simulates more robots than its budget, when its first generation alone does:
+    a generation is evaluated whole, and MAP-Elites' first one is its initial population."""
+    if done > 0 or initial <= budget:
+        return None
+    return (
+        f"the first generation is the initial population of {initial} random robots, evaluated whole, so this "
+        f"run simulates at least {initial} robots, more than its budget of {budget} (a smaller "
+        "'initial_population' in --config keeps it to the budget)"
+    )
+
+
 def print_summary(summary: RunSummary, out: Path, algorithm: str, seed: int) -> None:
     best = "none valid" if summary.best is None else f"{summary.best:.4f} m"
     print(
         f"{algorithm} seed {seed}: {summary.evaluations} evaluations (robots simulated) in "
-        f"{summary.generations} generations; {summary.reused} of {summary.children} children reused a result"
+        f"{counted(summary.generations, 'generation')}; {summary.reused} of "
+        f"{counted(summary.children, 'child', 'children')} reused a result"
     )
     print(
         f"  best fitness {best}, coverage {100 * summary.coverage:.1f}% ({summary.filled} cells), "
@@ -299,6 +323,9 @@ def _evolve(args: argparse.Namespace) -> int:
             )
             if config.evaluation.servo_profile is not None:
                 print(f"  servo: {config.evaluation.servo_profile.label()}", file=sys.stderr)
+            note = overshoot_note(config.initial_population, config.evaluations, run.evaluations)
+            if note:
+                print(f"  note: {note}", file=sys.stderr)
             try:
                 summary = run_with_signals(run, evaluator, progress=not args.quiet, also=live)
             finally:
@@ -365,7 +392,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         type=int,
         default=None,
         help="budget of simulations; a child identical to an evaluated robot reuses its result and is not "
-        "counted (default: the config's, the paper's 100000). With --resume, a larger N extends the run",
+        "counted. A generation is evaluated whole, so the last one may go past N; MAP-Elites' first generation "
+        "is its initial population of 1000 random robots, so with --evaluations 300 it simulates about 1,000 "
+        "(default: the config's, the paper's 100000, hours on a few cores). With --resume, a larger N extends "
+        "the run",
     )
     p.add_argument(
         "--seed", type=bench_args.seed, default=None, help="random seed, 0..2**32-1 (default: drawn and stored)"

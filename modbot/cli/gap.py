@@ -16,14 +16,14 @@ def _list(args: argparse.Namespace) -> int:
     from modbot.storage import read_measurements
     from modbot.storage.discovery import resolve_run
 
-    run = resolve_run(args.run)
+    run, why = (resolve_run(args.run), "") if args.run is not None else _last_measured_run()
     measurements = read_measurements(run)
     if not measurements:
-        print(f"{run}: no bench measurements yet (add one with: modbot gap add CELL --run {run} --measured METRES)")
+        print(f"{run}{why}: no bench measurements yet (add one with: modbot gap add CELL --run {run} --measured M)")
         return 0
     gaps = cell_gaps(measurements)
     trials = sum(g.trials for g in gaps)
-    print(f"bench log of {run}: {len(gaps)} robot(s), {trials} trial(s); simulated with the {run_servo_text(run)}")
+    print(f"bench log of {run}{why}: {len(gaps)} robot(s), {trials} trial(s); simulated with the {run_servo_text(run)}")
     rows = [[str(v) for v in g.row()[1:]] for g in gaps]
     header = HEADER[1:]
     widths = [max(len(h), *(len(r[k]) for r in rows)) for k, h in enumerate(header)]
@@ -36,6 +36,26 @@ def _list(args: argparse.Namespace) -> int:
     last = max(m.recorded for m in measurements)
     print(f"last measurement {dt.datetime.fromtimestamp(last).isoformat(timespec='minutes')}")
     return 0
+
+
+def _last_measured_run() -> tuple[Path, str]:
+    """The run `modbot gap` shows without --run, and why: the run under ./runs/ whose bench
+    log holds the latest measurement (so `gap add 3,2 --run R` then `gap` shows R), else the
+    newest run."""
+    from modbot.storage import read_measurements
+    from modbot.storage.bench_log import has_bench_log
+    from modbot.storage.discovery import DEFAULT_RUNS_ROOT, newest_run, runs_under
+
+    latest: dict[Path, float] = {}
+    for run in runs_under(DEFAULT_RUNS_ROOT):
+        if has_bench_log(run):
+            recorded = [m.recorded for m in read_measurements(run)]
+            if recorded:
+                latest[run] = max(recorded)
+    if latest:
+        run = max(latest, key=lambda r: (latest[r], str(r)))
+        return run, " (the run measured last under ./runs/; another with --run)"
+    return newest_run(DEFAULT_RUNS_ROOT), " (the newest run under ./runs/; another with --run)"
 
 
 def _add(args: argparse.Namespace) -> int:
@@ -88,7 +108,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "the measured distance (mean ± sd over trials) and their ratio. `modbot report` includes the table and "
         "a scatter plot when a bench log exists. Measure over the run's evaluation window (docs/calibration.md).",
     )
-    p.add_argument("--run", type=Path, default=None, metavar="DIR", help="the run (default: the newest under ./runs/)")
+    p.add_argument(
+        "--run",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="the run (default: the run under ./runs/ measured last, else the newest)",
+    )
     p.set_defaults(func=_list)
     actions = p.add_subparsers(dest="gap_command", metavar="add")
     add = actions.add_parser(

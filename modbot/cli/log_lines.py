@@ -9,6 +9,7 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable
+from typing import Any
 
 
 class LogLines:
@@ -41,3 +42,36 @@ class LogLines:
             return None
         self._last = now
         return now - self.started
+
+
+class CountBar:
+    """Progress of one long step counted in units (frames, runs): on a terminal a tqdm bar,
+    in a log a plain line ("video: 120/661 frames after 30 s") at most every 30 s (`LogLines`).
+    Called as on_progress(done, total); safe from several threads."""
+
+    def __init__(self, what: str, unit: str, lines: LogLines) -> None:
+        import threading
+
+        self.what, self.unit, self.lines = what, unit, lines
+        self.bar: Any = None
+        self._lock = threading.Lock()
+
+    def __call__(self, done: int, total: int) -> None:
+        with self._lock:
+            if self.lines.bars:
+                if self.bar is None:
+                    from tqdm import tqdm
+
+                    self.bar = tqdm(total=total, unit=self.unit, desc=self.what, file=sys.stderr, leave=False)
+                self.bar.total = total
+                self.bar.update(done - self.bar.n)
+                return
+            elapsed = self.lines.due()
+            if elapsed is not None:
+                print(f"{self.what}: {done}/{total} {self.unit}s after {elapsed:.0f} s", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        with self._lock:
+            if self.bar is not None:
+                self.bar.close()
+                self.bar = None

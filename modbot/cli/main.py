@@ -56,9 +56,11 @@ DESCRIPTION = """\
 Evolve modular robots in MuJoCo and play them on Dynamixel hardware.
 
 A robot is named the same way by every command that takes one (evaluate, export-mjcf,
-view, video, play, firmware): a genome file (.json), a robot file from `modbot assemble`
+view, video, play, pose, firmware): a genome file (.json), a robot file from `modbot assemble`
 (robot.yaml / .json), or a cell M,J of a run (--run DIR, default: the newest under ./runs/).
-Run `modbot COMMAND --help` for a command's options and defaults.
+Run `modbot COMMAND --help` for a command's options and defaults. The words the output
+uses (rect and servo modules, realised robot, descriptors (m, j), repertoire, coverage,
+QD-score, ...) are explained in docs/glossary.md.
 
 Exit codes: 0 done, 1 internal error (a bug), 2 bad input, 3 hardware problem, 4 the bus
 was lost, 130 interrupted."""

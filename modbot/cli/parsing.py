@@ -27,7 +27,8 @@ class HelpFormatter(argparse.HelpFormatter):
     """Descriptions keep their paragraphs (blank lines); every option's help ends with its default.
 
     A help text that already says "default" is left alone (it explains a computed default,
-    e.g. "default: the newest run under ./runs/"); flags (store_true) have none to show.
+    e.g. "default: the newest run under ./runs/"); flags (store_true) have none to show; a
+    --x/--no-x option names the one that is the default, not "True".
     """
 
     def _fill_text(self, text: str, width: int, indent: str) -> str:
@@ -36,6 +37,11 @@ class HelpFormatter(argparse.HelpFormatter):
 
     def _get_help_string(self, action: argparse.Action) -> str | None:
         text = action.help or ""
+        if isinstance(action, argparse.BooleanOptionalAction) and isinstance(action.default, bool):
+            # argparse < 3.14 appends "(default: True)"; name the option the default is instead
+            text = text.replace(" (default: %(default)s)", "")
+            on, off = (s for s in action.option_strings if s.startswith("--"))
+            return f"{text} (default: {on if action.default else off})"
         if "default" in text.lower() or action.default in (None, argparse.SUPPRESS):
             return text
         if isinstance(action, (argparse._StoreTrueAction, argparse._StoreFalseAction)):

@@ -169,7 +169,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         type=Path,
         default=None,
         help="hardware config (hardware_configs/*.yaml); its servo model is used for a cell "
-        "(default: the loader's defaults on --port with the robot file's servos)",
+        "(default: none: the robot file's servo IDs and model on --port at 1 Mbps, 50 Hz, "
+        "no bench calibration; see docs/hardware.md)",
     )
     p.add_argument("--sim", action="store_true", help="play through the MuJoCo backend instead of hardware")
     p.add_argument(

@@ -89,7 +89,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--hardware",
         type=Path,
         default=None,
-        help="hardware config (default: the loader's defaults on --port with the robot file's servos)",
+        help="hardware config (hardware_configs/*.yaml) "
+        "(default: none: the robot file's servo IDs and model on --port at 1 Mbps, 50 Hz, "
+        "no bench calibration; see docs/hardware.md)",
     )
     p.add_argument("--sim", action="store_true", help="render the poses to PNGs instead of moving servos")
     p.add_argument(

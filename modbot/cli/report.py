@@ -3,54 +3,45 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
+
+from modbot.cli import bench_args
+from modbot.cli.log_lines import CountBar, LogLines
+
+if TYPE_CHECKING:
+    from modbot.analysis.loading import RunData
+    from modbot.analysis.page import MediaEntry
 
 
 def _warn(msg: str) -> None:
     print(f"modbot: warning: {msg}", file=sys.stderr)
 
 
-class _ReadingBar:
-    """A progress bar over the stores being read, on a terminal only (logs stay clean)."""
-
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled
-        self.bar: Any = None
-
-    def __call__(self, done: int, total: int) -> None:
-        if not self.enabled:
-            return
-        if self.bar is None:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, unit="run", desc="reading runs", file=sys.stderr, leave=False)
-        self.bar.update(done - self.bar.n)
-        if done == total:
-            self.close()
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
-
-
 def _report(args: argparse.Namespace) -> int:
     from modbot.analysis.report import build_report  # matplotlib only when reporting
 
     t0 = time.perf_counter()
-    bar = _ReadingBar(not args.quiet and sys.stderr.isatty())
+    lines = LogLines(not args.quiet)  # a bar on a terminal, a plain line every 30 s in a log
+    bar = CountBar("reading runs", "run", lines)
+    gif_bar = CountBar("rendering GIFs", "frame", lines)
     media = None
     if args.gifs:
         from modbot.viewing.report_media import best_elite_gifs
 
-        media = best_elite_gifs
+        def media(runs: Sequence[RunData], fig_dir: Path, warn: Callable[[str], None]) -> list[MediaEntry]:
+            bar.close()
+            return best_elite_gifs(runs, fig_dir, warn, workers=args.workers, progress=gif_bar)
+
     try:
         rep = build_report(args.dirs, args.out, warn=_warn, progress=bar, media=media)
     finally:
         bar.close()
+        gif_bar.close()
     if not args.quiet:
         lost = sum(len(rs) for rs in rep.missing.values())
         no_data = f", {lost} with no data at {rep.at_evaluations} evaluations" if lost else ""
@@ -81,5 +72,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         action=argparse.BooleanOptionalAction,
         default=True,
         help="a short GIF of the best elite of each algorithm on the page (rendered off-screen)",
+    )
+    p.add_argument(
+        "--workers",
+        type=bench_args.integer("GIFs at once", lo=1, hi=64),
+        default=os.cpu_count() or 1,
+        help="GIFs rendered at once, each in its own process (default: one per core)",
     )
     p.set_defaults(func=_report)

@@ -82,7 +82,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "random",
         help="write a random robot genome",
-        description="Write a random genome (SPEC §3: size uniform in [1, 20], modules at random free "
+        description="Write a random genome (paper §III-A: size uniform in [1, 20], modules at random free "
         "sockets, random wave parameters) to a JSON genome file, and print what it realises as.",
     )
     p.add_argument("--seed", type=bench_args.seed, default=0, help="random seed, 0..2**32-1")

@@ -1,4 +1,4 @@
-"""`modbot show RUN`: one run's status, numbers and repertoire in the terminal."""
+"""`modbot show [RUN]`: one run's status, numbers and repertoire in the terminal."""
 
 from __future__ import annotations
 
@@ -43,7 +43,12 @@ def summary_lines(run_dir: Path) -> tuple[list[str], str]:
 
 
 def _show(args: argparse.Namespace) -> int:
-    lines, heat = summary_lines(args.run)
+    from modbot.storage.discovery import resolve_run
+
+    run = resolve_run(args.run)
+    lines, heat = summary_lines(run)
+    if args.run is None:  # say which run was picked, as `modbot gap` does
+        lines[0] += "  (the newest run under ./runs/; another with: modbot show RUN)"
     print("\n".join(lines))
     print("\nrepertoire (best fitness per cell)")
     print(heat)
@@ -57,5 +62,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         description="Print a run's status, evaluations, best fitness, coverage, "
         "QD-score and its repertoire as a coloured text heatmap.",
     )
-    p.add_argument("run", type=Path, metavar="RUN", help="a run folder (holding run.sqlite) or the file")
+    p.add_argument(
+        "run",
+        type=Path,
+        nargs="?",
+        default=None,
+        metavar="RUN",
+        help="a run folder (holding run.sqlite) or the file (default: the newest run under ./runs/)",
+    )
     p.set_defaults(func=_show)

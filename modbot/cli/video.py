@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from modbot.cli.log_lines import CountBar, LogLines
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.cli.view import robot_title
 from modbot.errors import ModbotError
@@ -30,7 +31,11 @@ def _video(args: argparse.Namespace) -> int:
     seconds = choice.settings.total if args.seconds is None else args.seconds
     spec = VideoSpec(seconds=seconds, fps=args.fps, width=width, height=height)
     title = robot_title(choice)
-    outcome = make_video(choice.robot.genome, choice.settings, spec, outputs, title)
+    frames = CountBar("video", "frame", LogLines(True))
+    try:
+        outcome = make_video(choice.robot.genome, choice.settings, spec, outputs, title, on_progress=frames)
+    finally:
+        frames.close()
     if not outcome.ok:
         raise NoRenderingError(f"no off-screen OpenGL to render with ({outcome.reason})")
     m = outcome.manifest
@@ -51,7 +56,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "OSMesa where EGL is missing): a camera tracking the root over a floor with a 10 cm grid, the "
         "root's path traced (grey in the warm-up, orange in the fitness window, a green dot where the "
         "window opened) and a caption with the robot, the time and the distance measured so far. MP4 "
-        '(H.264) needs the video extra: pip install "modbot[video]"; GIF needs nothing more.',
+        '(H.264) needs the video extra: pip install "modbot[video]"; GIF needs nothing more. Progress: a bar '
+        "on a terminal, a line every 30 s in a log.",
     )
     add_robot_arguments(p)
     p.add_argument("-o", "--output", type=Path, required=True, help="file to write: NAME.mp4 or NAME.gif")

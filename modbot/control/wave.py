@@ -1,7 +1,7 @@
 """The clamped wave controller, shared by the simulator, the hardware player and firmware tests.
 
 theta_i(t) = alpha_i * sin(omega_i * t + phi_i) + o_i, clamped to the joint range
-(paper eq. 1, SPEC §4). One vectorised function computes the setpoints of any number
+(paper eq. 1, §III-A). One vectorised function computes the setpoints of any number
 of joints at any number of times, so a whole rollout costs one numpy call.
 """
 

@@ -1,7 +1,7 @@
 """Generate the untethered-playback firmware: `robot_params.h` plus ready-to-build sketches.
 
 The board runs the same clamped wave controller as the simulator and `modbot play`
-(SPEC §4), written once in plain C (`firmware/wave_core/`). This module turns a robot's
+(paper §III-A, eq. 1), written once in plain C (`firmware/wave_core/`). This module turns a robot's
 joints (servo ID, wave parameters, calibration, limits) into the C header that the
 `modbot_player` sketch compiles in, and copies the sketches and the core next to each
 other, because the Arduino builder only compiles the files of the sketch's own folder.

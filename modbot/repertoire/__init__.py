@@ -1,4 +1,4 @@
-"""The repertoire and its cells: one home for the (m, j) grid of SPEC §6.
+"""The repertoire and its cells: one home for the (m, j) grid of paper §III-A, eq. 3.
 
 - cells: `Cell`, `feasible_cells`, `cell_count`, `is_feasible`, `infeasible_reason` (the one
   feasibility rule), `feasible_mask`, `cell_array`, `nearest_cells`, `parse_cell`,

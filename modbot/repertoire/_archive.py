@@ -1,4 +1,4 @@
-"""The repertoire: a grid over (m, j) keeping the best robot ever seen per cell (SPEC §6).
+"""The repertoire: a grid over (m, j) keeping the best robot ever seen per cell (paper §III-A, eq. 3).
 
 Every run has one. MAP-Elites searches from it; for the EA and NSGA-II it is the
 projection of every evaluated robot, as the paper does. The cells are read-only from the

@@ -1,4 +1,4 @@
-"""The cells of the repertoire: the (m, j) grid of SPEC §6 and its one feasibility rule.
+"""The cells of the repertoire: the (m, j) grid of paper §III-A, eq. 3 and its one feasibility rule.
 
 A cell is (m, j): m non-movable modules (the root Rect included, so m >= 1) and j >= 0
 joint modules; a robot has at most ``max_modules`` modules, so m + j <= max_modules.

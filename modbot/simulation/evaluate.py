@@ -1,4 +1,4 @@
-"""Fitness evaluation (SPEC §5): 2 s warm-up, then 20 s; fitness is the XY distance the
+"""Fitness evaluation (paper §III-A, Table III): 2 s warm-up, then 20 s; fitness is the XY distance the
 root travels between the two instants.
 
 The controller is open loop, so the setpoints of the whole rollout are computed in one

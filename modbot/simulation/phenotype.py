@@ -2,7 +2,7 @@
 
 Modules are placed breadth-first, children in socket order, with all joints at zero. A module is not realised —
 with its whole subtree — when it lies past the size or depth limit, or when its box
-would intersect an already placed module or the ground (SPEC §3). The descriptors
+would intersect an already placed module or the ground (paper §III-A). The descriptors
 (m, j) count the realised body.
 """
 

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from modbot.errors import StoreError
+from modbot.errors import StoreError, counted
 from modbot.repertoire import RunArchive
 from modbot.storage.run_store import RunStore
 from modbot.storage.schema import STORE_NAME
@@ -77,7 +77,7 @@ def resolve_run(run: Path | None, root: Path = DEFAULT_RUNS_ROOT) -> Path:
     """The run folder to use: `run` itself (or the folder of a `run.sqlite`), or the newest
     under root when run is None.
 
-    An experiment folder (runs below it, none in it) is refused with the list of its runs,
+    A folder of runs (an experiment, or ./runs/ itself) is refused with the list of its runs,
     because picking one silently would hide which repetition the robot came from.
     """
     if run is None:
@@ -91,7 +91,9 @@ def resolve_run(run: Path | None, root: Path = DEFAULT_RUNS_ROOT) -> Path:
     inner = runs_under(run)
     if inner:
         shown = ", ".join(str(p) for p in inner[:4]) + (", ..." if len(inner) > 4 else "")
-        raise NoRunError(f"{run} is an experiment with {len(inner)} runs; choose one with --run, e.g. {shown}")
+        raise NoRunError(
+            f"{run} is a folder of {counted(len(inner), 'run')}, not one run; choose one with --run, e.g. {shown}"
+        )
     raise NoRunError(f"{run}: no modbot run here (no {STORE_NAME})")
 
 

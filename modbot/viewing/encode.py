@@ -106,11 +106,19 @@ class GifWriter:
             self.path,
             save_all=True,
             append_images=rest,
-            duration=int(round(1000.0 / self.fps)),
+            duration=gif_durations(len(self._frames), self.fps),
             loop=0,
             optimize=False,
             disposal=1,
         )
+
+
+def gif_durations(n_frames: int, fps: float) -> list[int]:
+    """Per-frame delays (ms) that play n frames at fps exactly: a GIF stores delays in whole
+    centiseconds, so 15 fps (66.7 ms) alternates 70, 60, 70 ms; frame k ends at the 10 ms
+    nearest k + 1 frame periods, so the total is never more than 5 ms off."""
+    ends = [10 * round((k + 1) * 100.0 / fps) for k in range(n_frames)]
+    return [b - a for a, b in zip([0, *ends[:-1]], ends)]
 
 
 def open_writer(path: Path, fps: int, width: int, height: int) -> Mp4Writer | GifWriter:

@@ -11,7 +11,8 @@ import json
 import os
 import subprocess
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,40 +44,104 @@ def last_line(text: str) -> str:
     return lines[-1] if lines else "no output"
 
 
+#: A worker's progress line on stderr: "modbot-progress DONE TOTAL" (frames, pictures).
+PROGRESS_PREFIX = "modbot-progress "
+
+
+def report_progress(done: int, total: int) -> None:
+    """In a worker: tell the parent how far it is (read by `run_worker`'s on_progress)."""
+    print(f"{PROGRESS_PREFIX}{done} {total}", file=sys.stderr, flush=True)
+
+
+def parse_progress(line: str) -> tuple[int, int] | None:
+    """(done, total) of a progress line, None for any other line."""
+    if not line.startswith(PROGRESS_PREFIX):
+        return None
+    try:
+        done, total = (int(v) for v in line[len(PROGRESS_PREFIX) :].split())
+    except ValueError:
+        return None
+    return done, total
+
+
+def _run_once(
+    module: str, text: str, env: dict[str, str], timeout: float, on_progress: Callable[[int, int], None] | None
+) -> tuple[int | None, str, str]:
+    """One worker process: (exit code or None on timeout, stdout, stderr without progress lines);
+    progress lines go to on_progress as they come."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", module],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    out: list[str] = []
+    errors: list[str] = []
+    fired = threading.Event()
+
+    def _kill() -> None:
+        fired.set()
+        proc.kill()
+
+    timer = threading.Timer(timeout, _kill)
+    try:
+        assert proc.stdin is not None and proc.stdout is not None and proc.stderr is not None
+        reader = threading.Thread(target=lambda: out.append(proc.stdout.read() if proc.stdout else ""), daemon=True)
+        reader.start()
+        timer.start()
+        try:
+            proc.stdin.write(text)
+            proc.stdin.close()
+        except BrokenPipeError:  # the worker died at once; its stderr says why
+            pass
+        for line in proc.stderr:
+            progress = parse_progress(line)
+            if progress is None:
+                errors.append(line)
+            elif on_progress is not None:
+                on_progress(*progress)
+        code = proc.wait()
+        reader.join()
+    finally:
+        timer.cancel()
+        if proc.poll() is None:  # interrupted (Ctrl-C): the worker goes too
+            proc.kill()
+            proc.wait()
+    return (None if fired.is_set() else code), "".join(out), "".join(errors)
+
+
 def run_worker(
-    module: str, job: dict[str, Any], backends: Sequence[str] = BACKENDS, timeout: float = TIMEOUT_S
+    module: str,
+    job: dict[str, Any],
+    backends: Sequence[str] = BACKENDS,
+    timeout: float = TIMEOUT_S,
+    on_progress: Callable[[int, int], None] | None = None,
 ) -> WorkerOutcome:
     """Run `python -m module` with the job on stdin under each backend until one succeeds.
 
     Never raises for GL trouble: the outcome says what failed with each backend. A worker
-    that fails for a reason of its own (exit code 3: not a GL problem) is not retried.
+    that fails for a reason of its own (exit code 3: not a GL problem) is not retried. The
+    worker's progress lines (`report_progress`) reach on_progress while it runs.
     """
     text = json.dumps(job)
     failures = []
     for backend in backends_to_try(backends):
         env = dict(os.environ, MUJOCO_GL=backend, PYOPENGL_PLATFORM=backend)
-        try:
-            proc = subprocess.run(
-                [sys.executable, "-m", module],
-                input=text,
-                check=False,
-                capture_output=True,
-                text=True,
-                env=env,
-                timeout=timeout,
-            )
-        except subprocess.TimeoutExpired:
+        code, stdout, stderr = _run_once(module, text, env, timeout, on_progress)
+        if code is None:
             failures.append(f"{backend}: timed out after {timeout:.0f} s")
             continue
-        if proc.returncode == 0:
+        if code == 0:
             try:
-                result = json.loads(last_line(proc.stdout))
+                result = json.loads(last_line(stdout))
             except ValueError:
-                failures.append(f"{backend}: unreadable answer {last_line(proc.stdout)!r}")
+                failures.append(f"{backend}: unreadable answer {last_line(stdout)!r}")
                 continue
             return WorkerOutcome(backend, result if isinstance(result, dict) else {})
-        failures.append(f"{backend}: {last_line(proc.stderr)}")
-        if proc.returncode == WORKER_FAILED:
+        failures.append(f"{backend}: {last_line(stderr)}")
+        if code == WORKER_FAILED:
             break
     return WorkerOutcome(None, {}, "; ".join(failures))
 

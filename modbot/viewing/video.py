@@ -9,7 +9,7 @@ a missing encoder or an unwritable path is one line before anything is simulated
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -105,16 +105,19 @@ def make_video(
     outputs: Sequence[Path],
     title: str,
     backends: Sequence[str] | None = None,
+    on_progress: Callable[[int, int], None] | None = None,
 ) -> VideoOutcome:
     """Render the robot into every output (.mp4 / .gif); VideoError for a bad output, an
-    outcome with a reason when no OpenGL backend works."""
+    outcome with a reason when no OpenGL backend works. on_progress(frames done, frames)
+    follows the rendering."""
     if not outputs:
         raise VideoError("no output file given")
     for path in outputs:
         require_encoder(video_format(path))
     for path in outputs:
         _check_writable(path)
-    outcome = gl.run_worker(WORKER, video_job(genome, settings, spec, outputs, title), backends or BACKENDS)
+    job = video_job(genome, settings, spec, outputs, title)
+    outcome = gl.run_worker(WORKER, job, backends or BACKENDS, on_progress=on_progress)
     if not outcome.ok:
         for path in outputs:  # the empty files the writability check left
             if path.is_file() and path.stat().st_size == 0:

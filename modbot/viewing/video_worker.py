@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from modbot.viewing.gl import WORKER_FAILED
+from modbot.viewing.gl import WORKER_FAILED, report_progress
 
 
 def _camera_distance(phenotype: Any) -> float:
@@ -98,6 +98,7 @@ def render_video(job: dict[str, Any]) -> dict[str, Any]:
                 out = np.asarray(Image.alpha_composite(frame, layer).convert("RGB"))
                 for w in writers:
                     w.write(out)
+                report_progress(k + 1, n_frames)
                 if k in (0, n_frames - 1):
                     captions.append([title, *lines])
     finally:

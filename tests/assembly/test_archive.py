@@ -71,7 +71,7 @@ def test_no_runs(tmp_path: Path) -> None:
 def test_experiment_folder_names_its_runs(tmp_path: Path) -> None:
     exp = tmp_path / "exp"
     rep = _store(exp / "map-elites" / "rep-03")
-    with pytest.raises(NoRunError, match="is an experiment with 1 runs; choose one with --run") as info:
+    with pytest.raises(NoRunError, match="is a folder of 1 run, not one run; choose one with --run") as info:
         resolve_run(exp)
     assert str(rep) in str(info.value)
     assert resolve_run(rep) == rep

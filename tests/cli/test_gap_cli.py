@@ -97,3 +97,22 @@ def test_a_play_of_a_calibrated_run_keeps_its_servo_profile(tmp_path: Path) -> N
     assert played.servo_profile is not None and json.loads(played.servo_profile)["actuator"] == SLOW_SERVO.to_dict()
     r = run_main("gap", "--run", out)
     assert f"simulated with the calibrated profile {profile}" in r.stdout
+
+
+def test_gap_without_run_shows_the_run_measured_last_and_says_so(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    for name in ("a", "b"):
+        (tmp_path / "runs" / name).mkdir(parents=True)
+    measured = tiny_run(tmp_path / "runs" / "a", seed=2)
+    newer = tiny_run(tmp_path / "runs" / "b", seed=3)  # the newest run, never measured
+    monkeypatch.chdir(tmp_path)
+    cell = _cells(measured)[0][0]
+    assert run_main("gap", "add", cell, "--run", measured, "--measured", "0.3").returncode == 0
+    shown = run_main("gap")
+    assert shown.returncode == 0, shown.stderr
+    first = shown.stdout.splitlines()[0]
+    assert first.startswith(f"bench log of {Path('runs/a/run')} (the run measured last") and str(newer) not in first
+    show = run_main("show")  # `show` picks the newest run and names it
+    assert show.returncode == 0, show.stderr
+    assert "runs/b/run" in show.stdout.splitlines()[0] and "the newest run" in show.stdout.splitlines()[0]

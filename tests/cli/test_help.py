@@ -49,7 +49,7 @@ def test_every_command_has_a_description_and_every_option_a_help_with_its_defaul
             takes_value = action.option_strings and action.nargs != 0
             if takes_value and not action.required:
                 formatted = parser._get_formatter()._expand_help(action)  # what --help prints
-                if "default" not in formatted.lower():
+                if "default" not in formatted.lower() and "(required" not in formatted:
                     missing.append(f"{label}: help does not state the default")
         assert "usage: modbot" in help_text
     assert not missing, "\n".join(missing)
@@ -110,3 +110,32 @@ def test_config_show_errors_are_one_line(tmp_path: Path) -> None:
     bad.write_text("colour: blue\n")
     assert_one_line_error(run_main("config", "show", "ea", "--config", bad), "unknown key 'colour'")
     assert_one_line_error(run_main("config", "show"), "no algorithm given")
+
+
+def test_help_words_a_new_user_can_read(tmp_path: Path) -> None:
+    parsers = command_parsers(build_parser())
+    flat = {name: " ".join(p.format_help().split()) for name, p in parsers.items()}
+    for name, text in flat.items():
+        assert "(default: True)" not in text and "(default: False)" not in text, name
+        assert "SPEC " + "§" not in text, name
+    assert "(default: --gifs)" in flat["report"] and "(default: --steps)" in flat["assemble"]
+    for name in ("play", "pose"):
+        assert "loader" not in flat[name] and "robot file's servo IDs and model on --port" in flat[name]
+    top = " ".join(build_parser().format_help().split())
+    assert "view, video, play, pose, firmware" in top and "docs/glossary.md" in top
+    assert (Path(__file__).parents[2] / "docs" / "glossary.md").is_file()
+    # calibrate: the usage line shows what a calibration needs, and a missing --id is named as such
+    usage = parsers["calibrate"].format_usage()
+    assert "--id N --hardware CONFIG --out PROFILE" in usage and "[--id" not in usage
+    r = run_main("calibrate", "--out", tmp_path / "p.yaml")
+    assert_one_line_error(r, "--id N")
+    assert "--hardware" not in r.stderr
+    assert "[RUN]" in flat["show"] and "the newest run under ./runs/" in flat["show"]
+
+
+def test_no_file_cites_the_spec_outside_the_repository() -> None:
+    root = Path(__file__).parents[2]
+    files = [*root.glob("modbot/**/*.py"), *root.glob("docs/*.md"), *root.glob("tests/**/*.py"), root / "README.md"]
+    spec = "SPEC " + "§"  # so this file does not cite it either
+    citing = [str(f.relative_to(root)) for f in files if spec in f.read_text(encoding="utf-8")]
+    assert citing == [], "cite the paper or a docs page instead: " + ", ".join(citing)

@@ -1,4 +1,4 @@
-"""The shared wave controller (SPEC §4): bounce-back on hand-picked values, setpoints
+"""The shared wave controller (paper §III-A, eq. 1): bounce-back on hand-picked values, setpoints
 clamped to the joint range, vectorised shapes, and the closed form where not clamped."""
 
 from __future__ import annotations
@@ -23,7 +23,8 @@ from modbot.genome.operators import bounce_back
 
 
 def reference_bounce(v: float, lo: float, hi: float) -> float:
-    """SPEC §4's L(v), applied until the value is inside (a value more than one range out)."""
+    """The paper's bounce-back L(v) (§III-A, eq. 2), applied until the value is inside
+    (a value more than one range out)."""
     while not lo <= v <= hi:
         v = lo + (lo - v) if v < lo else hi - (v - hi)
     return v

@@ -34,7 +34,7 @@ needs_cc = pytest.mark.skipif(CC is None, reason="no host C compiler (cc/gcc/cla
 
 AX, XL = 1, 2  # modbot_family values in modbot_wave.h
 SETTINGS = {"protocol": 1.0, "baud": 1_000_000, "control_rate_hz": 50.0, "duration_s": 20.0, "model": "AX-18A"}
-T_END, DT = 22.0, 0.005  # a whole evaluation trajectory (SPEC §5), every 5 ms
+T_END, DT = 22.0, 0.005  # a whole evaluation trajectory (paper §III-A, Table III), every 5 ms
 
 
 def compile_harness(header: str, workdir: Path, core_dir: Path = CORE) -> Path:

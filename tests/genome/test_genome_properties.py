@@ -1,4 +1,4 @@
-"""Property-based tests of the genome operators (SPEC §3, §4): every operator keeps every
+"""Property-based tests of the genome operators (paper §III-A): every operator keeps every
 invariant, crossover conserves modules, each morphological mutation changes exactly one
 thing, operators are deterministic per seed and never mutate their inputs."""
 

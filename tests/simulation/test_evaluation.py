@@ -1,4 +1,4 @@
-"""Fitness evaluation (SPEC §5): a jointless robot stays put, a hand-built snake walks,
+"""Fitness evaluation (paper §III-A, Table III): a jointless robot stays put, a hand-built snake walks,
 evaluation is deterministic, 1,000 random robots simulate without crashing, and an
 unstable simulation gives an invalid result with a reason instead of an exception."""
 

@@ -66,7 +66,7 @@ def test_open_archive_uses_the_runs_grid(tmp_path: Path) -> None:
     archive = open_archive(write_store(tmp_path / "exp" / "me" / "rep-01"))
     assert archive.name == "me-rep-01" and archive.seed == 7 and archive.algorithm == "map-elites"
     assert archive.max_modules == 5 and archive.n_cells == 15 and sorted(archive.entries) == [(1, 0), (2, 1), (3, 2)]
-    with pytest.raises(NoRunError, match="is an experiment with 1 runs"):
+    with pytest.raises(NoRunError, match="is a folder of 1 run, not one run"):
         open_archive(tmp_path / "exp")
 
 

@@ -42,8 +42,11 @@ def rendering(tmp_path_factory: pytest.TempPathFactory) -> None:
 
 def test_the_video_measures_the_evaluations_fitness(rendering: None, tmp_path: Path) -> None:
     out = tmp_path / "walker.gif"
-    outcome = make_video(walker(), SHORT, VideoSpec(seconds=0.7, fps=20, width=160, height=120), [out], "the walker")
+    seen: list[tuple[int, int]] = []
+    spec = VideoSpec(seconds=0.7, fps=20, width=160, height=120)
+    outcome = make_video(walker(), SHORT, spec, [out], "the walker", on_progress=lambda k, n: seen.append((k, n)))
     assert outcome.ok, outcome.reason
+    assert seen == [(k, 15) for k in range(1, 16)]  # the worker's frames, as it renders them
     m = outcome.manifest
     expected = evaluate_phenotype(realise(walker()), SHORT).fitness
     assert m["fitness"] == pytest.approx(expected, rel=1e-9) and m["phase"] == "done"
@@ -69,6 +72,8 @@ def test_modbot_video_writes_mp4_and_gif_headless(rendering: None, tmp_path: Pat
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
     assert r.stdout.startswith("wrote g.mp4, g.gif: 11 frames, 1 s at 10 fps, 160x120")
+    assert "video: 1/11 frames after" in r.stderr  # stderr is a log here: plain lines, no bar
+    assert "%|" not in r.stderr and "modbot-progress" not in r.stderr
     with av.open(str(tmp_path / "g.mp4")) as container:
         stream = container.streams.video[0]
         frames = [f.to_ndarray(format="rgb24") for f in container.decode(stream)]
