@@ -1,9 +1,11 @@
 """Assembly instructions for the realised body: one step per module from the root, and a
 bill of materials.
 
-Modules are numbered 1, 2, ... in realisation order (breadth-first from the root), which is
-also a valid build order: every module's parent has a smaller number. Directions are named
-by module faces (+X, -Y, ...) in the module's own frame; see docs/assembly.md for the
+Steps follow realisation order (breadth-first from the root, children in socket order),
+which is also a valid build order: every module's parent comes before it. Every module has
+one name, the same in the text, the pictures and the robot file (`module_names`: a servo
+module by its Dynamixel ID, "ID 3"; a Rect module R1, R2, ..., R1 the root). Directions are
+named by module faces (+X, -Y, ...) in the module's own frame; see docs/assembly.md for the
 convention. Nothing here renders or writes files.
 """
 
@@ -14,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from modbot.assembly.robot_file import RobotFile
+from modbot.assembly.robot_file import RobotFile, module_names
 from modbot.genome.library import RECT, SERVO
 from modbot.simulation.phenotype import Phenotype, PlacedModule
 
@@ -37,25 +39,31 @@ def axis_name(v: np.ndarray) -> str:
     return ("+" if v[k] > 0 else "-") + "XYZ"[k]
 
 
-def module_name(pm: PlacedModule) -> str:
-    """ "module 1 (Rect)" or "servo module 3"."""
-    return f"servo module {pm.index + 1}" if pm.type == SERVO else f"module {pm.index + 1} (Rect)"
+#: Where an axis of the robot's frame (the root's: X forward, Z up) points, in words.
+_ROBOT_DIRECTION = {
+    "+Z": "up",
+    "-Z": "down",
+    "+X": "the front (+X)",
+    "-X": "the back (-X)",
+    "+Y": "the robot's left (+Y)",
+    "-Y": "the robot's right (-Y)",
+}
 
 
-def socket_words(parent: PlacedModule, socket: str) -> str:
-    """Where on the parent a child goes, in the words of the guide."""
+def socket_words(parent_type: str, socket: str, parent_name: str) -> str:
+    """Where on the parent (of that module type) a child goes, in the words of the guide."""
     face = socket.upper()
-    if parent.type == SERVO:
+    if parent_type == SERVO:
         if socket == "+x":
-            return f"the far end (+X) of {module_name(parent)}'s moving half"
+            return f"the far end (+X) of {parent_name}'s moving half"
         side = "horn" if socket == "+z" else "idler"
-        return f"the {face} side ({side} side) of {module_name(parent)}'s moving half"
-    return f"the {face} face of {module_name(parent)}"
+        return f"the {face} side ({side} side) of {parent_name}'s moving half"
+    return f"the {face} face of {parent_name}"
 
 
-def orientation_words(k: int, parent_number: int) -> str:
+def orientation_words(k: int, parent_name: str) -> str:
     """Orientation k as a turn about the connection axis, seen from the parent."""
-    seen = f"about the connection axis, seen from module {parent_number}"
+    seen = f"about the connection axis, seen from {parent_name}"
     return {
         0: "not turned (0°)",
         1: f"turned 90° clockwise {seen}",
@@ -69,9 +77,11 @@ class AssemblyStep:
     """One module to add. `number` is 1-based; `parent` is the parent's number (None: root)."""
 
     number: int
+    name: str  # the module's one name (guide, pictures, robot file): "ID 3", "R2"
     path: str
     type: str
     parent: int | None
+    parent_name: str | None
     socket: str | None
     orientation: int
     degrees: int
@@ -81,7 +91,8 @@ class AssemblyStep:
     reference_in_robot: str  # ... in the root's frame (the robot's frame)
     attach: str  # "attach its -X end (the fixed half) to the +X face of module 1 (Rect)"
     turn: str  # orientation in words and degrees
-    reference: str  # "its horn axis (+Z) points along module 1's -Y"
+    reference: str  # "its horn axis (+Z) points along R1's -Y"
+    horn: str | None = None  # a servo's horn side in the robot's frame: "up", "the robot's left (+Y)"
 
 
 @dataclass(frozen=True)
@@ -101,14 +112,18 @@ class AssemblyGuide:
 
     steps: tuple[AssemblyStep, ...]
     bom: BillOfMaterials
-    dropped: tuple[tuple[str, str], ...]
+    dropped: tuple[tuple[str, str], ...]  # genome path and reason, as realisation gives them
     robot: RobotFile
+    not_built: tuple[str, ...] = ()  # the same, in words a builder can find: "a Rect on the -Y face of ID 3 ..."
 
 
-def _step(pm: PlacedModule, modules: tuple[PlacedModule, ...], ids: dict[str, tuple[int, str]]) -> AssemblyStep:
+def _step(
+    pm: PlacedModule, modules: tuple[PlacedModule, ...], ids: dict[str, tuple[int, str]], names: list[str]
+) -> AssemblyStep:
     root = modules[0]
     ref_word, ref_axis = _REFERENCE[pm.type]
     in_robot = axis_name(root.rotation.T @ pm.rotation @ ref_axis)
+    horn = _ROBOT_DIRECTION[in_robot] if pm.type == SERVO else None
     servo_id, model = ids.get(pm.path, (None, None))
     if pm.parent is None:
         turn = (
@@ -118,8 +133,10 @@ def _step(pm: PlacedModule, modules: tuple[PlacedModule, ...], ids: dict[str, tu
         )
         return AssemblyStep(
             1,
+            names[0],
             pm.path,
             pm.type,
+            None,
             None,
             None,
             pm.orientation,
@@ -133,13 +150,16 @@ def _step(pm: PlacedModule, modules: tuple[PlacedModule, ...], ids: dict[str, tu
             "the robot's frame is this module's frame",
         )
     parent = modules[pm.parent]
+    parent_name = names[parent.index]
     assert pm.socket is not None
     in_parent = axis_name(parent.rotation.T @ pm.rotation @ ref_axis)
     return AssemblyStep(
         number=pm.index + 1,
+        name=names[pm.index],
         path=pm.path,
         type=pm.type,
         parent=parent.index + 1,
+        parent_name=parent_name,
         socket=pm.socket,
         orientation=pm.orientation,
         degrees=90 * pm.orientation,
@@ -147,10 +167,34 @@ def _step(pm: PlacedModule, modules: tuple[PlacedModule, ...], ids: dict[str, tu
         model=model,
         reference_in_parent=in_parent,
         reference_in_robot=in_robot,
-        attach=f"attach {_ATTACH_FACE[pm.type]} to {socket_words(parent, pm.socket)}",
-        turn=orientation_words(pm.orientation, parent.index + 1),
-        reference=f"{ref_word} points along module {parent.index + 1}'s {in_parent}",
+        attach=f"attach {_ATTACH_FACE[pm.type]} to {socket_words(parent.type, pm.socket, parent_name)}",
+        turn=orientation_words(pm.orientation, parent_name),
+        reference=f"{ref_word} points along {parent_name}'s {in_parent}",
+        horn=horn,
     )
+
+
+def not_built_words(robot: RobotFile, dropped: tuple[tuple[str, str], ...], names: dict[str, str]) -> list[str]:
+    """Each module of the genome that is not built, named by where it would have gone on a
+    module that is built ("a servo module on the -Y face of ID 3, with 2 modules on it: it
+    would intersect R2"), not by its genome path."""
+    out = []
+    for path, why in dropped:
+        parent_path, _, socket = path.rpartition("/")
+        node = robot.genome.node_at(path)
+        kind = "a servo module" if node.type == SERVO else "a Rect module"
+        parent_name = names.get(parent_path, parent_path or "the root")
+        on = socket_words(robot.genome.node_at(parent_path).type, socket, parent_name)
+        on = on.removeprefix("the ")
+        below = node.size() - 1
+        carried = f", with {below} module{'s' if below != 1 else ''} on it" if below else ""
+        if why.startswith("intersects module "):
+            other = why.removeprefix("intersects module ")
+            why = f"it would intersect {names.get('' if other == 'root' else other, other)}"
+        elif why == "intersects the ground":
+            why = "it would go into the ground"
+        out.append(f"{kind} on the {on}{carried}: {why} (genome path {path})")
+    return out
 
 
 def bill_of_materials(phenotype: Phenotype, robot: RobotFile) -> BillOfMaterials:
@@ -167,30 +211,38 @@ def assembly_guide(robot: RobotFile) -> AssemblyGuide:
     """The guide for the body the robot file's genome realises (dropped modules are listed, not built)."""
     phenotype = robot.phenotype()
     ids = {j.path: (j.servo_id, j.model) for j in robot.joints}
-    steps = tuple(_step(pm, phenotype.modules, ids) for pm in phenotype.modules)
-    return AssemblyGuide(steps, bill_of_materials(phenotype, robot), phenotype.dropped, robot)
+    names = module_names(phenotype, {j.path: j.servo_id for j in robot.joints})
+    steps = tuple(_step(pm, phenotype.modules, ids, names) for pm in phenotype.modules)
+    by_path = {pm.path: names[pm.index] for pm in phenotype.modules}
+    dropped = phenotype.dropped
+    return AssemblyGuide(
+        steps, bill_of_materials(phenotype, robot), dropped, robot, tuple(not_built_words(robot, dropped, by_path))
+    )
 
 
 # ---- pictures -------------------------------------------------------------------------
 #: How to read the pictures (under the overview in assembly.md).
 PICTURE_KEY = (
-    "In the pictures every servo module is labelled with its Dynamixel ID (ID 1, ID 2, ...) and "
-    "every Rect module with its module number; a servo's fixed half (its body, attached to the "
-    "parent by its -X end) and moving half (the bracket the horn turns, where its children go) "
-    "have two colours and a dark disc marks the horn side (+Z). The red, green and blue arrows are "
-    "the world's X, Y and Z axes; the orange arrow points to the robot's front (the root's +X face). "
-    "In a step picture the new module is red (its moving half lighter) and the face of its parent "
-    "it attaches to is named, e.g. +X of 1."
+    "In the pictures every module is labelled by its name, as in the steps: a servo module by its "
+    "Dynamixel ID (ID 1, ID 2, ...), a Rect module R1, R2, ... (R1 is the root). A servo's fixed "
+    "half (its body, attached to the parent by its -X end) and moving half (the bracket the horn "
+    "turns, where its children go) have two colours and a dark disc marks the horn side (+Z). The "
+    "red, green and blue arrows are the world's X, Y and Z axes; the orange arrow points to the "
+    "robot's front (the root's +X face). In a step picture the new module is red (its moving half "
+    "lighter), drawn a few centimetres out of its place, and the face of its parent it attaches to "
+    "is purple and named, e.g. +X of R1; each step is seen from the side that shows the new "
+    "module's horn and that face (the line under the title says from where)."
 )
 
 
 def step_title(step: AssemblyStep, total: int) -> str:
-    """ "Step 2 of 5: servo module 2 (ID 1) on the +X face of module 1" (a picture's title)."""
-    what = f"Rect module {step.number}" if step.type == RECT else f"servo module {step.number} (ID {step.servo_id})"
+    """ "Step 2 of 5: servo ID 1 on the +X face of R1, horn facing up" (a picture's title)."""
+    what = f"Rect {step.name}" if step.type == RECT else f"servo {step.name}"
     head = f"Step {step.number} of {total}: {what}"
+    horn = f", horn facing {step.horn}" if step.horn else ""
     if step.parent is None:
-        return f"{head}, the root (its +X face is the front)"
-    return f"{head} on the {str(step.socket).upper()} face of module {step.parent}"
+        return f"{head}, the root (its +X face is the front){horn}"
+    return f"{head} on the {str(step.socket).upper()} face of {step.parent_name}{horn}"
 
 
 def overview_title(guide: AssemblyGuide) -> str:
@@ -202,8 +254,8 @@ def overview_title(guide: AssemblyGuide) -> str:
 # ---- text -----------------------------------------------------------------------------
 def step_lines(step: AssemblyStep) -> list[str]:
     """The lines of one step (no trailing blank)."""
-    what = "Rect module" if step.type == RECT else f"servo module ({step.model}, Dynamixel ID {step.servo_id})"
-    head = f"Step {step.number}: module {step.number}, {what}"
+    what = "a Rect module" if step.type == RECT else f"a servo module ({step.model}, Dynamixel ID {step.servo_id})"
+    head = f"Step {step.number}: {step.name}, {what}"
     lines = [head, f"  {step.attach}"]
     if step.parent is None:
         if step.orientation:
@@ -211,6 +263,8 @@ def step_lines(step: AssemblyStep) -> list[str]:
     else:
         lines.append(f"  orientation {step.orientation}: {step.turn}")
         lines.append(f"  check: {step.reference} (in the robot's frame: {step.reference_in_robot})")
+    if step.horn is not None:
+        lines.append(f"  its horn (+Z, the dark disc in the pictures) faces {step.horn}")
     if step.servo_id == 1:
         lines.append("  give its servo Dynamixel ID 1 before mounting (a new servo already has ID 1)")
     elif step.servo_id is not None:
@@ -234,11 +288,11 @@ def id_map_lines(robot: RobotFile) -> list[str]:
     numbers = {pm.path: pm.index + 1 for pm in robot.phenotype().modules}
     lines = [
         "Servo IDs (joint order = the order `modbot play` drives them)",
-        "  ID  module  path        model    inverted  offset",
+        "  ID  step  path        model    inverted  offset",
     ]
     for j in robot.joints:
         lines.append(
-            f"  {j.servo_id:>2}  {numbers[j.path]:>6}  {j.path or '(root)':<10}  {j.model:<7}  "
+            f"  {j.servo_id:>2}  {numbers[j.path]:>4}  {j.path or '(root)':<10}  {j.model:<7}  "
             f"{str(j.inverted).lower():<8}  {j.offset:+.3f}"
         )
     return lines
@@ -263,7 +317,7 @@ def guide_text(guide: AssemblyGuide) -> str:
         lines += [*step_lines(step), ""]
     if guide.dropped:
         lines.append("Not built (in the genome but not in the realised body, as in simulation):")
-        lines += [f"  {path} ({why})" for path, why in guide.dropped]
+        lines += [f"  {words}" for words in guide.not_built]
         lines.append("")
     lines += id_map_lines(guide.robot)
     return "\n".join(lines) + "\n"
@@ -294,7 +348,7 @@ def guide_markdown(guide: AssemblyGuide, overview: str | None, step_pictures: di
             out += ["", f"![step {step.number}]({step_pictures[step.number]})"]
         out.append("")
     if guide.dropped:
-        out += ["## Not built", ""] + [f"- `{p}`: {why}" for p, why in guide.dropped] + [""]
+        out += ["## Not built", ""] + [f"- {words}" for words in guide.not_built] + [""]
     out += ["## Servo IDs", "", f"Saved with the genome in `{robot_file}` (read by `modbot play`).", "", "```"]
     out += [*id_map_lines(guide.robot), "```", ""]
     return "\n".join(out)

@@ -3,19 +3,22 @@
 Rendering runs in a child process (`modbot.assembly.render_worker`) once per backend try
 (`modbot.viewing.gl`): MUJOCO_GL from the environment if set, then EGL, then OSMesa. When
 none works the caller gets a reason instead of pictures, so the guide and robot file are
-still written. Each picture comes back with its manifest: what the worker drew where
-(labels, highlight, face names, axes, front arrow, legend), see render_worker.
+still written. Each picture comes back with its manifest: what the worker drew where and
+what of it the camera sees (labels, horns, the parent face, highlight, view, axes, front
+arrow, legend), see render_worker.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from modbot.assembly.robot_file import module_names
 from modbot.genome.io import genome_to_dict
 from modbot.genome.tree import Genome
+from modbot.simulation.phenotype import realise
 from modbot.viewing import gl
 
 BACKENDS: tuple[str, ...] = gl.BACKENDS
@@ -60,23 +63,25 @@ def render_pictures(
     servo_ids: Mapping[str, int] | None = None,
     width: int = 800,
     height: int = 600,
+    on_progress: Callable[[int, int], None] | None = None,
 ) -> RenderOutcome:
     """Render every picture with the first backend that works; never raises for GL trouble.
 
-    `servo_ids` (module path -> Dynamixel ID) labels servo modules with their IDs.
+    `servo_ids` (module path -> Dynamixel ID) names servo modules by their IDs, as the guide
+    and the robot file do (`module_names`); on_progress(pictures done, pictures) follows it.
     """
     if not pictures:
         return RenderOutcome(None, (), "nothing to render")
     job = {
         "genome": genome_to_dict(genome),
-        "servo_ids": dict(servo_ids or {}),
+        "names": module_names(realise(genome), servo_ids or {}),
         "width": width,
         "height": height,
         "pictures": [
             {"file": str(p.file), "modules": p.modules, "highlight": p.highlight, "title": p.title} for p in pictures
         ],
     }
-    outcome = gl.run_worker(WORKER, job, BACKENDS)
+    outcome = gl.run_worker(WORKER, job, BACKENDS, on_progress=on_progress)
     if not outcome.ok:
         return RenderOutcome(None, (), outcome.reason)
     manifests = tuple(m for m in outcome.result.get("manifests", []) if isinstance(m, dict))

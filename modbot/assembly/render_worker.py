@@ -1,22 +1,27 @@
 """Off-screen pictures of a robot, run in a child process by `modbot.assembly.render`.
 
-Reads one JSON job on stdin: {"genome": {...}, "servo_ids": {path: id}, "width": W,
+Reads one JSON job on stdin: {"genome": {...}, "names": [name per module], "width": W,
 "height": H, "pictures": [{"file": PATH, "modules": K, "highlight": I or null, "title": T}]}
-and writes one PNG per picture showing the first K realised modules, all from the same
-camera, with what a builder needs drawn on it:
+and writes one PNG per picture showing the first K realised modules, with what a builder
+needs drawn on it:
 
-- every module labelled at its centre: its Dynamixel ID for a servo module ("ID 3"), its
-  module number for a Rect ("2"), as in the guide;
-- a world axis triad (X red, Y green, Z blue) and an arrow for the robot's front (the root's
-  +X face);
-- in a step picture, the new module highlighted (red; its moving half lighter red) and the
-  face of its parent it attaches to named ("+X of 1");
-- servo modules' fixed and moving halves in two colours, the horn side (+Z) marked with a
-  dark disc, and a legend of all of it; the title of the step on top.
+- every module labelled by its one name (servo modules "ID 3", Rect modules "R2"), on a
+  part of it that is visible, labels never on top of each other (a leader line when moved);
+- in a step picture the new module highlighted (red; its moving half lighter red) and pulled
+  a few centimetres out of its place along the connection axis (an exploded view), so the
+  parent's face it attaches to shows, marked purple and named ("+X of R1");
+- servo modules' fixed and moving halves in two colours and the horn side (+Z) marked with
+  a dark disc;
+- world axes (X red, Y green, Z blue), an arrow for the robot's front, a legend and the title.
 
-Prints one JSON line {"written": [...], "manifests": [...]}: per picture, every label, the
-highlight, the face names, the axes, the front arrow and the legend entries with their
-pixel positions, so tests check what was drawn without reading pixels.
+Each step picture has its own view: of a ring of camera directions (the default front-right
+view first) the worker takes the first that shows the new module, its horn and its parent's
+face, judged from a segmentation render (MuJoCo's id colours: which geom every pixel
+shows), or the view that shows most of them. Prints one JSON line
+{"written": [...], "manifests": [...]}: per picture the view, every label (text, pixel
+position, the module pixels under it, visible or not), every horn and face drawn with the
+pixels of it the camera sees, the highlight, the axes, the front arrow and the legend, so
+tests check what a builder can see without reading pixels.
 """
 
 from __future__ import annotations
@@ -32,11 +37,57 @@ from modbot.viewing.gl import WORKER_FAILED
 HIGHLIGHT_RGBA = (0.92, 0.16, 0.10, 1.0)
 HIGHLIGHT_MOVING_RGBA = (1.0, 0.55, 0.48, 1.0)
 HORN_RGBA = (0.12, 0.12, 0.12, 1.0)
+FACE_RGBA = (0.78, 0.22, 0.88, 1.0)  # purple: no module has it
 AXIS_RGBA = {"X": (0.80, 0.10, 0.10, 1.0), "Y": (0.10, 0.60, 0.15, 1.0), "Z": (0.15, 0.30, 0.85, 1.0)}
 FRONT_RGBA = (0.98, 0.60, 0.05, 1.0)
 AXIS_LENGTH = 0.08
 HORN_RADIUS = 0.011
 HORN_HALF_THICKNESS = 0.0015
+FACE_HALF = 0.024  # the yellow mark on the parent's face: a 48 mm square, 1.6 mm thick
+FACE_HALF_THICKNESS = 0.0008
+#: How far a step's new module is pulled out of its place, along the connection axis (m).
+EXPLODE = 0.035
+#: Camera directions tried for a step, in order: (azimuth, elevation) in degrees; the first
+#: is the one view every picture used before. Elevation > 0 looks from below the floor,
+#: which is then not drawn.
+VIEWS: tuple[tuple[float, float], ...] = (
+    (135.0, -30.0),
+    (45.0, -30.0),
+    (-135.0, -30.0),
+    (-45.0, -30.0),
+    (90.0, -35.0),
+    (180.0, -35.0),
+    (-90.0, -35.0),
+    (0.0, -35.0),
+    (135.0, -65.0),
+    (-45.0, -65.0),
+    (45.0, -65.0),
+    (-135.0, -65.0),
+    (135.0, -8.0),
+    (45.0, -8.0),
+    (-135.0, -8.0),
+    (-45.0, -8.0),
+    (135.0, 25.0),
+    (45.0, 25.0),
+    (-135.0, 25.0),
+    (-45.0, 25.0),
+)
+#: Pixels of a part (in the full-size picture) below which it does not count as visible.
+MIN_PIXELS = 25
+SCORE_SIZE = (200, 150)  # the small segmentation renders a view is chosen with
+
+
+def view_name(azimuth: float, elevation: float) -> str:
+    """Where the camera stands, in the robot's words: "from the front-right, above"."""
+    a = np.radians(azimuth)
+    x, y = -np.cos(a), -np.sin(a)  # the camera sits opposite its viewing direction
+    ns = "front" if x > 0.38 else "back" if x < -0.38 else ""
+    ew = "left" if y > 0.38 else "right" if y < -0.38 else ""
+    side = "-".join(w for w in (ns, ew) if w)
+    height = "from below" if elevation > 0 else "from above" if elevation < -50 else "above" if elevation < -15 else ""
+    if height == "from above":
+        return f"from above, {side} side"
+    return f"from the {side}" + (f", {height}" if height else ", level")
 
 
 def _world_bounds(modules: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -64,17 +115,16 @@ def _decorations(full: Any) -> dict[str, Any]:
     }
 
 
-def _camera(mujoco: Any, model: Any, full: Any, deco: dict[str, Any]) -> Any:
-    """One camera for every picture: the whole final robot and its marks, from the front-left."""
+def _camera(mujoco: Any, model: Any, full: Any, deco: dict[str, Any], view: tuple[float, float]) -> Any:
+    """A camera on the whole final robot and its marks from the view's direction."""
     lo, hi = _world_bounds(full.modules)
     pts = np.array([lo, hi, deco["origin"], *deco["axes"].values(), deco["front"][1]])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     cam = mujoco.MjvCamera()
     mujoco.mjv_defaultFreeCamera(model, cam)
     cam.lookat[:] = (lo + hi) / 2.0
-    cam.distance = 0.95 * float(np.linalg.norm(hi - lo)) + 0.12
-    cam.azimuth = 135.0
-    cam.elevation = -30.0
+    cam.distance = 0.95 * float(np.linalg.norm(hi - lo)) + 0.12 + EXPLODE
+    cam.azimuth, cam.elevation = view
     return cam
 
 
@@ -99,20 +149,146 @@ def _add_horn_marks(mujoco: Any, spec: Any, partial: Any, lib: Any) -> list[int]
     return marked
 
 
+def _add_face_mark(mujoco: Any, spec: Any, parent: Any, socket: Any) -> None:
+    """A thin yellow square on the parent's face the new module attaches to (geom "face")."""
+    body = spec.body(f"m{parent.index}_moving" if parent.movable else f"m{parent.index}")
+    normal = np.asarray(socket.normal, dtype=float)
+    size = np.full(3, FACE_HALF)
+    size[int(np.argmax(np.abs(normal)))] = FACE_HALF_THICKNESS
+    geom = body.add_geom()
+    geom.name = "face"
+    geom.type = mujoco.mjtGeom.mjGEOM_BOX
+    geom.size = size.tolist()
+    geom.pos = (np.asarray(socket.position, dtype=float) + normal * FACE_HALF_THICKNESS).tolist()
+    geom.rgba = list(FACE_RGBA)
+    geom.contype = 0
+    geom.conaffinity = 0
+    geom.mass = 0.0
+
+
+def _module_geoms(mujoco: Any, model: Any, n: int) -> dict[str, Any]:
+    """Geom ids by what they show: each module's body geoms, each horn disc, the face mark."""
+
+    def gid(name: str) -> int:
+        return int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name))
+
+    bodies = {i: [g for g in (gid(f"m{i}"), gid(f"m{i}_fixed"), gid(f"m{i}_moving")) if g >= 0] for i in range(n)}
+    horns = {i: gid(f"m{i}_horn") for i in range(n) if gid(f"m{i}_horn") >= 0}
+    return {"bodies": bodies, "horns": horns, "face": gid("face"), "floor": gid("floor")}
+
+
+def segmentation(mujoco: Any, renderer: Any) -> np.ndarray:
+    """(H, W, 2) object id and type per pixel of the renderer's current scene (-1: nothing).
+
+    MuJoCo's own segmentation mode fails on the colours that multisampling blends at edges
+    (ids past the scene's end); this decodes the same id colours and drops those pixels."""
+    scn = renderer.scene
+    flags = scn.flags.copy()
+    scn.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+    scn.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+    try:
+        rgb = renderer.render().astype(np.int64)
+    finally:
+        scn.flags[:] = flags
+    segid = rgb[..., 0] + rgb[..., 1] * 256 + rgb[..., 2] * 65536
+    table = np.full((scn.ngeom + 1, 2), -1, dtype=np.int64)
+    for g in scn.geoms[: scn.ngeom]:
+        if 0 <= g.segid < scn.ngeom:  # decorations added to the scene by hand carry no valid segid
+            table[g.segid + 1] = (g.objid, g.objtype)
+    return table[np.where(segid <= scn.ngeom, segid, 0)]
+
+
+def _pixel_counts(mujoco: Any, seg: np.ndarray, ngeom: int) -> np.ndarray:
+    """Pixels per model geom id in a segmentation render."""
+    ids = seg[..., 0][seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)]
+    ids = ids[(ids >= 0) & (ids < ngeom)]
+    return np.bincount(ids, minlength=ngeom)
+
+
+def _visibility(counts: np.ndarray, geoms: dict[str, Any], scale: float) -> dict[str, Any]:
+    """Pixels (scaled to the full picture) of every module, horn and the face mark."""
+    modules = {i: float(sum(counts[g] for g in gs)) * scale for i, gs in geoms["bodies"].items()}
+    for i, g in geoms["horns"].items():
+        modules[i] += float(counts[g]) * scale
+    horns = {i: float(counts[g]) * scale for i, g in geoms["horns"].items()}
+    face = float(counts[geoms["face"]]) * scale if geoms["face"] >= 0 else None
+    return {"modules": modules, "horns": horns, "face": face}
+
+
+def _score(vis: dict[str, Any], highlight: int | None) -> tuple[int, int, float]:
+    """(needs met, parts visible, pixels of the least visible need): higher is better."""
+    needs = []
+    if highlight is not None:
+        needs.append(vis["modules"].get(highlight, 0.0))
+        if highlight in vis["horns"]:
+            needs.append(vis["horns"][highlight])
+        if vis["face"] is not None:
+            needs.append(vis["face"])
+    met = sum(v >= MIN_PIXELS for v in needs)
+    seen = sum(v >= MIN_PIXELS for v in vis["modules"].values()) + sum(v >= MIN_PIXELS for v in vis["horns"].values())
+    return met, seen, min(needs) if needs else 0.0
+
+
+def _set_floor(model: Any, geoms: dict[str, Any], view: tuple[float, float], rgba: np.ndarray) -> None:
+    """Draw the floor, unless the camera looks from below it."""
+    if geoms["floor"] >= 0:
+        model.geom_rgba[geoms["floor"]] = rgba
+        if view[1] > 0:
+            model.geom_rgba[geoms["floor"], 3] = 0.0
+
+
+def _choose_view(
+    mujoco: Any,
+    model: Any,
+    data: Any,
+    full: Any,
+    deco: dict[str, Any],
+    geoms: dict[str, Any],
+    highlight: int | None,
+    scale: float,
+) -> tuple[tuple[float, float], list[dict[str, Any]]]:
+    """The first view that shows every need and every part, else the best one; and the tries.
+    `scale`: pixels of the small render to pixels of the full picture."""
+    w, h = SCORE_SIZE
+    floor_rgba = model.geom_rgba[geoms["floor"]].copy() if geoms["floor"] >= 0 else None
+    tries: list[dict[str, Any]] = []
+    best: tuple[tuple[int, int, float], tuple[float, float]] | None = None
+    total_parts = len(geoms["bodies"]) + len(geoms["horns"])
+    with mujoco.Renderer(model, h, w) as renderer:
+        for view in VIEWS:
+            if floor_rgba is not None:
+                _set_floor(model, geoms, view, floor_rgba)
+            renderer.update_scene(data, _camera(mujoco, model, full, deco, view))
+            counts = _pixel_counts(mujoco, segmentation(mujoco, renderer), model.ngeom)
+            score = _score(_visibility(counts, geoms, scale), highlight)
+            tries.append({"azimuth": view[0], "elevation": view[1], "needs_met": score[0], "parts_seen": score[1]})
+            if best is None or score[:2] > best[0][:2]:
+                best = (score, view)
+            needs = 0 if highlight is None else 1 + int(highlight in geoms["horns"]) + int(geoms["face"] >= 0)
+            if score[0] == needs and score[1] == total_parts:
+                break
+    if floor_rgba is not None:
+        model.geom_rgba[geoms["floor"]] = floor_rgba
+    assert best is not None
+    return best[1], tries
+
+
 def _legend_entries(partial: Any, highlight: int | None) -> list[tuple[str, tuple[float, ...]]]:
     from modbot.genome.library import RECT, SERVO, load_library
 
     lib = load_library()
     entries: list[tuple[str, tuple[float, ...]]] = []
     if any(pm.type == RECT for pm in partial.modules):
-        entries.append(("Rect module, labelled with its module number", lib[RECT].rgba))
+        entries.append(("Rect module, labelled R1, R2, ... (R1: the root)", lib[RECT].rgba))
     if any(pm.type == SERVO for pm in partial.modules):
         servo = lib[SERVO]
-        entries.append(("servo: fixed half (body, -X end to its parent), labelled ID n", servo.rgba))
+        entries.append(("servo: fixed half (body, -X end to its parent), labelled by its ID", servo.rgba))
         entries.append(("servo: moving half (bracket: children attach here)", servo.moving_rgba or servo.rgba))
         entries.append(("horn side (+Z, the joint axis)", HORN_RGBA))
     if highlight is not None:
-        entries.append(("the module added in this step", HIGHLIGHT_RGBA))
+        entries.append(("the module added in this step, pulled out of its place", HIGHLIGHT_RGBA))
+        if partial.modules[highlight].parent is not None:
+            entries.append(("the face of its parent it attaches to", FACE_RGBA))
     entries.append(("X, Y, Z: world axes; arrow: the robot's front (root +X)", FRONT_RGBA))
     return entries
 
@@ -134,78 +310,174 @@ def _draw_legend(draw: Any, entries: list[tuple[str, tuple[float, ...]]], height
     return out
 
 
+class _Placer:
+    """Label boxes that never overlap: each new label goes at its anchor or the nearest free
+    spot of a ring around it (then a leader line shows what it names)."""
+
+    OFFSETS = [(0, 0)] + [
+        (round(r * np.cos(a)), round(r * np.sin(a)))
+        for r in (26, 44, 64, 88)
+        for a in np.radians([-90, 90, 0, 180, -45, -135, 45, 135])
+    ]
+
+    def __init__(self, draw: Any, width: int, height: int, reserved: list[tuple[float, float, float, float]]) -> None:
+        self.draw, self.width, self.height = draw, width, height
+        self.boxes = list(reserved)
+
+    def place(
+        self, anchor: tuple[float, float], text: str, size: int, beside: bool = False
+    ) -> tuple[tuple[float, float], bool]:
+        from modbot.viewing.overlay import text_size
+
+        w, h = text_size(self.draw, text, size)
+        pad = max(3, size // 4)
+        bw, bh = w + 2 * pad + 2, h + 2 * pad + 2
+        for dx, dy in self.OFFSETS[1:] if beside else self.OFFSETS:
+            cx, cy = anchor[0] + dx, anchor[1] + dy
+            box = (cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2)
+            inside = box[0] >= 0 and box[1] >= 0 and box[2] <= self.width and box[3] <= self.height
+            if inside and not any(_overlap(box, b) for b in self.boxes):
+                self.boxes.append(box)
+                return (cx, cy), (dx, dy) != (0, 0)
+        cx, cy = anchor  # nowhere free: at its anchor, and the manifest says it overlaps
+        self.boxes.append((cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2))
+        return (cx, cy), False
+
+
+def _overlap(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def _visible_spot(mask: np.ndarray, target: np.ndarray) -> tuple[float, float] | None:
+    """The pixel of mask nearest to target (x, y), or None when mask is empty."""
+    ys, xs = np.nonzero(mask)
+    if not len(xs):
+        return None
+    if np.isfinite(target).all():
+        k = int(np.argmin((xs - target[0]) ** 2 + (ys - target[1]) ** 2))
+    else:
+        k = len(xs) // 2
+    # a little into the part, not on its edge: the median of the mask pixels near that one
+    near = (np.abs(xs - xs[k]) < 14) & (np.abs(ys - ys[k]) < 14)
+    return float(np.median(xs[near])), float(np.median(ys[near]))
+
+
 def _overlay(
     pixels: np.ndarray,
+    seg: np.ndarray,
     camera: Any,
     partial: Any,
     pic: dict[str, Any],
-    ids: dict[str, int],
+    names: list[str],
+    geoms: dict[str, Any],
     deco: dict[str, Any],
-    horns: list[int],
+    view: tuple[float, float],
+    mujoco: Any,
 ) -> tuple[Any, dict[str, Any]]:
-    """Labels, face name, axis names, legend and title on the rendered picture."""
+    """Labels, face name, axis names, legend and title on the rendered picture, placed where
+    the segmentation render says each part is visible."""
     from PIL import Image, ImageDraw
 
-    from modbot.genome.library import SERVO, load_library
+    from modbot.genome.library import SERVO
     from modbot.viewing.overlay import label, to_rgb
 
-    lib = load_library()
     image = Image.fromarray(pixels).convert("RGBA")
+    width, height = image.size
     layer = Image.new("RGBA", image.size, (0, 0, 0, 0))
     draw = ImageDraw.Draw(layer)
     highlight = pic.get("highlight")
-    labels, faces = [], []
+    title = str(pic.get("title") or "")
+    subtitle = f"seen {view_name(*view)}" + (
+        f"; the new module is drawn {100 * EXPLODE:.1f} cm out of its place" if highlight is not None else ""
+    )
+    legend_entries = _legend_entries(partial, highlight)
+    legend_h = (len(legend_entries)) * 23 + 24
+    reserved = [(0.0, 0.0, float(width), 52.0), (0.0, float(height - legend_h), 430.0, float(height))]
+    placer = _Placer(draw, width, height, reserved)
+    objid, objtype = seg[..., 0], seg[..., 1]
+    is_geom = objtype == int(mujoco.mjtObj.mjOBJ_GEOM)
+
+    def mask_of(ids: list[int]) -> np.ndarray:
+        return is_geom & np.isin(objid, ids) if ids else np.zeros(objid.shape, bool)
+
+    def tag(
+        anchor: tuple[float, float],
+        text: str,
+        size: int,
+        colour: tuple[int, int, int],
+        fill: Any,
+        beside: bool = False,
+    ) -> list[float]:
+        spot, moved = placer.place(anchor, text, size, beside)
+        if moved:
+            draw.line([anchor, spot], fill=(*colour, 255), width=2)
+            draw.ellipse((anchor[0] - 3, anchor[1] - 3, anchor[0] + 3, anchor[1] + 3), fill=colour)
+        label(draw, spot, text, size=size, fill=fill, outline=colour)
+        return [float(spot[0]), float(spot[1])]
+
+    labels, horns, faces = [], [], []
     centres = camera.project(np.array([pm.position for pm in partial.modules]))
-    for pm, xy in zip(partial.modules, centres):
-        servo = pm.type == SERVO
-        text = f"ID {ids[pm.path]}" if servo and pm.path in ids else str(pm.index + 1)
-        new = highlight == pm.index
-        label(
-            draw,
-            (xy[0], xy[1]),
-            text,
-            fill=(255, 240, 235) if new else (255, 255, 255),
-            outline=to_rgb(HIGHLIGHT_RGBA) if new else (30, 30, 30),
+    order = sorted(range(len(partial.modules)), key=lambda i: (i != highlight, i))  # the new one placed first
+    for i in order:
+        pm, xy = partial.modules[i], centres[i]
+        ids = geoms["bodies"][i] + ([geoms["horns"][i]] if i in geoms["horns"] else [])
+        mask = mask_of(ids)
+        seen = int(mask.sum())
+        spot = _visible_spot(mask, xy) if seen >= MIN_PIXELS else None
+        anchor = spot if spot is not None else (float(xy[0]), float(xy[1]))
+        new = highlight == i
+        at = tag(
+            anchor,
+            names[i],
+            15,
+            to_rgb(HIGHLIGHT_RGBA) if new else (30, 30, 30),
+            (255, 240, 235) if new else (255, 255, 255),
         )
         labels.append(
             {
-                "module": pm.index + 1,
-                "kind": "servo" if servo else "rect",
-                "text": text,
-                "servo_id": ids.get(pm.path) if servo else None,
-                "xy": [float(xy[0]), float(xy[1])],
+                "module": i + 1,
+                "name": names[i],
+                "text": names[i],
+                "kind": "servo" if pm.type == SERVO else "rect",
+                "xy": at,
+                "anchor": [float(anchor[0]), float(anchor[1])],
+                "pixels": seen,
+                "visible": seen >= MIN_PIXELS,
             }
         )
+    labels.sort(key=lambda lab: int(str(lab["module"])))
+    for i, g in sorted(geoms["horns"].items()):
+        mask = mask_of([g])
+        seen = int(mask.sum())
+        horn = {"module": i + 1, "name": names[i], "pixels": seen, "visible": seen >= MIN_PIXELS}
+        if i == highlight and seen >= MIN_PIXELS:  # the new servo's horn is pointed at
+            spot = _visible_spot(mask, np.array([np.nan, np.nan]))
+            assert spot is not None
+            horn["xy"] = tag(spot, "horn", 12, (20, 20, 20), (235, 235, 235), beside=True)
+        horns.append(horn)
     if highlight is not None and partial.modules[highlight].parent is not None:
         new = partial.modules[highlight]
         parent = partial.modules[new.parent]
-        socket = lib[parent.type].socket(str(new.socket))
-        face = parent.position + parent.rotation @ socket.position
-        face_xy, parent_xy, robot_xy = camera.project(
-            np.array([face, parent.position, np.mean([p.position for p in partial.modules], axis=0)])
-        )
-        # beside the joint, not over the new module: across the socket normal's image,
-        # on the side away from the rest of the robot
-        normal = face_xy - parent_xy
-        side = np.array([-normal[1], normal[0]])
-        if not np.isfinite(side).all() or np.linalg.norm(side) < 1.0:
-            side = np.array([-1.0, -1.0])
-        if np.dot(side, face_xy - robot_xy) < 0:
-            side = -side
-        spot = face_xy + 90.0 * side / np.linalg.norm(side)
-        text = f"{str(new.socket).upper()} of {parent.index + 1}"
-        draw.line([tuple(face_xy), tuple(spot)], fill=(*to_rgb(HIGHLIGHT_RGBA), 255), width=2)
-        r = 4
-        draw.ellipse((face_xy[0] - r, face_xy[1] - r, face_xy[0] + r, face_xy[1] + r), fill=to_rgb(HIGHLIGHT_RGBA))
-        label(draw, (spot[0], spot[1]), text, size=14, fill=(255, 250, 220), outline=to_rgb(HIGHLIGHT_RGBA))
+        mask = mask_of([geoms["face"]])
+        seen = int(mask.sum())
+        spot = _visible_spot(mask, np.array([np.nan, np.nan]))
+        if spot is None:
+            centre = camera.project(parent.position[None])[0]
+            spot = (float(centre[0]), float(centre[1]))
+        anchor = spot
+        text = f"{str(new.socket).upper()} of {names[parent.index]}"
+        at = tag((anchor[0], anchor[1]), text, 14, to_rgb(FACE_RGBA), (250, 235, 255), beside=True)
         faces.append(
             {
                 "module": parent.index + 1,
+                "name": names[parent.index],
                 "face": str(new.socket).upper(),
                 "for_module": new.index + 1,
                 "text": text,
-                "xy": [float(face_xy[0]), float(face_xy[1])],
-                "label_xy": [float(spot[0]), float(spot[1])],
+                "xy": [float(anchor[0]), float(anchor[1])],
+                "label_xy": at,
+                "pixels": seen,
+                "visible": seen >= MIN_PIXELS,
             }
         )
     axes = []
@@ -218,25 +490,41 @@ def _overlay(
     _start, end, direction = deco["front"]
     front_xy = camera.project(end[None])[0]
     label(draw, (front_xy[0], front_xy[1] - 14), "front", size=13, fill=(255, 248, 230), outline=to_rgb(FRONT_RGBA))
-    legend = _draw_legend(draw, _legend_entries(partial, highlight), image.size[1])
-    title = str(pic.get("title") or "")
+    legend = _draw_legend(draw, legend_entries, height)
     if title:
-        label(draw, (image.size[0] / 2, 18), title, size=15, fill=(255, 255, 255), outline=(120, 120, 120))
+        label(draw, (width / 2, 16), title, size=15, fill=(255, 255, 255), outline=(120, 120, 120))
+    label(draw, (width / 2, 40), subtitle, size=12, fill=(245, 245, 245), outline=(160, 160, 160))
     manifest = {
         "file": pic["file"],
         "modules": len(partial.modules),
         "title": title,
+        "subtitle": subtitle,
+        "view": {"azimuth": view[0], "elevation": view[1], "name": view_name(*view)},
         "labels": labels,
+        "horns": horns,
         "highlight": None
         if highlight is None
         else {"module": highlight + 1, "rgba": list(HIGHLIGHT_RGBA), "geoms": pic.get("_highlight_geoms", [])},
         "faces": faces,
         "axes": axes,
         "front": {"xy": [float(front_xy[0]), float(front_xy[1])], "direction": [float(v) for v in direction]},
-        "horn_marks": horns,
+        "horn_marks": [h["module"] for h in horns],
         "legend": legend,
+        "exploded": EXPLODE if highlight is not None else 0.0,
     }
     return Image.alpha_composite(image, layer).convert("RGB"), manifest
+
+
+def _explode(model: Any, partial: Any, highlight: int, lib: Any, mujoco: Any) -> None:
+    """Pull the new module out of its socket along the connection axis (its body's position
+    is in its parent body's frame, which is the parent module's frame)."""
+    new = partial.modules[highlight]
+    if new.parent is None:
+        return
+    parent = partial.modules[new.parent]
+    normal = np.asarray(lib[parent.type].socket(str(new.socket)).normal, dtype=float)
+    bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"m{highlight}")
+    model.body_pos[bid] += EXPLODE * normal
 
 
 def render_job(job: dict[str, Any]) -> dict[str, Any]:
@@ -246,16 +534,18 @@ def render_job(job: dict[str, Any]) -> dict[str, Any]:
     from modbot.genome.library import load_library
     from modbot.simulation.builder import build_spec
     from modbot.simulation.phenotype import Phenotype, realise
+    from modbot.viewing.gl import report_progress
     from modbot.viewing.overlay import Camera
     from modbot.viewing.scene import add_segment
 
     lib = load_library()
     full = realise(genome_from_dict(job["genome"]))
-    ids = {str(k): int(v) for k, v in (job.get("servo_ids") or {}).items()}
+    names = [str(n) for n in job.get("names") or [str(pm.index + 1) for pm in full.modules]]
     width, height = int(job["width"]), int(job["height"])
+    scale = (width * height) / (SCORE_SIZE[0] * SCORE_SIZE[1])
     deco = _decorations(full)
     written, manifests = [], []
-    for pic in job["pictures"]:
+    for n_done, pic in enumerate(job["pictures"]):
         k = int(pic["modules"])
         partial = Phenotype(full.modules[:k], ())  # breadth-first: parents come first
         spec = build_spec(partial)
@@ -264,21 +554,30 @@ def render_job(job: dict[str, Any]) -> dict[str, Any]:
         spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
         spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
         spec.visual.quality.shadowsize = 2048
-        horns = _add_horn_marks(mujoco, spec, partial, lib)
-        model = spec.compile()
+        _add_horn_marks(mujoco, spec, partial, lib)
         highlight = pic.get("highlight")
+        new = None if highlight is None else partial.modules[highlight]
+        if new is not None and new.parent is not None:
+            parent = partial.modules[new.parent]
+            _add_face_mark(mujoco, spec, parent, lib[parent.type].socket(str(new.socket)))
+        model = spec.compile()
+        geoms = _module_geoms(mujoco, model, k)
         if highlight is not None:
-            geoms = []
+            painted = []
             for suffix, rgba in (("", HIGHLIGHT_RGBA), ("_fixed", HIGHLIGHT_RGBA), ("_moving", HIGHLIGHT_MOVING_RGBA)):
                 gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"m{highlight}{suffix}")
                 if gid >= 0:
                     model.geom_rgba[gid] = rgba
-                    geoms.append(f"m{highlight}{suffix}")
-            pic = {**pic, "_highlight_geoms": geoms}
+                    painted.append(f"m{highlight}{suffix}")
+            pic = {**pic, "_highlight_geoms": painted}
+            _explode(model, partial, highlight, lib, mujoco)
         data = mujoco.MjData(model)
         mujoco.mj_forward(model, data)
+        view, _tries = _choose_view(mujoco, model, data, full, deco, geoms, highlight, scale)
+        if geoms["floor"] >= 0:
+            _set_floor(model, geoms, view, model.geom_rgba[geoms["floor"]].copy())
         with mujoco.Renderer(model, height, width) as renderer:
-            renderer.update_scene(data, _camera(mujoco, model, full, deco))
+            renderer.update_scene(data, _camera(mujoco, model, full, deco, view))
             scn = renderer.scene
             for name, tip in deco["axes"].items():
                 add_segment(scn, deco["origin"], tip, AXIS_RGBA[name], 0.004, mujoco.mjtGeom.mjGEOM_ARROW)
@@ -286,10 +585,12 @@ def render_job(job: dict[str, Any]) -> dict[str, Any]:
             add_segment(scn, start, end, FRONT_RGBA, 0.008, mujoco.mjtGeom.mjGEOM_ARROW)
             camera = Camera.from_scene(mujoco, scn, width, height)
             pixels = renderer.render()
-        image, manifest = _overlay(pixels, camera, partial, pic, ids, deco, horns)
+            seg = segmentation(mujoco, renderer)
+        image, manifest = _overlay(pixels, seg, camera, partial, pic, names, geoms, deco, view, mujoco)
         image.save(pic["file"])
         written.append(pic["file"])
         manifests.append(manifest)
+        report_progress(n_done + 1, len(job["pictures"]))
     return {"written": written, "manifests": manifests}
 
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import InitVar, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -115,6 +116,21 @@ class RobotFile:
         return np.array([j.params.as_array() for j in self.joints], dtype=float).reshape(-1, 4)
 
 
+def module_names(phenotype: Phenotype, servo_ids: Mapping[str, int]) -> list[str]:
+    """One name per realised module, the same in the guide, the pictures and the robot file:
+    a servo module is named by its Dynamixel ID ("ID 3", what a builder sets and can read
+    back), a Rect module R1, R2, ... in build order (R1 is the root)."""
+    names, rects, servos = [], 0, 0
+    for pm in phenotype.modules:
+        if pm.movable:
+            servos += 1
+            names.append(f"ID {servo_ids[pm.path]}" if pm.path in servo_ids else f"S{servos}")
+        else:
+            rects += 1
+            names.append(f"R{rects}")
+    return names
+
+
 def assign_servo_ids(phenotype: Phenotype, first_id: int = FIRST_ID) -> dict[str, int]:
     """Servo IDs by module path: first_id, first_id + 1, ... in realisation (joint) order.
 
@@ -182,6 +198,12 @@ def dump_robot(robot: RobotFile, fmt: str = "yaml") -> str:
     if fmt == "json":
         return json.dumps(data, indent=2) + "\n"
     header = "# modbot robot file: genome, provenance and servo mapping (see docs/assembly.md)\n"
+    ph = robot.phenotype()
+    names = module_names(ph, {j.path: j.servo_id for j in robot.joints})
+    header += "# modules, named as in the guide and its pictures (genome path in brackets):\n"
+    header += "".join(
+        f"#   {n}: {'servo' if pm.movable else 'Rect'} [{pm.path or 'root'}]\n" for n, pm in zip(names, ph.modules)
+    )
     return header + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
 
 

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from modbot.cli.log_lines import CountBar, LogLines
 from modbot.cli.parsing import DEFAULT_SERVO_MODEL, SERVO_MODELS
 from modbot.errors import ModbotError
 
@@ -55,7 +56,12 @@ def _assemble(args: argparse.Namespace) -> int:
             Picture(out / f"step-{s.number:02d}.png", s.number, s.number - 1, step_title(s, len(guide.steps)))
             for s in guide.steps
         ]
-    outcome = render_pictures(robot.genome, pictures, servo_ids={j.path: j.servo_id for j in robot.joints})
+    bar = CountBar("pictures", "picture", LogLines(True))  # a bar on a terminal, lines in a log
+    try:
+        ids = {j.path: j.servo_id for j in robot.joints}
+        outcome = render_pictures(robot.genome, pictures, servo_ids=ids, on_progress=bar)
+    finally:
+        bar.close()
     if not outcome.ok:
         print(f"modbot: warning: no pictures (no off-screen OpenGL: {outcome.reason})", file=sys.stderr)
     step_pics = {s.number: f"step-{s.number:02d}.png" for s in guide.steps} if outcome.ok and args.steps else {}
@@ -82,8 +88,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "the parent face it attaches to, its orientation, the Dynamixel ID of each servo) and its bill "
         "of materials, and write them to OUT/assembly.md with OUT/robot.yaml (the robot file that "
         "play, view, video and firmware read) and pictures: the whole robot and one per step with the "
-        "new module highlighted, every module labelled (servo: its ID; Rect: its number), the parent "
-        "face named, world axes, the robot's front, and a legend of a servo's two halves and horn side.",
+        "new module highlighted and drawn out of its place, seen from the side that shows its horn and "
+        "the parent face it attaches to, every module labelled by its one name (servo: its ID; Rect: R1, "
+        "R2, ...), world axes, the robot's front, and a legend. Terms: docs/glossary.md.",
     )
     p.add_argument("cell", help="the cell M,J: M non-movable modules (root included), J joints, e.g. 3,2")
     p.add_argument(

@@ -7,6 +7,7 @@ from modbot.assembly.instructions import (
     assembly_guide,
     guide_markdown,
     guide_text,
+    step_title,
 )
 from modbot.assembly.robot_file import (
     assign_servo_ids,
@@ -55,19 +56,19 @@ def test_hand_built_guide_matches_expected_steps(genome: Genome) -> None:
     words = [(s.attach, s.turn, s.reference) for s in guide.steps[1:]]
     assert words == [
         (
-            "attach its -X end (the fixed half) to the +X face of module 1 (Rect)",
-            "turned 90° clockwise about the connection axis, seen from module 1",
-            "its horn axis (+Z) points along module 1's -Y",
+            "attach its -X end (the fixed half) to the +X face of R1",
+            "turned 90° clockwise about the connection axis, seen from R1",
+            "its horn axis (+Z) points along R1's -Y",
         ),
         (
-            "attach its -X end (the fixed half) to the +Z face of module 1 (Rect)",
+            "attach its -X end (the fixed half) to the +Z face of R1",
             "not turned (0°)",
-            "its horn axis (+Z) points along module 1's -X",
+            "its horn axis (+Z) points along R1's -X",
         ),
         (
-            "attach its -Z face to the far end (+X) of servo module 2's moving half",
+            "attach its -Z face to the far end (+X) of ID 1's moving half",
             "not turned (0°)",
-            "its +X face points along module 2's -Z",
+            "its +X face points along ID 1's -Z",
         ),
     ]
 
@@ -75,11 +76,14 @@ def test_hand_built_guide_matches_expected_steps(genome: Genome) -> None:
 def test_guide_text_key_phrases(genome: Genome) -> None:
     text = guide_text(assembly_guide(robot_from_genome(genome)))
     for phrase in [
-        "Step 2: module 2, servo module (AX-18A, Dynamixel ID 1)",
-        "the +X face of module 1 (Rect)",
-        "turned 90° clockwise about the connection axis, seen from module 1",
-        "Step 3: module 3, servo module (AX-18A, Dynamixel ID 2)",
-        "the far end (+X) of servo module 2's moving half",
+        "Step 2: ID 1, a servo module (AX-18A, Dynamixel ID 1)",
+        "the +X face of R1",
+        "turned 90° clockwise about the connection axis, seen from R1",
+        "its horn (+Z, the dark disc in the pictures) faces the robot's right (-Y)",
+        "Step 3: ID 2, a servo module (AX-18A, Dynamixel ID 2)",
+        "its horn (+Z, the dark disc in the pictures) faces the back (-X)",
+        "Step 4: R2, a Rect module",
+        "the far end (+X) of ID 1's moving half",
         "give its servo Dynamixel ID 2 before mounting",
         "Rect modules:  2",
         "servo modules: 2",
@@ -98,18 +102,20 @@ def test_side_sockets_and_turns_in_words() -> None:
     # +x/+z would stand on servo 2's horn side (up), +x/-z hangs below it: into the ground.
     guide = assembly_guide(robot_from_genome(g))
     assert [s.path for s in guide.steps] == ["", "+x", "+x/+z"]
-    assert guide.steps[2].attach == "attach its -Z face to the +Z side (horn side) of servo module 2's moving half"
-    assert guide.steps[2].turn == "turned 180° about the connection axis, seen from module 2"
+    assert guide.steps[2].attach == "attach its -Z face to the +Z side (horn side) of ID 1's moving half"
+    assert guide.steps[2].turn == "turned 180° about the connection axis, seen from ID 1"
     assert guide.dropped == (("+x/-z", "intersects the ground"),)
     text = guide_text(guide)
-    assert "Not built" in text and "+x/-z (intersects the ground)" in text
+    # named by where it would go on a module a builder has in hand, not only by its genome path
+    line = "a servo module on the -Z side (idler side) of ID 1's moving half: it would go into the ground"
+    assert "Not built" in text and f"  {line} (genome path +x/-z)" in text
     assert guide.bom.servo_modules == 1 and guide.bom.cables == 1  # the dropped servo is not bought
 
 
 def test_counter_clockwise_turn_words() -> None:
     g = Genome(rect(0, **{"-y": rect(3)}))
     step = assembly_guide(robot_from_genome(g)).steps[1]
-    assert step.turn == "turned 270° clockwise (= 90° counter-clockwise) about the connection axis, seen from module 1"
+    assert step.turn == "turned 270° clockwise (= 90° counter-clockwise) about the connection axis, seen from R1"
     assert step.degrees == 270 and step.servo_id is None
 
 
@@ -137,3 +143,18 @@ def test_robot_without_joints() -> None:
     guide = assembly_guide(robot_from_genome(Genome(rect())))
     assert len(guide.steps) == 1 and guide.bom.cables == 0 and guide.bom.servos == {}
     assert "Servo IDs: none" in guide_text(guide)
+
+
+def test_one_name_per_module_in_the_text_the_titles_and_the_robot_file(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    # a servo with children listed -z, +x, +z: they are built in socket order +x, +z, -z
+    g = Genome(rect(0, **{"+x": servo((0, 1, 0, 0), 1, **{"-z": rect(), "+x": rect(), "+z": rect()})}))
+    r = robot_from_genome(g, first_id=4)
+    guide = assembly_guide(r)
+    assert [s.path for s in guide.steps] == ["", "+x", "+x/+x", "+x/+z", "+x/-z"]
+    assert [s.name for s in guide.steps] == ["R1", "ID 4", "R2", "R3", "R4"]
+    assert step_title(guide.steps[2], 5) == "Step 3 of 5: Rect R2 on the +X face of ID 4"
+    assert step_title(guide.steps[1], 5).startswith("Step 2 of 5: servo ID 4 on the +X face of R1, horn facing ")
+    text = (save_robot_file(r, tmp_path / "r.yaml")).read_text()
+    for name, path in [("R1", "root"), ("ID 4", "+x"), ("R2", "+x/+x"), ("R3", "+x/+z"), ("R4", "+x/-z")]:
+        assert f"#   {name}: " in text and f"[{path}]" in text
+    assert load_robot_file(tmp_path / "r.yaml").genome.size() == 5  # the comments change nothing
