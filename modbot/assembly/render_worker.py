@@ -128,7 +128,7 @@ def _camera(mujoco: Any, model: Any, full: Any, deco: dict[str, Any], view: tupl
     return cam
 
 
-def _add_horn_marks(mujoco: Any, spec: Any, partial: Any, lib: Any) -> list[int]:
+def add_horn_marks(mujoco: Any, spec: Any, partial: Any, lib: Any) -> list[int]:
     """A dark disc on the +Z (horn) side of every servo module; their module numbers."""
     marked = []
     for pm in partial.modules:
@@ -166,7 +166,7 @@ def _add_face_mark(mujoco: Any, spec: Any, parent: Any, socket: Any) -> None:
     geom.mass = 0.0
 
 
-def _module_geoms(mujoco: Any, model: Any, n: int) -> dict[str, Any]:
+def module_geoms(mujoco: Any, model: Any, n: int) -> dict[str, Any]:
     """Geom ids by what they show: each module's body geoms, each horn disc, the face mark."""
 
     def gid(name: str) -> int:
@@ -293,7 +293,7 @@ def _legend_entries(partial: Any, highlight: int | None) -> list[tuple[str, tupl
     return entries
 
 
-def _draw_legend(draw: Any, entries: list[tuple[str, tuple[float, ...]]], height: int) -> list[dict[str, Any]]:
+def draw_legend(draw: Any, entries: list[tuple[str, tuple[float, ...]]], height: int) -> list[dict[str, Any]]:
     from modbot.viewing.overlay import font, text_size, to_rgb
 
     size = 13
@@ -310,7 +310,7 @@ def _draw_legend(draw: Any, entries: list[tuple[str, tuple[float, ...]]], height
     return out
 
 
-class _Placer:
+class Placer:
     """Label boxes that never overlap: each new label goes at its anchor or the nearest free
     spot of a ring around it (then a leader line shows what it names)."""
 
@@ -348,7 +348,7 @@ def _overlap(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
-def _visible_spot(mask: np.ndarray, target: np.ndarray) -> tuple[float, float] | None:
+def visible_spot(mask: np.ndarray, target: np.ndarray) -> tuple[float, float] | None:
     """The pixel of mask nearest to target (x, y), or None when mask is empty."""
     ys, xs = np.nonzero(mask)
     if not len(xs):
@@ -393,7 +393,7 @@ def _overlay(
     legend_entries = _legend_entries(partial, highlight)
     legend_h = (len(legend_entries)) * 23 + 24
     reserved = [(0.0, 0.0, float(width), 52.0), (0.0, float(height - legend_h), 430.0, float(height))]
-    placer = _Placer(draw, width, height, reserved)
+    placer = Placer(draw, width, height, reserved)
     objid, objtype = seg[..., 0], seg[..., 1]
     is_geom = objtype == int(mujoco.mjtObj.mjOBJ_GEOM)
 
@@ -423,7 +423,7 @@ def _overlay(
         ids = geoms["bodies"][i] + ([geoms["horns"][i]] if i in geoms["horns"] else [])
         mask = mask_of(ids)
         seen = int(mask.sum())
-        spot = _visible_spot(mask, xy) if seen >= MIN_PIXELS else None
+        spot = visible_spot(mask, xy) if seen >= MIN_PIXELS else None
         anchor = spot if spot is not None else (float(xy[0]), float(xy[1]))
         new = highlight == i
         at = tag(
@@ -451,7 +451,7 @@ def _overlay(
         seen = int(mask.sum())
         horn = {"module": i + 1, "name": names[i], "pixels": seen, "visible": seen >= MIN_PIXELS}
         if i == highlight and seen >= MIN_PIXELS:  # the new servo's horn is pointed at
-            spot = _visible_spot(mask, np.array([np.nan, np.nan]))
+            spot = visible_spot(mask, np.array([np.nan, np.nan]))
             assert spot is not None
             horn["xy"] = tag(spot, "horn", 12, (20, 20, 20), (235, 235, 235), beside=True)
         horns.append(horn)
@@ -460,7 +460,7 @@ def _overlay(
         parent = partial.modules[new.parent]
         mask = mask_of([geoms["face"]])
         seen = int(mask.sum())
-        spot = _visible_spot(mask, np.array([np.nan, np.nan]))
+        spot = visible_spot(mask, np.array([np.nan, np.nan]))
         if spot is None:
             centre = camera.project(parent.position[None])[0]
             spot = (float(centre[0]), float(centre[1]))
@@ -490,7 +490,7 @@ def _overlay(
     _start, end, direction = deco["front"]
     front_xy = camera.project(end[None])[0]
     label(draw, (front_xy[0], front_xy[1] - 14), "front", size=13, fill=(255, 248, 230), outline=to_rgb(FRONT_RGBA))
-    legend = _draw_legend(draw, legend_entries, height)
+    legend = draw_legend(draw, legend_entries, height)
     if title:
         label(draw, (width / 2, 16), title, size=15, fill=(255, 255, 255), outline=(120, 120, 120))
     label(draw, (width / 2, 40), subtitle, size=12, fill=(245, 245, 245), outline=(160, 160, 160))
@@ -554,14 +554,14 @@ def render_job(job: dict[str, Any]) -> dict[str, Any]:
         spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
         spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
         spec.visual.quality.shadowsize = 2048
-        _add_horn_marks(mujoco, spec, partial, lib)
+        add_horn_marks(mujoco, spec, partial, lib)
         highlight = pic.get("highlight")
         new = None if highlight is None else partial.modules[highlight]
         if new is not None and new.parent is not None:
             parent = partial.modules[new.parent]
             _add_face_mark(mujoco, spec, parent, lib[parent.type].socket(str(new.socket)))
         model = spec.compile()
-        geoms = _module_geoms(mujoco, model, k)
+        geoms = module_geoms(mujoco, model, k)
         if highlight is not None:
             painted = []
             for suffix, rgba in (("", HIGHLIGHT_RGBA), ("_fixed", HIGHLIGHT_RGBA), ("_moving", HIGHLIGHT_MOVING_RGBA)):

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
+from modbot.cli.log_lines import CountBar, LogLines
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.errors import ModbotError
 
@@ -39,7 +40,11 @@ def _pose(args: argparse.Namespace) -> int:
         out: Path = args.out or Path("pose-check") / choice.name
         for step in steps:
             _say(step)
-        outcome = render_poses(robot, steps, out)
+        bar = CountBar("pictures", "picture", LogLines(True))
+        try:
+            outcome = render_poses(robot, steps, out, on_progress=bar)
+        finally:
+            bar.close()
         if not outcome.ok:
             print(f"modbot: warning: no pictures (no off-screen OpenGL: {outcome.reason})", file=sys.stderr)
             return 0

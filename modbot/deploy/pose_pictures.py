@@ -7,12 +7,13 @@ backend works the caller gets the reason instead of pictures and the check's tex
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from modbot.assembly.render import RenderOutcome
-from modbot.assembly.robot_file import RobotFile
-from modbot.deploy.pose import PoseStep
+from modbot.assembly.robot_file import RobotFile, module_names
+from modbot.deploy.pose import POSE_ANGLE, PoseStep
 from modbot.genome.io import genome_to_dict
 from modbot.viewing import gl
 
@@ -22,23 +23,52 @@ def picture_name(step: PoseStep) -> str:
     return f"pose-{step.number:02d}-" + ("zero" if step.servo_id is None else f"id{step.servo_id}") + ".png"
 
 
+def pose_title(step: PoseStep, total: int, names: Sequence[str], by_path: dict[str, int]) -> str:
+    """ "Pose 2 of 4: servo ID 3 (joint 2, guide step 4) at +30°" """
+    head = f"Pose {step.number} of {total - 1}" if step.joint is not None else f"Pose 0 of {total - 1}"
+    if step.joint is None:
+        return f"{head}: every joint at 0, the straight pose of the assembly guide"
+    return (
+        f"{head}: servo ID {step.servo_id} (joint {step.joint + 1}, guide step {step.guide_step}) "
+        f"at +{math.degrees(POSE_ANGLE):.0f}°"
+    )
+
+
 def render_poses(
-    robot: RobotFile, steps: Sequence[PoseStep], out: Path, *, width: int = 800, height: int = 600
+    robot: RobotFile,
+    steps: Sequence[PoseStep],
+    out: Path,
+    *,
+    width: int = 800,
+    height: int = 600,
+    on_progress: Callable[[int, int], None] | None = None,
 ) -> RenderOutcome:
-    """One PNG per pose in `out` (created); never raises for GL trouble."""
+    """One PNG per pose in `out` (created), each settled physically in MuJoCo; never raises
+    for GL trouble. The outcome's manifests say what each picture shows."""
     out.mkdir(parents=True, exist_ok=True)
-    by_path = {pm.path: pm.index for pm in robot.phenotype().modules}
+    phenotype = robot.phenotype()
+    by_path = {pm.path: pm.index for pm in phenotype.modules}
+    names = module_names(phenotype, {j.path: j.servo_id for j in robot.joints})
     files = tuple(out / picture_name(s) for s in steps)
     pictures = [
         {
             "file": str(out / picture_name(s)),
             "pose": [float(a) for a in s.pose],
             "highlight": None if s.joint is None else by_path[robot.joints[s.joint].path],
+            "title": pose_title(s, len(steps), names, by_path),
+            "motion": "" if s.joint is None else f"expected: {s.motion}",
         }
         for s in steps
     ]
-    job = {"genome": genome_to_dict(robot.genome), "width": width, "height": height, "pictures": pictures}
-    outcome = gl.run_worker("modbot.deploy.pose_worker", job)
+    job = {
+        "genome": genome_to_dict(robot.genome),
+        "names": names,
+        "width": width,
+        "height": height,
+        "pictures": pictures,
+    }
+    outcome = gl.run_worker("modbot.deploy.pose_worker", job, on_progress=on_progress)
     if not outcome.ok:
         return RenderOutcome(None, (), outcome.reason)
-    return RenderOutcome(outcome.backend, files)
+    manifests = tuple(m for m in outcome.result.get("manifests", []) if isinstance(m, dict))
+    return RenderOutcome(outcome.backend, files, None, manifests)

@@ -1,11 +1,19 @@
 """Off-screen pictures of a robot in given joint poses, run in a child process by pose_pictures.
 
 MuJoCo picks its OpenGL backend when first imported, so each backend try is a fresh process
-(as for the assembly pictures). Reads one JSON job on stdin: {"genome": {...}, "width": W,
-"height": H, "pictures": [{"file": PATH, "pose": [rad per joint], "highlight": I or null}]}
-and writes one PNG per picture: the whole robot standing as built, its joints at the pose,
-module I (the servo that moved) in the highlight colour, every module numbered as in the
-guide, all from the same camera.
+(as for the assembly pictures). Reads one JSON job on stdin: {"genome": {...}, "names":
+[name per module], "width": W, "height": H, "pictures": [{"file": PATH, "pose": [rad per
+joint], "highlight": I or null, "title": T, "motion": TEXT}]} and writes one PNG per picture.
+
+Each pose is settled physically, not set kinematically: the robot stands on the floor with
+its servos holding 0 for SETTLE_S seconds, then its servos are sent the pose and it is
+simulated SETTLE_S seconds more, so a lifted leg tips the body as it would on the bench and
+nothing floats. The picture shows the servo that moved in the highlight colour with an arc
+arrow along the path its far end took (the expected direction of +30°), every module
+labelled by its name as in the assembly guide (labels placed on visible parts, never on top
+of each other), the world axes and the robot's front, the floor contacts as dots, a legend
+and a caption with the joint, its ID and the motion. Prints one JSON line {"written":
+[...], "manifests": [...]} with what was drawn (labels, arrow, contacts, settling).
 """
 
 from __future__ import annotations
@@ -16,65 +24,237 @@ from typing import Any
 
 import numpy as np
 
-HIGHLIGHT_RGBA = (0.92, 0.16, 0.10, 1.0)
+from modbot.assembly.render_worker import (
+    AXIS_RGBA,
+    FRONT_RGBA,
+    HIGHLIGHT_MOVING_RGBA,
+    HIGHLIGHT_RGBA,
+    HORN_RGBA,
+    MIN_PIXELS,
+    Placer,
+    add_horn_marks,
+    draw_legend,
+    module_geoms,
+    segmentation,
+    view_name,
+    visible_spot,
+)
+
+#: Seconds the robot settles at the zero pose, then again at the pose.
+SETTLE_S = 1.5
+CONTACT_RGBA = (0.05, 0.75, 0.95, 1.0)
+VIEW = (135.0, -25.0)
 
 
-def render_job(job: dict[str, Any]) -> list[str]:
+def _settle(mujoco: Any, model: Any, data: Any, pose: np.ndarray, act: list[int], seconds: float) -> None:
+    for a, angle in zip(act, pose):
+        data.ctrl[a] = float(angle)
+    for _ in range(int(round(seconds / model.opt.timestep))):
+        mujoco.mj_step(model, data)
+
+
+def _floor_contacts(mujoco: Any, model: Any, data: Any, floor: int) -> list[np.ndarray]:
+    return [
+        np.array(data.contact[k].pos)
+        for k in range(data.ncon)
+        if floor in (data.contact[k].geom1, data.contact[k].geom2)
+    ]
+
+
+def _far_end_arc(model: Any, data: Any, pm: Any, lib: Any, angle: float, mujoco: Any) -> np.ndarray:
+    """World points of the moving half's far end from the joint's angle - 30° to its angle now."""
+    mtype = lib[pm.type]
+    far = np.array([mtype.halves["moving"][1], 0.0, 0.0]) - np.asarray(mtype.joint_position, dtype=float)
+    bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"m{pm.index}_moving")
+    frame = data.xmat[bid].reshape(3, 3)  # the moving half at its angle now
+    centre = data.xpos[bid] + frame @ np.asarray(mtype.joint_position, dtype=float)
+    axis = np.asarray(mtype.joint_axis, dtype=float)
+    points = []
+    for t in np.linspace(-angle, 0.0, 12):  # back to where it started, in the moving half's frame
+        c, s = np.cos(t), np.sin(t)
+        k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        rot = np.eye(3) + s * k + (1 - c) * (k @ k)
+        points.append(centre + frame @ (rot @ far))
+    return np.array(points)
+
+
+def render_job(job: dict[str, Any]) -> dict[str, Any]:
     import mujoco
-    from PIL import Image
+    from PIL import Image, ImageDraw
 
     from modbot.genome.io import genome_from_dict
+    from modbot.genome.library import SERVO, load_library
     from modbot.simulation.builder import build_spec
     from modbot.simulation.phenotype import realise
+    from modbot.viewing.gl import report_progress
+    from modbot.viewing.overlay import Camera, label, to_rgb
+    from modbot.viewing.scene import add_segment
 
+    lib = load_library()
     phenotype = realise(genome_from_dict(job["genome"]))
+    names = [str(n) for n in job.get("names") or [str(pm.index + 1) for pm in phenotype.modules]]
     width, height = int(job["width"]), int(job["height"])
     spec = build_spec(phenotype)
     spec.visual.global_.offwidth = max(width, 640)
     spec.visual.global_.offheight = max(height, 480)
-    for pm in phenotype.modules:  # a label site per module, numbered like the guide
-        body = next(b for b in spec.bodies if b.name == f"m{pm.index}")
-        site = body.add_site()
-        site.name = str(pm.index + 1)
-        site.size = [0.001, 0.001, 0.001]
-        site.rgba = [0.0, 0.0, 0.0, 1.0]
+    spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
+    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
+    add_horn_marks(mujoco, spec, phenotype, lib)
     model = spec.compile()
     original = model.geom_rgba.copy()
+    geoms = module_geoms(mujoco, model, len(phenotype.modules))
     joints = [pm for pm in phenotype.modules if pm.movable]
-    lo = np.min([p.position - p.half_extents for p in phenotype.modules], axis=0)
-    hi = np.max([p.position + p.half_extents for p in phenotype.modules], axis=0)
-    written = []
-    for pic in job["pictures"]:
+    act = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, f"a{pm.index}") for pm in joints]
+    extent = np.ptp(np.array([pm.position for pm in phenotype.modules]), axis=0)
+    written, manifests = [], []
+    for n_done, pic in enumerate(job["pictures"]):
         model.geom_rgba[:] = original
         highlight = pic.get("highlight")
         if highlight is not None:
-            for suffix in ("", "_fixed", "_moving"):
+            for suffix, rgba in (("", HIGHLIGHT_RGBA), ("_fixed", HIGHLIGHT_RGBA), ("_moving", HIGHLIGHT_MOVING_RGBA)):
                 gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"m{highlight}{suffix}")
                 if gid >= 0:
-                    model.geom_rgba[gid] = HIGHLIGHT_RGBA
+                    model.geom_rgba[gid] = rgba
+        pose = np.asarray(pic["pose"], dtype=float)
         data = mujoco.MjData(model)
-        for pm, angle in zip(joints, pic["pose"]):
-            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"j{pm.index}")
-            data.qpos[model.jnt_qposadr[jid]] = float(angle)
         mujoco.mj_forward(model, data)
+        _settle(mujoco, model, data, np.zeros(len(joints)), act, SETTLE_S)
+        _settle(mujoco, model, data, pose, act, SETTLE_S)
+        contacts = _floor_contacts(mujoco, model, data, geoms["floor"])
+        root = data.xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "m0")].copy()
         cam = mujoco.MjvCamera()
         mujoco.mjv_defaultFreeCamera(model, cam)
-        cam.lookat[:] = (lo + hi) / 2.0
-        cam.distance = 1.3 * float(np.linalg.norm(hi - lo)) + 0.2
-        cam.azimuth, cam.elevation = 135.0, -30.0
-        opt = mujoco.MjvOption()
-        opt.label = mujoco.mjtLabel.mjLABEL_SITE
+        cam.lookat[:] = root + np.array([0.0, 0.0, 0.02])
+        cam.distance = 1.4 * float(np.linalg.norm(extent)) + 0.35
+        cam.azimuth, cam.elevation = VIEW
+        origin = root + np.array([-0.5 * extent[0] - 0.12, -0.5 * extent[1] - 0.12, 0.0])
+        origin[2] = 0.002
+        axes = {name: origin + 0.08 * np.eye(3)[k] for k, name in enumerate("XYZ")}
+        heading = data.xmat[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "m0")].reshape(3, 3)[:, 0].copy()
+        heading[2] = 0.0
+        heading /= max(float(np.linalg.norm(heading)), 1e-9)
+        front_start = root + heading * (0.5 * float(np.linalg.norm(extent[:2])) + 0.08)
+        front_start[2] = 0.003
         with mujoco.Renderer(model, height, width) as renderer:
-            renderer.update_scene(data, cam, opt)
+            renderer.update_scene(data, cam)
+            scn = renderer.scene
+            for name, tip in axes.items():
+                add_segment(scn, origin, tip, AXIS_RGBA[name], 0.004, mujoco.mjtGeom.mjGEOM_ARROW)
+            add_segment(scn, front_start, front_start + 0.09 * heading, FRONT_RGBA, 0.008, mujoco.mjtGeom.mjGEOM_ARROW)
+            camera = Camera.from_scene(mujoco, scn, width, height)
             pixels = renderer.render()
-        Image.fromarray(pixels).save(pic["file"])
+            seg = segmentation(mujoco, renderer)
+        image = Image.fromarray(pixels).convert("RGBA")
+        layer = Image.new("RGBA", image.size, (0, 0, 0, 0))
+        draw = ImageDraw.Draw(layer)
+        reserved = [(0.0, 0.0, float(width), 58.0), (0.0, float(height - 130), 470.0, float(height))]
+        placer = Placer(draw, width, height, reserved)
+        objid, is_geom = seg[..., 0], seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
+        # floor contacts: where the robot rests (dots on the floor, drawn first: labels avoid them)
+        contact_xy = camera.project(np.array(contacts)) if contacts else np.zeros((0, 2))
+        for x, y in contact_xy:
+            draw.ellipse((x - 4, y - 4, x + 4, y + 4), fill=to_rgb(CONTACT_RGBA), outline=(0, 60, 80))
+        arrow: dict[str, Any] | None = None
+        if highlight is not None:
+            pm = phenotype.modules[highlight]
+            j = next(k for k, q in enumerate(joints) if q.index == highlight)
+            arc = camera.project(_far_end_arc(model, data, pm, lib, float(pose[j]), mujoco))
+            colour = (*to_rgb(HIGHLIGHT_RGBA), 255)
+            draw.line([tuple(p) for p in arc], fill=colour, width=4)
+            tip, before = arc[-1], arc[-3]
+            d = (tip - before) / max(float(np.linalg.norm(tip - before)), 1e-6)
+            side = np.array([-d[1], d[0]])
+            head = [tuple(tip + 14 * d), tuple(tip - 4 * d + 8 * side), tuple(tip - 4 * d - 8 * side)]
+            draw.polygon(head, fill=colour)
+            arrow = {"from": [float(v) for v in arc[0]], "to": [float(v) for v in arc[-1]], "points": len(arc)}
+        labels = []
+        centres = camera.project(
+            np.array(
+                [
+                    data.xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"m{pm.index}")]
+                    for pm in phenotype.modules
+                ]
+            )
+        )
+        order = sorted(range(len(phenotype.modules)), key=lambda i: (i != highlight, i))
+        for i in order:
+            ids = geoms["bodies"][i] + ([geoms["horns"][i]] if i in geoms["horns"] else [])
+            mask = is_geom & np.isin(objid, ids)
+            seen = int(mask.sum())
+            spot = visible_spot(mask, centres[i]) if seen >= MIN_PIXELS else None
+            anchor = spot if spot is not None else (float(centres[i][0]), float(centres[i][1]))
+            at, moved = placer.place(anchor, names[i], 15)
+            outline = to_rgb(HIGHLIGHT_RGBA) if i == highlight else (30, 30, 30)
+            if moved:
+                draw.line([anchor, at], fill=(*outline, 255), width=2)
+            label(
+                draw,
+                at,
+                names[i],
+                size=15,
+                fill=(255, 240, 235) if i == highlight else (255, 255, 255),
+                outline=outline,
+            )
+            kind = "servo" if phenotype.modules[i].type == SERVO else "rect"
+            labels.append(
+                {
+                    "module": i + 1,
+                    "name": names[i],
+                    "text": names[i],
+                    "kind": kind,
+                    "xy": [float(at[0]), float(at[1])],
+                    "pixels": seen,
+                    "visible": seen >= MIN_PIXELS,
+                }
+            )
+        labels.sort(key=lambda lab: int(str(lab["module"])))
+        tips = camera.project(np.array(list(axes.values())))
+        origin_xy = camera.project(origin[None])[0]
+        axis_marks = []
+        for (name, _), xy in zip(axes.items(), tips):
+            out = xy + 14.0 * (xy - origin_xy) / max(1.0, float(np.linalg.norm(xy - origin_xy)))
+            label(draw, (out[0], out[1]), name, size=13, fill=(255, 255, 255), outline=to_rgb(AXIS_RGBA[name]))
+            axis_marks.append({"axis": name, "xy": [float(out[0]), float(out[1])]})
+        front_xy = camera.project((front_start + 0.09 * heading)[None])[0]
+        label(draw, (front_xy[0], front_xy[1] - 14), "front", size=13, fill=(255, 248, 230), outline=to_rgb(FRONT_RGBA))
+        entries: list[tuple[str, tuple[float, ...]]] = [
+            ("the servo that moved; red arc: the path of its far end", HIGHLIGHT_RGBA),
+            ("horn side (+Z, the joint axis)", HORN_RGBA),
+            (f"floor contacts after settling {2 * SETTLE_S:g} s in simulation", CONTACT_RGBA),
+            ("X, Y, Z: world axes; arrow: the robot's front (root +X)", FRONT_RGBA),
+        ]
+        if highlight is None:
+            entries = entries[1:]
+        legend = draw_legend(draw, entries, height)
+        title = str(pic.get("title") or "")
+        motion = str(pic.get("motion") or "")
+        label(draw, (width / 2, 16), title, size=15, fill=(255, 255, 255), outline=(120, 120, 120))
+        if motion:
+            label(draw, (width / 2, 41), motion, size=12, fill=(245, 245, 245), outline=(160, 160, 160))
+        Image.alpha_composite(image, layer).convert("RGB").save(pic["file"])
         written.append(pic["file"])
-    return written
+        manifests.append(
+            {
+                "file": pic["file"],
+                "title": title,
+                "motion": motion,
+                "view": {"azimuth": VIEW[0], "elevation": VIEW[1], "name": view_name(*VIEW)},
+                "labels": labels,
+                "arrow": arrow,
+                "settled_s": 2 * SETTLE_S,
+                "floor_contacts": [[float(v) for v in c] for c in contacts],
+                "joint_angles": [float(data.qpos[model.jnt_qposadr[model.actuator_trnid[a, 0]]]) for a in act],
+                "axes": axis_marks,
+                "legend": legend,
+            }
+        )
+        report_progress(n_done + 1, len(job["pictures"]))
+    return {"written": written, "manifests": manifests}
 
 
 def main() -> int:
     job = json.loads(sys.stdin.read())
-    print(json.dumps({"written": render_job(job)}))
+    print(json.dumps(render_job(job)))
     return 0
 
 
