@@ -293,20 +293,44 @@ def _legend_entries(partial: Any, highlight: int | None) -> list[tuple[str, tupl
     return entries
 
 
-def draw_legend(draw: Any, entries: list[tuple[str, tuple[float, ...]]], height: int) -> list[dict[str, Any]]:
+def legend_box(draw: Any, entries: list[tuple[str, tuple[float, ...]]], size: tuple[int, int], avoid: Any) -> Any:
+    """Where the legend goes: the bottom corner (left, else right) away from the point `avoid`
+    (the axes' origin on the picture), as (x0, y0, x1, y1)."""
+    from modbot.viewing.overlay import text_size
+
+    line = text_size(draw, "Ag", 13)[1] + 8
+    w = max(text_size(draw, text, 13)[0] for text, _ in entries) + 40
+    h = line * len(entries) + 8
+    left = (8, size[1] - 10 - h, 8 + w, size[1] - 10)
+    right = (size[0] - 8 - w, size[1] - 10 - h, size[0] - 8, size[1] - 10)
+    x, y = float(avoid[0]), float(avoid[1])
+
+    def distance(box: tuple[float, ...]) -> float:  # from the point to the box, 0 inside
+        dx = max(box[0] - x, 0.0, x - box[2])
+        dy = max(box[1] - y, 0.0, y - box[3])
+        return float(np.hypot(dx, dy))
+
+    return left if distance(left) >= min(distance(right), 90.0) else right
+
+
+def draw_legend(
+    draw: Any, entries: list[tuple[str, tuple[float, ...]]], height: int, box: Any = None
+) -> list[dict[str, Any]]:
     from modbot.viewing.overlay import font, text_size, to_rgb
 
     size = 13
     line = text_size(draw, "Ag", size)[1] + 8
     width = max(text_size(draw, text, size)[0] for text, _ in entries) + 40
-    top = height - 10 - line * len(entries) - 8
-    draw.rounded_rectangle((8, top, 8 + width, height - 10), radius=6, fill=(255, 255, 255, 225), outline=(90, 90, 90))
+    x0, top = (8, height - 10 - line * len(entries) - 8) if box is None else (int(box[0]), int(box[1]))
+    draw.rounded_rectangle(
+        (x0, top, x0 + width, top + line * len(entries) + 8), radius=6, fill=(255, 255, 255, 225), outline=(90, 90, 90)
+    )
     out = []
     for k, (text, rgba) in enumerate(entries):
         y = top + 6 + k * line
-        draw.rectangle((16, y + 2, 30, y + line - 6), fill=to_rgb(rgba), outline=(40, 40, 40))
-        draw.text((38, y), text, font=font(size), fill=(20, 20, 20))
-        out.append({"text": text, "rgba": list(rgba), "xy": [16, y]})
+        draw.rectangle((x0 + 8, y + 2, x0 + 22, y + line - 6), fill=to_rgb(rgba), outline=(40, 40, 40))
+        draw.text((x0 + 30, y), text, font=font(size), fill=(20, 20, 20))
+        out.append({"text": text, "rgba": list(rgba), "xy": [x0 + 8, y]})
     return out
 
 
@@ -391,8 +415,8 @@ def _overlay(
         f"; the new module is drawn {100 * EXPLODE:.1f} cm out of its place" if highlight is not None else ""
     )
     legend_entries = _legend_entries(partial, highlight)
-    legend_h = (len(legend_entries)) * 23 + 24
-    reserved = [(0.0, 0.0, float(width), 52.0), (0.0, float(height - legend_h), 430.0, float(height))]
+    box = legend_box(draw, legend_entries, (width, height), camera.project(deco["origin"][None])[0])
+    reserved = [(0.0, 0.0, float(width), 52.0), tuple(float(v) for v in box)]
     placer = Placer(draw, width, height, reserved)
     objid, objtype = seg[..., 0], seg[..., 1]
     is_geom = objtype == int(mujoco.mjtObj.mjOBJ_GEOM)
@@ -490,7 +514,7 @@ def _overlay(
     _start, end, direction = deco["front"]
     front_xy = camera.project(end[None])[0]
     label(draw, (front_xy[0], front_xy[1] - 14), "front", size=13, fill=(255, 248, 230), outline=to_rgb(FRONT_RGBA))
-    legend = draw_legend(draw, legend_entries, height)
+    legend = draw_legend(draw, legend_entries, height, box)
     if title:
         label(draw, (width / 2, 16), title, size=15, fill=(255, 255, 255), outline=(120, 120, 120))
     label(draw, (width / 2, 40), subtitle, size=12, fill=(245, 245, 245), outline=(160, 160, 160))

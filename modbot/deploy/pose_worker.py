@@ -44,6 +44,8 @@ from modbot.assembly.render_worker import (
 SETTLE_S = 1.5
 CONTACT_RGBA = (0.05, 0.75, 0.95, 1.0)
 VIEW = (135.0, -25.0)
+#: Radius of the arc arrow of the moved joint (m): beyond the module, twice its half length.
+ARC_RADIUS = 0.1
 
 
 def _settle(mujoco: Any, model: Any, data: Any, pose: np.ndarray, act: list[int], seconds: float) -> None:
@@ -62,9 +64,11 @@ def _floor_contacts(mujoco: Any, model: Any, data: Any, floor: int) -> list[np.n
 
 
 def _far_end_arc(model: Any, data: Any, pm: Any, lib: Any, angle: float, mujoco: Any) -> np.ndarray:
-    """World points of the moving half's far end from the joint's angle - 30° to its angle now."""
+    """World points of an arc the moving half's far end turned along, from the joint's angle
+    - 30° to its angle now, drawn at ARC_RADIUS from the joint axis so that it shows."""
     mtype = lib[pm.type]
     far = np.array([mtype.halves["moving"][1], 0.0, 0.0]) - np.asarray(mtype.joint_position, dtype=float)
+    far *= ARC_RADIUS / max(float(np.linalg.norm(far)), 1e-9)
     bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"m{pm.index}_moving")
     frame = data.xmat[bid].reshape(3, 3)  # the moving half at its angle now
     centre = data.xpos[bid] + frame @ np.asarray(mtype.joint_position, dtype=float)
@@ -160,12 +164,14 @@ def render_job(job: dict[str, Any]) -> dict[str, Any]:
             j = next(k for k, q in enumerate(joints) if q.index == highlight)
             arc = camera.project(_far_end_arc(model, data, pm, lib, float(pose[j]), mujoco))
             colour = (*to_rgb(HIGHLIGHT_RGBA), 255)
-            draw.line([tuple(p) for p in arc], fill=colour, width=4)
+            points = [tuple(p) for p in arc]
+            draw.line(points, fill=(255, 255, 255, 255), width=8)  # a white rim: it shows on any colour
+            draw.line(points, fill=colour, width=4)
             tip, before = arc[-1], arc[-3]
             d = (tip - before) / max(float(np.linalg.norm(tip - before)), 1e-6)
             side = np.array([-d[1], d[0]])
-            head = [tuple(tip + 14 * d), tuple(tip - 4 * d + 8 * side), tuple(tip - 4 * d - 8 * side)]
-            draw.polygon(head, fill=colour)
+            head = [tuple(tip + 16 * d), tuple(tip - 4 * d + 10 * side), tuple(tip - 4 * d - 10 * side)]
+            draw.polygon(head, fill=colour, outline=(255, 255, 255))
             arrow = {"from": [float(v) for v in arc[0]], "to": [float(v) for v in arc[-1]], "points": len(arc)}
         labels = []
         centres = camera.project(
@@ -218,7 +224,7 @@ def render_job(job: dict[str, Any]) -> dict[str, Any]:
         front_xy = camera.project((front_start + 0.09 * heading)[None])[0]
         label(draw, (front_xy[0], front_xy[1] - 14), "front", size=13, fill=(255, 248, 230), outline=to_rgb(FRONT_RGBA))
         entries: list[tuple[str, tuple[float, ...]]] = [
-            ("the servo that moved; red arc: the path of its far end", HIGHLIGHT_RGBA),
+            ("the servo that moved; red arrow: the way it turned from 0", HIGHLIGHT_RGBA),
             ("horn side (+Z, the joint axis)", HORN_RGBA),
             (f"floor contacts after settling {2 * SETTLE_S:g} s in simulation", CONTACT_RGBA),
             ("X, Y, Z: world axes; arrow: the robot's front (root +X)", FRONT_RGBA),

@@ -45,3 +45,20 @@ def test_without_opengl_the_report_has_no_gifs_and_one_warning(
     md = (tmp_path / "rep" / "report.md").read_text()
     assert "Gaits" not in md and "## Figures" in md
     assert not list((tmp_path / "rep" / "figures").glob("*.gif"))
+
+
+def test_the_gif_caption_says_which_part_of_the_gait_it_shows() -> None:
+    from modbot.genome.tree import Genome, rect
+    from modbot.repertoire import Elite
+    from modbot.simulation.evaluate import EvalSettings
+    from modbot.viewing.report_media import GIF_FPS, _caption, _Gif
+    from modbot.viewing.video import VideoSpec
+
+    elite = Elite(cell=(3, 2), fitness=0.684, generation=12, genome=Genome(rect()))
+    paper = EvalSettings(warmup=2.0, duration=20.0)
+    gif = _Gif("map-elites", "g.gif", elite, "x/rep-01", paper, VideoSpec(seconds=8.0, fps=GIF_FPS))
+    caption = _caption(gif, "MAP-Elites")
+    assert "its first 8 s of 22 s: the 2 s warm-up and the first 6 s of the 20 s fitness window" in caption
+    assert "fitness 0.6840 m over the whole window" in caption and "modbot video 3,2" in caption
+    whole = _Gif("ea", "g.gif", elite, "x", EvalSettings(warmup=0.2, duration=0.5), VideoSpec(seconds=0.7))
+    assert "the whole evaluation" in _caption(whole, "EA")
