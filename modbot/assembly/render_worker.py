@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -344,7 +345,7 @@ class Placer:
         for a in np.radians([-90, 90, 0, 180, -45, -135, 45, 135])
     ]
 
-    def __init__(self, draw: Any, width: int, height: int, reserved: list[tuple[float, float, float, float]]) -> None:
+    def __init__(self, draw: Any, width: int, height: int, reserved: Sequence[tuple[float, ...]]) -> None:
         self.draw, self.width, self.height = draw, width, height
         self.boxes = list(reserved)
 
