@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
 from modbot.cli.log_lines import CountBar, LogLines
+from modbot.errors import counted
 
 if TYPE_CHECKING:
     from modbot.analysis.loading import RunData
@@ -26,9 +27,9 @@ def _report(args: argparse.Namespace) -> int:
     from modbot.analysis.report import build_report  # matplotlib only when reporting
 
     t0 = time.perf_counter()
-    lines = LogLines(not args.quiet)  # a bar on a terminal, a plain line every 30 s in a log
-    bar = CountBar("reading runs", "run", lines)
-    gif_bar = CountBar("rendering GIFs", "frame", lines)
+    # each step: a bar on a terminal, in a log a first line at once and then one every 30 s
+    bar = CountBar("reading runs", "run", LogLines(not args.quiet))
+    gif_bar = CountBar("rendering GIFs", "frame", LogLines(not args.quiet))
     media = None
     if args.gifs:
         from modbot.viewing.report_media import best_elite_gifs
@@ -46,7 +47,7 @@ def _report(args: argparse.Namespace) -> int:
         lost = sum(len(rs) for rs in rep.missing.values())
         no_data = f", {lost} with no data at {rep.at_evaluations} evaluations" if lost else ""
         print(
-            f"report of {len(rep.runs)} runs ({len(rep.skipped)} skipped{no_data}) written to {rep.out_dir} "
+            f"report of {counted(len(rep.runs), 'run')} ({len(rep.skipped)} skipped{no_data}) written to {rep.out_dir} "
             f"in {time.perf_counter() - t0:.1f} s: {rep.out_dir / 'report.html'}, {rep.out_dir / 'report.md'}"
         )
     return 0

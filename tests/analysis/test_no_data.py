@@ -95,7 +95,11 @@ def test_a_run_without_data_at_the_common_count_is_named_not_dropped(budgets: Pa
 def test_the_report_command_leaks_no_warning(budgets: Path, tmp_path: Path) -> None:
     r = run_cli("report", budgets, "--out", tmp_path / "report")
     assert r.returncode == 0, r.stderr
-    assert r.stderr == ""  # no library warning, and no progress bar when stderr is not a terminal
+    # no library warning and no bar redraws: stderr is a log here, so only plain progress lines
+    lines = r.stderr.splitlines()
+    pattern = r"(reading runs: \d+/6 runs|rendering GIFs: \d+/\d+ frames) after \d+ s"
+    assert all(re.fullmatch(pattern, line) for line in lines), r.stderr
+    assert lines and lines[0].startswith("reading runs: 0/6 runs after"), r.stderr  # a first line at once
     assert re.search(r"report of 6 runs \(0 skipped, \d with no data at \d+ evaluations\)", r.stdout), r.stdout
 
 

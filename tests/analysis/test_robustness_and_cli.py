@@ -51,7 +51,8 @@ def test_report_skips_bad_runs_with_warnings_and_marks_running(messy: Path, tmp_
     r = run_main("report", *dirs, "--out", tmp_path / "rep")  # in-process: no re-import
     assert r.returncode == 0, r.stderr
     err = r.stderr
-    warnings = [line for line in err.splitlines() if line]
+    progress = ("reading runs: ", "rendering GIFs: ")  # plain progress lines (stderr is no terminal here)
+    warnings = [line for line in err.splitlines() if line and not line.startswith(progress)]
     assert all(line.startswith("modbot: warning: skipped") for line in warnings), err
     for bad in ("empty", "random", "truncated", "nowhere"):
         assert sum(bad in line for line in warnings) == 1, err

@@ -139,3 +139,16 @@ def test_no_file_cites_the_spec_outside_the_repository() -> None:
     spec = "SPEC " + "§"  # so this file does not cite it either
     citing = [str(f.relative_to(root)) for f in files if spec in f.read_text(encoding="utf-8")]
     assert citing == [], "cite the paper or a docs page instead: " + ", ".join(citing)
+
+
+def test_counts_take_the_right_number(tmp_path: Path) -> None:
+    from modbot.errors import counted
+    from modbot.storage.discovery import NoRunError, resolve_run
+
+    assert [counted(n, "generation") for n in (0, 1, 2)] == ["0 generations", "1 generation", "2 generations"]
+    assert counted(1, "child", "children") == "1 child" and counted(3, "child", "children") == "3 children"
+    (tmp_path / "runs" / "a").mkdir(parents=True)
+    (tmp_path / "runs" / "a" / "run.sqlite").write_bytes(b"")
+    with pytest.raises(NoRunError, match="is a folder of 1 run, not one run") as info:
+        resolve_run(tmp_path / "runs")
+    assert "experiment" not in str(info.value)  # ./runs/ is not an experiment
