@@ -48,6 +48,8 @@ FACE_HALF = 0.024  # the yellow mark on the parent's face: a 48 mm square, 1.6 m
 FACE_HALF_THICKNESS = 0.0008
 #: How far a step's new module is pulled out of its place, along the connection axis (m).
 EXPLODE = 0.035
+#: ... and how far when no view shows everything at EXPLODE (a neighbour covering the horn).
+EXPLODE_FAR = 0.09
 #: Camera directions tried for a step, in order: (azimuth, elevation) in degrees; the first
 #: is the one view every picture used before. Elevation > 0 looks from below the floor,
 #: which is then not drawn.
@@ -124,7 +126,7 @@ def _camera(mujoco: Any, model: Any, full: Any, deco: dict[str, Any], view: tupl
     cam = mujoco.MjvCamera()
     mujoco.mjv_defaultFreeCamera(model, cam)
     cam.lookat[:] = (lo + hi) / 2.0
-    cam.distance = 0.95 * float(np.linalg.norm(hi - lo)) + 0.12 + EXPLODE
+    cam.distance = 0.95 * float(np.linalg.norm(hi - lo)) + 0.12 + EXPLODE_FAR
     cam.azimuth, cam.elevation = view
     return cam
 
@@ -413,7 +415,9 @@ def _overlay(
     highlight = pic.get("highlight")
     title = str(pic.get("title") or "")
     subtitle = f"seen {view_name(*view)}" + (
-        f"; the new module is drawn {100 * EXPLODE:.1f} cm out of its place" if highlight is not None else ""
+        f"; the new module is drawn {100 * float(pic.get('_exploded', EXPLODE)):.1f} cm out of its place"
+        if highlight is not None
+        else ""
     )
     legend_entries = _legend_entries(partial, highlight)
     box = legend_box(draw, legend_entries, (width, height), camera.project(deco["origin"][None])[0])
@@ -480,6 +484,8 @@ def _overlay(
             assert spot is not None
             horn["xy"] = tag(spot, "horn", 12, (20, 20, 20), (235, 235, 235), beside=True)
         horns.append(horn)
+        if i == highlight and seen < MIN_PIXELS:  # say so rather than leave the builder looking for it
+            subtitle += "; its horn is covered in every view tried (a neighbour hides it)"
     if highlight is not None and partial.modules[highlight].parent is not None:
         new = partial.modules[highlight]
         parent = partial.modules[new.parent]
@@ -535,12 +541,12 @@ def _overlay(
         "front": {"xy": [float(front_xy[0]), float(front_xy[1])], "direction": [float(v) for v in direction]},
         "horn_marks": [h["module"] for h in horns],
         "legend": legend,
-        "exploded": EXPLODE if highlight is not None else 0.0,
+        "exploded": float(pic.get("_exploded", EXPLODE)) if highlight is not None else 0.0,
     }
     return Image.alpha_composite(image, layer).convert("RGB"), manifest
 
 
-def _explode(model: Any, partial: Any, highlight: int, lib: Any, mujoco: Any) -> None:
+def _explode(model: Any, partial: Any, highlight: int, lib: Any, mujoco: Any, distance: float = EXPLODE) -> None:
     """Pull the new module out of its socket along the connection axis (its body's position
     is in its parent body's frame, which is the parent module's frame)."""
     new = partial.modules[highlight]
@@ -549,7 +555,7 @@ def _explode(model: Any, partial: Any, highlight: int, lib: Any, mujoco: Any) ->
     parent = partial.modules[new.parent]
     normal = np.asarray(lib[parent.type].socket(str(new.socket)).normal, dtype=float)
     bid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"m{highlight}")
-    model.body_pos[bid] += EXPLODE * normal
+    model.body_pos[bid] += distance * normal
 
 
 def render_job(job: dict[str, Any]) -> dict[str, Any]:
@@ -598,7 +604,17 @@ def render_job(job: dict[str, Any]) -> dict[str, Any]:
             _explode(model, partial, highlight, lib, mujoco)
         data = mujoco.MjData(model)
         mujoco.mj_forward(model, data)
-        view, _tries = _choose_view(mujoco, model, data, full, deco, geoms, highlight, scale)
+        view, tries = _choose_view(mujoco, model, data, full, deco, geoms, highlight, scale)
+        needs = 0 if highlight is None else 1 + int(highlight in geoms["horns"]) + int(geoms["face"] >= 0)
+        if highlight is not None and max(t["needs_met"] for t in tries) < needs:  # pull it further out
+            _explode(model, partial, highlight, lib, mujoco, EXPLODE_FAR - EXPLODE)
+            mujoco.mj_forward(model, data)
+            far_view, far_tries = _choose_view(mujoco, model, data, full, deco, geoms, highlight, scale)
+            if max(t["needs_met"] for t in far_tries) > max(t["needs_met"] for t in tries):
+                view, pic = far_view, {**pic, "_exploded": EXPLODE_FAR}
+            else:
+                _explode(model, partial, highlight, lib, mujoco, EXPLODE - EXPLODE_FAR)
+                mujoco.mj_forward(model, data)
         if geoms["floor"] >= 0:
             _set_floor(model, geoms, view, model.geom_rgba[geoms["floor"]].copy())
         with mujoco.Renderer(model, height, width) as renderer:
