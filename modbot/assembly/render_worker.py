@@ -28,11 +28,23 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from modbot.assembly.marks import Placer, draw_legend, legend_box, visible_spot
+from modbot.assembly.visibility import (
+    MIN_PIXELS,
+    SCORE_SIZE,
+    VIEWS,
+    module_geoms,
+    part_pixels,
+    pixel_counts,
+    segmentation,
+    set_floor,
+    view_name,
+    view_score,
+)
 from modbot.viewing.gl import WORKER_FAILED
 
 HIGHLIGHT_RGBA = (0.92, 0.16, 0.10, 1.0)
@@ -50,47 +62,6 @@ FACE_HALF_THICKNESS = 0.0008
 EXPLODE = 0.035
 #: ... and how far when no view shows everything at EXPLODE (a neighbour covering the horn).
 EXPLODE_FAR = 0.09
-#: Camera directions tried for a step, in order: (azimuth, elevation) in degrees; the first
-#: is the one view every picture used before. Elevation > 0 looks from below the floor,
-#: which is then not drawn.
-VIEWS: tuple[tuple[float, float], ...] = (
-    (135.0, -30.0),
-    (45.0, -30.0),
-    (-135.0, -30.0),
-    (-45.0, -30.0),
-    (90.0, -35.0),
-    (180.0, -35.0),
-    (-90.0, -35.0),
-    (0.0, -35.0),
-    (135.0, -65.0),
-    (-45.0, -65.0),
-    (45.0, -65.0),
-    (-135.0, -65.0),
-    (135.0, -8.0),
-    (45.0, -8.0),
-    (-135.0, -8.0),
-    (-45.0, -8.0),
-    (135.0, 25.0),
-    (45.0, 25.0),
-    (-135.0, 25.0),
-    (-45.0, 25.0),
-)
-#: Pixels of a part (in the full-size picture) below which it does not count as visible.
-MIN_PIXELS = 25
-SCORE_SIZE = (200, 150)  # the small segmentation renders a view is chosen with
-
-
-def view_name(azimuth: float, elevation: float) -> str:
-    """Where the camera stands, in the robot's words: "from the front-right, above"."""
-    a = np.radians(azimuth)
-    x, y = -np.cos(a), -np.sin(a)  # the camera sits opposite its viewing direction
-    ns = "front" if x > 0.38 else "back" if x < -0.38 else ""
-    ew = "left" if y > 0.38 else "right" if y < -0.38 else ""
-    side = "-".join(w for w in (ns, ew) if w)
-    height = "from below" if elevation > 0 else "from above" if elevation < -50 else "above" if elevation < -15 else ""
-    if height == "from above":
-        return f"from above, {side} side"
-    return f"from the {side}" + (f", {height}" if height else ", level")
 
 
 def _world_bounds(modules: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -169,77 +140,6 @@ def _add_face_mark(mujoco: Any, spec: Any, parent: Any, socket: Any) -> None:
     geom.mass = 0.0
 
 
-def module_geoms(mujoco: Any, model: Any, n: int) -> dict[str, Any]:
-    """Geom ids by what they show: each module's body geoms, each horn disc, the face mark."""
-
-    def gid(name: str) -> int:
-        return int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name))
-
-    bodies = {i: [g for g in (gid(f"m{i}"), gid(f"m{i}_fixed"), gid(f"m{i}_moving")) if g >= 0] for i in range(n)}
-    horns = {i: gid(f"m{i}_horn") for i in range(n) if gid(f"m{i}_horn") >= 0}
-    return {"bodies": bodies, "horns": horns, "face": gid("face"), "floor": gid("floor")}
-
-
-def segmentation(mujoco: Any, renderer: Any) -> np.ndarray:
-    """(H, W, 2) object id and type per pixel of the renderer's current scene (-1: nothing).
-
-    MuJoCo's own segmentation mode fails on the colours that multisampling blends at edges
-    (ids past the scene's end); this decodes the same id colours and drops those pixels."""
-    scn = renderer.scene
-    flags = scn.flags.copy()
-    scn.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
-    scn.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
-    try:
-        rgb = renderer.render().astype(np.int64)
-    finally:
-        scn.flags[:] = flags
-    segid = rgb[..., 0] + rgb[..., 1] * 256 + rgb[..., 2] * 65536
-    table = np.full((scn.ngeom + 1, 2), -1, dtype=np.int64)
-    for g in scn.geoms[: scn.ngeom]:
-        if 0 <= g.segid < scn.ngeom:  # decorations added to the scene by hand carry no valid segid
-            table[g.segid + 1] = (g.objid, g.objtype)
-    return table[np.where(segid <= scn.ngeom, segid, 0)]
-
-
-def _pixel_counts(mujoco: Any, seg: np.ndarray, ngeom: int) -> np.ndarray:
-    """Pixels per model geom id in a segmentation render."""
-    ids = seg[..., 0][seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)]
-    ids = ids[(ids >= 0) & (ids < ngeom)]
-    return np.bincount(ids, minlength=ngeom)
-
-
-def _visibility(counts: np.ndarray, geoms: dict[str, Any], scale: float) -> dict[str, Any]:
-    """Pixels (scaled to the full picture) of every module, horn and the face mark."""
-    modules = {i: float(sum(counts[g] for g in gs)) * scale for i, gs in geoms["bodies"].items()}
-    for i, g in geoms["horns"].items():
-        modules[i] += float(counts[g]) * scale
-    horns = {i: float(counts[g]) * scale for i, g in geoms["horns"].items()}
-    face = float(counts[geoms["face"]]) * scale if geoms["face"] >= 0 else None
-    return {"modules": modules, "horns": horns, "face": face}
-
-
-def _score(vis: dict[str, Any], highlight: int | None) -> tuple[int, int, float]:
-    """(needs met, parts visible, pixels of the least visible need): higher is better."""
-    needs = []
-    if highlight is not None:
-        needs.append(vis["modules"].get(highlight, 0.0))
-        if highlight in vis["horns"]:
-            needs.append(vis["horns"][highlight])
-        if vis["face"] is not None:
-            needs.append(vis["face"])
-    met = sum(v >= MIN_PIXELS for v in needs)
-    seen = sum(v >= MIN_PIXELS for v in vis["modules"].values()) + sum(v >= MIN_PIXELS for v in vis["horns"].values())
-    return met, seen, min(needs) if needs else 0.0
-
-
-def _set_floor(model: Any, geoms: dict[str, Any], view: tuple[float, float], rgba: np.ndarray) -> None:
-    """Draw the floor, unless the camera looks from below it."""
-    if geoms["floor"] >= 0:
-        model.geom_rgba[geoms["floor"]] = rgba
-        if view[1] > 0:
-            model.geom_rgba[geoms["floor"], 3] = 0.0
-
-
 def _choose_view(
     mujoco: Any,
     model: Any,
@@ -260,10 +160,10 @@ def _choose_view(
     with mujoco.Renderer(model, h, w) as renderer:
         for view in VIEWS:
             if floor_rgba is not None:
-                _set_floor(model, geoms, view, floor_rgba)
+                set_floor(model, geoms, view, floor_rgba)
             renderer.update_scene(data, _camera(mujoco, model, full, deco, view))
-            counts = _pixel_counts(mujoco, segmentation(mujoco, renderer), model.ngeom)
-            score = _score(_visibility(counts, geoms, scale), highlight)
+            counts = pixel_counts(mujoco, segmentation(mujoco, renderer), model.ngeom)
+            score = view_score(part_pixels(counts, geoms, scale), highlight)
             tries.append({"azimuth": view[0], "elevation": view[1], "needs_met": score[0], "parts_seen": score[1]})
             if best is None or score[:2] > best[0][:2]:
                 best = (score, view)
@@ -294,99 +194,6 @@ def _legend_entries(partial: Any, highlight: int | None) -> list[tuple[str, tupl
             entries.append(("the face of its parent it attaches to", FACE_RGBA))
     entries.append(("X, Y, Z: world axes; arrow: the robot's front (root +X)", FRONT_RGBA))
     return entries
-
-
-def legend_box(draw: Any, entries: list[tuple[str, tuple[float, ...]]], size: tuple[int, int], avoid: Any) -> Any:
-    """Where the legend goes: the bottom corner (left, else right) away from the point `avoid`
-    (the axes' origin on the picture), as (x0, y0, x1, y1)."""
-    from modbot.viewing.overlay import text_size
-
-    line = text_size(draw, "Ag", 13)[1] + 8
-    w = max(text_size(draw, text, 13)[0] for text, _ in entries) + 40
-    h = line * len(entries) + 8
-    left = (8, size[1] - 10 - h, 8 + w, size[1] - 10)
-    right = (size[0] - 8 - w, size[1] - 10 - h, size[0] - 8, size[1] - 10)
-    x, y = float(avoid[0]), float(avoid[1])
-
-    def distance(box: tuple[float, ...]) -> float:  # from the point to the box, 0 inside
-        dx = max(box[0] - x, 0.0, x - box[2])
-        dy = max(box[1] - y, 0.0, y - box[3])
-        return float(np.hypot(dx, dy))
-
-    return left if distance(left) >= min(distance(right), 90.0) else right
-
-
-def draw_legend(
-    draw: Any, entries: list[tuple[str, tuple[float, ...]]], height: int, box: Any = None
-) -> list[dict[str, Any]]:
-    from modbot.viewing.overlay import font, text_size, to_rgb
-
-    size = 13
-    line = text_size(draw, "Ag", size)[1] + 8
-    width = max(text_size(draw, text, size)[0] for text, _ in entries) + 40
-    x0, top = (8, height - 10 - line * len(entries) - 8) if box is None else (int(box[0]), int(box[1]))
-    draw.rounded_rectangle(
-        (x0, top, x0 + width, top + line * len(entries) + 8), radius=6, fill=(255, 255, 255, 225), outline=(90, 90, 90)
-    )
-    out = []
-    for k, (text, rgba) in enumerate(entries):
-        y = top + 6 + k * line
-        draw.rectangle((x0 + 8, y + 2, x0 + 22, y + line - 6), fill=to_rgb(rgba), outline=(40, 40, 40))
-        draw.text((x0 + 30, y), text, font=font(size), fill=(20, 20, 20))
-        out.append({"text": text, "rgba": list(rgba), "xy": [x0 + 8, y]})
-    return out
-
-
-class Placer:
-    """Label boxes that never overlap: each new label goes at its anchor or the nearest free
-    spot of a ring around it (then a leader line shows what it names)."""
-
-    OFFSETS = [(0, 0)] + [
-        (round(r * np.cos(a)), round(r * np.sin(a)))
-        for r in (26, 44, 64, 88)
-        for a in np.radians([-90, 90, 0, 180, -45, -135, 45, 135])
-    ]
-
-    def __init__(self, draw: Any, width: int, height: int, reserved: Sequence[tuple[float, ...]]) -> None:
-        self.draw, self.width, self.height = draw, width, height
-        self.boxes = list(reserved)
-
-    def place(
-        self, anchor: tuple[float, float], text: str, size: int, beside: bool = False
-    ) -> tuple[tuple[float, float], bool]:
-        from modbot.viewing.overlay import text_size
-
-        w, h = text_size(self.draw, text, size)
-        pad = max(3, size // 4)
-        bw, bh = w + 2 * pad + 2, h + 2 * pad + 2
-        for dx, dy in self.OFFSETS[1:] if beside else self.OFFSETS:
-            cx, cy = anchor[0] + dx, anchor[1] + dy
-            box = (cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2)
-            inside = box[0] >= 0 and box[1] >= 0 and box[2] <= self.width and box[3] <= self.height
-            if inside and not any(_overlap(box, b) for b in self.boxes):
-                self.boxes.append(box)
-                return (cx, cy), (dx, dy) != (0, 0)
-        cx, cy = anchor  # nowhere free: at its anchor, and the manifest says it overlaps
-        self.boxes.append((cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2))
-        return (cx, cy), False
-
-
-def _overlap(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
-    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
-
-
-def visible_spot(mask: np.ndarray, target: np.ndarray) -> tuple[float, float] | None:
-    """The pixel of mask nearest to target (x, y), or None when mask is empty."""
-    ys, xs = np.nonzero(mask)
-    if not len(xs):
-        return None
-    if np.isfinite(target).all():
-        k = int(np.argmin((xs - target[0]) ** 2 + (ys - target[1]) ** 2))
-    else:
-        k = len(xs) // 2
-    # a little into the part, not on its edge: the median of the mask pixels near that one
-    near = (np.abs(xs - xs[k]) < 14) & (np.abs(ys - ys[k]) < 14)
-    return float(np.median(xs[near])), float(np.median(ys[near]))
 
 
 def _overlay(
@@ -616,7 +423,7 @@ def render_job(job: dict[str, Any]) -> dict[str, Any]:
                 _explode(model, partial, highlight, lib, mujoco, EXPLODE - EXPLODE_FAR)
                 mujoco.mj_forward(model, data)
         if geoms["floor"] >= 0:
-            _set_floor(model, geoms, view, model.geom_rgba[geoms["floor"]].copy())
+            set_floor(model, geoms, view, model.geom_rgba[geoms["floor"]].copy())
         with mujoco.Renderer(model, height, width) as renderer:
             renderer.update_scene(data, _camera(mujoco, model, full, deco, view))
             scn = renderer.scene

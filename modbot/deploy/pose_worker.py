@@ -24,21 +24,16 @@ from typing import Any
 
 import numpy as np
 
+from modbot.assembly.marks import Placer, draw_legend, visible_spot
 from modbot.assembly.render_worker import (
     AXIS_RGBA,
     FRONT_RGBA,
     HIGHLIGHT_MOVING_RGBA,
     HIGHLIGHT_RGBA,
     HORN_RGBA,
-    MIN_PIXELS,
-    Placer,
     add_horn_marks,
-    draw_legend,
-    module_geoms,
-    segmentation,
-    view_name,
-    visible_spot,
 )
+from modbot.assembly.visibility import MIN_PIXELS, module_geoms, segmentation, view_name
 
 #: Seconds the robot settles at the zero pose, then again at the pose.
 SETTLE_S = 1.5
