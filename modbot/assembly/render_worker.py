@@ -196,6 +196,134 @@ def _legend_entries(partial: Any, highlight: int | None) -> list[tuple[str, tupl
     return entries
 
 
+def axis_labels(draw: Any, camera: Any, deco: dict[str, Any]) -> list[dict[str, Any]]:
+    """The axis names just beyond each axis's tip; their places, for the manifest."""
+    from modbot.viewing.overlay import label, to_rgb
+
+    axes = []
+    tips = camera.project(np.array(list(deco["axes"].values())))
+    origin_xy = camera.project(deco["origin"][None])[0]
+    for (name, _), xy in zip(deco["axes"].items(), tips):
+        out = xy + 14.0 * (xy - origin_xy) / max(1.0, float(np.linalg.norm(xy - origin_xy)))
+        label(draw, (out[0], out[1]), name, size=13, fill=(255, 255, 255), outline=to_rgb(AXIS_RGBA[name]))
+        axes.append({"axis": name, "xy": [float(out[0]), float(out[1])]})
+    return axes
+
+
+class Marks:
+    """What the marks of one picture share: the drawing layer, the label placer and the
+    segmentation render (which geom each pixel shows)."""
+
+    def __init__(self, draw: Any, placer: Placer, seg: np.ndarray, mujoco: Any) -> None:
+        self.draw, self.placer = draw, placer
+        self.objid = seg[..., 0]
+        self.is_geom = seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
+
+    def mask_of(self, ids: list[int]) -> np.ndarray:
+        return self.is_geom & np.isin(self.objid, ids) if ids else np.zeros(self.objid.shape, bool)
+
+    def tag(
+        self,
+        anchor: tuple[float, float],
+        text: str,
+        size: int,
+        colour: tuple[int, int, int],
+        fill: Any,
+        beside: bool = False,
+    ) -> list[float]:
+        """A label at anchor or the nearest free spot (then with a leader line); where it went."""
+        from modbot.viewing.overlay import label
+
+        spot, moved = self.placer.place(anchor, text, size, beside)
+        if moved:
+            self.draw.line([anchor, spot], fill=(*colour, 255), width=2)
+            self.draw.ellipse((anchor[0] - 3, anchor[1] - 3, anchor[0] + 3, anchor[1] + 3), fill=colour)
+        label(self.draw, spot, text, size=size, fill=fill, outline=colour)
+        return [float(spot[0]), float(spot[1])]
+
+
+def module_labels(
+    marks: Marks, centres: np.ndarray, partial: Any, geoms: dict[str, Any], names: list[str], highlight: int | None
+) -> list[dict[str, Any]]:
+    """Every module's name on a visible part of it (the new module placed first)."""
+    from modbot.genome.library import SERVO
+    from modbot.viewing.overlay import to_rgb
+
+    labels = []
+    order = sorted(range(len(partial.modules)), key=lambda i: (i != highlight, i))
+    for i in order:
+        pm, xy = partial.modules[i], centres[i]
+        ids = geoms["bodies"][i] + ([geoms["horns"][i]] if i in geoms["horns"] else [])
+        mask = marks.mask_of(ids)
+        seen = int(mask.sum())
+        spot = visible_spot(mask, xy) if seen >= MIN_PIXELS else None
+        anchor = spot if spot is not None else (float(xy[0]), float(xy[1]))
+        new = highlight == i
+        colour = to_rgb(HIGHLIGHT_RGBA) if new else (30, 30, 30)
+        at = marks.tag(anchor, names[i], 15, colour, (255, 240, 235) if new else (255, 255, 255))
+        labels.append(
+            {
+                "module": i + 1,
+                "name": names[i],
+                "text": names[i],
+                "kind": "servo" if pm.type == SERVO else "rect",
+                "xy": at,
+                "anchor": [float(anchor[0]), float(anchor[1])],
+                "pixels": seen,
+                "visible": seen >= MIN_PIXELS,
+            }
+        )
+    return sorted(labels, key=lambda lab: int(str(lab["module"])))
+
+
+def _horns(marks: Marks, geoms: dict[str, Any], names: list[str], highlight: int | None) -> list[dict[str, Any]]:
+    """Every horn disc with its visible pixels; the new servo's horn tagged."""
+    horns = []
+    for i, g in sorted(geoms["horns"].items()):
+        mask = marks.mask_of([g])
+        seen = int(mask.sum())
+        horn: dict[str, Any] = {"module": i + 1, "name": names[i], "pixels": seen, "visible": seen >= MIN_PIXELS}
+        if i == highlight and seen >= MIN_PIXELS:  # the new servo's horn is pointed at
+            spot = visible_spot(mask, np.array([np.nan, np.nan]))
+            assert spot is not None
+            horn["xy"] = marks.tag(spot, "horn", 12, (20, 20, 20), (235, 235, 235), beside=True)
+        horns.append(horn)
+    return horns
+
+
+def _parent_face(
+    marks: Marks, camera: Any, partial: Any, geoms: dict[str, Any], names: list[str], highlight: int | None
+) -> list[dict[str, Any]]:
+    """The parent's face the new module attaches to, named where it shows."""
+    from modbot.viewing.overlay import to_rgb
+
+    if highlight is None or partial.modules[highlight].parent is None:
+        return []
+    new = partial.modules[highlight]
+    parent = partial.modules[new.parent]
+    mask = marks.mask_of([geoms["face"]])
+    seen = int(mask.sum())
+    spot = visible_spot(mask, np.array([np.nan, np.nan]))
+    if spot is None:
+        centre = camera.project(parent.position[None])[0]
+        spot = (float(centre[0]), float(centre[1]))
+    text = f"{str(new.socket).upper()} of {names[parent.index]}"
+    at = marks.tag(spot, text, 14, to_rgb(FACE_RGBA), (250, 235, 255), beside=True)
+    return [
+        {
+            "module": parent.index + 1,
+            "name": names[parent.index],
+            "face": str(new.socket).upper(),
+            "for_module": new.index + 1,
+            "text": text,
+            "xy": [float(spot[0]), float(spot[1])],
+            "label_xy": at,
+            "pixels": seen,
+            "visible": seen >= MIN_PIXELS,
+        }
+    ]
+
+
 def _overlay(
     pixels: np.ndarray,
     seg: np.ndarray,
@@ -212,7 +340,6 @@ def _overlay(
     the segmentation render says each part is visible."""
     from PIL import Image, ImageDraw
 
-    from modbot.genome.library import SERVO
     from modbot.viewing.overlay import label, to_rgb
 
     image = Image.fromarray(pixels).convert("RGBA")
@@ -221,110 +348,20 @@ def _overlay(
     draw = ImageDraw.Draw(layer)
     highlight = pic.get("highlight")
     title = str(pic.get("title") or "")
-    subtitle = f"seen {view_name(*view)}" + (
-        f"; the new module is drawn {100 * float(pic.get('_exploded', EXPLODE)):.1f} cm out of its place"
-        if highlight is not None
-        else ""
-    )
+    exploded = float(pic.get("_exploded", EXPLODE)) if highlight is not None else 0.0
+    subtitle = f"seen {view_name(*view)}"
+    if highlight is not None:
+        subtitle += f"; the new module is drawn {100 * exploded:.1f} cm out of its place"
     legend_entries = _legend_entries(partial, highlight)
     box = legend_box(draw, legend_entries, (width, height), camera.project(deco["origin"][None])[0])
-    reserved = [(0.0, 0.0, float(width), 52.0), tuple(float(v) for v in box)]
-    placer = Placer(draw, width, height, reserved)
-    objid, objtype = seg[..., 0], seg[..., 1]
-    is_geom = objtype == int(mujoco.mjtObj.mjOBJ_GEOM)
-
-    def mask_of(ids: list[int]) -> np.ndarray:
-        return is_geom & np.isin(objid, ids) if ids else np.zeros(objid.shape, bool)
-
-    def tag(
-        anchor: tuple[float, float],
-        text: str,
-        size: int,
-        colour: tuple[int, int, int],
-        fill: Any,
-        beside: bool = False,
-    ) -> list[float]:
-        spot, moved = placer.place(anchor, text, size, beside)
-        if moved:
-            draw.line([anchor, spot], fill=(*colour, 255), width=2)
-            draw.ellipse((anchor[0] - 3, anchor[1] - 3, anchor[0] + 3, anchor[1] + 3), fill=colour)
-        label(draw, spot, text, size=size, fill=fill, outline=colour)
-        return [float(spot[0]), float(spot[1])]
-
-    labels, horns, faces = [], [], []
+    marks = Marks(draw, Placer(draw, width, height, [(0.0, 0.0, float(width), 52.0), tuple(box)]), seg, mujoco)
     centres = camera.project(np.array([pm.position for pm in partial.modules]))
-    order = sorted(range(len(partial.modules)), key=lambda i: (i != highlight, i))  # the new one placed first
-    for i in order:
-        pm, xy = partial.modules[i], centres[i]
-        ids = geoms["bodies"][i] + ([geoms["horns"][i]] if i in geoms["horns"] else [])
-        mask = mask_of(ids)
-        seen = int(mask.sum())
-        spot = visible_spot(mask, xy) if seen >= MIN_PIXELS else None
-        anchor = spot if spot is not None else (float(xy[0]), float(xy[1]))
-        new = highlight == i
-        at = tag(
-            anchor,
-            names[i],
-            15,
-            to_rgb(HIGHLIGHT_RGBA) if new else (30, 30, 30),
-            (255, 240, 235) if new else (255, 255, 255),
-        )
-        labels.append(
-            {
-                "module": i + 1,
-                "name": names[i],
-                "text": names[i],
-                "kind": "servo" if pm.type == SERVO else "rect",
-                "xy": at,
-                "anchor": [float(anchor[0]), float(anchor[1])],
-                "pixels": seen,
-                "visible": seen >= MIN_PIXELS,
-            }
-        )
-    labels.sort(key=lambda lab: int(str(lab["module"])))
-    for i, g in sorted(geoms["horns"].items()):
-        mask = mask_of([g])
-        seen = int(mask.sum())
-        horn = {"module": i + 1, "name": names[i], "pixels": seen, "visible": seen >= MIN_PIXELS}
-        if i == highlight and seen >= MIN_PIXELS:  # the new servo's horn is pointed at
-            spot = visible_spot(mask, np.array([np.nan, np.nan]))
-            assert spot is not None
-            horn["xy"] = tag(spot, "horn", 12, (20, 20, 20), (235, 235, 235), beside=True)
-        horns.append(horn)
-        if i == highlight and seen < MIN_PIXELS:  # say so rather than leave the builder looking for it
-            subtitle += "; its horn is covered in every view tried (a neighbour hides it)"
-    if highlight is not None and partial.modules[highlight].parent is not None:
-        new = partial.modules[highlight]
-        parent = partial.modules[new.parent]
-        mask = mask_of([geoms["face"]])
-        seen = int(mask.sum())
-        spot = visible_spot(mask, np.array([np.nan, np.nan]))
-        if spot is None:
-            centre = camera.project(parent.position[None])[0]
-            spot = (float(centre[0]), float(centre[1]))
-        anchor = spot
-        text = f"{str(new.socket).upper()} of {names[parent.index]}"
-        at = tag((anchor[0], anchor[1]), text, 14, to_rgb(FACE_RGBA), (250, 235, 255), beside=True)
-        faces.append(
-            {
-                "module": parent.index + 1,
-                "name": names[parent.index],
-                "face": str(new.socket).upper(),
-                "for_module": new.index + 1,
-                "text": text,
-                "xy": [float(anchor[0]), float(anchor[1])],
-                "label_xy": at,
-                "pixels": seen,
-                "visible": seen >= MIN_PIXELS,
-            }
-        )
-    axes = []
-    tips = camera.project(np.array(list(deco["axes"].values())))
-    origin_xy = camera.project(deco["origin"][None])[0]
-    for (name, _), xy in zip(deco["axes"].items(), tips):
-        out = xy + 14.0 * (xy - origin_xy) / max(1.0, float(np.linalg.norm(xy - origin_xy)))
-        label(draw, (out[0], out[1]), name, size=13, fill=(255, 255, 255), outline=to_rgb(AXIS_RGBA[name]))
-        axes.append({"axis": name, "xy": [float(out[0]), float(out[1])]})
+    labels = module_labels(marks, centres, partial, geoms, names, highlight)
+    horns = _horns(marks, geoms, names, highlight)
+    if any(h["module"] == (highlight or -1) + 1 and not h["visible"] for h in horns):
+        subtitle += "; its horn is covered in every view tried (a neighbour hides it)"  # said, not left to search
+    faces = _parent_face(marks, camera, partial, geoms, names, highlight)
+    axes = axis_labels(draw, camera, deco)
     _start, end, direction = deco["front"]
     front_xy = camera.project(end[None])[0]
     label(draw, (front_xy[0], front_xy[1] - 14), "front", size=13, fill=(255, 248, 230), outline=to_rgb(FRONT_RGBA))
@@ -348,7 +385,7 @@ def _overlay(
         "front": {"xy": [float(front_xy[0]), float(front_xy[1])], "direction": [float(v) for v in direction]},
         "horn_marks": [h["module"] for h in horns],
         "legend": legend,
-        "exploded": float(pic.get("_exploded", EXPLODE)) if highlight is not None else 0.0,
+        "exploded": exploded,
     }
     return Image.alpha_composite(image, layer).convert("RGB"), manifest
 

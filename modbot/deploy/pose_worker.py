@@ -24,16 +24,19 @@ from typing import Any
 
 import numpy as np
 
-from modbot.assembly.marks import Placer, draw_legend, visible_spot
+from modbot.assembly.marks import Placer, draw_legend
 from modbot.assembly.render_worker import (
     AXIS_RGBA,
     FRONT_RGBA,
     HIGHLIGHT_MOVING_RGBA,
     HIGHLIGHT_RGBA,
     HORN_RGBA,
+    Marks,
     add_horn_marks,
+    axis_labels,
+    module_labels,
 )
-from modbot.assembly.visibility import MIN_PIXELS, module_geoms, segmentation, view_name
+from modbot.assembly.visibility import module_geoms, segmentation, view_name
 
 #: Seconds the robot settles at the zero pose, then again at the pose.
 SETTLE_S = 1.5
@@ -77,12 +80,58 @@ def _far_end_arc(model: Any, data: Any, pm: Any, lib: Any, angle: float, mujoco:
     return np.array(points)
 
 
+#: The legend of a pose picture (the first entry only where a servo moved).
+LEGEND: list[tuple[str, tuple[float, ...]]] = [
+    ("the servo that moved; red arrow: the way it turned from 0", HIGHLIGHT_RGBA),
+    ("horn side (+Z, the joint axis)", HORN_RGBA),
+    (f"floor contacts after settling {2 * SETTLE_S:g} s in simulation", CONTACT_RGBA),
+    ("X, Y, Z: world axes; arrow: the robot's front (root +X)", FRONT_RGBA),
+]
+
+
+def _draw_arc(draw: Any, arc: np.ndarray) -> dict[str, Any]:
+    """The moved joint's arc as a red arrow with a white rim (it shows on any colour)."""
+    from modbot.viewing.overlay import to_rgb
+
+    colour = (*to_rgb(HIGHLIGHT_RGBA), 255)
+    points = [tuple(p) for p in arc]
+    draw.line(points, fill=(255, 255, 255, 255), width=8)
+    draw.line(points, fill=colour, width=4)
+    tip, before = arc[-1], arc[-3]
+    d = (tip - before) / max(float(np.linalg.norm(tip - before)), 1e-6)
+    side = np.array([-d[1], d[0]])
+    head = [tuple(tip + 16 * d), tuple(tip - 4 * d + 10 * side), tuple(tip - 4 * d - 10 * side)]
+    draw.polygon(head, fill=colour, outline=(255, 255, 255))
+    return {"from": [float(v) for v in arc[0]], "to": [float(v) for v in arc[-1]], "points": len(arc)}
+
+
+def _view(mujoco: Any, model: Any, data: Any, extent: np.ndarray) -> tuple[Any, Any, Any, Any, Any]:
+    """The camera on the settled robot, the axes' origin and tips beside it, the robot's
+    heading on the floor and where the front arrow starts."""
+    root_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "m0")
+    root = data.xpos[root_body].copy()
+    cam = mujoco.MjvCamera()
+    mujoco.mjv_defaultFreeCamera(model, cam)
+    cam.lookat[:] = root + np.array([0.0, 0.0, 0.02])
+    cam.distance = 1.4 * float(np.linalg.norm(extent)) + 0.35
+    cam.azimuth, cam.elevation = VIEW
+    origin = root + np.array([-0.5 * extent[0] - 0.12, -0.5 * extent[1] - 0.12, 0.0])
+    origin[2] = 0.002
+    axes = {name: origin + 0.08 * np.eye(3)[k] for k, name in enumerate("XYZ")}
+    heading = data.xmat[root_body].reshape(3, 3)[:, 0].copy()
+    heading[2] = 0.0
+    heading /= max(float(np.linalg.norm(heading)), 1e-9)
+    front_start = root + heading * (0.5 * float(np.linalg.norm(extent[:2])) + 0.08)
+    front_start[2] = 0.003
+    return cam, origin, axes, heading, front_start
+
+
 def render_job(job: dict[str, Any]) -> dict[str, Any]:
     import mujoco
     from PIL import Image, ImageDraw
 
     from modbot.genome.io import genome_from_dict
-    from modbot.genome.library import SERVO, load_library
+    from modbot.genome.library import load_library
     from modbot.simulation.builder import build_spec
     from modbot.simulation.phenotype import realise
     from modbot.viewing.gl import report_progress
@@ -120,20 +169,7 @@ def render_job(job: dict[str, Any]) -> dict[str, Any]:
         _settle(mujoco, model, data, np.zeros(len(joints)), act, SETTLE_S)
         _settle(mujoco, model, data, pose, act, SETTLE_S)
         contacts = _floor_contacts(mujoco, model, data, geoms["floor"])
-        root = data.xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "m0")].copy()
-        cam = mujoco.MjvCamera()
-        mujoco.mjv_defaultFreeCamera(model, cam)
-        cam.lookat[:] = root + np.array([0.0, 0.0, 0.02])
-        cam.distance = 1.4 * float(np.linalg.norm(extent)) + 0.35
-        cam.azimuth, cam.elevation = VIEW
-        origin = root + np.array([-0.5 * extent[0] - 0.12, -0.5 * extent[1] - 0.12, 0.0])
-        origin[2] = 0.002
-        axes = {name: origin + 0.08 * np.eye(3)[k] for k, name in enumerate("XYZ")}
-        heading = data.xmat[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "m0")].reshape(3, 3)[:, 0].copy()
-        heading[2] = 0.0
-        heading /= max(float(np.linalg.norm(heading)), 1e-9)
-        front_start = root + heading * (0.5 * float(np.linalg.norm(extent[:2])) + 0.08)
-        front_start[2] = 0.003
+        cam, origin, axes, heading, front_start = _view(mujoco, model, data, extent)
         with mujoco.Renderer(model, height, width) as renderer:
             renderer.update_scene(data, cam)
             scn = renderer.scene
@@ -147,86 +183,22 @@ def render_job(job: dict[str, Any]) -> dict[str, Any]:
         layer = Image.new("RGBA", image.size, (0, 0, 0, 0))
         draw = ImageDraw.Draw(layer)
         reserved = [(0.0, 0.0, float(width), 58.0), (0.0, float(height - 130), 470.0, float(height))]
-        placer = Placer(draw, width, height, reserved)
-        objid, is_geom = seg[..., 0], seg[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)
+        marks = Marks(draw, Placer(draw, width, height, reserved), seg, mujoco)
         # floor contacts: where the robot rests (dots on the floor, drawn first: labels avoid them)
-        contact_xy = camera.project(np.array(contacts)) if contacts else np.zeros((0, 2))
-        for x, y in contact_xy:
+        for x, y in camera.project(np.array(contacts)) if contacts else np.zeros((0, 2)):
             draw.ellipse((x - 4, y - 4, x + 4, y + 4), fill=to_rgb(CONTACT_RGBA), outline=(0, 60, 80))
         arrow: dict[str, Any] | None = None
         if highlight is not None:
-            pm = phenotype.modules[highlight]
             j = next(k for k, q in enumerate(joints) if q.index == highlight)
-            arc = camera.project(_far_end_arc(model, data, pm, lib, float(pose[j]), mujoco))
-            colour = (*to_rgb(HIGHLIGHT_RGBA), 255)
-            points = [tuple(p) for p in arc]
-            draw.line(points, fill=(255, 255, 255, 255), width=8)  # a white rim: it shows on any colour
-            draw.line(points, fill=colour, width=4)
-            tip, before = arc[-1], arc[-3]
-            d = (tip - before) / max(float(np.linalg.norm(tip - before)), 1e-6)
-            side = np.array([-d[1], d[0]])
-            head = [tuple(tip + 16 * d), tuple(tip - 4 * d + 10 * side), tuple(tip - 4 * d - 10 * side)]
-            draw.polygon(head, fill=colour, outline=(255, 255, 255))
-            arrow = {"from": [float(v) for v in arc[0]], "to": [float(v) for v in arc[-1]], "points": len(arc)}
-        labels = []
-        centres = camera.project(
-            np.array(
-                [
-                    data.xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"m{pm.index}")]
-                    for pm in phenotype.modules
-                ]
-            )
-        )
-        order = sorted(range(len(phenotype.modules)), key=lambda i: (i != highlight, i))
-        for i in order:
-            ids = geoms["bodies"][i] + ([geoms["horns"][i]] if i in geoms["horns"] else [])
-            mask = is_geom & np.isin(objid, ids)
-            seen = int(mask.sum())
-            spot = visible_spot(mask, centres[i]) if seen >= MIN_PIXELS else None
-            anchor = spot if spot is not None else (float(centres[i][0]), float(centres[i][1]))
-            at, moved = placer.place(anchor, names[i], 15)
-            outline = to_rgb(HIGHLIGHT_RGBA) if i == highlight else (30, 30, 30)
-            if moved:
-                draw.line([anchor, at], fill=(*outline, 255), width=2)
-            label(
-                draw,
-                at,
-                names[i],
-                size=15,
-                fill=(255, 240, 235) if i == highlight else (255, 255, 255),
-                outline=outline,
-            )
-            kind = "servo" if phenotype.modules[i].type == SERVO else "rect"
-            labels.append(
-                {
-                    "module": i + 1,
-                    "name": names[i],
-                    "text": names[i],
-                    "kind": kind,
-                    "xy": [float(at[0]), float(at[1])],
-                    "pixels": seen,
-                    "visible": seen >= MIN_PIXELS,
-                }
-            )
-        labels.sort(key=lambda lab: int(str(lab["module"])))
-        tips = camera.project(np.array(list(axes.values())))
-        origin_xy = camera.project(origin[None])[0]
-        axis_marks = []
-        for (name, _), xy in zip(axes.items(), tips):
-            out = xy + 14.0 * (xy - origin_xy) / max(1.0, float(np.linalg.norm(xy - origin_xy)))
-            label(draw, (out[0], out[1]), name, size=13, fill=(255, 255, 255), outline=to_rgb(AXIS_RGBA[name]))
-            axis_marks.append({"axis": name, "xy": [float(out[0]), float(out[1])]})
+            arc = _far_end_arc(model, data, phenotype.modules[highlight], lib, float(pose[j]), mujoco)
+            arrow = _draw_arc(draw, camera.project(arc))
+        bodies = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"m{pm.index}") for pm in phenotype.modules]
+        centres = camera.project(np.array([data.xpos[b] for b in bodies]))
+        labels = module_labels(marks, centres, phenotype, geoms, names, highlight)
+        axis_marks = axis_labels(draw, camera, {"axes": axes, "origin": origin})
         front_xy = camera.project((front_start + 0.09 * heading)[None])[0]
         label(draw, (front_xy[0], front_xy[1] - 14), "front", size=13, fill=(255, 248, 230), outline=to_rgb(FRONT_RGBA))
-        entries: list[tuple[str, tuple[float, ...]]] = [
-            ("the servo that moved; red arrow: the way it turned from 0", HIGHLIGHT_RGBA),
-            ("horn side (+Z, the joint axis)", HORN_RGBA),
-            (f"floor contacts after settling {2 * SETTLE_S:g} s in simulation", CONTACT_RGBA),
-            ("X, Y, Z: world axes; arrow: the robot's front (root +X)", FRONT_RGBA),
-        ]
-        if highlight is None:
-            entries = entries[1:]
-        legend = draw_legend(draw, entries, height)
+        legend = draw_legend(draw, LEGEND if highlight is not None else LEGEND[1:], height)
         title = str(pic.get("title") or "")
         motion = str(pic.get("motion") or "")
         label(draw, (width / 2, 16), title, size=15, fill=(255, 255, 255), outline=(120, 120, 120))
