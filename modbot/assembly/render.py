@@ -3,9 +3,10 @@
 Rendering runs in a child process (`modbot.assembly.render_worker`) once per backend try
 (`modbot.viewing.gl`): MUJOCO_GL from the environment if set, then EGL, then OSMesa. When
 none works the caller gets a reason instead of pictures, so the guide and robot file are
-still written. Each picture comes back with its manifest: what the worker drew where and
-what of it the camera sees (labels, horns, the parent face, highlight, view, axes, front
-arrow, legend), see render_worker.
+still written. The pictures are made in temporary files and published through
+modbot's one writer (`modbot.userfiles`). Each picture comes back with its manifest: what the worker drew where
+and what of it the camera sees (labels, horns, the parent face, highlight, view, axes,
+front arrow, legend), see render_worker.
 """
 
 from __future__ import annotations
@@ -16,9 +17,11 @@ from pathlib import Path
 from typing import Any
 
 from modbot.assembly.robot_file import module_names
+from modbot.errors import ModbotError
 from modbot.genome.io import genome_to_dict
 from modbot.genome.tree import Genome
 from modbot.simulation.phenotype import realise
+from modbot.userfiles import StagedOutputs
 from modbot.viewing import gl
 
 BACKENDS: tuple[str, ...] = gl.BACKENDS
@@ -72,17 +75,25 @@ def render_pictures(
     """
     if not pictures:
         return RenderOutcome(None, (), "nothing to render")
-    job = {
-        "genome": genome_to_dict(genome),
-        "names": module_names(realise(genome), servo_ids or {}),
-        "width": width,
-        "height": height,
-        "pictures": [
-            {"file": str(p.file), "modules": p.modules, "highlight": p.highlight, "title": p.title} for p in pictures
-        ],
-    }
-    outcome = gl.run_worker(WORKER, job, BACKENDS, on_progress=on_progress)
-    if not outcome.ok:
-        return RenderOutcome(None, (), outcome.reason)
-    manifests = tuple(m for m in outcome.result.get("manifests", []) if isinstance(m, dict))
+    with StagedOutputs([p.file for p in pictures], "picture", ModbotError) as staged:
+        names = {str(t): str(p.file) for t, p in zip(staged.temporaries, pictures)}
+        job = {
+            "genome": genome_to_dict(genome),
+            "names": module_names(realise(genome), servo_ids or {}),
+            "width": width,
+            "height": height,
+            "pictures": [
+                {"file": str(t), "modules": p.modules, "highlight": p.highlight, "title": p.title}
+                for t, p in zip(staged.temporaries, pictures)
+            ],
+        }
+        outcome = gl.run_worker(WORKER, job, BACKENDS, on_progress=on_progress)
+        if not outcome.ok:
+            return RenderOutcome(None, (), outcome.reason)
+        staged.publish()
+    manifests = tuple(
+        {**m, "file": names.get(str(m.get("file")), m.get("file"))}
+        for m in outcome.result.get("manifests", [])
+        if isinstance(m, dict)
+    )
     return RenderOutcome(outcome.backend, tuple(p.file for p in pictures), None, manifests)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -18,9 +17,7 @@ if TYPE_CHECKING:
     from modbot.analysis.loading import RunData
     from modbot.analysis.page import MediaEntry
 
-
-def _warn(msg: str) -> None:
-    print(f"modbot: warning: {msg}", file=sys.stderr)
+from modbot.cli.lines import warn
 
 
 def _report(args: argparse.Namespace) -> int:
@@ -39,7 +36,7 @@ def _report(args: argparse.Namespace) -> int:
             return best_elite_gifs(runs, fig_dir, warn, workers=args.workers, progress=gif_bar)
 
     try:
-        rep = build_report(args.dirs, args.out, warn=_warn, progress=bar, media=media)
+        rep = build_report(args.dirs, args.out, warn=warn, progress=bar, media=media)
     finally:
         bar.close()
         gif_bar.close()

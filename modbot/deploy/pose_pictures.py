@@ -14,7 +14,9 @@ from pathlib import Path
 from modbot.assembly.render import RenderOutcome
 from modbot.assembly.robot_file import RobotFile, module_names
 from modbot.deploy.pose import POSE_ANGLE, PoseStep
+from modbot.errors import ModbotError
 from modbot.genome.io import genome_to_dict
+from modbot.userfiles import StagedOutputs
 from modbot.viewing import gl
 
 
@@ -43,32 +45,34 @@ def render_poses(
     height: int = 600,
     on_progress: Callable[[int, int], None] | None = None,
 ) -> RenderOutcome:
-    """One PNG per pose in `out` (created), each settled physically in MuJoCo; never raises
-    for GL trouble. The outcome's manifests say what each picture shows."""
-    out.mkdir(parents=True, exist_ok=True)
+    """One PNG per pose in `out` (created) through modbot's one writer, each settled
+    physically in MuJoCo; never raises for GL trouble (ModbotError for an output that must not
+    be written). The outcome's manifests say what each picture shows."""
     phenotype = robot.phenotype()
     by_path = {pm.path: pm.index for pm in phenotype.modules}
     names = module_names(phenotype, {j.path: j.servo_id for j in robot.joints})
     files = tuple(out / picture_name(s) for s in steps)
-    pictures = [
-        {
-            "file": str(out / picture_name(s)),
-            "pose": [float(a) for a in s.pose],
-            "highlight": None if s.joint is None else by_path[robot.joints[s.joint].path],
-            "title": pose_title(s, len(steps), names, by_path),
-            "motion": "" if s.joint is None else f"expected: {s.motion}",
-        }
-        for s in steps
-    ]
-    job = {
-        "genome": genome_to_dict(robot.genome),
-        "names": names,
-        "width": width,
-        "height": height,
-        "pictures": pictures,
-    }
-    outcome = gl.run_worker("modbot.deploy.pose_worker", job, on_progress=on_progress)
-    if not outcome.ok:
-        return RenderOutcome(None, (), outcome.reason)
-    manifests = tuple(m for m in outcome.result.get("manifests", []) if isinstance(m, dict))
+    with StagedOutputs(files, "picture", ModbotError, make_folder=True) as staged:
+        pictures = [
+            {
+                "file": str(tmp),
+                "pose": [float(a) for a in s.pose],
+                "highlight": None if s.joint is None else by_path[robot.joints[s.joint].path],
+                "title": pose_title(s, len(steps), names, by_path),
+                "motion": "" if s.joint is None else f"expected: {s.motion}",
+            }
+            for tmp, s in zip(staged.temporaries, steps)
+        ]
+        job = {"genome": genome_to_dict(robot.genome), "names": names, "width": width, "height": height}
+        job["pictures"] = pictures
+        renamed = {str(t): str(f) for t, f in zip(staged.temporaries, files)}
+        outcome = gl.run_worker("modbot.deploy.pose_worker", job, on_progress=on_progress)
+        if not outcome.ok:
+            return RenderOutcome(None, (), outcome.reason)
+        staged.publish()
+    manifests = tuple(
+        {**m, "file": renamed.get(str(m.get("file")), m.get("file"))}
+        for m in outcome.result.get("manifests", [])
+        if isinstance(m, dict)
+    )
     return RenderOutcome(outcome.backend, files, None, manifests)
