@@ -3,6 +3,7 @@ pictures of the guide. `modbot assemble` and `modbot.Robot.assemble` both write 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,10 +35,12 @@ class BuildFolder:
     pictures: RenderOutcome
 
 
-def write_build_folder(robot: RobotFile, out: Path, *, steps: bool = True) -> BuildFolder:
+def write_build_folder(
+    robot: RobotFile, out: Path, *, steps: bool = True, on_progress: Callable[[int, int], None] | None = None
+) -> BuildFolder:
     """Write ``out``/robot.yaml, ``out``/assembly.md and the pictures (the whole robot, and
     one per step when ``steps``); without off-screen OpenGL the guide is written without
-    pictures and ``pictures.reason`` says why."""
+    pictures and ``pictures.reason`` says why; on_progress(done, pictures) follows the rendering."""
     guide = assembly_guide(robot)
     pictures = [Picture(out / OVERVIEW, len(guide.steps), None, overview_title(guide))]
     if steps:
@@ -51,7 +54,9 @@ def write_build_folder(robot: RobotFile, out: Path, *, steps: bool = True) -> Bu
     except OSError as exc:
         raise ModbotError(f"cannot create {out}: {exc.strerror or exc}") from None
     robot_path = save_robot_file(robot, out / ROBOT_FILE)
-    outcome = render_pictures(robot.genome, pictures, servo_ids={j.path: j.servo_id for j in robot.joints})
+    outcome = render_pictures(
+        robot.genome, pictures, servo_ids={j.path: j.servo_id for j in robot.joints}, on_progress=on_progress
+    )
     step_pics = {s.number: f"step-{s.number:02d}.png" for s in guide.steps} if outcome.ok and steps else {}
     text = guide_markdown(guide, OVERVIEW if outcome.ok else None, step_pics, ROBOT_FILE)
     guide_path = write_output(out / GUIDE_FILE, text, "file", ModbotError)

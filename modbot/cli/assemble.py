@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from modbot.cli.lines import warn
+from modbot.cli.log_lines import CountBar, LogLines
 from modbot.cli.parsing import DEFAULT_SERVO_MODEL, SERVO_MODELS
 
 
@@ -31,7 +32,11 @@ def _assemble(args: argparse.Namespace) -> int:
             f"the run store and this modbot disagree on the body"
         )
     out: Path = args.out or Path("assembly") / f"{archive.name}-cell-{cell[0]}-{cell[1]}"
-    built = write_build_folder(robot, out, steps=args.steps)
+    bar = CountBar("pictures", "picture", LogLines(True))  # a bar on a terminal, lines in a log
+    try:
+        built = write_build_folder(robot, out, steps=args.steps, on_progress=bar)
+    finally:
+        bar.close()
     outcome = built.pictures
     if not outcome.ok:
         warn(f"no pictures (no off-screen OpenGL: {outcome.reason})")
@@ -56,8 +61,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "the parent face it attaches to, its orientation, the Dynamixel ID of each servo) and its bill "
         "of materials, and write them to OUT/assembly.md with OUT/robot.yaml (the robot file that "
         "play, view, video and firmware read) and pictures: the whole robot and one per step with the "
-        "new module highlighted, every module labelled (servo: its ID; Rect: its number), the parent "
-        "face named, world axes, the robot's front, and a legend of a servo's two halves and horn side.",
+        "new module highlighted and drawn out of its place, seen from the side that shows its horn and "
+        "the parent face it attaches to, every module labelled by its one name (servo: its ID; Rect: R1, "
+        "R2, ...), world axes, the robot's front, and a legend. Terms: docs/glossary.md.",
     )
     p.add_argument("cell", help="the cell M,J: M non-movable modules (root included), J joints, e.g. 3,2")
     p.add_argument(

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
 from modbot.cli.lines import warn
+from modbot.cli.log_lines import CountBar, LogLines
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.errors import ModbotError
 
@@ -39,7 +40,11 @@ def _pose(args: argparse.Namespace) -> int:
         out: Path = args.out or Path("pose-check") / choice.name
         for step in steps:
             _say(step)
-        outcome = render_poses(robot, steps, out)
+        bar = CountBar("pictures", "picture", LogLines(True))
+        try:
+            outcome = render_poses(robot, steps, out, on_progress=bar)
+        finally:
+            bar.close()
         if not outcome.ok:
             warn(f"no pictures (no off-screen OpenGL: {outcome.reason})")
             return 0
@@ -89,7 +94,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--hardware",
         type=Path,
         default=None,
-        help="hardware config (default: the loader's defaults on --port with the robot file's servos)",
+        help="hardware config (hardware_configs/*.yaml) "
+        "(default: none: the robot file's servo IDs and model on --port at 1 Mbps, 50 Hz, "
+        "no bench calibration; see docs/hardware.md)",
     )
     p.add_argument("--sim", action="store_true", help="render the poses to PNGs instead of moving servos")
     p.add_argument(

@@ -12,7 +12,7 @@ The frames x pixels of one video are bounded by MAX_PIXELS, refused before rende
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -115,16 +115,18 @@ def make_video(
     outputs: Sequence[Path],
     title: str,
     backends: Sequence[str] | None = None,
+    on_progress: Callable[[int, int], None] | None = None,
 ) -> VideoOutcome:
     """Render the robot into every output (.mp4 / .gif); VideoError for a bad output, an
-    outcome with a reason when no OpenGL backend works."""
+    outcome with a reason when no OpenGL backend works. on_progress(frames done, frames)
+    follows the rendering."""
     if not outputs:
         raise VideoError("no output file given")
     for path in outputs:
         require_encoder(video_format(path))
     with StagedOutputs(outputs, "video", VideoError) as staged:  # nothing opened on the outputs themselves
         job = video_job(genome, settings, spec, staged.temporaries, title)
-        outcome = gl.run_worker(WORKER, job, backends or BACKENDS)
+        outcome = gl.run_worker(WORKER, job, backends or BACKENDS, on_progress=on_progress)
         if not outcome.ok:
             return VideoOutcome(None, (), {}, outcome.reason)
         staged.publish()

@@ -55,6 +55,7 @@ def test_assemble_writes_text_robot_file_and_pictures(tiny_run: Path, tmp_path: 
     assert out.count("Step ") >= m + j and "Dynamixel ID 1" in out
     md = (out_dir / "assembly.md").read_text()
     assert "## Bill of materials" in md and "robot.yaml" in md
+    err = "".join(line for line in err.splitlines(True) if not line.startswith("pictures: "))  # progress in a log
     if err:  # no off-screen OpenGL on this machine: one warning line, text and robot file still there
         assert err.startswith("modbot: warning: no pictures") and len(err.strip().splitlines()) == 1
         pytest.skip(f"no off-screen OpenGL here: {err.strip()}")
