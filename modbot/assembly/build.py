@@ -55,7 +55,11 @@ def write_build_folder(
         raise ModbotError(f"cannot create {out}: {exc.strerror or exc}") from None
     robot_path = save_robot_file(robot, out / ROBOT_FILE)
     outcome = render_pictures(
-        robot.genome, pictures, servo_ids={j.path: j.servo_id for j in robot.joints}, on_progress=on_progress
+        robot.genome,
+        pictures,
+        servo_ids={j.path: j.servo_id for j in robot.joints},
+        on_progress=on_progress,
+        phenotype=robot.phenotype(),
     )
     step_pics = {s.number: f"step-{s.number:02d}.png" for s in guide.steps} if outcome.ok and steps else {}
     text = guide_markdown(guide, OVERVIEW if outcome.ok else None, step_pics, ROBOT_FILE)

@@ -20,7 +20,7 @@ from modbot.assembly.robot_file import module_names
 from modbot.errors import ModbotError
 from modbot.genome.io import genome_to_dict
 from modbot.genome.tree import Genome
-from modbot.simulation.phenotype import realise
+from modbot.simulation.phenotype import Phenotype, realise
 from modbot.userfiles import StagedOutputs
 from modbot.viewing import gl
 
@@ -67,11 +67,13 @@ def render_pictures(
     width: int = 800,
     height: int = 600,
     on_progress: Callable[[int, int], None] | None = None,
+    phenotype: Phenotype | None = None,
 ) -> RenderOutcome:
     """Render every picture with the first backend that works; never raises for GL trouble.
 
     `servo_ids` (module path -> Dynamixel ID) names servo modules by their IDs, as the guide
-    and the robot file do (`module_names`); on_progress(pictures done, pictures) follows it.
+    and the robot file do (`module_names`); on_progress(pictures done, pictures) follows it;
+    `phenotype`: the genome's realised body when the caller has it (a robot file does).
     """
     if not pictures:
         return RenderOutcome(None, (), "nothing to render")
@@ -79,7 +81,7 @@ def render_pictures(
         names = {str(t): str(p.file) for t, p in zip(staged.temporaries, pictures)}
         job = {
             "genome": genome_to_dict(genome),
-            "names": module_names(realise(genome), servo_ids or {}),
+            "names": module_names(phenotype if phenotype is not None else realise(genome), servo_ids or {}),
             "width": width,
             "height": height,
             "pictures": [

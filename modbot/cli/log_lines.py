@@ -23,6 +23,7 @@ class LogLines:
         terminal: bool | None = None,
         clock: Callable[[], float] = time.monotonic,
         every: float = 30.0,
+        first_at_start: bool = True,
     ) -> None:
         terminal = sys.stderr.isatty() if terminal is None else terminal
         self.bars = enabled and terminal
@@ -30,7 +31,9 @@ class LogLines:
         self.clock = clock
         self.every = every
         self.started = clock()
-        self._last: float | None = None
+        # first_at_start=False: the first line only `every` seconds in, so a step that ends
+        # (or fails, in one line) sooner leaves no progress line in the log
+        self._last: float | None = None if first_at_start else self.started
 
     def due(self) -> float | None:
         """The seconds since the start when a log line is due now (it counts as written),

@@ -24,8 +24,9 @@ def _report(args: argparse.Namespace) -> int:
     from modbot.analysis.report import build_report  # matplotlib only when reporting
 
     t0 = time.perf_counter()
-    # each step: a bar on a terminal, in a log a first line at once and then one every 30 s
-    bar = CountBar("reading runs", "run", LogLines(not args.quiet))
+    # each step: a bar on a terminal, in a log a line every 30 s (reading runs: from 30 s on, so a
+    # report refused at once is its one error line)
+    bar = CountBar("reading runs", "run", LogLines(not args.quiet, first_at_start=False))
     gif_bar = CountBar("rendering GIFs", "frame", LogLines(not args.quiet))
     media = None
     if args.gifs:

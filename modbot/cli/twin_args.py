@@ -24,10 +24,24 @@ def add_twin_arguments(parser: argparse.ArgumentParser) -> None:
         help="emulate this robot's servos as the joints of its simulation: a genome file, a robot file "
         "(its ID map) or a cell M,J of --run (default: plain servos, --ids)",
     )
-    g.add_argument("--run", type=Path, default=None, metavar="DIR", help="the run a cell M,J is taken from")
+    g.add_argument(
+        "--run",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="the run a cell M,J is taken from (default: the newest run under ./runs/)",
+    )
     g.add_argument("--world", type=Path, default=None, metavar="FILE", help="a world file (default: the search's)")
-    g.add_argument("--truth", type=Path, default=None, metavar="FILE", help="write the root's pose to this CSV")
-    g.add_argument("--camera", type=int, default=None, metavar="PORT", help="serve an overhead MJPEG camera")
+    g.add_argument(
+        "--truth", type=Path, default=None, metavar="FILE", help="write the root's pose to this CSV (default: none)"
+    )
+    g.add_argument(
+        "--camera",
+        type=int,
+        default=None,
+        metavar="PORT",
+        help="serve an overhead MJPEG camera on 127.0.0.1:PORT (default: no camera)",
+    )
     g.add_argument(
         "--camera-size", type=_size, default=(640, 480), metavar="WxH", help="camera frame size (default 640x480)"
     )

@@ -82,6 +82,8 @@ def _add_box(
 def apply_physics(spec: mujoco.MjSpec, ph: PhysicsSettings) -> None:
     """The solver settings of physics.yaml on a spec (every model modbot simulates uses them)."""
     spec.option.timestep = ph.timestep
+    if ph.integrator not in _INTEGRATORS:  # a model MuJoCo cannot build: ValueError, as its compiler's
+        raise ValueError(f"unknown integrator {ph.integrator!r} (expected one of {', '.join(sorted(_INTEGRATORS))})")
     spec.option.integrator = _INTEGRATORS[ph.integrator]
     spec.option.solver = _SOLVERS[ph.solver]
     spec.option.iterations = ph.iterations

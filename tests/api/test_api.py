@@ -88,7 +88,7 @@ def test_open_run_takes_str_and_pathlike_and_never_guesses(run: modbot.Run, tmp_
     with pytest.raises(NoRunError, match="no such run folder"):
         modbot.open_run(tmp_path / "missing")
     write_store(tmp_path / "exp" / "ea" / "rep-01")
-    with pytest.raises(NoRunError, match="is an experiment"):
+    with pytest.raises(NoRunError, match="is a folder of 1 run, not one run"):
         modbot.open_run(tmp_path / "exp")
 
 

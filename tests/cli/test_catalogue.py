@@ -527,7 +527,7 @@ CASES = [
     case(
         "export-experiment",
         "export {d} --out {d}/tables",
-        "is an experiment with 1 runs",
+        "is a folder of 1 run, not one run",
         files=lambda d: write_store(d / "ea" / "rep-01"),
     ),
     case(

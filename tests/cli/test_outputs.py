@@ -183,6 +183,10 @@ OUTPUTS = [
         "gap", "gap add 2,1 --run {d}/run --measured 0.4", "run/bench.sqlite", (_two_runs,), target="other/bench.sqlite"
     ),
     Out("markers", "markers --out {d}/m.pdf", "m.pdf"),
+    *(
+        Out(f"export-{table}", "export {d}/run --out {d}/tables", f"tables/{table}.csv", (_run,), folders=("tables",))
+        for table in ("generations", "evaluations", "elites")
+    ),
     Out("track", "track {d}/v.avi --out {d}/t.csv", "t.csv"),
     Out("track-calibrate-camera", "track --calibrate-camera {d}/v.avi --out {d}/c.yaml", "c.yaml"),
     *(

@@ -28,7 +28,7 @@ from modbot.genome.tree import Genome, rect, servo
 
 HERE = Path(__file__).resolve().parent
 BOARD = HERE / "cortex_m3"
-T_END, DT = 22.0, 0.005  # a whole evaluation (SPEC §5), every 5 ms: 4401 instants
+T_END, DT = 22.0, 0.005  # a whole evaluation (2 + 20 s, docs/simulation.md), every 5 ms: 4401 instants
 TOLERANCE = 1e-6  # rad
 STRICT_C99 = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]  # as the host build in test_firmware.py
 QEMU = ["-M", "lm3s6965evb", "-cpu", "cortex-m3", "-nographic", "-monitor", "none", "-serial", "none"]
