@@ -25,6 +25,18 @@ from modbot.twin.servo import TwinServo
 from modbot.twin.world import World
 
 
+class TwinBus(EmulatedBus):
+    """The emulated bus of the twin's servos: a SYNC_WRITE reaches them all in one physics step."""
+
+    def __init__(self, twin: Twin, servos: list[TwinServo], timing: BusTiming | None, clock: Callable[[], float]):
+        super().__init__(servos, timing=timing, clock=clock)
+        self.twin = twin
+
+    def _sync_write(self, p: bytes, host_baud: float | None) -> None:
+        with self.twin.held():
+            super()._sync_write(p, host_baud)
+
+
 @dataclass
 class TwinBench:
     """The twin's physics and the bus whose servos drive it."""
@@ -63,4 +75,4 @@ def build_twin(
         TwinServo(j.servo_id, specs[j.model], twin, k, inverted=j.inverted, offset=j.offset)
         for k, j in enumerate(robot.joints)
     ]
-    return TwinBench(twin, EmulatedBus(servos, timing=timing, clock=clock), robot)
+    return TwinBench(twin, TwinBus(twin, servos, timing, clock), robot)

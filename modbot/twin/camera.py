@@ -112,6 +112,15 @@ class _Renderer:
         self._dir.cleanup()
 
 
+def rendering_failure(model: mujoco.MjModel) -> str | None:
+    """Why no off-screen backend can render `model` (None: one can), tried as the camera tries them."""
+    try:
+        _Renderer(model, CameraSettings(port=0, width=64, height=48)).close()
+    except CameraError as exc:
+        return str(exc)
+    return None
+
+
 def _read(stream: IO[bytes], n: int) -> bytes:
     data = stream.read(n)
     if len(data) < n:

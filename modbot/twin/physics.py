@@ -23,10 +23,11 @@ from the first torque enable.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import threading
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import mujoco
 import numpy as np
@@ -99,6 +100,7 @@ class Twin:
         self._was_enabled = np.zeros(n, dtype=bool)
         self.steps = 0
         self.max_lag = 0.0  # the largest backlog one advance() has caught up (s)
+        self._held = 0  # inside held(): the physics does not step
         self._origin = clock()
         self.reset()
 
@@ -119,6 +121,8 @@ class Twin:
         the next step on, as the evaluation's and the replay's zero-order hold do.
         """
         with self.lock:
+            if self._held:
+                return 0
             x = ((self.clock() if now is None else now) - self._origin) / self.timestep
             target = int(math.ceil(x - 1e-9)) if through else int(math.floor(x + 1e-9))
             todo = target - self.steps
@@ -128,6 +132,20 @@ class Twin:
             for _ in range(max(0, todo)):
                 self._step()
             return max(0, todo)
+
+    @contextlib.contextmanager
+    def held(self) -> Iterator[None]:
+        """One instant for every servo: the step in progress is finished (as for one write),
+        then the physics waits until the block ends, so that what every servo is written in
+        it (one SYNC_WRITE's goals, which reach all servos at once on a real bus) acts from
+        the same step, however long the emulator takes to hand the packet to each servo."""
+        with self.lock:
+            self.advance(through=True)
+            self._held += 1
+            try:
+                yield
+            finally:
+                self._held -= 1
 
     def lag(self) -> float:
         """How far the physics is behind the clock now (s)."""

@@ -87,9 +87,10 @@ class TwinServo(EmulatedServo):
     def _hand_over(self) -> None:
         """The registers as the joint's drive (see the physics module)."""
         m, d, k = self.model, self.twin.drives, self.joint
+        # 0 (the factory value of Moving Speed and Profile Velocity) is no profile: the
+        # servo's own top speed, the search's. The X's Velocity Limit bounds what Profile
+        # Velocity may be set to, not the speed of a position move without a profile.
         units = self.get(m.speed_field)
-        if m.protocol == 2 and units == 0:
-            units = self.get("velocity_limit")
         if m.protocol == 1:
             force = min(self.get("torque_limit"), self.get("max_torque"))
             slope = ax_slope_ticks(self.get("cw_compliance_slope")) + ax_slope_ticks(self.get("ccw_compliance_slope"))

@@ -332,3 +332,71 @@ def test_without_a_world_the_twin_is_the_searchs_simulation() -> None:
     ]
     assert len(compared) > 400
     assert max(compared) < 1e-9
+
+
+@pytest.mark.parametrize("model", ["AX-18A", "XL430-W250"])
+def test_at_the_factory_registers_the_joint_is_the_searchs_servo_and_a_config_changes_it(model: str) -> None:
+    """After torque on at the factory registers (what a play writes without speed_limit and
+    torque_limit) the actuators are the search's ServoParams exactly, with no speed cap or
+    dead band; the shipped hardware config's speed and torque limits then act as a real
+    servo's registers do (a slower, weaker servo than the search's: the bench's choice)."""
+    from modbot.hardware.dynamixel.bus import speed_units
+    from modbot.hardware.dynamixel.config import load_hardware_config
+
+    robot = robot_from_genome(walker().genome, model=model)
+    bench, clock = twin(robot=robot)
+    tw, search = bench.twin, shipped_servo()
+    for s in bench.servos():
+        write(s, "torque_enable", 1)
+    run(clock, bench.servos()[0], 0.05)
+    m = tw.model
+    assert np.array_equal(m.actuator_gainprm[:, 0], np.full(m.nu, search.kp))
+    assert np.array_equal(m.actuator_biasprm[:, 1], np.full(m.nu, -search.kp))
+    assert np.array_equal(m.actuator_forcerange, np.tile([-search.stall_torque, search.stall_torque], (m.nu, 1)))
+    assert np.all(np.isinf(tw.drives.speed_cap)) and np.all(tw.drives.deadband == 0.0)
+    config = load_hardware_config(
+        ROOT / "hardware_configs" / ("xl430_u2d2.yaml" if "XL" in model else "emerge_ax18a_u2d2.yaml")
+    )
+    assert config.speed_limit is not None and config.torque_limit is not None
+    for s in bench.servos():
+        spec = s.model
+        write(s, spec.speed_field, speed_units(spec, config.speed_limit))
+        write(s, spec.torque_field, max(1, round(config.torque_limit * spec.torque_max)))
+    run(clock, bench.servos()[0], 0.05)
+    assert np.allclose(tw.drives.speed_cap, config.speed_limit, rtol=0.02)
+    limit = config.torque_limit * bench.servos()[0].model.torque_max / bench.servos()[0].model.torque_default
+    assert np.allclose(m.actuator_forcerange[:, 1], limit * search.stall_torque, rtol=0.01)
+
+
+def test_one_sync_write_acts_on_every_servo_from_the_same_step() -> None:
+    """A SYNC_WRITE reaches every servo at once on a real bus: however long the emulator
+    takes between servos (here 3 ms of clock per reading), all its goals act from one step."""
+    from modbot.hardware.emulator.bus import SYNC_WRITE
+    from modbot.hardware.emulator.packets import encode_instruction
+
+    robot = robot_from_genome(walker().genome)
+    clock = FakeClock(tick=0.003)
+    bench = build_twin(robot, World(), clock)
+    servos, tw = bench.servos(), bench.twin
+    for s in servos:
+        write(s, "torque_enable", 1)
+    seen: list[tuple[int, int]] = []
+    for s in servos:
+        original = s.write
+
+        def spy(address: int, data: bytes, s: TwinServo = s, original=original) -> None:  # type: ignore[no-untyped-def]
+            original(address, data)
+            seen.append((s.servo_id, tw.steps))
+
+        s.write = spy  # type: ignore[method-assign]
+    address, _ = servos[0].model.field("goal_position")
+    for k in range(20):
+        clock.advance(0.0137)
+        body = b"".join(
+            bytes([s.servo_id]) + (512 + 40 * (k % 3) - 20 * s.servo_id).to_bytes(2, "little") for s in servos
+        )
+        bench.bus.feed(encode_instruction(1, 0xFE, SYNC_WRITE, bytes([address, 2]) + body))
+        steps = {n for _, n in seen[-len(servos) :]}
+        assert len(steps) == 1, seen[-len(servos) :]
+    assert len(seen) == 20 * len(servos)
+    assert tw.steps > 40  # the clock did run on between the servos

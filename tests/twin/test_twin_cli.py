@@ -14,12 +14,28 @@ from helpers import assert_one_line_error, modbot_process, run_cli, run_main
 from helpers.hardware import bench_config
 from modbot.assembly.robot_file import robot_from_genome, save_robot_file
 from modbot.genome.tree import Genome, rect, servo
+from modbot.twin.build import build_twin
+from modbot.twin.camera import rendering_failure
+from modbot.twin.scene import decorate_scene
 from modbot.twin.truth import read_truth
+from modbot.twin.world import World
 
 #: A cube with servos on +x (carrying a cube) and -y: the root's top face is free for the marker.
 GENOME = Genome(
     rect(0, **{"+x": servo((0.5, 1.0, 0.0, 0.1), 1, **{"+x": rect()}), "-y": servo((0.3, 1.0, 0.5, 0.0), 0)})
 )
+
+
+@pytest.fixture(scope="module")
+def rendering() -> None:
+    """Skip where no off-screen OpenGL backend works (the CI machine has EGL): the probe is
+    the twin camera's own renderer, tried on each backend as `--camera` tries them."""
+    robot = robot_from_genome(GENOME)
+    decorate = decorate_scene(robot.phenotype(), World(), (64, 48))
+    model = build_twin(robot, World(), lambda: 0.0, decorate=decorate).twin.model
+    failure = rendering_failure(model)
+    if failure is not None:
+        pytest.skip(f"no off-screen OpenGL backend here: {failure}")
 
 
 def _control(address: str, command: str) -> list[str]:
@@ -49,7 +65,7 @@ def _frames(url: str, count: int) -> list[bytes]:
     return out
 
 
-def test_play_on_the_twin_with_its_camera_control_channel_and_truth(tmp_path: Path) -> None:
+def test_play_on_the_twin_with_its_camera_control_channel_and_truth(rendering: None, tmp_path: Path) -> None:
     robot = save_robot_file(robot_from_genome(GENOME), tmp_path / "robot.yaml")
     truth = tmp_path / "truth.csv"
     proc = modbot_process("emulator", "--robot", robot, "--truth", truth, "--camera", "0", "--camera-fps", "5")
