@@ -22,7 +22,11 @@ mean per-joint sim-vs-real RMS that `--with-sim` reports. Last, real time: a 20-
 robot on the twin with the camera at 640x480 and 10 fps while a play runs: the achieved
 real-time factor of the physics, its largest backlog, and the camera's frame rate.
 
-    python benchmarks/twin_fidelity.py [--run DIR] [--elites 10] [--world FILE] [--skip-realtime]
+The gait's own sensitivity to timing is measured beside it ("±1 step"): how much the replay at
+the arrival times changes when its goals act one physics step earlier or later.
+
+    python benchmarks/twin_fidelity.py [--run DIR] [--elites 10] [--world FILE]
+        [--skip-plain] [--skip-world] [--skip-realtime]
 """
 
 from __future__ import annotations
@@ -172,9 +176,10 @@ def gait_start(twin: Twin, log: PlaybackLog) -> tuple[float, np.ndarray]:
 
 def play_on_twin(
     robot: RobotFile, twin: Twin, recording: Path, limits: dict[str, float] | None = None
-) -> tuple[float, float, float, float, float]:
+) -> tuple[float, float, float, float, float, float]:
     """(twin distance, replay from the twin's pose at the log's send times, the same at the
-    twin's arrival times, --with-sim replay, mean sim-vs-real RMS rad) of one play."""
+    twin's arrival times, --with-sim replay, mean sim-vs-real RMS rad, the arrived replay's
+    own spread under a step of timing) of one play."""
     servos = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
     config = parse_hardware_config(
         {
@@ -197,32 +202,47 @@ def play_on_twin(
     state, t_state = np.array([float(v) for v in line.split(",")]), float(head.split()[1])
     same_pose = replay_from(robot, log, state, start - t_state)
     arrived = replay_from(robot, log, state, start - t_state, arrivals - t_state)
+    spread = timing_spread(robot, log, state, start - t_state, arrivals - t_state, arrived)
     replay = replay_log(robot, log)
     sim_d = window_distance(log.times, replay.positions[:, 0, :2], 0.0)
     rms = [g.rms for g in outcome.sim_gap if g.samples]
-    return twin_d, same_pose, arrived, sim_d, float(np.mean(rms)) if rms else math.nan
+    return twin_d, same_pose, arrived, sim_d, float(np.mean(rms)) if rms else math.nan, spread
 
 
-Row = tuple[str, float, float, float, float, float, float]
+def timing_spread(
+    robot: RobotFile, log: PlaybackLog, state: np.ndarray, shift: float, arrivals: np.ndarray, arrived: float
+) -> float:
+    """How much the gait itself amplifies a physics step of timing: the largest relative
+    change of the arrived replay's distance when its goals act one step (5 ms) earlier or
+    later, all of them or each at random (two seeds)."""
+    dt = default_physics().timestep
+    rng = np.random.default_rng(0)
+    moved = [arrivals - dt, arrivals + dt] + [arrivals + dt * rng.choice([-1.0, 1.0], arrivals.size) for _ in range(2)]
+    return max(abs(replay_from(robot, log, state, shift, np.sort(m)) / arrived - 1) for m in moved)
+
+
+Row = tuple[str, float, float, float, float, float, float, float]
 
 
 def table(title: str, rows: Sequence[Row], tolerance: float) -> None:
     print(f"\n{title}")
     print(
         f"{'cell':>7} {'stored m':>9} {'with-sim m':>10} {'replay m':>9} {'arrived m':>10} {'twin m':>8} "
-        f"{'twin/replay':>12} {'twin/arrived':>13} {'with-sim/stored':>16} {'RMS rad':>8}"
+        f"{'twin/replay':>12} {'twin/arrived':>13} {'±1 step':>8} {'with-sim/stored':>16} {'RMS rad':>8}"
     )
-    within = 0
-    for cell, stored, with_sim, same, arrived, twin_d, rms in rows:
+    within = inside = 0
+    for cell, stored, with_sim, same, arrived, twin_d, rms, spread in rows:
         ratio = twin_d / same - 1 if same > 0 else math.nan
         exact = twin_d / arrived - 1 if arrived > 0 else math.nan
         control = with_sim / stored - 1 if stored > 0 else math.nan
         within += abs(ratio) <= tolerance
+        inside += abs(exact) <= max(tolerance, spread)
         print(
             f"{cell:>7} {stored:9.3f} {with_sim:10.3f} {same:9.3f} {arrived:10.3f} {twin_d:8.3f} "
-            f"{ratio:+11.1%} {exact:+12.1%} {control:+15.1%} {rms:8.3f}"
+            f"{ratio:+11.1%} {exact:+12.1%} {spread:7.1%} {control:+15.1%} {rms:8.3f}"
         )
     print(f"twin within {tolerance:.0%} of the replay from its own pose: {within} of {len(rows)}")
+    print(f"twin within {tolerance:.0%} or the ±1 step spread of the replay at its arrivals: {inside} of {len(rows)}")
 
 
 def fidelity(
@@ -236,11 +256,14 @@ def fidelity(
         try:
             # a servo of some elites holds its full load for seconds (the twin shows it; the
             # default limit would stop the play after 2 s): the comparison needs the whole gait
-            twin_d, same, arrived, with_sim, rms = play_on_twin(robot, twin, folder / f"{m}-{j}.rrd", RELAXED)
+            twin_d, same, arrived, with_sim, rms, spread = play_on_twin(robot, twin, folder / f"{m}-{j}.rrd", RELAXED)
         finally:
             twin.close()
-        rows.append((name, stored[(m, j)], with_sim, same, arrived, twin_d, rms))
-        print(f"  {name}: twin {twin_d:.3f} m, replay {same:.3f} m, arrived {arrived:.3f} m", file=sys.stderr)
+        rows.append((name, stored[(m, j)], with_sim, same, arrived, twin_d, rms, spread))
+        print(
+            f"  {name}: twin {twin_d:.3f} m, replay {same:.3f} m, arrived {arrived:.3f} m, ±1 step {spread:.1%}",
+            file=sys.stderr,
+        )
     return rows
 
 
@@ -295,6 +318,8 @@ def main() -> int:
     parser.add_argument("--elites", type=int, default=10)
     parser.add_argument("--world", type=Path, default=PERTURBED)
     parser.add_argument("--skip-realtime", action="store_true")
+    parser.add_argument("--skip-world", action="store_true", help="no table with the world file")
+    parser.add_argument("--skip-plain", action="store_true", help="no table without a world file")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="twin-fidelity-") as tmp:
         folder = Path(tmp)
@@ -303,8 +328,10 @@ def main() -> int:
         cells = archive.filled()[: args.elites]
         stored = {c: archive.elite(c).fitness for c in cells}
         print(f"run {run} ({archive.algorithm}, seed {archive.seed}): the {len(cells)} best elites")
-        table("no world file (the search's physics and servo):", fidelity(run, cells, stored, None, folder), 0.02)
-        table(f"world {args.world.name}:", fidelity(run, cells, stored, args.world, folder), 0.02)
+        if not args.skip_plain:
+            table("no world file (the search's physics and servo):", fidelity(run, cells, stored, None, folder), 0.02)
+        if not args.skip_world:
+            table(f"world {args.world.name}:", fidelity(run, cells, stored, args.world, folder), 0.02)
         if not args.skip_realtime:
             realtime(folder)
     return 0
