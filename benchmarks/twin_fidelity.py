@@ -228,21 +228,28 @@ def table(title: str, rows: Sequence[Row], tolerance: float) -> None:
     print(f"\n{title}")
     print(
         f"{'cell':>7} {'stored m':>9} {'with-sim m':>10} {'replay m':>9} {'arrived m':>10} {'twin m':>8} "
-        f"{'twin/replay':>12} {'twin/arrived':>13} {'±1 step':>8} {'with-sim/stored':>16} {'RMS rad':>8}"
+        f"{'twin/replay':>12} {'twin/arrived':>13} {'±1 step':>8} {'twin/with-sim':>14} {'with-sim/stored':>16} "
+        f"{'RMS rad':>8}"
     )
-    within = inside = 0
+    within = inside = exact_n = sim_n = 0
     for cell, stored, with_sim, same, arrived, twin_d, rms, spread in rows:
         ratio = twin_d / same - 1 if same > 0 else math.nan
         exact = twin_d / arrived - 1 if arrived > 0 else math.nan
         control = with_sim / stored - 1 if stored > 0 else math.nan
+        sim = twin_d / with_sim - 1 if with_sim > 0 else math.nan
         within += abs(ratio) <= tolerance
-        inside += abs(exact) <= max(tolerance, spread)
+        inside += abs(ratio) <= max(tolerance, spread)
+        exact_n += abs(exact) <= tolerance
+        sim_n += abs(sim) <= tolerance
         print(
             f"{cell:>7} {stored:9.3f} {with_sim:10.3f} {same:9.3f} {arrived:10.3f} {twin_d:8.3f} "
-            f"{ratio:+11.1%} {exact:+12.1%} {spread:7.1%} {control:+15.1%} {rms:8.3f}"
+            f"{ratio:+11.1%} {exact:+12.1%} {spread:7.1%} {sim:+13.1%} {control:+15.1%} {rms:8.3f}"
         )
-    print(f"twin within {tolerance:.0%} of the replay from its own pose: {within} of {len(rows)}")
-    print(f"twin within {tolerance:.0%} or the ±1 step spread of the replay at its arrivals: {inside} of {len(rows)}")
+    n = len(rows)
+    print(f"twin within {tolerance:.0%} of the replay at the goals' arrival times: {exact_n} of {n}")
+    print(f"twin within {tolerance:.0%} of the replay at the goals' send times: {within} of {n}")
+    print(f"  ... or within that replay's own ±1 step spread: {inside} of {n}")
+    print(f"twin within {tolerance:.0%} of the --with-sim replay (from rest in the start pose): {sim_n} of {n}")
 
 
 def fidelity(
