@@ -13,13 +13,27 @@ camera file (the uncalibrated default) and is compared with the truth at every f
 * heading error (median, degrees), frames that missed the marker;
 * speed: seconds of video tracked per second of wall time on this machine (decode included).
 
+With --twin, the end-to-end figure instead: on the bench twin (`modbot emulator --robot CELL
+--run RUN --camera 0 --truth FILE`, a subprocess), the robot is played exactly as
+`modbot play CELL --run RUN --port TWIN --duration 22 --camera http://127.0.0.1:PORT/stream.mjpg`
+plays it (the same session function and PlayCamera, in this process), and the camera's
+distance over the fitness window is compared with the truth file's root distance over the
+same window (the gait's start on the truth clock from the twin's goal arrivals, as in
+benchmarks/twin_fidelity.py). The robot is the best elite of the run whose root's top face is
+free (a module on it would hide the marker). Also printed: the camera's frame rate, the
+misses, the camera's lag behind the truth (fitted) and the machine's load average.
+
     python benchmarks/tracking.py [--seconds 13] [--quick]
+    python benchmarks/tracking.py --twin [--run DIR] [--plays 3] [--camera-size 640x480] [--camera-fps 15]
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import socket
+import subprocess
 import sys
 import tempfile
 import time
@@ -31,7 +45,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from helpers.marker_scene import curve, render_clip, spin, straight
 from modbot.tracking.sources import VideoSource
-from modbot.tracking.track import Tracker
+from modbot.tracking.track import Track, Tracker
 
 PATHS = {
     "straight": (straight(speed=0.05), None),
@@ -71,11 +85,173 @@ def one(path_name: str, fps: float, tilt: float, light: float, seconds: float, f
     }
 
 
+class TwinCamera:
+    """A `modbot emulator --robot CELL --run RUN --camera 0 --truth FILE` subprocess and its control channel."""
+
+    def __init__(self, cell: str, run: Path, truth: Path, size: str, fps: float) -> None:
+        cmd = [sys.executable, "-m", "modbot", "emulator", "--robot", cell, "--run", str(run), "--latency-ms", "1"]
+        cmd += ["--camera", "0", "--camera-size", size, "--camera-fps", f"{fps:g}", "--truth", str(truth)]
+        env = {**os.environ, "PYTHONUNBUFFERED": "1", "RERUN_ANALYTICS": "off"}
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
+        assert self.proc.stdout is not None
+        self.port = self.proc.stdout.readline().strip()
+        host, port = self.proc.stdout.readline().strip().removeprefix("control ").rsplit(":", 1)
+        self.url = self.proc.stdout.readline().strip().removeprefix("camera ")
+        self._sock = socket.create_connection((host, int(port)), timeout=60)
+        self._f = self._sock.makefile("rw")
+
+    def ask(self, command: str) -> list[str]:
+        """The reply lines of one control command (`goals` has a second line)."""
+        self._f.write(command + "\n")
+        self._f.flush()
+        first = self._f.readline().strip()
+        if not first.startswith("ok"):
+            raise RuntimeError(f"twin: {command}: {first}")
+        return [first, self._f.readline().strip()] if command.startswith("goals") else [first]
+
+    def close(self) -> None:
+        self._sock.close()
+        self.proc.terminate()
+        self.proc.wait(timeout=60)
+
+
+def read_truth(path: Path) -> np.ndarray:
+    """The truth file's rows t, x, y, z, yaw."""
+    return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+
+
+def camera_lag(track: Track, truth: np.ndarray, shift: float, window: tuple[float, float]) -> tuple[float, float]:
+    """(lag s, median position error mm): the delay of the camera's frames behind the truth
+    and the position error at that delay, after the best rigid fit of the camera's (board)
+    frame onto the twin's world frame, over the window's detected frames."""
+    keep = track.detected & (track.t >= window[0]) & (track.t <= window[1])
+    cam = np.column_stack([track.x[keep], track.y[keep]])
+    best = (math.nan, math.inf)
+    for lag in np.arange(-0.1, 0.3001, 0.005):
+        when = track.t[keep] + shift - lag
+        ref = np.column_stack([np.interp(when, truth[:, 0], truth[:, k]) for k in (1, 2)])
+        a, b = cam - cam.mean(axis=0), ref - ref.mean(axis=0)
+        u, _, vt = np.linalg.svd(a.T @ b)
+        d = np.diag([1.0, float(np.sign(np.linalg.det(u @ vt)))])
+        err = float(np.median(np.linalg.norm(a @ (u @ d @ vt) - b, axis=1)))
+        if err < best[1]:
+            best = (float(lag), err)
+    return best[0], 1000 * best[1]
+
+
+def twin_play(run: Path, cell: str, folder: Path, size: str, fps: float) -> dict[str, float]:
+    """One play with --camera on the twin, against its truth file."""
+    from twin_fidelity import RELAXED, REPLY_MS, gait_start
+
+    from modbot.deploy.camera import PlayCamera
+    from modbot.deploy.robot_source import choose_robot
+    from modbot.deploy.session import play_on_hardware
+    from modbot.hardware.dynamixel.config import parse_hardware_config
+
+    robot = choose_robot(cell, run).robot
+    truth_file = folder / "truth.csv"
+    twin = TwinCamera(cell, run, truth_file, size, fps)
+    try:
+        servos = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
+        config = parse_hardware_config(
+            {"port": twin.port, "model": robot.joints[0].model, "latency_ms": 1, "reply_timeout_ms": REPLY_MS,
+             "limits": RELAXED, "servos": servos},
+            "benchmark",
+        )  # fmt: skip
+        frames0 = int(twin.ask("status")[0].split("frames=")[1])
+        camera = PlayCamera(twin.url, marker_mm=60.0)
+        began = time.monotonic()
+        outcome = play_on_hardware(robot, twin.port, config, 22.0, folder / "play.rrd", camera=camera)
+        wall = time.monotonic() - began
+        rendered = int(twin.ask("status")[0].split("frames=")[1]) - frames0
+        shift, _ = gait_start(twin, outcome.log)  # type: ignore[arg-type]
+        twin.ask("save")
+    finally:
+        twin.close()
+    seen = outcome.camera
+    assert seen is not None
+    truth = read_truth(truth_file)
+    if seen.window is None or seen.distance_m is None or seen.track is None:
+        w = seen.window
+        missed = f"{w.missed}/{w.frames}" if w is not None else "-"
+        print(f"  {cell}: no camera distance: {seen.line(None)}", file=sys.stderr)
+        return {"camera_m": math.nan, "why": missed, "load": os.getloadavg()[0]}
+    w = seen.window
+    ends = [np.array([np.interp(shift + t, truth[:, 0], truth[:, k]) for k in (1, 2)]) for t in (w.start, w.end)]
+    true_d = float(np.linalg.norm(ends[1] - ends[0]))
+    lag, err_mm = camera_lag(seen.track, truth, shift, (w.start, w.end))
+    return {
+        "camera_m": seen.distance_m,
+        "truth_m": true_d,
+        "error_pct": 100 * (seen.distance_m - true_d) / true_d,
+        "fps": w.frames / (w.end - w.start),
+        "rendered_fps": rendered / wall,
+        "missed": float(w.missed),
+        "frames": float(w.frames),
+        "lag_ms": 1000 * lag,
+        "median_mm": err_mm,
+        "spread_ms": 1000 * (seen.offset_spread_s or 0.0),
+        "load": os.getloadavg()[0],
+    }
+
+
+def visible_cell(run: Path) -> str:
+    """The best elite whose root module's top face is free (the marker is seen)."""
+    from modbot.storage import open_archive
+
+    archive = open_archive(run)
+    for m, j in archive.filled():
+        if "+z" not in archive.elite((m, j)).genome.root.children:
+            return f"{m},{j}"
+    raise SystemExit(f"no elite of {run} has a free top face on its root: the marker would be hidden")
+
+
+def twin_main(args: argparse.Namespace) -> None:
+    from twin_fidelity import make_run
+
+    run = args.run or make_run(Path("twin-fidelity-run").resolve())
+    cell = args.cell or visible_cell(run)
+    print(f"bench twin: cell {cell} of {run}, camera {args.camera_size} at {args.camera_fps:g} fps, 22 s plays")
+    header = (
+        f"{'play':>4} {'camera m':>9} {'truth m':>8} {'error %':>8} {'fps in':>6} {'rendered':>8} {'missed':>8} "
+        f"{'lag ms':>6} {'pos mm':>6} {'load 1m':>7}"
+    )
+    print(header)
+    print("-" * len(header))
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="tracking-twin-") as tmp:
+        for k in range(args.plays):
+            r = twin_play(run, cell, Path(tmp), args.camera_size, args.camera_fps)
+            if math.isnan(r["camera_m"]):
+                print(f"{k + 1:>4} {'refused':>9} {'':>8} {'':>8} {'':>6} {'':>8} {r['why']:>8} {'':>6} {'':>6} "
+                      f"{r['load']:>7.2f}", flush=True)  # fmt: skip
+                continue
+            rows.append(r)
+            print(
+                f"{k + 1:>4} {r['camera_m']:>9.4f} {r['truth_m']:>8.4f} {r['error_pct']:>+8.2f} {r['fps']:>6.1f} "
+                f"{r['rendered_fps']:>8.1f} {r['missed']:>3.0f}/{r['frames']:<4.0f} {r['lag_ms']:>6.0f} "
+                f"{r['median_mm']:>6.2f} {r['load']:>7.2f}",
+                flush=True,
+            )
+    if rows:
+        worst = max(abs(r["error_pct"]) for r in rows)
+        print(f"\nplay --camera on the twin: distance within {worst:.2f} % of the truth file in {len(rows)} plays")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=13.0, help="length of each clip (default 13)")
     parser.add_argument("--quick", action="store_true", help="one view per path and 15 fps only")
+    parser.add_argument("--twin", action="store_true", help="the end-to-end figure: play --camera on the bench twin")
+    parser.add_argument("--run", type=Path, default=None, help="with --twin: a run (default ./twin-fidelity-run)")
+    parser.add_argument("--cell", default=None, help="with --twin: the cell M,J (default: see above)")
+    parser.add_argument("--plays", type=int, default=3, help="with --twin: plays (default 3)")
+    parser.add_argument("--camera-size", default="640x480", help="with --twin (default 640x480)")
+    parser.add_argument("--camera-fps", type=float, default=15.0, help="with --twin (default 15)")
     args = parser.parse_args()
+    if args.twin:
+        twin_main(args)
+        return
     views = VIEWS[:2] if args.quick else VIEWS
     rates = (15.0,) if args.quick else (15.0, 30.0)
     header = (

@@ -270,10 +270,16 @@ def marker_detector() -> Any:
     edges' bias is then the most alike between the small board markers it is measured on and
     the robot's marker it is removed from (benchmarks/tracking.py: the marker's size ratio
     within 0.2 % looking straight down or 30° tilted, against 0.4 % and 1.2 % with the
-    corner refinement by gradients)."""
+    corner refinement by gradients). The contour's polygon may stray 4 % of its perimeter
+    from a quadrilateral (OpenCV's default 3 %): a marker whose white margin is hidden on
+    one side by a neighbouring module (the 60 mm marker's margin overhangs a 61 mm face)
+    then still counts as a candidate; on the bench twin that took detection from a third
+    to over nine tenths of the frames (benchmarks/tracking.py --twin); the corners are
+    still refined on the contour."""
     cv2 = require_cv2()
     from modbot.tracking.markers import dictionary
 
     params = cv2.aruco.DetectorParameters()
     params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_CONTOUR
+    params.polygonalApproxAccuracyRate = 0.04
     return cv2.aruco.ArucoDetector(dictionary(), params)
