@@ -103,6 +103,8 @@ class AssemblyGuide:
     bom: BillOfMaterials
     dropped: tuple[tuple[str, str], ...]
     robot: RobotFile
+    #: Lines under the header (the elite's transfer risk, or how to get it).
+    notes: tuple[str, ...] = ()
 
 
 def _step(pm: PlacedModule, modules: tuple[PlacedModule, ...], ids: dict[str, tuple[int, str]]) -> AssemblyStep:
@@ -258,7 +260,7 @@ def header_lines(robot: RobotFile) -> list[str]:
 
 def guide_text(guide: AssemblyGuide) -> str:
     """The whole guide as plain text (what the terminal shows)."""
-    lines = [*header_lines(guide.robot), "", *bom_lines(guide.bom), ""]
+    lines = [*header_lines(guide.robot), *(f"  {n}" for n in guide.notes), "", *bom_lines(guide.bom), ""]
     for step in guide.steps:
         lines += [*step_lines(step), ""]
     if guide.dropped:
@@ -272,7 +274,7 @@ def guide_text(guide: AssemblyGuide) -> str:
 def guide_markdown(guide: AssemblyGuide, overview: str | None, step_pictures: dict[int, str], robot_file: str) -> str:
     """The guide as Markdown, with the overview picture and one picture per step when given."""
     head = header_lines(guide.robot)
-    out = [f"# {head[0]}", ""] + [h.strip() for h in head[1:]] + [""]
+    out = [f"# {head[0]}", ""] + [h.strip() for h in head[1:]] + ["", *guide.notes] * bool(guide.notes) + [""]
     if overview:
         out += [f"![the whole robot]({overview})", "", PICTURE_KEY, ""]
     out += [

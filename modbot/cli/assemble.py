@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from modbot.cli.parsing import DEFAULT_SERVO_MODEL, SERVO_MODELS
 from modbot.errors import ModbotError
+
+if TYPE_CHECKING:
+    from modbot.repertoire import Elite, RunArchive
 
 ROBOT_FILE = "robot.yaml"
 GUIDE_FILE = "assembly.md"
@@ -20,6 +25,26 @@ def _write(path: Path, text: str) -> None:
     write_output(path, text, "file", ModbotError)
 
 
+def _risk_note(args: argparse.Namespace, archive: RunArchive, elite: Elite) -> str:
+    """The guide's transfer-risk line: the check of this elite with --risk (9 simulations),
+    else how to get it."""
+    if not args.risk:
+        return (
+            f"transfer risk: not checked (add --risk, or rank every elite with modbot cells --run "
+            f"{archive.run_dir} --risk [--hardware CFG])"
+        )
+    from modbot.cli.cells import hardware_config
+    from modbot.config.schema import resolve_config
+    from modbot.search.evaluators import SerialEvaluator
+    from modbot.storage import RunStore
+    from modbot.transfer.risk import assess, summary_line
+
+    config = hardware_config(args.hardware)
+    with RunStore.open(archive.run_dir) as store:
+        settings = resolve_config(store.algorithm, store.config(), source=str(store.path)).eval_settings
+    return summary_line(assess([elite], settings, config, SerialEvaluator())[0]) + f" (bench {config.source})"
+
+
 def _assemble(args: argparse.Namespace) -> int:
     from modbot.assembly.errors import CellError
     from modbot.assembly.instructions import assembly_guide, guide_markdown, guide_text, overview_title, step_title
@@ -28,6 +53,8 @@ def _assemble(args: argparse.Namespace) -> int:
     from modbot.repertoire import parse_cell
     from modbot.storage import open_archive
 
+    if args.hardware is not None and not args.risk:
+        raise ModbotError("--hardware goes with --risk")
     cell = parse_cell(args.cell)
     archive = open_archive(args.run)
     elite = archive.elite(cell)
@@ -47,7 +74,7 @@ def _assemble(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise ModbotError(f"cannot create {out}: {exc.strerror or exc}") from None
     robot_path = save_robot_file(robot, out / ROBOT_FILE)
-    guide = assembly_guide(robot)
+    guide = dataclasses.replace(assembly_guide(robot), notes=(_risk_note(args, archive, elite),))
 
     pictures = [Picture(out / OVERVIEW, len(guide.steps), None, overview_title(guide))]
     if args.steps:
@@ -105,5 +132,17 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         choices=SERVO_MODELS,
         default=DEFAULT_SERVO_MODEL,
         help=f"servo model of every joint (default {DEFAULT_SERVO_MODEL})",
+    )
+    p.add_argument(
+        "--risk",
+        action="store_true",
+        help="state the elite's transfer risk in the guide (9 simulations as the bench plays it; "
+        "modbot cells --risk ranks every elite)",
+    )
+    p.add_argument(
+        "--hardware",
+        type=Path,
+        default=None,
+        help="with --risk: the bench's hardware config (default: the loader's defaults, 1 Mbps, 50 Hz)",
     )
     p.set_defaults(func=_assemble)

@@ -9,7 +9,11 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from modbot.cli import bench_args
+from modbot.errors import ModbotError
+
 if TYPE_CHECKING:
+    from modbot.hardware.dynamixel.config import HardwareConfig
     from modbot.repertoire import RunArchive
 
 
@@ -37,9 +41,44 @@ def cells_table(archive: RunArchive, sort: str = "cell") -> list[str]:
 def _cells(args: argparse.Namespace) -> int:
     from modbot.storage import open_archive
 
+    if not args.risk and (args.hardware is not None or args.workers is not None or args.top is not None):
+        raise ModbotError("--hardware, --workers and --top go with --risk")
     archive = open_archive(args.run)
+    if args.risk:
+        return _risk(args, archive)
     print("\n".join(cells_table(archive, args.sort)))
     return 0
+
+
+def _risk(args: argparse.Namespace, archive: RunArchive) -> int:
+    """`--risk`: re-evaluate the elites as the bench plays them and rank them (modbot.transfer)."""
+    from modbot.config.schema import resolve_config
+    from modbot.search.evaluators import make_evaluator
+    from modbot.storage import RunStore
+    from modbot.transfer.risk import assess, risk_lines
+
+    config = hardware_config(args.hardware)
+    with RunStore.open(archive.run_dir) as store:
+        settings = resolve_config(store.algorithm, store.config(), source=str(store.path)).eval_settings
+    cells = archive.filled()[: args.top] if args.top is not None else archive.filled()
+    if not cells:
+        print(f"run {archive.run_dir}: no elites yet")
+        return 0
+    elites = [archive.elite(c) for c in cells]
+    with make_evaluator(args.workers) as evaluator:
+        risks = assess(elites, settings, config, evaluator, seed=args.seed)
+    print("\n".join(risk_lines(risks, f"run {archive.run_dir}, bench {config.source}, seed {args.seed}")))
+    return 0
+
+
+def hardware_config(path: Path | None) -> HardwareConfig:
+    """The bench's config (--hardware), else the loader's defaults (1 Mbps, 50 Hz, AX-18A)."""
+    from modbot.assembly.robot_file import DEFAULT_MODEL
+    from modbot.hardware.dynamixel.config import load_hardware_config, parse_hardware_config
+
+    if path is not None:
+        return load_hardware_config(path)
+    return parse_hardware_config({"port": "-", "model": DEFAULT_MODEL, "servos": [{"id": 1}]}, "built-in defaults")
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -49,7 +88,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="List the filled cells M,J of a run's repertoire (M non-movable modules, the root "
         "included, and J joints), the fitness and generation of each elite, the best one marked. Any "
         "cell can then be built (modbot assemble M,J), watched (modbot view M,J / modbot video M,J) or "
-        "played (modbot play M,J).",
+        "played (modbot play M,J). --risk ranks the elites by transfer risk instead: each is "
+        "re-evaluated as the bench plays it (the wave held at the rate the bus budget of --hardware allows, "
+        "a tick of bus time late) in 8 slightly perturbed worlds (friction, mass, a tick of setpoint noise), "
+        "safest first (docs/assembly.md).",
     )
     p.add_argument(
         "--run",
@@ -60,5 +102,30 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument(
         "--sort", choices=("cell", "fitness"), default="cell", help="order of the listing (default: by cell)"
+    )
+    p.add_argument("--risk", action="store_true", help="rank the elites by transfer risk (see above)")
+    p.add_argument(
+        "--hardware",
+        type=Path,
+        default=None,
+        help="with --risk: the bench's hardware config (default: the loader's defaults, 1 Mbps, 50 Hz, AX-18A)",
+    )
+    p.add_argument(
+        "--top",
+        type=bench_args.integer("--top", lo=1, hi=100_000),
+        default=None,
+        help="with --risk: check only the N fittest elites (default: all)",
+    )
+    p.add_argument(
+        "--seed",
+        type=bench_args.seed,
+        default=0,
+        help="with --risk: seed of the setpoint noise (default 0; the same seed gives the same ranking)",
+    )
+    p.add_argument(
+        "--workers",
+        type=bench_args.integer("worker processes", lo=1, hi=bench_args.MAX_WORKERS),
+        default=None,
+        help="with --risk: worker processes (default: one per core; the ranking does not depend on it)",
     )
     p.set_defaults(func=_cells)

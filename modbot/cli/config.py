@@ -24,7 +24,9 @@ KEY_NOTES: dict[str, str] = {
     "crossover": "probability that a child is made by exchanging a subtree with a second parent",
     "controller_mutation": "probability that a child's wave parameters are mutated (Gaussian, all of them)",
     "controller_sigma": "sigma of that mutation, as a fraction of each parameter's range",
-    "evaluation": "seconds of warm-up, seconds measured (fitness: XY distance of the root), physics step (s)",
+    "evaluation": "seconds of warm-up, seconds measured (fitness: XY distance of the root), physics step (s); "
+    "control path: setpoints held at control_rate_hz (null: every physics step, the paper's) and applied "
+    "control_delay_s late (a bench plays at e.g. 50 Hz with 20 ms of dead time)",
     "limits": "body limits: most modules (eta) and deepest module (delta; the root is depth 0)",
 }
 
@@ -50,7 +52,7 @@ def _show(args: argparse.Namespace) -> int:
         args.algorithm, user, {"evaluations": args.evaluations}, source=str(args.config or "command line")
     )
     source = "the defaults" if not args.config else f"the defaults + {args.config}"
-    print(config_yaml(config.to_dict(), f"modbot run configuration: {config.algorithm}, from {source}"), end="")
+    print(config_yaml(config.to_dict(explicit=True), f"modbot run configuration: {config.algorithm}, from {source}"), end="")
     return 0
 
 

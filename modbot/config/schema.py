@@ -39,7 +39,9 @@ _TOP_KEYS = (
     "evaluation",
     "limits",
 )
-_EVALUATION_KEYS = ("warmup", "duration", "timestep", "servo_profile")
+_EVALUATION_KEYS = ("warmup", "duration", "timestep", "servo_profile", "control_rate_hz", "control_delay_s")
+#: Longest control dead time a config may ask for (s).
+MAX_CONTROL_DELAY_S = 1.0
 _LIMITS_KEYS = ("max_modules", "max_depth")
 
 #: Config messages quote the key and use Python's type names, as they always have:
@@ -62,21 +64,34 @@ WORDING = Wording(
 
 @dataclass(frozen=True, kw_only=True)
 class EvaluationConfig:
-    """How each robot is evaluated: warm-up and measured seconds, the physics step (s), and
-    the servo (None: the shipped one of sim_models/modules.yaml; else a calibrated profile)."""
+    """How each robot is evaluated: warm-up and measured seconds, the physics step (s), the
+    servo (None: the shipped one of sim_models/modules.yaml; else a calibrated profile), and
+    the control path: setpoints held at `control_rate_hz` (None: every physics step, the
+    paper's) and applied `control_delay_s` late (a bench's dead time)."""
 
     warmup: float
     duration: float
     timestep: float
     servo_profile: ServoProfile | None = None
+    control_rate_hz: float | None = None
+    control_delay_s: float = 0.0
+
+    @property
+    def per_step_control(self) -> bool:
+        """True for the paper's control path (then the stored config has no control keys)."""
+        return self.control_rate_hz is None and self.control_delay_s == 0.0
 
     def settings(self) -> EvalSettings:
-        """The simulator's settings for these durations, this timestep and this servo."""
+        """The simulator's settings for these durations, this timestep, servo and control path."""
+        from modbot.simulation.control_path import ControlPath
         from modbot.simulation.evaluate import EvalSettings
         from modbot.simulation.physics import default_physics
 
         servo = self.servo_profile.actuator if self.servo_profile is not None else None
-        return EvalSettings(self.warmup, self.duration, default_physics().with_timestep(self.timestep), servo)
+        control = None if self.per_step_control else ControlPath(self.control_rate_hz, self.control_delay_s)
+        return EvalSettings(
+            self.warmup, self.duration, default_physics().with_timestep(self.timestep), servo, control
+        )
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -136,8 +151,11 @@ class RunConfig:
             )
         return config
 
-    def to_dict(self) -> dict[str, Any]:
-        """The plain mapping of this config (the run store's copy; `from_mapping` reads it back)."""
+    def to_dict(self, *, explicit: bool = False) -> dict[str, Any]:
+        """The plain mapping of this config (the run store's copy; `from_mapping` reads it back).
+
+        The control keys are left out for the paper's per-step control, so configs stored
+        before them compare equal; explicit=True writes them anyway (`modbot config show`)."""
         d: dict[str, Any] = {
             "algorithm": self.algorithm,
             "evaluations": self.evaluations,
@@ -158,6 +176,8 @@ class RunConfig:
         d["evaluation"] = {"warmup": ev.warmup, "duration": ev.duration, "timestep": ev.timestep}
         if ev.servo_profile is not None:  # the whole profile, so a resumed run keeps its servo
             d["evaluation"]["servo_profile"] = ev.servo_profile.to_dict()
+        if explicit or not ev.per_step_control:
+            d["evaluation"].update(control_rate_hz=ev.control_rate_hz, control_delay_s=ev.control_delay_s)
         d["limits"] = {"max_modules": self.limits.max_modules, "max_depth": self.limits.max_depth}
         return d
 
@@ -173,11 +193,16 @@ def _optional_count(top: Section, key: str) -> int | None:
 
 def _evaluation(value: Value) -> EvaluationConfig:
     s = value.mapping(allowed=_EVALUATION_KEYS)
+    timestep = s["timestep"].number(lo=0.0001, hi=0.005)
+    rate = s.get("control_rate_hz")
+    delay = s.get("control_delay_s")
     return EvaluationConfig(
         warmup=s["warmup"].number(lo=0.0, hi=60.0),
         duration=s["duration"].number(lo=0.001, hi=3600.0),
-        timestep=s["timestep"].number(lo=0.0001, hi=0.005),
+        timestep=timestep,
         servo_profile=_servo_profile(s.get("servo_profile")),
+        control_rate_hz=None if rate.is_null else rate.number(lo=0.0, hi=1.0 / timestep, lo_open=True),
+        control_delay_s=0.0 if delay.is_null else delay.number(lo=0.0, hi=MAX_CONTROL_DELAY_S),
     )
 
 

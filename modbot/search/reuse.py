@@ -33,8 +33,9 @@ def canonical_settings(settings: EvalSettings) -> str:
     servo's parameters when a calibrated profile replaces the shipped one, nothing for the
     shipped servo, so the keys of runs stored before servo profiles stay what they were)."""
     full = dataclasses.asdict(dataclasses.replace(settings, physics=settings.resolved_physics()))
-    if full["servo"] is None:
-        del full["servo"]
+    for key in ("servo", "control", "perturbation"):  # absent when default: stored keys stay
+        if full[key] is None:
+            del full[key]
     return json.dumps(full, sort_keys=True, separators=(",", ":"))
 
 

@@ -15,9 +15,9 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from modbot.control.wave import wave_setpoints
 from modbot.genome.tree import Genome
 from modbot.simulation.builder import RobotModel, build_model
+from modbot.simulation.control_path import ControlPath, Perturbation, control_sequence
 from modbot.simulation.phenotype import Phenotype, realise
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.servo import ServoParams
@@ -30,12 +30,15 @@ _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQ
 class EvalSettings:
     """Durations of an evaluation (paper Table III), the physics, and the servo every joint
     is (None: the shipped one; a run with a calibrated servo profile sets it); tests may
-    shorten the durations."""
+    shorten the durations. `control` is the control path (None: the paper's per-step
+    setpoints) and `perturbation` a slightly changed world (the transfer-risk check)."""
 
     warmup: float = 2.0
     duration: float = 20.0
     physics: PhysicsSettings | None = None
     servo: ServoParams | None = None
+    control: ControlPath | None = None
+    perturbation: Perturbation | None = None
 
     @property
     def total(self) -> float:
@@ -73,9 +76,10 @@ def root_trajectory(robot: RobotModel, settings: EvalSettings) -> tuple[np.ndarr
     mujoco.mj_forward(model, data)
     state0 = np.empty(mujoco.mj_stateSize(model, _STATE))
     mujoco.mj_getState(model, data, state0, _STATE)
-    # The control of step k acts over [k dt, (k+1) dt): the setpoint at its start time.
+    # The control of step k acts over [k dt, (k+1) dt): the setpoint at its start time
+    # (per step), or the one the control path holds then.
     times = np.arange(nstep) * dt
-    control = wave_setpoints(robot.phenotype.wave_params(), times)[None]  # (1, nstep, nu)
+    control = control_sequence(robot.phenotype.wave_params(), times, settings.control, settings.perturbation)[None]
     state = np.empty((1, nstep, state0.size))
     rollout.rollout(model, data, state0[None], control, nstep=nstep, state=state)
     warned = any(data.warning[w].number > 0 for w in _BAD_WARNINGS)
@@ -113,6 +117,8 @@ def evaluate_phenotype(phenotype: Phenotype, settings: EvalSettings = EvalSettin
     ph = settings.resolved_physics()
     try:
         robot = build_model(phenotype, ph, servo=settings.servo)
+        if settings.perturbation is not None:
+            settings.perturbation.apply(robot.model)
         times, xyz, warned = root_trajectory(robot, settings)
     except Exception as exc:  # noqa: BLE001 - a model MuJoCo rejects must not crash a run
         return EvaluationResult(None, m, j, phenotype.size, f"simulation failed: {exc}")
