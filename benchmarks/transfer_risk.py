@@ -62,7 +62,9 @@ def report(run: Path, workers: int) -> None:
             f"{e.cell[0]:>2},{e.cell[1]:<3}  {e.fitness:>11.4f}  {fit:>15}  {ratio:>5}  {rank[e.cell]:>9}  "
             f"{r.worst:>5.2f}  {r.median:>6.2f}  ({path})"
         )
-    changed = sum(1 for e, b in zip(elites, bench, strict=True) if b.fitness is None or abs(b.fitness / e.fitness - 1) > 0.05)
+    changed = sum(
+        1 for e, b in zip(elites, bench, strict=True) if b.fitness is None or abs(b.fitness / e.fitness - 1) > 0.05
+    )
     print(f"{changed} of {len(elites)} change by more than 5 % at 50 Hz + 20 ms")
 
 

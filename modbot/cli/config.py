@@ -52,7 +52,10 @@ def _show(args: argparse.Namespace) -> int:
         args.algorithm, user, {"evaluations": args.evaluations}, source=str(args.config or "command line")
     )
     source = "the defaults" if not args.config else f"the defaults + {args.config}"
-    print(config_yaml(config.to_dict(explicit=True), f"modbot run configuration: {config.algorithm}, from {source}"), end="")
+    print(
+        config_yaml(config.to_dict(explicit=True), f"modbot run configuration: {config.algorithm}, from {source}"),
+        end="",
+    )
     return 0
 
 

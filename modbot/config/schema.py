@@ -89,9 +89,7 @@ class EvaluationConfig:
 
         servo = self.servo_profile.actuator if self.servo_profile is not None else None
         control = None if self.per_step_control else ControlPath(self.control_rate_hz, self.control_delay_s)
-        return EvalSettings(
-            self.warmup, self.duration, default_physics().with_timestep(self.timestep), servo, control
-        )
+        return EvalSettings(self.warmup, self.duration, default_physics().with_timestep(self.timestep), servo, control)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -37,8 +37,8 @@ PERTURBATION_COUNT = len(FRICTION_SCALES) * len(MASS_SCALES) * NOISE_DRAWS
 
 def perturbations(seed: int, tick_rad: float) -> tuple[Perturbation, ...]:
     """The fixed set of perturbed worlds of a check with this seed (noise of one tick)."""
-    worlds = []
-    for draw in range(NOISE_DRAWS):
+    worlds: list[Perturbation] = []
+    for _draw in range(NOISE_DRAWS):
         for f in FRICTION_SCALES:
             for m in MASS_SCALES:
                 worlds.append(Perturbation(f, m, tick_rad, seed * PERTURBATION_COUNT + len(worlds)))

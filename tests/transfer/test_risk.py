@@ -70,7 +70,18 @@ def test_the_ranking_is_deterministic_and_the_same_whatever_the_workers(tiny_run
 
 
 def test_cells_risk_prints_the_ranking(tiny_run: Path) -> None:
-    r = run_main("cells", "--run", tiny_run, "--risk", "--top", "2", "--workers", "1", "--hardware", CONFIGS / "emerge_ax18a_u2d2.yaml")
+    r = run_main(
+        "cells",
+        "--run",
+        tiny_run,
+        "--risk",
+        "--top",
+        "2",
+        "--workers",
+        "1",
+        "--hardware",
+        CONFIGS / "emerge_ax18a_u2d2.yaml",
+    )
     assert r.returncode == 0, r.stderr
     rows = [line.split() for line in r.stdout.splitlines() if line.strip()[:1].isdigit()]
     assert [row[0] for row in rows] == ["1", "2"]
