@@ -346,6 +346,21 @@ CASES = [
     case("unknown-command", "frobnicate", "invalid choice: 'frobnicate'"),
     case("unknown-option", "cells --colour", "unrecognized arguments: --colour"),
     case("missing-argument", "random", "the following arguments are required: -o/--output"),
+    # the control path and the transfer-risk check (issue 22)
+    case(
+        "config-control-rate-0",
+        "config show ea --config {d}/c.yaml",
+        "control_rate_hz",
+        c__yaml="evaluation: {control_rate_hz: 0}\n",
+    ),
+    case(
+        "config-control-delay-5",
+        "config show ea --config {d}/c.yaml",
+        "control_delay_s",
+        c__yaml="evaluation: {control_delay_s: 5}\n",
+    ),
+    case("cells-risk-workers-0", "cells --risk --workers 0", "--workers: 0 is outside"),
+    case("cells-hardware-without-risk", "cells --hardware {d}/h.yaml", "go with --risk", h__yaml=HARDWARE),
     case("long-argument", "random --seed " + "7" * 100_000 + " -o {d}/g.json", "is not a whole number"),
     case("random-into-missing-folder", "random -o {d}/missing/g.json", "cannot write"),
     # servo calibration (issue 12): calibrate, gap, --servo-profile and the profile files
