@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+import helpers.search
 from helpers import assert_one_line_error, run_main
 from modbot.config import resolve_config
 from modbot.hardware.dynamixel.config import load_hardware_config
@@ -19,18 +20,11 @@ from modbot.transfer.risk import PERTURBATION_COUNT, EliteRisk, assess, bench_co
 
 CONFIGS = Path(__file__).parents[2] / "hardware_configs"
 AX = load_hardware_config(CONFIGS / "emerge_ax18a_u2d2.yaml")
-TINY = "evaluations: 40\ninitial_population: 20\nbatch_size: 20\nevaluation: {warmup: 0.2, duration: 0.4}\n"
 
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    base = tmp_path_factory.mktemp("risk")
-    cfg = base / "tiny.yaml"
-    cfg.write_text(TINY)
-    out = base / "run"
-    r = run_main("evolve", "--algorithm", "map-elites", "--config", cfg, "--seed", "2", "--out", out, "--workers", "1")
-    assert r.returncode == 0, r.stderr
-    return out
+    return helpers.search.tiny_run(tmp_path_factory.mktemp("risk"), seed=2)
 
 
 def _check(run: Path, evaluator: SerialEvaluator | LocalPoolEvaluator, seed: int = 0) -> list[EliteRisk]:
