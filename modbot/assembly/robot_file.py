@@ -30,7 +30,6 @@ from typing import Any
 import numpy as np
 import yaml
 
-from modbot import __version__
 from modbot.assembly.errors import RobotFileError
 from modbot.control.wave import PARAM_NAMES, WaveParams
 from modbot.errors import GenomeError
@@ -41,6 +40,7 @@ from modbot.hardware.control_tables import MODELS
 from modbot.simulation.phenotype import Phenotype, realise
 from modbot.userfiles import parse_json, parse_yaml, read_user_file, write_output
 from modbot.validation import Value, excerpt
+from modbot.version import __version__
 
 FORMAT = "modbot-robot"
 VERSION = 1

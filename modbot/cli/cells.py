@@ -43,7 +43,7 @@ def _cells(args: argparse.Namespace) -> int:
 
     if not args.risk and (args.hardware is not None or args.workers is not None or args.top is not None):
         raise ModbotError("--hardware, --workers and --top go with --risk")
-    archive = open_archive(args.run)
+    archive = open_archive(args.run, newest=True)
     if args.risk:
         return _risk(args, archive)
     print("\n".join(cells_table(archive, args.sort)))

@@ -23,11 +23,11 @@ import tempfile
 import traceback
 from collections.abc import Sequence
 
-from modbot import __version__
 from modbot.cli.lines import say as _say
 from modbot.cli.parsing import ModbotParser, describe_commands
 from modbot.errors import ModbotError, one_line
 from modbot.simulation import interrupts
+from modbot.version import __version__
 
 #: Subcommand modules under modbot.cli; each defines register(subparsers).
 COMMAND_MODULES: tuple[str, ...] = (
@@ -47,7 +47,10 @@ COMMAND_MODULES: tuple[str, ...] = (
     "pose",  # assembly check: one joint at a time, on the bench or as pictures
     "calibrate",  # servo calibration on the bench: a servo profile
     "gap",  # the transfer log: measured distance against simulated fitness
+    "markers",  # the printable robot marker and floor board (camera tracking)
+    "track",  # camera tracking of the robot marker: a track and its distance
     "firmware",  # Arduino sketch for untethered playback
+    "export",  # a run's tables as CSV or Parquet
 )
 
 #: Exit codes of every command (docs/cli.md).

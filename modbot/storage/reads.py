@@ -9,10 +9,11 @@ never a crash further on.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import sqlite3
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -68,6 +69,20 @@ class StoreReads:
             return self._conn.execute(sql, tuple(params)).fetchall()
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.path}: run store is corrupted ({exc})") from None
+
+    @contextlib.contextmanager
+    def snapshot(self) -> Iterator[None]:
+        """Reads inside see one committed state of the store, even while its run goes on
+        writing generations (one read transaction; nothing is written)."""
+        if self._conn.in_transaction:
+            yield
+            return
+        self._query("BEGIN")
+        try:
+            yield
+        finally:
+            with contextlib.suppress(sqlite3.Error):
+                self._conn.rollback()
 
     # ---- metadata --------------------------------------------------------------------
     def meta(self) -> dict[str, str]:

@@ -299,7 +299,12 @@ CASES = [
     *(
         case(f"store-{name}-{cmd.split()[0]}", cmd, words, files=_store(sql))
         for name, (sql, words) in DAMAGE.items()
-        for cmd in ("cells --run {d}/run", "show {d}/run", "evolve --resume --out {d}/run --quiet --workers 1")
+        for cmd in (
+            "cells --run {d}/run",
+            "show {d}/run",
+            "evolve --resume --out {d}/run --quiet --workers 1",
+            "export {d}/run --out {d}/tables",
+        )
     ),
     case(
         "store-checkpoint-mismatch",
@@ -504,6 +509,26 @@ CASES = [
         "cannot read cell",
         files=_store("SELECT 1"),
     ),
+    # camera tracking (issue 21): the marker sheet and the tracker
+    case("markers-huge", "markers --out {d}/m.pdf --marker-mm 400", "--marker-mm: 400 is outside"),
+    case("markers-nan", "markers --out {d}/m.pdf --marker-mm nan", "--marker-mm: nan is not a finite"),
+    case("markers-into-folder", "markers --out {d}", "is a folder"),
+    case("track-missing-file", "track {d}/none.avi --out {d}/t.csv", "no such video file"),
+    case("track-not-a-video", "track {d}/notes.avi --out {d}/t.csv", "as a video", notes__avi="not a video\n" * 50),
+    case("track-no-source", "track --out {d}/t.csv", "give a video SOURCE"),
+    case("track-camera-forever", "track 0 --out {d}/t.csv", "give --seconds"),
+    case(
+        "play-camera-missing", "play {d}/g.json --port {d}/tty --camera {d}/no.avi", "no such video", g__json=_genome()
+    ),
+    case("play-camera-sim", "play --sim {d}/g.json --camera 0", "leave it out with --sim", g__json=_genome()),
+    case("track-seconds-nan", "track {d}/v.avi --seconds nan", "--seconds: nan is not a finite"),
+    case(
+        "track-bad-camera-file",
+        "track {d}/v.avi --camera-file {d}/c.yaml",
+        "c.yaml: version: required key is missing",
+        c__yaml="format: x\n",
+        v__avi="x",
+    ),
     case(
         "assemble-huge-cell",
         "assemble " + "9" * 5000 + ",1 --run {d}/run",
@@ -511,6 +536,34 @@ CASES = [
         files=_store("SELECT 1"),
     ),
     case("robot-of-a-damaged-run", "evaluate {d}/r.yaml", "stored config is not JSON", files=_robot_of_damaged_run),
+    # modbot export (issue 23): the run is only read, nothing is written on a bad input
+    case("export-missing-run", "export {d}/none --out {d}/tables", "no such run folder"),
+    case("export-blank-store", "export {d}/run --out {d}/tables", "holds no run yet", files=_blank_store),
+    case(
+        "export-experiment",
+        "export {d} --out {d}/tables",
+        "is an experiment with 1 runs",
+        files=lambda d: write_store(d / "ea" / "rep-01"),
+    ),
+    case(
+        "export-out-is-a-file",
+        "export {d}/run --out {d}/f.txt",
+        "is a file, not a folder",
+        f__txt="x",
+        files=_store("SELECT 1"),
+    ),
+    case(
+        "export-unknown-format",
+        "export {d}/run --out {d}/t --format xlsx",
+        "invalid choice: 'xlsx'",
+        files=_store("SELECT 1"),
+    ),
+    case(
+        "export-not-a-store",
+        "export {d}/run --out {d}/tables",
+        "not a database",
+        files=lambda d: ((d / "run").mkdir(), (d / "run" / "run.sqlite").write_bytes(b"x" * 4096)),
+    ),
 ]
 
 
@@ -549,6 +602,9 @@ def test_the_catalogue_covers_every_command_with_user_input() -> None:
         "video",
         "calibrate",
         "gap",
+        "markers",
+        "track",
+        "export",
     }
     assert expected | {"evaluate", "cells", "show", "random"} <= commands
 
