@@ -25,7 +25,7 @@ from modbot.analysis.page import FigureEntry, MediaEntry, write_html, write_mark
 from modbot.analysis.statistics import Statistics, compute_statistics
 from modbot.analysis.tables import Table, runs_table, statistics_tables
 from modbot.analysis.transfer import report_section, transfer_figure
-from modbot.errors import ModbotError
+from modbot.errors import ModbotError, counted
 from modbot.storage import Skipped, is_run
 from modbot.userfiles import check_outputs
 
@@ -201,7 +201,7 @@ def _intro(
     """The report's opening paragraphs: what was compared, how, and what is left out."""
     n_running = sum(not r.finished for r in runs)
     intro = [
-        f"{len(runs)} runs of {len(groups)} algorithm(s): "
+        f"{counted(len(runs), 'run')} of {counted(len(groups), 'algorithm')}: "
         + ", ".join(f"{display_name(a)} ({len(rs)})" for a, rs in groups.items())
         + ".",
         f"Curves are on a shared evaluation axis (each run as a step function of its generations' "
@@ -209,6 +209,10 @@ def _intro(
         f"are compared at {at} evaluations, the largest count every run reached.",
     ]
     intro += servo_lines
+    intro.append(
+        "The words used here (descriptors (m, j), repertoire, elite, coverage, QD-score, realised robot, "
+        "rect and servo modules) are explained in modbot's docs/glossary.md."
+    )
     if n_running:
         intro.append(
             f"{n_running} run(s) still in progress are included up to their last committed generation "

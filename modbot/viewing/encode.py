@@ -105,7 +105,9 @@ class GifWriter:
                     q.copy(), info={"loop": 0, "duration": self._duration, "optimize": False}
                 )
                 self._file.write(b"".join(header))
-            data = GifImagePlugin.getdata(q, duration=self._duration, disposal=1, include_color_table=True)
+            k = self.frames  # frame k ends on the 10 ms nearest (k + 1) periods: exact timing (gif_durations)
+            delay = 10 * round((k + 1) * 100.0 / self.fps) - 10 * round(k * 100.0 / self.fps)
+            data = GifImagePlugin.getdata(q, duration=delay, disposal=1, include_color_table=True)
             self._file.write(b"".join(bytes(d) for d in data))
             self.frames += 1
         self._seen += 1
@@ -116,6 +118,14 @@ class GifWriter:
         self._file.write(b";")  # the GIF trailer
         self._file.close()
         self._file = None
+
+
+def gif_durations(n_frames: int, fps: float) -> list[int]:
+    """Per-frame delays (ms) that play n frames at fps exactly: a GIF stores delays in whole
+    centiseconds, so 15 fps (66.7 ms) alternates 70, 60, 70 ms; frame k ends at the 10 ms
+    nearest k + 1 frame periods, so the total is never more than 5 ms off."""
+    ends = [10 * round((k + 1) * 100.0 / fps) for k in range(n_frames)]
+    return [b - a for a, b in zip([0, *ends[:-1]], ends)]
 
 
 def open_writer(path: Path, fps: int, width: int, height: int) -> Mp4Writer | GifWriter:
