@@ -4,7 +4,7 @@ pictures of the guide. `modbot assemble` and `modbot.Robot.assemble` both write 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from modbot.assembly.instructions import (
@@ -36,12 +36,18 @@ class BuildFolder:
 
 
 def write_build_folder(
-    robot: RobotFile, out: Path, *, steps: bool = True, on_progress: Callable[[int, int], None] | None = None
+    robot: RobotFile,
+    out: Path,
+    *,
+    steps: bool = True,
+    on_progress: Callable[[int, int], None] | None = None,
+    notes: tuple[str, ...] = (),
 ) -> BuildFolder:
     """Write ``out``/robot.yaml, ``out``/assembly.md and the pictures (the whole robot, and
     one per step when ``steps``); without off-screen OpenGL the guide is written without
-    pictures and ``pictures.reason`` says why; on_progress(done, pictures) follows the rendering."""
-    guide = assembly_guide(robot)
+    pictures and ``pictures.reason`` says why; on_progress(done, pictures) follows the rendering;
+    ``notes`` go under the guide's header."""
+    guide = replace(assembly_guide(robot), notes=notes)
     pictures = [Picture(out / OVERVIEW, len(guide.steps), None, overview_title(guide))]
     if steps:
         pictures += [

@@ -115,6 +115,8 @@ class AssemblyGuide:
     dropped: tuple[tuple[str, str], ...]  # genome path and reason, as realisation gives them
     robot: RobotFile
     not_built: tuple[str, ...] = ()  # the same, in words a builder can find: "a Rect on the -Y face of ID 3 ..."
+    #: Lines under the header (the elite's transfer risk, or how to get it).
+    notes: tuple[str, ...] = ()
 
 
 def _step(
@@ -312,7 +314,7 @@ def header_lines(robot: RobotFile) -> list[str]:
 
 def guide_text(guide: AssemblyGuide) -> str:
     """The whole guide as plain text (what the terminal shows)."""
-    lines = [*header_lines(guide.robot), "", *bom_lines(guide.bom), ""]
+    lines = [*header_lines(guide.robot), *(f"  {n}" for n in guide.notes), "", *bom_lines(guide.bom), ""]
     for step in guide.steps:
         lines += [*step_lines(step), ""]
     if guide.dropped:
@@ -326,7 +328,7 @@ def guide_text(guide: AssemblyGuide) -> str:
 def guide_markdown(guide: AssemblyGuide, overview: str | None, step_pictures: dict[int, str], robot_file: str) -> str:
     """The guide as Markdown, with the overview picture and one picture per step when given."""
     head = header_lines(guide.robot)
-    out = [f"# {head[0]}", ""] + [h.strip() for h in head[1:]] + [""]
+    out = [f"# {head[0]}", ""] + [h.strip() for h in head[1:]] + ["", *guide.notes] * bool(guide.notes) + [""]
     if overview:
         out += [f"![the whole robot]({overview})", "", PICTURE_KEY, ""]
     out += [
