@@ -20,6 +20,10 @@ def serve_twin_from_args(args: argparse.Namespace) -> int:
         raise ModbotError("give either --robot (the twin takes its IDs from the robot) or --ids, not both")
     if not 0 <= args.control <= 65535:
         raise ModbotError(f"control port {args.control} is outside 0..65535")
+    if args.truth is not None:  # refused now, not after a session whose truth would be lost
+        from modbot.userfiles import check_outputs
+
+        check_outputs([args.truth], "truth file", ModbotError)
     choice = choose_robot(args.robot, args.run, None, model=args.model)
     for warning in choice.warnings:
         print(f"modbot: warning: {warning}", file=sys.stderr)

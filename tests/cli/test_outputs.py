@@ -30,7 +30,7 @@ from modbot.genome.io import genome_to_dict
 HARDWARE = (Path(__file__).parents[2] / "hardware_configs" / "emerge_ax18a_u2d2.yaml").read_text()
 TINY = "evaluations: 40\ninitial_population: 20\nbatch_size: 20\nevaluation: {warmup: 0.2, duration: 0.5}\n"
 #: Commands that write no file (they print, serve a pty or show a window).
-WRITES_NOTHING = {"evaluate", "config", "servos", "emulator", "cells", "show", "view"}
+WRITES_NOTHING = {"evaluate", "config", "servos", "cells", "show", "view"}
 MAX_LINE = 400
 
 
@@ -183,6 +183,7 @@ OUTPUTS = [
         "gap", "gap add 2,1 --run {d}/run --measured 0.4", "run/bench.sqlite", (_two_runs,), target="other/bench.sqlite"
     ),
     Out("markers", "markers --out {d}/m.pdf", "m.pdf"),
+    Out("emulator-truth", "emulator --robot {d}/g.json --truth {d}/t.csv", "t.csv", G),
     *(
         Out(f"export-{table}", "export {d}/run --out {d}/tables", f"tables/{table}.csv", (_run,), folders=("tables",))
         for table in ("generations", "evaluations", "elites")
