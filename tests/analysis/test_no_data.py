@@ -99,7 +99,8 @@ def test_the_report_command_leaks_no_warning(budgets: Path, tmp_path: Path) -> N
     lines = r.stderr.splitlines()
     pattern = r"(reading runs: \d+/6 runs|rendering GIFs: \d+/\d+ frames) after \d+ s"
     assert all(re.fullmatch(pattern, line) for line in lines), r.stderr
-    assert lines and lines[0].startswith("reading runs: 0/6 runs after"), r.stderr  # a first line at once
+    # reading runs: lines from 30 s on (a refused report stays one line); the GIFs: a first line at once
+    assert lines and lines[0].startswith("rendering GIFs: "), r.stderr
     assert re.search(r"report of 6 runs \(0 skipped, \d with no data at \d+ evaluations\)", r.stdout), r.stdout
 
 
