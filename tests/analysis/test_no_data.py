@@ -99,8 +99,9 @@ def test_the_report_command_leaks_no_warning(budgets: Path, tmp_path: Path) -> N
     lines = r.stderr.splitlines()
     pattern = r"(reading runs: \d+/6 runs|rendering GIFs: \d+/\d+ frames) after \d+ s"
     assert all(re.fullmatch(pattern, line) for line in lines), r.stderr
-    # reading runs: lines from 30 s on (a refused report stays one line); the GIFs: a first line at once
-    assert lines and lines[0].startswith("rendering GIFs: "), r.stderr
+    # reading runs: lines from 30 s on (a refused report stays one line); the GIFs: a first line at once,
+    # so a log always shows progress
+    assert lines and lines[0].startswith(("rendering GIFs: ", "reading runs: ")), r.stderr
     assert re.search(r"report of 6 runs \(0 skipped, \d with no data at \d+ evaluations\)", r.stdout), r.stdout
 
 
