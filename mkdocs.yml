@@ -50,7 +50,10 @@ nav:
       - Assembly: assembly.md
       - Viewing: viewing.md
       - Hardware: hardware.md
+      - Bench twin: twin.md
+      - Camera tracking: tracking.md
       - Firmware: firmware.md
       - Calibration: calibration.md
   - Command line: cli.md
   - Architecture: architecture.md
+  - Glossary: glossary.md
