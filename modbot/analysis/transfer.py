@@ -93,6 +93,19 @@ def run_servo_text(run_dir: Path) -> str:
         return "unreadable"
 
 
+def run_world_text(run_dir: Path) -> str:
+    """Which world a run simulated, in a few words ('unreadable' when its store cannot say)."""
+    try:
+        with RunStore.open(run_dir, check=False) as store:
+            world = store.world()
+    except ModbotError:
+        return "unreadable"
+    if world is None:
+        return "shipped physics (sim_models/)"
+    changed = ", ".join(k for k in world if k not in ("format", "source")) or "nothing"
+    return f"world {one_line(str(world.get('source') or 'inline'), 200)} (changes: {changed})"
+
+
 def transfer_table(run_dirs: Sequence[Path]) -> Table | None:
     """The bench logs of these runs as one table (None when no run has one)."""
     rows: list[list[object]] = []

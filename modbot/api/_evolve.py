@@ -23,6 +23,7 @@ def evolve(
     workers: int | None = None,
     config: str | os.PathLike[str] | Mapping[str, Any] | None = None,
     servo_profile: str | os.PathLike[str] | None = None,
+    world: str | os.PathLike[str] | None = None,
     on_generation: Callable[[Progress], None] | None = None,
 ) -> Run:
     """Run one search into ``out`` and return the finished `Run`: the same run `modbot
@@ -36,7 +37,8 @@ def evolve(
     ``algorithm`` is ``ea``, ``nsga2`` or ``map-elites``; ``config`` a YAML file or a mapping
     over the algorithm's defaults (`modbot config show ALGORITHM`); ``evaluations`` the
     budget of simulations; ``seed`` drawn when None; ``out`` a new folder (default: one
-    under ./runs/), which must not hold a run; ``workers`` processes (default: one per core);
+    under ./runs/), which must not hold a run; ``servo_profile`` / ``world`` a servo profile /
+    world file (as ``--servo-profile`` / ``--world``); ``workers`` processes (default: one per core);
     ``on_generation(progress)`` is called after each committed generation. A run that made
     no new robot for too long returns with ``status == "stalled"``. Ctrl-C keeps every
     committed generation (continue with ``modbot evolve --resume --out DIR``).
@@ -46,7 +48,9 @@ def evolve(
     from modbot.search.runner import EvolutionRun
     from modbot.search.start import create_store, plan_run
 
-    plan = plan_run(algorithm, config, evaluations=evaluations, seed=seed, out=out, servo_profile=servo_profile)
+    plan = plan_run(
+        algorithm, config, evaluations=evaluations, seed=seed, out=out, servo_profile=servo_profile, world=world
+    )
     with make_evaluator(workers) as evaluator:
         store = create_store(plan)
         try:

@@ -16,6 +16,7 @@ from modbot.cli import bench_args
 from modbot.cli.evolve import Interrupted, RunStalledError, add_backend_arguments, check_backend
 from modbot.cli.log_lines import LogLines
 from modbot.cli.servo_args import add_servo_profile_argument
+from modbot.cli.world_args import add_world_argument
 from modbot.errors import ConfigError
 
 if TYPE_CHECKING:  # the search stack loads when a campaign starts, not for --help
@@ -233,13 +234,17 @@ def check_job_stores(jobs: Sequence[Any]) -> None:
 
 
 def user_config(args: argparse.Namespace) -> dict[str, Any]:
-    """--config's mapping, with --servo-profile as its evaluation.servo_profile."""
+    """--config's mapping, with --servo-profile as its evaluation.servo_profile and --world
+    as its evaluation.world."""
     from modbot.config.schema import read_config_file
 
     user = read_config_file(args.config) if args.config else {}
     evaluation = user.get("evaluation", {})
     if args.servo_profile is not None and isinstance(evaluation, dict):
         user = {**user, "evaluation": {**evaluation, "servo_profile": str(args.servo_profile)}}
+        evaluation = user["evaluation"]
+    if getattr(args, "world", None) is not None and isinstance(evaluation, dict):
+        user = {**user, "evaluation": {**evaluation, "world": str(args.world)}}
     return user
 
 
@@ -341,6 +346,7 @@ def _common(p: argparse.ArgumentParser) -> None:
         "workers; 1 with a single worker)",
     )
     add_servo_profile_argument(p, default="the config's evaluation.servo_profile, else the shipped servo")
+    add_world_argument(p, default="the config's evaluation.world, else the shipped physics")
     add_backend_arguments(p)
 
 

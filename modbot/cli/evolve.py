@@ -16,6 +16,7 @@ from modbot.cli.lines import warn
 from modbot.cli.log_lines import LogLines
 from modbot.cli.parsing import ALGORITHM_CHOICES
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
+from modbot.cli.world_args import add_world_argument, world_from_args
 from modbot.errors import ConfigError, ModbotError, counted
 
 if TYPE_CHECKING:  # the run's modules load when a run starts, not for --help
@@ -67,6 +68,13 @@ def resume_store(out: Path, args: argparse.Namespace) -> tuple[RunStore, RunConf
                 f"{out} simulates {'the shipped servo' if stored is None else stored.label()}; "
                 "--servo-profile cannot change a run being resumed"
             )
+        world = world_from_args(args)
+        kept = config.evaluation.world
+        if world is not None and (kept is None or world.content() != kept.content()):
+            raise ConfigError(
+                f"{out} simulates {'the shipped world' if kept is None else kept.label()}; "
+                "--world cannot change a run being resumed"
+            )
         if store.status == STALLED:
             raise RunStalledError(f"{out} stopped without spending its budget: {store.stop_reason}")
         if args.evaluations is not None:
@@ -101,6 +109,7 @@ def new_run(args: argparse.Namespace) -> NewRun:
         seed=args.seed,
         out=args.out,
         servo_profile=args.servo_profile,
+        world=args.world,
     )
 
 
@@ -292,6 +301,8 @@ def _evolve(args: argparse.Namespace) -> int:
             )
             if config.evaluation.servo_profile is not None:
                 print(f"  servo: {config.evaluation.servo_profile.label()}", file=sys.stderr)
+            if config.evaluation.world is not None:
+                print(f"  {config.evaluation.world.label()}", file=sys.stderr)
             note = overshoot_note(config.initial_population, config.evaluations, run.evaluations)
             if note:
                 print(f"  note: {note}", file=sys.stderr)
@@ -373,6 +384,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--resume", action="store_true", help="continue the run in --out (default: start a new run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_servo_profile_argument(p, default="the config's evaluation.servo_profile, else the shipped servo")
+    add_world_argument(p, default="the config's evaluation.world, else the shipped physics")
     add_backend_arguments(p)
     p.add_argument(
         "--rerun",

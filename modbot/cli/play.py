@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -12,6 +13,7 @@ from modbot.cli.lines import warn
 from modbot.cli.markers import add_marker_mm_argument
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
+from modbot.cli.world_args import add_world_argument, with_world
 from modbot.errors import ModbotError
 
 if TYPE_CHECKING:  # MuJoCo, Rerun and the serial stack load when a play starts, not for --help
@@ -60,9 +62,12 @@ def _play(args: argparse.Namespace) -> int:
     )
     if args.sim and args.camera is not None:
         raise ModbotError("--camera watches a robot on the bench (--port); leave it out with --sim")
+    if args.world is not None and not (args.sim or args.with_sim):
+        raise ModbotError("--world is the simulated world: give it with --sim or --with-sim")
     profile = servo_profile_from_args(args)
     config = load_hardware_config(args.hardware) if args.hardware is not None and not args.sim else None
     choice = robot_from_args(args, model=config.model if config is not None else None)  # a cell takes the bench's model
+    choice = dataclasses.replace(choice, settings=with_world(choice.settings, args))
     played = play_robot(
         choice,
         sim=args.sim,
@@ -209,6 +214,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "in the recording and the RMS sim-vs-real difference per joint (default: off)",
     )
     add_servo_profile_argument(p, default="the run's servo for a cell or its robot file, else the shipped one")
+    add_world_argument(p, default="the run's world for a cell or its robot file, else the shipped physics")
     p.add_argument(
         "--camera",
         default=None,

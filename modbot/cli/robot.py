@@ -9,6 +9,7 @@ from pathlib import Path
 from modbot.cli import bench_args
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
+from modbot.cli.world_args import add_world_argument, with_world
 from modbot.errors import ModbotError
 from modbot.userfiles import is_stdout, write_output
 
@@ -37,6 +38,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     choice = robot_from_args(args)
     phenotype = choice.robot.phenotype()
     settings = choice.settings if profile is None else dataclasses.replace(choice.settings, servo=profile.actuator)
+    settings = with_world(settings, args)
     result = evaluate_phenotype(phenotype, settings)
     m, j = result.m, result.j
     if result.valid:
@@ -49,9 +51,14 @@ def _evaluate(args: argparse.Namespace) -> int:
         print(f"  servo: {profile.label()}")
     elif settings.servo is not None:
         print("  servo: the calibrated profile of its run")
+    if settings.world is not None:
+        own = " (its run's)" if settings.world is choice.settings.world else ""
+        print(f"  {settings.world.label()}{own}")
     if choice.recorded_fitness is not None:
         s = choice.settings
         servo = "" if settings.servo == s.servo else ", with the run's own servo"
+        if settings.world is not s.world:
+            servo += ", in the run's own world"
         print(
             f"  fitness recorded by its run: {choice.recorded_fitness:.4f} m "
             f"(evaluated as in the run: {s.warmup:g} s warm-up + {s.duration:g} s{servo})"
@@ -102,6 +109,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     add_robot_arguments(p)
     add_servo_profile_argument(p, default="the run's servo for a cell or its robot file, else the shipped one")
+    add_world_argument(p, default="the run's world for a cell or its robot file, else the shipped physics")
     p.set_defaults(func=_evaluate)
 
     p = sub.add_parser(

@@ -11,7 +11,7 @@ from pathlib import Path
 def summary_lines(run_dir: Path) -> tuple[list[str], str]:
     from modbot.analysis.loading import display_name, load_run
     from modbot.analysis.terminal import render_heatmap, use_colour
-    from modbot.analysis.transfer import run_servo_text
+    from modbot.analysis.transfer import run_servo_text, run_world_text
     from modbot.errors import one_line
 
     run = load_run(run_dir)
@@ -32,6 +32,7 @@ def summary_lines(run_dir: Path) -> tuple[list[str], str]:
         f"coverage   {100 * run.coverage[-1]:.1f}% ({int(run.filled[-1])} of {run.n_cells} cells)",
         f"QD-score   {run.qd_score[-1]:.4f}",
         f"servo      {run_servo_text(run_dir)}",
+        f"world      {run_world_text(run_dir)}",
     ]
     if run.stop_reason:  # text from the store: one line whatever it holds
         lines.insert(4, f"stopped    {one_line(run.stop_reason)}")

@@ -12,9 +12,9 @@ def serve_twin_from_args(args: argparse.Namespace) -> int:
     """Resolve ROBOT, read the world, and serve the twin (modbot.twin.serve)."""
     from modbot.deploy.robot_source import choose_robot
     from modbot.hardware.emulator.serve import EmulatorSettings
+    from modbot.simulation.world import World, load_world
     from modbot.twin.camera import CameraSettings
     from modbot.twin.serve import TwinSettings, serve_twin
-    from modbot.twin.world import World, load_world
 
     if args.ids != "1":
         raise ModbotError("give either --robot (the twin takes its IDs from the robot) or --ids, not both")

@@ -8,6 +8,7 @@ from pathlib import Path
 from modbot.cli.log_lines import CountBar, LogLines
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
 from modbot.cli.view import robot_title
+from modbot.cli.world_args import with_world
 from modbot.errors import ModbotError
 
 
@@ -30,12 +31,13 @@ def _video(args: argparse.Namespace) -> int:
     check_outputs(outputs, "video", VideoError)  # no link, device or FIFO; before any simulation
     width, height = parse_size(args.size)
     choice = robot_from_args(args)
-    seconds = choice.settings.total if args.seconds is None else args.seconds
+    settings = with_world(choice.settings, args)
+    seconds = settings.total if args.seconds is None else args.seconds
     spec = VideoSpec(seconds=seconds, fps=args.fps, width=width, height=height)
     title = robot_title(choice)
     frames = CountBar("video", "frame", LogLines(True))
     try:
-        outcome = make_video(choice.robot.genome, choice.settings, spec, outputs, title, on_progress=frames)
+        outcome = make_video(choice.robot.genome, settings, spec, outputs, title, on_progress=frames)
     finally:
         frames.close()
     if not outcome.ok:

@@ -6,6 +6,7 @@ import argparse
 from typing import TYPE_CHECKING
 
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args
+from modbot.cli.world_args import add_world_argument, with_world
 from modbot.errors import ModbotError
 
 if TYPE_CHECKING:
@@ -26,7 +27,7 @@ def _view(args: argparse.Namespace) -> int:
     choice = robot_from_args(args)
     fitness = view(
         choice.robot.phenotype(),
-        choice.settings,
+        with_world(choice.settings, args),
         title=robot_title(choice),
         speed=args.speed,
     )
@@ -47,5 +48,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "display; on a headless machine use `modbot video`.",
     )
     add_robot_arguments(p)
+    add_world_argument(p, default="the run's world for a cell or its robot file, else the shipped physics")
     p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall-clock second")
     p.set_defaults(func=_view)

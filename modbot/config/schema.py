@@ -20,6 +20,7 @@ from modbot.validation import Section, Value, Wording, excerpt
 
 if TYPE_CHECKING:  # the simulation (MuJoCo) is imported only when a run needs its settings
     from modbot.simulation.evaluate import EvalSettings
+    from modbot.simulation.world import World
 
 ALGORITHMS: tuple[str, ...] = ("ea", "nsga2", "map-elites")
 #: The algorithms with a fixed-size population (initial population = batch = population size).
@@ -39,7 +40,7 @@ _TOP_KEYS = (
     "evaluation",
     "limits",
 )
-_EVALUATION_KEYS = ("warmup", "duration", "timestep", "servo_profile", "control_rate_hz", "control_delay_s")
+_EVALUATION_KEYS = ("warmup", "duration", "timestep", "servo_profile", "control_rate_hz", "control_delay_s", "world")
 #: Longest control dead time a config may ask for (s).
 MAX_CONTROL_DELAY_S = 1.0
 _LIMITS_KEYS = ("max_modules", "max_depth")
@@ -67,7 +68,8 @@ class EvaluationConfig:
     """How each robot is evaluated: warm-up and measured seconds, the physics step (s), the
     servo (None: the shipped one of sim_models/modules.yaml; else a calibrated profile), and
     the control path: setpoints held at `control_rate_hz` (None: every physics step, the
-    paper's) and applied `control_delay_s` late (a bench's dead time)."""
+    paper's) and applied `control_delay_s` late (a bench's dead time); `world` a world file
+    (floor friction, masses, servo values; None: the shipped physics, the paper's)."""
 
     warmup: float
     duration: float
@@ -75,6 +77,7 @@ class EvaluationConfig:
     servo_profile: ServoProfile | None = None
     control_rate_hz: float | None = None
     control_delay_s: float = 0.0
+    world: World | None = None
 
     @property
     def per_step_control(self) -> bool:
@@ -89,7 +92,8 @@ class EvaluationConfig:
 
         servo = self.servo_profile.actuator if self.servo_profile is not None else None
         control = None if self.per_step_control else ControlPath(self.control_rate_hz, self.control_delay_s)
-        return EvalSettings(self.warmup, self.duration, default_physics().with_timestep(self.timestep), servo, control)
+        physics = default_physics().with_timestep(self.timestep)
+        return EvalSettings(self.warmup, self.duration, physics, servo, control, world=self.world)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -176,6 +180,8 @@ class RunConfig:
             d["evaluation"]["servo_profile"] = ev.servo_profile.to_dict()
         if explicit or not ev.per_step_control:
             d["evaluation"].update(control_rate_hz=ev.control_rate_hz, control_delay_s=ev.control_delay_s)
+        if ev.world is not None:  # the whole world (absent without one: older stores compare equal)
+            d["evaluation"]["world"] = ev.world.to_dict()
         d["limits"] = {"max_modules": self.limits.max_modules, "max_depth": self.limits.max_depth}
         return d
 
@@ -201,6 +207,7 @@ def _evaluation(value: Value) -> EvaluationConfig:
         servo_profile=_servo_profile(s.get("servo_profile")),
         control_rate_hz=None if rate.is_null else rate.number(lo=0.0, hi=1.0 / timestep, lo_open=True),
         control_delay_s=0.0 if delay.is_null else delay.number(lo=0.0, hi=MAX_CONTROL_DELAY_S),
+        world=_world(s.get("world")),
     )
 
 
@@ -216,6 +223,21 @@ def _servo_profile(value: Value) -> ServoProfile | None:
     raise value.fail(
         f"must be a servo profile file (from modbot calibrate) or its content, got {type(value.raw).__name__}"
     )
+
+
+def _world(value: Value) -> World | None:
+    """`world:` is a world file's path (read now, relative to the current folder) or, in a
+    stored config, the world's content; null or absent: the shipped physics and servo."""
+    if value.is_null:
+        return None
+    from modbot.simulation.world import for_evaluation, load_world, parse_world
+
+    where = f"{value.source}: {value.path}"
+    if isinstance(value.raw, str):
+        return for_evaluation(load_world(value.string(nonempty=True)), where)
+    if isinstance(value.raw, dict):
+        return for_evaluation(parse_world(value.raw, where), where)
+    raise value.fail(f"must be a world file (docs/twin.md) or its content, got {type(value.raw).__name__}")
 
 
 def _limits(value: Value) -> Limits:

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from modbot.errors import ConfigError
-from modbot.simulation.servo import ServoParams, shipped_servo
+from modbot.simulation.servo import ACTUATOR_BOUNDS, ServoParams, shipped_servo
 from modbot.userfiles import parse_yaml, read_user_file
 from modbot.validation import Section, Value
 
@@ -30,15 +30,6 @@ _PER_SERVO_KEYS = ("id", "actuator", "rms_before", "rms_after")
 #: The servo models modbot knows (their control tables; `modbot.cli.parsing.SERVO_MODELS`, a
 #: test keeps them equal).
 SERVO_MODELS = ("AX-12A", "AX-18A", "XL430-W250", "XM430-W350")
-#: Plausible range of every actuator value (SI units): a typo, not a servo, is outside.
-ACTUATOR_BOUNDS: dict[str, tuple[float, float, bool]] = {  # key: (low, high, low excluded)
-    "stall_torque": (0.0, 100.0, True),
-    "no_load_speed": (0.0, 100.0, True),
-    "compliance_slope": (0.0, 3.15, True),
-    "armature": (0.0, 1.0, True),
-    "frictionloss": (0.0, 100.0, False),
-    "delay": (0.0, 1.0, False),
-}
 
 
 class ServoProfileError(ConfigError):

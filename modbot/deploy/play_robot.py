@@ -127,6 +127,7 @@ def play_robot(
                 spawn=spawn,
                 ramp_speed=ramp_speed,
                 servo=settings.servo,
+                world=settings.world,
             )
         except KeyboardInterrupt:
             raise PlaybackInterrupted(f"interrupted; the recording of what was played is in {path}") from None
@@ -160,6 +161,7 @@ def play_robot(
             physics=settings.resolved_physics(),
             servo=settings.servo,
             servo_label=servo_label,
+            world=settings.world,
             camera=camera,
         )
     except KeyboardInterrupt:

@@ -40,6 +40,7 @@ from modbot.hardware.playback.tracking import JointTracking, errors, track
 from modbot.simulation.builder import build_model
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.servo import ServoParams
+from modbot.simulation.world import World
 from modbot.userfiles import check_output_path, write_output
 
 Say = Callable[[str], None]
@@ -148,6 +149,7 @@ def play_on_hardware(
     physics: PhysicsSettings | None = None,
     servo: ServoParams | None = None,
     servo_label: str | None = None,
+    world: World | None = None,
     camera: PlayCamera | None = None,
 ) -> PlayOutcome:
     """Plan (budget, said through on_info before anything moves), verify, set up, ramp,
@@ -203,7 +205,7 @@ def play_on_hardware(
             tracking = track(log, ids)
             gap: tuple[JointGap, ...] = ()
             if with_sim:
-                replay = replay_log(robot, log, physics, servo)
+                replay = replay_log(robot, log, physics, servo, world)
                 gap = sim_vs_real(log, replay, ids)
                 _record_replay(recorder.companion("sim"), log, replay)
             recorder.log_tracking(log.times, errors(log), _summary(tracking, gap))
@@ -248,16 +250,18 @@ def play_in_simulation(
     spawn: bool = False,
     ramp_speed: float | None = None,
     servo: ServoParams | None = None,
+    world: World | None = None,
 ) -> PlayOutcome:
     """Play through the MuJoCo backend and record joints, module poses and the root's path;
-    `servo` replaces the shipped simulated servo (a calibrated profile).
+    `servo` replaces the shipped simulated servo (a calibrated profile), `world` the shipped
+    floor, masses and servo values (a run's or --world's).
 
     By default the control rate is the physics rate and there is no ramp, exactly like the
     fitness evaluation, so the root's displacement between `warmup` and the end is the
     elite's fitness. A hardware-like play (e.g. 50 Hz with a ramp) is one option away.
     """
     ph = physics or default_physics()
-    robot_model = build_model(robot.phenotype(), ph, servo=servo)
+    robot_model = build_model(robot.phenotype(), ph, servo=servo, world=world)
     bus = MujocoBus(robot_model, robot_channels(robot))
     rate = rate_hz or 1.0 / ph.timestep
     roots: list[np.ndarray] = []

@@ -24,6 +24,7 @@ from modbot.simulation.builder import build_model, start_pose_qpos
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos, sample
 from modbot.simulation.servo import ServoParams
+from modbot.simulation.world import World
 
 #: How long the simulated robot holds the start pose before t = 0 (s): it is built just
 #: above the floor, and the bench's robot stood at rest there after its ramp.
@@ -66,11 +67,16 @@ class JointGap:
 
 
 def replay_log(
-    robot: RobotFile, log: PlaybackLog, physics: PhysicsSettings | None = None, servo: ServoParams | None = None
+    robot: RobotFile,
+    log: PlaybackLog,
+    physics: PhysicsSettings | None = None,
+    servo: ServoParams | None = None,
+    world: World | None = None,
 ) -> SimReplay:
-    """Simulate the robot under the goals of `log` (see the module docstring)."""
+    """Simulate the robot under the goals of `log` (see the module docstring), in `world`
+    (None: the shipped floor, masses and servo values)."""
     ph = physics or default_physics()
-    built = build_model(robot.phenotype(), ph, servo=servo)
+    built = build_model(robot.phenotype(), ph, servo=servo, world=world)
     model, dt = built.model, ph.timestep
     n = len(log.times)
     sent = log.sent if log.sent is not None else log.times

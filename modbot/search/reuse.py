@@ -4,11 +4,11 @@ its result.
 Identity is decided on a canonical form, not on objects: the genome's dictionary as JSON
 with sorted keys (floats written as Python's shortest round-trip repr, so every bit of a
 controller parameter counts) together with the evaluation settings (durations, every
-physics setting, and the simulated servo when a calibrated profile replaces the shipped
-one). The simulation is deterministic, so an identical robot would get the identical
-result; simulating it again would only spend budget. The cache of one run is
-rebuilt from its store's ``results`` table on resume, so a resumed run reuses exactly what
-an uninterrupted one would.
+physics setting, the simulated servo when a calibrated profile replaces the shipped
+one, and the world's content when the run has one). The simulation is deterministic, so
+an identical robot would get the identical result; simulating it again would only spend
+budget. The cache of one run is rebuilt from its store's ``results`` table on resume, so
+a resumed run reuses exactly what an uninterrupted one would.
 """
 
 from __future__ import annotations
@@ -32,8 +32,10 @@ def canonical_settings(settings: EvalSettings) -> str:
     """The evaluation settings as canonical JSON (the physics resolved to its values; the
     servo's parameters when a calibrated profile replaces the shipped one, nothing for the
     shipped servo, so the keys of runs stored before servo profiles stay what they were)."""
-    full = dataclasses.asdict(dataclasses.replace(settings, physics=settings.resolved_physics()))
-    for key in ("servo", "control", "perturbation"):  # absent when default: stored keys stay
+    full = dataclasses.asdict(dataclasses.replace(settings, physics=settings.resolved_physics(), world=None))
+    if settings.world is not None:  # what it changes, not the file it was read from
+        full["world"] = settings.world.content()
+    for key in ("servo", "control", "perturbation", "world"):  # absent when default: stored keys stay
         if full[key] is None:
             del full[key]
     return json.dumps(full, sort_keys=True, separators=(",", ":"))

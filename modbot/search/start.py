@@ -63,9 +63,10 @@ def plan_run(
     seed: int | None = None,
     out: str | os.PathLike[str] | None = None,
     servo_profile: str | os.PathLike[str] | None = None,
+    world: str | os.PathLike[str] | None = None,
 ) -> NewRun:
-    """The algorithm's defaults <- ``config`` (a YAML file or a mapping) <- ``evaluations``
-    and ``servo_profile``, validated; the seed (drawn when None); the folder (a new one
+    """The algorithm's defaults <- ``config`` (a YAML file or a mapping) <- ``evaluations``,
+    ``servo_profile`` and ``world`` (a world file), validated; the seed (drawn when None); the folder (a new one
     under ./runs/ when None), which must not hold a run. Nothing is created yet."""
     import numpy as np
 
@@ -79,8 +80,13 @@ def plan_run(
     else:
         user, source = read_config_file(Path(config)), os.fspath(config)
     overrides: dict[str, object] = {"evaluations": evaluations}
+    evaluation: dict[str, str] = {}
     if servo_profile is not None:
-        overrides["evaluation"] = {"servo_profile": os.fspath(servo_profile)}
+        evaluation["servo_profile"] = os.fspath(servo_profile)
+    if world is not None:
+        evaluation["world"] = os.fspath(world)
+    if evaluation:
+        overrides["evaluation"] = evaluation
     resolved = resolve_config(algorithm, user, overrides, source=source)
     if seed is None:
         seed = int(np.random.SeedSequence().generate_state(1)[0] % (2**31))

@@ -19,6 +19,7 @@ from modbot.genome.library import ModuleLibrary, ModuleType, load_library
 from modbot.simulation.phenotype import Phenotype
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.servo import ServoParams, apply_servo, shipped_servo
+from modbot.simulation.world import World, apply_world
 
 _INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -98,12 +99,16 @@ def build_spec(
     physics: PhysicsSettings | None = None,
     library: ModuleLibrary | None = None,
     servo: ServoParams | None = None,
+    world: World | None = None,
 ) -> mujoco.MjSpec:
     """The MjSpec of a realised robot on a flat floor (not yet compiled); every joint is
-    `servo` (default: the shipped servo of sim_models/modules.yaml)."""
+    `servo` (default: the shipped servo of sim_models/modules.yaml), changed by `world`
+    (None: the shipped floor and masses) through `apply_world` and `World.servo`."""
     lib = library or load_library()
     ph = physics or default_physics()
     params = servo or shipped_servo()
+    if world is not None:
+        params = world.servo(params)
     spec = mujoco.MjSpec()
     spec.modelname = "modbot_robot"
     apply_physics(spec, ph)
@@ -173,6 +178,8 @@ def build_spec(
         apply_servo(joint, actuator, params, ph.timestep)
         bodies.append(moving)
         world_of.append((pm.rotation.astype(float), pm.position))
+    if world is not None:
+        apply_world(spec, phenotype, world)
     return spec
 
 
@@ -204,11 +211,12 @@ def build_model(
     library: ModuleLibrary | None = None,
     decorate: Callable[[mujoco.MjSpec], None] | None = None,
     servo: ServoParams | None = None,
+    world: World | None = None,
 ) -> RobotModel:
     """Compile the robot; module i is carried by body module_bodies[i]. `decorate` may
     change the spec's appearance before it is compiled (the viewer's floor grid); `servo`
-    replaces the shipped servo (a calibrated profile)."""
-    spec = build_spec(phenotype, physics, library, servo)
+    replaces the shipped servo (a calibrated profile); `world` changes floor, masses, servo."""
+    spec = build_spec(phenotype, physics, library, servo, world)
     if decorate is not None:
         decorate(spec)
     model = spec.compile()

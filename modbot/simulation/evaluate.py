@@ -22,6 +22,7 @@ from modbot.simulation.control_path import ControlPath, Perturbation, control_se
 from modbot.simulation.phenotype import Phenotype, realise
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.servo import ServoParams
+from modbot.simulation.world import World
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 #: What building and simulating a valid robot's model can raise: MuJoCo rejecting the model
@@ -43,7 +44,9 @@ class EvalSettings:
     """Durations of an evaluation (paper Table III), the physics, and the servo every joint
     is (None: the shipped one; a run with a calibrated servo profile sets it); tests may
     shorten the durations. `control` is the control path (None: the paper's per-step
-    setpoints) and `perturbation` a slightly changed world (the transfer-risk check)."""
+    setpoints) and `perturbation` a slightly changed world (the transfer-risk check);
+    `world` a world file's floor, masses and servo (None: the shipped ones; a run with
+    `evaluation.world` sets it)."""
 
     warmup: float = 2.0
     duration: float = 20.0
@@ -51,6 +54,7 @@ class EvalSettings:
     servo: ServoParams | None = None
     control: ControlPath | None = None
     perturbation: Perturbation | None = None
+    world: World | None = None
 
     @property
     def total(self) -> float:
@@ -128,7 +132,7 @@ def evaluate_phenotype(phenotype: Phenotype, settings: EvalSettings = EvalSettin
     m, j = phenotype.descriptors
     ph = settings.resolved_physics()
     try:
-        robot = build_model(phenotype, ph, servo=settings.servo)
+        robot = build_model(phenotype, ph, servo=settings.servo, world=settings.world)
         if settings.perturbation is not None:
             settings.perturbation.apply(robot.model)
         times, xyz, warned = root_trajectory(robot, settings)

@@ -27,6 +27,16 @@ ACTUATOR_KEYS: tuple[str, ...] = (
     "frictionloss",
     "delay",
 )
+#: Plausible range of every numeric actuator value (SI units): a typo, not a servo, is outside
+#: (servo profiles and world files check their values against it).
+ACTUATOR_BOUNDS: dict[str, tuple[float, float, bool]] = {  # key: (low, high, low excluded)
+    "stall_torque": (0.0, 100.0, True),
+    "no_load_speed": (0.0, 100.0, True),
+    "compliance_slope": (0.0, 3.15, True),
+    "armature": (0.0, 1.0, True),
+    "frictionloss": (0.0, 100.0, False),
+    "delay": (0.0, 1.0, False),
+}
 #: How the actuator interpolates its control history under a delay (MuJoCo: 1 = linear), so
 #: the response moves smoothly with the delay (the fit needs that).
 DELAY_INTERP = 1

@@ -172,6 +172,15 @@ class StoreReads:
             raise damaged(str(self.path), f"evaluation.servo_profile in the stored config is {profile!r}")
         return profile
 
+    def world(self) -> dict[str, Any] | None:
+        """The world file the run simulates (the content its config keeps under
+        evaluation.world), None for the shipped physics."""
+        evaluation = self.config().get("evaluation", {})
+        world = evaluation.get("world") if isinstance(evaluation, dict) else None
+        if world is not None and not isinstance(world, dict):
+            raise damaged(str(self.path), f"evaluation.world in the stored config is {excerpt(world)}")
+        return world
+
     def info(self) -> RunInfo:
         """Algorithm, seed, status, creation time, version, evaluation budget and module limit."""
         budget = self.config().get("evaluations")

@@ -19,10 +19,10 @@ from modbot.hardware.emulator.bus import EmulatedBus
 from modbot.hardware.emulator.timing import BusTiming
 from modbot.simulation.physics import PhysicsSettings
 from modbot.simulation.servo import ServoParams
+from modbot.simulation.world import World
 from modbot.twin.model import build_twin_model
 from modbot.twin.physics import Twin
 from modbot.twin.servo import TwinServo
-from modbot.twin.world import World
 
 
 class TwinBus(EmulatedBus):

@@ -1,8 +1,9 @@
 """The twin's MuJoCo model: the search's robot (builder.build_spec) changed by a world file.
 
 The servo is the search's ServoParams (or a run's calibrated profile) through the same
-apply_servo, with the world's values and factors; the floor's friction, the modules' masses
-and inertias and the root's start position and heading come from the world. A `decorate`
+apply_servo, with the world's values and factors; the floor's friction and the modules'
+masses and inertias come from the world through `simulation.world.apply_world` (what the
+search's evaluation uses too), the root's start position and heading from the world here. A `decorate`
 callback may add what only the camera sees (the markers) before the model is compiled.
 """
 
@@ -20,7 +21,7 @@ from modbot.simulation.builder import build_spec
 from modbot.simulation.phenotype import Phenotype
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.servo import ServoParams, shipped_servo
-from modbot.twin.world import World
+from modbot.simulation.world import World
 
 
 @dataclass(frozen=True)
@@ -34,18 +35,6 @@ class TwinModel:
     dof_adr: np.ndarray  # (J,)
     start_qpos: np.ndarray
     start_ctrl: np.ndarray
-
-
-def _scale_masses(spec: mujoco.MjSpec, phenotype: Phenotype, world: World) -> None:
-    for pm in phenotype.modules:
-        mass_k, inertia_k = world.mass_factors(pm.path)
-        if mass_k == 1.0 and inertia_k == 1.0:
-            continue
-        names = [f"m{pm.index}"] + ([f"m{pm.index}_moving"] if pm.movable else [])
-        for name in names:
-            body = spec.body(name)
-            body.mass = body.mass * mass_k
-            body.inertia = np.asarray(body.inertia) * inertia_k
 
 
 def _place_root(spec: mujoco.MjSpec, phenotype: Phenotype, world: World) -> None:
@@ -73,13 +62,8 @@ def build_twin_model(
     """Compile the robot as the twin simulates it (see the module docstring); `start`:
     the (J, 4) wave parameters whose t = 0 angles are the start pose (default: the genome's)."""
     ph = physics or default_physics()
-    servo = world.servo(base_servo or shipped_servo())
-    spec = build_spec(phenotype, ph, servo=servo)
-    if world.floor_friction is not None:
-        floor = spec.geom("floor")
-        floor.friction = list(world.floor_friction)
-        floor.priority = 1  # the floor's friction is the contact's, whatever the modules'
-    _scale_masses(spec, phenotype, world)
+    base = base_servo or shipped_servo()
+    spec = build_spec(phenotype, ph, servo=base, world=world)
     _place_root(spec, phenotype, world)
     if decorate is not None:
         decorate(spec)
@@ -92,4 +76,4 @@ def build_twin_model(
     qpos = model.qpos0.copy()
     qpos[qpos_adr] = at_zero
     root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"m{phenotype.modules[0].index}")
-    return TwinModel(model, servo, root, qpos_adr, dof_adr, qpos, at_zero)
+    return TwinModel(model, world.servo(base), root, qpos_adr, dof_adr, qpos, at_zero)

@@ -33,8 +33,8 @@ import mujoco
 import numpy as np
 
 from modbot.simulation.replay import initial_state
+from modbot.simulation.world import World
 from modbot.twin.model import TwinModel
-from modbot.twin.world import World
 
 #: Truth sampling period (s): 100 Hz on the twin's clock.
 TRUTH_PERIOD_S = 0.01

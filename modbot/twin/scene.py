@@ -15,7 +15,7 @@ import numpy as np
 
 from modbot.genome.library import load_library
 from modbot.simulation.phenotype import Phenotype
-from modbot.twin.world import World
+from modbot.simulation.world import World
 
 CAMERA_NAME = "twin_overhead"
 #: Height of the overhead camera above the floor (m) and its vertical field of view (deg).

@@ -25,13 +25,13 @@ from modbot.hardware.emulator.serve import EmulatorSettings, wait_until_stopped
 from modbot.hardware.emulator.timing import BusTiming
 from modbot.simulation.physics import PhysicsSettings
 from modbot.simulation.servo import ServoParams
+from modbot.simulation.world import World
 from modbot.twin.build import TwinBench, build_twin
 from modbot.twin.camera import CameraSettings, TwinCamera
 from modbot.twin.control import ControlServer
 from modbot.twin.physics import Twin
 from modbot.twin.scene import decorate_scene
 from modbot.twin.truth import write_truth
-from modbot.twin.world import World
 from modbot.userfiles import check_output_path
 
 

@@ -105,6 +105,9 @@ def video_job(
         "height": spec.height,
         "outputs": [str(p) for p in outputs],
         "title": title,
+        # the run's servo and world, so the video moves as the evaluation did (absent: shipped)
+        **({"servo": settings.servo.to_dict()} if settings.servo is not None else {}),
+        **({"world": settings.world.to_dict()} if settings.world is not None else {}),
     }
 
 

@@ -36,6 +36,8 @@ def render_video(job: dict[str, Any]) -> dict[str, Any]:
     from modbot.simulation.evaluate import EvalSettings
     from modbot.simulation.phenotype import realise
     from modbot.simulation.physics import default_physics
+    from modbot.simulation.servo import ServoParams
+    from modbot.simulation.world import parse_world
     from modbot.viewing.encode import open_writer
     from modbot.viewing.overlay import bar_height, caption_bar
     from modbot.viewing.scene import (
@@ -52,7 +54,11 @@ def render_video(job: dict[str, Any]) -> dict[str, Any]:
 
     width, height, fps = int(job["width"]), int(job["height"]), int(job["fps"])
     settings = EvalSettings(
-        float(job["warmup"]), float(job["duration"]), default_physics().with_timestep(float(job["timestep"]))
+        float(job["warmup"]),
+        float(job["duration"]),
+        default_physics().with_timestep(float(job["timestep"])),
+        servo=ServoParams.from_dict(job["servo"]) if "servo" in job else None,
+        world=parse_world(job["world"], "video job") if "world" in job else None,
     )
     phenotype = realise(genome_from_dict(job["genome"]))
 
@@ -61,7 +67,9 @@ def render_video(job: dict[str, Any]) -> dict[str, Any]:
         spec.visual.global_.offwidth = max(width, 640)
         spec.visual.global_.offheight = max(height, 480)
 
-    robot = build_model(phenotype, settings.resolved_physics(), decorate=decorate)
+    robot = build_model(
+        phenotype, settings.resolved_physics(), decorate=decorate, servo=settings.servo, world=settings.world
+    )
     sim = RobotSim(robot, settings)
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING

@@ -90,7 +90,9 @@ def view(
     from modbot.viewing.scene import decorate_spec
     from modbot.viewing.stepping import LiveSession, RobotSim
 
-    robot_model = build_model(robot, settings.resolved_physics(), decorate=decorate_spec)
+    robot_model = build_model(
+        robot, settings.resolved_physics(), decorate=decorate_spec, servo=settings.servo, world=settings.world
+    )
     sim = RobotSim(robot_model, settings)
     session = LiveSession(sim, clock=clock, speed=speed)
     before = set(threading.enumerate())

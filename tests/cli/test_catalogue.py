@@ -564,6 +564,40 @@ CASES = [
         "not a database",
         files=lambda d: ((d / "run").mkdir(), (d / "run" / "run.sqlite").write_bytes(b"x" * 4096)),
     ),
+    # issue 22: --world on every command that simulates, the world file checked when it enters
+    case("evolve-world-missing", "evolve --algorithm ea --world {d}/none.yaml --out {d}/run", "no such world file"),
+    case(
+        "evolve-world-backlash",
+        "evolve --algorithm ea --world {d}/w.yaml --out {d}/run",
+        "w.yaml: servo backlash and deadband are modelled only by the bench twin",
+        w__yaml="servo: {backlash: 0.01}\n",
+    ),
+    case(
+        "experiment-world-format",
+        "experiment --world {d}/w.yaml --out {d}/exp",
+        "not a twin world file",
+        w__yaml="format: modbot-servo-profile\n",
+    ),
+    case(
+        "evaluate-world-unknown-key",
+        "evaluate {d}/g.json --world {d}/w.yaml",
+        "frction",
+        g__json=_genome(),
+        w__yaml="floor: {frction: 1}\n",
+    ),
+    case(
+        "play-world-nan",
+        "play --sim {d}/g.json --world {d}/w.yaml",
+        "friction_scale",
+        g__json=_genome(),
+        w__yaml="floor: {friction_scale: .nan}\n",
+    ),
+    case(
+        "config-world-not-a-file",
+        "evolve --algorithm ea --config {d}/c.yaml --out {d}/run",
+        "must be a world file",
+        c__yaml="evaluation: {world: 3}\n",
+    ),
 ]
 
 

@@ -14,12 +14,12 @@ from helpers import FakeClock
 from modbot.assembly.robot_file import RobotFile, robot_from_genome
 from modbot.genome.tree import Genome, rect, servo
 from modbot.simulation.servo import shipped_servo
+from modbot.simulation.world import World, WorldError, load_world, parse_world
 from modbot.twin.build import TwinBench, build_twin
 from modbot.twin.control import ControlServer
 from modbot.twin.physics import TRUTH_PERIOD_S
 from modbot.twin.servo import TwinServo
 from modbot.twin.truth import read_truth, write_truth
-from modbot.twin.world import World, WorldError, load_world, parse_world
 
 ROOT = Path(__file__).resolve().parents[2]
 PERTURBED = ROOT / "sim_models" / "worlds" / "perturbed.yaml"

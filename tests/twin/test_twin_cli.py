@@ -14,11 +14,11 @@ from helpers import assert_one_line_error, modbot_process, run_cli, run_main
 from helpers.hardware import bench_config
 from modbot.assembly.robot_file import robot_from_genome, save_robot_file
 from modbot.genome.tree import Genome, rect, servo
+from modbot.simulation.world import World
 from modbot.twin.build import build_twin
 from modbot.twin.camera import rendering_failure
 from modbot.twin.scene import decorate_scene
 from modbot.twin.truth import read_truth
-from modbot.twin.world import World
 
 #: A cube with servos on +x (carrying a cube) and -y: the root's top face is free for the marker.
 GENOME = Genome(

@@ -1,10 +1,13 @@
-"""The twin's world file: how the bench twin differs from the model the search used.
+"""The world file: how a world differs from the shipped physics and servo.
 
 A world file (YAML or JSON, ``format: modbot-twin-world``) changes the floor's friction,
 the modules' masses and inertias (all, or per module path), the servo (the servo-profile
 actuator keys, factors on them, backlash and dead band), the supply, and where the robot
-starts. Every field is optional: an empty world (or none at all) is the search's own
-physics and servo. docs/twin.md documents each field.
+starts. Every field is optional: an empty world (or none at all) is the shipped physics
+and servo. The bench twin uses every field; the search's evaluation (`evaluation.world`)
+the floor, the masses and the servo values through the same :func:`apply_world`, refuses
+backlash and dead band (it cannot model them) and ignores supply and start (they do not
+change a distance). docs/twin.md documents each field.
 """
 
 from __future__ import annotations
@@ -14,14 +17,17 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from modbot.config.servo_profile import ACTUATOR_BOUNDS
+import mujoco
+import numpy as np
+
 from modbot.errors import ConfigError
-from modbot.simulation.servo import ServoParams
+from modbot.simulation.phenotype import Phenotype
+from modbot.simulation.servo import ACTUATOR_BOUNDS, ServoParams
 from modbot.userfiles import parse_json, parse_yaml, read_user_file
 from modbot.validation import Section, Value
 
 FORMAT = "modbot-twin-world"
-_TOP = ("format", "floor", "mass", "servo", "supply", "start")
+_TOP = ("format", "source", "floor", "mass", "servo", "supply", "start")
 _FLOOR = ("friction", "friction_scale")
 _MASS = ("scale", "inertia_scale", "modules")
 _MODULE = ("scale", "inertia_scale")
@@ -32,6 +38,8 @@ _START = ("x", "y", "heading")
 ROOT_KEY = "root"
 #: Largest factor a world may put on a mass, inertia, friction or servo value.
 MAX_SCALE = 10.0
+#: Friction range of the floor: sliding, torsional, rolling.
+_FRICTION_BOUNDS = ((0.0, 5.0), (0.0, 1.0), (0.0, 1.0))
 
 
 class WorldError(ConfigError):
@@ -94,6 +102,92 @@ class World:
         m, i = self.per_module.get(path, (1.0, 1.0))
         return self.mass_scale * m, self.inertia_scale * self.mass_scale * i * m
 
+    def to_dict(self) -> dict[str, Any]:
+        """The world as a file holds it, deterministically (sorted, only what differs from the
+        defaults, plus `source` when known); `parse_world` reads it back to an equal World."""
+        out: dict[str, Any] = {"format": FORMAT}
+        if self.source:
+            out["source"] = self.source
+        out.update(self.content())
+        return out
+
+    def content(self) -> dict[str, Any]:
+        """What the world changes, without `format` and `source`: two worlds with equal
+        content simulate the same (the resume check and the result-reuse key compare it)."""
+        out: dict[str, Any] = {}
+        if self.floor_friction is not None:
+            out["floor"] = {"friction": list(self.floor_friction)}
+        mass: dict[str, Any] = {}
+        if self.mass_scale != 1.0:
+            mass["scale"] = self.mass_scale
+        if self.inertia_scale != 1.0:
+            mass["inertia_scale"] = self.inertia_scale
+        if self.per_module:
+            mass["modules"] = {
+                path or ROOT_KEY: {"scale": m, "inertia_scale": i} for path, (m, i) in sorted(self.per_module.items())
+            }
+        if mass:
+            out["mass"] = mass
+        servo: dict[str, Any] = {}
+        if self.actuator:
+            servo["actuator"] = dict(sorted(self.actuator.items()))
+        if self.servo_scale:
+            servo["scale"] = dict(sorted(self.servo_scale.items()))
+        if self.backlash:
+            servo["backlash"] = self.backlash
+        if self.deadband:
+            servo["deadband"] = self.deadband
+        if servo:
+            out["servo"] = servo
+        if self.supply != Supply():
+            out["supply"] = dict(sorted(vars(self.supply).items()))
+        if self.start != (0.0, 0.0, 0.0):
+            out["start"] = {"x": self.start[0], "y": self.start[1], "heading": _degrees(self.start[2])}
+        return out
+
+    def label(self) -> str:
+        """One line for `show`, `evolve` and the commands that simulate a run's robot."""
+        return f"world {self.source or 'inline world'}"
+
+
+def _degrees(rad: float) -> float:
+    """`rad` in degrees, chosen so that math.radians gives `rad` back exactly (round trip)."""
+    deg = math.degrees(rad)
+    for candidate in (deg, math.nextafter(deg, math.inf), math.nextafter(deg, -math.inf)):
+        if math.radians(candidate) == rad:
+            return candidate
+    return deg
+
+
+def for_evaluation(world: World, where: str) -> World:
+    """`world`, checked for the search's evaluation: it cannot model servo backlash or a dead
+    band (the bench twin does), so a world with either is refused rather than ignored."""
+    if world.backlash or world.deadband:
+        raise WorldError(
+            f"{where}: servo backlash and deadband are modelled only by the bench twin, not by the "
+            "search's evaluation: remove them from the world a search, evaluate or play --sim uses"
+        )
+    return world
+
+
+def apply_world(spec: mujoco.MjSpec, phenotype: Phenotype, world: World) -> None:
+    """Change a robot's spec (builder.build_spec) as `world` says: the floor's friction (made
+    the contact's by priority) and every module's mass and inertia. The servo is the world's
+    through `World.servo`, given to build_spec; the twin alone places the start."""
+    if world.floor_friction is not None:
+        floor = spec.geom("floor")
+        floor.friction = list(world.floor_friction)
+        floor.priority = 1  # the floor's friction is the contact's, whatever the modules'
+    for pm in phenotype.modules:
+        mass_k, inertia_k = world.mass_factors(pm.path)
+        if mass_k == 1.0 and inertia_k == 1.0:
+            continue
+        names = [f"m{pm.index}"] + ([f"m{pm.index}_moving"] if pm.movable else [])
+        for name in names:
+            body = spec.body(name)
+            body.mass = body.mass * mass_k
+            body.inertia = np.asarray(body.inertia) * inertia_k
+
 
 def _factor(value: Value) -> float:
     return value.number(lo=0.0, hi=MAX_SCALE, lo_open=True)
@@ -104,12 +198,18 @@ def _floor(s: Section) -> tuple[float, float, float] | None:
         return None
     from modbot.genome.library import load_library
 
-    base = load_library().ground_friction
+    base = tuple(float(v) for v in load_library().ground_friction)
     if "friction" in s:
         items = s["friction"].items(min_len=3, max_len=3)
-        base = (items[0].number(lo=0.0, hi=5.0), items[1].number(lo=0.0, hi=1.0), items[2].number(lo=0.0, hi=1.0))
-    k = _factor(s["friction_scale"]) if "friction_scale" in s else 1.0
-    return (base[0] * k, base[1] * k, base[2] * k)
+        base = tuple(item.number(lo=lo, hi=hi) for item, (lo, hi) in zip(items, _FRICTION_BOUNDS, strict=True))
+    if "friction_scale" not in s:
+        return (base[0], base[1], base[2])
+    value = s["friction_scale"]
+    k = _factor(value)
+    out = (base[0] * k, base[1] * k, base[2] * k)
+    if any(v > hi for v, (_, hi) in zip(out, _FRICTION_BOUNDS, strict=True)):
+        raise value.fail(f"makes the friction {list(out)}, beyond the largest {[hi for _, hi in _FRICTION_BOUNDS]}")
+    return out
 
 
 def _servo(s: Section) -> tuple[dict[str, float], dict[str, float], float, float]:
@@ -135,6 +235,8 @@ def parse_world(data: Any, source: str) -> World:
     top = Value(data, source=source, error=WorldError).mapping(allowed=_TOP)
     if "format" in top and top["format"].raw != FORMAT:
         raise top["format"].fail(f"expected {FORMAT!r}: this is not a twin world file")
+    if "source" in top:  # a stored world names the file it was read from
+        source = top["source"].string()
     floor = _floor(top["floor"].mapping(allowed=_FLOOR)) if "floor" in top else None
     mass_scale = inertia_scale = 1.0
     per_module: dict[str, tuple[float, float]] = {}

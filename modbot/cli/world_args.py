@@ -1,0 +1,46 @@
+"""`--world FILE`, the same option for every command that simulates a robot.
+
+    add_world_argument(parser, default="...")   # --world FILE
+    world = world_from_args(args)               # World or None
+
+A world file (docs/twin.md) changes the floor's friction, the masses and the servo the
+evaluation simulates; it is validated when the command starts, before anything is
+simulated, and refused if it asks for what the evaluation cannot model (backlash, dead band).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from modbot.simulation.evaluate import EvalSettings
+    from modbot.simulation.world import World
+
+
+def add_world_argument(parser: argparse.ArgumentParser, *, default: str) -> None:
+    parser.add_argument(
+        "--world",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="simulate in this world: floor friction, masses, servo values (a world file, e.g. from "
+        f"modbot calibrate --robot; docs/twin.md) (default: {default})",
+    )
+
+
+def world_from_args(args: argparse.Namespace) -> World | None:
+    """The world --world names, read and checked for the evaluation; None without the option."""
+    if getattr(args, "world", None) is None:
+        return None
+    from modbot.simulation.world import for_evaluation, load_world
+
+    return for_evaluation(load_world(args.world), str(args.world))
+
+
+def with_world(settings: EvalSettings, args: argparse.Namespace) -> EvalSettings:
+    """`settings` (a run's, or the defaults) in the world --world names, if it names one."""
+    world = world_from_args(args)
+    return settings if world is None else dataclasses.replace(settings, world=world)
