@@ -13,11 +13,14 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from modbot.viewing.gl import WORKER_FAILED, report_progress
+
+if TYPE_CHECKING:
+    from modbot.simulation.evaluate import EvalSettings
 
 
 def _camera_distance(phenotype: Any) -> float:
@@ -27,17 +30,29 @@ def _camera_distance(phenotype: Any) -> float:
     return 0.45 + 1.9 * extent
 
 
+def _settings(job: dict[str, Any]) -> EvalSettings:
+    """The job's evaluation settings: durations, timestep, and the run's servo and world."""
+    from modbot.simulation.evaluate import EvalSettings
+    from modbot.simulation.physics import default_physics
+    from modbot.simulation.servo import ServoParams
+    from modbot.simulation.world import parse_world
+
+    return EvalSettings(
+        float(job["warmup"]),
+        float(job["duration"]),
+        default_physics().with_timestep(float(job["timestep"])),
+        servo=ServoParams.from_dict(job["servo"]) if "servo" in job else None,
+        world=parse_world(job["world"], "video job") if "world" in job else None,
+    )
+
+
 def render_video(job: dict[str, Any]) -> dict[str, Any]:
     import mujoco
     from PIL import Image, ImageDraw
 
     from modbot.genome.io import genome_from_dict
     from modbot.simulation.builder import build_model
-    from modbot.simulation.evaluate import EvalSettings
     from modbot.simulation.phenotype import realise
-    from modbot.simulation.physics import default_physics
-    from modbot.simulation.servo import ServoParams
-    from modbot.simulation.world import parse_world
     from modbot.viewing.encode import open_writer
     from modbot.viewing.overlay import bar_height, caption_bar
     from modbot.viewing.scene import (
@@ -53,13 +68,7 @@ def render_video(job: dict[str, Any]) -> dict[str, Any]:
     from modbot.viewing.stepping import WARMUP, RobotSim
 
     width, height, fps = int(job["width"]), int(job["height"]), int(job["fps"])
-    settings = EvalSettings(
-        float(job["warmup"]),
-        float(job["duration"]),
-        default_physics().with_timestep(float(job["timestep"])),
-        servo=ServoParams.from_dict(job["servo"]) if "servo" in job else None,
-        world=parse_world(job["world"], "video job") if "world" in job else None,
-    )
+    settings = _settings(job)
     phenotype = realise(genome_from_dict(job["genome"]))
 
     def decorate(spec: Any) -> None:
