@@ -234,7 +234,8 @@ def _world(value: Value) -> World | None:
 
     where = f"{value.source}: {value.path}"
     if isinstance(value.raw, str):
-        return for_evaluation(load_world(value.string(nonempty=True)), where)
+        path = value.string(nonempty=True)
+        return for_evaluation(load_world(path), path)  # the message names the file
     if isinstance(value.raw, dict):
         return for_evaluation(parse_world(value.raw, where), where)
     raise value.fail(f"must be a world file (docs/twin.md) or its content, got {type(value.raw).__name__}")
