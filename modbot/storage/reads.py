@@ -166,20 +166,19 @@ class StoreReads:
     def servo_profile(self) -> dict[str, Any] | None:
         """The calibrated servo profile the run simulates (the content its config keeps under
         evaluation.servo_profile), None for the shipped servo."""
-        evaluation = self.config().get("evaluation", {})
-        profile = evaluation.get("servo_profile") if isinstance(evaluation, dict) else None
-        if profile is not None and not isinstance(profile, dict):
-            raise damaged(str(self.path), f"evaluation.servo_profile in the stored config is {profile!r}")
-        return profile
+        return self._evaluation_mapping("servo_profile")
 
     def world(self) -> dict[str, Any] | None:
         """The world file the run simulates (the content its config keeps under
         evaluation.world), None for the shipped physics."""
+        return self._evaluation_mapping("world")
+
+    def _evaluation_mapping(self, key: str) -> dict[str, Any] | None:
         evaluation = self.config().get("evaluation", {})
-        world = evaluation.get("world") if isinstance(evaluation, dict) else None
-        if world is not None and not isinstance(world, dict):
-            raise damaged(str(self.path), f"evaluation.world in the stored config is {excerpt(world)}")
-        return world
+        value = evaluation.get(key) if isinstance(evaluation, dict) else None
+        if value is not None and not isinstance(value, dict):
+            raise damaged(str(self.path), f"evaluation.{key} in the stored config is {excerpt(value)}")
+        return value
 
     def info(self) -> RunInfo:
         """Algorithm, seed, status, creation time, version, evaluation budget and module limit."""

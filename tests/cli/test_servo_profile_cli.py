@@ -12,16 +12,10 @@ import numpy as np
 import pytest
 
 from helpers import assert_one_line_error, run_main
-from helpers.search import store_contents, write_config
+from helpers.search import best_cell, evolve_ok, experiment_stores, printed_fitness, store_contents, write_config
 from helpers.servo import SLOW_SERVO, profile_file
 from modbot.deploy.recording import read_root_path
 from modbot.storage import RunStore
-
-
-def _evolve(*args: str | Path) -> str:
-    r = run_main("evolve", "--workers", "1", "--quiet", *args)
-    assert r.returncode == 0, r.stderr
-    return r.stderr
 
 
 @pytest.fixture(scope="module")
@@ -31,9 +25,9 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     profile = profile_file(root / "slow.yaml")
     cfg = write_config(root / "c.yaml")
     common = ("--algorithm", "map-elites", "--config", cfg, "--seed", "3")
-    said = _evolve(*common, "--servo-profile", profile, "--out", root / "slow")
+    said = evolve_ok(*common, "--servo-profile", profile, "--out", root / "slow")
     assert f"servo: calibrated profile {profile} of servo 1; fit RMS 0.2000 -> 0.0100 rad" in said
-    _evolve(*common, "--out", root / "shipped")
+    evolve_ok(*common, "--out", root / "shipped")
     return {"slow": root / "slow", "shipped": root / "shipped", "profile": profile, "config": cfg}
 
 
@@ -61,10 +55,10 @@ def test_a_resumed_run_simulates_its_stored_servo_even_when_the_file_is_gone(
 ) -> None:
     profile = profile_file(tmp_path / "gone.yaml")
     common = ("--algorithm", "ea", "--config", runs["config"], "--seed", "8")
-    _evolve(*common, "--evaluations", "100", "--servo-profile", profile, "--out", tmp_path / "straight")
-    _evolve(*common, "--evaluations", "40", "--servo-profile", profile, "--out", tmp_path / "resumed")
+    evolve_ok(*common, "--evaluations", "100", "--servo-profile", profile, "--out", tmp_path / "straight")
+    evolve_ok(*common, "--evaluations", "40", "--servo-profile", profile, "--out", tmp_path / "resumed")
     profile.unlink()
-    _evolve("--resume", "--out", tmp_path / "resumed", "--evaluations", "100")
+    evolve_ok("--resume", "--out", tmp_path / "resumed", "--evaluations", "100")
     assert store_contents(tmp_path / "resumed") == store_contents(tmp_path / "straight")
     other = profile_file(tmp_path / "other.yaml", dataclasses.replace(SLOW_SERVO, no_load_speed=1.0))
     r = run_main("evolve", "--resume", "--out", tmp_path / "resumed", "--evaluations", "120", "--servo-profile", other)
@@ -83,32 +77,23 @@ def test_a_bad_profile_is_refused_before_anything_runs(runs: dict[str, Path], tm
     assert_one_line_error(run_main("evaluate", "1,0", "--run", runs["shipped"], "--servo-profile", bad), "bad.yaml")
 
 
-def _fitness(stdout: str) -> float:
-    return float(stdout.split("fitness ", 1)[1].split(" m", 1)[0])
-
-
-def _best_cell(run: Path) -> tuple[str, float]:
-    with RunStore.open(run) as store:
-        (m, j), elite = max(((k, e) for k, e in store.elites().items() if k[1] >= 1), key=lambda kv: kv[1].fitness)
-    return f"{m},{j}", elite.fitness
-
-
 def test_a_cell_is_evaluated_with_its_runs_servo_and_another_profile_on_demand(runs: dict[str, Path]) -> None:
-    cell, stored = _best_cell(runs["slow"])
+    cell, stored = best_cell(runs["slow"])
     r = run_main("evaluate", cell, "--run", runs["slow"])
     assert r.returncode == 0, r.stderr
     assert (
-        _fitness(r.stdout) == pytest.approx(stored, abs=1e-4) and "servo: the calibrated profile of its run" in r.stdout
+        printed_fitness(r.stdout) == pytest.approx(stored, abs=1e-4)
+        and "servo: the calibrated profile of its run" in r.stdout
     )
-    cell, stored = _best_cell(runs["shipped"])
+    cell, stored = best_cell(runs["shipped"])
     r = run_main("evaluate", cell, "--run", runs["shipped"], "--servo-profile", runs["profile"])
     assert r.returncode == 0, r.stderr
-    assert _fitness(r.stdout) != pytest.approx(stored, abs=1e-3)
+    assert printed_fitness(r.stdout) != pytest.approx(stored, abs=1e-3)
     assert f"servo: calibrated profile {runs['profile']}" in r.stdout
 
 
 def test_play_sim_plays_a_cell_with_its_runs_servo(runs: dict[str, Path], tmp_path: Path) -> None:
-    cell, fitness = _best_cell(runs["slow"])
+    cell, fitness = best_cell(runs["slow"])
     rec = tmp_path / "slow.rrd"
     r = run_main("play", cell, "--run", runs["slow"], "--sim", "--rerun", rec)
     assert r.returncode == 0, r.stderr
@@ -121,7 +106,7 @@ def test_play_sim_plays_a_cell_with_its_runs_servo(runs: dict[str, Path], tmp_pa
 
 
 def test_servo_profile_goes_with_a_simulation(runs: dict[str, Path]) -> None:
-    cell, _ = _best_cell(runs["shipped"])
+    cell, _ = best_cell(runs["shipped"])
     r = run_main("play", cell, "--run", runs["shipped"], "--port", "/dev/ttyNONE", "--servo-profile", runs["profile"])
     assert_one_line_error(r, "--servo-profile is the simulated servo: give it with --sim or --with-sim")
     r = run_main("play", cell, "--run", runs["shipped"], "--sim", "--with-sim")
@@ -129,20 +114,9 @@ def test_servo_profile_goes_with_a_simulation(runs: dict[str, Path]) -> None:
 
 
 def test_an_experiment_stores_the_profile_in_every_run(runs: dict[str, Path], tmp_path: Path) -> None:
-    out = tmp_path / "exp"
-    r = run_main(
-        "experiment", "--config", runs["config"], "--repetitions", "1", "--algorithms", "ea,map-elites",
-        "--evaluations", "40", "--out", out, "--servo-profile", runs["profile"], "--workers", "1", "--quiet",
-    )  # fmt: skip
-    assert r.returncode == 0, r.stderr
-    stores = sorted(out.rglob("run.sqlite"))
-    assert len(stores) == 2
-    for path in stores:
-        with RunStore.open(path.parent) as store:
+    stores, again = experiment_stores(runs["config"], tmp_path / "exp", "--servo-profile", runs["profile"])
+    for run in stores:
+        with RunStore.open(run) as store:
             kept = store.servo_profile()
         assert kept is not None and kept["actuator"] == SLOW_SERVO.to_dict()
-    again = run_main(
-        "experiment", "--config", runs["config"], "--repetitions", "1", "--algorithms", "ea,map-elites",
-        "--evaluations", "40", "--out", out, "--workers", "1", "--quiet",
-    )  # fmt: skip
     assert_one_line_error(again, "holds a campaign with other settings")  # not without its servo

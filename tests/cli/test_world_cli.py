@@ -10,17 +10,11 @@ import numpy as np
 import pytest
 
 from helpers import assert_one_line_error, run_main
-from helpers.search import store_contents, write_config
+from helpers.search import best_cell, evolve_ok, experiment_stores, printed_fitness, store_contents, write_config
 from modbot.deploy.recording import read_root_path
 from modbot.storage import RunStore
 
 SLIPPERY = "format: modbot-twin-world\nfloor: {friction_scale: 0.3}\nmass: {scale: 1.2}\n"
-
-
-def _evolve(*args: str | Path) -> str:
-    r = run_main("evolve", "--workers", "1", "--quiet", *args)
-    assert r.returncode == 0, r.stderr
-    return r.stderr
 
 
 @pytest.fixture(scope="module")
@@ -31,20 +25,10 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     world.write_text(SLIPPERY)
     cfg = write_config(root / "c.yaml")
     common = ("--algorithm", "map-elites", "--config", cfg, "--seed", "3")
-    said = _evolve(*common, "--world", world, "--out", root / "slippery")
+    said = evolve_ok(*common, "--world", world, "--out", root / "slippery")
     assert f"world {world}" in said
-    _evolve(*common, "--out", root / "shipped")
+    evolve_ok(*common, "--out", root / "shipped")
     return {"slippery": root / "slippery", "shipped": root / "shipped", "world": world, "config": cfg}
-
-
-def _best_cell(run: Path) -> tuple[str, float]:
-    with RunStore.open(run) as store:
-        (m, j), elite = max(((k, e) for k, e in store.elites().items() if k[1] >= 1), key=lambda kv: kv[1].fitness)
-    return f"{m},{j}", elite.fitness
-
-
-def _fitness(stdout: str) -> float:
-    return float(stdout.split("fitness ", 1)[1].split(" m", 1)[0])
 
 
 def test_the_store_keeps_the_world_and_show_names_it(runs: dict[str, Path]) -> None:
@@ -64,11 +48,11 @@ def test_a_resumed_run_keeps_its_world_and_refuses_another(runs: dict[str, Path]
     world = tmp_path / "w.yaml"
     world.write_text(SLIPPERY)
     common = ("--algorithm", "ea", "--config", runs["config"], "--seed", "8")
-    _evolve(*common, "--evaluations", "100", "--world", world, "--out", tmp_path / "straight")
-    _evolve(*common, "--evaluations", "40", "--world", world, "--out", tmp_path / "resumed")
-    _evolve("--resume", "--out", tmp_path / "resumed", "--evaluations", "60", "--world", world)  # the same: fine
+    evolve_ok(*common, "--evaluations", "100", "--world", world, "--out", tmp_path / "straight")
+    evolve_ok(*common, "--evaluations", "40", "--world", world, "--out", tmp_path / "resumed")
+    evolve_ok("--resume", "--out", tmp_path / "resumed", "--evaluations", "60", "--world", world)  # the same: fine
     world.unlink()
-    _evolve("--resume", "--out", tmp_path / "resumed", "--evaluations", "100")  # the file is not needed
+    evolve_ok("--resume", "--out", tmp_path / "resumed", "--evaluations", "100")  # the file is not needed
     assert store_contents(tmp_path / "resumed") == store_contents(tmp_path / "straight")
     other = tmp_path / "other.yaml"
     other.write_text("floor: {friction_scale: 0.5}\n")
@@ -79,25 +63,28 @@ def test_a_resumed_run_keeps_its_world_and_refuses_another(runs: dict[str, Path]
 
 
 def test_a_cell_is_evaluated_in_its_runs_world_and_another_on_demand(runs: dict[str, Path]) -> None:
-    cell, stored = _best_cell(runs["slippery"])
+    cell, stored = best_cell(runs["slippery"])
     r = run_main("evaluate", cell, "--run", runs["slippery"])
     assert r.returncode == 0, r.stderr
-    assert _fitness(r.stdout) == pytest.approx(stored, abs=1e-4) and f"world {runs['world']} (its run's)" in r.stdout
-    cell, stored = _best_cell(runs["shipped"])
+    assert (
+        printed_fitness(r.stdout) == pytest.approx(stored, abs=1e-4)
+        and f"world {runs['world']} (its run's)" in r.stdout
+    )
+    cell, stored = best_cell(runs["shipped"])
     r = run_main("evaluate", cell, "--run", runs["shipped"], "--world", runs["world"])
     assert r.returncode == 0, r.stderr
-    assert _fitness(r.stdout) != pytest.approx(stored, abs=1e-3) and "in the run's own world" in r.stdout
+    assert printed_fitness(r.stdout) != pytest.approx(stored, abs=1e-3) and "in the run's own world" in r.stdout
 
 
 def test_play_sim_plays_in_the_runs_world_or_in_world(runs: dict[str, Path], tmp_path: Path) -> None:
-    cell, fitness = _best_cell(runs["slippery"])
+    cell, fitness = best_cell(runs["slippery"])
     rec = tmp_path / "slippery.rrd"
     r = run_main("play", cell, "--run", runs["slippery"], "--sim", "--rerun", rec)
     assert r.returncode == 0, r.stderr
     times, xyz = read_root_path(rec)
     start = int(np.argmin(np.abs(times - 0.2)))  # TINY: 0.2 s warm-up
     assert float(np.linalg.norm(xyz[-1, :2] - xyz[start, :2])) == pytest.approx(fitness, rel=1e-6, abs=1e-9)
-    cell, fitness = _best_cell(runs["shipped"])
+    cell, fitness = best_cell(runs["shipped"])
     rec = tmp_path / "shipped.rrd"
     r = run_main("play", cell, "--run", runs["shipped"], "--sim", "--world", runs["world"], "--rerun", rec)
     assert r.returncode == 0, r.stderr
@@ -109,22 +96,11 @@ def test_play_sim_plays_in_the_runs_world_or_in_world(runs: dict[str, Path], tmp
 
 
 def test_an_experiment_stores_the_world_in_every_run(runs: dict[str, Path], tmp_path: Path) -> None:
-    out = tmp_path / "exp"
-    r = run_main(
-        "experiment", "--config", runs["config"], "--repetitions", "1", "--algorithms", "ea,map-elites",
-        "--evaluations", "40", "--out", out, "--world", runs["world"], "--workers", "1", "--quiet",
-    )  # fmt: skip
-    assert r.returncode == 0, r.stderr
-    stores = sorted(out.rglob("run.sqlite"))
-    assert len(stores) == 2
-    for path in stores:
-        with RunStore.open(path.parent) as store:
+    stores, again = experiment_stores(runs["config"], tmp_path / "exp", "--world", runs["world"])
+    for run in stores:
+        with RunStore.open(run) as store:
             kept = store.world()
         assert kept is not None and kept["floor"]["friction"] == pytest.approx([0.3 * f for f in _ground()])
-    again = run_main(
-        "experiment", "--config", runs["config"], "--repetitions", "1", "--algorithms", "ea,map-elites",
-        "--evaluations", "40", "--out", out, "--workers", "1", "--quiet",
-    )  # fmt: skip
     assert_one_line_error(again, "holds a campaign with other settings")  # not without its world
 
 

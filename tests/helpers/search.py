@@ -55,3 +55,40 @@ def tiny_run(base: Path, algorithm: str = "map-elites", seed: int = 1) -> Path:
     result = run_main(*evolve_args(write_config(base / "tiny.yaml"), out, algorithm=algorithm, seed=seed))
     assert result.returncode == 0, result.stderr
     return out
+
+
+def experiment_stores(config: Path, out: Path, *extra: str | Path) -> tuple[list[Path], object]:
+    """A two-run experiment (ea and map-elites, 40 evaluations) of ``config`` into ``out``
+    with ``extra`` options; the run folders, and the result of starting it again without them."""
+    from helpers.cli import run_main
+
+    argv = ("experiment", "--config", config, "--repetitions", "1", "--algorithms", "ea,map-elites")
+    argv += ("--evaluations", "40", "--out", out, "--workers", "1", "--quiet")
+    r = run_main(*argv, *extra)
+    assert r.returncode == 0, r.stderr
+    runs = sorted(p.parent for p in out.rglob("run.sqlite"))
+    assert len(runs) == 2
+    return runs, run_main(*argv)
+
+
+def evolve_ok(*args: str | Path) -> str:
+    """`modbot evolve` on one worker, quietly, that must succeed; its stderr."""
+    from helpers.cli import run_main
+
+    r = run_main("evolve", "--workers", "1", "--quiet", *args)
+    assert r.returncode == 0, r.stderr
+    return str(r.stderr)
+
+
+def best_cell(run: Path) -> tuple[str, float]:
+    """The fittest elite with a joint of a run: its cell as ROBOT ("M,J") and its fitness."""
+    from modbot.storage import RunStore
+
+    with RunStore.open(run) as store:
+        (m, j), elite = max(((k, e) for k, e in store.elites().items() if k[1] >= 1), key=lambda kv: kv[1].fitness)
+    return f"{m},{j}", elite.fitness
+
+
+def printed_fitness(stdout: str) -> float:
+    """The fitness `modbot evaluate` printed."""
+    return float(stdout.split("fitness ", 1)[1].split(" m", 1)[0])
