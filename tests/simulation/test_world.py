@@ -157,3 +157,43 @@ def test_a_world_reaches_pool_workers_intact() -> None:
     with LocalPoolEvaluator(2) as pool:
         assert pool.evaluate(genomes, settings) == serial
     assert all(r.fitness is not None and math.isfinite(r.fitness) for r in serial)
+
+
+def test_a_video_job_carries_the_runs_servo_and_world() -> None:
+    from pathlib import Path
+
+    from modbot.simulation.servo import shipped_servo
+    from modbot.viewing.video import VideoSpec, video_job
+    from modbot.viewing.video_worker import _settings
+
+    world = _evaluation_world({"floor": {"friction_scale": 0.3}})
+    settings = dataclasses.replace(SHORT, servo=dataclasses.replace(shipped_servo(), delay=0.01), world=world)
+    job = json.loads(
+        json.dumps(
+            video_job(walker(), settings, VideoSpec(seconds=1.0, fps=10, width=64, height=64), [Path("v.gif")], "t")
+        )
+    )
+    assert _settings(job) == dataclasses.replace(settings, physics=settings.resolved_physics())
+    plain = json.loads(
+        json.dumps(
+            video_job(walker(), SHORT, VideoSpec(seconds=1.0, fps=10, width=64, height=64), [Path("v.gif")], "t")
+        )
+    )
+    assert "world" not in plain and "servo" not in plain
+
+
+def test_the_transfer_risk_check_simulates_in_the_runs_world() -> None:
+    from modbot.hardware.dynamixel.config import parse_hardware_config
+    from modbot.repertoire import Elite
+    from modbot.search.evaluators import SerialEvaluator
+    from modbot.transfer.risk import assess
+
+    bench = parse_hardware_config({"port": "-", "model": "AX-18A", "servos": [{"id": 1}]}, "defaults")
+    world = _evaluation_world({"floor": {"friction_scale": 0.3}})
+    genome = walker()
+    nominal = evaluate(genome, SHORT).fitness
+    assert nominal is not None
+    elite = [Elite(cell=(3, 2), fitness=nominal, generation=0, genome=genome)]
+    plain = assess(elite, SHORT, bench, SerialEvaluator())[0]
+    slippery = assess(elite, dataclasses.replace(SHORT, world=world), bench, SerialEvaluator())[0]
+    assert slippery.bench_ratio != pytest.approx(plain.bench_ratio, rel=1e-3)
