@@ -47,6 +47,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "pose",  # assembly check: one joint at a time, on the bench or as pictures
     "calibrate",  # servo calibration on the bench: a servo profile
     "gap",  # the transfer log: measured distance against simulated fitness
+    "tune",  # CMA-ES on a built robot's wave parameters, on the bench or --sim
     "markers",  # the printable robot marker and floor board (camera tracking)
     "track",  # camera tracking of the robot marker: a track and its distance
     "firmware",  # Arduino sketch for untethered playback

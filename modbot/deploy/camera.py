@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -78,6 +78,16 @@ class CameraOutcome:
             "offset_spread_s": self.offset_spread_s,
             "failure": self.failure,
         }
+
+
+class PlayWatcher(Protocol):
+    """What watches a play beside its control loop: a camera, or a twin's ground truth."""
+
+    def start(self) -> None: ...
+
+    def on_tick(self, t: float) -> None: ...
+
+    def finish(self, recorder: PlayRecorder | None = None) -> CameraOutcome: ...
 
 
 class PlayCamera:

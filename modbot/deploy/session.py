@@ -20,7 +20,7 @@ import numpy as np
 
 from modbot.assembly.robot_file import RobotFile
 from modbot.control.wave import WaveController
-from modbot.deploy.camera import CameraOutcome, PlayCamera
+from modbot.deploy.camera import CameraOutcome, PlayWatcher
 from modbot.deploy.channels import expected_models, robot_channels
 from modbot.deploy.recording import PlayRecorder
 from modbot.deploy.sim_replay import JointGap, SimReplay, replay_log, sim_vs_real
@@ -148,7 +148,7 @@ def play_on_hardware(
     physics: PhysicsSettings | None = None,
     servo: ServoParams | None = None,
     servo_label: str | None = None,
-    camera: PlayCamera | None = None,
+    camera: PlayWatcher | None = None,
 ) -> PlayOutcome:
     """Plan (budget, said through on_info before anything moves), verify, set up, ramp,
     play, release torque; record to Rerun; work out the tracking (recorded, and written to

@@ -1,0 +1,188 @@
+"""A tune: trials proposed by CMA-ES, played, measured and stored, resumable (docs/tuning.md).
+
+Trial 1 plays the elite's own parameters (the baseline every later trial is compared
+with); trials 2.. are CMA-ES's proposals. Each measured trial is committed to the store
+before the next starts, so a tune killed at any moment goes on, when the same command is
+run again, from the next trial: the stored proposals are replayed into a fresh CMA-ES with
+the same seed and must come out the same (else the resume is refused). A trial that
+measured nothing (a lost camera) is noted as a failure, never stored as a trial, and
+retried up to MAX_RETRIES times in a row before the tune stops. A fault or Ctrl-C ends the
+tune at once: the play releases torque on its way out and the trial is not stored.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from modbot.assembly.robot_file import RobotFile, robot_to_dict, save_robot_file
+from modbot.errors import HardwareError, ModbotError
+from modbot.hardware.errors import PlaybackInterrupted
+from modbot.storage.tune_store import StoredTrial, TuneStore, tune_store_path
+from modbot.tuning.measure import Measure, MeasurementLost
+from modbot.tuning.search import Bounds, Proposer
+from modbot.tuning.start import StartGate
+from modbot.tuning.trial import Bench, robot_with
+
+#: Failed measurements in a row of one trial before the tune stops.
+MAX_RETRIES = 2
+#: Longest tune (trials) and its shortest and longest trial (s).
+MAX_TRIALS, MAX_SECONDS = 10_000, 3600.0
+#: A trial must play past the fitness window's start by at least this (s).
+MIN_SECONDS = 3.0
+#: The best parameters' robot file in the tune's folder.
+BEST_NAME = "best.yaml"
+
+Say = Callable[[str], None]
+#: Logs a measured trial in the transfer log: (k, robot played, distance m, recording).
+TransferLogger = Callable[[int, RobotFile, float, Path], None]
+
+
+def _quiet(_line: str) -> None:
+    pass
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """The stored trials (baseline first), the best of them and its robot file."""
+
+    trials: tuple[StoredTrial, ...]
+    best: StoredTrial
+    best_file: Path
+    resumed_from: int  # trials already stored when this call began
+
+    @property
+    def baseline(self) -> StoredTrial:
+        return self.trials[0]
+
+
+@dataclass(kw_only=True)
+class Tune:
+    """Everything one tune needs; :meth:`run` does it."""
+
+    robot: RobotFile  # the elite as built (its waves are the baseline and CMA-ES's start)
+    out: Path
+    trials: int
+    seconds: float
+    seed: int
+    bounds: Bounds
+    bench: Bench
+    measure: Measure
+    start: StartGate
+    transfer: TransferLogger | None = None
+    say: Say = _quiet
+
+    def settings(self) -> dict[str, str]:
+        return {
+            "robot": json.dumps(robot_to_dict(self.robot), sort_keys=True),
+            "seed": str(self.seed),
+            "bounds": self.bounds.to_json(),
+            "seconds": repr(float(self.seconds)),
+            "measure": f"{self.bench.kind}/{self.measure.kind}",
+        }
+
+    def run(self) -> TuneResult:
+        check_counts(self.trials, self.seconds)
+        store = self._open()
+        try:
+            return self._go_on(store)
+        finally:
+            store.close()
+
+    def _open(self) -> TuneStore:
+        wanted = self.settings()
+        if not tune_store_path(self.out).exists():
+            return TuneStore.create(self.out, wanted)
+        store = TuneStore.open(self.out)
+        stored = store.settings()
+        for key, what in (("robot", "ROBOT"), ("seed", "--seed"), ("bounds", "bounds (--hardware's joint limits)"),
+                          ("seconds", "--seconds"), ("measure", "measurement (--camera/--manual/--sim)")):  # fmt: skip
+            if stored.get(key) != wanted[key]:
+                store.close()
+                raise ModbotError(
+                    f"{self.out} holds a tune with another {what}: give the same as when it began, or another --out"
+                )
+        return store
+
+    def _go_on(self, store: TuneStore) -> TuneResult:
+        n = self.bounds.n_joints
+        done = store.trials(n)
+        proposer = Proposer(self.bounds, self.robot.wave_params(), self.seed)
+        if done and not np.allclose(done[0].params, self.robot.wave_params(), rtol=0, atol=1e-12):
+            raise ModbotError(f"{store.path}: trial 1 is not the elite's own parameters: the store was edited")
+        proposer.replay([(t.params, t.distance) for t in done[1:]])
+        resumed = len(done)
+        if resumed:
+            self.say(f"resuming {store.path}: {resumed} trials stored, going on from trial {resumed + 1}")
+        k = resumed + 1
+        try:
+            while k <= self.trials:
+                if k == 1:
+                    generation, params = -1, self.robot.wave_params()
+                else:
+                    generation, params = proposer.next()
+                    if not self.bounds.contains(params):  # the map keeps it inside; never play one that is not
+                        raise ModbotError(f"trial {k}: a proposal left its bounds (a bug)")
+                trial = self._trial(store, k, generation, params)
+                done.append(trial)
+                if k > 1:
+                    proposer.record(trial.distance)
+                self._write_best(done)
+                k += 1
+        except KeyboardInterrupt:
+            raise PlaybackInterrupted(
+                f"interrupted at trial {k}: torque released; trial {k} not stored; {len(done)} trials are in "
+                f"{store.path}: run the same command to go on"
+            ) from None
+        if not done:
+            raise ModbotError("--trials 0: nothing to tune")
+        best = max(done, key=lambda t: t.distance)
+        return TuneResult(tuple(done), best, self._write_best(done), resumed)
+
+    def _trial(self, store: TuneStore, k: int, generation: int, params: np.ndarray) -> StoredTrial:
+        robot = robot_with(self.robot, params)
+        for attempt in range(MAX_RETRIES + 1):
+            self.start.wait(k)
+            name = f"trial-{k:03d}.rrd" if attempt == 0 else f"trial-{k:03d}-retry{attempt}.rrd"
+            recording = self.out / name
+            outcome = self.bench.play(robot, self.seconds, recording, self.measure.watcher())
+            try:
+                distance = self.measure.distance(outcome)
+            except MeasurementLost as exc:
+                store.add_failure(k, str(exc))
+                self.say(f"trial {k}: no distance ({exc}); not stored")
+                continue
+            if not (math.isfinite(distance) and distance >= 0):
+                raise ModbotError(f"trial {k}: the measured distance {distance!r} is not a distance")
+            store.add_trial(k, generation, params, distance, name)
+            what = "the elite's own parameters (baseline)" if k == 1 else f"CMA-ES generation {generation + 1}"
+            self.say(f"trial {k}/{self.trials}: {distance:.4f} m ({what}); recording {recording}")
+            if self.transfer is not None:
+                self.transfer(k, robot, distance, recording)
+            return store.trials(self.bounds.n_joints)[-1]
+        raise HardwareError(
+            f"trial {k}: {MAX_RETRIES + 1} attempts in a row measured no distance (see the failures in "
+            f"{store.path}); check the camera and run the same command to go on"
+        )
+
+    def _write_best(self, done: list[StoredTrial]) -> Path:
+        best = max(done, key=lambda t: t.distance)
+        return save_robot_file(robot_with(self.robot, best.params), self.out / BEST_NAME)
+
+
+def check_counts(trials: object, seconds: object) -> None:
+    """--trials in 1..MAX_TRIALS, --seconds past the fitness window (MIN_SECONDS..MAX_SECONDS)."""
+    if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= MAX_TRIALS:
+        raise ModbotError(f"--trials must be an integer in 1..{MAX_TRIALS}, got {str(trials)[:40]}")
+    if isinstance(seconds, bool) or not isinstance(seconds, int | float) or not math.isfinite(seconds):
+        raise ModbotError(f"--seconds must be a finite number, got {str(seconds)[:40]}")
+    if not MIN_SECONDS <= seconds <= MAX_SECONDS:
+        raise ModbotError(
+            f"--seconds {seconds:g} is outside {MIN_SECONDS:g}..{MAX_SECONDS:g}: the fitness window opens 2 s "
+            "after the gait starts and needs at least a second of it"
+        )
