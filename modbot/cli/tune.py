@@ -190,12 +190,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "130 interrupted (torque released, the trial under way not stored).",
     )
     add_robot_arguments(p)
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="the tune's folder (store, recordings, best.yaml)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="the tune's folder: store, recordings, best.yaml (required)")
     p.add_argument("--port", default=None, help="serial port of the bus (default: the hardware config's)")
     p.add_argument("--hardware", type=Path, default=None, help="hardware config: bus, joint limits and safety limits "
                    "(default: the robot file's servos on --port at 1 Mbps, 50 Hz)")  # fmt: skip
     p.add_argument("--camera", default=None, metavar="SOURCE", help="measure each trial with this camera (an index, "
-                   "a stream URL or a video file; docs/tracking.md)")  # fmt: skip
+                   "a stream URL or a video file; docs/tracking.md; default: none)")  # fmt: skip
     p.add_argument("--manual", action="store_true", help="type each trial's distance instead of a camera")
     p.add_argument("--sim", action="store_true", help="rehearse the whole tune in MuJoCo (no bench)")
     p.add_argument("--trials", type=bench_args.integer("trials", lo=1, hi=MAX_TRIALS), default=30,
@@ -209,7 +209,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="how a bench trial waits for the robot at the start: the camera sees it in the start area "
                    "(default with --camera) or Enter (default with --manual)")  # fmt: skip
     p.add_argument("--twin-control", default=None, metavar="HOST:PORT",
-                   help="the bench twin's control channel: reset the robot to its start before each trial")  # fmt: skip
+                   help="the bench twin's control channel: reset the robot to its start before each trial (default: none)")  # fmt: skip
     add_marker_mm_argument(p, "printed side of the robot marker's black square, with --camera")
-    p.add_argument("--camera-file", type=Path, default=None, metavar="YAML", help="camera intrinsics, with --camera")
+    p.add_argument("--camera-file", type=Path, default=None, metavar="YAML", help="camera intrinsics, with --camera (default: none, a guess)")
     p.set_defaults(func=_tune)

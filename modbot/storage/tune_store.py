@@ -94,6 +94,7 @@ class TuneStore:
     @classmethod
     def open(cls, out: str | Path, *, read_only: bool = False) -> TuneStore:
         path = tune_store_path(out)
+        check_appendable(path, "tune store", StoreError)
         if not path.exists():
             raise StoreError(f"{Path(out)}: no tune store ({TUNE_STORE_NAME})")
         if not path.is_file() or path.is_symlink():

@@ -21,13 +21,14 @@ from pathlib import Path
 import numpy as np
 
 from modbot.assembly.robot_file import RobotFile, robot_to_dict, save_robot_file
-from modbot.errors import HardwareError, ModbotError
+from modbot.errors import HardwareError, ModbotError, StoreError
 from modbot.hardware.errors import PlaybackInterrupted
-from modbot.storage.tune_store import StoredTrial, TuneStore, tune_store_path
+from modbot.storage.tune_store import TUNE_STORE_NAME, StoredTrial, TuneStore, tune_store_path
 from modbot.tuning.measure import Measure, MeasurementLost
 from modbot.tuning.search import Bounds, Proposer
 from modbot.tuning.start import StartGate
 from modbot.tuning.trial import Bench, robot_with
+from modbot.userfiles import check_appendable, check_output_path
 
 #: Failed measurements in a row of one trial before the tune stops.
 MAX_RETRIES = 2
@@ -88,6 +89,8 @@ class Tune:
 
     def run(self) -> TuneResult:
         check_counts(self.trials, self.seconds)
+        check_appendable(self.out / TUNE_STORE_NAME, "tune store", StoreError)  # before anything is made
+        check_output_path(self.out / BEST_NAME, "robot file", ModbotError)
         store = self._open()
         try:
             return self._go_on(store)
@@ -115,7 +118,7 @@ class Tune:
         proposer = Proposer(self.bounds, self.robot.wave_params(), self.seed)
         if done and not np.allclose(done[0].params, self.robot.wave_params(), rtol=0, atol=1e-12):
             raise ModbotError(f"{store.path}: trial 1 is not the elite's own parameters: the store was edited")
-        proposer.replay([(t.params, t.distance) for t in done[1:]])
+        proposer.replay([(t.params, t.distance) for t in done[1:]], first=2)
         resumed = len(done)
         if resumed:
             self.say(f"resuming {store.path}: {resumed} trials stored, going on from trial {resumed + 1}")

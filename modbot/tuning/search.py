@@ -162,16 +162,16 @@ class Proposer:
             self._es.tell([list(x) for x in self._asked], [-d for d in self._told])  # cma minimises
         self.generation += 1
 
-    def replay(self, trials: Sequence[tuple[np.ndarray, float]]) -> None:
-        """Feed stored (parameters, distance) trials in order; ResumeMismatch when a stored
-        proposal is not the one this proposer makes in its place."""
+    def replay(self, trials: Sequence[tuple[np.ndarray, float]], first: int = 1) -> None:
+        """Feed stored (parameters, distance) trials in order (numbered from `first` in
+        messages); ResumeMismatch when a stored proposal is not the one this proposer makes in its place."""
         for k, (stored, distance) in enumerate(trials):
             _, proposed = self.next()
             if not np.allclose(
                 self.bounds.to_unit(proposed), self.bounds.to_unit(stored), rtol=0.0, atol=REPLAY_TOLERANCE
             ):
                 raise ResumeMismatch(
-                    f"trial {k + 1} in the store is not what this seed proposes in its place "
+                    f"trial {first + k} in the store is not what this seed proposes in its place "
                     "(another modbot or cma version, or an edited store): the tune cannot go on; "
                     "start a new one in another --out"
                 )

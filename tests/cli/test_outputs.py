@@ -87,6 +87,8 @@ def _tiny(d: Path) -> None:
 
 G = (_genome_file,)
 OUTPUTS = [
+    Out("tune-store", "tune --sim {d}/g.json --out {d}/t --trials 1 --seconds 3", "t/tune.sqlite", G, folders=("t",)),
+    Out("tune-best", "tune --sim {d}/g.json --out {d}/t --trials 1 --seconds 3", "t/best.yaml", G, folders=("t",)),
     Out("random", "random --seed 1 -o {d}/out.json", "out.json"),
     Out("export-mjcf", "export-mjcf {d}/g.json -o {d}/m.xml", "m.xml", G),
     Out(

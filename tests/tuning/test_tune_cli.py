@@ -1,0 +1,75 @@
+"""`modbot tune` through the command line (issue 22): --sim end to end on a tiny budget, and
+--manual on the bench twin's pty with its control channel resetting the robot (load-independent
+assertions only)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from helpers import CliResult, assert_one_line_error, modbot_process, run_main
+from helpers.cli import QUIET_ENV
+from helpers.hardware import bench_config
+from modbot.assembly.robot_file import load_robot_file, robot_from_genome, save_robot_file
+from modbot.genome.tree import Genome, rect, servo
+from modbot.storage.tune_store import TuneStore
+
+GENOME = Genome(
+    rect(0, **{"+x": servo((0.5, 1.0, 0.0, 0.1), 1, **{"+x": rect()}), "-y": servo((0.3, 1.0, 0.5, 0.0), 0)})
+)
+
+
+def _typed(*args: str | Path, stdin: str) -> CliResult:
+    """`python -m modbot ARGS` with `stdin` typed in."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "modbot", *map(str, args)],
+        input=stdin, capture_output=True, text=True, env={**os.environ, **QUIET_ENV}, timeout=300, check=False,
+    )  # fmt: skip
+    return CliResult(proc.returncode, proc.stdout, proc.stderr)
+
+
+def test_a_sim_tune_end_to_end_and_its_resume(tmp_path: Path) -> None:
+    robot = save_robot_file(robot_from_genome(GENOME), tmp_path / "robot.yaml")
+    out = tmp_path / "tune"
+    first = run_main("tune", robot, "--sim", "--trials", "3", "--seconds", "4", "--out", out, "--seed", "5")
+    assert first.returncode == 0, first.stderr
+    assert first.stdout.count("trial ") >= 3 and "best parameters: " in first.stdout
+    with TuneStore.open(out, read_only=True) as store:
+        trials = store.trials(2)
+    assert [t.k for t in trials] == [1, 2, 3] and all(t.distance >= 0 for t in trials)
+    assert all((out / f"trial-{k:03d}.rrd").is_file() for k in (1, 2, 3))
+    best = load_robot_file(out / "best.yaml")
+    assert np.array_equal(best.wave_params(), max(trials, key=lambda t: t.distance).params)
+    more = run_main("tune", robot, "--sim", "--trials", "4", "--seconds", "4", "--out", out, "--seed", "5")
+    assert more.returncode == 0, more.stderr
+    assert "resuming" in more.stdout and "trial 4/4" in more.stdout and "trial 3/" not in more.stdout
+    refused = run_main("tune", robot, "--sim", "--trials", "4", "--seconds", "4", "--out", out, "--seed", "6")
+    assert_one_line_error(refused, "another --seed")
+    assert refused.returncode == 2
+
+
+def test_a_manual_tune_on_the_twin_reset_through_its_control_channel(tmp_path: Path) -> None:
+    robot = save_robot_file(robot_from_genome(GENOME), tmp_path / "robot.yaml")
+    proc = modbot_process("emulator", "--robot", robot)
+    try:
+        assert proc.stdout is not None
+        port = proc.stdout.readline().strip()
+        control = proc.stdout.readline().strip().removeprefix("control ")
+        config = bench_config(tmp_path / "bench.yaml", [1, 2])
+        out = tmp_path / "tune"
+        args = ("tune", robot, "--port", port, "--hardware", config, "--manual", "--twin-control", control,
+                "--seconds", "3", "--ramp-speed", "5", "--out", out)  # fmt: skip
+        done = _typed(*args, "--trials", "2", stdin="0.21\n0.34\n")
+        assert done.returncode == 0, done.stderr
+        assert "trial 2/2: 0.3400 m" in done.stdout and "torque released" not in done.stderr
+        with TuneStore.open(out, read_only=True) as store:
+            assert [t.distance for t in store.trials(2)] == [0.21, 0.34]
+        lost = _typed(*args, "--trials", "3", stdin="")  # the input ends before trial 3's distance
+        assert_one_line_error(lost, "no distance was typed")
+    finally:
+        proc.terminate()
+        proc.wait(timeout=60)
