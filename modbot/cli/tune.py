@@ -89,7 +89,7 @@ def _measure(args: argparse.Namespace) -> Measure:
 
     require_cv2()
     opener = file_watcher(args.camera, args.marker_mm, args.camera_file)
-    opener()  # a source that cannot be opened is an error before anything moves
+    opener().finish()  # a source that cannot be opened is an error before anything moves (then closed)
     return CameraMeasure(opener)
 
 

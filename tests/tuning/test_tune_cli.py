@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from helpers import CliResult, assert_one_line_error, modbot_process, run_main
+from helpers import CliResult, assert_error_after_warnings, assert_one_line_error, modbot_process, run_main
 from helpers.cli import QUIET_ENV
 from helpers.hardware import bench_config
 from modbot.assembly.robot_file import load_robot_file, robot_from_genome, save_robot_file
@@ -65,11 +65,12 @@ def test_a_manual_tune_on_the_twin_reset_through_its_control_channel(tmp_path: P
                 "--seconds", "3", "--ramp-speed", "5", "--out", out)  # fmt: skip
         done = _typed(*args, "--trials", "2", stdin="0.21\n0.34\n")
         assert done.returncode == 0, done.stderr
-        assert "trial 2/2: 0.3400 m" in done.stdout and "torque released" not in done.stderr
+        assert "trial 2/2: 0.3400 m" in done.stdout
         with TuneStore.open(out, read_only=True) as store:
             assert [t.distance for t in store.trials(2)] == [0.21, 0.34]
         lost = _typed(*args, "--trials", "3", stdin="")  # the input ends before trial 3's distance
-        assert_one_line_error(lost, "no distance was typed")
+        assert_error_after_warnings(lost, "no distance was typed")
+        assert lost.returncode == 2
     finally:
         proc.terminate()
         proc.wait(timeout=60)

@@ -29,8 +29,8 @@ from modbot.tuning.start import EnterStart, TrackerStart
 
 
 def _distance(params: np.ndarray) -> float:
-    target = np.array([0.6, 1.4, 0.3, 0.1])
-    return float(0.4 * np.exp(-np.sum((params - target) ** 2) / 6.0))
+    """More amplitude walks further (the start's is 0.3 of up to 1.57 rad)."""
+    return float(0.05 + 0.2 * np.mean(np.abs(params[:, 0])))
 
 
 @dataclass
@@ -47,7 +47,7 @@ class FakeBench:
         if len(self.calls) == self.interrupt_at:
             raise KeyboardInterrupt
         if len(self.calls) == self.fault_at:
-            raise ServoFaultError("servo 2 reports an overload error; torque released")
+            raise ServoFaultError("servo 2 reports an overload error; torque released", 2, ["overload"])
         return SimpleNamespace(root_displacement=_distance(robot.wave_params()), camera=None)
 
 

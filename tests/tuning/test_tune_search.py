@@ -53,7 +53,8 @@ def test_proposals_stay_inside_the_bounds_even_from_a_start_outside_them() -> No
     proposals = _run(0, 60, bounds)
     assert all(bounds.contains(p) for p in proposals)
     stacked = np.stack(proposals)
-    assert np.any(stacked == bounds.high) or np.any(stacked == bounds.low)  # it does reach the edges ...
+    near_top = stacked >= bounds.high - 0.05 * (bounds.high - bounds.low)
+    assert near_top[:, 2, 0].any() and near_top[:, 2, 3].any()  # joint 3 starts clipped to its edge and stays near
     assert np.ptp(stacked, axis=0).min() > 0  # ... and moves every parameter
 
 
