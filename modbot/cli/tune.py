@@ -31,8 +31,11 @@ def _info(line: str) -> None:
 
 def _check(args: argparse.Namespace) -> None:
     """Options that do not go together, before anything is read, created or moved."""
-    given = [name for name, on in (("--camera", args.camera is not None), ("--manual", args.manual),
-                                   ("--sim", args.sim)) if on]  # fmt: skip
+    given = [
+        name
+        for name, on in (("--camera", args.camera is not None), ("--manual", args.manual), ("--sim", args.sim))
+        if on
+    ]
     if len(given) != 1:
         raise ModbotError(
             "give one way to measure a trial: --camera SOURCE, --manual (a typed distance) or --sim (MuJoCo)"
@@ -75,7 +78,9 @@ def _gate(args: argparse.Namespace) -> StartGate | None:
         write_output(start, text, "start file", ModbotError, make_folder=True)
         print(f"start area: within 5 cm of x = {point[0]:.3f}, y = {point[1]:.3f} m (kept in {start})")
 
-    return TrackerStart(camera_look(args.camera, args.marker_mm, args.camera_file), origin, on_origin=remember, say=_info)
+    return TrackerStart(
+        camera_look(args.camera, args.marker_mm, args.camera_file), origin, on_origin=remember, say=_info
+    )
 
 
 def _measure(args: argparse.Namespace) -> Measure:
@@ -113,8 +118,14 @@ def _transfer(choice: RobotChoice, args: argparse.Namespace, source: str) -> Tra
         simulated = choice.recorded_fitness if k == 1 else None
         try:
             with BenchLog.open(run, create=True) as bench:
-                bench.add(cell, simulated, [distance], robot_to_dict(robot), note=f"tune trial {k} ({recording.name})",
-                          source=source)  # fmt: skip
+                bench.add(
+                    cell,
+                    simulated,
+                    [distance],
+                    robot_to_dict(robot),
+                    note=f"tune trial {k} ({recording.name})",
+                    source=source,
+                )
         except ModbotError as exc:
             warn(f"trial {k} was not logged in the transfer log: {exc}")
 
@@ -153,9 +164,18 @@ def _tune(args: argparse.Namespace) -> int:
     gate = _gate(args)
     transfer = None if args.sim else _transfer(choice, args, "tape" if args.manual else "camera")
     tune = Tune(
-        robot=robot, out=args.out, trials=args.trials, seconds=args.seconds, seed=args.seed, bounds=bounds,
-        bench=bench, measure=measure, start=gate or _NoWait(), transfer=transfer, say=_info,
-    )  # fmt: skip
+        robot=robot,
+        out=args.out,
+        trials=args.trials,
+        seconds=args.seconds,
+        seed=args.seed,
+        bounds=bounds,
+        bench=bench,
+        measure=measure,
+        start=gate or _NoWait(),
+        transfer=transfer,
+        say=_info,
+    )
     result = tune.run()
     base, best = result.baseline, result.best
     gain = f" ({best.distance / base.distance:.2f}x the baseline)" if base.distance > 0 else ""
@@ -190,26 +210,68 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "130 interrupted (torque released, the trial under way not stored).",
     )
     add_robot_arguments(p)
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="the tune's folder: store, recordings, best.yaml (required)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="the tune's folder: store, recordings, best.yaml (required)",
+    )
     p.add_argument("--port", default=None, help="serial port of the bus (default: the hardware config's)")
-    p.add_argument("--hardware", type=Path, default=None, help="hardware config: bus, joint limits and safety limits "
-                   "(default: the robot file's servos on --port at 1 Mbps, 50 Hz)")  # fmt: skip
-    p.add_argument("--camera", default=None, metavar="SOURCE", help="measure each trial with this camera (an index, "
-                   "a stream URL or a video file; docs/tracking.md; default: none)")  # fmt: skip
+    p.add_argument(
+        "--hardware",
+        type=Path,
+        default=None,
+        help="hardware config: bus, joint limits and safety limits "
+        "(default: the robot file's servos on --port at 1 Mbps, 50 Hz)",
+    )
+    p.add_argument(
+        "--camera",
+        default=None,
+        metavar="SOURCE",
+        help="measure each trial with this camera (an index, "
+        "a stream URL or a video file; docs/tracking.md; default: none)",
+    )
     p.add_argument("--manual", action="store_true", help="type each trial's distance instead of a camera")
     p.add_argument("--sim", action="store_true", help="rehearse the whole tune in MuJoCo (no bench)")
-    p.add_argument("--trials", type=bench_args.integer("trials", lo=1, hi=MAX_TRIALS), default=30,
-                   help="trials in all, the baseline included (default: 30)")  # fmt: skip
-    p.add_argument("--seconds", type=bench_args.number("seconds", lo=3.0, hi=bench_args.MAX_SECONDS), default=22.0,
-                   help="seconds of gait per trial, at least 3 (the window opens at 2 s; default: 22)")  # fmt: skip
-    p.add_argument("--seed", type=bench_args.integer("a seed", lo=0, hi=2**32 - 2), default=0,
-                   help="CMA-ES's seed: the same seed gives the same proposals (default: 0)")  # fmt: skip
+    p.add_argument(
+        "--trials",
+        type=bench_args.integer("trials", lo=1, hi=MAX_TRIALS),
+        default=30,
+        help="trials in all, the baseline included (default: 30)",
+    )
+    p.add_argument(
+        "--seconds",
+        type=bench_args.number("seconds", lo=3.0, hi=bench_args.MAX_SECONDS),
+        default=22.0,
+        help="seconds of gait per trial, at least 3 (the window opens at 2 s; default: 22)",
+    )
+    p.add_argument(
+        "--seed",
+        type=bench_args.integer("a seed", lo=0, hi=2**32 - 2),
+        default=0,
+        help="CMA-ES's seed: the same seed gives the same proposals (default: 0)",
+    )
     p.add_argument("--ramp-speed", type=bench_args.speed, default=0.5, help="rad/s of the ramp (default: 0.5)")
-    p.add_argument("--start", choices=("tracker", "enter"), default=None,
-                   help="how a bench trial waits for the robot at the start: the camera sees it in the start area "
-                   "(default with --camera) or Enter (default with --manual)")  # fmt: skip
-    p.add_argument("--twin-control", default=None, metavar="HOST:PORT",
-                   help="the bench twin's control channel: reset the robot to its start before each trial (default: none)")  # fmt: skip
+    p.add_argument(
+        "--start",
+        choices=("tracker", "enter"),
+        default=None,
+        help="how a bench trial waits for the robot at the start: the camera sees it in the start area "
+        "(default with --camera) or Enter (default with --manual)",
+    )
+    p.add_argument(
+        "--twin-control",
+        default=None,
+        metavar="HOST:PORT",
+        help="the bench twin's control channel: reset the robot to its start before each trial (default: none)",
+    )
     add_marker_mm_argument(p, "printed side of the robot marker's black square, with --camera")
-    p.add_argument("--camera-file", type=Path, default=None, metavar="YAML", help="camera intrinsics, with --camera (default: none, a guess)")
+    p.add_argument(
+        "--camera-file",
+        type=Path,
+        default=None,
+        metavar="YAML",
+        help="camera intrinsics, with --camera (default: none, a guess)",
+    )
     p.set_defaults(func=_tune)

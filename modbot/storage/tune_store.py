@@ -175,7 +175,7 @@ class TuneStore:
         self._write("INSERT INTO failures (k, reason, recorded) VALUES (?, ?, ?)", (int(k), reason, time.time()))
 
     def failures(self) -> list[tuple[int, str]]:
-        return [(int(k), str(r)) for k, r in self._query("SELECT k, reason FROM failures ORDER BY id")]
+        return [(int(str(k)), str(r)) for k, r in self._query("SELECT k, reason FROM failures ORDER BY id")]
 
     def _query(self, sql: str) -> list[tuple[object, ...]]:
         try:

@@ -103,8 +103,13 @@ class Tune:
             return TuneStore.create(self.out, wanted)
         store = TuneStore.open(self.out)
         stored = store.settings()
-        for key, what in (("robot", "ROBOT"), ("seed", "--seed"), ("bounds", "bounds (--hardware's joint limits)"),
-                          ("seconds", "--seconds"), ("measure", "measurement (--camera/--manual/--sim)")):  # fmt: skip
+        for key, what in (
+            ("robot", "ROBOT"),
+            ("seed", "--seed"),
+            ("bounds", "bounds (--hardware's joint limits)"),
+            ("seconds", "--seconds"),
+            ("measure", "measurement (--camera/--manual/--sim)"),
+        ):
             if stored.get(key) != wanted[key]:
                 store.close()
                 raise ModbotError(

@@ -22,6 +22,7 @@ import warnings
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -106,7 +107,7 @@ class Proposer:
         if isinstance(seed, bool) or not 0 <= seed <= MAX_SEED:
             raise ModbotError(f"the seed must be an integer in 0..{MAX_SEED}, got {seed!r}")
         self.bounds = bounds
-        self._rng_state: tuple[object, ...] = np.random.RandomState(seed).get_state()
+        self._rng_state: Any = np.random.RandomState(seed).get_state(legacy=False)
         options = {
             "seed": seed + 1,  # cma takes 0 as "a random seed"
             "bounds": [0.0, 1.0],

@@ -568,19 +568,31 @@ CASES = [
     case("tune-trials-0", "tune --sim {d}/g.json --out {d}/t --trials 0", "--trials: 0 is outside", g__json=_genome()),
     case("tune-trials-huge", "tune --sim {d}/g.json --out {d}/t --trials 1e9", "--trials", g__json=_genome()),
     case("tune-trials-nan", "tune --sim {d}/g.json --out {d}/t --trials nan", "--trials", g__json=_genome()),
-    case("tune-seconds-short", "tune --sim {d}/g.json --out {d}/t --seconds 2", "--seconds: 2 is outside",
-         g__json=_genome()),  # fmt: skip
+    case(
+        "tune-seconds-short",
+        "tune --sim {d}/g.json --out {d}/t --seconds 2",
+        "--seconds: 2 is outside",
+        g__json=_genome(),
+    ),
     case("tune-seconds-nan", "tune --sim {d}/g.json --out {d}/t --seconds nan", "--seconds", g__json=_genome()),
-    case("tune-no-measure", "tune {d}/g.json --port {d}/tty --out {d}/t", "give one way to measure",
-         g__json=_genome()),  # fmt: skip
-    case("tune-two-measures", "tune {d}/g.json --sim --manual --out {d}/t", "not --manual and --sim",
-         g__json=_genome()),  # fmt: skip
+    case("tune-no-measure", "tune {d}/g.json --port {d}/tty --out {d}/t", "give one way to measure", g__json=_genome()),
+    case(
+        "tune-two-measures", "tune {d}/g.json --sim --manual --out {d}/t", "not --manual and --sim", g__json=_genome()
+    ),
     case("tune-sim-port", "tune {d}/g.json --sim --port {d}/tty --out {d}/t", "leave out --port", g__json=_genome()),
     case("tune-no-port", "tune {d}/g.json --manual --out {d}/t", "give --port", g__json=_genome()),
-    case("tune-start-tracker-manual", "tune {d}/g.json --manual --port {d}/tty --start tracker --out {d}/t",
-         "--start tracker needs --camera", g__json=_genome()),  # fmt: skip
-    case("tune-twin-control-bad", "tune {d}/g.json --manual --port {d}/tty --twin-control nonsense --out {d}/t",
-         "--twin-control takes HOST:PORT", g__json=_genome()),  # fmt: skip
+    case(
+        "tune-start-tracker-manual",
+        "tune {d}/g.json --manual --port {d}/tty --start tracker --out {d}/t",
+        "--start tracker needs --camera",
+        g__json=_genome(),
+    ),
+    case(
+        "tune-twin-control-bad",
+        "tune {d}/g.json --manual --port {d}/tty --twin-control nonsense --out {d}/t",
+        "--twin-control takes HOST:PORT",
+        g__json=_genome(),
+    ),
 ]
 
 

@@ -27,8 +27,13 @@ def _typed(*args: str | Path, stdin: str) -> CliResult:
     """`python -m modbot ARGS` with `stdin` typed in."""
     proc = subprocess.run(
         [sys.executable, "-m", "modbot", *map(str, args)],
-        input=stdin, capture_output=True, text=True, env={**os.environ, **QUIET_ENV}, timeout=300, check=False,
-    )  # fmt: skip
+        input=stdin,
+        capture_output=True,
+        text=True,
+        env={**os.environ, **QUIET_ENV},
+        timeout=300,
+        check=False,
+    )
     return CliResult(proc.returncode, proc.stdout, proc.stderr)
 
 
@@ -61,8 +66,23 @@ def test_a_manual_tune_on_the_twin_reset_through_its_control_channel(tmp_path: P
         control = proc.stdout.readline().strip().removeprefix("control ")
         config = bench_config(tmp_path / "bench.yaml", [1, 2])
         out = tmp_path / "tune"
-        args = ("tune", robot, "--port", port, "--hardware", config, "--manual", "--twin-control", control,
-                "--seconds", "3", "--ramp-speed", "5", "--out", out)  # fmt: skip
+        args = (
+            "tune",
+            robot,
+            "--port",
+            port,
+            "--hardware",
+            config,
+            "--manual",
+            "--twin-control",
+            control,
+            "--seconds",
+            "3",
+            "--ramp-speed",
+            "5",
+            "--out",
+            out,
+        )
         done = _typed(*args, "--trials", "2", stdin="0.21\n0.34\n")
         assert done.returncode == 0, done.stderr
         assert "trial 2/2: 0.3400 m" in done.stdout

@@ -64,8 +64,9 @@ def robot(tmp_path_factory: pytest.TempPathFactory) -> RobotFile:
 def _tune(robot: RobotFile, out: Path, bench: Any, *, trials: int = 14, seed: int = 3, **kw: Any) -> Tune:
     defaults: dict[str, Any] = {"measure": SimMeasure(), "start": NoWait()}
     bounds = kw.pop("bounds", wave_bounds([(-1.57, 1.57)] * len(robot.joints)))
-    return Tune(robot=robot, out=out, trials=trials, seconds=4.0, seed=seed, bounds=bounds, bench=bench,
-                **{**defaults, **kw})  # fmt: skip
+    return Tune(
+        robot=robot, out=out, trials=trials, seconds=4.0, seed=seed, bounds=bounds, bench=bench, **{**defaults, **kw}
+    )
 
 
 def _rows(out: Path, n: int) -> list[tuple[int, int, list[list[float]], float]]:
