@@ -39,6 +39,18 @@ def add_marker_mm_argument(parser: argparse.ArgumentParser, what: str) -> None:
     )
 
 
+def add_camera_file_arguments(parser: argparse.ArgumentParser) -> None:
+    """--marker-mm and --camera-file beside a --camera (play, tune)."""
+    add_marker_mm_argument(parser, "printed side of the robot marker's black square, with --camera")
+    parser.add_argument(
+        "--camera-file",
+        type=Path,
+        default=None,
+        metavar="YAML",
+        help="the camera's intrinsics from `modbot track --calibrate-camera`, with --camera (default: a guess)",
+    )
+
+
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "markers",

@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
 from modbot.cli.lines import warn
-from modbot.cli.markers import add_marker_mm_argument
-from modbot.cli.robot_args import add_robot_arguments, robot_from_args
+from modbot.cli.markers import add_camera_file_arguments
+from modbot.cli.robot_args import add_robot_arguments, robot_from_args, transfer_target
 from modbot.cli.servo_args import add_servo_profile_argument, servo_profile_from_args
 from modbot.errors import ModbotError
 
@@ -114,16 +114,12 @@ def _log_camera_trial(args: argparse.Namespace, choice: RobotChoice, camera: Cam
         return
     from modbot.assembly.robot_file import robot_to_dict
     from modbot.storage import BenchLog, RunStore
-    from modbot.storage.discovery import resolve_run
 
-    provenance = choice.robot.provenance
-    if provenance is not None and Path(provenance.run).is_dir():
-        run, cell = Path(provenance.run), tuple(provenance.cell)
-    elif choice.cell is not None:
-        run, cell = resolve_run(args.run), tuple(choice.cell)
-    else:
+    target = transfer_target(choice, args.run)
+    if target is None:
         print("camera: not logged in a transfer log (the robot names no run on this machine)")
         return
+    run, cell = target
     try:
         with RunStore.open(run) as store:
             profile = store.servo_profile()
@@ -217,12 +213,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "stream, or a video file): the distance over the fitness window is printed, written to the tracking "
         "JSON and logged in the run's transfer log (docs/tracking.md; default: no camera)",
     )
-    add_marker_mm_argument(p, "printed side of the robot marker's black square, with --camera")
-    p.add_argument(
-        "--camera-file",
-        type=Path,
-        default=None,
-        metavar="YAML",
-        help="the camera's intrinsics from `modbot track --calibrate-camera`, with --camera (default: a guess)",
-    )
+    add_camera_file_arguments(p)
     p.set_defaults(func=_play)

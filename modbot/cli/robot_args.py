@@ -60,3 +60,16 @@ def robot_from_args(args: argparse.Namespace, *, model: str | None = None) -> Ro
     for warning in choice.warnings:
         warn(warning)
     return choice
+
+
+def transfer_target(choice: RobotChoice, run: Path | None) -> tuple[Path, tuple[int, int]] | None:
+    """The run (on this machine) and cell whose transfer log a real play of `choice` goes to:
+    the run its robot file names, else the run `--run` a cell was taken from; None when neither."""
+    from modbot.storage.discovery import resolve_run
+
+    provenance = choice.robot.provenance
+    if provenance is not None and Path(provenance.run).is_dir():
+        return Path(provenance.run), (int(provenance.cell[0]), int(provenance.cell[1]))
+    if choice.cell is not None:
+        return resolve_run(run), (int(choice.cell[0]), int(choice.cell[1]))
+    return None

@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING
 
 from modbot.cli import bench_args
 from modbot.cli.lines import warn
-from modbot.cli.markers import add_marker_mm_argument
-from modbot.cli.robot_args import add_robot_arguments, robot_from_args
+from modbot.cli.markers import add_camera_file_arguments
+from modbot.cli.robot_args import add_robot_arguments, robot_from_args, transfer_target
 from modbot.errors import ModbotError
 
 if TYPE_CHECKING:
@@ -100,16 +100,11 @@ def _measure(args: argparse.Namespace) -> Measure:
 
 def _transfer(choice: RobotChoice, args: argparse.Namespace, source: str) -> TransferLogger | None:
     """Each measured trial as a play in the transfer log of the run the robot came from."""
-    from modbot.storage.discovery import resolve_run
-
-    provenance = choice.robot.provenance
-    if provenance is not None and Path(provenance.run).is_dir():
-        run, cell = Path(provenance.run), (int(provenance.cell[0]), int(provenance.cell[1]))
-    elif choice.cell is not None:
-        run, cell = resolve_run(args.run), (int(choice.cell[0]), int(choice.cell[1]))
-    else:
+    target = transfer_target(choice, args.run)
+    if target is None:
         print("tune: trials not logged in a transfer log (the robot names no run on this machine)")
         return None
+    run, cell = target
 
     def log(k: int, robot: RobotFile, distance: float, recording: Path) -> None:
         from modbot.assembly.robot_file import robot_to_dict
@@ -266,12 +261,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="HOST:PORT",
         help="the bench twin's control channel: reset the robot to its start before each trial (default: none)",
     )
-    add_marker_mm_argument(p, "printed side of the robot marker's black square, with --camera")
-    p.add_argument(
-        "--camera-file",
-        type=Path,
-        default=None,
-        metavar="YAML",
-        help="camera intrinsics, with --camera (default: none, a guess)",
-    )
+    add_camera_file_arguments(p)
     p.set_defaults(func=_tune)
