@@ -168,7 +168,7 @@ class Tune:
             if not (math.isfinite(distance) and distance >= 0):
                 raise ModbotError(f"trial {k}: the measured distance {distance!r} is not a distance")
             store.add_trial(k, generation, params, distance, name)
-            what = "the elite's own parameters (baseline)" if k == 1 else f"CMA-ES generation {generation + 1}"
+            what = "the elite's own parameters: the baseline" if k == 1 else f"CMA-ES generation {generation + 1}"
             self.say(f"trial {k}/{self.trials}: {distance:.4f} m ({what}); recording {recording}")
             if self.transfer is not None:
                 self.transfer(k, robot, distance, recording)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import socket
 from collections.abc import Callable
+from pathlib import Path
 from typing import Protocol
 
 import numpy as np
@@ -132,23 +133,24 @@ class TrackerStart:
         return float(centre[0]), float(centre[1])
 
 
-def camera_look(source: str, marker_mm: float, intrinsics_file: object = None) -> Look:
+def camera_look(source: str, marker_mm: float, intrinsics_file: Path | None = None) -> Look:
     """One look through the camera: a LiveTracker session of LOOK_S seconds."""
     import time
-    from pathlib import Path
 
     from modbot.tracking.live import LiveTracker
 
     def look() -> tuple[np.ndarray, np.ndarray] | None:
         intrinsics = None
-        if isinstance(intrinsics_file, Path):
+        if intrinsics_file is not None:
             from modbot.tracking.camera_file import load
 
             intrinsics = load(intrinsics_file)
         live = LiveTracker(source, marker_mm=marker_mm, intrinsics=intrinsics)
         live.start()
-        time.sleep(LOOK_S)
-        result = live.stop()
+        try:
+            time.sleep(LOOK_S)
+        finally:  # Ctrl-C while looking closes the camera too
+            result = live.stop()
         if result.track is None:
             return None
         track = result.track
