@@ -4,15 +4,13 @@ assertions only)."""
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
+import io
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from helpers import CliResult, assert_error_after_warnings, assert_one_line_error, modbot_process, run_main
-from helpers.cli import QUIET_ENV
 from helpers.hardware import bench_config
 from modbot.assembly.robot_file import load_robot_file, robot_from_genome, save_robot_file
 from modbot.genome.tree import Genome, rect, servo
@@ -23,18 +21,10 @@ GENOME = Genome(
 )
 
 
-def _typed(*args: str | Path, stdin: str) -> CliResult:
-    """`python -m modbot ARGS` with `stdin` typed in."""
-    proc = subprocess.run(
-        [sys.executable, "-m", "modbot", *map(str, args)],
-        input=stdin,
-        capture_output=True,
-        text=True,
-        env={**os.environ, **QUIET_ENV},
-        timeout=300,
-        check=False,
-    )
-    return CliResult(proc.returncode, proc.stdout, proc.stderr)
+def _typed(monkeypatch: pytest.MonkeyPatch, *args: str | Path, stdin: str) -> CliResult:
+    """`modbot ARGS` in this process with `stdin` typed in."""
+    monkeypatch.setattr("sys.stdin", io.StringIO(stdin))
+    return run_main(*args)
 
 
 def test_a_sim_tune_end_to_end_and_its_resume(tmp_path: Path) -> None:
@@ -57,7 +47,9 @@ def test_a_sim_tune_end_to_end_and_its_resume(tmp_path: Path) -> None:
     assert refused.returncode == 2
 
 
-def test_a_manual_tune_on_the_twin_reset_through_its_control_channel(tmp_path: Path) -> None:
+def test_a_manual_tune_on_the_twin_reset_through_its_control_channel(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     robot = save_robot_file(robot_from_genome(GENOME), tmp_path / "robot.yaml")
     proc = modbot_process("emulator", "--robot", robot)
     try:
@@ -83,12 +75,12 @@ def test_a_manual_tune_on_the_twin_reset_through_its_control_channel(tmp_path: P
             "--out",
             out,
         )
-        done = _typed(*args, "--trials", "2", stdin="0.21\n0.34\n")
+        done = _typed(monkeypatch, *args, "--trials", "2", stdin="0.21\n0.34\n")
         assert done.returncode == 0, done.stderr
         assert "trial 2/2: 0.3400 m" in done.stdout
         with TuneStore.open(out, read_only=True) as store:
             assert [t.distance for t in store.trials(2)] == [0.21, 0.34]
-        lost = _typed(*args, "--trials", "3", stdin="")  # the input ends before trial 3's distance
+        lost = _typed(monkeypatch, *args, "--trials", "3", stdin="")  # the input ends before trial 3's distance
         assert_error_after_warnings(lost, "no distance was typed")
         assert lost.returncode == 2
     finally:
