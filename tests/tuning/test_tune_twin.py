@@ -16,12 +16,12 @@ from modbot.assembly.robot_file import RobotFile, load_robot_file, robot_from_ge
 from modbot.genome.tree import Genome, rect, servo
 from modbot.hardware.emulator.fault_spec import apply_fault
 from modbot.hardware.errors import PlaybackInterrupted, ServoFaultError
+from modbot.simulation.world import World
 from modbot.storage.tune_store import TuneStore
 from modbot.tuning.measure import TruthMeasure, TruthWatcher
 from modbot.tuning.run import BEST_NAME
 from modbot.tuning.twin import tune_on_twin
 from modbot.twin.build import TwinBench, build_twin
-from modbot.twin.world import World
 
 
 def walker() -> RobotFile:
