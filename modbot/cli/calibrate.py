@@ -10,6 +10,9 @@ from modbot.errors import ConfigError, ModbotError
 
 DEFAULT_SECONDS = 30.0
 DEFAULT_EVALUATIONS = 40
+#: The robot-level fit: default keys and budget (docs/calibration.md).
+DEFAULT_ROBOT_KEYS = ("friction", "stall_torque", "no_load_speed")
+DEFAULT_ROBOT_EVALUATIONS = 20
 
 
 def _describe(params: object, loaded: bool = True) -> str:
@@ -38,7 +41,76 @@ def _combine(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fit_keys(text: str) -> tuple[str, ...]:
+    from modbot.calibration.robot_fit import PARAMETERS
+
+    keys = tuple(dict.fromkeys(k.strip() for k in text.split(",") if k.strip()))
+    unknown = [k for k in keys if k not in PARAMETERS]
+    if unknown or not keys:
+        raise argparse.ArgumentTypeError(
+            f"{text[:60]!r}: fit a comma-separated choice of {', '.join(PARAMETERS)} (e.g. friction,no_load_speed)"
+        )
+    return keys
+
+
+_holdout = bench_args.integer("plays", lo=0, hi=1000)
+
+
+def _robot(args: argparse.Namespace) -> int:
+    """`--robot ROBOT --plays REC ...`: fit the floor and the servo under load to recorded plays."""
+    from modbot.calibration.robot import calibrate_robot, check_world_outputs
+    from modbot.deploy.robot_source import choose_robot
+
+    given = (
+        ("--id", args.ids),
+        ("--port", args.port),
+        ("--combine", args.combine),
+        ("--load", args.load),
+        ("--hardware", args.hardware),
+    )
+    clash = [flag for flag, value in given if value]
+    if clash:
+        raise ModbotError(f"--robot calibrates from recorded plays; leave out {' and '.join(clash)} (the servo mode's)")
+    if not args.plays:
+        raise ModbotError("--robot needs the recorded plays to fit: --plays REC.rrd [REC.rrd ...]")
+    if args.out.is_dir():
+        raise ModbotError(f"--out {args.out} is a folder; give a file name such as {args.out}/world.yaml")
+    check_world_outputs(args.out)  # before anything is read
+    choice = choose_robot(args.robot, args.run)
+    for warning in choice.warnings:
+        print(f"modbot: warning: {warning}", flush=True)
+    calibration, path = calibrate_robot(
+        choice.robot,
+        args.plays,
+        args.out,
+        name=choice.source or choice.name,
+        validate=args.validate or (),
+        holdout=args.holdout,
+        keys=args.fit or DEFAULT_ROBOT_KEYS,
+        physics=choice.settings.resolved_physics(),
+        servo=choice.settings.servo,
+        max_evaluations=args.fit_evaluations or DEFAULT_ROBOT_EVALUATIONS,
+        on_info=lambda line: print(line, flush=True),
+    )
+    for note in calibration.notes:
+        print(note)
+    for report in calibration.plays:
+        print(report.line())
+    fit = calibration.fit
+    values = ", ".join(f"{k} {v:.3g}" + ("" if k == "frictionloss" else "x") for k, v in fit.values.items())
+    print(f"cost {fit.cost_before:.4g} -> {fit.cost_after:.4g} ({fit.rollouts} simulations, {fit.seconds:.1f} s)")
+    print(f"fitted: {values}")
+    from modbot.calibration.record import data_path
+
+    print(f"world: {path}  data: {data_path(path)}  (use it with: --world {path})")
+    return 0
+
+
 def _calibrate(args: argparse.Namespace) -> int:
+    if args.robot is not None:
+        return _robot(args)
+    if args.plays or args.validate or args.holdout is not None or args.fit or args.run:
+        raise ModbotError("--plays, --validate, --holdout, --fit and --run go with --robot ROBOT (a robot-level fit)")
     if args.combine:
         return _combine(args)
     from modbot.calibration.bench import calibrate, check_bench_limits, check_calibration_outputs
@@ -69,7 +141,7 @@ def _calibrate(args: argparse.Namespace) -> int:
             seconds=args.seconds,
             load=load,
             ramp_speed=args.ramp_speed,
-            max_evaluations=args.fit_evaluations,
+            max_evaluations=args.fit_evaluations or DEFAULT_EVALUATIONS,
             on_info=lambda line: print(line, flush=True),
             on_warning=lambda line: print(f"modbot: warning: {line}", flush=True),
         )
@@ -90,7 +162,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "calibrate",
         usage="modbot calibrate --id N --hardware CONFIG --out PROFILE [--port PORT] [--load KG@M] [--seconds S]\n"
         "                        [--ramp-speed RAD_S] [--fit-evaluations N]\n"
-        "       modbot calibrate --combine PROFILE [PROFILE ...] --out PROFILE",
+        "       modbot calibrate --combine PROFILE [PROFILE ...] --out PROFILE\n"
+        "       modbot calibrate --robot ROBOT [--run DIR] --plays REC.rrd [REC.rrd ...] --out WORLD\n"
+        "                        [--holdout N | --validate REC.rrd ...] [--fit KEYS] [--fit-evaluations N]",
         help="measure a servo on the bench and fit the simulated servo to it (a servo profile)",
         description="Bench identification of a servo: with the servo alone on the bench (unloaded, horn axis "
         "vertical; or with --load, a known mass hanging on an arm), play a safe sequence of holds, steps and "
@@ -101,7 +175,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "the servo's actuator entry in sim_models/modules.yaml, with the fit's RMS error before and after) "
         "and the recorded data next to it. Several --id are calibrated one after another and combined (the "
         "median of every parameter); --combine merges profiles already written. Use a profile with "
-        "--servo-profile on evolve, experiment, evaluate and play. Exit codes: 0 written, 2 bad input, "
+        "--servo-profile on evolve, experiment, evaluate and play. --robot fits the floor's friction and the "
+        "servo under load to recorded plays of a robot (its goals, measured angles and camera track, replayed "
+        "in MuJoCo) and writes a world file for --world. Exit codes: 0 written, 2 bad input, "
         "3 hardware problem (missing servo, wheel mode, a fault), 4 the bus was lost, 130 interrupted "
         "(torque released). See docs/calibration.md.",
     )
@@ -144,8 +220,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--fit-evaluations",
         type=bench_args.fit_evaluations,
-        default=DEFAULT_EVALUATIONS,
-        help="budget of the local fit, in simulations of the recording (Jacobians not counted)",
+        default=None,
+        help=f"budget of the local fit, in simulations of the recording (Jacobians not counted; default "
+        f"{DEFAULT_EVALUATIONS}, with --robot {DEFAULT_ROBOT_EVALUATIONS})",
     )
     p.add_argument(
         "--combine",
@@ -155,5 +232,40 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="PROFILE",
         help="combine servo profiles already written into --out (median of every parameter) instead of "
         "calibrating (default: calibrate)",
+    )
+    robot = p.add_argument_group("robot-level calibration (docs/calibration.md)")
+    robot.add_argument(
+        "--robot",
+        default=None,
+        metavar="ROBOT",
+        help="fit the simulated floor and servo under load to plays of this robot (a robot file, genome "
+        "file or cell M,J of --run) instead of identifying one servo",
+    )
+    robot.add_argument("--run", type=Path, default=None, metavar="DIR", help="the run a cell M,J is taken from")
+    robot.add_argument(
+        "--plays", type=Path, nargs="+", default=None, metavar="REC", help="recordings (.rrd) of modbot play"
+    )
+    robot.add_argument(
+        "--validate",
+        type=Path,
+        nargs="+",
+        default=None,
+        metavar="REC",
+        help="recordings left out of the fit, to check it (default: the last of --plays when there are two or more)",
+    )
+    robot.add_argument(
+        "--holdout",
+        type=_holdout,
+        default=None,
+        metavar="N",
+        help="leave the last N of --plays out of the fit to check it (default 1 with two or more plays)",
+    )
+    robot.add_argument(
+        "--fit",
+        type=_fit_keys,
+        default=None,
+        metavar="KEYS",
+        help="what to fit, comma-separated: friction (the floor's), stall_torque, no_load_speed, "
+        "compliance_slope (factors), frictionloss (N·m) (default: friction,stall_torque,no_load_speed)",
     )
     p.set_defaults(func=_calibrate)

@@ -171,13 +171,8 @@ def _record(recorder: PlayRecorder, outcome: CameraOutcome, result: LiveResult, 
     if track is None:
         return
     keep = track.t >= 0
-    times = rr.TimeColumn(TIMELINE, duration=track.t[keep])
-    for name, values in (("x", track.x), ("y", track.y), ("heading", track.heading)):
-        rec.send_columns(f"{root}/camera/{name}", indexes=[times], columns=rr.Scalars.columns(scalars=values[keep]))
-    rec.send_columns(
-        f"{root}/camera/detected",
-        indexes=[times],
-        columns=rr.Scalars.columns(scalars=track.detected[keep].astype(float)),
+    recorder.log_root_track(
+        track.t[keep], track.x[keep], track.y[keep], track.heading[keep], track.detected[keep].astype(float)
     )
     points = np.column_stack([track.x[keep], track.y[keep], np.zeros(int(keep.sum()))])
     if len(points) > 1 and all(math.isfinite(v) for v in points.ravel()):

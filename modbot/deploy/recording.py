@@ -9,7 +9,10 @@ and `sim/`: open both files in one viewer and they line up in one recording. Onl
 actually sent are recorded; a joint's measured streams have a row only where it was read
 (a rotating read-back reads some joints per tick), a failed tick is a NaN row (a gap) and a
 1 in `<root>/bus/failed_tick`; real plays also carry a `wall_clock` timeline, and their
-tracking (`real/joints/<id>/error`, `real/tracking`). `play --with-sim` adds the simulated
+tracking (`real/joints/<id>/error`, `real/tracking`), the play's facts (`real/play`: a JSON
+document, and `real/bus/sent`: when each tick's goals had been written) and, with a camera,
+the root's track on the floor (`real/camera/x`, `y`, `heading`, `detected`), which is what
+`modbot calibrate --robot` reads back (deploy/play_file.py). `play --with-sim` adds the simulated
 replay of the same ticks as a `sim/` tree in the same file (`PlayRecorder.companion`).
 
 The file is written under a temporary name in the target folder and renamed into place
@@ -34,6 +37,7 @@ from modbot.errors import ModbotError
 from modbot.genome.io import genome_to_dict
 from modbot.genome.library import load_library
 from modbot.hardware.bus import JointState
+from modbot.hardware.playback.log import PlaybackLog
 from modbot.userfiles import check_output_path, publish, temporary_output
 
 APPLICATION_ID = "modbot"
@@ -46,7 +50,21 @@ def recording_id(robot: RobotFile) -> str:
     return f"robot-{digest[:16]}"
 
 
+def structure_text(robot: RobotFile) -> str:
+    """The robot's modules and servo IDs as the recording's `<root>/robot/structure` text."""
+    phenotype = robot.phenotype()
+    ids = {j.path: j.servo_id for j in robot.joints}
+    return "\n".join(
+        f"{pm.index}: {pm.type} at {pm.path or 'root'}" + (f" (servo ID {ids[pm.path]})" if pm.path in ids else "")
+        for pm in phenotype.modules
+    )
+
+
 WALL_CLOCK = "wall_clock"
+#: The format of the play's facts document (`<root>/play`).
+PLAY_FORMAT = "modbot-play"
+#: The streams of the camera's track of the root module (`<root>/camera/<name>`).
+TRACK_STREAMS = ("x", "y", "heading", "detected")
 
 
 def open_recording_file(wanted: Path) -> Path:
@@ -137,16 +155,45 @@ class PlayRecorder:
                 )
         self.rec.log(f"{self.root}/tracking", rr.TextDocument(summary, media_type=rr.MediaType.MARKDOWN), static=True)
 
+    def log_play(self, log: PlaybackLog) -> None:
+        """What a replay of the play needs beyond the joint streams: when each tick's goals
+        had been written (`<root>/bus/sent`, on the tick's time) and the play's facts as a
+        JSON document (`<root>/play`: format, robot, ramp, rate, ticks, completed)."""
+        if len(log.times) and log.sent is not None:
+            self.rec.send_columns(
+                f"{self.root}/bus/sent",
+                indexes=[rr.TimeColumn(TIMELINE, duration=log.times)],
+                columns=rr.Scalars.columns(scalars=log.sent),
+            )
+        facts = {
+            "format": PLAY_FORMAT,
+            "version": 1,
+            "robot": recording_id(self.robot),
+            "ids": [j.servo_id for j in self.robot.joints],
+            "ramp_s": log.ramp_duration,
+            "ticks": int(len(log.times)),
+            "completed": bool(log.completed),
+        }
+        self.rec.log(f"{self.root}/play", rr.TextDocument(json.dumps(facts)), static=True)
+
+    def log_root_track(
+        self, times: np.ndarray, x: np.ndarray, y: np.ndarray, heading: np.ndarray, detected: np.ndarray
+    ) -> None:
+        """The root module's track on the floor (m, m, rad, 1 where seen) at play times
+        (s since the wave started): `<root>/camera/x|y|heading|detected`."""
+        index = [rr.TimeColumn(TIMELINE, duration=np.asarray(times, dtype=float))]
+        for name, values in zip(TRACK_STREAMS, (x, y, heading, detected)):
+            self.rec.send_columns(
+                f"{self.root}/camera/{name}",
+                indexes=index,
+                columns=rr.Scalars.columns(scalars=np.asarray(values, float)),
+            )
+
     # --- static content ---------------------------------------------------------------
     def _log_structure(self) -> None:
         phenotype = self.robot.phenotype()
         lib = load_library()
-        lines = [f"{pm.index}: {pm.type} at {pm.path or 'root'}" for pm in phenotype.modules]
-        ids = {j.path: j.servo_id for j in self.robot.joints}
-        lines = [
-            ln + (f" (servo ID {ids[pm.path]})" if pm.path in ids else "") for ln, pm in zip(lines, phenotype.modules)
-        ]
-        self.rec.log(f"{self.root}/robot/structure", rr.TextDocument("\n".join(lines)), static=True)
+        self.rec.log(f"{self.root}/robot/structure", rr.TextDocument(structure_text(self.robot)), static=True)
         centers = np.array([pm.position for pm in phenotype.modules])
         halves = np.array([pm.half_extents for pm in phenotype.modules])
         colors = np.array([lib[pm.type].rgba for pm in phenotype.modules])

@@ -207,6 +207,7 @@ def play_on_hardware(
                 gap = sim_vs_real(log, replay, ids)
                 _record_replay(recorder.companion("sim"), log, replay)
             recorder.log_tracking(log.times, errors(log), _summary(tracking, gap))
+            recorder.log_play(log)
         finally:
             StopSignals.hold()
             if camera is not None:

@@ -1,0 +1,342 @@
+"""Fitting the simulated floor and the servo under load to recorded plays of one robot.
+
+Each play is replayed in MuJoCo as `play --with-sim` replays it (deploy/sim_replay.py): the
+robot's model as the search builds it, changed by a candidate world (twin/model.py
+`build_twin_model`, the one place a world is applied), holds its first goal for SETTLE_S so it
+stands on the floor, then holds every goal the bench sent from the physics step it had been
+written in (one `mujoco.rollout` for all candidates of a step). The residual of a play is
+
+    [ (q_sim - q_meas) / JOINT_SCALE_RAD / sqrt(N_q),  (R p_meas + c - p_sim) / ROOT_SCALE_M / sqrt(N_p) ]
+
+over every measured joint sample (N_q of them) and every camera frame that saw the marker
+(N_p): the cost is, per play, the mean square joint error in units of JOINT_SCALE_RAD plus the
+mean square root-position error in units of ROOT_SCALE_M, so a play's joints and its path
+weigh alike whatever their sample counts. The camera's floor frame is the board's, not the
+simulation's: the measured path is moved and turned onto the simulated one by the rigid motion
+that fits best (closed form), so its shape and length count, not where the board lay. Fitted
+with `scipy.optimize.least_squares` (trust region, bounded): factors on the floor's friction
+and on servo-profile parameters, in log space, and the servo's dry friction (0 shipped, so a
+value, not a factor). The Jacobian's columns are simulated in one batch.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import mujoco
+import numpy as np
+from scipy.optimize import least_squares
+
+from modbot.assembly.robot_file import RobotFile
+from modbot.deploy.play_file import RecordedPlay
+from modbot.deploy.sim_replay import SETTLE_S
+from modbot.genome.library import load_library
+from modbot.simulation.physics import PhysicsSettings, default_physics
+from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos, sample
+from modbot.simulation.servo import ServoParams
+from modbot.twin.model import TwinModel, build_twin_model
+from modbot.twin.world import World, load_world, parse_world
+
+__all__ = ["PARAMETERS", "PlayErrors", "RobotFit", "World", "fit_world", "load_world", "parse_world", "play_errors"]
+
+#: Scales of the residual: a joint error of this many rad weighs as a root error of ROOT_SCALE_M.
+JOINT_SCALE_RAD = 0.02
+ROOT_SCALE_M = 0.01
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A fitted parameter: bounds of its value, log space (a factor) or linear (`scale`)."""
+
+    lo: float
+    hi: float
+    log: bool
+    scale: float = 1.0
+    start: float = 1.0
+    grid: tuple[float, ...] = (1.0,)
+
+    def coord(self, value: float) -> float:
+        return math.log(value) if self.log else value / self.scale
+
+    def value(self, x: float) -> float:
+        return math.exp(x) if self.log else x * self.scale
+
+
+#: What can be fitted: `friction` is floor.friction_scale; the servo keys are factors on the
+#: servo-profile parameters (servo.scale.<key>) except `frictionloss` (servo.actuator, N·m).
+#: `grid`: the values of the coarse grid the local fit starts from (its best point): a walking
+#: robot's contacts make the cost rough, and a local fit from the shipped world alone stalls.
+PARAMETERS: dict[str, Parameter] = {
+    "friction": Parameter(0.1, 5.0, True, grid=(0.35, 0.6, 1.0, 1.7)),
+    "stall_torque": Parameter(0.2, 5.0, True, grid=(0.7, 1.0, 1.4)),
+    "no_load_speed": Parameter(0.2, 5.0, True, grid=(0.5, 0.7, 1.0, 1.4)),
+    "compliance_slope": Parameter(0.2, 5.0, True, grid=(1.0, 1.6)),
+    "frictionloss": Parameter(0.0, 0.5, False, scale=0.05, start=0.0, grid=(0.0, 0.05)),
+}
+DEFAULT_KEYS = ("friction", "stall_torque", "no_load_speed")
+#: Step of the finite differences, in the fitted coordinates (log: 3 %), wide enough to see
+#: past the contacts' small discontinuities.
+DIFF_STEP = 0.1
+#: Rounds of the pattern search between the grid and the local fit (3^k - 1 points each).
+REFINEMENTS = 1
+#: Default budget of the fit (evaluations of the residual; Jacobians not counted).
+MAX_EVALUATIONS = 20
+
+
+def world_of(base: World, values: dict[str, float]) -> World:
+    """`base` with the fitted values: floor friction factor and servo factors / dry friction."""
+    scale = dict(base.servo_scale)
+    actuator = dict(base.actuator)
+    floor = base.floor_friction
+    for key, v in values.items():
+        if key == "friction":
+            ground = floor or load_library().ground_friction
+            floor = (ground[0] * v, ground[1] * v, ground[2] * v)
+        elif key == "frictionloss":
+            actuator[key] = v
+        else:
+            scale[key] = scale.get(key, 1.0) * v
+    return replace(base, floor_friction=floor, servo_scale=scale, actuator=actuator)
+
+
+@dataclass(frozen=True)
+class PlayErrors:
+    """How a world replays one play: RMS joint error (rad), RMS root-position error after the
+    rigid fit (m, None without a camera track), and the straight-line distance of the root
+    over the track, measured and simulated (m)."""
+
+    joints_rms: float
+    path_rms: float | None
+    measured_m: float | None
+    simulated_m: float | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "joints_rms_rad": self.joints_rms,
+            "path_rms_m": self.path_rms,
+            "distance_measured_m": self.measured_m,
+            "distance_simulated_m": self.simulated_m,
+        }
+
+
+def _align(measured: np.ndarray, simulated: np.ndarray) -> np.ndarray:
+    """`measured` (N, 2) moved and turned onto `simulated` by the best rigid motion."""
+    a = measured - measured.mean(axis=0)
+    b = simulated - simulated.mean(axis=0)
+    angle = math.atan2(float(np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])), float(np.sum(a * b)))
+    c, s = math.cos(angle), math.sin(angle)
+    return np.asarray(a @ np.array([[c, s], [-s, c]]) + simulated.mean(axis=0), dtype=float)
+
+
+@dataclass
+class _Replay:
+    """What one play needs in every simulation: its robot, controls, sample times, the track."""
+
+    robot: RobotFile
+    play: RecordedPlay
+    controls: np.ndarray
+    settle: int
+    joint_samples: int = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.joint_samples = sum(int(t.size) for t in self.play.sample_times)
+
+
+class RobotProblem:
+    """The plays (each with the robot that played it), the fitted keys and the simulations
+    of candidate worlds (the robots' physics and servo: `physics`, `servo`, None the shipped)."""
+
+    def __init__(
+        self,
+        plays: Sequence[tuple[RobotFile, RecordedPlay]],
+        keys: Sequence[str],
+        *,
+        base: World | None = None,
+        physics: PhysicsSettings | None = None,
+        servo: ServoParams | None = None,
+    ) -> None:
+        unknown = [k for k in keys if k not in PARAMETERS]
+        if unknown:
+            raise ValueError(f"cannot fit {unknown}")
+        self.keys, self.base = tuple(keys), base or World()
+        self.physics, self.servo = physics or default_physics(), servo
+        self.rollouts = 0
+        dt = self.physics.timestep
+        self.replays = []
+        for robot, play in plays:
+            ends = [float(play.times.max()), float(play.sent.max())] + [
+                float(t.max()) for t in play.sample_times if t.size
+            ]
+            if play.track is not None:
+                ends.append(float(play.track[0].max()))
+            settle = int(round(SETTLE_S / dt))
+            controls = goal_controls(play.sent, play.commanded, dt, max(ends) + dt)
+            self.replays.append(_Replay(robot, play, np.vstack([np.tile(controls[0], (settle, 1)), controls]), settle))
+        self.lower = np.array([PARAMETERS[k].coord(PARAMETERS[k].lo) for k in self.keys])
+        self.upper = np.array([PARAMETERS[k].coord(PARAMETERS[k].hi) for k in self.keys])
+        self._last: tuple[bytes, np.ndarray] | None = None
+
+    def values(self, x: np.ndarray) -> dict[str, float]:
+        return {k: PARAMETERS[k].value(float(v)) for k, v in zip(self.keys, x)}
+
+    def x0(self) -> np.ndarray:
+        return np.array([PARAMETERS[k].coord(PARAMETERS[k].start) for k in self.keys])
+
+    def grid(self) -> list[np.ndarray]:
+        """The coarse grid's points (coordinates), the start first."""
+        axes = [[PARAMETERS[k].coord(v) for v in PARAMETERS[k].grid] for k in self.keys]
+        return [self.x0()] + [np.array(p, dtype=float) for p in itertools.product(*axes)]
+
+    def spacing(self) -> np.ndarray:
+        """Half the coarse grid's step on each axis (coordinates): the first refinement's step."""
+        gaps = [np.diff([PARAMETERS[k].coord(v) for v in PARAMETERS[k].grid]) for k in self.keys]
+        return np.array([0.5 * float(np.median(g)) if g.size else DIFF_STEP for g in gaps])
+
+    def costs(self, xs: Sequence[np.ndarray]) -> np.ndarray:
+        """½ Σ r² at each point (one batch)."""
+        return np.asarray(0.5 * np.sum(self.residuals([self.world(x) for x in xs]) ** 2, axis=1), dtype=float)
+
+    def world(self, x: np.ndarray) -> World:
+        return world_of(self.base, self.values(x))
+
+    def _models(self, robot: RobotFile, worlds: Sequence[World]) -> tuple[list[mujoco.MjModel], TwinModel]:
+        phenotype, start = robot.phenotype(), robot.wave_params()
+        built = [build_twin_model(phenotype, w, self.physics, self.servo, start=start) for w in worlds]
+        return [b.model for b in built], built[0]
+
+    def simulate(self, worlds: Sequence[World]) -> list[tuple[np.ndarray, np.ndarray | None]]:
+        """Per world, per play: (simulated joint angles at the measured instants, concatenated
+        over joints; simulated root XY (N, 2) at the track's times, or None)."""
+        dt = self.physics.timestep
+        out: list[list[tuple[np.ndarray, np.ndarray | None]]] = [[] for _ in worlds]
+        for r in self.replays:
+            models, built = self._models(r.robot, worlds)
+            root_adr = int(built.model.jnt_qposadr[built.model.body_jntadr[built.root_body]])
+            qpos0 = built.start_qpos.copy()
+            qpos0[built.qpos_adr] = r.controls[0]
+            state0 = initial_state(models[0], qpos0, r.controls[0])
+            qpos = rollout_qpos(models, state0, r.controls)[:, r.settle :]
+            self.rollouts += len(models)
+            for w in range(len(worlds)):
+                angles = [
+                    sample(qpos[w, :, adr], dt, t) for adr, t in zip(built.qpos_adr, r.play.sample_times) if t.size
+                ]
+                joints = np.concatenate(angles) if angles else np.empty(0)
+                xy = None
+                if r.play.track is not None:
+                    t = r.play.track[0]
+                    xy = np.column_stack([sample(qpos[w, :, root_adr + i], dt, t) for i in (0, 1)])
+                out[w].append((joints, xy))
+        return [list(o) for o in out]
+
+    def residuals(self, worlds: Sequence[World]) -> np.ndarray:
+        """(len(worlds), n) weighted residuals (the module docstring), every play in turn."""
+        rows = []
+        for sims in self.simulate(worlds):
+            parts = []
+            for r, (joints, xy) in zip(self.replays, sims):
+                measured = np.concatenate([m for m in r.play.measured if m.size]) if r.joint_samples else np.empty(0)
+                if r.joint_samples:
+                    parts.append((joints - measured) / JOINT_SCALE_RAD / math.sqrt(r.joint_samples))
+                if xy is not None and r.play.track is not None:
+                    seen = np.column_stack(r.play.track[1:])
+                    parts.append(((_align(seen, xy) - xy) / ROOT_SCALE_M / math.sqrt(len(xy))).ravel())
+            rows.append(np.concatenate(parts))
+        return np.vstack(rows)
+
+    def fun(self, x: np.ndarray) -> np.ndarray:
+        key = np.asarray(x, dtype=float).tobytes()
+        if self._last is None or self._last[0] != key:
+            self._last = (key, self.residuals([self.world(x)])[0])
+        return self._last[1]
+
+    def jac(self, x: np.ndarray) -> np.ndarray:
+        steps = np.where(x + DIFF_STEP <= self.upper, DIFF_STEP, -DIFF_STEP)
+        xs = [x + np.eye(len(x))[i] * steps[i] for i in range(len(x))]
+        base = self.fun(x)
+        return np.asarray(((self.residuals([self.world(p) for p in xs]) - base[None, :]) / steps[:, None]).T)
+
+
+def play_errors(problem: RobotProblem, world: World) -> list[PlayErrors]:
+    """How `world` replays each of the problem's plays (unweighted errors, for the report)."""
+    out = []
+    for r, (joints, xy) in zip(problem.replays, problem.simulate([world])[0]):
+        measured = np.concatenate([m for m in r.play.measured if m.size]) if r.joint_samples else np.empty(0)
+        joints_rms = float(np.sqrt(np.mean((joints - measured) ** 2))) if r.joint_samples else math.nan
+        if xy is None or r.play.track is None:
+            out.append(PlayErrors(joints_rms, None, None, None))
+            continue
+        seen = np.column_stack(r.play.track[1:])
+        path = float(np.sqrt(np.mean(np.sum((_align(seen, xy) - xy) ** 2, axis=1))))
+        out.append(
+            PlayErrors(
+                joints_rms, path, float(np.linalg.norm(seen[-1] - seen[0])), float(np.linalg.norm(xy[-1] - xy[0]))
+            )
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class RobotFit:
+    """The fitted values (key -> value), the world they make, the cost (½ Σ r²) with the
+    start and the fitted world, rollouts, wall seconds and the optimiser's message."""
+
+    values: dict[str, float]
+    world: World
+    cost_before: float
+    cost_after: float
+    rollouts: int
+    seconds: float
+    message: str
+
+
+def fit_world(
+    problem: RobotProblem,
+    *,
+    max_evaluations: int = MAX_EVALUATIONS,
+    clock: Callable[[], float] = time.perf_counter,
+) -> RobotFit:
+    """Fit the problem's keys: the coarse grid (one batch), then a local fit from its best
+    point; the cost "before" is the base world's (factors 1, no dry friction)."""
+    began = clock()
+    grid = [np.clip(x, problem.lower, problem.upper) for x in problem.grid()]
+    x0 = grid[0]
+    costs = problem.costs(grid)
+    before = float(costs[0])
+    best, best_cost = grid[int(np.argmin(costs))], float(costs.min())
+    step = problem.spacing()
+    for _ in range(REFINEMENTS):  # a pattern search around the best point, the step halved each round
+        around = [
+            np.clip(best + step * np.array(d), problem.lower, problem.upper)
+            for d in itertools.product((-1, 0, 1), repeat=len(step))
+            if any(d)
+        ]
+        found = problem.costs(around)
+        if found.min() < best_cost:
+            best, best_cost = around[int(np.argmin(found))], float(found.min())
+        step = step / 2
+    result = least_squares(
+        problem.fun,
+        best,
+        jac=problem.jac,
+        bounds=(problem.lower, problem.upper),
+        method="trf",
+        x_scale=1.0,
+        max_nfev=max_evaluations,
+        xtol=1e-4,
+        ftol=1e-6,
+    )
+    x = np.asarray(result.x, dtype=float)
+    after = 0.5 * float(np.sum(problem.fun(x) ** 2))
+    if not after <= best_cost:  # the local fit may only improve on the search
+        x, after = best, best_cost
+    if not after <= before:  # never hand back a world worse than the start
+        x, after = x0, before
+    return RobotFit(
+        problem.values(x), problem.world(x), before, after, problem.rollouts, clock() - began, str(result.message)
+    )

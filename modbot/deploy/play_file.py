@@ -1,0 +1,149 @@
+"""Reading a play back from its Rerun recording: goals, measured angles and the camera's track.
+
+`modbot calibrate --robot` replays a bench play in MuJoCo from its `.rrd` alone, so everything
+it needs is read here from the entity paths that deploy/recording.py writes (docs/calibration.md
+lists them): per joint the commanded goal of every tick and the measured angle where it was
+read (`real/joints/id<N>/commanded|measured`), when each tick's goals had been written
+(`real/bus/sent`; a recording made before it was written gives the ticks' own times), the
+play's facts (`real/play`: the robot, the ramp) and the camera's track of the root module
+(`real/camera/x|y|detected`, only the frames that saw the marker). Any file that is not such a
+recording, or of another robot, is a one-line ModbotError.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from modbot.assembly.robot_file import RobotFile
+from modbot.deploy.recording import PLAY_FORMAT, TIMELINE, structure_text
+from modbot.errors import ModbotError, one_line
+from modbot.userfiles import refuse_special
+
+#: Largest recording read back (a long play with camera frames is tens of MB).
+MAX_BYTES = 1 << 30
+
+
+@dataclass(frozen=True)
+class RecordedPlay:
+    """One play as recorded: tick times (T,) and the goals sent at them (T, J) with the
+    times they had been written (T,); per joint, the times (s of the wave) and the angles it
+    was measured at; the root's track (t, x, y where the camera saw the marker), or None."""
+
+    path: Path
+    times: np.ndarray
+    sent: np.ndarray
+    commanded: np.ndarray
+    sample_times: tuple[np.ndarray, ...]
+    measured: tuple[np.ndarray, ...]
+    track: tuple[np.ndarray, np.ndarray, np.ndarray] | None
+    ramp_s: float | None
+    has_sent: bool
+
+
+def _columns(path: Path) -> tuple[dict[str, tuple[list[float], list[float]]], dict[str, str]]:
+    """Scalar streams (entity path -> times, values) and text documents of a recording."""
+    from rerun.chunk import RrdReader
+
+    scalars: dict[str, tuple[list[float], list[float]]] = {}
+    texts: dict[str, str] = {}
+    try:
+        chunks = list(RrdReader(path).stream().collect().stream())
+    except Exception as exc:  # noqa: BLE001 - rerun's decoder raises its own kinds
+        raise ModbotError(f"{path}: not a readable Rerun recording ({one_line(str(exc))[:160]})") from None
+    for chunk in chunks:
+        batch: dict[str, Any] = chunk.to_record_batch().to_pydict()
+        name = chunk.entity_path.lstrip("/")
+        if "Scalars:scalars" in batch and TIMELINE in batch:
+            times, values = scalars.setdefault(name, ([], []))
+            for td, v in zip(batch[TIMELINE], batch["Scalars:scalars"]):
+                if td is not None and v:
+                    times.append(td.total_seconds())
+                    values.append(float(v[0]))
+        elif batch.get("TextDocument:text"):
+            text = batch["TextDocument:text"][-1]
+            texts[name] = str(text[0] if isinstance(text, list) else text)
+    return scalars, texts
+
+
+def _sorted(stream: tuple[list[float], list[float]]) -> tuple[np.ndarray, np.ndarray]:
+    t, v = np.asarray(stream[0], dtype=float), np.asarray(stream[1], dtype=float)
+    order = np.argsort(t, kind="stable")
+    return t[order], v[order]
+
+
+def _check_robot(path: Path, texts: dict[str, str], robot: RobotFile, root: str, name: str) -> float | None:
+    """The ramp (s) from the play's facts (None before they were recorded); refuses a
+    recording of another robot: another body or other servo IDs (a gait of the same body,
+    e.g. a tuned one, is the same robot: its goals are in the recording)."""
+    structure = texts.get(f"{root}/robot/structure")
+    if structure is None:
+        raise ModbotError(f"{path}: not a recording of a bench play ({root}/robot/structure is missing)")
+    if structure != structure_text(robot):
+        raise ModbotError(f"{path}: a recording of another robot (not {name}); refused")
+    facts_text = texts.get(f"{root}/play")
+    if facts_text is None:
+        return None
+    try:
+        facts = json.loads(facts_text)
+        if facts["format"] != PLAY_FORMAT:
+            raise ValueError
+        return float(facts["ramp_s"])
+    except (ValueError, KeyError, TypeError):
+        raise ModbotError(f"{path}: its {root}/play document is not a modbot play's") from None
+
+
+def read_play(path: Path, robot: RobotFile, *, name: str = "the robot given", root: str = "real") -> RecordedPlay:
+    """The play of `robot` (called `name` in errors) recorded in `path` (see the module docstring)."""
+    path = Path(path)
+    if not path.exists():
+        raise ModbotError(f"{path}: no such recording")
+    refuse_special(path, "recording", ModbotError)
+    if path.is_dir():
+        raise ModbotError(f"{path}: is a folder, not a recording (.rrd)")
+    if path.stat().st_size > MAX_BYTES:
+        raise ModbotError(f"{path}: larger than {MAX_BYTES >> 20} MB; not read")
+    scalars, texts = _columns(path)
+    ramp = _check_robot(path, texts, robot, root, name)
+    names = [f"id{j.servo_id}" for j in robot.joints]
+    goals = [scalars.get(f"{root}/joints/{n}/commanded") for n in names]
+    if not names or any(g is None or not g[0] for g in goals):
+        raise ModbotError(f"{path}: the recording has no goals ({root}/joints/<id>/commanded): nothing to replay")
+    columns = [_sorted(g) for g in goals if g is not None]
+    times = columns[0][0]
+    if any(c[0].shape != times.shape or not np.allclose(c[0], times) for c in columns):
+        raise ModbotError(f"{path}: the joints' goals are not on the same ticks; not a modbot play")
+    commanded = np.column_stack([c[1] for c in columns])
+    sent_stream = scalars.get(f"{root}/bus/sent")
+    sent = times
+    if sent_stream is not None:
+        st, sv = _sorted(sent_stream)
+        if st.shape == times.shape and np.allclose(st, times):
+            sent = sv
+    sample_times, measured = [], []
+    for n in names:
+        m = scalars.get(f"{root}/joints/{n}/measured")
+        mt, mv = _sorted(m) if m is not None else (np.empty(0), np.empty(0))
+        ok = np.isfinite(mt) & np.isfinite(mv)
+        sample_times.append(mt[ok])
+        measured.append(mv[ok])
+    track = None
+    if f"{root}/camera/x" in scalars:
+        tt, x = _sorted(scalars[f"{root}/camera/x"])
+        _, y = _sorted(scalars[f"{root}/camera/y"])
+        seen = np.ones_like(x, dtype=bool)
+        if f"{root}/camera/detected" in scalars:
+            _, d = _sorted(scalars[f"{root}/camera/detected"])
+            seen = d > 0.5 if d.shape == x.shape else seen
+        ok = seen & np.isfinite(x) & np.isfinite(y)
+        if ok.sum() >= 2:
+            track = (tt[ok], x[ok], y[ok])
+    if not all(np.isfinite(commanded).all(axis=0)) or not np.isfinite(sent).all():
+        raise ModbotError(f"{path}: the recorded goals are not finite numbers")
+    return RecordedPlay(
+        path, times, sent, commanded, tuple(sample_times), tuple(measured), track, ramp, sent_stream is not None
+    )
