@@ -222,7 +222,13 @@ def write_world(calibration: RobotCalibration, out: Path, plays: Sequence[Record
         f"# modbot world fitted to plays of {robot_name} (modbot calibrate --robot); use it with --world {out.name}\n"
     )
     text += yaml.safe_dump(doc, sort_keys=False)
-    write_output(data_path(out), json.dumps(_data(calibration, plays, robot_name)) + "\n", "fit data", ModbotError)
+    write_output(
+        data_path(out),
+        json.dumps(_data(calibration, plays, robot_name)) + "\n",
+        "fit data",
+        ModbotError,
+        make_folder=True,
+    )
     return write_output(out, text, "world file", ModbotError, make_folder=True)
 
 

@@ -16,7 +16,9 @@ simulation's: the measured path is moved and turned onto the simulated one by th
 that fits best (closed form), so its shape and length count, not where the board lay. Fitted
 with `scipy.optimize.least_squares` (trust region, bounded): factors on the floor's friction
 and on servo-profile parameters, in log space, and the servo's dry friction (0 shipped, so a
-value, not a factor). The Jacobian's columns are simulated in one batch.
+value, not a factor), with a weak prior toward the start (PRIOR_SIGMA). A coarse grid and a
+pattern search around its best point come first: a walking robot's contacts make the cost
+rough at small scales. The Jacobian's columns are simulated in one batch.
 """
 
 from __future__ import annotations
@@ -82,6 +84,8 @@ DEFAULT_KEYS = ("friction", "stall_torque", "no_load_speed")
 #: Step of the finite differences, in the fitted coordinates (log: 3 %), wide enough to see
 #: past the contacts' small discontinuities.
 DIFF_STEP = 0.1
+#: Width of the weak prior around the start, in the fitted coordinates (log: a factor of e^2).
+PRIOR_SIGMA = 2.0
 #: Rounds of the pattern search between the grid and the local fit (3^k - 1 points each).
 REFINEMENTS = 1
 #: Default budget of the fit (evaluations of the residual; Jacobians not counted).
@@ -197,9 +201,15 @@ class RobotProblem:
         gaps = [np.diff([PARAMETERS[k].coord(v) for v in PARAMETERS[k].grid]) for k in self.keys]
         return np.array([0.5 * float(np.median(g)) if g.size else DIFF_STEP for g in gaps])
 
+    def prior(self, x: np.ndarray) -> np.ndarray:
+        """The weak prior's residual: the distance from the start in units of PRIOR_SIGMA, so a
+        parameter the plays do not show (a floor the robot never slips on) stays where it was."""
+        return np.asarray((x - self.x0()) / PRIOR_SIGMA, dtype=float)
+
     def costs(self, xs: Sequence[np.ndarray]) -> np.ndarray:
-        """½ Σ r² at each point (one batch)."""
-        return np.asarray(0.5 * np.sum(self.residuals([self.world(x) for x in xs]) ** 2, axis=1), dtype=float)
+        """½ Σ r² at each point, the prior's included (one batch)."""
+        data = np.sum(self.residuals([self.world(x) for x in xs]) ** 2, axis=1)
+        return np.asarray(0.5 * (data + [float(np.sum(self.prior(x) ** 2)) for x in xs]), dtype=float)
 
     def world(self, x: np.ndarray) -> World:
         return world_of(self.base, self.values(x))
@@ -250,16 +260,19 @@ class RobotProblem:
         return np.vstack(rows)
 
     def fun(self, x: np.ndarray) -> np.ndarray:
+        """The residual at x, the prior's last (the last one is kept: least_squares asks for
+        the Jacobian at the point it has just evaluated)."""
         key = np.asarray(x, dtype=float).tobytes()
         if self._last is None or self._last[0] != key:
-            self._last = (key, self.residuals([self.world(x)])[0])
+            self._last = (key, np.concatenate([self.residuals([self.world(x)])[0], self.prior(x)]))
         return self._last[1]
 
     def jac(self, x: np.ndarray) -> np.ndarray:
         steps = np.where(x + DIFF_STEP <= self.upper, DIFF_STEP, -DIFF_STEP)
         xs = [x + np.eye(len(x))[i] * steps[i] for i in range(len(x))]
-        base = self.fun(x)
-        return np.asarray(((self.residuals([self.world(p) for p in xs]) - base[None, :]) / steps[:, None]).T)
+        base = self.fun(x)[: -len(x)]
+        data = ((self.residuals([self.world(p) for p in xs]) - base[None, :]) / steps[:, None]).T
+        return np.asarray(np.vstack([data, np.eye(len(x)) / PRIOR_SIGMA]), dtype=float)
 
 
 def play_errors(problem: RobotProblem, world: World) -> list[PlayErrors]:
@@ -307,7 +320,7 @@ def fit_world(
     grid = [np.clip(x, problem.lower, problem.upper) for x in problem.grid()]
     x0 = grid[0]
     costs = problem.costs(grid)
-    before = float(costs[0])
+    before = float(costs[0])  # the prior is 0 there
     best, best_cost = grid[int(np.argmin(costs))], float(costs.min())
     step = problem.spacing()
     for _ in range(REFINEMENTS):  # a pattern search around the best point, the step halved each round

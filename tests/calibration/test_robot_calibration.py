@@ -1,0 +1,219 @@
+"""Robot-level calibration (issue 22): `calibrate --robot` fits the floor and the servo under
+load to plays recorded on the bench twin in a world the test knows, and must recover it.
+
+The plays are real `play_on_hardware` plays on the in-process twin (a virtual clock, so
+nothing depends on the machine): the goals and measured angles are what the bus carried,
+and the twin's ground truth stands in for the camera, written into the recording exactly
+where the camera's track goes (`PlayRecorder.log_root_track`, at 15 frames a second). The
+robot is a 2-joint inchworm; its gaits share its body, so they are plays of one robot.
+
+The floor's friction shows only where the robot slips: with the genome's gaits (at most
+2 rad/s) a 2-joint robot hardly slips in 3 s (its distance changes by a few per cent between
+friction x 0.3 and x 1), so the friction is recovered from faster gaits (5 to 7 rad/s, outside
+the genome's range, hence robots in memory and the Python API), and the command is tested on
+gaits inside the range (a robot file), where it must recover the servo.
+
+Tolerances: the twin holds its robot at rest on the floor before the play as a bench does,
+but not in exactly the state the replay starts from (a second in the start pose), and a
+walking robot's contacts amplify that difference (the replay with the true world itself is
+off by 3 to 11 mm of path): the fit finds the true no-load speed to a few per cent, while the
+floor's friction, which shows only through the path, comes out within the grid's step of
+the truth (x 0.6 for x 0.5 here). So: no_load_speed within 10 %, friction within 40 %.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from helpers import assert_one_line_error, run_main
+from helpers.clock import FakeClock
+from modbot.assembly.robot_file import RobotFile, robot_from_genome, save_robot_file
+from modbot.calibration.robot import calibrate_from_recordings
+from modbot.deploy.camera import CameraOutcome, PlayCamera
+from modbot.deploy.play_file import read_play
+from modbot.deploy.recording import PlayRecorder
+from modbot.deploy.session import play_on_hardware
+from modbot.genome.tree import Genome, rect, servo
+from modbot.hardware.dynamixel.config import parse_hardware_config
+from modbot.hardware.emulator import FakeSerialFactory
+from modbot.twin.build import TwinBench, build_twin
+from modbot.twin.world import World, load_world, parse_world
+
+KNOWN = {"floor": {"friction_scale": 0.5}, "servo": {"scale": {"no_load_speed": 0.7}}}
+FAST = (
+    ((1.0, 6.0, 0.0, 0.0), (0.8, 6.0, 1.5, 0.0)),
+    ((0.9, 5.0, 0.5, 0.2), (1.0, 5.0, 2.5, 0.0)),
+    ((1.1, 7.0, 0.0, -0.1), (0.7, 7.0, 1.0, 0.1)),
+)
+#: Gaits inside the genome's ranges, on a body that does not tumble (the orientations 3, 1).
+SLOW = (
+    ((1.5, 2.0, 0.0, 0.0), (1.2, 2.0, 2.5, 0.0)),
+    ((1.2, 2.0, 0.5, 0.2), (1.5, 2.0, 1.0, 0.0)),
+)
+SECONDS = 3.0
+CONFIG = parse_hardware_config(
+    {"port": "bench0", "model": "AX-18A", "latency_ms": 1, "servos": [{"id": 1}, {"id": 2}]}, "bench.yaml"
+)
+
+
+def inchworm(gait: int = 0, *, slow: bool = False) -> RobotFile:
+    """A cube with a servo and a cube on each side along x (IDs 1, 2): it pushes itself along."""
+    a, b = (SLOW if slow else FAST)[gait]
+    o1, o2 = (3, 1) if slow else (1, 0)
+    return robot_from_genome(
+        Genome(rect(0, **{"+x": servo(a, o1, **{"+x": rect()}), "-x": servo(b, o2, **{"+x": rect()})}))
+    )
+
+
+class TruthCamera(PlayCamera):
+    """The twin's ground truth as the camera's track: the root's XY at 15 frames a second, on
+    the play's clock (the offset from the ticks, as a camera's)."""
+
+    def __init__(self, bench: TwinBench, clock: FakeClock) -> None:  # no video source to open
+        self._clock, self._samples, self.source, self.bench = clock, [], "twin truth", bench
+
+    def start(self) -> None:
+        pass
+
+    def finish(self, recorder: PlayRecorder | None = None) -> CameraOutcome:
+        offset = min(self._samples)
+        twin = self.bench.twin
+        rows = np.array(twin.truth)
+        assert twin.truth_start is not None
+        t = rows[:, 0] + twin.truth_start + twin._origin - offset  # truth clock -> host clock -> play time
+        frames = np.flatnonzero(t >= 0)[::7]  # 100 Hz -> ~15 fps
+        assert recorder is not None
+        recorder.log_root_track(t[frames], rows[frames, 1], rows[frames, 2], rows[frames, 4], np.ones(frames.size))
+        return CameraOutcome(self.source, None, None, offset, 0.0, "twin truth", frames.size, frames.size, None)
+
+
+def record(robot: RobotFile, world: World, path: Path, *, camera: bool = True) -> Path:
+    """Play `robot` on the twin in `world` (at rest on the floor first, as on a bench)."""
+    clock = FakeClock(tick=1e-6)
+    bench = build_twin(robot, world, clock)
+    clock.advance(1.0)
+    bench.twin.advance()
+    play_on_hardware(
+        robot, "bench0", CONFIG, SECONDS, path, ramp_speed=5.0,
+        serial_factory=FakeSerialFactory(bench.bus, clock=clock), clock=clock,
+        camera=TruthCamera(bench, clock) if camera else None,
+    )  # fmt: skip
+    return path
+
+
+@pytest.fixture(scope="module")
+def known(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
+    """Fast plays in the known world."""
+    d = tmp_path_factory.mktemp("known")
+    world = parse_world(KNOWN, "known")
+    return [record(inchworm(k), world, d / f"play{k}.rrd") for k in range(len(FAST))]
+
+
+@pytest.fixture(scope="module")
+def genome_plays(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
+    """Plays of gaits inside the genome's ranges in the known world."""
+    d = tmp_path_factory.mktemp("genome")
+    world = parse_world(KNOWN, "known")
+    return [record(inchworm(k, slow=True), world, d / f"play{k}.rrd") for k in range(len(SLOW))]
+
+
+def test_a_play_records_what_its_replay_needs(known: list[Path]) -> None:
+    play = read_play(known[0], inchworm(0))
+    assert play.has_sent and play.ramp_s is not None
+    ticks = int(round(SECONDS * CONFIG.control_rate_hz))
+    assert abs(play.times.size - ticks) <= 1 and play.commanded.shape == (play.times.size, 2)
+    assert np.all(play.sent >= play.times) and np.all(play.sent - play.times < 0.02)  # written after computed
+    assert [t.size for t in play.sample_times] == [play.times.size] * 2
+    assert play.track is not None
+    t, x, y = play.track
+    assert t[0] >= 0 and t[-1] > SECONDS - 0.2 and 40 <= t.size <= 50  # 15 fps over the play
+    assert float(np.hypot(x[-1] - x[0], y[-1] - y[0])) > 0.1  # the inchworm walked
+
+
+@pytest.mark.slow
+def test_the_fit_recovers_the_known_floor_and_servo(known: list[Path]) -> None:
+    robots = [inchworm(k) for k in range(len(FAST))]
+    calibration = calibrate_from_recordings(list(zip(robots[:2], known[:2])), [(robots[2], known[2])])
+    values = calibration.fit.values
+    assert 0.5 / 1.4 <= values["friction"] <= 0.5 * 1.4
+    assert values["no_load_speed"] == pytest.approx(0.7, rel=0.1)
+    assert 0.7 <= values["stall_torque"] <= 1.4
+    held = calibration.plays[2]
+    assert not held.fitted and held.after.joints_rms < held.before.joints_rms / 3  # the play the fit never saw
+    assert calibration.fit.cost_after < calibration.fit.cost_before / 10
+
+
+@pytest.mark.slow
+def test_calibrate_robot_writes_a_world_that_recovers_the_servo(genome_plays: list[Path], tmp_path: Path) -> None:
+    robot = save_robot_file(inchworm(0, slow=True), tmp_path / "robot.yaml")
+    out = tmp_path / "fitted" / "world.yaml"
+    result = run_main("calibrate", "--robot", robot, "--plays", *genome_plays, "--out", out)
+    assert result.returncode == 0, result.stderr
+    assert "left out to check it: play1.rrd" in result.stdout
+    world = load_world(out)  # what --world reads
+    assert world.floor_friction is not None and world.servo_scale["no_load_speed"] == pytest.approx(0.7, rel=0.1)
+    data = json.loads((tmp_path / "fitted" / "world.data.json").read_text())
+    assert data["format"] == "modbot-robot-calibration-data"
+    held = [p for p in data["plays"] if not p["fitted"]]
+    assert [p["recording"] for p in held] == ["play1.rrd"]
+    before, after = held[0]["before"], held[0]["after"]
+    assert after["joints_rms_rad"] < before["joints_rms_rad"] / 2  # the play the fit never saw
+    assert data["residual"]["cost_after"] < data["residual"]["cost_before"] / 5
+    assert len(data["data"]) == 2 and data["data"][1]["track"] is not None
+    assert "play1.rrd (held out): joints RMS" in result.stdout and f"--world {out}" in result.stdout
+
+
+@pytest.mark.slow
+def test_the_shipped_world_fitted_to_plays_in_the_shipped_world_stays_near_one(tmp_path: Path) -> None:
+    robots = [inchworm(k, slow=True) for k in (0, 1)]
+    plays = [(r, record(r, World(), tmp_path / f"s{k}.rrd")) for k, r in enumerate(robots)]
+    calibration = calibrate_from_recordings(plays[:1], plays[1:], max_evaluations=5)
+    values = calibration.fit.values
+    assert 0.75 <= values["friction"] <= 1.34
+    assert 0.9 <= values["no_load_speed"] <= 1.1 and 0.8 <= values["stall_torque"] <= 1.25
+    assert [r.fitted for r in calibration.plays] == [True, False]
+    assert calibration.plays[1].before.joints_rms < 0.01  # the replay of the shipped world is the twin's
+
+
+def test_a_play_without_a_camera_track_fits_the_joints_only(tmp_path: Path) -> None:
+    blind = record(inchworm(1, slow=True), parse_world(KNOWN, "known"), tmp_path / "blind.rrd", camera=False)
+    robot = save_robot_file(inchworm(0, slow=True), tmp_path / "robot.yaml")
+    result = run_main(
+        "calibrate", "--robot", robot, "--plays", blind, "--out", tmp_path / "w.yaml", "--fit-evaluations", "3"
+    )
+    assert result.returncode == 0, result.stderr
+    assert "blind.rrd: no camera track of the root in the recording; fitting its joint angles only" in result.stdout
+    world = load_world(tmp_path / "w.yaml")
+    assert world.floor_friction is None and world.servo_scale["no_load_speed"] == pytest.approx(0.7, rel=0.1)
+
+
+def test_a_recording_of_another_robot_is_refused(genome_plays: list[Path], tmp_path: Path) -> None:
+    other = robot_from_genome(Genome(rect(0, **{"+x": servo((0.5, 1.0, 0.0, 0.0), 1, **{"+x": rect()})})))
+    robot = save_robot_file(other, tmp_path / "other.yaml")
+    result = run_main("calibrate", "--robot", robot, "--plays", genome_plays[0], "--out", tmp_path / "w.yaml")
+    assert result.returncode == 2
+    assert_one_line_error(result, "a recording of another robot")
+    assert not (tmp_path / "w.yaml").exists()
+
+
+def test_robot_mode_options_are_checked_before_any_work(genome_plays: list[Path], tmp_path: Path) -> None:
+    known = genome_plays
+    robot = save_robot_file(inchworm(0, slow=True), tmp_path / "robot.yaml")
+    args = ("calibrate", "--robot", robot, "--plays", *known)
+    for extra, words in (
+        (("--id", "1"), "leave out --id"),
+        (("--port", "/dev/ttyUSB0"), "leave out --port"),
+        (("--holdout", "2"), "--holdout 2 leaves no play to fit"),
+        (("--validate", known[0], "--holdout", "1"), "leave out --holdout"),
+    ):
+        result = run_main(*args, "--out", tmp_path / "w.yaml", *extra)
+        assert result.returncode == 2, (extra, result.stderr)
+        assert_one_line_error(result, words)
+    result = run_main("calibrate", "--plays", *known, "--out", tmp_path / "w.yaml")
+    assert result.returncode == 2
+    assert_one_line_error(result, "go with --robot")
+    assert not list(tmp_path.glob("w*"))
