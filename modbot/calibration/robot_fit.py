@@ -219,7 +219,7 @@ class RobotProblem:
         built = [build_twin_model(phenotype, w, self.physics, self.servo, start=start) for w in worlds]
         return [b.model for b in built], built[0]
 
-    def simulate(self, worlds: Sequence[World]) -> list[tuple[np.ndarray, np.ndarray | None]]:
+    def simulate(self, worlds: Sequence[World]) -> list[list[tuple[np.ndarray, np.ndarray | None]]]:
         """Per world, per play: (simulated joint angles at the measured instants, concatenated
         over joints; simulated root XY (N, 2) at the track's times, or None)."""
         dt = self.physics.timestep
@@ -242,7 +242,7 @@ class RobotProblem:
                     t = r.play.track[0]
                     xy = np.column_stack([sample(qpos[w, :, root_adr + i], dt, t) for i in (0, 1)])
                 out[w].append((joints, xy))
-        return [list(o) for o in out]
+        return out
 
     def residuals(self, worlds: Sequence[World]) -> np.ndarray:
         """(len(worlds), n) weighted residuals (the module docstring), every play in turn."""

@@ -157,6 +157,56 @@ def _calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_robot_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of `calibrate --robot` (a robot-level fit to recorded plays)."""
+    robot = p.add_argument_group("robot-level calibration (docs/calibration.md)")
+    robot.add_argument(
+        "--robot",
+        default=None,
+        metavar="ROBOT",
+        help="fit the simulated floor and servo under load to plays of this robot (a robot file, genome "
+        "file or cell M,J of --run) instead of identifying one servo (default: none, the servo mode)",
+    )
+    robot.add_argument(
+        "--run",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="the run a cell M,J is taken from (default: the newest run under ./runs/)",
+    )
+    robot.add_argument(
+        "--plays",
+        type=Path,
+        nargs="+",
+        default=None,
+        metavar="REC",
+        help="recordings (.rrd) of modbot play to fit (required with --robot; default: none)",
+    )
+    robot.add_argument(
+        "--validate",
+        type=Path,
+        nargs="+",
+        default=None,
+        metavar="REC",
+        help="recordings left out of the fit, to check it (default: the last of --plays when there are two or more)",
+    )
+    robot.add_argument(
+        "--holdout",
+        type=_holdout,
+        default=None,
+        metavar="N",
+        help="leave the last N of --plays out of the fit to check it (default 1 with two or more plays)",
+    )
+    robot.add_argument(
+        "--fit",
+        type=_fit_keys,
+        default=None,
+        metavar="KEYS",
+        help="what to fit, comma-separated: friction (the floor's), stall_torque, no_load_speed, "
+        "compliance_slope (factors), frictionloss (N·m) (default: friction,stall_torque,no_load_speed)",
+    )
+
+
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "calibrate",
@@ -233,39 +283,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="combine servo profiles already written into --out (median of every parameter) instead of "
         "calibrating (default: calibrate)",
     )
-    robot = p.add_argument_group("robot-level calibration (docs/calibration.md)")
-    robot.add_argument(
-        "--robot",
-        default=None,
-        metavar="ROBOT",
-        help="fit the simulated floor and servo under load to plays of this robot (a robot file, genome "
-        "file or cell M,J of --run) instead of identifying one servo",
-    )
-    robot.add_argument("--run", type=Path, default=None, metavar="DIR", help="the run a cell M,J is taken from")
-    robot.add_argument(
-        "--plays", type=Path, nargs="+", default=None, metavar="REC", help="recordings (.rrd) of modbot play"
-    )
-    robot.add_argument(
-        "--validate",
-        type=Path,
-        nargs="+",
-        default=None,
-        metavar="REC",
-        help="recordings left out of the fit, to check it (default: the last of --plays when there are two or more)",
-    )
-    robot.add_argument(
-        "--holdout",
-        type=_holdout,
-        default=None,
-        metavar="N",
-        help="leave the last N of --plays out of the fit to check it (default 1 with two or more plays)",
-    )
-    robot.add_argument(
-        "--fit",
-        type=_fit_keys,
-        default=None,
-        metavar="KEYS",
-        help="what to fit, comma-separated: friction (the floor's), stall_torque, no_load_speed, "
-        "compliance_slope (factors), frictionloss (N·m) (default: friction,stall_torque,no_load_speed)",
-    )
+    _add_robot_arguments(p)
     p.set_defaults(func=_calibrate)

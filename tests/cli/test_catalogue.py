@@ -111,6 +111,15 @@ def _robot_of_damaged_run(d: Path) -> None:
     (d / "r.yaml").write_text(yaml.safe_dump(data))
 
 
+def _goalless_recording(d: Path) -> None:
+    """The robot file r.yaml and a recording of it with no tick (p.rrd): nothing to replay."""
+    from modbot.assembly.robot_file import load_robot_file
+    from modbot.deploy.recording import PlayRecorder
+
+    (d / "r.yaml").write_text(ROBOT)
+    PlayRecorder(load_robot_file(d / "r.yaml"), "real", d / "p.rrd").close()
+
+
 def _profile(path: Path, prefix: str = "", **actuator: str) -> None:
     """A servo profile (the shipped servo's values) with some actuator values as YAML text."""
     from modbot.config.servo_profile import ServoProfile
@@ -449,6 +458,43 @@ CASES = [
         "calibrate-fit-zero", "calibrate --id 1 --fit-evaluations 0 --out {d}/p.yaml", "--fit-evaluations: 0 is outside"
     ),
     case("calibrate-no-hardware", "calibrate --id 1 --out {d}/p.yaml", "needs the bench's limits"),
+    # robot-level calibration (issue 22): calibrate --robot ROBOT --plays REC.rrd ...
+    case(
+        "calibrate-robot-with-id",
+        "calibrate --robot {d}/r.yaml --plays {d}/p.rrd --id 1 --out {d}/w.yaml",
+        "leave out --id",
+    ),
+    case(
+        "calibrate-robot-with-port",
+        "calibrate --robot {d}/r.yaml --plays {d}/p.rrd --port /dev/x --out {d}/w.yaml",
+        "leave out --port",
+    ),
+    case("calibrate-robot-no-plays", "calibrate --robot {d}/r.yaml --out {d}/w.yaml", "needs the recorded plays"),
+    case("calibrate-plays-without-robot", "calibrate --plays {d}/p.rrd --out {d}/w.yaml", "go with --robot"),
+    case(
+        "calibrate-robot-missing-rrd",
+        "calibrate --robot {d}/r.yaml --plays {d}/gone.rrd --out {d}/w.yaml",
+        "no such recording",
+        r__yaml=ROBOT,
+    ),
+    case(
+        "calibrate-robot-corrupt-rrd",
+        "calibrate --robot {d}/r.yaml --plays {d}/p.rrd --out {d}/w.yaml",
+        "not a readable Rerun recording",
+        r__yaml=ROBOT,
+        p__rrd="RRF2 this is not a recording",
+    ),
+    case(
+        "calibrate-robot-no-goals",
+        "calibrate --robot {d}/r.yaml --plays {d}/p.rrd --out {d}/w.yaml",
+        "has no goals",
+        files=_goalless_recording,
+    ),
+    case(
+        "calibrate-robot-fit-unknown",
+        "calibrate --robot {d}/r.yaml --plays {d}/p.rrd --fit friction,mass --out {d}/w.yaml",
+        "--fit: 'friction,mass'",
+    ),
     case(
         "calibrate-combine-nan-profile",
         "calibrate --combine {d}/a.yaml --out {d}/p.yaml",
