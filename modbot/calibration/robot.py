@@ -45,10 +45,6 @@ Say = Callable[[str], None]
 DATA_FORMAT = "modbot-robot-calibration-data"
 
 
-def _quiet(_line: str) -> None:
-    pass
-
-
 @dataclass(frozen=True)
 class PlayReport:
     """One play's errors with the start (shipped) world and the fitted one; `fitted`: the fit saw it."""
@@ -244,7 +240,7 @@ def calibrate_robot(
     physics: PhysicsSettings | None = None,
     servo: ServoParams | None = None,
     max_evaluations: int = MAX_EVALUATIONS,
-    on_info: Say = _quiet,
+    on_info: Say | None = None,
 ) -> tuple[RobotCalibration, Path]:
     """Check the outputs, read and split the plays, fit, write `out` and its data file."""
     check_world_outputs(out)
@@ -252,7 +248,8 @@ def calibrate_robot(
     plays = [(robot, read_play(p, robot, name=name)) for p in fit_paths]
     checks = [(robot, read_play(p, robot, name=name)) for p in check_paths]
     left = ", ".join(p.name for p in check_paths) or "none"
-    on_info(f"fitting {', '.join(keys)} to {len(plays)} play(s) of {name}; left out to check it: {left}")
+    if on_info is not None:
+        on_info(f"fitting {', '.join(keys)} to {len(plays)} play(s) of {name}; left out to check it: {left}")
     calibration = calibrate_plays(
         plays, checks, keys=keys, physics=physics, servo=servo, max_evaluations=max_evaluations
     )
