@@ -32,7 +32,7 @@ import pytest
 from helpers import assert_one_line_error, run_main
 from helpers.clock import FakeClock
 from modbot.assembly.robot_file import RobotFile, robot_from_genome, save_robot_file
-from modbot.calibration.robot import calibrate_from_recordings
+from modbot.calibration.robot import calibrate_from_recordings, split_plays
 from modbot.deploy.camera import CameraOutcome, PlayCamera
 from modbot.deploy.play_file import read_play
 from modbot.deploy.recording import PlayRecorder
@@ -41,7 +41,7 @@ from modbot.genome.tree import Genome, rect, servo
 from modbot.hardware.dynamixel.config import parse_hardware_config
 from modbot.hardware.emulator import FakeSerialFactory
 from modbot.twin.build import TwinBench, build_twin
-from modbot.twin.world import World, load_world, parse_world
+from modbot.calibration.robot_fit import World, load_world, parse_world  # the one import of the world (issue 22)
 
 KNOWN = {"floor": {"friction_scale": 0.5}, "servo": {"scale": {"no_load_speed": 0.7}}}
 FAST = (
@@ -217,3 +217,12 @@ def test_robot_mode_options_are_checked_before_any_work(genome_plays: list[Path]
     assert result.returncode == 2
     assert_one_line_error(result, "go with --robot")
     assert not list(tmp_path.glob("w*"))
+
+
+def test_plays_left_out_are_the_last_or_the_validated_ones() -> None:
+    a, b, c, v = (Path(n) for n in ("a.rrd", "b.rrd", "c.rrd", "v.rrd"))
+    assert split_plays([a], [], None) == ([a], [])
+    assert split_plays([a, b, c], [], None) == ([a, b], [c])
+    assert split_plays([a, b, c], [], 2) == ([a], [b, c])
+    assert split_plays([a, b], [], 0) == ([a, b], [])
+    assert split_plays([a, b], [v], None) == ([a, b], [v])

@@ -78,6 +78,13 @@ def test_the_camera_measures_the_distance_on_the_plays_clock(video: Path, robot:
 
     paths = {c.entity_path for c in RrdReader(tmp_path / "real.rrd").stream().collect().stream()}
     assert {"/real/camera/frame", "/real/camera/x", "/real/camera/floor_path"} <= paths
+    from modbot.deploy.play_file import read_play
+
+    played = read_play(tmp_path / "real.rrd", robot)  # what calibrate --robot reads back
+    assert played.track is not None and played.has_sent and played.ramp_s is not None
+    t, x, _ = played.track
+    assert t.size == int(camera.track.detected[camera.track.t >= 0].sum())  # the frames that saw the marker
+    assert float(x[-1] - x[0]) == pytest.approx(SPEED * (t[-1] - t[0]), rel=0.1)
 
 
 def test_a_camera_that_breaks_mid_play_leaves_the_play_alone(video: Path, robot: RobotFile, tmp_path: Path) -> None:
