@@ -33,6 +33,7 @@ from helpers import assert_one_line_error, run_main
 from helpers.clock import FakeClock
 from modbot.assembly.robot_file import RobotFile, robot_from_genome, save_robot_file
 from modbot.calibration.robot import calibrate_from_recordings, split_plays
+from modbot.calibration.robot_fit import World, load_world, parse_world
 from modbot.deploy.camera import CameraOutcome, PlayCamera
 from modbot.deploy.play_file import read_play
 from modbot.deploy.recording import PlayRecorder
@@ -41,7 +42,6 @@ from modbot.genome.tree import Genome, rect, servo
 from modbot.hardware.dynamixel.config import parse_hardware_config
 from modbot.hardware.emulator import FakeSerialFactory
 from modbot.twin.build import TwinBench, build_twin
-from modbot.calibration.robot_fit import World, load_world, parse_world  # the one import of the world (issue 22)
 
 KNOWN = {"floor": {"friction_scale": 0.5}, "servo": {"scale": {"no_load_speed": 0.7}}}
 FAST = (
