@@ -41,8 +41,8 @@ from modbot.genome.library import load_library
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos, sample
 from modbot.simulation.servo import ServoParams
+from modbot.simulation.world import World, load_world, parse_world
 from modbot.twin.model import TwinModel, build_twin_model
-from modbot.twin.world import World, load_world, parse_world
 
 __all__ = ["PARAMETERS", "PlayErrors", "RobotFit", "World", "fit_world", "load_world", "parse_world", "play_errors"]
 
