@@ -11,6 +11,7 @@ from modbot.cli import bench_args
 from modbot.cli.lines import warn
 from modbot.cli.markers import add_camera_file_arguments
 from modbot.cli.robot_args import add_robot_arguments, robot_from_args, transfer_target
+from modbot.cli.world_args import add_world_argument, with_world
 from modbot.errors import ModbotError
 
 if TYPE_CHECKING:
@@ -43,6 +44,8 @@ def _check(args: argparse.Namespace) -> None:
         )
     if args.sim and args.port:
         raise ModbotError("--sim rehearses in MuJoCo; leave out --port")
+    if args.world is not None and not args.sim:
+        raise ModbotError("--world is the simulated world of --sim; the bench (or the twin) is its own world")
     if args.sim and args.twin_control:
         raise ModbotError("--twin-control resets the bench twin; leave it out with --sim")
     if not args.sim and not args.port and args.hardware is None:
@@ -148,10 +151,10 @@ def _tune(args: argparse.Namespace) -> int:
     bounds = wave_bounds([c.limits for c in channels])
     measure = _measure(args)
     if args.sim:
-        settings = choice.settings
+        settings = with_world(choice.settings, args)
         rate = config.control_rate_hz if config is not None else 50.0
         bench: BusBench | SimBench = SimBench(
-            rate, settings.resolved_physics(), settings.servo, ramp_speed=args.ramp_speed
+            rate, settings.resolved_physics(), settings.servo, ramp_speed=args.ramp_speed, world=settings.world
         )
     else:
         assert config is not None
@@ -261,5 +264,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="HOST:PORT",
         help="the bench twin's control channel: reset the robot to its start before each trial (default: none)",
     )
+    add_world_argument(p, default="with --sim, the run's world, else the search's")
     add_camera_file_arguments(p)
     p.set_defaults(func=_tune)

@@ -10,6 +10,8 @@ trial's play is recorded to Rerun in the tune's folder.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Protocol
@@ -25,6 +27,7 @@ from modbot.hardware.dynamixel.link import SerialFactory
 from modbot.hardware.pacing import Clock
 from modbot.simulation.physics import PhysicsSettings
 from modbot.simulation.servo import ServoParams
+from modbot.simulation.world import World
 
 Say = Callable[[str], None]
 
@@ -48,7 +51,8 @@ def robot_with(robot: RobotFile, params: np.ndarray) -> RobotFile:
 class Bench(Protocol):
     """Where a trial plays."""
 
-    kind: str
+    @property
+    def kind(self) -> str: ...  # what the tune store keeps, so a resume elsewhere is refused
 
     def play(self, robot: RobotFile, seconds: float, recording: Path, watcher: PlayWatcher | None) -> PlayOutcome: ...
 
@@ -91,7 +95,15 @@ class SimBench:
     physics: PhysicsSettings | None = None
     servo: ServoParams | None = None
     ramp_speed: float = 0.5
-    kind: str = "sim"
+    world: World | None = None
+
+    @property
+    def kind(self) -> str:
+        """ "sim", or "sim" and the world's content: a resumed tune in another world is refused."""
+        if self.world is None:
+            return "sim"
+        content = json.dumps(self.world.content(), sort_keys=True)
+        return f"sim world {hashlib.sha256(content.encode()).hexdigest()[:16]}"
 
     def play(self, robot: RobotFile, seconds: float, recording: Path, watcher: PlayWatcher | None) -> PlayOutcome:
         return play_in_simulation(
@@ -103,4 +115,5 @@ class SimBench:
             physics=self.physics,
             ramp_speed=self.ramp_speed,
             servo=self.servo,
+            world=self.world,
         )

@@ -86,3 +86,20 @@ def test_a_manual_tune_on_the_twin_reset_through_its_control_channel(
     finally:
         proc.terminate()
         proc.wait(timeout=60)
+
+
+def test_a_sim_tune_in_a_world_measures_that_world_and_keeps_it_on_resume(tmp_path: Path) -> None:
+    robot = save_robot_file(robot_from_genome(GENOME), tmp_path / "robot.yaml")
+    world = tmp_path / "slippery.yaml"
+    world.write_text("floor: {friction_scale: 0.05}\nservo: {scale: {no_load_speed: 0.5}}\n")
+    base = ("tune", robot, "--sim", "--trials", "1", "--seconds", "4")
+    shipped = run_main(*base, "--out", tmp_path / "a")
+    slippery = run_main(*base, "--out", tmp_path / "b", "--world", world)
+    assert shipped.returncode == 0 and slippery.returncode == 0, shipped.stderr + slippery.stderr
+    with TuneStore.open(tmp_path / "a", read_only=True) as a, TuneStore.open(tmp_path / "b", read_only=True) as b:
+        assert a.trials(2)[0].distance != b.trials(2)[0].distance  # the world reached the simulation
+    refused = run_main("tune", robot, "--sim", "--trials", "2", "--seconds", "4", "--out", tmp_path / "b")
+    assert_one_line_error(refused, "another measurement")
+    assert refused.returncode == 2
+    bench = run_main("tune", robot, "--manual", "--port", tmp_path / "tty", "--out", tmp_path / "c", "--world", world)
+    assert_one_line_error(bench, "--world is the simulated world of --sim")
