@@ -34,17 +34,17 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
-import os
-import socket
 import subprocess
 import sys
 import tempfile
 import time
 from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
+from _twin import ENV, TwinProcess
 from mujoco import rollout
 
 from modbot.assembly.robot_file import RobotFile, robot_from_genome, save_robot_file
@@ -70,7 +70,6 @@ RELAXED = {"max_load_s": 3600.0}
 #: How long the host waits for a reply: the twin is another process on a busy machine.
 REPLY_MS = 150.0
 WINDOW = (2.0, 22.0)
-ENV = {**os.environ, "PYTHONUNBUFFERED": "1", "RERUN_ANALYTICS": "off"}
 
 
 def make_run(out: Path) -> Path:
@@ -84,44 +83,6 @@ def make_run(out: Path) -> Path:
     cmd += ["--seed", "1", "--out", str(out), "--workers", "2", "--quiet"]
     subprocess.run(cmd, check=True, env=ENV)
     return out
-
-
-class Twin:
-    """A `modbot emulator --robot` subprocess and its control channel."""
-
-    def __init__(self, robot: str, run: Path | None, world: Path | None, camera: bool = False) -> None:
-        cmd = [sys.executable, "-m", "modbot", "emulator", "--robot", robot, "--latency-ms", "1"]
-        cmd += ["--run", str(run)] if run is not None else []
-        cmd += ["--world", str(world)] if world is not None else []
-        cmd += ["--camera", "0", "--camera-fps", "10", "--camera-size", "640x480"] if camera else []
-        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=ENV)
-        assert self.proc.stdout is not None
-        self.port = self.proc.stdout.readline().strip()
-        host, port = self.proc.stdout.readline().strip().removeprefix("control ").rsplit(":", 1)
-        self.camera = self.proc.stdout.readline().strip().removeprefix("camera ") if camera else ""
-        self._sock = socket.create_connection((host, int(port)), timeout=60)
-        self._f = self._sock.makefile("rw")
-
-    def ask(self, command: str) -> list[str]:
-        self._f.write(command + "\n")
-        self._f.flush()
-        first = self._f.readline().strip()
-        if not first.startswith("ok"):
-            raise RuntimeError(f"twin: {command}: {first}")
-        if command.startswith("truth"):
-            return [first] + [self._f.readline().strip() for _ in range(int(first.split()[1]))]
-        if command.startswith(("state", "goals")):
-            return [first, self._f.readline().strip()]
-        return [first]
-
-    def truth(self) -> np.ndarray:
-        rows = self.ask("truth")[1:]
-        return np.array([[float(v) for v in r.split(",")] for r in rows]).reshape(-1, 5)
-
-    def close(self) -> None:
-        self._sock.close()
-        self.proc.terminate()
-        self.proc.wait(timeout=60)
 
 
 def window_distance(t: np.ndarray, xy: np.ndarray, start: float) -> float:
@@ -144,10 +105,10 @@ def replay_from(
     channels = [ServoChannel(j.servo_id, get_model(j.model), j.inverted, j.offset) for j in robot.joints]
     ticks = TickConverter(channels)
     goals = np.array([ticks.to_rad(ticks.to_ticks(g)) for g in log.commanded])
-    sent = (log.sent if log.sent is not None else log.times) + shift
+    sent = bus_arrivals(log) + shift
     if arrivals is not None:
         sent = np.asarray(arrivals, dtype=float)
-    controls = goal_controls(sent, goals, dt, float(sent[-1]) + dt)
+    controls = goal_controls(sent, goals, dt, float(sent[-1]) + dt, nearest=True)
     data = mujoco.MjData(model)
     physics, warm = state[: state.size - model.nv], state[state.size - model.nv :]
     if physics.size != n:  # a world with another servo (its delay's history): carry qpos and qvel over
@@ -160,12 +121,19 @@ def replay_from(
     return window_distance(np.arange(xy.shape[0]) * dt, xy, shift)
 
 
-def gait_start(twin: Twin, log: PlaybackLog) -> tuple[float, np.ndarray]:
+def bus_arrivals(log: PlaybackLog) -> np.ndarray:
+    """When the play's goals reached the bus as the play knows it (send stamp + wire time)."""
+    if log.arrived is not None:
+        return log.arrived
+    return log.sent if log.sent is not None else log.times
+
+
+def gait_start(twin: TwinProcess, log: PlaybackLog) -> tuple[float, np.ndarray]:
     """When the gait started on the twin's truth clock, and when each of the wave's goals
-    reached the twin (its first servo): the median offset of those arrivals from the log's
-    send times."""
-    arrivals = np.array([float(v) for v in twin.ask("goals")[1].split(",") if v])
-    sent = log.sent if log.sent is not None else log.times
+    reached the twin (its first servo): the median offset of those arrivals from the times
+    the log says they reached the bus."""
+    arrivals = twin.control.goals()
+    sent = bus_arrivals(log)
     n = min(len(arrivals), len(sent))
     # the ramp's goals come first and a stop may hold the pose after: the wave's run of
     # arrivals is the one whose offsets from the send times are the steadiest
@@ -174,12 +142,26 @@ def gait_start(twin: Twin, log: PlaybackLog) -> tuple[float, np.ndarray]:
     return float(np.median(wave - sent[:n])), wave
 
 
+@dataclass(frozen=True)
+class Played:
+    """One play on the twin: distances (m) over the window of the twin, of the replay from the
+    twin's state at the log's arrival estimates, the same at the twin's arrival times, of the
+    --with-sim replay; the mean sim-vs-real RMS (rad); the arrived replay's spread under a
+    step of timing; the spread (5..95 %, ms) of the twin's arrivals about the log's."""
+
+    twin: float
+    same_pose: float
+    arrived: float
+    with_sim: float
+    rms: float
+    spread: float
+    jitter_ms: float
+
+
 def play_on_twin(
-    robot: RobotFile, twin: Twin, recording: Path, limits: dict[str, float] | None = None
-) -> tuple[float, float, float, float, float, float]:
-    """(twin distance, replay from the twin's pose at the log's send times, the same at the
-    twin's arrival times, --with-sim replay, mean sim-vs-real RMS rad, the arrived replay's
-    own spread under a step of timing) of one play."""
+    robot: RobotFile, twin: TwinProcess, recording: Path, limits: dict[str, float] | None = None
+) -> Played:
+    """Play `robot` on the twin as `modbot play --with-sim` does; see Played."""
     servos = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
     config = parse_hardware_config(
         {
@@ -192,21 +174,22 @@ def play_on_twin(
         },
         "benchmark",
     )
-    twin.ask("reset")
+    twin.control.reset()
     outcome = play_on_hardware(robot, twin.port, config, DURATION, recording, with_sim=True)
     log = outcome.log
-    truth = twin.truth()
+    truth = twin.control.truth()
     start, arrivals = gait_start(twin, log)
     twin_d = window_distance(truth[:, 0], truth[:, 1:3], start)
-    head, line = twin.ask(f"state {start}")
-    state, t_state = np.array([float(v) for v in line.split(",")]), float(head.split()[1])
+    t_state, state, _ = twin.control.state(start)
     same_pose = replay_from(robot, log, state, start - t_state)
     arrived = replay_from(robot, log, state, start - t_state, arrivals - t_state)
     spread = timing_spread(robot, log, state, start - t_state, arrivals - t_state, arrived)
     replay = replay_log(robot, log)
     sim_d = window_distance(log.times, replay.positions[:, 0, :2], 0.0)
     rms = [g.rms for g in outcome.sim_gap if g.samples]
-    return twin_d, same_pose, arrived, sim_d, float(np.mean(rms)) if rms else math.nan, spread
+    late = arrivals - start - bus_arrivals(log)[: arrivals.size]  # the twin's step grid: up to one step
+    jitter = 1000 * float(np.percentile(late, 95) - np.percentile(late, 5))
+    return Played(twin_d, same_pose, arrived, sim_d, float(np.mean(rms)) if rms else math.nan, spread, jitter)
 
 
 def timing_spread(
@@ -221,7 +204,7 @@ def timing_spread(
     return max(abs(replay_from(robot, log, state, shift, np.sort(m)) / arrived - 1) for m in moved)
 
 
-Row = tuple[str, float, float, float, float, float, float, float]
+Row = tuple[str, float, Played]
 
 
 def table(title: str, rows: Sequence[Row], tolerance: float) -> None:
@@ -229,46 +212,48 @@ def table(title: str, rows: Sequence[Row], tolerance: float) -> None:
     print(
         f"{'cell':>7} {'stored m':>9} {'with-sim m':>10} {'replay m':>9} {'arrived m':>10} {'twin m':>8} "
         f"{'twin/replay':>12} {'twin/arrived':>13} {'±1 step':>8} {'twin/with-sim':>14} {'with-sim/stored':>16} "
-        f"{'RMS rad':>8}"
+        f"{'RMS rad':>8} {'jitter ms':>10}"
     )
     within = inside = exact_n = sim_n = 0
-    for cell, stored, with_sim, same, arrived, twin_d, rms, spread in rows:
-        ratio = twin_d / same - 1 if same > 0 else math.nan
-        exact = twin_d / arrived - 1 if arrived > 0 else math.nan
-        control = with_sim / stored - 1 if stored > 0 else math.nan
-        sim = twin_d / with_sim - 1 if with_sim > 0 else math.nan
+    for cell, stored, p in rows:
+        ratio = p.twin / p.same_pose - 1 if p.same_pose > 0 else math.nan
+        exact = p.twin / p.arrived - 1 if p.arrived > 0 else math.nan
+        control = p.with_sim / stored - 1 if stored > 0 else math.nan
+        sim = p.twin / p.with_sim - 1 if p.with_sim > 0 else math.nan
         within += abs(ratio) <= tolerance
-        inside += abs(ratio) <= max(tolerance, spread)
+        inside += abs(ratio) <= max(tolerance, p.spread)
         exact_n += abs(exact) <= tolerance
         sim_n += abs(sim) <= tolerance
         print(
-            f"{cell:>7} {stored:9.3f} {with_sim:10.3f} {same:9.3f} {arrived:10.3f} {twin_d:8.3f} "
-            f"{ratio:+11.1%} {exact:+12.1%} {spread:7.1%} {sim:+13.1%} {control:+15.1%} {rms:8.3f}"
+            f"{cell:>7} {stored:9.3f} {p.with_sim:10.3f} {p.same_pose:9.3f} {p.arrived:10.3f} {p.twin:8.3f} "
+            f"{ratio:+11.1%} {exact:+12.1%} {p.spread:7.1%} {sim:+13.1%} {control:+15.1%} {p.rms:8.3f} "
+            f"{p.jitter_ms:10.1f}"
         )
     n = len(rows)
-    print(f"twin within {tolerance:.0%} of the replay at the goals' arrival times: {exact_n} of {n}")
-    print(f"twin within {tolerance:.0%} of the replay at the goals' send times: {within} of {n}")
+    print(f"twin within {tolerance:.0%} of the replay at the goals' arrival times on the twin: {exact_n} of {n}")
+    print(f"twin within {tolerance:.0%} of the replay at the play's own arrival times: {within} of {n}")
     print(f"  ... or within that replay's own ±1 step spread: {inside} of {n}")
-    print(f"twin within {tolerance:.0%} of the --with-sim replay (from rest in the start pose): {sim_n} of {n}")
+    print(f"twin within {tolerance:.0%} of the --with-sim replay (from the measured pose): {sim_n} of {n}")
 
 
 def fidelity(
     run: Path, cells: list[tuple[int, int]], stored: dict[tuple[int, int], float], world: Path | None, folder: Path
 ) -> list[Row]:
-    rows = []
+    rows: list[Row] = []
     for m, j in cells:
         name = f"{m},{j}"
         robot = choose_robot(name, run).robot
-        twin = Twin(name, run, world)
+        twin = TwinProcess(name, run, world=world)
         try:
             # a servo of some elites holds its full load for seconds (the twin shows it; the
             # default limit would stop the play after 2 s): the comparison needs the whole gait
-            twin_d, same, arrived, with_sim, rms, spread = play_on_twin(robot, twin, folder / f"{m}-{j}.rrd", RELAXED)
+            played = play_on_twin(robot, twin, folder / f"{m}-{j}.rrd", RELAXED)
         finally:
             twin.close()
-        rows.append((name, stored[(m, j)], with_sim, same, arrived, twin_d, rms, spread))
+        rows.append((name, stored[(m, j)], played))
         print(
-            f"  {name}: twin {twin_d:.3f} m, replay {same:.3f} m, arrived {arrived:.3f} m, ±1 step {spread:.1%}",
+            f"  {name}: twin {played.twin:.3f} m, with-sim {played.with_sim:.3f} m, replay {played.same_pose:.3f} m, "
+            f"arrived {played.arrived:.3f} m, ±1 step {played.spread:.1%}, jitter {played.jitter_ms:.1f} ms",
             file=sys.stderr,
         )
     return rows
@@ -299,21 +284,21 @@ def elapsed() -> Iterator[list[float]]:
 def realtime(folder: Path) -> None:
     robot = big_robot()
     path = save_robot_file(robot, folder / "big.yaml")
-    twin = Twin(str(path), None, None, camera=True)
+    twin = TwinProcess(str(path), camera=("640x480", 10.0))
     try:
-        twin.ask("status")
-        frames0 = int(twin.ask("status")[0].split("frames=")[1])
+        twin.control.status()
+        frames0 = twin.control.status()["frames"]
         with elapsed() as wall:
             # its servos hold heavy arms: a long stall is what this robot does, not a fault here
             play_on_twin(robot, twin, folder / "big.rrd", RELAXED)
-        status = dict(kv.split("=") for kv in twin.ask("status")[0].split()[1:])
+        status = twin.control.status()
     finally:
         twin.close()
-    fps = (int(status["frames"]) - frames0) / wall[0]
+    fps = (status["frames"] - frames0) / wall[0]
     print(f"\nreal time: 20 modules ({len(robot.joints)} joints), camera 640x480 at 10 fps, a {DURATION:g} s play")
     print(
-        f"  physics real-time factor {float(status['rtf']):.3f} (since the twin started), largest backlog "
-        f"{1000 * float(status['max_lag']):.1f} ms during the play; camera {fps:.1f} fps over {wall[0]:.1f} s"
+        f"  physics real-time factor {status['rtf']:.3f} (since the twin started), largest backlog "
+        f"{1000 * status['max_lag']:.1f} ms during the play; camera {fps:.1f} fps over {wall[0]:.1f} s"
     )
 
 

@@ -1,11 +1,15 @@
-"""The same play in MuJoCo: a real play's goals, on its own tick times, through the simulator.
+"""The same play in MuJoCo: a real play's goals, at the times they reached the servos, through the simulator.
 
 After a play on the bench, the robot's MuJoCo model (with the shipped servo or a calibrated
-profile) starts at rest in the start pose the bench ramped to (held for SETTLE_S first, so it
-stands on the floor as the real robot did), holds each goal the bench sent
-from the physics step it was sent in, and is read at the instants the bench read its servos
-(simulation.replay: one rollout). Per joint, the RMS difference between the simulated and
-the measured angles is the reality gap of the servo model on this gait.
+profile) starts from the pose the bench measured once its ramp had ended (the log's
+`start_angles`; the commanded start pose where a joint was not read), with the root where it
+is built, set down on the floor; it stands there for SETTLE_S holding the goals the bench
+held (the start pose), as the real robot stood after its ramp. Then it holds each goal from
+the step boundary nearest the instant it reached the servos (the log's `arrived`: the bus's
+send stamp plus the packet's time on the wire; `sent` for a bus that does not say) and is read at the
+instants the bench read its servos (simulation.replay: one rollout). Per joint, the RMS
+difference between the simulated and the measured angles is the reality gap of the servo
+model on this gait.
 """
 
 from __future__ import annotations
@@ -20,25 +24,26 @@ import numpy as np
 
 from modbot.assembly.robot_file import RobotFile
 from modbot.hardware.playback.loop import PlaybackLog
-from modbot.simulation.builder import build_model, start_pose_qpos
+from modbot.simulation.builder import build_model, lift_onto_floor, start_pose_qpos
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos, sample
 from modbot.simulation.servo import ServoParams
 
-#: How long the simulated robot holds the start pose before t = 0 (s): it is built just
-#: above the floor, and the bench's robot stood at rest there after its ramp.
+#: How long the simulated robot holds the start pose before t = 0 (s): it is set down on the
+#: floor, and the bench's robot stood at rest there after its ramp.
 SETTLE_S = 1.0
 
 
 @dataclass(frozen=True)
 class SimReplay:
     """The simulated play: joint angles (T, J) at the bench's read instants (NaN where the
-    bench read nothing), and module positions (T, n, 3) / wxyz quaternions (T, n, 4) at
-    the tick times."""
+    bench read nothing), module positions (T, n, 3) / wxyz quaternions (T, n, 4) at the
+    tick times, and the joint angles (J,) it started from (the bench's, else the start pose)."""
 
     angles: np.ndarray
     positions: np.ndarray
     quats: np.ndarray
+    start_angles: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -73,16 +78,20 @@ def replay_log(
     built = build_model(robot.phenotype(), ph, servo=servo)
     model, dt = built.model, ph.timestep
     n = len(log.times)
-    sent = log.sent if log.sent is not None else log.times
+    sent = log.arrived if log.arrived is not None else log.sent if log.sent is not None else log.times
     when = log.sampled if log.sampled is not None else np.broadcast_to(log.times[:, None], log.measured.shape)
     finite = when[np.isfinite(when)]
     end = max(float(finite.max()) if finite.size else 0.0, float(log.times.max()) if n else 0.0) + dt
     qpos0, start = start_pose_qpos(model, built.phenotype)
-    controls = goal_controls(sent, log.commanded, dt, end) if n else np.tile(start, (1, 1))
-    settle = int(round(SETTLE_S / dt))  # the robot comes to rest on the floor in its start pose first
+    controls = goal_controls(sent, log.commanded, dt, end, nearest=True) if n else np.tile(start, (1, 1))
+    qadr = [int(model.jnt_qposadr[model.actuator_trnid[a, 0]]) for a in range(model.nu)]
+    measured = log.start_angles if log.start_angles is not None else np.full(len(qadr), np.nan)
+    begin = np.where(np.isfinite(measured), measured, controls[0])  # where the bench's joints were
+    qpos0[qadr] = begin
+    qpos0 = lift_onto_floor(model, qpos0)
+    settle = int(round(SETTLE_S / dt))  # the robot comes to rest on the floor, holding the start pose
     held = np.tile(controls[0], (settle, 1))
     qpos = rollout_qpos([model], initial_state(model, qpos0, controls[0]), np.vstack([held, controls]))[0][settle:]
-    qadr = [int(model.jnt_qposadr[model.actuator_trnid[a, 0]]) for a in range(model.nu)]
     angles = np.full(log.measured.shape, np.nan)
     for j, adr in enumerate(qadr):
         ok = np.isfinite(when[:, j])
@@ -96,7 +105,7 @@ def replay_log(
         data.qpos[:] = qpos[min(int(round(t / dt)), qpos.shape[0] - 1)]
         mujoco.mj_kinematics(model, data)
         positions[k], quats[k] = data.xpos[bodies], data.xquat[bodies]
-    return SimReplay(angles, positions, quats)
+    return SimReplay(angles, positions, quats, begin)
 
 
 def sim_vs_real(log: PlaybackLog, replay: SimReplay, ids: Sequence[int]) -> tuple[JointGap, ...]:

@@ -187,6 +187,12 @@ class ServoBus(abc.ABC):
         every servo answers from the same instant)."""
         return np.full(len(joints), started, dtype=float)
 
+    def goals_reached(self) -> float | None:
+        """When the goals of the last `write_goals` had reached the servos, on the bus's clock
+        (None: not known, and the playback takes the instant `write_goals` returned). A
+        simulation's goals act from its next step; a serial bus's once the packet is on the wire."""
+        return None
+
     def cap_speed(self, rad_s: float | None) -> None:  # noqa: B027 - optional hook, no-op by default
         """Limit every joint's speed in the servo itself (None: the configured limit again)."""
 

@@ -234,6 +234,28 @@ def start_pose_qpos(model: mujoco.MjModel, phenotype: Phenotype) -> tuple[np.nda
     return qpos, start
 
 
+def lift_onto_floor(model: mujoco.MjModel, qpos: np.ndarray, clearance: float = 0.001) -> np.ndarray:
+    """`qpos` with the free root raised or lowered so that the robot's lowest box corner is
+    `clearance` m above the floor (z = 0): set down on the floor as a person would put it.
+    A model without a free root is returned as it is."""
+    out = np.array(qpos, dtype=float)
+    if model.njnt == 0 or model.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE:
+        return out
+    data = mujoco.MjData(model)
+    data.qpos[:] = out
+    mujoco.mj_kinematics(model, data)
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+    low = np.inf
+    for g in range(model.ngeom):
+        if model.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX or model.geom_bodyid[g] == 0:
+            continue
+        corners = (signs * model.geom_size[g]) @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g]
+        low = min(low, float(corners[:, 2].min()))
+    if np.isfinite(low):
+        out[2] += clearance - low
+    return out
+
+
 def to_mjcf(phenotype: Phenotype, physics: PhysicsSettings | None = None) -> str:
     """MJCF text of the robot, loadable by MuJoCo's own viewer (python -m mujoco.viewer),
     with a keyframe of the start pose (START_KEY)."""

@@ -2,7 +2,8 @@
 
 A real play's log has goals written at measured times and angles read at other measured
 times. To compare a simulation with it, the simulation holds each goal from the physics
-step it was sent in (zero-order hold on the step grid, like the evaluation's controls), runs
+step it was sent in, or from the step boundary nearest its arrival (zero-order hold on the
+step grid, like the evaluation's controls), runs
 all steps in one `mujoco.rollout` (several models at once when they share one size, e.g. a
 fit's perturbed parameters) and reads the joint angles at the log's times by linear
 interpolation between steps.
@@ -19,11 +20,16 @@ from mujoco import rollout
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
-def goal_controls(send_times: np.ndarray, goals: np.ndarray, timestep: float, duration: float) -> np.ndarray:
+def goal_controls(
+    send_times: np.ndarray, goals: np.ndarray, timestep: float, duration: float, *, nearest: bool = False
+) -> np.ndarray:
     """(nstep, nu) controls: step k holds the last goal sent at or before k·timestep (the
-    first goal before it was sent: the pose the play started from)."""
+    first goal before it was sent: the pose the play started from). `nearest`: the last
+    goal sent before the middle of step k, i.e. each goal acts from the step boundary
+    nearest the time it arrived (a servo acts on a goal when it arrives, not on a grid: the
+    nearest boundary is the unbiased quantisation, within half a step)."""
     nstep = max(1, int(np.ceil(duration / timestep)))
-    starts = np.arange(nstep) * timestep
+    starts = np.arange(nstep) * timestep + (timestep / 2 if nearest else 0.0)
     index = np.searchsorted(np.asarray(send_times, dtype=float), starts + 1e-12, side="right") - 1
     return np.asarray(goals, dtype=float).reshape(len(send_times), -1)[np.clip(index, 0, None)]
 

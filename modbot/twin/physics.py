@@ -32,6 +32,7 @@ from collections.abc import Callable, Iterator
 import mujoco
 import numpy as np
 
+from modbot.simulation.builder import lift_onto_floor
 from modbot.simulation.replay import initial_state
 from modbot.twin.model import TwinModel
 from modbot.twin.world import World
@@ -135,12 +136,25 @@ class Twin:
 
     @contextlib.contextmanager
     def held(self) -> Iterator[None]:
-        """One instant for every servo: the step in progress is finished (as for one write),
-        then the physics waits until the block ends, so that what every servo is written in
-        it (one SYNC_WRITE's goals, which reach all servos at once on a real bus) acts from
-        the same step, however long the emulator takes to hand the packet to each servo."""
+        """One instant for every servo, now: the physics waits until the block ends, so that
+        what every servo is written in it (one SYNC_WRITE's goals, which reach all servos at
+        once on a real bus) acts from the same step, however long the emulator takes to hand
+        the packet to each servo.
+
+        That step starts now: the physics is stepped to the step boundary nearest the clock
+        and the step grid is moved (by at most half a step) to put that boundary at the
+        present instant. A real servo acts on a goal when it arrives, not on a 5 ms grid of
+        its own; so the goals of a play act from the instant they reached the bus (within a
+        fraction of a step, the emulator's own delay) whatever the phase of the host's ticks
+        against the physics, and a replay of the play's log that holds each goal from the
+        step nearest its arrival does what the twin did."""
         with self.lock:
-            self.advance(through=True)
+            if not self._held:
+                now = self.clock()
+                x = (now - self._origin) / self.timestep
+                for _ in range(max(0, int(math.floor(x + 0.5)) - self.steps)):
+                    self._step()
+                self._origin = now - self.steps * self.timestep
             self._held += 1
             try:
                 yield
@@ -245,20 +259,7 @@ class Twin:
             state = initial_state(self.model, b.start_qpos, b.start_ctrl)
             mujoco.mj_setState(self.model, self.data, state, _STATE)
             self.data.time = self.time
-            mujoco.mj_kinematics(self.model, self.data)
-            q[2] += 0.001 - _lowest_point(self.model, self.data) if self.model.jnt_type[0] == 0 else 0.0
+            q[:] = lift_onto_floor(self.model, q)
             self.data.qvel[:] = 0.0
             mujoco.mj_forward(self.model, self.data)
             self.setpoint = q[b.qpos_adr].copy()
-
-
-def _lowest_point(model: mujoco.MjModel, data: mujoco.MjData) -> float:
-    """Lowest z of every box geom of the robot (the floor plane excluded)."""
-    low = math.inf
-    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
-    for g in range(model.ngeom):
-        if model.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX or model.geom_bodyid[g] == 0:
-            continue
-        corners = (signs * model.geom_size[g]) @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g]
-        low = min(low, float(corners[:, 2].min()))
-    return 0.0 if low == math.inf else low

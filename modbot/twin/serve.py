@@ -34,6 +34,9 @@ from modbot.twin.truth import write_truth
 from modbot.twin.world import World
 from modbot.userfiles import check_output_path
 
+#: How often the twin's threads hand the interpreter over (s; Python's default is 5 ms).
+SWITCH_INTERVAL_S = 0.0002
+
 
 @dataclass(frozen=True)
 class TwinSettings:
@@ -112,6 +115,10 @@ def serve_twin(robot: RobotFile, emulator: EmulatorSettings, settings: TwinSetti
             rows = list(twin.truth)
         return str(write_truth(settings.truth, rows))
 
+    # the bus thread must hear a packet at once, as a servo does: the interpreter is handed over
+    # every 0.2 ms instead of every 5 ms (a physics step), so the physics or camera thread
+    # holding it delays a goal by a fraction of a step, not by a step
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
     done = threading.Event()
     old = signal.signal(signal.SIGTERM, lambda *_: done.set())
     physics = PhysicsThread(twin).start()

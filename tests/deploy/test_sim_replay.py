@@ -1,7 +1,9 @@
 """Sim vs real (issue 12 item 2): a play's goals replayed in MuJoCo on the play's own tick
 times. A MuJoCo play replayed through the same servo comes back to within a fraction of a
-tick, another servo does not; on an emulated bench, `play_on_hardware(with_sim=True)`
-writes the tracking JSON and one recording with the real/ and sim/ trees on one timeline."""
+tick, another servo does not; the replay starts from the pose the bench measured after its
+ramp and holds each goal from when it reached the bus (issue 20); on an emulated bench,
+`play_on_hardware(with_sim=True)` writes the tracking JSON and one recording with the real/
+and sim/ trees on one timeline, and its log says when the goals reached the bus."""
 
 from __future__ import annotations
 
@@ -41,6 +43,28 @@ def test_a_mujoco_play_replays_onto_itself_and_not_onto_another_servo(robot: Rob
     assert min(g.rms for g in other) > 5 * max(g.rms for g in same)
 
 
+def test_the_replay_starts_from_the_measured_pose_and_holds_goals_from_their_arrival(
+    robot: RobotFile, tmp_path: Path
+) -> None:
+    played = play_in_simulation(robot, 2.0, tmp_path / "sim.rrd", rate_hz=50.0, ramp_speed=1.0).log
+    assert played.start_angles is not None and played.arrived is not None
+    assert played.start_angles == pytest.approx(played.commanded[0], abs=0.02)  # the ramp ended there
+    bent = played.start_angles + np.array([0.4, -0.3, 0.2])
+    replay = replay_log(robot, dataclasses.replace(played, start_angles=bent))
+    assert np.array_equal(replay.start_angles, bent)
+    unread = dataclasses.replace(played, start_angles=np.array([np.nan, 0.1, np.nan]))
+    assert replay_log(robot, unread).start_angles == pytest.approx(
+        [played.commanded[0][0], 0.1, played.commanded[0][2]]
+    )
+    # goals that reached the servos 0.1 s after they were sent move the joints 0.1 s later
+    base = replay_log(robot, played)
+    late = replay_log(robot, dataclasses.replace(played, arrived=played.arrived + 0.1))
+    k = 5  # 0.1 s at 50 Hz
+    shifted = np.abs(late.angles[2 * k :, 0] - base.angles[k:-k, 0]).max()
+    unshifted = np.abs(late.angles[2 * k :, 0] - base.angles[2 * k :, 0]).max()
+    assert shifted < 0.2 * unshifted, (shifted, unshifted)
+
+
 def _rows(path: Path) -> tuple[dict[str, int], dict[str, set[str]]]:
     rows: dict[str, int] = {}
     timelines: dict[str, set[str]] = {}
@@ -72,6 +96,11 @@ def test_a_bench_play_with_sim_has_tracking_json_and_both_trees_on_one_timeline(
     lags = [t.lag for t in outcome.tracking]
     assert None not in lags and lags[2] - lags[0] == pytest.approx(0.1, abs=0.02)  # type: ignore[operator]
     assert all(g.samples == ticks and np.isfinite(g.rms) for g in outcome.sim_gap)
+    # the goals reached the servos when their SYNC_WRITE was written plus its 17 bytes at 1 Mbps
+    log, wire = outcome.log, (8 + 3 * 3) * 10 / 1e6
+    assert log.arrived is not None and log.sent is not None and log.start_angles is not None
+    assert np.all(log.arrived - wire >= log.times - 1e-9) and np.all(log.arrived - wire <= log.sent + 1e-9)
+    assert log.start_angles == pytest.approx(log.commanded[0], abs=0.05)  # read once the ramp had ended
     # the JSON next to the recording says the same
     assert outcome.tracking_file == tracking_path(recording) == tmp_path / "real.tracking.json"
     doc = json.loads(outcome.tracking_file.read_text())

@@ -226,6 +226,12 @@ class DynamixelBus(ServoBus):
         for model, values in groups.values():
             self.link.sync_write(model, "goal_position", values)
 
+    def goals_reached(self) -> float:
+        """When the last goals had reached the servos: the instant their (last) SYNC_WRITE was
+        written plus its packet's time on the wire at the bus's baud rate, on the bus's clock."""
+        link = self.link
+        return self.clock() - link.written_ago() + link.wire_s
+
     def read_state(self) -> JointState:
         """Position, load, voltage and temperature of every servo, in one block per servo."""
         return self.read_joints(range(self.n_joints))

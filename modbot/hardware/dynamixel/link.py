@@ -155,6 +155,17 @@ class _PortHandler(sdk.PortHandler):
         return False
 
 
+#: Bits one byte takes on the wire (8N1: start, 8 data, stop).
+BITS_PER_BYTE = 10
+
+
+def sync_write_bytes(protocol: int, servos: int, size: int) -> int:
+    """Length of a SYNC_WRITE packet of `size` bytes to each of `servos` servos (e-Manual):
+    1.0: FF FF ID LEN INST ADDR SIZE (ID data)... SUM; 2.0: FF FF FD 00 ID LEN(2) INST
+    ADDR(2) SIZE(2) (ID data)... CRC(2)."""
+    return (8 if protocol == 1 else 14) + servos * (1 + size)
+
+
 def _le_bytes(value: int, size: int) -> list[int]:
     return [(value >> (8 * i)) & 0xFF for i in range(size)]
 
@@ -199,6 +210,10 @@ class DynamixelLink:
         )
         self._packet = sdk.PacketHandler(float(protocol))
         self._sent_at = float("nan")
+        #: when the last SYNC_WRITE was handed to the port (link clock) and how long its packet
+        #: takes on the wire (s): the servos act on it at about their sum
+        self.written_at = float("nan")
+        self.wire_s = 0.0
 
     def _now(self) -> float:
         return (self._clock or time.monotonic)()
@@ -207,6 +222,10 @@ class DynamixelLink:
         """Seconds since the instruction of the last try was sent (the try that answered, after
         a successful transfer): when a read servo sampled, on the link's clock."""
         return self._now() - self._sent_at
+
+    def written_ago(self) -> float:
+        """Seconds since the last SYNC_WRITE was handed to the port, on the link's clock."""
+        return self._now() - self.written_at
 
     def at_baudrate(self, baudrate: int) -> DynamixelLink:
         """A closed link like this one at another baud rate (same port, protocol and timing)."""
@@ -428,9 +447,11 @@ class DynamixelLink:
             group.addParam(servo_id, _le_bytes(int(value), size))
 
         def call() -> tuple[None, int, int]:
+            self.written_at = self._now()  # the packet is built in microseconds and written at once
             return None, group.txPacket(), 0
 
         self._transfer("sync write", "broadcast", field, call, model)
+        self.wire_s = sync_write_bytes(self.protocol, len(values), size) * BITS_PER_BYTE / self.baudrate
 
     def sync_read(self, model: ServoModel, first: str, last: str, ids: Iterable[int]) -> dict[int, list[int]]:
         """Protocol 2.0 SYNC_READ of fields first..last from many servos: {id: raw bytes}.

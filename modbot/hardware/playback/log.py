@@ -22,7 +22,11 @@ class PlaybackLog:
     wave started at which each tick's goals had been written; sampled: (T, J) when each
     measured angle was sampled (stamped by the bus when it knows, e.g. a Dynamixel bus with
     the try that answered; else its estimate, `ServoBus.sample_times`), NaN where not read.
-    The tracking and the sim-vs-real comparison use these two.
+    The tracking and the sim-vs-real comparison use these two. arrived: (T,) s since the wave
+    started at which each tick's goals had reached the servos, as the bus knows it (a
+    Dynamixel bus: the instant its SYNC_WRITE was written plus the packet's time on the wire
+    at the bus's baud rate; else `sent`). start_angles: (J,) rad, the joint angles read once
+    the ramp had ended, just before the wave started (NaN where that read failed).
     """
 
     times: np.ndarray
@@ -40,6 +44,8 @@ class PlaybackLog:
     reads_per_tick: int = 0
     sent: np.ndarray | None = None
     sampled: np.ndarray | None = None
+    arrived: np.ndarray | None = None
+    start_angles: np.ndarray | None = None
 
 
 @dataclass
@@ -53,11 +59,14 @@ class LogRows:
     failed: list[bool] = field(default_factory=list)
     sent: list[float] = field(default_factory=list)
     sampled: list[np.ndarray] = field(default_factory=list)
+    arrived: list[float] = field(default_factory=list)
+    start_angles: np.ndarray | None = None
 
-    def tick(self, t: float, sent: float, commanded: np.ndarray) -> None:
+    def tick(self, t: float, sent: float, commanded: np.ndarray, arrived: float | None = None) -> None:
         """A tick's goals went out (its read-back follows: `read` or `gap`)."""
         self.times.append(t)
         self.sent.append(sent)
+        self.arrived.append(sent if arrived is None else arrived)
         self.commanded.append(commanded)
 
     def read(self, state: JointState, when: np.ndarray) -> None:
@@ -95,4 +104,6 @@ class LogRows:
             reads_per_tick=reads_per_tick,
             sent=np.asarray(self.sent, dtype=float),
             sampled=stack(self.sampled),
+            arrived=np.asarray(self.arrived, dtype=float),
+            start_angles=self.start_angles,
         )

@@ -264,10 +264,19 @@ class ControlLoop:
 
     def _begin_wave(self) -> None:
         assert self._schedule is not None
+        self._rows.start_angles = self._start_angles()
         self.phase = "wave"
         self._schedule.max_lag = self.options.max_lag
         self._schedule.rebase()
         self._t0 = self._schedule.at
+
+    def _start_angles(self) -> np.ndarray:
+        """The joint angles the wave starts from (the robot holds the ramp's end): read once,
+        before the wave's clock starts (NaN if that read fails: the wave goes on)."""
+        try:
+            return np.asarray(self.bus.read_state().position, dtype=float)
+        except CommError:
+            return np.full(self.bus.n_joints, np.nan)
 
     def _wave_tick(self, t: float, period: float) -> bool:
         assert self._schedule is not None
@@ -281,13 +290,14 @@ class ControlLoop:
         commanded = bus.write_goals(self.controller.setpoints(t))  # clamps, once
         self._last_goal = commanded
         written = schedule.now() - self._t0 - t
+        reached = bus.goals_reached()
         # a loop can catch up a hiccup, not a bus slower than its period
         skipped = schedule.next(catch_up=len(self._work) < 3 or min(self._work) < period)
         self._guard.skipped += skipped
         self._k += 1 + skipped
         joints = [(self._rotation + i) % n for i in range(self.reads_per_tick)]
         self._rotation = (self._rotation + self.reads_per_tick) % n
-        self._rows.tick(t, t + written, commanded)
+        self._rows.tick(t, t + written, commanded, None if reached is None else reached - self._t0)
         self._guard.tick(t)
         read_from = schedule.now()
         try:
