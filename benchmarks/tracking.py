@@ -32,8 +32,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import socket
-import subprocess
 import sys
 import tempfile
 import time
@@ -85,36 +83,6 @@ def one(path_name: str, fps: float, tilt: float, light: float, seconds: float, f
     }
 
 
-class TwinCamera:
-    """A `modbot emulator --robot CELL --run RUN --camera 0 --truth FILE` subprocess and its control channel."""
-
-    def __init__(self, cell: str, run: Path, truth: Path, size: str, fps: float) -> None:
-        cmd = [sys.executable, "-m", "modbot", "emulator", "--robot", cell, "--run", str(run), "--latency-ms", "1"]
-        cmd += ["--camera", "0", "--camera-size", size, "--camera-fps", f"{fps:g}", "--truth", str(truth)]
-        env = {**os.environ, "PYTHONUNBUFFERED": "1", "RERUN_ANALYTICS": "off"}
-        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
-        assert self.proc.stdout is not None
-        self.port = self.proc.stdout.readline().strip()
-        host, port = self.proc.stdout.readline().strip().removeprefix("control ").rsplit(":", 1)
-        self.url = self.proc.stdout.readline().strip().removeprefix("camera ")
-        self._sock = socket.create_connection((host, int(port)), timeout=60)
-        self._f = self._sock.makefile("rw")
-
-    def ask(self, command: str) -> list[str]:
-        """The reply lines of one control command (`goals` has a second line)."""
-        self._f.write(command + "\n")
-        self._f.flush()
-        first = self._f.readline().strip()
-        if not first.startswith("ok"):
-            raise RuntimeError(f"twin: {command}: {first}")
-        return [first, self._f.readline().strip()] if command.startswith("goals") else [first]
-
-    def close(self) -> None:
-        self._sock.close()
-        self.proc.terminate()
-        self.proc.wait(timeout=60)
-
-
 def read_truth(path: Path) -> np.ndarray:
     """The truth file's rows t, x, y, z, yaw."""
     return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
@@ -141,6 +109,7 @@ def camera_lag(track: Track, truth: np.ndarray, shift: float, window: tuple[floa
 
 def twin_play(run: Path, cell: str, folder: Path, size: str, fps: float) -> dict[str, float]:
     """One play with --camera on the twin, against its truth file."""
+    from _twin import TwinProcess
     from twin_fidelity import RELAXED, REPLY_MS, gait_start
 
     from modbot.deploy.camera import PlayCamera
@@ -150,7 +119,7 @@ def twin_play(run: Path, cell: str, folder: Path, size: str, fps: float) -> dict
 
     robot = choose_robot(cell, run).robot
     truth_file = folder / "truth.csv"
-    twin = TwinCamera(cell, run, truth_file, size, fps)
+    twin = TwinProcess(cell, run, camera=(size, fps), truth=truth_file)
     try:
         servos = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
         config = parse_hardware_config(
@@ -158,14 +127,14 @@ def twin_play(run: Path, cell: str, folder: Path, size: str, fps: float) -> dict
              "limits": RELAXED, "servos": servos},
             "benchmark",
         )  # fmt: skip
-        frames0 = int(twin.ask("status")[0].split("frames=")[1])
+        frames0 = twin.control.status()["frames"]
         camera = PlayCamera(twin.url, marker_mm=60.0)
         began = time.monotonic()
         outcome = play_on_hardware(robot, twin.port, config, 22.0, folder / "play.rrd", camera=camera)
         wall = time.monotonic() - began
-        rendered = int(twin.ask("status")[0].split("frames=")[1]) - frames0
-        shift, _ = gait_start(twin, outcome.log)  # type: ignore[arg-type]
-        twin.ask("save")
+        rendered = twin.control.status()["frames"] - frames0
+        shift, _ = gait_start(twin, outcome.log)
+        twin.control.command("save")
     finally:
         twin.close()
     seen = outcome.camera

@@ -7,26 +7,30 @@ played on the twin exactly as `modbot play CELL --run RUN --port TWIN --duration
 root's XY distance over the fitness window (2..22 s after the gait starts) is taken
 
 * from the twin's truth (the `truth` command of its control channel; the gait starts where
-  the wave's goals reached the twin: `goals`, their median offset from the log's send times),
-* from MuJoCo's replay of the play's own goal log started from the twin's own full state at
-  the gait's start (`state`; the search's model and servo, each goal held from the step it
-  was sent in): "replay",
-* from the `--with-sim` replay of the same log (started at rest in the start pose after a
-  1 s settle, as `modbot play --with-sim` simulates it): "with-sim",
+  the wave's goals reached the twin: `goals`, their median offset from the times the log
+  says they reached the bus): "twin",
+* from the `--with-sim` replay of the play's own log, exactly as `modbot play --with-sim`
+  simulates it (from the joint angles read after the ramp, the root set down on the floor
+  as built; each goal from the step nearest the time the log says it reached the bus: its
+  send stamp plus its packet's wire time): "with-sim", the issue's criterion,
+* from MuJoCo's replay of the same goals started from the twin's own full state at the
+  gait's start (`state`): at the log's arrival times ("replay") and at the times the goals
+  reached the twin ("arrived": what the twin itself adds),
 * and the run's stored fitness (the evaluation: a new setpoint every 5 ms physics step).
 
-twin/replay - 1 is what the twin adds; replay/stored - 1 is the control path (50 Hz goals
-over a bus, the ramp, the pose the robot starts from), which the twin does not cause. The
-same table follows with a world file (default sim_models/worlds/perturbed.yaml), with the
-mean per-joint sim-vs-real RMS that `--with-sim` reports. Last, real time: a 20-module
-robot on the twin with the camera at 640x480 and 10 fps while a play runs: the achieved
-real-time factor of the physics, its largest backlog, and the camera's frame rate.
-
-The gait's own sensitivity to timing is measured beside it ("±1 step"): how much the replay at
-the arrival times changes when its goals act one physics step earlier or later.
+with-sim/stored - 1 is the control path (50 Hz goals over a bus, the ramp, the pose the
+robot starts from), which the twin does not cause. "jitter" is the spread (5..95 %) of the
+twin's arrival times about the log's (the step grid alone makes it up to 5 ms; more is the
+loaded machine's scheduling of the host and the twin), and "±1 step" the gait's own
+sensitivity: how much the arrived replay changes when its goals act one physics step
+earlier or later. The same table follows with a world file (default
+sim_models/worlds/perturbed.yaml), with the mean per-joint sim-vs-real RMS that `--with-sim`
+reports. Last, real time: a 20-module robot on the twin with the camera at 640x480 and 10
+fps while a play runs: the achieved real-time factor of the physics, its largest backlog,
+and the camera's frame rate.
 
     python benchmarks/twin_fidelity.py [--run DIR] [--elites 10] [--world FILE]
-        [--skip-plain] [--skip-world] [--skip-realtime]
+        [--skip-plain] [--skip-world] [--skip-realtime] [--nice -10]
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import os
 import subprocess
 import sys
 import tempfile
@@ -97,7 +102,8 @@ def replay_from(
     """Root distance over the window of MuJoCo's replay of the goals the twin received (the
     log's, in the servos' ticks), on the search's model and servo, started from the twin's
     exact state `shift` s before the gait started (negative: after), each goal held from
-    the step it was sent in (at `arrivals` instead: the times it reached the twin)."""
+    the step nearest the time the log says it reached the bus (at `arrivals` instead: the
+    times it reached the twin)."""
     ph = default_physics()
     model = build_model(robot.phenotype(), ph).model
     dt = ph.timestep
@@ -312,7 +318,19 @@ def main() -> int:
     parser.add_argument("--skip-realtime", action="store_true")
     parser.add_argument("--skip-world", action="store_true", help="no table with the world file")
     parser.add_argument("--skip-plain", action="store_true", help="no table without a world file")
+    parser.add_argument(
+        "--nice",
+        type=int,
+        default=0,
+        help="change this process's niceness (and so the twins' it starts) by N first: -10 (needs the "
+        "privilege) lets the host and the twin keep their timing on a machine others load (default 0)",
+    )
     args = parser.parse_args()
+    if args.nice:
+        try:
+            print(f"niceness {os.nice(args.nice)} (the host and the twins)")
+        except OSError as exc:
+            print(f"niceness unchanged ({exc.strerror})")
     with tempfile.TemporaryDirectory(prefix="twin-fidelity-") as tmp:
         folder = Path(tmp)
         run = args.run or make_run(Path("twin-fidelity-run").resolve())

@@ -141,20 +141,15 @@ class Twin:
         once on a real bus) acts from the same step, however long the emulator takes to hand
         the packet to each servo.
 
-        That step starts now: the physics is stepped to the step boundary nearest the clock
-        and the step grid is moved (by at most half a step) to put that boundary at the
-        present instant. A real servo acts on a goal when it arrives, not on a 5 ms grid of
-        its own; so the goals of a play act from the instant they reached the bus (within a
-        fraction of a step, the emulator's own delay) whatever the phase of the host's ticks
-        against the physics, and a replay of the play's log that holds each goal from the
-        step nearest its arrival does what the twin did."""
+        That step starts at the step boundary nearest the clock (the physics is stepped up
+        to it): a real servo acts on a goal when it arrives, and the nearest boundary is the
+        unbiased quantisation of that instant on the physics' 5 ms grid (within half a step,
+        either way), the one `--with-sim`'s replay makes of the times the play's log knows."""
         with self.lock:
             if not self._held:
-                now = self.clock()
-                x = (now - self._origin) / self.timestep
+                x = (self.clock() - self._origin) / self.timestep
                 for _ in range(max(0, int(math.floor(x + 0.5)) - self.steps)):
                     self._step()
-                self._origin = now - self.steps * self.timestep
             self._held += 1
             try:
                 yield
