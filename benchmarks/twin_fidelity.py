@@ -60,6 +60,7 @@ from modbot.genome.tree import Genome, ModuleNode, rect, servo
 from modbot.hardware.channels import ServoChannel, TickConverter
 from modbot.hardware.control_tables import get_model
 from modbot.hardware.dynamixel.config import parse_hardware_config
+from modbot.hardware.errors import CommError
 from modbot.hardware.playback.loop import PlaybackLog
 from modbot.simulation.builder import build_model
 from modbot.simulation.physics import default_physics
@@ -75,6 +76,9 @@ RELAXED = {"max_load_s": 3600.0}
 #: How long the host waits for a reply: the twin is another process on a busy machine.
 REPLY_MS = 150.0
 WINDOW = (2.0, 22.0)
+#: Plays of one elite tried before the benchmark gives up (a loaded machine can stall the
+#: twin past the reply window during the set-up; the play then stops before anything moves).
+TRIES = 3
 
 
 def make_run(out: Path) -> Path:
@@ -249,13 +253,19 @@ def fidelity(
     for m, j in cells:
         name = f"{m},{j}"
         robot = choose_robot(name, run).robot
-        twin = TwinProcess(name, run, world=world)
-        try:
-            # a servo of some elites holds its full load for seconds (the twin shows it; the
-            # default limit would stop the play after 2 s): the comparison needs the whole gait
-            played = play_on_twin(robot, twin, folder / f"{m}-{j}.rrd", RELAXED)
-        finally:
-            twin.close()
+        for attempt in range(TRIES):
+            twin = TwinProcess(name, run, world=world)
+            try:
+                # a servo of some elites holds its full load for seconds (the twin shows it; the
+                # default limit would stop the play after 2 s): the comparison needs the whole gait
+                played = play_on_twin(robot, twin, folder / f"{m}-{j}.rrd", RELAXED)
+                break
+            except CommError as exc:  # a loaded machine stalled the twin past the reply window
+                if attempt == TRIES - 1:
+                    raise
+                print(f"  {name}: {exc}; again on a new twin", file=sys.stderr)
+            finally:
+                twin.close()
         rows.append((name, stored[(m, j)], played))
         print(
             f"  {name}: twin {played.twin:.3f} m, with-sim {played.with_sim:.3f} m, replay {played.same_pose:.3f} m, "

@@ -3,8 +3,10 @@
 After a play on the bench, the robot's MuJoCo model (with the shipped servo or a calibrated
 profile) starts from the pose the bench measured once its ramp had ended (the log's
 `start_angles`; the commanded start pose where a joint was not read), with the root where it
-is built, set down on the floor; it stands there for SETTLE_S holding the goals the bench
-held (the start pose), as the real robot stood after its ramp. Then it holds each goal from
+is built (just above the floor); it comes to rest there for SETTLE_S holding the goals the
+bench held (the start pose), as the real robot stood after its ramp. (Setting it down with
+its lowest corner on the floor instead made one of the benchmark's elites come to rest
+tipped the other way, a third of the distance: the built height is the evaluation's.) Then it holds each goal from
 the step boundary nearest the instant it reached the servos (the log's `arrived`: the bus's
 send stamp plus the packet's time on the wire; `sent` for a bus that does not say) and is read at the
 instants the bench read its servos (simulation.replay: one rollout). Per joint, the RMS
@@ -24,13 +26,13 @@ import numpy as np
 
 from modbot.assembly.robot_file import RobotFile
 from modbot.hardware.playback.loop import PlaybackLog
-from modbot.simulation.builder import build_model, lift_onto_floor, start_pose_qpos
+from modbot.simulation.builder import build_model, start_pose_qpos
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos, sample
 from modbot.simulation.servo import ServoParams
 
-#: How long the simulated robot holds the start pose before t = 0 (s): it is set down on the
-#: floor, and the bench's robot stood at rest there after its ramp.
+#: How long the simulated robot holds the start pose before t = 0 (s): it is built just
+#: above the floor, and the bench's robot stood at rest there after its ramp.
 SETTLE_S = 1.0
 
 
@@ -88,7 +90,6 @@ def replay_log(
     measured = log.start_angles if log.start_angles is not None else np.full(len(qadr), np.nan)
     begin = np.where(np.isfinite(measured), measured, controls[0])  # where the bench's joints were
     qpos0[qadr] = begin
-    qpos0 = lift_onto_floor(model, qpos0)
     settle = int(round(SETTLE_S / dt))  # the robot comes to rest on the floor, holding the start pose
     held = np.tile(controls[0], (settle, 1))
     qpos = rollout_qpos([model], initial_state(model, qpos0, controls[0]), np.vstack([held, controls]))[0][settle:]

@@ -100,7 +100,9 @@ def test_a_bench_play_with_sim_has_tracking_json_and_both_trees_on_one_timeline(
     log, wire = outcome.log, (8 + 3 * 3) * 10 / 1e6
     assert log.arrived is not None and log.sent is not None and log.start_angles is not None
     assert np.all(log.arrived - wire >= log.times - 1e-9) and np.all(log.arrived - wire <= log.sent + 1e-9)
-    assert log.start_angles == pytest.approx(log.commanded[0], abs=0.05)  # read once the ramp had ended
+    # read once the ramp had ended: the servo with 0.1 s of dead time is still on its way there
+    assert log.start_angles[:2] == pytest.approx(log.commanded[0][:2], abs=0.05)
+    assert abs(log.start_angles[2] - log.commanded[0][2]) > 0.05
     # the JSON next to the recording says the same
     assert outcome.tracking_file == tracking_path(recording) == tmp_path / "real.tracking.json"
     doc = json.loads(outcome.tracking_file.read_text())
