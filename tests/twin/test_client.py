@@ -11,10 +11,10 @@ import pytest
 from helpers import FakeClock
 from modbot.assembly.robot_file import robot_from_genome
 from modbot.genome.tree import Genome, rect, servo
+from modbot.simulation.world import World
 from modbot.twin.build import TwinBench, build_twin
 from modbot.twin.client import TwinControl, TwinControlError, parse_address
 from modbot.twin.control import ControlServer
-from modbot.twin.world import World
 
 
 @pytest.fixture
