@@ -14,7 +14,6 @@ and carry it back. On a bench the tune then waits:
 from __future__ import annotations
 
 import math
-import socket
 from collections.abc import Callable
 from pathlib import Path
 from typing import Protocol
@@ -22,6 +21,7 @@ from typing import Protocol
 import numpy as np
 
 from modbot.errors import HardwareError, ModbotError
+from modbot.twin.client import TwinControl, TwinControlError, parse_address
 
 #: Radius (m) of the start area around the first trial's start position.
 START_RADIUS_M = 0.05
@@ -61,20 +61,20 @@ class TwinReset:
     """Sends `reset` on the bench twin's control channel (HOST:PORT, printed by the twin)."""
 
     def __init__(self, address: str, timeout_s: float = 5.0) -> None:
-        host, _, port = address.rpartition(":")
-        if not host or not port.isdigit() or not 0 < int(port) < 65536:
-            raise ModbotError(f"--twin-control takes HOST:PORT (the twin's 'control' line), not {address[:60]!r}")
-        self.host, self.port, self.timeout_s = host, int(port), timeout_s
+        try:
+            self.host, self.port = parse_address(address)
+        except TwinControlError:
+            raise ModbotError(
+                f"--twin-control takes HOST:PORT (the twin's 'control' line), not {address[:60]!r}"
+            ) from None
+        self.timeout_s = timeout_s
 
     def wait(self, k: int) -> None:
         try:
-            with socket.create_connection((self.host, self.port), timeout=self.timeout_s) as conn:
-                conn.sendall(b"reset\n")
-                reply = conn.makefile("r").readline().strip()
-        except OSError as exc:
-            raise HardwareError(f"the twin's control channel {self.host}:{self.port}: {exc}") from None
-        if reply != "ok":
-            raise HardwareError(f"the twin's control channel answered {reply[:80]!r} to reset")
+            with TwinControl.connect(f"{self.host}:{self.port}", timeout=self.timeout_s) as twin:
+                twin.reset()
+        except TwinControlError as exc:
+            raise HardwareError(str(exc)) from None
 
 
 class TrackerStart:
