@@ -185,13 +185,17 @@ def run_campaign(jobs: list[Job], evaluator: Evaluator, k: int, progress: bool) 
     print(f"{len(jobs)} runs, up to {k} at once on {evaluator.description}", file=sys.stderr)
     display = CampaignDisplay(jobs, progress, k)
 
+    from modbot.search.evaluators import WorkerLostError
     from modbot.simulation import interrupts
 
     old = signal.signal(signal.SIGTERM, interrupts.interrupt)
+    kept = "every committed generation is kept. Continue with the same command"
     try:
         run_jobs(jobs, evaluator, k, display)
     except KeyboardInterrupt:
-        raise Interrupted("interrupted; every committed generation is kept. Continue with the same command") from None
+        raise Interrupted(f"interrupted; {kept}") from None
+    except WorkerLostError as exc:
+        raise WorkerLostError(f"{exc}; {kept}") from None
     finally:
         display.close()
         signal.signal(signal.SIGTERM, old)

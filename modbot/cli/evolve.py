@@ -203,20 +203,27 @@ def run_with_signals(
         if also is not None:
             also(p)
 
+    from modbot.search.evaluators import WorkerLostError
+
     try:
         return run.run(evaluator, _both, on_evaluation=bar.evaluation)
     except KeyboardInterrupt:
-        done = (
-            "before its first generation was committed"
-            if run.gen <= 0
-            else f"after generation {run.gen - 1}; nothing committed is lost"
-        )
-        raise Interrupted(
-            f"interrupted {done}. Continue with: modbot evolve --resume --out {run.store.path.parent}"
-        ) from None
+        raise Interrupted(f"interrupted {_stopped(run)}") from None
+    except WorkerLostError as exc:  # the store is as after the last commit: resumable
+        raise WorkerLostError(f"{exc}; the run stopped {_stopped(run)}") from None
     finally:
         bar.close()
         signal.signal(signal.SIGTERM, old)
+
+
+def _stopped(run: EvolutionRun) -> str:
+    """Where a run that ended mid-generation stands, and how to continue it."""
+    done = (
+        "before its first generation was committed"
+        if run.gen <= 0
+        else f"after generation {run.gen - 1}; nothing committed is lost"
+    )
+    return f"{done}. Continue with: modbot evolve --resume --out {run.store.path.parent}"
 
 
 def overshoot_note(initial: int, budget: int, done: int) -> str | None:

@@ -16,6 +16,7 @@ import os
 import signal
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import forkserver
 from typing import Any
 
@@ -24,8 +25,17 @@ from modbot.genome.io import genome_from_dict, genome_to_dict
 from modbot.genome.tree import Genome
 from modbot.lifetime import POOL_PARENT, children_detached, detach_stdio, die_with_parent
 from modbot.search.cluster import ClusterSecurity, check_address
+from modbot.simulation import interrupts
 from modbot.simulation.evaluate import EvalSettings, EvaluationResult, evaluate
 from modbot.validation import excerpt
+
+
+class WorkerLostError(ModbotError):
+    """A worker process of the local pool died mid-batch (kill -9, the out-of-memory killer, a
+    crash in the simulator): the batch in flight is lost, what the run committed is not.
+    Exit 1 (docs/cli.md), as one line: it is not the user's input, and no traceback helps."""
+
+    exit_code = 1
 
 
 def evaluate_dict(genome: dict[str, Any], settings: EvalSettings) -> EvaluationResult:
@@ -166,8 +176,13 @@ class LocalPoolEvaluator(Evaluator):
         assert pool is not None, "evaluator is closed"
         order = _largest_first(genomes)
         chunks = _chunks([genome_to_dict(genomes[i]) for i in order], chunk_size(len(order), self.workers))
-        futures: list[Future[list[EvaluationResult]]] = [pool.submit(_evaluate_chunk, c, settings) for c in chunks]
-        return _scatter_back(order, _collect(futures, as_completed, on_done))
+        try:
+            futures: list[Future[list[EvaluationResult]]] = [pool.submit(_evaluate_chunk, c, settings) for c in chunks]
+            return _scatter_back(order, _collect(futures, as_completed, on_done))
+        except BrokenProcessPool:
+            if interrupts.pending():  # a SIGTERM to the whole process group ended the workers too
+                raise KeyboardInterrupt from None
+            raise WorkerLostError(f"a worker process of the local pool died{_death(pool)}") from None
 
     def close(self) -> None:
         """Shut the worker processes down (idempotent)."""
@@ -179,6 +194,26 @@ class LocalPoolEvaluator(Evaluator):
     def description(self) -> str:
         """What a progress line says about the backend."""
         return f"{self.workers} local workers"
+
+
+def _death(pool: ProcessPoolExecutor) -> str:
+    """How the pool's dead worker ended, for the error line ("" when it cannot be told). The
+    pool is shut down first: its manager thread has then reaped every worker, so their exit
+    codes are final (the survivors were ended with SIGTERM by the pool itself)."""
+    processes = dict(getattr(pool, "_processes", None) or {})  # the pool keeps no other record
+    pool.shutdown(wait=True, cancel_futures=True)
+    codes = [p.exitcode for _, p in sorted(processes.items()) if p.exitcode not in (None, 0)]
+    code = next((c for c in codes if c != -signal.SIGTERM), codes[0] if codes else None)
+    if code is None:
+        return ""
+    if code >= 0:
+        return f" (exit code {code})"
+    try:
+        name = signal.Signals(-code).name
+    except ValueError:
+        name = f"signal {-code}"
+    why = ": kill -9 or the out-of-memory killer" if code == -signal.SIGKILL else ""
+    return f" (killed by {name}{why})"
 
 
 def dask_task_robots(workers: int) -> int:
