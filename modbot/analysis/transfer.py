@@ -93,6 +93,16 @@ def run_servo_text(run_dir: Path) -> str:
         return "unreadable"
 
 
+def run_simulator_text(run_dir: Path) -> str:
+    """The MuJoCo a run was started with ('not recorded' for a run from before it was kept)."""
+    try:
+        with RunStore.open(run_dir, check=False) as store:
+            stored = store.meta().get("mujoco_version")
+    except ModbotError:
+        return "unreadable"
+    return "MuJoCo version not recorded" if stored is None else f"MuJoCo {one_line(stored, 40)}"
+
+
 def run_world_text(run_dir: Path) -> str:
     """Which world a run simulated, in a few words ('unreadable' when its store cannot say)."""
     try:

@@ -279,6 +279,9 @@ def _evolve(args: argparse.Namespace) -> int:
         if args.out is None:
             raise ConfigError("--resume needs --out DIR (the run to continue)")
         store, config, seed = resume_store(args.out, args)
+        changed = store.simulator_change()
+        if changed is not None:
+            warn(changed)
         out = args.out
     else:
         plan = new_run(args)

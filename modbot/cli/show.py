@@ -11,7 +11,7 @@ from pathlib import Path
 def summary_lines(run_dir: Path) -> tuple[list[str], str]:
     from modbot.analysis.loading import display_name, load_run
     from modbot.analysis.terminal import render_heatmap, use_colour
-    from modbot.analysis.transfer import run_servo_text, run_world_text
+    from modbot.analysis.transfer import run_servo_text, run_simulator_text, run_world_text
     from modbot.errors import one_line
 
     run = load_run(run_dir)
@@ -33,6 +33,7 @@ def summary_lines(run_dir: Path) -> tuple[list[str], str]:
         f"QD-score   {run.qd_score[-1]:.4f}",
         f"servo      {run_servo_text(run_dir)}",
         f"world      {run_world_text(run_dir)}",
+        f"simulator  {run_simulator_text(run_dir)}",
     ]
     if run.stop_reason:  # text from the store: one line whatever it holds
         lines.insert(4, f"stopped    {one_line(run.stop_reason)}")

@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 from typing import Any, Self
 
-from modbot.errors import StoreError
+from modbot.errors import StoreError, one_line
 from modbot.storage import writes
 from modbot.storage.atomic import already_a_run, build_atomically
 from modbot.storage.connect import TIMEOUT, connect_for_reading, lock_for_writing, refuse_read_only
@@ -49,6 +49,18 @@ from modbot.storage.verify import verify
 from modbot.storage.writes import GenerationRecord
 from modbot.userfiles import check_appendable
 from modbot.version import __version__
+
+
+def simulator_version() -> str:
+    """The installed MuJoCo's version (from its package metadata, without importing it): a run
+    records it, because another MuJoCo gives other bits and a resumed run would mix them."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("mujoco")
+    except PackageNotFoundError:
+        return "unknown"
+
 
 __all__ = ["GenerationRecord", "RunStore"]
 
@@ -96,6 +108,7 @@ class RunStore(StoreReads):
             "format": FORMAT,
             "schema_version": str(SCHEMA_VERSION),
             "modbot_version": __version__,
+            "mujoco_version": simulator_version(),
             "algorithm": algorithm,
             "seed": str(seed),
             "config": json.dumps(config, sort_keys=True),
@@ -175,6 +188,19 @@ class RunStore(StoreReads):
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+    def simulator_change(self) -> str | None:
+        """Why a resume in this environment is not the run it began as: another MuJoCo than the
+        one it was started with (None: the same, or a run from before the version was kept)."""
+        stored = self.meta().get("mujoco_version")
+        now = simulator_version()
+        if stored is None or stored == now:
+            return None
+        return (
+            f"{self.path.parent} was started with MuJoCo {one_line(stored, 40)} and goes on with MuJoCo {now}: "
+            "its later generations will not be bit-identical to an uninterrupted run "
+            "(constraints/ pins the versions modbot was tested with)"
+        )
 
     def verify(self) -> None:
         """Read every table through the checked readers (StoreError at the first damaged
