@@ -2,32 +2,35 @@
 
 For the best elites of a run (default: a tiny MAP-Elites run made here), each elite is
 played on the twin exactly as `modbot play CELL --run RUN --port TWIN --duration 22
---with-sim` plays it (the same session function, in this process; the twin is a
-`modbot emulator --robot CELL --run RUN` subprocess with a 1 ms adapter latency), and the
-root's XY distance over the fitness window (2..22 s after the gait starts) is taken
+--with-sim --twin-control CONTROL` plays it (the same session function, in this process;
+the twin is a `modbot emulator --robot CELL --run RUN` subprocess with a 1 ms adapter
+latency), and the root's XY distance over the fitness window (2..22 s after the gait
+starts) is taken
 
 * from the twin's truth (the `truth` command of its control channel; the gait starts where
   the wave's goals reached the twin: `goals`, their median offset from the times the log
-  says they reached the bus): "twin",
-* from the `--with-sim` replay of the play's own log, exactly as `modbot play --with-sim`
-  simulates it (from the joint angles read after the ramp, the root set down on the floor
-  as built; each goal from the step nearest the time the log says it reached the bus: its
-  send stamp plus its packet's wire time): "with-sim", the issue's criterion,
-* from MuJoCo's replay of the same goals started from the twin's own full state at the
-  gait's start (`state`): at the log's arrival times ("replay") and at the times the goals
-  reached the twin ("arrived": what the twin itself adds),
+  says they reached the bus, modbot.deploy.sim_replay.twin_start): "twin",
+* from that play's own `--with-sim --twin-control` replay (the search's model started from
+  the twin's full physics state at the gait's start, each goal held from the step it
+  reached the twin in): "twin-ctl", the issue's criterion,
+* from the same replay with the goals held from the log's own arrival estimates (send
+  stamp plus wire time) instead: "replay",
+* from the plain `--with-sim` replay (what a real bench knows: the joint angles read after
+  the ramp, the root as built; each goal from the step nearest the log's arrival time):
+  "with-sim",
 * and the run's stored fitness (the evaluation: a new setpoint every 5 ms physics step).
 
 with-sim/stored - 1 is the control path (50 Hz goals over a bus, the ramp, the pose the
 robot starts from), which the twin does not cause. "jitter" is the spread (5..95 %) of the
 twin's arrival times about the log's (the step grid alone makes it up to 5 ms; more is the
 loaded machine's scheduling of the host and the twin), and "±1 step" the gait's own
-sensitivity: how much the arrived replay changes when its goals act one physics step
+sensitivity: how much the twin-control replay changes when its goals act one physics step
 earlier or later. The same table follows with a world file (default
-sim_models/worlds/perturbed.yaml), with the mean per-joint sim-vs-real RMS that `--with-sim`
-reports. Last, real time: a 20-module robot on the twin with the camera at 640x480 and 10
-fps while a play runs: the achieved real-time factor of the physics, its largest backlog,
-and the camera's frame rate.
+sim_models/worlds/perturbed.yaml) on the twin (the replays stay the search's model: the gap
+the world makes), with the mean per-joint sim-vs-real RMS that `--with-sim` reports (with
+and without --twin-control). Last, real time: a 20-module robot on the twin with the camera
+at 640x480 and 10 fps while a play runs: the achieved real-time factor of the physics, its
+largest backlog, and the camera's frame rate.
 
     python benchmarks/twin_fidelity.py [--run DIR] [--elites 10] [--world FILE]
         [--skip-plain] [--skip-world] [--skip-realtime] [--nice -10]
@@ -37,6 +40,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import math
 import os
 import subprocess
@@ -47,24 +51,18 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import mujoco
 import numpy as np
 from _twin import ENV, TwinProcess
-from mujoco import rollout
 
 from modbot.assembly.robot_file import RobotFile, robot_from_genome, save_robot_file
+from modbot.deploy.channels import robot_channels
 from modbot.deploy.robot_source import choose_robot
 from modbot.deploy.session import play_on_hardware
-from modbot.deploy.sim_replay import replay_log
+from modbot.deploy.sim_replay import JointGap, bus_arrivals, replay_log, sim_vs_real, twin_start
 from modbot.genome.tree import Genome, ModuleNode, rect, servo
-from modbot.hardware.channels import ServoChannel, TickConverter
-from modbot.hardware.control_tables import get_model
 from modbot.hardware.dynamixel.config import parse_hardware_config
 from modbot.hardware.errors import CommError
-from modbot.hardware.playback.loop import PlaybackLog
-from modbot.simulation.builder import build_model
 from modbot.simulation.physics import default_physics
-from modbot.simulation.replay import goal_controls, initial_state
 from modbot.storage import open_archive
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -94,84 +92,42 @@ def make_run(out: Path) -> Path:
     return out
 
 
-def window_distance(t: np.ndarray, xy: np.ndarray, start: float) -> float:
+def window_distance(t: np.ndarray, xy: np.ndarray, start: float, last: float) -> float:
+    """XY distance between the fitness window's ends (s after `start` on the clock of `t`),
+    the window ending early at `last` s (the play's last tick) when the play was shorter."""
     a = [np.interp(start + WINDOW[0], t, xy[:, k]) for k in range(2)]
-    b = [np.interp(start + min(WINDOW[1], t[-1] - start), t, xy[:, k]) for k in range(2)]
+    b = [np.interp(start + min(WINDOW[1], last), t, xy[:, k]) for k in range(2)]
     return float(math.hypot(b[0] - a[0], b[1] - a[1]))
-
-
-def replay_from(
-    robot: RobotFile, log: PlaybackLog, state: np.ndarray, shift: float, arrivals: np.ndarray | None = None
-) -> float:
-    """Root distance over the window of MuJoCo's replay of the goals the twin received (the
-    log's, in the servos' ticks), on the search's model and servo, started from the twin's
-    exact state `shift` s before the gait started (negative: after), each goal held from
-    the step nearest the time the log says it reached the bus (at `arrivals` instead: the
-    times it reached the twin)."""
-    ph = default_physics()
-    model = build_model(robot.phenotype(), ph).model
-    dt = ph.timestep
-    n = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    channels = [ServoChannel(j.servo_id, get_model(j.model), j.inverted, j.offset) for j in robot.joints]
-    ticks = TickConverter(channels)
-    goals = np.array([ticks.to_rad(ticks.to_ticks(g)) for g in log.commanded])
-    sent = bus_arrivals(log) + shift
-    if arrivals is not None:
-        sent = np.asarray(arrivals, dtype=float)
-    controls = goal_controls(sent, goals, dt, float(sent[-1]) + dt, nearest=True)
-    data = mujoco.MjData(model)
-    physics, warm = state[: state.size - model.nv], state[state.size - model.nv :]
-    if physics.size != n:  # a world with another servo (its delay's history): carry qpos and qvel over
-        start = initial_state(model, physics[1 : 1 + model.nq], goals[0])
-        start[1 + model.nq : 1 + model.nq + model.nv] = physics[1 + model.nq : 1 + model.nq + model.nv]
-        physics = start
-    out = np.empty((1, controls.shape[0], n))
-    rollout.rollout(model, data, physics[None], controls[None], initial_warmstart=warm[None], state=out)
-    xy = np.vstack([state[1:3], out[0, :, 1:3]])  # FULLPHYSICS: [time, qpos...]; the root's x, y first
-    return window_distance(np.arange(xy.shape[0]) * dt, xy, shift)
-
-
-def bus_arrivals(log: PlaybackLog) -> np.ndarray:
-    """When the play's goals reached the bus as the play knows it (send stamp + wire time)."""
-    if log.arrived is not None:
-        return log.arrived
-    return log.sent if log.sent is not None else log.times
-
-
-def gait_start(twin: TwinProcess, log: PlaybackLog) -> tuple[float, np.ndarray]:
-    """When the gait started on the twin's truth clock, and when each of the wave's goals
-    reached the twin (its first servo): the median offset of those arrivals from the times
-    the log says they reached the bus."""
-    arrivals = twin.control.goals()
-    sent = bus_arrivals(log)
-    n = min(len(arrivals), len(sent))
-    # the ramp's goals come first and a stop may hold the pose after: the wave's run of
-    # arrivals is the one whose offsets from the send times are the steadiest
-    best = min(range(len(arrivals) - n + 1), key=lambda k: float(np.std(arrivals[k : k + n] - sent[:n])))
-    wave = arrivals[best : best + n]
-    return float(np.median(wave - sent[:n])), wave
 
 
 @dataclass(frozen=True)
 class Played:
-    """One play on the twin: distances (m) over the window of the twin, of the replay from the
-    twin's state at the log's arrival estimates, the same at the twin's arrival times, of the
-    --with-sim replay; the mean sim-vs-real RMS (rad); the arrived replay's spread under a
-    step of timing; the spread (5..95 %, ms) of the twin's arrivals about the log's."""
+    """One play on the twin: distances (m) over the window of the twin, of `--with-sim
+    --twin-control`'s replay (the twin's state and arrival times), of the replay from the
+    twin's state at the log's own arrival times, of the plain `--with-sim` replay (from the
+    measured pose); the mean sim-vs-real RMS (rad) of the first replay and of the plain one;
+    the twin-control replay's spread under a step of timing; the spread (5..95 %, ms) of the
+    twin's arrivals about the log's."""
 
     twin: float
+    twin_control: float
     same_pose: float
-    arrived: float
     with_sim: float
     rms: float
+    rms_plain: float
     spread: float
     jitter_ms: float
+
+
+def _mean_rms(gaps: Sequence[JointGap]) -> float:
+    rms = [g.rms for g in gaps if g.samples]
+    return float(np.mean(rms)) if rms else math.nan
 
 
 def play_on_twin(
     robot: RobotFile, twin: TwinProcess, recording: Path, limits: dict[str, float] | None = None
 ) -> Played:
-    """Play `robot` on the twin as `modbot play --with-sim` does; see Played."""
+    """Play `robot` on the twin as `modbot play --with-sim --twin-control` does; see Played."""
     servos = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
     config = parse_hardware_config(
         {
@@ -185,33 +141,34 @@ def play_on_twin(
         "benchmark",
     )
     twin.control.reset()
-    outcome = play_on_hardware(robot, twin.port, config, DURATION, recording, with_sim=True)
-    log = outcome.log
+    outcome = play_on_hardware(
+        robot, twin.port, config, DURATION, recording, with_sim=True, twin_control=twin.control.address
+    )
+    log, replay = outcome.log, outcome.replay
+    assert replay is not None
+    last = float(log.times[-1])
+    start = twin_start(twin.control, log)  # what the play's replay was given
     truth = twin.control.truth()
-    start, arrivals = gait_start(twin, log)
-    twin_d = window_distance(truth[:, 0], truth[:, 1:3], start)
-    t_state, state, _ = twin.control.state(start)
-    same_pose = replay_from(robot, log, state, start - t_state)
-    arrived = replay_from(robot, log, state, start - t_state, arrivals - t_state)
-    spread = timing_spread(robot, log, state, start - t_state, arrivals - t_state, arrived)
-    replay = replay_log(robot, log)
-    sim_d = window_distance(log.times, replay.positions[:, 0, :2], 0.0)
-    rms = [g.rms for g in outcome.sim_gap if g.samples]
-    late = arrivals - start - bus_arrivals(log)[: arrivals.size]  # the twin's step grid: up to one step
-    jitter = 1000 * float(np.percentile(late, 95) - np.percentile(late, 5))
-    return Played(twin_d, same_pose, arrived, sim_d, float(np.mean(rms)) if rms else math.nan, spread, jitter)
+    twin_d = window_distance(truth[:, 0], truth[:, 1:3], start.offset, last)
+    ctl = window_distance(log.times, replay.positions[:, 0, :2], 0.0, last)
+    channels = robot_channels(robot, config)
 
+    def from_twin(arrivals: np.ndarray) -> float:
+        moved = replay_log(robot, log, twin=dataclasses.replace(start, arrivals=arrivals), channels=channels)
+        return window_distance(log.times, moved.positions[:, 0, :2], 0.0, last)
 
-def timing_spread(
-    robot: RobotFile, log: PlaybackLog, state: np.ndarray, shift: float, arrivals: np.ndarray, arrived: float
-) -> float:
-    """How much the gait itself amplifies a physics step of timing: the largest relative
-    change of the arrived replay's distance when its goals act one step (5 ms) earlier or
-    later, all of them or each at random (two seeds)."""
+    same_pose = from_twin(bus_arrivals(log) + start.offset)
     dt = default_physics().timestep
     rng = np.random.default_rng(0)
-    moved = [arrivals - dt, arrivals + dt] + [arrivals + dt * rng.choice([-1.0, 1.0], arrivals.size) for _ in range(2)]
-    return max(abs(replay_from(robot, log, state, shift, np.sort(m)) / arrived - 1) for m in moved)
+    a = start.arrivals
+    moved = [a - dt, a + dt] + [a + dt * rng.choice([-1.0, 1.0], a.size) for _ in range(2)]
+    spread = max(abs(from_twin(np.sort(m)) / ctl - 1) for m in moved) if ctl > 0 else math.nan
+    plain = replay_log(robot, log)
+    sim_d = window_distance(log.times, plain.positions[:, 0, :2], 0.0, last)
+    rms_plain = _mean_rms(sim_vs_real(log, plain, [j.servo_id for j in robot.joints]))
+    late = a - start.offset - bus_arrivals(log)  # the twin's step grid: up to one step
+    jitter = 1000 * float(np.percentile(late, 95) - np.percentile(late, 5))
+    return Played(twin_d, ctl, same_pose, sim_d, _mean_rms(outcome.sim_gap), rms_plain, spread, jitter)
 
 
 Row = tuple[str, float, Played]
@@ -220,14 +177,14 @@ Row = tuple[str, float, Played]
 def table(title: str, rows: Sequence[Row], tolerance: float) -> None:
     print(f"\n{title}")
     print(
-        f"{'cell':>7} {'stored m':>9} {'with-sim m':>10} {'replay m':>9} {'arrived m':>10} {'twin m':>8} "
-        f"{'twin/replay':>12} {'twin/arrived':>13} {'±1 step':>8} {'twin/with-sim':>14} {'with-sim/stored':>16} "
-        f"{'RMS rad':>8} {'jitter ms':>10}"
+        f"{'cell':>7} {'stored m':>9} {'with-sim m':>10} {'replay m':>9} {'twin-ctl m':>11} {'twin m':>8} "
+        f"{'twin/twin-ctl':>14} {'twin/replay':>12} {'±1 step':>8} {'twin/with-sim':>14} {'with-sim/stored':>16} "
+        f"{'RMS rad':>8} {'RMS plain':>10} {'jitter ms':>10}"
     )
     within = inside = exact_n = sim_n = 0
     for cell, stored, p in rows:
         ratio = p.twin / p.same_pose - 1 if p.same_pose > 0 else math.nan
-        exact = p.twin / p.arrived - 1 if p.arrived > 0 else math.nan
+        exact = p.twin / p.twin_control - 1 if p.twin_control > 0 else math.nan
         control = p.with_sim / stored - 1 if stored > 0 else math.nan
         sim = p.twin / p.with_sim - 1 if p.with_sim > 0 else math.nan
         within += abs(ratio) <= tolerance
@@ -235,15 +192,15 @@ def table(title: str, rows: Sequence[Row], tolerance: float) -> None:
         exact_n += abs(exact) <= tolerance
         sim_n += abs(sim) <= tolerance
         print(
-            f"{cell:>7} {stored:9.3f} {p.with_sim:10.3f} {p.same_pose:9.3f} {p.arrived:10.3f} {p.twin:8.3f} "
-            f"{ratio:+11.1%} {exact:+12.1%} {p.spread:7.1%} {sim:+13.1%} {control:+15.1%} {p.rms:8.3f} "
-            f"{p.jitter_ms:10.1f}"
+            f"{cell:>7} {stored:9.3f} {p.with_sim:10.3f} {p.same_pose:9.3f} {p.twin_control:11.3f} {p.twin:8.3f} "
+            f"{exact:+13.1%} {ratio:+11.1%} {p.spread:7.1%} {sim:+13.1%} {control:+15.1%} {p.rms:8.3f} "
+            f"{p.rms_plain:10.3f} {p.jitter_ms:10.1f}"
         )
     n = len(rows)
-    print(f"twin within {tolerance:.0%} of the replay at the goals' arrival times on the twin: {exact_n} of {n}")
-    print(f"twin within {tolerance:.0%} of the replay at the play's own arrival times: {within} of {n}")
-    print(f"  ... or within that replay's own ±1 step spread: {inside} of {n}")
-    print(f"twin within {tolerance:.0%} of the --with-sim replay (from the measured pose): {sim_n} of {n}")
+    print(f"twin within {tolerance:.0%} of --with-sim --twin-control (the twin's state and arrivals): {exact_n} of {n}")
+    print(f"twin within {tolerance:.0%} of the twin-state replay at the play's own arrival times: {within} of {n}")
+    print(f"  ... or within the twin-control replay's own ±1 step spread: {inside} of {n}")
+    print(f"twin within {tolerance:.0%} of the plain --with-sim replay (from the measured pose): {sim_n} of {n}")
 
 
 def fidelity(
@@ -268,8 +225,9 @@ def fidelity(
                 twin.close()
         rows.append((name, stored[(m, j)], played))
         print(
-            f"  {name}: twin {played.twin:.3f} m, with-sim {played.with_sim:.3f} m, replay {played.same_pose:.3f} m, "
-            f"arrived {played.arrived:.3f} m, ±1 step {played.spread:.1%}, jitter {played.jitter_ms:.1f} ms",
+            f"  {name}: twin {played.twin:.3f} m, twin-ctl {played.twin_control:.3f} m, with-sim "
+            f"{played.with_sim:.3f} m, replay {played.same_pose:.3f} m, ±1 step {played.spread:.1%}, "
+            f"jitter {played.jitter_ms:.1f} ms",
             file=sys.stderr,
         )
     return rows

@@ -29,6 +29,7 @@ def play(
     recording: str | os.PathLike[str] | None = None,
     spawn: bool = False,
     with_sim: bool = False,
+    twin_control: str | None = None,
     servo_profile: str | os.PathLike[str] | None = None,
     on_info: Callable[[str], None] | None = None,
     on_warning: Callable[[str], None] | None = None,
@@ -46,7 +47,8 @@ def play(
     way out (20 s of wave by default); a cell's robot is built for the config's servo
     model. ``sim=True`` plays in MuJoCo (the run's 2 + 20 s by default). The recording
     defaults to ./recordings/<robot>-<real|sim>-<time>.rrd; ``spawn`` also streams it to a
-    Rerun viewer; ``with_sim`` replays a bench play in MuJoCo (``outcome.sim_gap``).
+    Rerun viewer; ``with_sim`` replays a bench play in MuJoCo (``outcome.sim_gap``),
+    from the bench twin's own state with ``twin_control`` (its ``HOST:PORT``).
     """
     from modbot.api._robot import Robot, load_robot
     from modbot.config.servo_profile import load_servo_profile
@@ -70,6 +72,7 @@ def play(
         recording=Path(recording) if recording is not None else None,
         spawn=spawn,
         with_sim=with_sim,
+        twin_control=twin_control,
         profile=profile,
         on_info=on_info,
         on_warning=on_warning,

@@ -59,6 +59,7 @@ def _play(args: argparse.Namespace) -> int:
         strict_rate=args.strict_rate,
         with_sim=args.with_sim,
         profile=args.servo_profile is not None,
+        twin_control=args.twin_control,
     )
     if args.sim and args.camera is not None:
         raise ModbotError("--camera watches a robot on the bench (--port); leave it out with --sim")
@@ -80,6 +81,7 @@ def _play(args: argparse.Namespace) -> int:
         recording=args.rerun,
         spawn=args.spawn,
         with_sim=args.with_sim,
+        twin_control=args.twin_control,
         profile=profile,
         on_info=_info,
         on_warning=_warn,
@@ -208,6 +210,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         action="store_true",
         help="after a play on the bench, replay its goals on the same ticks in MuJoCo: a sim/ tree beside real/ "
         "in the recording and the RMS sim-vs-real difference per joint (default: off)",
+    )
+    p.add_argument(
+        "--twin-control",
+        default=None,
+        metavar="HOST:PORT",
+        help="with --with-sim on the bench twin: the control address `modbot emulator --robot` printed; the "
+        "replay starts from the twin's own physics state at the gait's start and holds each goal from when it "
+        "reached the twin (the search's model: a world file on the twin shows as its gap; docs/twin.md)",
     )
     add_servo_profile_argument(p, default="the run's servo for a cell or its robot file, else the shipped one")
     add_world_argument(p, default="the run's world for a cell or its robot file, else the shipped physics")

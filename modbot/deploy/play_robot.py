@@ -18,6 +18,7 @@ from modbot.deploy.session import PlayOutcome, play_in_simulation, play_on_hardw
 from modbot.errors import ModbotError
 from modbot.hardware.dynamixel.config import HardwareConfig, parse_hardware_config
 from modbot.hardware.errors import PlaybackInterrupted
+from modbot.twin.client import parse_address
 
 #: Seconds of wave on hardware when no duration is given.
 HARDWARE_DURATION = 20.0
@@ -54,8 +55,14 @@ def _positive(value: float | None, what: str, hi: float) -> float | None:
     return float(value)
 
 
-def check_play_options(*, sim: bool, port: str | None, strict_rate: bool, with_sim: bool, profile: bool) -> None:
+def check_play_options(
+    *, sim: bool, port: str | None, strict_rate: bool, with_sim: bool, profile: bool, twin_control: str | None = None
+) -> None:
     """Refuse options that do not go together (before anything is read or moved)."""
+    if twin_control is not None:
+        if not with_sim:
+            raise ModbotError("--twin-control is where --with-sim's replay starts from: give it with --with-sim")
+        parse_address(twin_control)  # HOST:PORT, else one line
     if sim and port:
         raise ModbotError("--sim plays in MuJoCo; leave out --port")
     if sim and strict_rate:
@@ -95,6 +102,7 @@ def play_robot(
     recording: Path | None = None,
     spawn: bool = False,
     with_sim: bool = False,
+    twin_control: str | None = None,
     profile: ServoProfile | None = None,
     on_info: Say | None = None,
     on_warning: Say | None = None,
@@ -103,9 +111,17 @@ def play_robot(
     """Play ``choice`` in MuJoCo (``sim``: the run's 2 + 20 s by default, at the physics rate,
     no ramp: as the evaluation) or on the bus of ``port`` / ``config`` (20 s by default; the
     bus budget and the check against the robot come before anything moves, torque is
-    released on every way out; ``camera`` tracks the robot beside a bench play).
+    released on every way out; ``camera`` tracks the robot beside a bench play;
+    ``twin_control``: --with-sim's replay starts from that bench twin's own state).
     Ctrl-C ends as PlaybackInterrupted, the recording kept."""
-    check_play_options(sim=sim, port=port, strict_rate=strict_rate, with_sim=with_sim, profile=profile is not None)
+    check_play_options(
+        sim=sim,
+        port=port,
+        strict_rate=strict_rate,
+        with_sim=with_sim,
+        profile=profile is not None,
+        twin_control=twin_control,
+    )
     if sim and camera is not None:
         raise ModbotError("a camera watches a robot on the bench (--port); leave it out with --sim")
     duration = _positive(duration, "the duration (s)", MAX_SECONDS)
@@ -158,6 +174,7 @@ def play_robot(
             on_info=on_info or _quiet,
             on_warning=on_warning or _quiet,
             with_sim=with_sim,
+            twin_control=twin_control,
             physics=settings.resolved_physics(),
             servo=settings.servo,
             servo_label=servo_label,

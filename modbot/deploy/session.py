@@ -23,7 +23,14 @@ from modbot.control.wave import WaveController
 from modbot.deploy.camera import CameraOutcome, PlayWatcher
 from modbot.deploy.channels import expected_models, robot_channels
 from modbot.deploy.recording import PlayRecorder
-from modbot.deploy.sim_replay import JointGap, SimReplay, replay_log, sim_vs_real
+from modbot.deploy.sim_replay import (
+    JointGap,
+    SimReplay,
+    TwinReplayError,
+    fetch_twin_start,
+    replay_log,
+    sim_vs_real,
+)
 from modbot.errors import ModbotError
 from modbot.hardware.backends.mujoco_bus import MujocoBus
 from modbot.hardware.bus import JointState
@@ -41,6 +48,7 @@ from modbot.simulation.builder import build_model
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.servo import ServoParams
 from modbot.simulation.world import World
+from modbot.twin.client import TwinControlError
 from modbot.userfiles import check_output_path, write_output
 
 Say = Callable[[str], None]
@@ -63,6 +71,7 @@ class PlayOutcome:
     sim_gap: tuple[JointGap, ...] = ()  # --with-sim: simulated vs measured, per joint
     tracking_file: Path | None = None  # the JSON of both, next to the recording
     camera: CameraOutcome | None = None  # --camera: the distance the camera measured (or why not)
+    replay: SimReplay | None = None  # --with-sim: the simulated play itself
 
 
 def tracking_path(recording: Path) -> Path:
@@ -71,11 +80,18 @@ def tracking_path(recording: Path) -> Path:
 
 
 def _tracking_doc(
-    recording: Path, tracking: tuple[JointTracking, ...], gap: tuple[JointGap, ...], servo: str | None
+    recording: Path,
+    tracking: tuple[JointTracking, ...],
+    gap: tuple[JointGap, ...],
+    servo: str | None,
+    replay: SimReplay | None,
 ) -> dict[str, object]:
     doc: dict[str, object] = {"recording": recording.name, "tracking": [j.to_dict() for j in tracking]}
     if gap:
-        doc["sim_vs_real"] = {"servo": servo or "shipped", "joints": [g.to_dict() for g in gap]}
+        sim: dict[str, object] = {"servo": servo or "shipped", "joints": [g.to_dict() for g in gap]}
+        if replay is not None:
+            sim["start"] = replay.start_dict()  # where the replay started: the measured pose or the twin's
+        doc["sim_vs_real"] = sim
     return doc
 
 
@@ -151,6 +167,7 @@ def play_on_hardware(
     servo_label: str | None = None,
     world: World | None = None,
     camera: PlayWatcher | None = None,
+    twin_control: str | None = None,
 ) -> PlayOutcome:
     """Plan (budget, said through on_info before anything moves), verify, set up, ramp,
     play, release torque; record to Rerun; work out the tracking (recorded, and written to
@@ -162,7 +179,11 @@ def play_on_hardware(
     torque limits) on `port`, driving the robot's joints with the bench's calibration; the
     config's safety limits stop the play. `with_sim` then replays the play's goals in
     MuJoCo (`physics`, `servo`: None is the shipped one) into a `sim/` tree of the same
-    recording and compares the simulated with the measured angles.
+    recording and compares the simulated with the measured angles; with `twin_control`
+    (the bench twin's control address) the replay starts from the twin's own state at the
+    gait's start and holds the goals from when they reached it. A twin that does not answer
+    then (or whose account is not this play's) is a TwinReplayError (exit 3) raised once
+    torque is released and the recording and tracking file are written: the replay skipped.
     """
     bench = plan_bench_play(robot, port, config, duration, strict_rate=strict_rate)
     for line in bench.info:
@@ -204,10 +225,17 @@ def play_on_hardware(
             ids = [c.servo_id for c in bench.channels]
             tracking = track(log, ids)
             gap: tuple[JointGap, ...] = ()
+            replay: SimReplay | None = None
+            skipped: str | None = None
             if with_sim:
-                replay = replay_log(robot, log, physics, servo, world)
-                gap = sim_vs_real(log, replay, ids)
-                _record_replay(recorder.companion("sim"), log, replay)
+                try:
+                    start = None if twin_control is None else fetch_twin_start(twin_control, log)
+                    replay = replay_log(robot, log, physics, servo, world, twin=start, channels=bench.channels)
+                except (TwinControlError, TwinReplayError) as exc:
+                    skipped = str(exc)
+                if replay is not None:
+                    gap = sim_vs_real(log, replay, ids)
+                    _record_replay(recorder.companion("sim"), log, replay)
             recorder.log_tracking(log.times, errors(log), _summary(tracking, gap))
             recorder.log_play(log)
         finally:
@@ -215,7 +243,7 @@ def play_on_hardware(
             if camera is not None:
                 seen = camera.finish(recorder)
             recorder.close()
-    doc = _tracking_doc(recorder.path, tracking, gap, servo_label)
+    doc = _tracking_doc(recorder.path, tracking, gap, servo_label, replay)
     if seen is not None:
         doc["camera"] = seen.to_dict()
     written: Path | None = tracking_path(recorder.path)
@@ -224,9 +252,20 @@ def play_on_hardware(
     except ModbotError as exc:  # the recording is written: say what is missing, keep the play's outcome
         on_warning(str(exc))
         written = None
+    if skipped is not None:
+        kept = f"{recorder.path}" + (f" and {written}" if written is not None else "")
+        raise TwinReplayError(f"{skipped}; the --with-sim replay was skipped (torque released; the play is in {kept})")
     said = tuple(recorder.warnings)
     return PlayOutcome(
-        log, recorder.path, said, plan=bench.plan, tracking=tracking, sim_gap=gap, tracking_file=written, camera=seen
+        log,
+        recorder.path,
+        said,
+        plan=bench.plan,
+        tracking=tracking,
+        sim_gap=gap,
+        tracking_file=written,
+        camera=seen,
+        replay=replay,
     )
 
 

@@ -12,6 +12,13 @@ send stamp plus the packet's time on the wire; `sent` for a bus that does not sa
 instants the bench read its servos (simulation.replay: one rollout). Per joint, the RMS
 difference between the simulated and the measured angles is the reality gap of the servo
 model on this gait.
+
+On the bench twin (`play --with-sim --twin-control HOST:PORT`) the replay need not guess:
+the twin's control channel gives its exact physics state at the gait's start and the
+instants the goals reached it (:func:`twin_start`), and the replay starts from that state
+and holds each goal from there (the search's model, so that a world file on the twin shows
+as the gap it makes). These gaits are chaotic (one 5 ms step of timing changes a distance
+by 2-77 %), so only this replay compares the twin with MuJoCo to a few per cent.
 """
 
 from __future__ import annotations
@@ -25,12 +32,16 @@ import mujoco
 import numpy as np
 
 from modbot.assembly.robot_file import RobotFile
+from modbot.hardware.channels import ServoChannel, TickConverter
+from modbot.hardware.errors import HardwareError
 from modbot.hardware.playback.loop import PlaybackLog
 from modbot.simulation.builder import build_model, start_pose_qpos
+from modbot.simulation.phenotype import Phenotype
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos, sample
 from modbot.simulation.servo import ServoParams
 from modbot.simulation.world import World
+from modbot.twin.client import TwinControl
 
 #: How long the simulated robot holds the start pose before t = 0 (s): it is built just
 #: above the floor, and the bench's robot stood at rest there after its ramp.
@@ -41,12 +52,94 @@ SETTLE_S = 1.0
 class SimReplay:
     """The simulated play: joint angles (T, J) at the bench's read instants (NaN where the
     bench read nothing), module positions (T, n, 3) / wxyz quaternions (T, n, 4) at the
-    tick times, and the joint angles (J,) it started from (the bench's, else the start pose)."""
+    tick times, the joint angles (J,) it started from (the bench's, else the start pose;
+    the twin's on the twin), the root module's position (3,) at the gait's start, where
+    that start came from (`origin`) and, on the twin, the truth time of the twin's state
+    it started from (`twin_time`); all said in the tracking JSON."""
 
     angles: np.ndarray
     positions: np.ndarray
     quats: np.ndarray
     start_angles: np.ndarray
+    start_root: np.ndarray
+    origin: str
+    twin_time: float | None = None
+
+    def start_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "from": self.origin,
+            "root_xyz_m": [float(v) for v in self.start_root],
+            "joints_rad": [float(v) for v in self.start_angles],
+        }
+        if self.twin_time is not None:
+            out["twin_time_s"] = self.twin_time
+        return out
+
+
+class TwinReplayError(HardwareError):
+    """The twin's account of a play cannot be replayed (another robot, another play)."""
+
+
+@dataclass(frozen=True)
+class TwinStart:
+    """The bench twin's own account of a play (its control channel, docs/twin.md): `offset`,
+    the truth time (s since the twin's first torque enable) at which the log's t = 0 fell;
+    `t`, `state`: the kept physics step nearest it (MuJoCo's full physics state followed by
+    the solver's warm start, `nv` numbers); `arrivals`: the truth times at which each of the
+    log's goals reached the twin."""
+
+    address: str
+    offset: float
+    t: float
+    state: np.ndarray
+    nv: int
+    arrivals: np.ndarray
+
+
+def bus_arrivals(log: PlaybackLog) -> np.ndarray:
+    """When the play's goals reached the bus as the play knows it: the log's `arrived` (send
+    stamp plus wire time), else its send stamps, else its tick times."""
+    if log.arrived is not None:
+        return log.arrived
+    return log.sent if log.sent is not None else log.times
+
+
+#: Windows of the twin's arrivals this much (s) less steady than the steadiest still count:
+#: of those the latest is the play's (an earlier play of the same gait is as steady).
+_STEADY_S = 1e-3
+
+
+def wave_arrivals(heard: np.ndarray, sent: np.ndarray) -> tuple[float, np.ndarray]:
+    """(offset, arrivals): which of the times the twin heard a goal (`heard`) were the
+    log's goals (`sent`, on the log's clock), and the median offset between the two clocks.
+    The ramp's goals (and an earlier play's) come first and a stop may hold the pose after:
+    the wave's run is the one whose offsets from `sent` are the steadiest (the latest of
+    those within 1 ms of it)."""
+    n = sent.size
+    if n == 0 or heard.size < n:
+        raise TwinReplayError(
+            f"the twin heard {heard.size} goals, the play sent {n}: is this the twin the play ran on?"
+        )
+    spread = np.array([float(np.std(heard[k : k + n] - sent)) for k in range(heard.size - n + 1)])
+    best = int(np.flatnonzero(spread <= spread.min() + _STEADY_S)[-1])
+    wave = heard[best : best + n]
+    return float(np.median(wave - sent)), wave
+
+
+def twin_start(control: TwinControl, log: PlaybackLog) -> TwinStart:
+    """Ask the twin where the play's gait started: its state there and its goals' arrivals
+    (TwinControlError: the twin does not answer; TwinReplayError: its account is not this play's)."""
+    offset, wave = wave_arrivals(control.goals(), bus_arrivals(log))
+    t, state, nv = control.state(offset)
+    if abs(t - offset) > 0.05:  # the twin keeps the last 120 s
+        raise TwinReplayError(f"the twin at {control.address} no longer has its state at {offset:.3f} s")
+    return TwinStart(control.address, offset, t, state, nv, wave)
+
+
+def fetch_twin_start(address: str, log: PlaybackLog) -> TwinStart:
+    """:func:`twin_start` over a new connection to `address` (``HOST:PORT``)."""
+    with TwinControl.connect(address) as control:
+        return twin_start(control, log)
 
 
 @dataclass(frozen=True)
@@ -79,40 +172,94 @@ def replay_log(
     physics: PhysicsSettings | None = None,
     servo: ServoParams | None = None,
     world: World | None = None,
+    *,
+    twin: TwinStart | None = None,
+    channels: Sequence[ServoChannel] | None = None,
 ) -> SimReplay:
     """Simulate the robot under the goals of `log` (see the module docstring), in `world`
-    (None: the shipped floor, masses and servo values)."""
+    (None: the shipped floor, masses and servo values): from the bench's measured pose, or
+    from the `twin`'s own state with each goal held from when it reached the twin (the
+    goals as the bus wrote them, in the servos' ticks of `channels`)."""
     ph = physics or default_physics()
     built = build_model(robot.phenotype(), ph, servo=servo, world=world)
     model, dt = built.model, ph.timestep
     n = len(log.times)
-    sent = log.arrived if log.arrived is not None else log.sent if log.sent is not None else log.times
     when = log.sampled if log.sampled is not None else np.broadcast_to(log.times[:, None], log.measured.shape)
     finite = when[np.isfinite(when)]
     end = max(float(finite.max()) if finite.size else 0.0, float(log.times.max()) if n else 0.0) + dt
-    qpos0, start = start_pose_qpos(model, built.phenotype)
-    controls = goal_controls(sent, log.commanded, dt, end, nearest=True) if n else np.tile(start, (1, 1))
     qadr = [int(model.jnt_qposadr[model.actuator_trnid[a, 0]]) for a in range(model.nu)]
+    if twin is None:
+        qpos, shift, begin = _from_measured_pose(model, built.phenotype, log, qadr, dt, end)
+        origin = "the joint angles measured after the ramp, the root as built"
+    else:
+        qpos, shift = _from_twin(model, log, twin, channels, dt, end)
+        begin = qpos[0, qadr]
+        origin = f"the twin's state at {twin.t:.3f} s (control channel {twin.address})"
+    angles = np.full(log.measured.shape, np.nan)
+    for j, adr in enumerate(qadr):
+        ok = np.isfinite(when[:, j])
+        if ok.any():
+            angles[ok, j] = sample(qpos[:, adr], dt, when[ok, j] + shift)
+    data = mujoco.MjData(model)
+    bodies = np.array(built.module_bodies)
+    positions = np.empty((n, len(bodies), 3))
+    quats = np.empty((n, len(bodies), 4))
+    for k, t in enumerate(log.times):
+        data.qpos[:] = qpos[min(max(int(round((t + shift) / dt)), 0), qpos.shape[0] - 1)]
+        mujoco.mj_kinematics(model, data)
+        positions[k], quats[k] = data.xpos[bodies], data.xquat[bodies]
+    data.qpos[:] = qpos[min(max(int(round(shift / dt)), 0), qpos.shape[0] - 1)]
+    mujoco.mj_kinematics(model, data)
+    root = data.xpos[bodies[0]].copy()
+    return SimReplay(angles, positions, quats, begin, root, origin, None if twin is None else twin.t)
+
+
+def _from_measured_pose(
+    model: mujoco.MjModel, phenotype: Phenotype, log: PlaybackLog, qadr: list[int], dt: float, end: float
+) -> tuple[np.ndarray, float, np.ndarray]:
+    """(qpos per step from the log's t = 0, 0, the joint angles it started from): from the
+    angles the bench read after its ramp, settled for SETTLE_S holding the start pose."""
+    n = len(log.times)
+    qpos0, start = start_pose_qpos(model, phenotype)
+    controls = goal_controls(bus_arrivals(log), log.commanded, dt, end, nearest=True) if n else np.tile(start, (1, 1))
     measured = log.start_angles if log.start_angles is not None else np.full(len(qadr), np.nan)
     begin = np.where(np.isfinite(measured), measured, controls[0])  # where the bench's joints were
     qpos0[qadr] = begin
     settle = int(round(SETTLE_S / dt))  # the robot comes to rest on the floor, holding the start pose
     held = np.tile(controls[0], (settle, 1))
     qpos = rollout_qpos([model], initial_state(model, qpos0, controls[0]), np.vstack([held, controls]))[0][settle:]
-    angles = np.full(log.measured.shape, np.nan)
-    for j, adr in enumerate(qadr):
-        ok = np.isfinite(when[:, j])
-        if ok.any():
-            angles[ok, j] = sample(qpos[:, adr], dt, when[ok, j])
-    data = mujoco.MjData(model)
-    bodies = np.array(built.module_bodies)
-    positions = np.empty((n, len(bodies), 3))
-    quats = np.empty((n, len(bodies), 4))
-    for k, t in enumerate(log.times):
-        data.qpos[:] = qpos[min(int(round(t / dt)), qpos.shape[0] - 1)]
-        mujoco.mj_kinematics(model, data)
-        positions[k], quats[k] = data.xpos[bodies], data.xquat[bodies]
-    return SimReplay(angles, positions, quats, begin)
+    return qpos, 0.0, begin
+
+
+def _from_twin(
+    model: mujoco.MjModel,
+    log: PlaybackLog,
+    twin: TwinStart,
+    channels: Sequence[ServoChannel] | None,
+    dt: float,
+    end: float,
+) -> tuple[np.ndarray, float]:
+    """(qpos per step from the twin's state, the log's t = 0 on that clock): the twin's
+    exact state, each goal (as the bus wrote it) held from the step it reached the twin in."""
+    if twin.nv != model.nv or twin.state.size < 1 + model.nq + 2 * model.nv:
+        raise TwinReplayError(
+            f"the twin at {twin.address} simulates another robot ({twin.nv} degrees of freedom, this one {model.nv})"
+        )
+    if twin.arrivals.size != len(log.times):
+        raise TwinReplayError(f"the twin's account has {twin.arrivals.size} goals, the play's log {len(log.times)}")
+    goals = np.asarray(log.commanded, dtype=float)
+    if channels is not None:
+        ticks = TickConverter(list(channels))
+        goals = np.array([ticks.to_rad(ticks.to_ticks(g)) for g in goals]).reshape(goals.shape)
+    shift = twin.offset - twin.t
+    controls = goal_controls(twin.arrivals - twin.t, goals, dt, end + shift, nearest=True)
+    size = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    physics, warm = twin.state[: twin.state.size - model.nv], twin.state[twin.state.size - model.nv :]
+    if physics.size != size:  # a twin's world with another servo delay (its history): qpos and qvel carry over
+        state = initial_state(model, physics[1 : 1 + model.nq], goals[0])
+        state[1 + model.nq : 1 + model.nq + model.nv] = physics[1 + model.nq : 1 + model.nq + model.nv]
+        physics = state
+    return rollout_qpos([model], physics, controls, warm)[0], shift
 
 
 def sim_vs_real(log: PlaybackLog, replay: SimReplay, ids: Sequence[int]) -> tuple[JointGap, ...]:

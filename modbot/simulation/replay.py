@@ -50,14 +50,18 @@ def initial_state(model: mujoco.MjModel, qpos: np.ndarray, held: np.ndarray) -> 
     return state
 
 
-def rollout_qpos(models: Sequence[mujoco.MjModel], state0: np.ndarray, controls: np.ndarray) -> np.ndarray:
+def rollout_qpos(
+    models: Sequence[mujoco.MjModel], state0: np.ndarray, controls: np.ndarray, warmstart: np.ndarray | None = None
+) -> np.ndarray:
     """(nbatch, nstep + 1, nq) positions, the initial one first, of each model from state0
-    under the same controls."""
+    under the same controls; `warmstart`: the solver's (qacc_warmstart) in state0, so that a
+    state taken from a running simulation goes on exactly as it would have."""
     model = models[0]
     nstep = controls.shape[0]
     data = mujoco.MjData(model)
     out = np.empty((len(models), nstep, state0.size))
-    rollout.rollout(list(models), data, state0[None], controls[None], nstep=nstep, state=out)
+    warm = None if warmstart is None else np.asarray(warmstart, dtype=float)[None]
+    rollout.rollout(list(models), data, state0[None], controls[None], nstep=nstep, state=out, initial_warmstart=warm)
     qpos0 = np.broadcast_to(state0[1 : 1 + model.nq], (len(models), 1, model.nq))
     return np.concatenate([qpos0, out[:, :, 1 : 1 + model.nq]], axis=1)  # FULLPHYSICS: [time, qpos, ...]
 

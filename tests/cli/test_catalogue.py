@@ -567,6 +567,18 @@ CASES = [
         "play-camera-missing", "play {d}/g.json --port {d}/tty --camera {d}/no.avi", "no such video", g__json=_genome()
     ),
     case("play-camera-sim", "play --sim {d}/g.json --camera 0", "leave it out with --sim", g__json=_genome()),
+    case(
+        "play-twin-control-without-with-sim",
+        "play {d}/g.json --port {d}/tty --twin-control 127.0.0.1:40123",
+        "give it with --with-sim",
+        g__json=_genome(),
+    ),
+    case(
+        "play-twin-control-not-host-port",
+        "play {d}/g.json --port {d}/tty --with-sim --twin-control 127.0.0.1",
+        "is not HOST:PORT",
+        g__json=_genome(),
+    ),
     case("track-seconds-nan", "track {d}/v.avi --seconds nan", "--seconds: nan is not a finite"),
     case(
         "track-bad-camera-file",

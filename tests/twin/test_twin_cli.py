@@ -3,6 +3,7 @@ file and two frames of its camera over plain HTTP (load-independent assertions o
 
 from __future__ import annotations
 
+import json
 import socket
 import urllib.request
 from pathlib import Path
@@ -114,6 +115,44 @@ def test_play_on_the_twin_with_its_camera_control_channel_and_truth(rendering: N
     samples = read_truth(truth)
     t = np.array([r[0] for r in samples])
     assert t[0] == pytest.approx(0.0) and np.allclose(np.diff(t), 0.01)
+
+
+def test_play_with_sim_twin_control_replays_from_the_twins_state(tmp_path: Path) -> None:
+    """The replay's start is the twin's truth at the gait's start (the twin's world puts the
+    robot 0.3 m from where it is built: a replay from the measured pose starts at 0); a
+    twin that does not answer is exit 3 after the play, the replay skipped, the play kept."""
+    robot = save_robot_file(robot_from_genome(GENOME), tmp_path / "robot.yaml")
+    world = tmp_path / "away.yaml"
+    world.write_text("start: {x: 0.3, y: -0.1}\n")
+    proc = modbot_process("emulator", "--robot", robot, "--world", world)
+    try:
+        assert proc.stdout is not None
+        port = proc.stdout.readline().strip()
+        control = proc.stdout.readline().strip().removeprefix("control ")
+        config = bench_config(tmp_path / "bench.yaml", [1, 2])
+        play = ("play", robot, "--port", port, "--hardware", config, "--duration", "1.5", "--with-sim")
+        played = run_cli(*play, "--rerun", tmp_path / "r.rrd", "--twin-control", control)
+        assert played.returncode == 0, played.stderr
+        assert "sim vs real ID 1" in played.stdout
+        start = json.loads((tmp_path / "r.tracking.json").read_text())["sim_vs_real"]["start"]
+        assert start["from"].startswith("the twin's state")
+        rows = _control(control, "truth")
+        truth = np.array([[float(v) for v in r.split(",")] for r in rows[1:]])
+        at = [np.interp(start["twin_time_s"], truth[:, 0], truth[:, k]) for k in (1, 2, 3)]
+        assert start["root_xyz_m"] == pytest.approx(at, abs=3e-3)
+        assert abs(at[0] - 0.3) < 0.1  # where the twin's world put it, not where it is built
+
+        with socket.socket() as s:  # a port nobody listens on
+            s.bind(("127.0.0.1", 0))
+            free = s.getsockname()[1]
+        r = run_cli(*play, "--rerun", tmp_path / "s.rrd", "--twin-control", f"127.0.0.1:{free}")
+        assert r.returncode == 3 and "Traceback" not in r.stderr
+        errors = [line for line in r.stderr.splitlines() if line.startswith("modbot: error:")]
+        assert len(errors) == 1 and "replay was skipped" in errors[0] and "torque released" in errors[0]
+        assert (tmp_path / "s.rrd").exists() and (tmp_path / "s.tracking.json").exists()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=60)
 
 
 def test_bad_twin_arguments_are_one_line(tmp_path: Path) -> None:
