@@ -32,8 +32,8 @@ import mujoco
 import numpy as np
 
 from modbot.assembly.robot_file import RobotFile
+from modbot.errors import HardwareError
 from modbot.hardware.channels import ServoChannel, TickConverter
-from modbot.hardware.errors import HardwareError
 from modbot.hardware.playback.loop import PlaybackLog
 from modbot.simulation.builder import build_model, start_pose_qpos
 from modbot.simulation.phenotype import Phenotype

@@ -19,7 +19,7 @@ import pytest
 from helpers.clock import FakeClock
 from modbot.assembly.robot_file import RobotFile, robot_from_genome
 from modbot.deploy.play_robot import check_play_options
-from modbot.deploy.session import play_on_hardware, tracking_path
+from modbot.deploy.session import PlayOutcome, play_on_hardware, tracking_path
 from modbot.deploy.sim_replay import TwinReplayError, replay_log, wave_arrivals
 from modbot.errors import ModbotError
 from modbot.genome.tree import Genome, rect, servo
@@ -53,7 +53,7 @@ def served() -> Iterator[tuple[RobotFile, TwinBench, FakeClock, ControlServer]]:
         control.stop()
 
 
-def _play(robot: RobotFile, bench: TwinBench, clock: FakeClock, recording: Path, twin_control: str):  # type: ignore[no-untyped-def]
+def _play(robot: RobotFile, bench: TwinBench, clock: FakeClock, recording: Path, twin_control: str) -> PlayOutcome:
     config = parse_hardware_config(
         {"port": "twin0", "model": "AX-18A", "latency_ms": 1, "servos": [{"id": j.servo_id} for j in robot.joints]},
         "bench.yaml",
@@ -75,7 +75,8 @@ def test_the_replay_starts_from_the_twins_state_and_walks_as_the_twin(
     assert replay is not None and "the twin's state" in replay.origin
     truth = np.array(bench.twin.truth)
     tw = bench.twin
-    offset, _ = wave_arrivals(np.array(tw.goal_times), outcome.log.arrived)  # type: ignore[arg-type]
+    assert outcome.log.arrived is not None
+    offset, _ = wave_arrivals(np.array(tw.goal_times), outcome.log.arrived)
     at_start = [np.interp(offset, truth[:, 0], truth[:, k]) for k in (1, 2, 3)]
     assert replay.start_root == pytest.approx(at_start, abs=2e-3)  # the twin's pose, 0.3 m from the built one
     # the robot walks in the replay as on the twin: its root at every tick, the joints as read
@@ -120,9 +121,13 @@ def test_the_plays_wave_is_the_latest_steady_run_of_the_twins_goals() -> None:
 
 
 def test_twin_control_goes_with_with_sim_and_a_host_port() -> None:
-    kw = {"sim": False, "port": "/dev/x", "strict_rate": False, "profile": False}
+    def check(with_sim: bool, address: str) -> None:
+        check_play_options(
+            sim=False, port="/dev/x", strict_rate=False, with_sim=with_sim, profile=False, twin_control=address
+        )
+
     with pytest.raises(ModbotError, match="give it with --with-sim"):
-        check_play_options(with_sim=False, twin_control="127.0.0.1:4000", **kw)  # type: ignore[arg-type]
+        check(False, "127.0.0.1:4000")
     with pytest.raises(TwinControlError, match="is not HOST:PORT"):
-        check_play_options(with_sim=True, twin_control="127.0.0.1", **kw)  # type: ignore[arg-type]
-    check_play_options(with_sim=True, twin_control="127.0.0.1:4000", **kw)  # type: ignore[arg-type]
+        check(True, "127.0.0.1")
+    check(True, "127.0.0.1:4000")
