@@ -11,6 +11,7 @@ are held off while it closes.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -179,11 +180,9 @@ def play_on_hardware(
     torque limits) on `port`, driving the robot's joints with the bench's calibration; the
     config's safety limits stop the play. `with_sim` then replays the play's goals in
     MuJoCo (`physics`, `servo`: None is the shipped one) into a `sim/` tree of the same
-    recording and compares the simulated with the measured angles; with `twin_control`
-    (the bench twin's control address) the replay starts from the twin's own state at the
-    gait's start and holds the goals from when they reached it. A twin that does not answer
-    then (or whose account is not this play's) is a TwinReplayError (exit 3) raised once
-    torque is released and the recording and tracking file are written: the replay skipped.
+    recording and compares the simulated with the measured angles; from the bench twin's
+    own state with `twin_control` (HOST:PORT); a twin that does not answer then is a
+    TwinReplayError once torque is released and the outputs are written: replay skipped.
     """
     bench = plan_bench_play(robot, port, config, duration, strict_rate=strict_rate)
     for line in bench.info:
@@ -228,11 +227,7 @@ def play_on_hardware(
             replay: SimReplay | None = None
             skipped: str | None = None
             if with_sim:
-                try:
-                    start = None if twin_control is None else fetch_twin_start(twin_control, log)
-                    replay = replay_log(robot, log, physics, servo, world, twin=start, channels=bench.channels)
-                except (TwinControlError, TwinReplayError) as exc:
-                    skipped = str(exc)
+                replay, skipped = _replay(robot, log, physics, servo, world, bench.channels, twin_control)
                 if replay is not None:
                     gap = sim_vs_real(log, replay, ids)
                     _record_replay(recorder.companion("sim"), log, replay)
@@ -246,27 +241,40 @@ def play_on_hardware(
     doc = _tracking_doc(recorder.path, tracking, gap, servo_label, replay)
     if seen is not None:
         doc["camera"] = seen.to_dict()
-    written: Path | None = tracking_path(recorder.path)
-    try:
-        write_output(tracking_path(recorder.path), json.dumps(doc, indent=2) + "\n", "tracking file", ModbotError)
-    except ModbotError as exc:  # the recording is written: say what is missing, keep the play's outcome
-        on_warning(str(exc))
-        written = None
+    written = _write_tracking(recorder.path, doc, on_warning)
     if skipped is not None:
         kept = f"{recorder.path}" + (f" and {written}" if written is not None else "")
         raise TwinReplayError(f"{skipped}; the --with-sim replay was skipped (torque released; the play is in {kept})")
-    said = tuple(recorder.warnings)
-    return PlayOutcome(
-        log,
-        recorder.path,
-        said,
-        plan=bench.plan,
-        tracking=tracking,
-        sim_gap=gap,
-        tracking_file=written,
-        camera=seen,
-        replay=replay,
-    )
+    outcome = PlayOutcome(log, recorder.path, tuple(recorder.warnings), plan=bench.plan, tracking=tracking)
+    return dataclasses.replace(outcome, sim_gap=gap, tracking_file=written, camera=seen, replay=replay)
+
+
+def _replay(
+    robot: RobotFile,
+    log: PlaybackLog,
+    physics: PhysicsSettings | None,
+    servo: ServoParams | None,
+    world: World | None,
+    channels: tuple[ServoChannel, ...],
+    twin_control: str | None,
+) -> tuple[SimReplay | None, str | None]:
+    """(the simulated play, None), or (None, why it was skipped: the twin did not answer)."""
+    try:
+        start = None if twin_control is None else fetch_twin_start(twin_control, log)
+        return replay_log(robot, log, physics, servo, world, twin=start, channels=channels), None
+    except (TwinControlError, TwinReplayError) as exc:
+        return None, str(exc)
+
+
+def _write_tracking(recording: Path, doc: dict[str, object], on_warning: Say) -> Path | None:
+    """The tracking JSON next to the recording; None (said) when it cannot be written: the
+    recording is written, the play's outcome is kept."""
+    try:
+        write_output(tracking_path(recording), json.dumps(doc, indent=2) + "\n", "tracking file", ModbotError)
+    except ModbotError as exc:
+        on_warning(str(exc))
+        return None
+    return tracking_path(recording)
 
 
 def _record_replay(sim: PlayRecorder, log: PlaybackLog, replay: SimReplay) -> None:
