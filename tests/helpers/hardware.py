@@ -109,6 +109,17 @@ def robot_file(path: Path, n_servos: int = 3, model: str = "AX-18A") -> Path:
     return save_robot_file(robot_from_genome(Genome(body), model=model), path)
 
 
+#: Tries per transfer for a `modbot` subprocess talking to a bench twin subprocess: the twin
+#: simulates in real time on the same two cores as the suite, and on a loaded machine a
+#: reply window of half a second can pass twice before its bus thread is scheduled.
+TWIN_RETRIES = 4
+
+
+def twin_bench_config(path: Path, ids: list[int]) -> Path:
+    """`bench_config` for a play against a `modbot emulator --robot` subprocess."""
+    return bench_config(path, ids, retries=TWIN_RETRIES)
+
+
 def bench_config(path: Path, ids: list[int], model: str = "AX-18A", **extra: object) -> Path:
     """A hardware config for a `modbot` subprocess talking to a pty emulator in this process:
     no adapter latency to plan for, the cross-process reply window."""

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from helpers import CliResult, assert_error_after_warnings, assert_one_line_error, modbot_process, run_main
-from helpers.hardware import bench_config
+from helpers.hardware import twin_bench_config
 from modbot.assembly.robot_file import load_robot_file, robot_from_genome, save_robot_file
 from modbot.genome.tree import Genome, rect, servo
 from modbot.storage.tune_store import TuneStore
@@ -56,7 +56,7 @@ def test_a_manual_tune_on_the_twin_reset_through_its_control_channel(
         assert proc.stdout is not None
         port = proc.stdout.readline().strip()
         control = proc.stdout.readline().strip().removeprefix("control ")
-        config = bench_config(tmp_path / "bench.yaml", [1, 2])
+        config = twin_bench_config(tmp_path / "bench.yaml", [1, 2])
         out = tmp_path / "tune"
         args = (
             "tune",

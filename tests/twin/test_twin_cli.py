@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from helpers import assert_one_line_error, modbot_process, run_cli, run_main
-from helpers.hardware import bench_config
+from helpers.hardware import twin_bench_config
 from modbot.assembly.robot_file import robot_from_genome, save_robot_file
 from modbot.genome.tree import Genome, rect, servo
 from modbot.simulation.world import World
@@ -87,7 +87,7 @@ def test_play_on_the_twin_with_its_camera_control_channel_and_truth(rendering: N
         _, ids, _ = cv2.aruco.ArucoDetector(markers.dictionary()).detectMarkers(image)
         assert ids is not None and markers.ROBOT_MARKER_ID in ids.ravel()
 
-        config = bench_config(tmp_path / "bench.yaml", [1, 2])
+        config = twin_bench_config(tmp_path / "bench.yaml", [1, 2])
         played = run_cli(
             "play",
             robot,
@@ -129,7 +129,7 @@ def test_play_with_sim_twin_control_replays_from_the_twins_state(tmp_path: Path)
         assert proc.stdout is not None
         port = proc.stdout.readline().strip()
         control = proc.stdout.readline().strip().removeprefix("control ")
-        config = bench_config(tmp_path / "bench.yaml", [1, 2])
+        config = twin_bench_config(tmp_path / "bench.yaml", [1, 2])
         play = ("play", robot, "--port", port, "--hardware", config, "--duration", "1.5", "--with-sim")
         played = run_cli(*play, "--rerun", tmp_path / "r.rrd", "--twin-control", control)
         assert played.returncode == 0, played.stderr
