@@ -1,0 +1,153 @@
+"""A reply that comes after its transfer gave up must never be taken for another's.
+
+Under load a servo emulator (or an adapter whose latency timer is longer than the link
+assumes) answers after the SDK's reply window. Protocol 1.0 status packets carry no
+instruction or address, so that late reply, read by the next transfer to the same servo,
+looks like the answer to it when it has the same length: a CCW Angle Limit read as the CW
+Angle Limit's 0 made a joint-mode servo look like a wheel ("servo set-up refused: ID 5 is
+in wheel mode"). These tests script when each reply arrives, on a virtual clock, and check
+that every value the link returns is the register's: a failed read is acceptable, a wrong
+one never.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import pytest
+from helpers import FakeClock
+
+from modbot.hardware.dynamixel.link import DynamixelLink
+from modbot.hardware.dynamixel.servo_setup import prepare_servos
+from modbot.hardware.emulator import EmulatedBus, FakeSerial
+from modbot.hardware.emulator.timing import Reply
+from modbot.hardware.errors import CommError
+
+LATENCY_MS = 1.0  # reply window 2 x 1 + 2 = 4 ms plus the packet's wire time
+WINDOW_S = (2.0 * LATENCY_MS + 2.0) / 1000.0
+
+
+class SlowServoSerial(FakeSerial):
+    """FakeSerial on a virtual clock whose n-th instruction is answered `delays[n]` s late."""
+
+    def __init__(self, bus: EmulatedBus, port: str, baudrate: int, clock: FakeClock, delays: dict[int, float]) -> None:
+        super().__init__(bus, port, baudrate, clock)
+        self.delays, self.writes = delays, 0
+
+    def write(self, data: bytes | list[int]) -> int:
+        before = len(self._pending)
+        written = super().write(data)
+        extra = self.delays.get(self.writes, 0.0)
+        self.writes += 1
+        if extra:
+            late = [Reply(r.due + extra, r.data) for r in self._pending[before:]]
+            self._pending = sorted(self._pending[:before] + late, key=lambda r: r.due)
+        return written
+
+
+def _link(emulated: EmulatedBus, delays: dict[int, float], retries: int = 2) -> DynamixelLink:
+    clock = FakeClock(tick=1e-6)
+    link = DynamixelLink(
+        "slow0",
+        latency_ms=LATENCY_MS,
+        retries=retries,
+        clock=clock,
+        serial_factory=lambda p, b: SlowServoSerial(emulated, p, b, clock, delays),
+    )
+    link.open()
+    return link
+
+
+#: late by less than the window, by the window and its drain, by two windows and more
+_DELAYS = (0.0, 0.5 * WINDOW_S, 1.2 * WINDOW_S, 1.9 * WINDOW_S, 2.5 * WINDOW_S, 4.0 * WINDOW_S)
+
+
+@pytest.mark.parametrize(("first", "second"), list(itertools.product(_DELAYS, repeat=2)))
+def test_a_late_cw_limit_reply_is_never_read_as_the_ccw_limit(first: float, second: float) -> None:
+    emulated = EmulatedBus.with_ids([5], "AX-18A")
+    model = emulated.servo(5).model
+    link = _link(emulated, {0: first, 1: second})
+    try:
+        values = []
+        for field in ("cw_angle_limit", "ccw_angle_limit", "cw_angle_limit", "ccw_angle_limit"):
+            try:
+                values.append((field, link.read(5, model, field)))
+            except CommError:
+                values.append((field, None))
+    finally:
+        link.close()
+    truth = {"cw_angle_limit": 0, "ccw_angle_limit": 1023}
+    assert all(v is None or v == truth[f] for f, v in values), values
+    assert values[-1][1] is not None  # the link recovers once the servo answers in time again
+
+
+def test_the_set_up_of_a_joint_mode_servo_behind_a_slow_reply_is_not_refused_as_a_wheel() -> None:
+    """The failure seen on the loaded machine: two replies of the CW limit read late."""
+    emulated = EmulatedBus.with_ids([5], "AX-18A")
+    channels_writes = _count_writes_before_cw_limit(emulated)
+    link = _link(emulated, {channels_writes: 1.2 * WINDOW_S, channels_writes + 1: 1.2 * WINDOW_S})
+    try:
+        try:
+            prepare_servos(link, [_channel(emulated)])
+        except CommError:
+            pass  # a read that failed is a refusal that says so; a wrong value is not
+    finally:
+        link.close()
+
+
+def _channel(emulated: EmulatedBus):  # type: ignore[no-untyped-def]
+    from modbot.hardware.channels import ServoChannel
+
+    return ServoChannel(servo_id=5, model=emulated.servo(5).model)
+
+
+def _count_writes_before_cw_limit(emulated: EmulatedBus) -> int:
+    """How many instructions the set-up sends before the CW Angle Limit read (on time)."""
+    probe = EmulatedBus.with_ids([5], "AX-18A")
+    link = _link(probe, {})
+    try:
+        prepare_servos(link, [_channel(probe)])
+    finally:
+        link.close()
+    reads = [i for i, ins in enumerate(probe.instructions) if ins.instruction == 2 and ins.params[0] == 6]
+    return reads[0]
+
+
+def _register_values(emulated: EmulatedBus) -> dict[str, int]:
+    servo = emulated.servo(1)
+    return {f: int(servo.get(f)) for f in _FIELDS}
+
+
+_FIELDS = ("cw_angle_limit", "ccw_angle_limit", "present_position", "torque_enable", "status_return_level", "model_number")
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_every_value_a_link_returns_is_the_registers_whatever_replies_come_late(seed: int) -> None:
+    """Many reads and writes, with replies late by scripted amounts (some beyond every window):
+    each returned value is the register's, or the read failed."""
+    import random
+
+    rng = random.Random(seed)
+    emulated = EmulatedBus.with_ids([1], "AX-18A")
+    model = emulated.servo(1).model
+    truth = _register_values(emulated)
+    delays = {n: rng.choice(_DELAYS) for n in range(400) if rng.random() < 0.3}
+    link = _link(emulated, delays, retries=3)
+    wrong, done = [], 0
+    try:
+        for _ in range(120):
+            field = rng.choice(_FIELDS)
+            try:
+                if field == "torque_enable" and rng.random() < 0.5:
+                    link.write(1, model, field, 0)
+                    continue
+                value = link.read(1, model, field)
+            except CommError:
+                continue
+            done += 1
+            if value != truth[field]:
+                wrong.append((field, value))
+    finally:
+        link.close()
+    assert not wrong
+    assert done > 30  # most transfers still succeed
