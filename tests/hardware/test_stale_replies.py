@@ -12,11 +12,13 @@ one never.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
+import random
 
 import pytest
-from helpers import FakeClock
 
+from helpers import FakeClock
 from modbot.hardware.dynamixel.link import DynamixelLink
 from modbot.hardware.dynamixel.servo_setup import prepare_servos
 from modbot.hardware.emulator import EmulatedBus, FakeSerial
@@ -28,27 +30,31 @@ WINDOW_S = (2.0 * LATENCY_MS + 2.0) / 1000.0
 
 
 class SlowServoSerial(FakeSerial):
-    """FakeSerial on a virtual clock whose n-th instruction is answered `delays[n]` s late."""
+    """FakeSerial on a virtual clock whose n-th instruction is answered `delays[n]` s late.
+
+    A servo answers in order: a reply never overtakes an earlier, late one (a stalled
+    emulator holds every reply behind the one it is late with)."""
 
     def __init__(self, bus: EmulatedBus, port: str, baudrate: int, clock: FakeClock, delays: dict[int, float]) -> None:
         super().__init__(bus, port, baudrate, clock)
-        self.delays, self.writes = delays, 0
+        self.delays, self.writes, self._last_due = delays, 0, 0.0
 
     def write(self, data: bytes | list[int]) -> int:
-        before = len(self._pending)
-        written = super().write(data)
+        self._check()
+        raw = bytes(data)
         extra = self.delays.get(self.writes, 0.0)
         self.writes += 1
-        if extra:
-            late = [Reply(r.due + extra, r.data) for r in self._pending[before:]]
-            self._pending = sorted(self._pending[:before] + late, key=lambda r: r.due)
-        return written
+        for reply in self.bus.respond(raw, self.clock(), self.baudrate):
+            self._last_due = max(reply.due + extra, self._last_due)
+            self._pending.append(Reply(self._last_due, reply.data))
+        return len(raw)
 
 
 def _link(emulated: EmulatedBus, delays: dict[int, float], retries: int = 2) -> DynamixelLink:
     clock = FakeClock(tick=1e-6)
     link = DynamixelLink(
         "slow0",
+        protocol=emulated.protocol,
         latency_ms=LATENCY_MS,
         retries=retries,
         clock=clock,
@@ -81,16 +87,18 @@ def test_a_late_cw_limit_reply_is_never_read_as_the_ccw_limit(first: float, seco
     assert values[-1][1] is not None  # the link recovers once the servo answers in time again
 
 
-def test_the_set_up_of_a_joint_mode_servo_behind_a_slow_reply_is_not_refused_as_a_wheel() -> None:
-    """The failure seen on the loaded machine: two replies of the CW limit read late."""
+@pytest.mark.parametrize(("first", "second"), list(itertools.product(_DELAYS, repeat=2)))
+def test_the_set_up_of_a_joint_mode_servo_behind_slow_replies_is_never_refused_as_a_wheel(
+    first: float, second: float
+) -> None:
+    """The failure seen on the loaded machine: the replies around the angle-limit reads
+    come late. The set-up either passes or fails on a read that says so, never on a value."""
     emulated = EmulatedBus.with_ids([5], "AX-18A")
-    channels_writes = _count_writes_before_cw_limit(emulated)
-    link = _link(emulated, {channels_writes: 1.2 * WINDOW_S, channels_writes + 1: 1.2 * WINDOW_S})
+    cw = _count_writes_before_cw_limit()
+    link = _link(emulated, {cw - 1: first, cw: second, cw + 1: first})
     try:
-        try:
+        with contextlib.suppress(CommError):  # a failed read is a refusal that says so
             prepare_servos(link, [_channel(emulated)])
-        except CommError:
-            pass  # a read that failed is a refusal that says so; a wrong value is not
     finally:
         link.close()
 
@@ -101,7 +109,7 @@ def _channel(emulated: EmulatedBus):  # type: ignore[no-untyped-def]
     return ServoChannel(servo_id=5, model=emulated.servo(5).model)
 
 
-def _count_writes_before_cw_limit(emulated: EmulatedBus) -> int:
+def _count_writes_before_cw_limit() -> int:
     """How many instructions the set-up sends before the CW Angle Limit read (on time)."""
     probe = EmulatedBus.with_ids([5], "AX-18A")
     link = _link(probe, {})
@@ -113,41 +121,40 @@ def _count_writes_before_cw_limit(emulated: EmulatedBus) -> int:
     return reads[0]
 
 
-def _register_values(emulated: EmulatedBus) -> dict[str, int]:
-    servo = emulated.servo(1)
-    return {f: int(servo.get(f)) for f in _FIELDS}
+_FIELDS = {
+    "AX-18A": ("cw_angle_limit", "ccw_angle_limit", "present_position", "torque_enable", "status_return_level"),
+    "XL430-W250": ("min_position_limit", "max_position_limit", "present_position", "torque_enable", "operating_mode"),
+}
 
 
-_FIELDS = ("cw_angle_limit", "ccw_angle_limit", "present_position", "torque_enable", "status_return_level", "model_number")
-
-
-@pytest.mark.parametrize("seed", range(12))
-def test_every_value_a_link_returns_is_the_registers_whatever_replies_come_late(seed: int) -> None:
-    """Many reads and writes, with replies late by scripted amounts (some beyond every window):
-    each returned value is the register's, or the read failed."""
-    import random
-
+@pytest.mark.parametrize("model_name", sorted(_FIELDS))
+@pytest.mark.parametrize("seed", range(20))
+def test_every_value_a_link_returns_is_the_registers_whatever_replies_come_late(model_name: str, seed: int) -> None:
+    """Many reads and writes to two servos, replies late by scripted amounts (some beyond
+    every window): each returned value is the register's, or the transfer failed."""
     rng = random.Random(seed)
-    emulated = EmulatedBus.with_ids([1], "AX-18A")
+    emulated = EmulatedBus.with_ids([1, 2], model_name)
     model = emulated.servo(1).model
-    truth = _register_values(emulated)
-    delays = {n: rng.choice(_DELAYS) for n in range(400) if rng.random() < 0.3}
+    emulated.servo(2).turn_by_hand(150)  # the two servos answer differently
+    fields = _FIELDS[model_name]
+    truth = {(sid, f): int(emulated.servo(sid).get(f)) for sid in (1, 2) for f in fields}
+    delays = {n: rng.choice(_DELAYS) for n in range(2000) if rng.random() < 0.3}
     link = _link(emulated, delays, retries=3)
     wrong, done = [], 0
     try:
-        for _ in range(120):
-            field = rng.choice(_FIELDS)
+        for _ in range(150):
+            sid, field = rng.choice((1, 2)), rng.choice(fields)
             try:
                 if field == "torque_enable" and rng.random() < 0.5:
-                    link.write(1, model, field, 0)
+                    link.write(sid, model, field, 0)
                     continue
-                value = link.read(1, model, field)
+                value = link.read(sid, model, field)
             except CommError:
                 continue
             done += 1
-            if value != truth[field]:
-                wrong.append((field, value))
+            if value != truth[sid, field]:
+                wrong.append((sid, field, value))
     finally:
         link.close()
     assert not wrong
-    assert done > 30  # most transfers still succeed
+    assert done > 50  # most transfers still succeed

@@ -62,6 +62,10 @@ _RESULT_WORDS = {
     sdk.COMM_TX_ERROR: "bad instruction packet",
     sdk.COMM_NOT_AVAILABLE: "not supported by this protocol",
 }
+#: bytes the resynchronising probe reads from address 0, and the status packets it reads
+#: (and drops) at most while waiting for the probe's own reply
+_PROBE_BYTES = 3
+_RESYNC_PACKETS = 8
 _P1_RETRYABLE = 0x10  # checksum error: the instruction was garbled on the wire
 _P2_CRC_ERROR = 3
 
@@ -209,6 +213,12 @@ class DynamixelLink:
             port, serial_factory or open_serial, latency_ms, clock or time.monotonic, reply_timeout_ms
         )
         self._packet = sdk.PacketHandler(float(protocol))
+        self._last_rx: list[int] | None = None
+        self._packet.rxPacket = self._recorded(self._packet.rxPacket)
+        #: IDs sent an instruction whose reply may still come: resynchronised before the next
+        #: transfer to them that waits for a reply
+        self._unanswered: set[int] = set()
+        self._probes: dict[int, int] = {}  # probes sent to an ID whose reply was not read yet
         self._sent_at = float("nan")
         #: when the last SYNC_WRITE was handed to the port (link clock) and how long its packet
         #: takes on the wire (s): the servos act on it at about their sum
@@ -240,13 +250,92 @@ class DynamixelLink:
             reply_timeout_ms=self._reply_timeout_ms,
         )
 
+    def _recorded(self, rx_packet: Callable[..., tuple[list[int], int]]) -> Callable[..., tuple[list[int], int]]:
+        """The SDK's rxPacket, keeping the last status packet: its LEN says how many
+        parameters it carries, which the SDK's read slices away."""
+
+        def call(*args: Any) -> tuple[list[int], int]:
+            packet, result = rx_packet(*args)
+            self._last_rx = list(packet) if result == sdk.COMM_SUCCESS else None
+            return packet, result
+
+        return call
+
+    def _reply_problem(self, params: int, alone: bool = True) -> str | None:
+        """Why the status packet just read cannot be the reply to an instruction that asks
+        for `params` parameter bytes (0: a write's or a ping's status), or None.
+
+        Status packets carry no instruction or address; what tells a late reply of another
+        instruction from this one's is its length, and a second packet waiting behind it
+        (two replies in flight: the first is an earlier instruction's; `alone` False for a
+        SYNC_READ, whose other servos' replies follow). Both checks cost no wait."""
+        packet = self._last_rx
+        if packet is None or self._parameter_count(packet) != params:
+            return "reply of another instruction"
+        if alone and self._guard(lambda: int(self._handler.ser.in_waiting)):
+            return "reply of an earlier instruction"
+        return None
+
     def _drain(self) -> None:
-        """After a failed try, let a late reply arrive and drop it, so the next try cannot
-        take it for its own (the reply of a read of another field would be read as this one).
-        Waits the SDK's own reply margin, on the link's clock."""
+        """After an instruction went unanswered, let its late reply arrive and drop it, so the
+        next transfer cannot take it for its own (the reply of a read of another field would be
+        read as this one). Waits the SDK's own reply margin, on the link's clock. Runs before
+        the next try and, when a transfer ended on such a try (or needed one), before the next
+        transfer that waits for a reply: a good transfer never waits here."""
         sleep = getattr(self._clock, "sleep", None) or time.sleep
         sleep((2.0 * self.latency_ms + 2.0) / 1000.0)
         self._guard(self._handler.clearPort)
+        self._unanswered.clear()
+
+    def _settle(self, servo_id: int, model: ServoModel | None) -> bool:
+        """Before a transfer to a servo that left an instruction unanswered: resynchronise,
+        i.e. send a probe and read (and drop) status packets until the probe's own reply is
+        in. A servo answers in order, so every late reply of that servo has then been read.
+        The probe is a 3-byte read from address 0 (model number, then the firmware version
+        on 1.0), a length modbot reads nowhere else, checked against the model number when
+        known; an earlier probe's late reply does not count (probes are counted). One probe, so
+        a silent servo costs one reply window per try, as the drain did. False if the servo is
+        still out of step (the probe unanswered): that try must not be made, since whatever
+        reply it read could be an earlier instruction's."""
+        if servo_id not in self._unanswered:
+            return True
+        self._handler.is_using = False
+        if self._guard(lambda: self._packet.readTx(self._handler, servo_id, 0, _PROBE_BYTES)) == sdk.COMM_SUCCESS:
+            self._probes[servo_id] = self._probes.get(servo_id, 0) + 1
+            args = (self._handler,) if self.protocol == 1 else (self._handler, False)
+            seen = False
+            for _ in range(_RESYNC_PACKETS):
+                self._handler.setPacketTimeout(_PROBE_BYTES + (6 if self.protocol == 1 else 11))
+                self._last_rx = None
+                _, result = self._guard(lambda: self._packet.rxPacket(*args))
+                if result != sdk.COMM_SUCCESS:
+                    # quiet for a whole window after a probe's reply: what was coming has come
+                    # (a reply lost on the wire never will)
+                    if seen:
+                        self._probes[servo_id] = 0
+                        self._unanswered.discard(servo_id)
+                    break
+                if self._is_probe_reply(servo_id, model):
+                    seen = True
+                    self._probes[servo_id] -= 1
+                    if self._probes[servo_id] <= 0:  # the last probe's own reply: in step again
+                        self._probes[servo_id] = 0
+                        self._unanswered.discard(servo_id)
+                        break
+        self._handler.is_using = False
+        return servo_id not in self._unanswered
+
+    def _is_probe_reply(self, servo_id: int, model: ServoModel | None) -> bool:
+        packet = self._last_rx
+        if packet is None or packet[2 if self.protocol == 1 else 4] != servo_id:
+            return False
+        first = 5 if self.protocol == 1 else 9
+        if self._parameter_count(packet) != _PROBE_BYTES or len(packet) < first + 2:
+            return False
+        return model is None or (packet[first] | packet[first + 1] << 8) == model.model_number
+
+    def _parameter_count(self, packet: list[int]) -> int:
+        return packet[3] - 2 if self.protocol == 1 else (packet[5] | packet[6] << 8) - 4
 
     def _guard(self, call: Callable[[], T]) -> T:
         """Run an SDK call; a port that went away (OSError, pyserial's SerialException) is BusLostError."""
@@ -314,19 +403,39 @@ class DynamixelLink:
         call: Callable[[], tuple[Any, int, int]],
         model: ServoModel | None = None,
         check_errors: bool = True,
+        params: int | None = None,
     ) -> Any:
-        """Run one SDK transfer up to `retries` times; returns its payload or raises."""
+        """Run one SDK transfer up to `retries` times; returns its payload or raises.
+
+        params: the number of parameter bytes its status packet must carry (0 for a write's
+        status), or None for an instruction without a status packet."""
         self._require_open()
         last = "no reply"
-        for attempt in range(self.retries):
+        failed = False
+        for _attempt in range(self.retries):
             self._handler.is_using = False
-            if attempt and last in ("no reply", "corrupted reply"):
-                self._drain()
+            waits = params is not None and isinstance(servo_id, int)
+            if waits and not self._settle(int(servo_id), model):
+                last, failed = "no reply", True
+                continue
             self._sent_at = self._now()
+            self._last_rx = None
             payload, result, error = self._guard(call)
             if result != sdk.COMM_SUCCESS:
                 last = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
+                failed = True
+                if waits:
+                    self._unanswered.add(int(servo_id))
                 continue
+            problem = None if params is None else self._reply_problem(params)
+            if problem is not None:
+                last, failed = problem, True
+                self._unanswered.add(int(servo_id))
+                continue
+            if failed and waits:
+                # a try that answered after a failed one may have read that one's reply:
+                # this try's own may still be coming, so the next transfer resynchronises
+                self._unanswered.add(int(servo_id))
             if error and check_errors:
                 if self._retryable_error(error):
                     last = "servo saw a garbled instruction"
@@ -346,8 +455,13 @@ class DynamixelLink:
     def ping(self, servo_id: int, tries: int | None = None) -> int | None:
         """Model number of `servo_id`, or None if it does not answer in `tries` tries."""
         self._require_open()
+        failed = False
         for _ in range(tries or self.retries):
             self._handler.is_using = False
+            if not self._settle(servo_id, None):
+                failed = True
+                continue
+            self._last_rx = None
             try:
                 number, result, _error = self._guard(lambda: self._packet.ping(self._handler, servo_id))
             except IndexError:
@@ -355,9 +469,16 @@ class DynamixelLink:
                 # and indexes that reply unchecked. A reply that missed its timeout (a slow
                 # adapter, a stalled host) arrives during the next transfer, is taken for
                 # its reply, and is too short. That try failed; the next may not.
+                failed = True
+                self._unanswered.add(servo_id)
                 continue
-            if result == sdk.COMM_SUCCESS:
+            # the last status packet is the model number's: a 2-byte read (1.0), the ping's 3 bytes (2.0)
+            if result == sdk.COMM_SUCCESS and self._reply_problem(2 if self.protocol == 1 else 3) is None:
+                if failed:
+                    self._unanswered.add(servo_id)
                 return int(number)
+            failed = True
+            self._unanswered.add(servo_id)
         return None
 
     def broadcast_ping(self) -> dict[int, int]:
@@ -384,6 +505,7 @@ class DynamixelLink:
             lambda: self._packet.readTxRx(self._handler, servo_id, start, stop - start),
             model,
             check_errors,
+            params=stop - start,
         )
         if len(data) != stop - start:
             raise CommError(
@@ -413,7 +535,7 @@ class DynamixelLink:
             result, error = self._packet.writeTxRx(self._handler, servo_id, address, size, data)
             return None, result, error
 
-        self._transfer("write", servo_id, field, call, model, check_errors)
+        self._transfer("write", servo_id, field, call, model, check_errors, params=0)
 
     def _check_id_value(self, field: str, value: int) -> None:
         """The last guard before the ID register: an ID outside the protocol's range (254, the
@@ -437,6 +559,7 @@ class DynamixelLink:
             )
 
         self._transfer("write", servo_id, field, call, model)
+        self._unanswered.add(servo_id)  # a servo that does answer (Status Return Level 2) replies anyway
 
     # --- group transfers ------------------------------------------------------------------
     def sync_write(self, model: ServoModel, field: str, values: Mapping[int, int]) -> None:
@@ -472,7 +595,7 @@ class DynamixelLink:
         self._require_open()
         for attempt in range(self.retries):
             self._handler.is_using = False
-            if attempt:
+            if attempt or self._unanswered:
                 self._drain()
             self._sent_at = self._now()
             result = self._guard(group.txPacket)
@@ -481,10 +604,14 @@ class DynamixelLink:
                 continue
             out: dict[int, list[int]] = {}
             for servo_id in id_list:
+                self._last_rx = None
                 data, result, error = self._guard(partial(self._packet.readRx, self._handler, servo_id, length))
-                if result != sdk.COMM_SUCCESS:
-                    last_words = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
+                alone = servo_id == id_list[-1]
+                problem = self._reply_problem(length, alone) if result == sdk.COMM_SUCCESS else None
+                if result != sdk.COMM_SUCCESS or problem is not None:
+                    last_words = problem or _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
                     failed = servo_id
+                    self._unanswered.update(id_list)
                     break
                 if error and self._retryable_error(error):
                     last_words, failed = "servo saw a garbled instruction", servo_id
@@ -498,6 +625,8 @@ class DynamixelLink:
                     )
                 out[servo_id] = [int(b) for b in data]
             else:
+                if attempt:  # an earlier try's replies may still be coming
+                    self._unanswered.update(id_list)
                 return out
         raise CommError(
             f"{self.port}: ID {failed} sync read {first}..{last} failed after {self.retries} tries ({last_words})",
@@ -514,4 +643,4 @@ class DynamixelLink:
             result, error = self._packet.reboot(self._handler, servo_id)
             return None, result, error
 
-        self._transfer("reboot", servo_id, "(instruction)", call, check_errors=False)
+        self._transfer("reboot", servo_id, "(instruction)", call, check_errors=False, params=0)
