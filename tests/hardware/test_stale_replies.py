@@ -158,3 +158,44 @@ def test_every_value_a_link_returns_is_the_registers_whatever_replies_come_late(
         link.close()
     assert not wrong
     assert done > 50  # most transfers still succeed
+
+
+def test_the_good_path_sends_nothing_more_and_waits_no_longer() -> None:
+    """Replies in time: one instruction per transfer (no probe), and the link's clock moves
+    only by the replies' own arrival, exactly as without the checks."""
+    emulated = EmulatedBus.with_ids([1, 2], "AX-18A")
+    model = emulated.servo(1).model
+    link = _link(emulated, {})
+    clock = link._clock
+    assert isinstance(clock, FakeClock)
+    try:
+        for sid in (1, 2, 1, 2):
+            assert link.read(sid, model, "ccw_angle_limit") == 1023
+            link.write(sid, model, "torque_enable", 0)
+    finally:
+        link.close()
+    assert len(emulated.instructions) == 8
+    assert clock.slept < 8 * 0.001  # each transfer waits less than one 1 ms read timeout for its reply
+
+
+def test_a_servo_that_falls_silent_costs_one_window_per_try_as_before() -> None:
+    """A dead servo: each try waits its reply window and the probe's, nothing unbounded."""
+    emulated = EmulatedBus.with_ids([1], "AX-18A")
+    model = emulated.servo(1).model
+    link = _link(emulated, dict.fromkeys(range(100), 10.0), retries=3)
+    clock = link._clock
+    assert isinstance(clock, FakeClock)
+    try:
+        start = clock()
+        with pytest.raises(CommError, match="failed after 3 tries"):
+            link.read(1, model, "present_position")
+        first = clock() - start
+        start = clock()
+        with pytest.raises(CommError, match="failed after 3 tries"):
+            link.read(1, model, "present_position")
+        again = clock() - start
+    finally:
+        link.close()
+    window = WINDOW_S + 0.0002  # plus the packets' wire time
+    assert first < 3 * 2 * window
+    assert again < 3 * 2 * window
