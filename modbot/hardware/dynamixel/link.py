@@ -287,20 +287,24 @@ class DynamixelLink:
         self._guard(self._handler.clearPort)
         self._unanswered.clear()
 
-    def _settle(self, servo_id: int, model: ServoModel | None) -> bool:
+    def _settle(self, servo_id: int, model: ServoModel | None) -> str | None:
         """Before a transfer to a servo that left an instruction unanswered: resynchronise,
         i.e. send a probe and read (and drop) status packets until the probe's own reply is
         in. A servo answers in order, so every late reply of that servo has then been read.
         The probe is a 3-byte read from address 0 (model number, then the firmware version
         on 1.0), a length modbot reads nowhere else, checked against the model number when
         known; an earlier probe's late reply does not count (probes are counted). One probe, so
-        a silent servo costs one reply window per try, as the drain did. False if the servo is
-        still out of step (the probe unanswered): that try must not be made, since whatever
-        reply it read could be an earlier instruction's."""
+        a silent servo costs one reply window per try, as the drain did. Returns why the servo
+        is still out of step (the probe went unanswered), or None: a try out of step must not
+        be made, since whatever reply it read could be an earlier instruction's."""
         if servo_id not in self._unanswered:
-            return True
+            return None
         self._handler.is_using = False
-        if self._guard(lambda: self._packet.readTx(self._handler, servo_id, 0, _PROBE_BYTES)) == sdk.COMM_SUCCESS:
+        words = "reply of another instruction"
+        sent = self._guard(lambda: self._packet.readTx(self._handler, servo_id, 0, _PROBE_BYTES))
+        if sent != sdk.COMM_SUCCESS:
+            words = _RESULT_WORDS.get(sent, self._packet.getTxRxResult(sent))
+        else:
             self._probes[servo_id] = self._probes.get(servo_id, 0) + 1
             args = (self._handler,) if self.protocol == 1 else (self._handler, False)
             seen = False
@@ -309,6 +313,7 @@ class DynamixelLink:
                 self._last_rx = None
                 _, result = self._guard(lambda: self._packet.rxPacket(*args))
                 if result != sdk.COMM_SUCCESS:
+                    words = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
                     # quiet for a whole window after a probe's reply: what was coming has come
                     # (a reply lost on the wire never will)
                     if seen:
@@ -323,7 +328,7 @@ class DynamixelLink:
                         self._unanswered.discard(servo_id)
                         break
         self._handler.is_using = False
-        return servo_id not in self._unanswered
+        return words if servo_id in self._unanswered else None
 
     def _is_probe_reply(self, servo_id: int, model: ServoModel | None) -> bool:
         packet = self._last_rx
@@ -415,8 +420,9 @@ class DynamixelLink:
         for _attempt in range(self.retries):
             self._handler.is_using = False
             waits = params is not None and isinstance(servo_id, int)
-            if waits and not self._settle(int(servo_id), model):
-                last, failed = "no reply", True
+            out_of_step = self._settle(int(servo_id), model) if waits else None
+            if out_of_step is not None:
+                last, failed = out_of_step, True
                 continue
             self._sent_at = self._now()
             self._last_rx = None
@@ -458,7 +464,7 @@ class DynamixelLink:
         failed = False
         for _ in range(tries or self.retries):
             self._handler.is_using = False
-            if not self._settle(servo_id, None):
+            if self._settle(servo_id, None) is not None:
                 failed = True
                 continue
             self._last_rx = None
