@@ -103,7 +103,7 @@ def _baud_word(text: str) -> int | None:
 
 
 def _baud(args: argparse.Namespace) -> int:
-    from modbot.hardware.dynamixel.link import SUPPORTED_BAUDRATES
+    from modbot.hardware.dynamixel.port import SUPPORTED_BAUDRATES
 
     if args.baud is None:
         if args.servos_command != "scan":

@@ -38,7 +38,7 @@ from modbot.hardware.bus import JointState
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.dynamixel.adapter import read_latency_timer
 from modbot.hardware.dynamixel.config import HardwareConfig
-from modbot.hardware.dynamixel.link import SerialFactory
+from modbot.hardware.dynamixel.port import SerialFactory
 from modbot.hardware.pacing import Clock
 from modbot.hardware.playback.budget import RatePlan, bus_budget, plan_rate
 from modbot.hardware.playback.clipping import gait_clipping

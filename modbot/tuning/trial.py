@@ -23,7 +23,7 @@ from modbot.control.wave import WaveParams
 from modbot.deploy.camera import PlayWatcher
 from modbot.deploy.session import PlayOutcome, play_in_simulation, play_on_hardware
 from modbot.hardware.dynamixel.config import HardwareConfig
-from modbot.hardware.dynamixel.link import SerialFactory
+from modbot.hardware.dynamixel.port import SerialFactory
 from modbot.hardware.pacing import Clock
 from modbot.simulation.physics import PhysicsSettings
 from modbot.simulation.servo import ServoParams

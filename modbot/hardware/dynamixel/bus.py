@@ -19,12 +19,8 @@ from modbot.errors import HardwareError
 from modbot.hardware.bus import JointState, ServoBus
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import ServoModel, model_name
-from modbot.hardware.dynamixel.link import (
-    DynamixelLink,
-    SerialFactory,
-    from_le,
-    to_signed,
-)
+from modbot.hardware.dynamixel.link import DynamixelLink
+from modbot.hardware.dynamixel.port import SerialFactory, from_le, to_signed
 from modbot.hardware.dynamixel.servo_setup import prepare_servos
 from modbot.hardware.errors import BusLostError, CommError, ServoSetupError
 from modbot.hardware.pacing import Clock, RealTimePacer

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 from modbot.control.wave import JOINT_LIMITS
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import MODELS, ServoModel, get_model
-from modbot.hardware.dynamixel.link import SUPPORTED_BAUDRATES, SerialFactory
+from modbot.hardware.dynamixel.port import SUPPORTED_BAUDRATES, SerialFactory
 from modbot.hardware.errors import HardwareConfigError
 from modbot.hardware.pacing import Clock
 from modbot.hardware.playback.limits import SafetyLimits

@@ -8,8 +8,6 @@ the number of tries. Nothing here prints or prompts.
 
 from __future__ import annotations
 
-import errno
-import os
 import termios
 import time
 from collections.abc import Callable, Iterable, Mapping
@@ -17,7 +15,6 @@ from functools import partial
 from typing import Any, TypeVar
 
 import dynamixel_sdk as sdk
-import serial
 
 from modbot.hardware.control_tables import (
     P1_ERROR_BITS,
@@ -28,160 +25,28 @@ from modbot.hardware.control_tables import (
     decode_bits,
     servo_id_problem,
 )
+from modbot.hardware.dynamixel.port import (
+    BITS_PER_BYTE,
+    SUPPORTED_BAUDRATES,
+    PortHandler,
+    SerialFactory,
+    from_le,
+    le_bytes,
+    open_serial,
+    sync_write_bytes,
+    to_signed,
+)
+from modbot.hardware.dynamixel.status import (
+    PROBE_BYTES,
+    RESULT_WORDS,
+    RESYNC_PACKETS,
+    is_probe_reply,
+    parameter_count,
+    retryable_error,
+)
 from modbot.hardware.errors import BusLostError, CommError, InvalidGoalError, PortError, ServoFaultError
 
-SerialFactory = Callable[[str, int], Any]
 T = TypeVar("T")
-
-#: Baud rates the SDK's port handler accepts.
-SUPPORTED_BAUDRATES = (
-    9600,
-    19200,
-    38400,
-    57600,
-    115200,
-    230400,
-    460800,
-    500000,
-    576000,
-    921600,
-    1000000,
-    1152000,
-    2000000,
-    2500000,
-    3000000,
-    3500000,
-    4000000,
-)
-
-_RESULT_WORDS = {
-    sdk.COMM_RX_TIMEOUT: "no reply",
-    sdk.COMM_RX_CORRUPT: "corrupted reply",
-    sdk.COMM_TX_FAIL: "could not write to the port",
-    sdk.COMM_PORT_BUSY: "port in use by another transfer",
-    sdk.COMM_TX_ERROR: "bad instruction packet",
-    sdk.COMM_NOT_AVAILABLE: "not supported by this protocol",
-}
-#: bytes the resynchronising probe reads from address 0, and the status packets it reads
-#: (and drops) at most while waiting for the probe's own reply
-_PROBE_BYTES = 3
-_RESYNC_PACKETS = 8
-_P1_RETRYABLE = 0x10  # checksum error: the instruction was garbled on the wire
-_P2_CRC_ERROR = 3
-
-
-def open_serial(port: str, baudrate: int) -> serial.Serial:
-    """Open a serial port for the SDK, turning OS errors into advice on what to check."""
-    if not os.path.exists(port):
-        raise PortError(
-            f"serial port {port} does not exist: is the U2D2/USB2Dynamixel plugged in? "
-            "(check `ls /dev/ttyUSB* /dev/ttyACM*`)"
-        )
-    try:
-        # timeout: block up to 1 ms for the bytes asked for, instead of the SDK's busy spin;
-        # exclusive: fail fast if another program already holds the port.
-        return serial.Serial(port=port, baudrate=baudrate, bytesize=serial.EIGHTBITS, timeout=0.001, exclusive=True)
-    except serial.SerialException as exc:
-        code = exc.errno
-        if code in (errno.EACCES, errno.EPERM):
-            raise PortError(
-                f"permission denied on {port}: add your user to the 'dialout' group "
-                "(sudo usermod -aG dialout $USER, then log in again)"
-            ) from None
-        if code in (errno.EBUSY, errno.EAGAIN) or "lock" in str(exc).lower():
-            raise PortError(
-                f"serial port {port} is busy: another program (another modbot, the Dynamixel "
-                "Wizard, a serial monitor) is holding it; close it and retry"
-            ) from None
-        raise PortError(f"cannot open serial port {port}: {exc}") from None
-
-
-class _PortHandler(sdk.PortHandler):
-    """SDK port handler with an injectable serial object, clock and reply window.
-
-    The SDK hard-codes a 16 ms USB latency timer in its reply timeout; with a U2D2 whose
-    latency timer is set to 1 ms (or an emulator) a shorter wait makes scans fast.
-    reply_timeout_ms, when given, replaces the SDK's 2 x latency + 2 ms margin (the window
-    is then that plus the packet's own wire time). Timeouts are measured on `clock`
-    (seconds, monotonic by default) instead of the wall clock, so an emulated bus on a
-    virtual clock times out exactly where a real one would.
-    """
-
-    is_open: bool  # set by the SDK's base class
-
-    def __init__(
-        self,
-        port_name: str,
-        serial_factory: SerialFactory,
-        latency_ms: float,
-        clock: Callable[[], float] = time.monotonic,
-        reply_timeout_ms: float | None = None,
-    ) -> None:
-        super().__init__(port_name)
-        self._serial_factory = serial_factory
-        self.latency_ms = latency_ms
-        self.reply_timeout_ms = reply_timeout_ms
-        self._clock = clock
-        self._read_after_timeout = False
-
-    def getCurrentTime(self) -> float:
-        return self._clock() * 1000.0
-
-    def setupPort(self, cflag_baud: int) -> bool:
-        if self.is_open:
-            self.closePort()
-        self.ser = self._serial_factory(self.port_name, self.baudrate)
-        self.is_open = True
-        self.ser.reset_input_buffer()
-        self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
-        return True
-
-    def setPacketTimeout(self, packet_length: int) -> None:
-        self.packet_start_time = self.getCurrentTime()
-        margin = 2.0 * self.latency_ms + 2.0 if self.reply_timeout_ms is None else self.reply_timeout_ms
-        self.packet_timeout = self.tx_time_per_byte * packet_length + margin
-        self._read_after_timeout = False
-
-    def setPacketTimeoutMillis(self, msec: float) -> None:
-        super().setPacketTimeoutMillis(msec)
-        self._read_after_timeout = False
-
-    def isPacketTimeout(self) -> bool:
-        """The SDK looks at the clock after a read came back short. If this process was
-        stalled in between (a busy host), the reply may be complete in the input buffer by
-        now: read it once more before calling it a timeout (once per transfer, so a line
-        that never falls silent still times out)."""
-        if not super().isPacketTimeout():
-            return False
-        if self._read_after_timeout or not self.ser.in_waiting:
-            return True
-        self._read_after_timeout = True
-        return False
-
-
-#: Bits one byte takes on the wire (8N1: start, 8 data, stop).
-BITS_PER_BYTE = 10
-
-
-def sync_write_bytes(protocol: int, servos: int, size: int) -> int:
-    """Length of a SYNC_WRITE packet of `size` bytes to each of `servos` servos (e-Manual):
-    1.0: FF FF ID LEN INST ADDR SIZE (ID data)... SUM; 2.0: FF FF FD 00 ID LEN(2) INST
-    ADDR(2) SIZE(2) (ID data)... CRC(2)."""
-    return (8 if protocol == 1 else 14) + servos * (1 + size)
-
-
-def _le_bytes(value: int, size: int) -> list[int]:
-    return [(value >> (8 * i)) & 0xFF for i in range(size)]
-
-
-def from_le(data: Iterable[int]) -> int:
-    """Little-endian unsigned integer from bytes."""
-    return sum(int(b) << (8 * i) for i, b in enumerate(data))
-
-
-def to_signed(value: int, size: int) -> int:
-    bits = 8 * size
-    return value - (1 << bits) if value & (1 << (bits - 1)) else value
 
 
 class DynamixelLink:
@@ -209,7 +74,7 @@ class DynamixelLink:
         self.retries = retries
         self.latency_ms = latency_ms
         self._factory, self._clock, self._reply_timeout_ms = serial_factory, clock, reply_timeout_ms
-        self._handler = _PortHandler(
+        self._handler = PortHandler(
             port, serial_factory or open_serial, latency_ms, clock or time.monotonic, reply_timeout_ms
         )
         self._packet = sdk.PacketHandler(float(protocol))
@@ -270,7 +135,7 @@ class DynamixelLink:
         (two replies in flight: the first is an earlier instruction's; `alone` False for a
         SYNC_READ, whose other servos' replies follow). Both checks cost no wait."""
         packet = self._last_rx
-        if packet is None or self._parameter_count(packet) != params:
+        if packet is None or parameter_count(self.protocol, packet) != params:
             return "reply of another instruction"
         if alone and self._guard(lambda: int(self._handler.ser.in_waiting)):
             return "reply of an earlier instruction"
@@ -301,26 +166,26 @@ class DynamixelLink:
             return None
         self._handler.is_using = False
         words = "reply of another instruction"
-        sent = self._guard(lambda: self._packet.readTx(self._handler, servo_id, 0, _PROBE_BYTES))
+        sent = self._guard(lambda: self._packet.readTx(self._handler, servo_id, 0, PROBE_BYTES))
         if sent != sdk.COMM_SUCCESS:
-            words = _RESULT_WORDS.get(sent, self._packet.getTxRxResult(sent))
+            words = RESULT_WORDS.get(sent, self._packet.getTxRxResult(sent))
         else:
             self._probes[servo_id] = self._probes.get(servo_id, 0) + 1
             args = (self._handler,) if self.protocol == 1 else (self._handler, False)
             seen = False
-            for _ in range(_RESYNC_PACKETS):
-                self._handler.setPacketTimeout(_PROBE_BYTES + (6 if self.protocol == 1 else 11))
+            for _ in range(RESYNC_PACKETS):
+                self._handler.setPacketTimeout(PROBE_BYTES + (6 if self.protocol == 1 else 11))
                 self._last_rx = None
                 _, result = self._guard(lambda: self._packet.rxPacket(*args))
                 if result != sdk.COMM_SUCCESS:
-                    words = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
+                    words = RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
                     # quiet for a whole window after a probe's reply: what was coming has come
                     # (a reply lost on the wire never will)
                     if seen:
                         self._probes[servo_id] = 0
                         self._unanswered.discard(servo_id)
                     break
-                if self._is_probe_reply(servo_id, model):
+                if is_probe_reply(self.protocol, self._last_rx, servo_id, model):
                     seen = True
                     self._probes[servo_id] -= 1
                     if self._probes[servo_id] <= 0:  # the last probe's own reply: in step again
@@ -329,18 +194,6 @@ class DynamixelLink:
                         break
         self._handler.is_using = False
         return words if servo_id in self._unanswered else None
-
-    def _is_probe_reply(self, servo_id: int, model: ServoModel | None) -> bool:
-        packet = self._last_rx
-        if packet is None or packet[2 if self.protocol == 1 else 4] != servo_id:
-            return False
-        first = 5 if self.protocol == 1 else 9
-        if self._parameter_count(packet) != _PROBE_BYTES or len(packet) < first + 2:
-            return False
-        return model is None or (packet[first] | packet[first + 1] << 8) == model.model_number
-
-    def _parameter_count(self, packet: list[int]) -> int:
-        return packet[3] - 2 if self.protocol == 1 else (packet[5] | packet[6] << 8) - 4
 
     def _guard(self, call: Callable[[], T]) -> T:
         """Run an SDK call; a port that went away (OSError, pyserial's SerialException) is BusLostError."""
@@ -395,11 +248,6 @@ class DynamixelLink:
         data, result, _ = self._guard(lambda: self._packet.readTxRx(self._handler, servo_id, address, 1))
         return int(data[0]) if result == sdk.COMM_SUCCESS and data else 0
 
-    def _retryable_error(self, error: int) -> bool:
-        if self.protocol == 1:
-            return error == _P1_RETRYABLE
-        return (error & ~P2_ALERT) == _P2_CRC_ERROR and not error & P2_ALERT
-
     def _transfer(
         self,
         what: str,
@@ -428,7 +276,7 @@ class DynamixelLink:
             self._last_rx = None
             payload, result, error = self._guard(call)
             if result != sdk.COMM_SUCCESS:
-                last = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
+                last = RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
                 failed = True
                 if waits:
                     self._unanswered.add(int(servo_id))
@@ -443,7 +291,7 @@ class DynamixelLink:
                 # this try's own may still be coming, so the next transfer resynchronises
                 self._unanswered.add(int(servo_id))
             if error and check_errors:
-                if self._retryable_error(error):
+                if retryable_error(self.protocol, error):
                     last = "servo saw a garbled instruction"
                     continue
                 sid = servo_id if isinstance(servo_id, int) else -1
@@ -492,7 +340,7 @@ class DynamixelLink:
         self._require_open()
         found, result = self._guard(lambda: self._packet.broadcastPing(self._handler))
         if result not in (sdk.COMM_SUCCESS, sdk.COMM_RX_TIMEOUT, sdk.COMM_RX_CORRUPT):
-            raise CommError(f"{self.port}: broadcast ping failed ({_RESULT_WORDS.get(result, result)})")
+            raise CommError(f"{self.port}: broadcast ping failed ({RESULT_WORDS.get(result, result)})")
         return {int(k): int(v[0]) for k, v in (found or {}).items()}
 
     def read_block(
@@ -535,7 +383,7 @@ class DynamixelLink:
         """
         self._check_id_value(field, value)
         address, size = model.field(field)
-        data = _le_bytes(int(value), size)
+        data = le_bytes(int(value), size)
 
         def call() -> tuple[None, int, int]:
             result, error = self._packet.writeTxRx(self._handler, servo_id, address, size, data)
@@ -560,7 +408,7 @@ class DynamixelLink:
         def call() -> tuple[None, int, int]:
             return (
                 None,
-                self._packet.writeTxOnly(self._handler, servo_id, address, size, _le_bytes(int(value), size)),
+                self._packet.writeTxOnly(self._handler, servo_id, address, size, le_bytes(int(value), size)),
                 0,
             )
 
@@ -573,7 +421,7 @@ class DynamixelLink:
         address, size = model.field(field)
         group = sdk.GroupSyncWrite(self._handler, self._packet, address, size)
         for servo_id, value in values.items():
-            group.addParam(servo_id, _le_bytes(int(value), size))
+            group.addParam(servo_id, le_bytes(int(value), size))
 
         def call() -> tuple[None, int, int]:
             self.written_at = self._now()  # the packet is built in microseconds and written at once
@@ -606,7 +454,7 @@ class DynamixelLink:
             self._sent_at = self._now()
             result = self._guard(group.txPacket)
             if result != sdk.COMM_SUCCESS:
-                last_words = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
+                last_words = RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
                 continue
             out: dict[int, list[int]] = {}
             for servo_id in id_list:
@@ -615,11 +463,11 @@ class DynamixelLink:
                 alone = servo_id == id_list[-1]
                 problem = self._reply_problem(length, alone) if result == sdk.COMM_SUCCESS else None
                 if result != sdk.COMM_SUCCESS or problem is not None:
-                    last_words = problem or _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
+                    last_words = problem or RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
                     failed = servo_id
                     self._unanswered.update(id_list)
                     break
-                if error and self._retryable_error(error):
+                if error and retryable_error(self.protocol, error):
                     last_words, failed = "servo saw a garbled instruction", servo_id
                     break
                 if error:

@@ -27,7 +27,8 @@ from modbot.hardware.control_tables import (
     servo_id_problem,
 )
 from modbot.hardware.dynamixel.bus import speed_units
-from modbot.hardware.dynamixel.link import SUPPORTED_BAUDRATES, DynamixelLink, from_le, to_signed
+from modbot.hardware.dynamixel.link import DynamixelLink
+from modbot.hardware.dynamixel.port import SUPPORTED_BAUDRATES, from_le, to_signed
 from modbot.hardware.errors import BusLostError, CommError, InvalidGoalError, ServoFaultError
 from modbot.hardware.playback.failures import torque_words
 from modbot.hardware.playback.signals import StopSignals

@@ -19,7 +19,7 @@ import serial
 from modbot.hardware.emulator.bus import EmulatedBus
 from modbot.hardware.emulator.timing import Clock, Reply
 
-#: pyserial's read timeout as modbot opens real ports (dynamixel_link.open_serial).
+#: pyserial's read timeout as modbot opens real ports (hardware.dynamixel.port.open_serial).
 READ_TIMEOUT_S = 0.001
 
 

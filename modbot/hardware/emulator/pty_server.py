@@ -14,7 +14,7 @@ from collections.abc import Callable
 from types import TracebackType
 from typing import Any
 
-from modbot.hardware.dynamixel.link import open_serial
+from modbot.hardware.dynamixel.port import open_serial
 from modbot.hardware.emulator.bus import EmulatedBus
 
 
