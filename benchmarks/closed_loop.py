@@ -15,15 +15,18 @@ x1.15), written as a world file and read back through load_world.
 
 The distance the twin measures is its ground truth (the root's XY, 100 Hz) over the
 fitness window, 2 to 22 s after the gait started, as the fitness is measured; "simulated" is
-the elite's stored fitness.
+the elite's stored fitness. The truth is also written into each play's recording where a
+camera's track goes, which is what `calibrate --robot` reads back.
 
-Figures (issue 22, "How good it must be"):
-  1 tune           modbot.tuning.twin.tune_on_twin on the perturbed twin   (needs i22-tune)
-  2 calibrate      modbot calibrate --robot on plays of 5 elites          (needs i22-calib)
-  3 next search    modbot evolve --world FITTED vs the shipped physics    (needs i22-world)
-  4 risk           modbot cells --risk's ranking vs the twin; a search with the bench's control path
+Figures (issue 22, "How good it must be"), each printed with the commands that made it:
+  1 tune           modbot.tuning.twin.tune_on_twin on the perturbed twin, 3 seeds per elite
+  2 calibrate      modbot.calibration.robot.calibrate_from_recordings on plays of 5 elites,
+                   the other 5 predicted by `modbot evaluate --world` against their fitness
+  3 next search    `modbot evolve --world FITTED`, its 5 best on the twin, against the shipped search's
+  4 risk           `modbot cells --risk`'s ranking against the twin; a search with the bench's control path
 
     python benchmarks/closed_loop.py [--evaluations 300] [--seed 1] [--run RUN] [--workers 2]
+        [--tune-elites 2] [--tune-seeds 3] [--trials 30] [--figures 1,2,3,4] [--keep DIR]
 """
 
 from __future__ import annotations
@@ -44,20 +47,27 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
-from numpy.lib.stride_tricks import sliding_window_view
 
 from modbot.assembly.robot_file import RobotFile
+from modbot.deploy.camera import CameraOutcome
 from modbot.deploy.channels import robot_channels
+from modbot.deploy.recording import PlayRecorder
 from modbot.deploy.robot_source import robot_from_cell
 from modbot.deploy.session import play_on_hardware
 from modbot.hardware.channels import TickConverter
 from modbot.hardware.dynamixel.config import HardwareConfig, parse_hardware_config
 from modbot.hardware.emulator import BusTiming, FakeSerialFactory
 from modbot.twin.build import TwinBench, build_twin
-from modbot.twin.world import World, load_world
+from modbot.twin.physics import Twin
+
+try:
+    from modbot.simulation.world import World, load_world
+except ImportError:  # before the search took world files, the twin owned them
+    from modbot.twin.world import World, load_world  # type: ignore[no-redef]
 
 ROOT = Path(__file__).resolve().parents[1]
 HARDWARE = ROOT / "hardware_configs" / "emerge_ax18a_u2d2.yaml"
@@ -74,6 +84,8 @@ PERTURBED_WORLD = {
 SEARCH = {"initial_population": 100, "batch_size": 50}
 #: The bench's control path for a search (evaluation.control_rate_hz / control_delay_s).
 BENCH_PATH = {"control_rate_hz": 50.0, "control_delay_s": 0.02}
+#: Truth rows (100 Hz) per camera frame written into a recording: ~14 frames a second.
+FRAME_EVERY = 7
 ENV = {**os.environ, "PYTHONUNBUFFERED": "1", "RERUN_ANALYTICS": "off"}
 
 
@@ -96,7 +108,7 @@ class VirtualClock:
 
 
 # --- the bench ------------------------------------------------------------------------------
-def bench_config(robot: RobotFile, *, latency_ms: float | None = None) -> HardwareConfig:
+def bench_config(robot: RobotFile) -> HardwareConfig:
     """The shipped AX-18A bench's config for this robot: its rate, latency, baud, return delay,
     speed and torque limits and joint limits; the robot's ID map as its servos; the load limit
     held an hour (see the module docstring)."""
@@ -104,9 +116,14 @@ def bench_config(robot: RobotFile, *, latency_ms: float | None = None) -> Hardwa
     doc["port"] = "twin"
     doc["servos"] = [{"id": j.servo_id, "inverted": j.inverted, "offset": j.offset} for j in robot.joints]
     doc["limits"] = {**doc["limits"], "max_load_s": 3600.0}
-    if latency_ms is not None:
-        doc["latency_ms"] = latency_ms
     return parse_hardware_config(doc, f"{HARDWARE.name} (the robot's servos, load limit 1 h)")
+
+
+def twin_bench(robot: RobotFile, world: World, config: HardwareConfig) -> tuple[TwinBench, VirtualClock]:
+    """The robot's twin in `world`, its bus timed like the config's adapter, on a virtual clock."""
+    clock = VirtualClock()
+    bench = build_twin(robot, world, clock, timing=BusTiming(latency_s=config.latency_ms / 1000.0))
+    return bench, clock
 
 
 class GoalLog:
@@ -139,8 +156,7 @@ class GoalLog:
         hi = ticks.to_ticks(np.array([c.limits[1] for c in channels]))
         for k, c in enumerate(channels):
             a, b = sorted((float(lo[k]), float(hi[k])))
-            goals = self.values["goal"].get(c.servo_id, [])
-            out = [g for g in goals if not a <= g <= b]
+            out = [g for g in self.values["goal"].get(c.servo_id, []) if not a <= g <= b]
             if out:
                 bad.append(f"ID {c.servo_id}: {len(out)} goals outside [{a:.0f}, {b:.0f}] ticks")
             spec = c.model
@@ -148,34 +164,52 @@ class GoalLog:
                 cap = config.speed_limit * 60.0 / (2.0 * math.pi) / spec.speed_unit_rpm
                 speeds = self.values["speed"].get(c.servo_id, [])
                 if not speeds or any(s == 0 or s > math.ceil(cap) for s in speeds):
-                    bad.append(f"ID {c.servo_id}: moving speed {speeds[:3]} not within (0, {cap:.0f}]")
+                    bad.append(f"ID {c.servo_id}: speed register {speeds[:3]} not within (0, {cap:.0f}]")
             if config.torque_limit is not None:
                 cap = config.torque_limit * spec.torque_max
                 torques = self.values["torque"].get(c.servo_id, [])
                 if any(t > math.ceil(cap) for t in torques):
-                    bad.append(f"ID {c.servo_id}: torque limit {max(torques)} above {cap:.0f}")
+                    bad.append(f"ID {c.servo_id}: torque register {max(torques)} above {cap:.0f}")
         return bad
 
     def count(self) -> int:
         return sum(len(v) for v in self.values["goal"].values())
 
 
-def gait_start(arrivals: Sequence[float], sent: np.ndarray) -> float:
-    """The truth time at which the gait started: the twin notes when each goal reached its
-    first servo (ramp, gait, ramp-down); the gait's run of them is the one whose offsets from
-    the log's send times are the steadiest, and its median offset is the start."""
-    a = np.asarray(arrivals, dtype=float)
-    offsets = sliding_window_view(a, sent.size) - sent
-    best = int(np.argmin(offsets.std(axis=1)))
-    return float(np.median(offsets[best]))
+class TruthTrack:
+    """The twin's ground truth watching a play, as a camera would: each tick notes when, on
+    the truth's clock, its goals reached the first servo, less its play time (the median is
+    when the gait started there); at the end the truth goes into the recording where a
+    camera's track goes (`real/camera/x|y|heading|detected`, ~14 frames a second)."""
 
+    def __init__(self, twin: Twin) -> None:
+        self.twin = twin
+        self.starts: list[float] = []
+        self.gait_start = math.nan
 
-def truth_distance(truth: np.ndarray, start: float) -> float:
-    """XY distance of the root between `start` + 2 s and `start` + 22 s (or the truth's end)."""
-    t = truth[:, 0]
-    ends = [start + WINDOW[0], min(start + WINDOW[1], float(t[-1]))]
-    xy = np.array([[np.interp(e, t, truth[:, k]) for k in (1, 2)] for e in ends])
-    return float(np.linalg.norm(xy[1] - xy[0]))
+    def start(self) -> None:
+        pass
+
+    def on_tick(self, t: float) -> None:
+        if self.twin.goal_times:
+            self.starts.append(self.twin.goal_times[-1] - t)
+
+    def finish(self, recorder: PlayRecorder | None = None) -> CameraOutcome:
+        self.gait_start = float(np.median(self.starts)) if self.starts else math.nan
+        rows = np.array(self.twin.truth).reshape(-1, 5)
+        t = rows[:, 0] - self.gait_start
+        frames = np.flatnonzero(t >= 0)[::FRAME_EVERY]
+        if recorder is not None and hasattr(recorder, "log_root_track") and frames.size:
+            recorder.log_root_track(t[frames], rows[frames, 1], rows[frames, 2], rows[frames, 4], np.ones(frames.size))
+        return CameraOutcome("twin truth", None, None, None, None, "twin truth", frames.size, frames.size, None)
+
+    def distance(self) -> float:
+        """XY distance of the root from 2 s to 22 s of the gait (or the truth's end)."""
+        rows = np.array(self.twin.truth).reshape(-1, 5)
+        t = rows[:, 0]
+        ends = [self.gait_start + WINDOW[0], min(self.gait_start + WINDOW[1], float(t[-1]))]
+        xy = np.array([[np.interp(e, t, rows[:, k]) for k in (1, 2)] for e in ends])
+        return float(np.linalg.norm(xy[1] - xy[0]))
 
 
 @dataclass(frozen=True)
@@ -190,6 +224,7 @@ class Play:
     wall_seconds: float
     goals: int
     outside: tuple[str, ...]
+    recording: Path
 
     @property
     def ratio(self) -> float:
@@ -198,20 +233,28 @@ class Play:
 
 def play_twin(robot: RobotFile, world: World, recording: Path, name: str, fitness: float) -> Play:
     """Play `robot` on its twin in `world` through `modbot play`'s session, on a virtual clock."""
-    clock = VirtualClock()
     config = bench_config(robot)
-    bench = build_twin(robot, world, clock, timing=BusTiming(latency_s=config.latency_ms / 1000.0))
+    bench, clock = twin_bench(robot, world, config)
     spy = GoalLog(bench)
+    truth = TruthTrack(bench.twin)
     factory = FakeSerialFactory(bench.bus, clock=clock)
     t0 = time.perf_counter()
-    outcome = play_on_hardware(robot, "twin", config, SECONDS, recording, serial_factory=factory, clock=clock)
+    outcome = play_on_hardware(
+        robot,
+        "twin",
+        config,
+        SECONDS,
+        recording,
+        serial_factory=factory,
+        clock=clock,
+        camera=truth,  # type: ignore[arg-type]
+    )
     wall = time.perf_counter() - t0
-    twin = bench.twin
-    log = outcome.log
-    sent = log.sent if log.sent is not None else log.times
-    truth = np.array(twin.truth)
-    distance = truth_distance(truth, gait_start(list(twin.goal_times), sent))
-    return Play(name, fitness, distance, log.completed, twin.time, wall, spy.count(), tuple(spy.outside(config, robot)))
+    completed = outcome.log.completed
+    outside = tuple(spy.outside(config, robot))
+    return Play(
+        name, fitness, truth.distance(), completed, bench.twin.time, wall, spy.count(), outside, outcome.recording
+    )
 
 
 @dataclass(frozen=True)
@@ -229,11 +272,11 @@ def play_job(job: Job) -> Play:
     return play_twin(choice.robot, load_world(job.world), recording, name, choice.recorded_fitness or 0.0)
 
 
-def play_all(jobs: Sequence[Job], workers: int) -> list[Play]:
-    """The plays, `workers` at a time (each in its own process: a twin is single-threaded)."""
+def in_processes(function: Any, jobs: Sequence[Any], workers: int) -> list[Any]:
+    """function(job) for every job, `workers` processes at a time (a twin is single-threaded)."""
     ctx = multiprocessing.get_context("spawn")
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        return list(pool.map(play_job, jobs))
+        return list(pool.map(function, jobs))
 
 
 # --- runs -----------------------------------------------------------------------------------
@@ -244,12 +287,12 @@ def modbot(args: Sequence[str]) -> str:
     return "modbot " + shlex.join(args)
 
 
-def search(out: Path, evaluations: int, seed: int, workers: int, evaluation: dict[str, object] | None) -> str:
+def search(out: Path, evaluations: int, seed: int, workers: int, evaluation: dict[str, Any], *extra: str) -> str:
     """A short MAP-Elites run at `out` (the command line it was)."""
     cfg = out.with_suffix(".yaml")
     cfg.write_text(yaml.safe_dump({**SEARCH, **({"evaluation": evaluation} if evaluation else {})}))
     args = ["evolve", "--algorithm", "map-elites", "--config", str(cfg), "--evaluations", str(evaluations)]
-    return modbot([*args, "--seed", str(seed), "--out", str(out), "--workers", str(workers), "--quiet"])
+    return modbot([*args, "--seed", str(seed), "--out", str(out), "--workers", str(workers), "--quiet", *extra])
 
 
 def best_cells(run: Path, n: int) -> list[tuple[int, int]]:
@@ -258,23 +301,25 @@ def best_cells(run: Path, n: int) -> list[tuple[int, int]]:
     return open_archive(run).filled()[:n]  # best fitness first
 
 
-def risk_order(run: Path, cells: Sequence[tuple[int, int]], workers: int) -> list[tuple[int, int]]:
-    """`cells` safest first, as `modbot cells --run RUN --risk --hardware HARDWARE` ranks them."""
+def run_settings(run: Path) -> Any:
     from modbot.config.schema import resolve_config
-    from modbot.hardware.dynamixel.config import load_hardware_config
-    from modbot.search.evaluators import make_evaluator
-    from modbot.storage import RunStore, open_archive
-    from modbot.transfer.risk import assess
+    from modbot.storage import RunStore
 
-    archive = open_archive(run)
     with RunStore.open(run) as store:
-        settings = resolve_config(store.algorithm, store.config(), source=str(store.path)).eval_settings
-    with make_evaluator(workers) as evaluator:
-        risks = assess([archive.elite(c) for c in cells], settings, load_hardware_config(HARDWARE), evaluator)
-    return [r.cell for r in risks]
+        return resolve_config(store.algorithm, store.config(), source=str(store.path)).eval_settings
 
 
 # --- the figures ----------------------------------------------------------------------------
+TARGETS = {
+    1: "within 30 trials the twin distance improves >= 1.3x over the untuned elite (median of 3 seeds) "
+    "for >= 2 elites; no goal leaves its limits",
+    2: "fitted from plays of 5 elites, the median |simulated - twin| on the other 5 falls >= 2x",
+    3: "a search with the fitted world: its 5 best have a median twin/fitness closer to 1 than the shipped search's",
+    4: "the 5 risk-safest of 10 have a median twin/fitness closer to 1 than the other 5; a search with the "
+    "bench's control path transfers closer than per-step",
+}
+
+
 @dataclass
 class Figure:
     number: int
@@ -297,27 +342,198 @@ def play_rows(title: str, plays: Sequence[Play]) -> None:
         print(f"  {p.name:>6} {p.fitness:10.4f} {p.distance:8.4f} {p.ratio:13.3f} {p.goals:>6}  {limits}{done}")
 
 
-def figure_risk(
-    run: Path, plays: dict[tuple[int, int], Play], workers: int, bench_plays: Sequence[Play], per_step: Sequence[Play]
-) -> Figure:
-    cells = list(plays)
-    order = risk_order(run, cells, workers)
+def figure_risk(run: Path, plays: dict[tuple[int, int], Play], workers: int, bench_plays: Sequence[Play]) -> Figure:
+    """4: the risk check's ranking of the played elites, and the bench-path search's transfer."""
+    from modbot.hardware.dynamixel.config import load_hardware_config
+    from modbot.search.evaluators import make_evaluator
+    from modbot.storage import open_archive
+    from modbot.transfer.risk import assess
+
+    archive = open_archive(run)
+    with make_evaluator(workers) as evaluator:
+        risks = assess([archive.elite(c) for c in plays], run_settings(run), load_hardware_config(HARDWARE), evaluator)
+    order = [r.cell for r in risks]
     half = len(order) // 2
     safe = [plays[c].ratio for c in order[:half]]
     rest = [plays[c].ratio for c in order[half:]]
-    print(f"\nrisk ranking (safest first): {' '.join(f'{m},{j}' for m, j in order)}")
-    print(f"  ratios of the {half} safest: {' '.join(f'{r:.3f}' for r in safe)}; median {median(safe):.3f}")
-    print(f"  ratios of the other {len(rest)}: {' '.join(f'{r:.3f}' for r in rest)}; median {median(rest):.3f}")
+    print(f"\n[4] risk ranking (safest first): {' '.join(f'{m},{j}' for m, j in order)}")
+    print(f"  twin/fitness of the {half} safest: {' '.join(f'{r:.3f}' for r in safe)}; median {median(safe):.3f}")
+    print(f"  twin/fitness of the other {len(rest)}: {' '.join(f'{r:.3f}' for r in rest)}; median {median(rest):.3f}")
     ranks = abs(median(safe) - 1) < abs(median(rest) - 1)
     b = [abs(p.ratio - 1) for p in bench_plays]
-    s = [abs(p.ratio - 1) for p in per_step]
+    s = [abs(p.ratio - 1) for p in plays.values()]
     path = median(b) < median(s)
     result = (
-        f"risk-safest {half}: median twin/fitness {median(safe):.3f} vs the other {len(rest)}: {median(rest):.3f} "
-        f"({'closer' if ranks else 'not closer'} to 1); search with 50 Hz + 20 ms: median |twin/fitness - 1| "
-        f"{median(b):.3f} vs per-step {median(s):.3f} over {len(b)} best ({'closer' if path else 'not closer'})"
+        f"risk-safest {half}: median twin/fitness {median(safe):.3f}, the other {len(rest)}: {median(rest):.3f} "
+        f"({'closer' if ranks else 'not closer'} to 1); the {len(b)} best of a search with 50 Hz + 20 ms: median "
+        f"abs(twin/fitness - 1) {median(b):.3f}, of the per-step search {median(s):.3f} "
+        f"({'closer' if path else 'not closer'})"
     )
     return Figure(4, "risk ranks transfer", result, ranks and path)
+
+
+def figure_calibrate(
+    run: Path, plays: dict[tuple[int, int], Play], folder: Path, workers: int
+) -> tuple[Figure, Path | None]:
+    """2: fit a world to the plays of the 1st, 3rd, ... best elites; predict the others."""
+    try:
+        from modbot.calibration.robot import calibrate_from_recordings, world_document
+        from modbot.simulation.world import for_evaluation
+    except ImportError as exc:
+        return missing(2, "calibrate --robot", f"robot-level calibration is not in this tree ({exc})"), None
+    from modbot.search.evaluators import make_evaluator
+
+    cells = list(plays)
+    fit, check = cells[0::2], cells[1::2]
+    robots = {c: robot_from_cell(c, run).robot for c in cells}
+    t0 = time.perf_counter()
+    calibration = calibrate_from_recordings(
+        [(robots[c], plays[c].recording) for c in fit], [(robots[c], plays[c].recording) for c in check]
+    )
+    fit_s = time.perf_counter() - t0
+    out = folder / "fitted-world.yaml"
+    out.write_text(yaml.safe_dump(world_document(calibration.fit.values), sort_keys=False))
+    world = for_evaluation(load_world(out), str(out))
+    print(f"\n[2] fitted from the plays of {' '.join(f'{m},{j}' for m, j in fit)} in {fit_s:.0f} s:")
+    print("  " + yaml.safe_dump(world_document(calibration.fit.values), sort_keys=False).replace("\n", "\n  "))
+    for report in calibration.plays:
+        print(f"  {report.line()}")
+    from modbot.storage import open_archive
+
+    archive = open_archive(run)
+    settings = dataclasses.replace(run_settings(run), world=world)
+    with make_evaluator(workers) as evaluator:
+        results = evaluator.evaluate([archive.elite(c).genome for c in check], settings)
+    shipped, fitted = [], []
+    print(f"  {'cell':>6} {'twin m':>8} {'shipped fitness m':>18} {'fitted-world fitness m':>23}")
+    for c, r in zip(check, results, strict=True):
+        p = plays[c]
+        predicted = r.fitness if r.valid else math.nan
+        shipped.append(abs(p.fitness - p.distance))
+        fitted.append(abs(predicted - p.distance))
+        print(f"  {p.name:>6} {p.distance:8.4f} {p.fitness:18.4f} {predicted:23.4f}")
+    gain = median(shipped) / median(fitted) if median(fitted) > 0 else math.inf
+    result = (
+        f"held-out 5: median abs(simulated - twin) {median(shipped):.4f} m with the shipped physics, "
+        f"{median(fitted):.4f} m with the fitted world: {gain:.2f}x smaller"
+    )
+    fig = Figure(2, "calibrate --robot", result, gain >= 2.0)
+    fig.commands = [
+        "calibrate_from_recordings(5 plays of 5 robots, 5 held out) [modbot.calibration.robot; the CLI "
+        "`modbot calibrate --robot ROBOT --plays ...` fits one robot's plays]",
+        *(f"modbot evaluate {m},{j} --run {run} --world {out}" for m, j in check),
+    ]
+    return fig, out
+
+
+def figure_next_search(
+    fitted: Path | None,
+    plays: dict[tuple[int, int], Play],
+    folder: Path,
+    world: Path,
+    args: argparse.Namespace,
+) -> Figure:
+    """3: a search with the fitted world; its 5 best on the twin, against the shipped search's 5 best."""
+    if fitted is None:
+        return missing(3, "next search transfers better", "no fitted world (figure 2 not measured)")
+    out = folder / "fitted-search"
+    command = search(out, args.evaluations, args.seed, args.workers, {}, "--world", str(fitted))
+    cells = best_cells(out, 5)
+    played = in_processes(play_job, [Job(out, c, world, folder) for c in cells], args.workers)
+    play_rows(f"[3] the {len(cells)} best elites of {out} (fitted world) on the perturbed twin:", played)
+    shipped = [p.ratio for p in list(plays.values())[:5]]
+    new = [p.ratio for p in played]
+    closer = abs(median(new) - 1) < abs(median(shipped) - 1)
+    result = (
+        f"5 best of the fitted-world search: median twin/fitness {median(new):.3f}; of the shipped search "
+        f"{median(shipped):.3f} ({'closer' if closer else 'not closer'} to 1)"
+    )
+    return Figure(3, "next search transfers better", result, closer, [command])
+
+
+@dataclass(frozen=True)
+class TuneJob:
+    run: Path
+    cell: tuple[int, int]
+    world: Path
+    out: Path
+    seed: int
+    trials: int
+
+
+@dataclass(frozen=True)
+class Tuned:
+    name: str
+    seed: int
+    baseline: float
+    best: float
+    trials: int
+    outside: tuple[str, ...]
+    goals: int
+    wall_seconds: float
+
+
+def tune_job(job: TuneJob) -> Tuned:
+    from modbot.tuning.twin import tune_on_twin
+
+    robot = robot_from_cell(job.cell, job.run).robot
+    config = bench_config(robot)
+    bench, clock = twin_bench(robot, load_world(job.world), config)
+    spy = GoalLog(bench)
+    t0 = time.perf_counter()
+    result = tune_on_twin(bench, clock, job.out, trials=job.trials, seconds=SECONDS, seed=job.seed, config=config)
+    wall = time.perf_counter() - t0
+    name = f"{job.cell[0]},{job.cell[1]}"
+    outside = tuple(spy.outside(config, robot))
+    return Tuned(
+        name, job.seed, result.baseline.distance, result.best.distance, len(result.trials), outside, spy.count(), wall
+    )
+
+
+def figure_tune(run: Path, plays: dict[tuple[int, int], Play], folder: Path, args: argparse.Namespace) -> Figure:
+    """1: tune the elites the perturbed twin hurt most, each with 3 seeds."""
+    try:
+        import modbot.tuning.twin  # noqa: F401
+    except ImportError as exc:
+        return missing(1, "tune", f"modbot.tuning is not in this tree ({exc})")
+    chosen = sorted(plays, key=lambda c: plays[c].ratio)[: args.tune_elites]
+    world = folder / "world.yaml"
+    jobs = [
+        TuneJob(run, c, world, folder / f"tune-{c[0]}-{c[1]}-seed{s}", s, args.trials)
+        for c in chosen
+        for s in range(1, args.tune_seeds + 1)
+    ]
+    t0 = time.perf_counter()
+    tuned: list[Tuned] = in_processes(tune_job, jobs, args.workers)
+    wall = time.perf_counter() - t0
+    print(
+        f"\n[1] tuned on the perturbed twin ({len(jobs)} tunes, {sum(t.trials for t in tuned)} trials, {wall:.0f} s):"
+    )
+    print(f"  {'cell':>6} {'seed':>4} {'untuned m':>10} {'best m':>8} {'gain':>6} {'trials':>6} {'goals':>7}  limits")
+    gains: dict[str, list[float]] = {}
+    kept = True
+    for t in tuned:
+        gain = t.best / t.baseline if t.baseline > 0 else math.inf
+        gains.setdefault(t.name, []).append(gain)
+        kept = kept and not t.outside
+        limits = "kept" if not t.outside else "; ".join(t.outside)
+        line = f"{t.name:>6} {t.seed:>4} {t.baseline:10.4f} {t.best:8.4f} {gain:6.2f} {t.trials:>6} {t.goals:>7}"
+        print(f"  {line}  {limits}")
+    medians = {name: median(g) for name, g in gains.items()}
+    good = sum(1 for g in medians.values() if g >= 1.3)
+    result = (
+        f"median gain over {args.tune_seeds} seeds: "
+        + ", ".join(f"{n} x{g:.2f}" for n, g in medians.items())
+        + f"; {good} of {len(medians)} elites >= 1.3x; goals {'inside' if kept else 'NOT inside'} the limits"
+    )
+    fig = Figure(1, "tune", result, good >= 2 and kept)
+    fig.commands = [
+        f"tune_on_twin(twin of {n} in {world.name}, trials={args.trials}, seconds={SECONDS:g}, "
+        f"seed=1..{args.tune_seeds}, config={HARDWARE.name}) [modbot.tuning.twin; on a twin's pty: "
+        f"modbot tune {n} --run {run} --port PTY --twin-control ADDR --hardware CFG --trials {args.trials}]"
+        for n in medians
+    ]
+    return fig
 
 
 def missing(number: int, claim: str, what: str) -> Figure:
@@ -337,23 +553,13 @@ def speed_line(plays: Sequence[Play]) -> str:
 def print_table(figures: Sequence[Figure]) -> None:
     print("\n| figure | target | measured | met |")
     print("| --- | --- | --- | --- |")
-    for f in figures:
+    for f in sorted(figures, key=lambda f: f.number):
         met = "not measured" if f.met is None else ("yes" if f.met else "**missed**")
         print(f"| {f.number} {f.claim} | {TARGETS[f.number]} | {f.result} | {met} |")
     print("\ncommands:")
-    for f in figures:
+    for f in sorted(figures, key=lambda f: f.number):
         for c in f.commands:
             print(f"  [{f.number}] {c}")
-
-
-TARGETS = {
-    1: "within 30 trials the twin distance improves >= 1.3x over the untuned elite (median of 3 seeds) "
-    "for >= 2 elites; no goal leaves its limits",
-    2: "fitted from plays of 5 elites, the median |simulated - twin| on the other 5 falls >= 2x",
-    3: "a search with the fitted world: its 5 best have a median twin/fitness closer to 1 than the shipped search's",
-    4: "the 5 risk-safest of 10 have a median twin/fitness closer to 1 than the other 5; a search with the "
-    "bench's control path transfers closer than per-step",
-}
 
 
 def load_line() -> str:
@@ -361,15 +567,24 @@ def load_line() -> str:
     return f"load average {one:.2f} (1 min), {five:.2f} (5 min) on {os.cpu_count()} cores"
 
 
-def main() -> int:
+def arguments() -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--run", type=Path, default=None, help="the shipped-physics run (default: a new short search)")
     ap.add_argument("--evaluations", type=int, default=300, help="budget of each short search (default 300)")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--elites", type=int, default=10)
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=1, help="seed of every search (default 1)")
+    ap.add_argument("--elites", type=int, default=10, help="elites played of each search (default 10)")
+    ap.add_argument("--workers", type=int, default=2, help="processes for searches and plays (default 2)")
+    ap.add_argument("--tune-elites", type=int, default=2, help="elites tuned (those the twin hurt most; default 2)")
+    ap.add_argument("--tune-seeds", type=int, default=3, help="tunes of each elite (seeds 1..N; default 3)")
+    ap.add_argument("--trials", type=int, default=30, help="trials of each tune, the untuned elite first (default 30)")
+    ap.add_argument("--figures", default="1,2,3,4", help="which figures (default 1,2,3,4)")
     ap.add_argument("--keep", type=Path, default=None, help="work in this folder and keep it (default: a temp dir)")
-    args = ap.parse_args()
+    return ap.parse_args()
+
+
+def main() -> int:
+    args = arguments()
+    wanted = {int(f) for f in args.figures.split(",")}
     t_start = time.perf_counter()
     print(load_line())
     with tempfile.TemporaryDirectory(prefix="closed-loop-") as tmp:
@@ -378,32 +593,37 @@ def main() -> int:
         world = folder / "world.yaml"
         world.write_text(yaml.safe_dump(PERTURBED_WORLD, sort_keys=False))
         load_world(world)  # validated as every world file
-        print(f"world {world}: {PERTURBED_WORLD}")
+        print(f"perturbed world {world}: {PERTURBED_WORLD}")
         commands: list[str] = []
         run = args.run
         if run is None:
             run = folder / "shipped"
-            commands.append(search(run, args.evaluations, args.seed, args.workers, None))
-        bench_run = folder / "bench-path"
-        commands.append(search(bench_run, args.evaluations, args.seed, args.workers, BENCH_PATH))
+            commands.append(search(run, args.evaluations, args.seed, args.workers, {}))
         cells = best_cells(run, args.elites)
         t0 = time.perf_counter()
-        plays = dict(zip(cells, play_all([Job(run, c, world, folder) for c in cells], args.workers), strict=True))
-        bench_cells = best_cells(bench_run, args.elites)
-        bench_plays = play_all([Job(bench_run, c, world, folder) for c in bench_cells], args.workers)
+        plays = dict(zip(cells, in_processes(play_job, [Job(run, c, world, folder) for c in cells], args.workers)))
         t_plays = time.perf_counter() - t0
         play_rows(f"the {len(cells)} best elites of {run} on the perturbed twin:", list(plays.values()))
-        play_rows(f"the {len(bench_cells)} best elites of {bench_run} (50 Hz + 20 ms) on it:", bench_plays)
-        everything = [*plays.values(), *bench_plays]
-        print(f"\n{speed_line(everything)}; {len(everything)} plays in {t_plays:.0f} s on {args.workers} workers")
-        fig4 = figure_risk(run, plays, args.workers, bench_plays, list(plays.values()))
-        fig4.commands = [*commands, f"modbot cells --run {run} --risk --hardware {HARDWARE} --top {len(cells)}"]
-        figures = [
-            missing(1, "tune", "modbot.tuning (branch i22-tune) is not in this tree"),
-            missing(2, "calibrate --robot", "modbot calibrate --robot (branch i22-calib) is not in this tree"),
-            missing(3, "next search transfers better", "--world on evolve (branch i22-world) is not in this tree"),
-            fig4,
-        ]
+        print(f"\n{speed_line(list(plays.values()))}; {len(plays)} plays in {t_plays:.0f} s on {args.workers} workers")
+        figures: list[Figure] = []
+        if 4 in wanted:
+            bench_run = folder / "bench-path"
+            commands.append(search(bench_run, args.evaluations, args.seed, args.workers, BENCH_PATH))
+            bench_cells = best_cells(bench_run, args.elites)
+            bench_plays = in_processes(play_job, [Job(bench_run, c, world, folder) for c in bench_cells], args.workers)
+            play_rows(f"the {len(bench_cells)} best elites of {bench_run} (50 Hz + 20 ms) on it:", bench_plays)
+            fig4 = figure_risk(run, plays, args.workers, bench_plays)
+            fig4.commands = [*commands, f"modbot cells --run {run} --risk --hardware {HARDWARE} --top {len(cells)}"]
+            figures.append(fig4)
+        fitted: Path | None = None
+        if wanted & {2, 3}:
+            fig2, fitted = figure_calibrate(run, plays, folder, args.workers)
+            fig2.commands = [*commands[:1], *fig2.commands]
+            figures += [fig2] if 2 in wanted else []
+        if 3 in wanted:
+            figures.append(figure_next_search(fitted, plays, folder, world, args))
+        if 1 in wanted:
+            figures.append(figure_tune(run, plays, folder, args))
         print_table(figures)
     print(f"\nthe benchmark took {time.perf_counter() - t_start:.0f} s; {load_line()}")
     return 0
