@@ -381,7 +381,6 @@ def figure_calibrate(
         from modbot.simulation.world import for_evaluation
     except ImportError as exc:
         return missing(2, "calibrate --robot", f"robot-level calibration is not in this tree ({exc})"), None
-    from modbot.search.evaluators import make_evaluator
 
     cells = list(plays)
     fit, check = cells[0::2], cells[1::2]
@@ -398,24 +397,12 @@ def figure_calibrate(
     print("  " + yaml.safe_dump(world_document(calibration.fit.values), sort_keys=False).replace("\n", "\n  "))
     for report in calibration.plays:
         print(f"  {report.line()}")
-    from modbot.storage import open_archive
-
-    archive = open_archive(run)
-    settings = dataclasses.replace(run_settings(run), world=world)
-    with make_evaluator(workers) as evaluator:
-        results = evaluator.evaluate([archive.elite(c).genome for c in check], settings)
-    shipped, fitted = [], []
-    print(f"  {'cell':>6} {'twin m':>8} {'shipped fitness m':>18} {'fitted-world fitness m':>23}")
-    for c, r in zip(check, results, strict=True):
-        p = plays[c]
-        predicted = r.fitness if r.valid else math.nan
-        shipped.append(abs(p.fitness - p.distance))
-        fitted.append(abs(predicted - p.distance))
-        print(f"  {p.name:>6} {p.distance:8.4f} {p.fitness:18.4f} {predicted:23.4f}")
-    gain = median(shipped) / median(fitted) if median(fitted) > 0 else math.inf
+    shipped, fitted, gain = predictions(run, check, plays, world, workers, bench_path=False)
+    on_path = predictions(run, check, plays, world, workers, bench_path=True)
     result = (
-        f"held-out 5: median abs(simulated - twin) {median(shipped):.4f} m with the shipped physics, "
-        f"{median(fitted):.4f} m with the fitted world: {gain:.2f}x smaller"
+        f"held-out 5: median abs(simulated fitness - twin) {median(shipped):.4f} m with the shipped physics, "
+        f"{median(fitted):.4f} m with the fitted world: {gain:.2f}x smaller (both on the bench's control path: "
+        f"{median(on_path[0]):.4f} -> {median(on_path[1]):.4f} m, {on_path[2]:.2f}x)"
     )
     fig = Figure(2, "calibrate --robot", result, gain >= 2.0)
     fig.commands = [
@@ -424,6 +411,48 @@ def figure_calibrate(
         *(f"modbot evaluate {m},{j} --run {run} --world {out}" for m, j in check),
     ]
     return fig, out
+
+
+def predictions(
+    run: Path,
+    cells: Sequence[tuple[int, int]],
+    plays: dict[tuple[int, int], Play],
+    world: World,
+    workers: int,
+    *,
+    bench_path: bool,
+) -> tuple[list[float], list[float], float]:
+    """|simulated - twin| of each cell's elite evaluated with the shipped physics and with
+    `world`: the run's own evaluation (per-step control), or on the bench's control path (the
+    rate the shipped config's bus budget allows for its joints, a tick of bus time late, as
+    `cells --risk` plays it); and how many times smaller the median is with `world`."""
+    from modbot.hardware.dynamixel.config import load_hardware_config
+    from modbot.search.evaluators import make_evaluator
+    from modbot.storage import open_archive
+    from modbot.transfer.risk import bench_control_path
+
+    archive = open_archive(run)
+    base = run_settings(run)
+    config = load_hardware_config(HARDWARE)
+    errors: dict[bool, list[float]] = {False: [], True: []}
+    rows = []
+    with make_evaluator(workers) as evaluator:
+        for c in cells:
+            elite, p = archive.elite(c), plays[c]
+            path = bench_control_path(config, c[1], base.resolved_physics().timestep) if bench_path else None
+            predicted = []
+            for w in (False, True):
+                settings = dataclasses.replace(base, control=path, world=world if w else None)
+                r = evaluator.evaluate([elite.genome], settings)[0]
+                predicted.append(r.fitness if r.valid else math.nan)
+                errors[w].append(abs(predicted[-1] - p.distance))
+            rows.append(f"  {p.name:>6} {p.distance:8.4f} {predicted[0]:18.4f} {predicted[1]:23.4f}")
+    how = "the bench's control path" if bench_path else "the run's evaluation (per-step control)"
+    print(f"  predicted by {how}:")
+    print(f"  {'cell':>6} {'twin m':>8} {'shipped physics m':>18} {'fitted world m':>23}")
+    print("\n".join(rows))
+    gain = median(errors[False]) / median(errors[True]) if median(errors[True]) > 0 else math.inf
+    return errors[False], errors[True], gain
 
 
 def figure_next_search(
