@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -78,6 +78,16 @@ class CameraOutcome:
             "offset_spread_s": self.offset_spread_s,
             "failure": self.failure,
         }
+
+
+class PlayWatcher(Protocol):
+    """What watches a play beside its control loop: a camera, or a twin's ground truth."""
+
+    def start(self) -> None: ...
+
+    def on_tick(self, t: float) -> None: ...
+
+    def finish(self, recorder: PlayRecorder | None = None) -> CameraOutcome: ...
 
 
 class PlayCamera:
@@ -171,13 +181,8 @@ def _record(recorder: PlayRecorder, outcome: CameraOutcome, result: LiveResult, 
     if track is None:
         return
     keep = track.t >= 0
-    times = rr.TimeColumn(TIMELINE, duration=track.t[keep])
-    for name, values in (("x", track.x), ("y", track.y), ("heading", track.heading)):
-        rec.send_columns(f"{root}/camera/{name}", indexes=[times], columns=rr.Scalars.columns(scalars=values[keep]))
-    rec.send_columns(
-        f"{root}/camera/detected",
-        indexes=[times],
-        columns=rr.Scalars.columns(scalars=track.detected[keep].astype(float)),
+    recorder.log_root_track(
+        track.t[keep], track.x[keep], track.y[keep], track.heading[keep], track.detected[keep].astype(float)
     )
     points = np.column_stack([track.x[keep], track.y[keep], np.zeros(int(keep.sum()))])
     if len(points) > 1 and all(math.isfinite(v) for v in points.ravel()):

@@ -111,6 +111,15 @@ def _robot_of_damaged_run(d: Path) -> None:
     (d / "r.yaml").write_text(yaml.safe_dump(data))
 
 
+def _goalless_recording(d: Path) -> None:
+    """The robot file r.yaml and a recording of it with no tick (p.rrd): nothing to replay."""
+    from modbot.assembly.robot_file import load_robot_file
+    from modbot.deploy.recording import PlayRecorder
+
+    (d / "r.yaml").write_text(ROBOT)
+    PlayRecorder(load_robot_file(d / "r.yaml"), "real", d / "p.rrd").close()
+
+
 def _profile(path: Path, prefix: str = "", **actuator: str) -> None:
     """A servo profile (the shipped servo's values) with some actuator values as YAML text."""
     from modbot.config.servo_profile import ServoProfile
@@ -449,6 +458,43 @@ CASES = [
         "calibrate-fit-zero", "calibrate --id 1 --fit-evaluations 0 --out {d}/p.yaml", "--fit-evaluations: 0 is outside"
     ),
     case("calibrate-no-hardware", "calibrate --id 1 --out {d}/p.yaml", "needs the bench's limits"),
+    # robot-level calibration (issue 22): calibrate --robot ROBOT --plays REC.rrd ...
+    case(
+        "calibrate-robot-with-id",
+        "calibrate --robot {d}/r.yaml --plays {d}/p.rrd --id 1 --out {d}/w.yaml",
+        "leave out --id",
+    ),
+    case(
+        "calibrate-robot-with-port",
+        "calibrate --robot {d}/r.yaml --plays {d}/p.rrd --port /dev/x --out {d}/w.yaml",
+        "leave out --port",
+    ),
+    case("calibrate-robot-no-plays", "calibrate --robot {d}/r.yaml --out {d}/w.yaml", "needs the recorded plays"),
+    case("calibrate-plays-without-robot", "calibrate --plays {d}/p.rrd --out {d}/w.yaml", "go with --robot"),
+    case(
+        "calibrate-robot-missing-rrd",
+        "calibrate --robot {d}/r.yaml --plays {d}/gone.rrd --out {d}/w.yaml",
+        "no such recording",
+        r__yaml=ROBOT,
+    ),
+    case(
+        "calibrate-robot-corrupt-rrd",
+        "calibrate --robot {d}/r.yaml --plays {d}/p.rrd --out {d}/w.yaml",
+        "not a readable Rerun recording",
+        r__yaml=ROBOT,
+        p__rrd="RRF2 this is not a recording",
+    ),
+    case(
+        "calibrate-robot-no-goals",
+        "calibrate --robot {d}/r.yaml --plays {d}/p.rrd --out {d}/w.yaml",
+        "has no goals",
+        files=_goalless_recording,
+    ),
+    case(
+        "calibrate-robot-fit-unknown",
+        "calibrate --robot {d}/r.yaml --plays {d}/p.rrd --fit friction,mass --out {d}/w.yaml",
+        "--fit: 'friction,mass'",
+    ),
     case(
         "calibrate-combine-nan-profile",
         "calibrate --combine {d}/a.yaml --out {d}/p.yaml",
@@ -563,6 +609,69 @@ CASES = [
         "export {d}/run --out {d}/tables",
         "not a database",
         files=lambda d: ((d / "run").mkdir(), (d / "run" / "run.sqlite").write_bytes(b"x" * 4096)),
+    ),
+    # issue 22: --world on every command that simulates, the world file checked when it enters
+    case("evolve-world-missing", "evolve --algorithm ea --world {d}/none.yaml --out {d}/run", "no such world file"),
+    case(
+        "evolve-world-backlash",
+        "evolve --algorithm ea --world {d}/w.yaml --out {d}/run",
+        "w.yaml: servo backlash and deadband are modelled only by the bench twin",
+        w__yaml="servo: {backlash: 0.01}\n",
+    ),
+    case(
+        "experiment-world-format",
+        "experiment --world {d}/w.yaml --out {d}/exp",
+        "not a twin world file",
+        w__yaml="format: modbot-servo-profile\n",
+    ),
+    case(
+        "evaluate-world-unknown-key",
+        "evaluate {d}/g.json --world {d}/w.yaml",
+        "frction",
+        g__json=_genome(),
+        w__yaml="floor: {frction: 1}\n",
+    ),
+    case(
+        "play-world-nan",
+        "play --sim {d}/g.json --world {d}/w.yaml",
+        "friction_scale",
+        g__json=_genome(),
+        w__yaml="floor: {friction_scale: .nan}\n",
+    ),
+    case(
+        "config-world-not-a-file",
+        "evolve --algorithm ea --config {d}/c.yaml --out {d}/run",
+        "must be a world file",
+        c__yaml="evaluation: {world: 3}\n",
+    ),
+    # modbot tune (issue 22): bad counts, a window that never opens, no way to measure; nothing is created
+    case("tune-trials-0", "tune --sim {d}/g.json --out {d}/t --trials 0", "--trials: 0 is outside", g__json=_genome()),
+    case("tune-trials-huge", "tune --sim {d}/g.json --out {d}/t --trials 1e9", "--trials", g__json=_genome()),
+    case("tune-trials-nan", "tune --sim {d}/g.json --out {d}/t --trials nan", "--trials", g__json=_genome()),
+    case(
+        "tune-seconds-short",
+        "tune --sim {d}/g.json --out {d}/t --seconds 2",
+        "--seconds: 2 is outside",
+        g__json=_genome(),
+    ),
+    case("tune-seconds-nan", "tune --sim {d}/g.json --out {d}/t --seconds nan", "--seconds", g__json=_genome()),
+    case("tune-no-measure", "tune {d}/g.json --port {d}/tty --out {d}/t", "give one way to measure", g__json=_genome()),
+    case(
+        "tune-two-measures", "tune {d}/g.json --sim --manual --out {d}/t", "not --manual and --sim", g__json=_genome()
+    ),
+    case("tune-sim-port", "tune {d}/g.json --sim --port {d}/tty --out {d}/t", "leave out --port", g__json=_genome()),
+    case("tune-no-port", "tune {d}/g.json --manual --out {d}/t", "give --port", g__json=_genome()),
+    case(
+        "tune-start-tracker-manual",
+        "tune {d}/g.json --manual --port {d}/tty --start tracker --out {d}/t",
+        "--start tracker needs --camera",
+        g__json=_genome(),
+    ),
+    case(
+        "tune-twin-control-bad",
+        "tune {d}/g.json --manual --port {d}/tty --twin-control nonsense --out {d}/t",
+        "--twin-control takes HOST:PORT",
+        g__json=_genome(),
     ),
 ]
 
