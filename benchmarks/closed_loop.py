@@ -61,13 +61,9 @@ from modbot.deploy.session import play_on_hardware
 from modbot.hardware.channels import TickConverter
 from modbot.hardware.dynamixel.config import HardwareConfig, parse_hardware_config
 from modbot.hardware.emulator import BusTiming, FakeSerialFactory
+from modbot.simulation.world import World, load_world
 from modbot.twin.build import TwinBench, build_twin
 from modbot.twin.physics import Twin
-
-try:
-    from modbot.simulation.world import World, load_world
-except ImportError:  # before the search took world files, the twin owned them
-    from modbot.twin.world import World, load_world  # type: ignore[no-redef]
 
 ROOT = Path(__file__).resolve().parents[1]
 HARDWARE = ROOT / "hardware_configs" / "emerge_ax18a_u2d2.yaml"
@@ -199,7 +195,7 @@ class TruthTrack:
         rows = np.array(self.twin.truth).reshape(-1, 5)
         t = rows[:, 0] - self.gait_start
         frames = np.flatnonzero(t >= 0)[::FRAME_EVERY]
-        if recorder is not None and hasattr(recorder, "log_root_track") and frames.size:
+        if recorder is not None and frames.size:
             recorder.log_root_track(t[frames], rows[frames, 1], rows[frames, 2], rows[frames, 4], np.ones(frames.size))
         return CameraOutcome("twin truth", None, None, None, None, "twin truth", frames.size, frames.size, None)
 
@@ -247,7 +243,7 @@ def play_twin(robot: RobotFile, world: World, recording: Path, name: str, fitnes
         recording,
         serial_factory=factory,
         clock=clock,
-        camera=truth,  # type: ignore[arg-type]
+        camera=truth,
     )
     wall = time.perf_counter() - t0
     completed = outcome.log.completed
@@ -510,9 +506,15 @@ def tune_job(job: TuneJob) -> Tuned:
     bench, clock = twin_bench(robot, load_world(job.world), config)
     spy = GoalLog(bench)
     t0 = time.perf_counter()
-    result = tune_on_twin(bench, clock, job.out, trials=job.trials, seconds=SECONDS, seed=job.seed, config=config)
-    wall = time.perf_counter() - t0
     name = f"{job.cell[0]},{job.cell[1]}"
+
+    def say(line: str) -> None:  # progress, on stderr
+        print(f"  tune {name} seed {job.seed}: {line}", file=sys.stderr, flush=True)
+
+    result = tune_on_twin(
+        bench, clock, job.out, trials=job.trials, seconds=SECONDS, seed=job.seed, config=config, say=say
+    )
+    wall = time.perf_counter() - t0
     outside = tuple(spy.outside(config, robot))
     return Tuned(
         name, job.seed, result.baseline.distance, result.best.distance, len(result.trials), outside, spy.count(), wall
