@@ -42,7 +42,6 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -86,21 +85,19 @@ ENV = {**os.environ, "PYTHONUNBUFFERED": "1", "RERUN_ANALYTICS": "off"}
 
 
 class VirtualClock:
-    """Time that passes only when someone sleeps, plus `tick` per reading (the code's own
-    running time, so the pacer's busy-wait ends): a play costs no real time waiting."""
+    """Robot time without waiting: it moves only when the play sleeps, plus `tick` per
+    reading (the code's own running time, so the pacer's last busy-wait ends). One thread
+    reads it: the in-process twin and the play loop run in the same one."""
 
-    def __init__(self, start: float = 1000.0, tick: float = 1e-5) -> None:
-        self._now, self.tick = start, tick
-        self._lock = threading.Lock()
+    def __init__(self, tick: float = 1e-5) -> None:
+        self.now, self.tick = 1000.0, tick
 
     def __call__(self) -> float:
-        with self._lock:
-            self._now += self.tick
-            return self._now
+        self.now += self.tick
+        return self.now
 
     def sleep(self, seconds: float) -> None:
-        with self._lock:
-            self._now += max(0.0, seconds)
+        self.now += max(0.0, seconds)
 
 
 # --- the bench ------------------------------------------------------------------------------
@@ -478,10 +475,7 @@ def figure_next_search(
 
 @dataclass(frozen=True)
 class TuneJob:
-    run: Path
-    cell: tuple[int, int]
-    world: Path
-    out: Path
+    job: Job  # the elite, the world and the tune's folder
     seed: int
     trials: int
 
@@ -501,18 +495,19 @@ class Tuned:
 def tune_job(job: TuneJob) -> Tuned:
     from modbot.tuning.twin import tune_on_twin
 
-    robot = robot_from_cell(job.cell, job.run).robot
+    elite = job.job
+    robot = robot_from_cell(elite.cell, elite.run).robot
     config = bench_config(robot)
-    bench, clock = twin_bench(robot, load_world(job.world), config)
+    bench, clock = twin_bench(robot, load_world(elite.world), config)
     spy = GoalLog(bench)
     t0 = time.perf_counter()
-    name = f"{job.cell[0]},{job.cell[1]}"
+    name = f"{elite.cell[0]},{elite.cell[1]}"
 
     def say(line: str) -> None:  # progress, on stderr
         print(f"  tune {name} seed {job.seed}: {line}", file=sys.stderr, flush=True)
 
     result = tune_on_twin(
-        bench, clock, job.out, trials=job.trials, seconds=SECONDS, seed=job.seed, config=config, say=say
+        bench, clock, elite.folder, trials=job.trials, seconds=SECONDS, seed=job.seed, config=config, say=say
     )
     wall = time.perf_counter() - t0
     outside = tuple(spy.outside(config, robot))
@@ -530,7 +525,7 @@ def figure_tune(run: Path, plays: dict[tuple[int, int], Play], folder: Path, arg
     chosen = sorted(plays, key=lambda c: plays[c].ratio)[: args.tune_elites]
     world = folder / "world.yaml"
     jobs = [
-        TuneJob(run, c, world, folder / f"tune-{c[0]}-{c[1]}-seed{s}", s, args.trials)
+        TuneJob(Job(run, c, world, folder / f"tune-{c[0]}-{c[1]}-seed{s}"), s, args.trials)
         for c in chosen
         for s in range(1, args.tune_seeds + 1)
     ]
@@ -572,12 +567,12 @@ def missing(number: int, claim: str, what: str) -> Figure:
 
 
 def speed_line(plays: Sequence[Play]) -> str:
-    p = min(plays, key=lambda p: p.wall_seconds)
-    q = max(plays, key=lambda p: p.wall_seconds)
+    twin = [p.twin_seconds for p in plays]
+    wall = [p.wall_seconds for p in plays]
     factor = median([p.twin_seconds / p.wall_seconds for p in plays])
     return (
-        f"one {SECONDS:g} s play (ramp, gait, ramp-down: {p.twin_seconds:.1f}..{q.twin_seconds:.1f} s on the twin) "
-        f"took {p.wall_seconds:.1f}..{q.wall_seconds:.1f} s in one process: median {factor:.1f}x faster than real time"
+        f"one {SECONDS:g} s play (ramp, gait, ramp-down: {min(twin):.1f}..{max(twin):.1f} s on the twin) took "
+        f"{min(wall):.1f}..{max(wall):.1f} s of wall time in one process: median {factor:.1f}x faster than real time"
     )
 
 
