@@ -11,6 +11,7 @@ are held off while it closes.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -23,14 +24,21 @@ from modbot.control.wave import WaveController
 from modbot.deploy.camera import CameraOutcome, PlayWatcher
 from modbot.deploy.channels import expected_models, robot_channels
 from modbot.deploy.recording import PlayRecorder
-from modbot.deploy.sim_replay import JointGap, SimReplay, replay_log, sim_vs_real
+from modbot.deploy.sim_replay import (
+    JointGap,
+    SimReplay,
+    TwinReplayError,
+    fetch_twin_start,
+    replay_log,
+    sim_vs_real,
+)
 from modbot.errors import ModbotError
 from modbot.hardware.backends.mujoco_bus import MujocoBus
 from modbot.hardware.bus import JointState
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.dynamixel.adapter import read_latency_timer
 from modbot.hardware.dynamixel.config import HardwareConfig
-from modbot.hardware.dynamixel.link import SerialFactory
+from modbot.hardware.dynamixel.port import SerialFactory
 from modbot.hardware.pacing import Clock
 from modbot.hardware.playback.budget import RatePlan, bus_budget, plan_rate
 from modbot.hardware.playback.clipping import gait_clipping
@@ -41,6 +49,7 @@ from modbot.simulation.builder import build_model
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.servo import ServoParams
 from modbot.simulation.world import World
+from modbot.twin.client import TwinControlError
 from modbot.userfiles import check_output_path, write_output
 
 Say = Callable[[str], None]
@@ -63,6 +72,7 @@ class PlayOutcome:
     sim_gap: tuple[JointGap, ...] = ()  # --with-sim: simulated vs measured, per joint
     tracking_file: Path | None = None  # the JSON of both, next to the recording
     camera: CameraOutcome | None = None  # --camera: the distance the camera measured (or why not)
+    replay: SimReplay | None = None  # --with-sim: the simulated play itself
 
 
 def tracking_path(recording: Path) -> Path:
@@ -71,11 +81,18 @@ def tracking_path(recording: Path) -> Path:
 
 
 def _tracking_doc(
-    recording: Path, tracking: tuple[JointTracking, ...], gap: tuple[JointGap, ...], servo: str | None
+    recording: Path,
+    tracking: tuple[JointTracking, ...],
+    gap: tuple[JointGap, ...],
+    servo: str | None,
+    replay: SimReplay | None,
 ) -> dict[str, object]:
     doc: dict[str, object] = {"recording": recording.name, "tracking": [j.to_dict() for j in tracking]}
     if gap:
-        doc["sim_vs_real"] = {"servo": servo or "shipped", "joints": [g.to_dict() for g in gap]}
+        sim: dict[str, object] = {"servo": servo or "shipped", "joints": [g.to_dict() for g in gap]}
+        if replay is not None:
+            sim["start"] = replay.start_dict()  # where the replay started: the measured pose or the twin's
+        doc["sim_vs_real"] = sim
     return doc
 
 
@@ -151,6 +168,7 @@ def play_on_hardware(
     servo_label: str | None = None,
     world: World | None = None,
     camera: PlayWatcher | None = None,
+    twin_control: str | None = None,
 ) -> PlayOutcome:
     """Plan (budget, said through on_info before anything moves), verify, set up, ramp,
     play, release torque; record to Rerun; work out the tracking (recorded, and written to
@@ -162,7 +180,9 @@ def play_on_hardware(
     torque limits) on `port`, driving the robot's joints with the bench's calibration; the
     config's safety limits stop the play. `with_sim` then replays the play's goals in
     MuJoCo (`physics`, `servo`: None is the shipped one) into a `sim/` tree of the same
-    recording and compares the simulated with the measured angles.
+    recording and compares the simulated with the measured angles; from the bench twin's
+    own state with `twin_control` (HOST:PORT); a twin that does not answer then is a
+    TwinReplayError once torque is released and the outputs are written: replay skipped.
     """
     bench = plan_bench_play(robot, port, config, duration, strict_rate=strict_rate)
     for line in bench.info:
@@ -204,10 +224,13 @@ def play_on_hardware(
             ids = [c.servo_id for c in bench.channels]
             tracking = track(log, ids)
             gap: tuple[JointGap, ...] = ()
+            replay: SimReplay | None = None
+            skipped: str | None = None
             if with_sim:
-                replay = replay_log(robot, log, physics, servo, world)
-                gap = sim_vs_real(log, replay, ids)
-                _record_replay(recorder.companion("sim"), log, replay)
+                replay, skipped = _replay(robot, log, physics, servo, world, bench.channels, twin_control)
+                if replay is not None:
+                    gap = sim_vs_real(log, replay, ids)
+                    _record_replay(recorder.companion("sim"), log, replay)
             recorder.log_tracking(log.times, errors(log), _summary(tracking, gap))
             recorder.log_play(log)
         finally:
@@ -215,19 +238,43 @@ def play_on_hardware(
             if camera is not None:
                 seen = camera.finish(recorder)
             recorder.close()
-    doc = _tracking_doc(recorder.path, tracking, gap, servo_label)
+    doc = _tracking_doc(recorder.path, tracking, gap, servo_label, replay)
     if seen is not None:
         doc["camera"] = seen.to_dict()
-    written: Path | None = tracking_path(recorder.path)
+    written = _write_tracking(recorder.path, doc, on_warning)
+    if skipped is not None:
+        kept = f"{recorder.path}" + (f" and {written}" if written is not None else "")
+        raise TwinReplayError(f"{skipped}; the --with-sim replay was skipped (torque released; the play is in {kept})")
+    outcome = PlayOutcome(log, recorder.path, tuple(recorder.warnings), plan=bench.plan, tracking=tracking)
+    return dataclasses.replace(outcome, sim_gap=gap, tracking_file=written, camera=seen, replay=replay)
+
+
+def _replay(
+    robot: RobotFile,
+    log: PlaybackLog,
+    physics: PhysicsSettings | None,
+    servo: ServoParams | None,
+    world: World | None,
+    channels: tuple[ServoChannel, ...],
+    twin_control: str | None,
+) -> tuple[SimReplay | None, str | None]:
+    """(the simulated play, None), or (None, why it was skipped: the twin did not answer)."""
     try:
-        write_output(tracking_path(recorder.path), json.dumps(doc, indent=2) + "\n", "tracking file", ModbotError)
-    except ModbotError as exc:  # the recording is written: say what is missing, keep the play's outcome
+        start = None if twin_control is None else fetch_twin_start(twin_control, log)
+        return replay_log(robot, log, physics, servo, world, twin=start, channels=channels), None
+    except (TwinControlError, TwinReplayError) as exc:
+        return None, str(exc)
+
+
+def _write_tracking(recording: Path, doc: dict[str, object], on_warning: Say) -> Path | None:
+    """The tracking JSON next to the recording; None (said) when it cannot be written: the
+    recording is written, the play's outcome is kept."""
+    try:
+        write_output(tracking_path(recording), json.dumps(doc, indent=2) + "\n", "tracking file", ModbotError)
+    except ModbotError as exc:
         on_warning(str(exc))
-        written = None
-    said = tuple(recorder.warnings)
-    return PlayOutcome(
-        log, recorder.path, said, plan=bench.plan, tracking=tracking, sim_gap=gap, tracking_file=written, camera=seen
-    )
+        return None
+    return tracking_path(recording)
 
 
 def _record_replay(sim: PlayRecorder, log: PlaybackLog, replay: SimReplay) -> None:

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from helpers import CliResult, assert_error_after_warnings, assert_one_line_error, modbot_process, run_main
-from helpers.hardware import bench_config
+from helpers.hardware import twin_bench_config
 from modbot.assembly.robot_file import load_robot_file, robot_from_genome, save_robot_file
 from modbot.genome.tree import Genome, rect, servo
 from modbot.storage.tune_store import TuneStore
@@ -56,7 +56,7 @@ def test_a_manual_tune_on_the_twin_reset_through_its_control_channel(
         assert proc.stdout is not None
         port = proc.stdout.readline().strip()
         control = proc.stdout.readline().strip().removeprefix("control ")
-        config = bench_config(tmp_path / "bench.yaml", [1, 2])
+        config = twin_bench_config(tmp_path / "bench.yaml", [1, 2])
         out = tmp_path / "tune"
         args = (
             "tune",
@@ -86,3 +86,20 @@ def test_a_manual_tune_on_the_twin_reset_through_its_control_channel(
     finally:
         proc.terminate()
         proc.wait(timeout=60)
+
+
+def test_a_sim_tune_in_a_world_measures_that_world_and_keeps_it_on_resume(tmp_path: Path) -> None:
+    robot = save_robot_file(robot_from_genome(GENOME), tmp_path / "robot.yaml")
+    world = tmp_path / "slippery.yaml"
+    world.write_text("floor: {friction_scale: 0.05}\nservo: {scale: {no_load_speed: 0.5}}\n")
+    base = ("tune", robot, "--sim", "--trials", "1", "--seconds", "4")
+    shipped = run_main(*base, "--out", tmp_path / "a")
+    slippery = run_main(*base, "--out", tmp_path / "b", "--world", world)
+    assert shipped.returncode == 0 and slippery.returncode == 0, shipped.stderr + slippery.stderr
+    with TuneStore.open(tmp_path / "a", read_only=True) as a, TuneStore.open(tmp_path / "b", read_only=True) as b:
+        assert a.trials(2)[0].distance != b.trials(2)[0].distance  # the world reached the simulation
+    refused = run_main("tune", robot, "--sim", "--trials", "2", "--seconds", "4", "--out", tmp_path / "b")
+    assert_one_line_error(refused, "another measurement")
+    assert refused.returncode == 2
+    bench = run_main("tune", robot, "--manual", "--port", tmp_path / "tty", "--out", tmp_path / "c", "--world", world)
+    assert_one_line_error(bench, "--world is the simulated world of --sim")

@@ -19,12 +19,8 @@ from modbot.errors import HardwareError
 from modbot.hardware.bus import JointState, ServoBus
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.control_tables import ServoModel, model_name
-from modbot.hardware.dynamixel.link import (
-    DynamixelLink,
-    SerialFactory,
-    from_le,
-    to_signed,
-)
+from modbot.hardware.dynamixel.link import DynamixelLink
+from modbot.hardware.dynamixel.port import SerialFactory, from_le, to_signed
 from modbot.hardware.dynamixel.servo_setup import prepare_servos
 from modbot.hardware.errors import BusLostError, CommError, ServoSetupError
 from modbot.hardware.pacing import Clock, RealTimePacer
@@ -225,6 +221,12 @@ class DynamixelBus(ServoBus):
             groups.setdefault(key, (channel.model, {}))[1][channel.servo_id] = int(tick)
         for model, values in groups.values():
             self.link.sync_write(model, "goal_position", values)
+
+    def goals_reached(self) -> float:
+        """When the last goals had reached the servos: the instant their (last) SYNC_WRITE was
+        written plus its packet's time on the wire at the bus's baud rate, on the bus's clock."""
+        link = self.link
+        return self.clock() - link.written_ago() + link.wire_s
 
     def read_state(self) -> JointState:
         """Position, load, voltage and temperature of every servo, in one block per servo."""

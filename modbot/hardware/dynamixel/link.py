@@ -8,8 +8,6 @@ the number of tries. Nothing here prints or prompts.
 
 from __future__ import annotations
 
-import errno
-import os
 import termios
 import time
 from collections.abc import Callable, Iterable, Mapping
@@ -17,7 +15,6 @@ from functools import partial
 from typing import Any, TypeVar
 
 import dynamixel_sdk as sdk
-import serial
 
 from modbot.hardware.control_tables import (
     P1_ERROR_BITS,
@@ -28,145 +25,28 @@ from modbot.hardware.control_tables import (
     decode_bits,
     servo_id_problem,
 )
+from modbot.hardware.dynamixel.port import (
+    BITS_PER_BYTE,
+    SUPPORTED_BAUDRATES,
+    PortHandler,
+    SerialFactory,
+    from_le,
+    le_bytes,
+    open_serial,
+    sync_write_bytes,
+    to_signed,
+)
+from modbot.hardware.dynamixel.status import (
+    PROBE_BYTES,
+    RESULT_WORDS,
+    RESYNC_PACKETS,
+    is_probe_reply,
+    parameter_count,
+    retryable_error,
+)
 from modbot.hardware.errors import BusLostError, CommError, InvalidGoalError, PortError, ServoFaultError
 
-SerialFactory = Callable[[str, int], Any]
 T = TypeVar("T")
-
-#: Baud rates the SDK's port handler accepts.
-SUPPORTED_BAUDRATES = (
-    9600,
-    19200,
-    38400,
-    57600,
-    115200,
-    230400,
-    460800,
-    500000,
-    576000,
-    921600,
-    1000000,
-    1152000,
-    2000000,
-    2500000,
-    3000000,
-    3500000,
-    4000000,
-)
-
-_RESULT_WORDS = {
-    sdk.COMM_RX_TIMEOUT: "no reply",
-    sdk.COMM_RX_CORRUPT: "corrupted reply",
-    sdk.COMM_TX_FAIL: "could not write to the port",
-    sdk.COMM_PORT_BUSY: "port in use by another transfer",
-    sdk.COMM_TX_ERROR: "bad instruction packet",
-    sdk.COMM_NOT_AVAILABLE: "not supported by this protocol",
-}
-_P1_RETRYABLE = 0x10  # checksum error: the instruction was garbled on the wire
-_P2_CRC_ERROR = 3
-
-
-def open_serial(port: str, baudrate: int) -> serial.Serial:
-    """Open a serial port for the SDK, turning OS errors into advice on what to check."""
-    if not os.path.exists(port):
-        raise PortError(
-            f"serial port {port} does not exist: is the U2D2/USB2Dynamixel plugged in? "
-            "(check `ls /dev/ttyUSB* /dev/ttyACM*`)"
-        )
-    try:
-        # timeout: block up to 1 ms for the bytes asked for, instead of the SDK's busy spin;
-        # exclusive: fail fast if another program already holds the port.
-        return serial.Serial(port=port, baudrate=baudrate, bytesize=serial.EIGHTBITS, timeout=0.001, exclusive=True)
-    except serial.SerialException as exc:
-        code = exc.errno
-        if code in (errno.EACCES, errno.EPERM):
-            raise PortError(
-                f"permission denied on {port}: add your user to the 'dialout' group "
-                "(sudo usermod -aG dialout $USER, then log in again)"
-            ) from None
-        if code in (errno.EBUSY, errno.EAGAIN) or "lock" in str(exc).lower():
-            raise PortError(
-                f"serial port {port} is busy: another program (another modbot, the Dynamixel "
-                "Wizard, a serial monitor) is holding it; close it and retry"
-            ) from None
-        raise PortError(f"cannot open serial port {port}: {exc}") from None
-
-
-class _PortHandler(sdk.PortHandler):
-    """SDK port handler with an injectable serial object, clock and reply window.
-
-    The SDK hard-codes a 16 ms USB latency timer in its reply timeout; with a U2D2 whose
-    latency timer is set to 1 ms (or an emulator) a shorter wait makes scans fast.
-    reply_timeout_ms, when given, replaces the SDK's 2 x latency + 2 ms margin (the window
-    is then that plus the packet's own wire time). Timeouts are measured on `clock`
-    (seconds, monotonic by default) instead of the wall clock, so an emulated bus on a
-    virtual clock times out exactly where a real one would.
-    """
-
-    is_open: bool  # set by the SDK's base class
-
-    def __init__(
-        self,
-        port_name: str,
-        serial_factory: SerialFactory,
-        latency_ms: float,
-        clock: Callable[[], float] = time.monotonic,
-        reply_timeout_ms: float | None = None,
-    ) -> None:
-        super().__init__(port_name)
-        self._serial_factory = serial_factory
-        self.latency_ms = latency_ms
-        self.reply_timeout_ms = reply_timeout_ms
-        self._clock = clock
-        self._read_after_timeout = False
-
-    def getCurrentTime(self) -> float:
-        return self._clock() * 1000.0
-
-    def setupPort(self, cflag_baud: int) -> bool:
-        if self.is_open:
-            self.closePort()
-        self.ser = self._serial_factory(self.port_name, self.baudrate)
-        self.is_open = True
-        self.ser.reset_input_buffer()
-        self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
-        return True
-
-    def setPacketTimeout(self, packet_length: int) -> None:
-        self.packet_start_time = self.getCurrentTime()
-        margin = 2.0 * self.latency_ms + 2.0 if self.reply_timeout_ms is None else self.reply_timeout_ms
-        self.packet_timeout = self.tx_time_per_byte * packet_length + margin
-        self._read_after_timeout = False
-
-    def setPacketTimeoutMillis(self, msec: float) -> None:
-        super().setPacketTimeoutMillis(msec)
-        self._read_after_timeout = False
-
-    def isPacketTimeout(self) -> bool:
-        """The SDK looks at the clock after a read came back short. If this process was
-        stalled in between (a busy host), the reply may be complete in the input buffer by
-        now: read it once more before calling it a timeout (once per transfer, so a line
-        that never falls silent still times out)."""
-        if not super().isPacketTimeout():
-            return False
-        if self._read_after_timeout or not self.ser.in_waiting:
-            return True
-        self._read_after_timeout = True
-        return False
-
-
-def _le_bytes(value: int, size: int) -> list[int]:
-    return [(value >> (8 * i)) & 0xFF for i in range(size)]
-
-
-def from_le(data: Iterable[int]) -> int:
-    """Little-endian unsigned integer from bytes."""
-    return sum(int(b) << (8 * i) for i, b in enumerate(data))
-
-
-def to_signed(value: int, size: int) -> int:
-    bits = 8 * size
-    return value - (1 << bits) if value & (1 << (bits - 1)) else value
 
 
 class DynamixelLink:
@@ -194,11 +74,21 @@ class DynamixelLink:
         self.retries = retries
         self.latency_ms = latency_ms
         self._factory, self._clock, self._reply_timeout_ms = serial_factory, clock, reply_timeout_ms
-        self._handler = _PortHandler(
+        self._handler = PortHandler(
             port, serial_factory or open_serial, latency_ms, clock or time.monotonic, reply_timeout_ms
         )
         self._packet = sdk.PacketHandler(float(protocol))
+        self._last_rx: list[int] | None = None
+        self._packet.rxPacket = self._recorded(self._packet.rxPacket)
+        #: IDs sent an instruction whose reply may still come: resynchronised before the next
+        #: transfer to them that waits for a reply
+        self._unanswered: set[int] = set()
+        self._probes: dict[int, int] = {}  # probes sent to an ID whose reply was not read yet
         self._sent_at = float("nan")
+        #: when the last SYNC_WRITE was handed to the port (link clock) and how long its packet
+        #: takes on the wire (s): the servos act on it at about their sum
+        self.written_at = float("nan")
+        self.wire_s = 0.0
 
     def _now(self) -> float:
         return (self._clock or time.monotonic)()
@@ -207,6 +97,10 @@ class DynamixelLink:
         """Seconds since the instruction of the last try was sent (the try that answered, after
         a successful transfer): when a read servo sampled, on the link's clock."""
         return self._now() - self._sent_at
+
+    def written_ago(self) -> float:
+        """Seconds since the last SYNC_WRITE was handed to the port, on the link's clock."""
+        return self._now() - self.written_at
 
     def at_baudrate(self, baudrate: int) -> DynamixelLink:
         """A closed link like this one at another baud rate (same port, protocol and timing)."""
@@ -221,13 +115,85 @@ class DynamixelLink:
             reply_timeout_ms=self._reply_timeout_ms,
         )
 
+    def _recorded(self, rx_packet: Callable[..., tuple[list[int], int]]) -> Callable[..., tuple[list[int], int]]:
+        """The SDK's rxPacket, keeping the last status packet: its LEN says how many
+        parameters it carries, which the SDK's read slices away."""
+
+        def call(*args: Any) -> tuple[list[int], int]:
+            packet, result = rx_packet(*args)
+            self._last_rx = list(packet) if result == sdk.COMM_SUCCESS else None
+            return packet, result
+
+        return call
+
+    def _reply_problem(self, params: int, alone: bool = True) -> str | None:
+        """Why the status packet just read cannot be the reply to an instruction that asks
+        for `params` parameter bytes (0: a write's or a ping's status), or None.
+
+        Status packets carry no instruction or address; what tells a late reply of another
+        instruction from this one's is its length, and a second packet waiting behind it
+        (two replies in flight: the first is an earlier instruction's; `alone` False for a
+        SYNC_READ, whose other servos' replies follow). Both checks cost no wait."""
+        packet = self._last_rx
+        if packet is None or parameter_count(self.protocol, packet) != params:
+            return "reply of another instruction"
+        if alone and self._guard(lambda: int(self._handler.ser.in_waiting)):
+            return "reply of an earlier instruction"
+        return None
+
     def _drain(self) -> None:
-        """After a failed try, let a late reply arrive and drop it, so the next try cannot
-        take it for its own (the reply of a read of another field would be read as this one).
-        Waits the SDK's own reply margin, on the link's clock."""
+        """After an instruction went unanswered, let its late reply arrive and drop it, so the
+        next transfer cannot take it for its own (the reply of a read of another field would be
+        read as this one). Waits the SDK's own reply margin, on the link's clock. Runs before
+        the next try and, when a transfer ended on such a try (or needed one), before the next
+        transfer that waits for a reply: a good transfer never waits here."""
         sleep = getattr(self._clock, "sleep", None) or time.sleep
         sleep((2.0 * self.latency_ms + 2.0) / 1000.0)
         self._guard(self._handler.clearPort)
+        self._unanswered.clear()
+
+    def _settle(self, servo_id: int, model: ServoModel | None) -> str | None:
+        """Before a transfer to a servo that left an instruction unanswered: resynchronise,
+        i.e. send a probe and read (and drop) status packets until the probe's own reply is
+        in. A servo answers in order, so every late reply of that servo has then been read.
+        The probe is a 3-byte read from address 0 (model number, then the firmware version
+        on 1.0), a length modbot reads nowhere else, checked against the model number when
+        known; an earlier probe's late reply does not count (probes are counted). One probe, so
+        a silent servo costs one reply window per try, as the drain did. Returns why the servo
+        is still out of step (the probe went unanswered), or None: a try out of step must not
+        be made, since whatever reply it read could be an earlier instruction's."""
+        if servo_id not in self._unanswered:
+            return None
+        self._handler.is_using = False
+        words = "reply of another instruction"
+        sent = self._guard(lambda: self._packet.readTx(self._handler, servo_id, 0, PROBE_BYTES))
+        if sent != sdk.COMM_SUCCESS:
+            words = RESULT_WORDS.get(sent, self._packet.getTxRxResult(sent))
+        else:
+            self._probes[servo_id] = self._probes.get(servo_id, 0) + 1
+            args = (self._handler,) if self.protocol == 1 else (self._handler, False)
+            seen = False
+            for _ in range(RESYNC_PACKETS):
+                self._handler.setPacketTimeout(PROBE_BYTES + (6 if self.protocol == 1 else 11))
+                self._last_rx = None
+                _, result = self._guard(lambda: self._packet.rxPacket(*args))
+                if result != sdk.COMM_SUCCESS:
+                    words = RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
+                    # quiet for a whole window after a probe's reply: what was coming has come
+                    # (a reply lost on the wire never will)
+                    if seen:
+                        self._probes[servo_id] = 0
+                        self._unanswered.discard(servo_id)
+                    break
+                if is_probe_reply(self.protocol, self._last_rx, servo_id, model):
+                    seen = True
+                    self._probes[servo_id] -= 1
+                    if self._probes[servo_id] <= 0:  # the last probe's own reply: in step again
+                        self._probes[servo_id] = 0
+                        self._unanswered.discard(servo_id)
+                        break
+        self._handler.is_using = False
+        return words if servo_id in self._unanswered else None
 
     def _guard(self, call: Callable[[], T]) -> T:
         """Run an SDK call; a port that went away (OSError, pyserial's SerialException) is BusLostError."""
@@ -282,11 +248,6 @@ class DynamixelLink:
         data, result, _ = self._guard(lambda: self._packet.readTxRx(self._handler, servo_id, address, 1))
         return int(data[0]) if result == sdk.COMM_SUCCESS and data else 0
 
-    def _retryable_error(self, error: int) -> bool:
-        if self.protocol == 1:
-            return error == _P1_RETRYABLE
-        return (error & ~P2_ALERT) == _P2_CRC_ERROR and not error & P2_ALERT
-
     def _transfer(
         self,
         what: str,
@@ -295,21 +256,42 @@ class DynamixelLink:
         call: Callable[[], tuple[Any, int, int]],
         model: ServoModel | None = None,
         check_errors: bool = True,
+        params: int | None = None,
     ) -> Any:
-        """Run one SDK transfer up to `retries` times; returns its payload or raises."""
+        """Run one SDK transfer up to `retries` times; returns its payload or raises.
+
+        params: the number of parameter bytes its status packet must carry (0 for a write's
+        status), or None for an instruction without a status packet."""
         self._require_open()
         last = "no reply"
-        for attempt in range(self.retries):
+        failed = False
+        for _attempt in range(self.retries):
             self._handler.is_using = False
-            if attempt and last in ("no reply", "corrupted reply"):
-                self._drain()
+            waits = params is not None and isinstance(servo_id, int)
+            out_of_step = self._settle(int(servo_id), model) if waits else None
+            if out_of_step is not None:
+                last, failed = out_of_step, True
+                continue
             self._sent_at = self._now()
+            self._last_rx = None
             payload, result, error = self._guard(call)
             if result != sdk.COMM_SUCCESS:
-                last = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
+                last = RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
+                failed = True
+                if waits:
+                    self._unanswered.add(int(servo_id))
                 continue
+            problem = None if params is None else self._reply_problem(params)
+            if problem is not None:
+                last, failed = problem, True
+                self._unanswered.add(int(servo_id))
+                continue
+            if failed and waits:
+                # a try that answered after a failed one may have read that one's reply:
+                # this try's own may still be coming, so the next transfer resynchronises
+                self._unanswered.add(int(servo_id))
             if error and check_errors:
-                if self._retryable_error(error):
+                if retryable_error(self.protocol, error):
                     last = "servo saw a garbled instruction"
                     continue
                 sid = servo_id if isinstance(servo_id, int) else -1
@@ -327,8 +309,13 @@ class DynamixelLink:
     def ping(self, servo_id: int, tries: int | None = None) -> int | None:
         """Model number of `servo_id`, or None if it does not answer in `tries` tries."""
         self._require_open()
+        failed = False
         for _ in range(tries or self.retries):
             self._handler.is_using = False
+            if self._settle(servo_id, None) is not None:
+                failed = True
+                continue
+            self._last_rx = None
             try:
                 number, result, _error = self._guard(lambda: self._packet.ping(self._handler, servo_id))
             except IndexError:
@@ -336,9 +323,16 @@ class DynamixelLink:
                 # and indexes that reply unchecked. A reply that missed its timeout (a slow
                 # adapter, a stalled host) arrives during the next transfer, is taken for
                 # its reply, and is too short. That try failed; the next may not.
+                failed = True
+                self._unanswered.add(servo_id)
                 continue
-            if result == sdk.COMM_SUCCESS:
+            # the last status packet is the model number's: a 2-byte read (1.0), the ping's 3 bytes (2.0)
+            if result == sdk.COMM_SUCCESS and self._reply_problem(2 if self.protocol == 1 else 3) is None:
+                if failed:
+                    self._unanswered.add(servo_id)
                 return int(number)
+            failed = True
+            self._unanswered.add(servo_id)
         return None
 
     def broadcast_ping(self) -> dict[int, int]:
@@ -346,7 +340,7 @@ class DynamixelLink:
         self._require_open()
         found, result = self._guard(lambda: self._packet.broadcastPing(self._handler))
         if result not in (sdk.COMM_SUCCESS, sdk.COMM_RX_TIMEOUT, sdk.COMM_RX_CORRUPT):
-            raise CommError(f"{self.port}: broadcast ping failed ({_RESULT_WORDS.get(result, result)})")
+            raise CommError(f"{self.port}: broadcast ping failed ({RESULT_WORDS.get(result, result)})")
         return {int(k): int(v[0]) for k, v in (found or {}).items()}
 
     def read_block(
@@ -365,6 +359,7 @@ class DynamixelLink:
             lambda: self._packet.readTxRx(self._handler, servo_id, start, stop - start),
             model,
             check_errors,
+            params=stop - start,
         )
         if len(data) != stop - start:
             raise CommError(
@@ -388,13 +383,13 @@ class DynamixelLink:
         """
         self._check_id_value(field, value)
         address, size = model.field(field)
-        data = _le_bytes(int(value), size)
+        data = le_bytes(int(value), size)
 
         def call() -> tuple[None, int, int]:
             result, error = self._packet.writeTxRx(self._handler, servo_id, address, size, data)
             return None, result, error
 
-        self._transfer("write", servo_id, field, call, model, check_errors)
+        self._transfer("write", servo_id, field, call, model, check_errors, params=0)
 
     def _check_id_value(self, field: str, value: int) -> None:
         """The last guard before the ID register: an ID outside the protocol's range (254, the
@@ -413,11 +408,12 @@ class DynamixelLink:
         def call() -> tuple[None, int, int]:
             return (
                 None,
-                self._packet.writeTxOnly(self._handler, servo_id, address, size, _le_bytes(int(value), size)),
+                self._packet.writeTxOnly(self._handler, servo_id, address, size, le_bytes(int(value), size)),
                 0,
             )
 
         self._transfer("write", servo_id, field, call, model)
+        self._unanswered.add(servo_id)  # a servo that does answer (Status Return Level 2) replies anyway
 
     # --- group transfers ------------------------------------------------------------------
     def sync_write(self, model: ServoModel, field: str, values: Mapping[int, int]) -> None:
@@ -425,12 +421,14 @@ class DynamixelLink:
         address, size = model.field(field)
         group = sdk.GroupSyncWrite(self._handler, self._packet, address, size)
         for servo_id, value in values.items():
-            group.addParam(servo_id, _le_bytes(int(value), size))
+            group.addParam(servo_id, le_bytes(int(value), size))
 
         def call() -> tuple[None, int, int]:
+            self.written_at = self._now()  # the packet is built in microseconds and written at once
             return None, group.txPacket(), 0
 
         self._transfer("sync write", "broadcast", field, call, model)
+        self.wire_s = sync_write_bytes(self.protocol, len(values), size) * BITS_PER_BYTE / self.baudrate
 
     def sync_read(self, model: ServoModel, first: str, last: str, ids: Iterable[int]) -> dict[int, list[int]]:
         """Protocol 2.0 SYNC_READ of fields first..last from many servos: {id: raw bytes}.
@@ -451,21 +449,25 @@ class DynamixelLink:
         self._require_open()
         for attempt in range(self.retries):
             self._handler.is_using = False
-            if attempt:
+            if attempt or self._unanswered:
                 self._drain()
             self._sent_at = self._now()
             result = self._guard(group.txPacket)
             if result != sdk.COMM_SUCCESS:
-                last_words = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
+                last_words = RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
                 continue
             out: dict[int, list[int]] = {}
             for servo_id in id_list:
+                self._last_rx = None
                 data, result, error = self._guard(partial(self._packet.readRx, self._handler, servo_id, length))
-                if result != sdk.COMM_SUCCESS:
-                    last_words = _RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
+                alone = servo_id == id_list[-1]
+                problem = self._reply_problem(length, alone) if result == sdk.COMM_SUCCESS else None
+                if result != sdk.COMM_SUCCESS or problem is not None:
+                    last_words = problem or RESULT_WORDS.get(result, self._packet.getTxRxResult(result))
                     failed = servo_id
+                    self._unanswered.update(id_list)
                     break
-                if error and self._retryable_error(error):
+                if error and retryable_error(self.protocol, error):
                     last_words, failed = "servo saw a garbled instruction", servo_id
                     break
                 if error:
@@ -477,6 +479,8 @@ class DynamixelLink:
                     )
                 out[servo_id] = [int(b) for b in data]
             else:
+                if attempt:  # an earlier try's replies may still be coming
+                    self._unanswered.update(id_list)
                 return out
         raise CommError(
             f"{self.port}: ID {failed} sync read {first}..{last} failed after {self.retries} tries ({last_words})",
@@ -493,4 +497,4 @@ class DynamixelLink:
             result, error = self._packet.reboot(self._handler, servo_id)
             return None, result, error
 
-        self._transfer("reboot", servo_id, "(instruction)", call, check_errors=False)
+        self._transfer("reboot", servo_id, "(instruction)", call, check_errors=False, params=0)
