@@ -3,7 +3,7 @@
 The plays are read back from their recordings (deploy/play_file.py), split into the plays
 the fit sees and the plays left out to check it, fitted (calibration/robot_fit.py), and the
 result is written as a world file (format modbot-twin-world: floor.friction_scale,
-servo.scale.<key>, servo.actuator.frictionloss) that every simulating command takes with
+mass.scale, servo.scale.<key>, servo.actuator.{frictionloss, delay}) that every simulating command takes with
 `--world`, with the fit's data and errors next to it (`<world>.data.json`). Both outputs are
 checked before anything is read; both go through modbot's one writer.
 """
@@ -155,12 +155,15 @@ def world_document(values: dict[str, float]) -> dict[str, Any]:
     doc: dict[str, Any] = {"format": "modbot-twin-world"}
     if "friction" in values:
         doc["floor"] = {"friction_scale": round(values["friction"], 6)}
-    scale = {k: round(v, 6) for k, v in values.items() if k not in ("friction", "frictionloss")}
+    if "mass" in values:
+        doc["mass"] = {"scale": round(values["mass"], 6)}
+    scale = {k: round(v, 6) for k, v in values.items() if k not in ("friction", "frictionloss", "delay", "mass")}
     servo: dict[str, Any] = {}
     if scale:
         servo["scale"] = scale
-    if "frictionloss" in values:
-        servo["actuator"] = {"frictionloss": round(values["frictionloss"], 6)}
+    actuator = {k: round(values[k], 6) for k in ("delay", "frictionloss") if k in values}
+    if actuator:
+        servo["actuator"] = actuator
     if servo:
         doc["servo"] = servo
     return doc

@@ -40,7 +40,7 @@ from modbot.deploy.sim_replay import SETTLE_S
 from modbot.genome.library import load_library
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos, sample
-from modbot.simulation.servo import ServoParams
+from modbot.simulation.servo import ServoParams, shipped_servo
 from modbot.simulation.world import World, load_world, parse_world
 from modbot.twin.model import TwinModel, build_twin_model
 
@@ -61,6 +61,7 @@ class Parameter:
     scale: float = 1.0
     start: float = 1.0
     grid: tuple[float, ...] = (1.0,)
+    discrete: bool = False
 
     def coord(self, value: float) -> float:
         return math.log(value) if self.log else value / self.scale
@@ -69,16 +70,24 @@ class Parameter:
         return math.exp(x) if self.log else x * self.scale
 
 
+#: The dead times the fit tries (s): 0 to 40 ms on the shipped 5 ms physics step.
+DELAY_GRID = tuple(round(0.005 * k, 3) for k in range(9))
 #: What can be fitted: `friction` is floor.friction_scale; the servo keys are factors on the
-#: servo-profile parameters (servo.scale.<key>) except `frictionloss` (servo.actuator, N·m).
+#: servo-profile parameters (servo.scale.<key>) except `frictionloss` (servo.actuator, N·m)
+#: and `delay` (servo.actuator.delay, s); `mass` is mass.scale (every module, inertia along).
 #: `grid`: the values of the coarse grid the local fit starts from (its best point): a walking
 #: robot's contacts make the cost rough, and a local fit from the shipped world alone stalls.
+#: `discrete` (the dead time): only the values of its grid, the physics steps (MuJoCo's delay
+#: is not smooth below one step, and each delay is its own model with its own state size), so
+#: it is scanned, not part of the local fit.
 PARAMETERS: dict[str, Parameter] = {
     "friction": Parameter(0.1, 5.0, True, grid=(0.35, 0.6, 1.0, 1.7)),
     "stall_torque": Parameter(0.2, 5.0, True, grid=(0.7, 1.0, 1.4)),
     "no_load_speed": Parameter(0.2, 5.0, True, grid=(0.5, 0.7, 1.0, 1.4)),
     "compliance_slope": Parameter(0.2, 5.0, True, grid=(1.0, 1.6)),
     "frictionloss": Parameter(0.0, 0.5, False, scale=0.05, start=0.0, grid=(0.0, 0.05)),
+    "mass": Parameter(0.5, 2.0, True),
+    "delay": Parameter(0.0, 0.04, False, scale=0.005, start=0.0, grid=DELAY_GRID, discrete=True),
 }
 DEFAULT_KEYS = ("friction", "stall_torque", "no_load_speed")
 #: Step of the finite differences, in the fitted coordinates (log: 3 %), wide enough to see
@@ -96,16 +105,18 @@ def world_of(base: World, values: dict[str, float]) -> World:
     """`base` with the fitted values: floor friction factor and servo factors / dry friction."""
     scale = dict(base.servo_scale)
     actuator = dict(base.actuator)
-    floor = base.floor_friction
+    floor, mass = base.floor_friction, base.mass_scale
     for key, v in values.items():
         if key == "friction":
             ground = floor or load_library().ground_friction
             floor = (ground[0] * v, ground[1] * v, ground[2] * v)
-        elif key == "frictionloss":
+        elif key in ("frictionloss", "delay"):
             actuator[key] = v
+        elif key == "mass":
+            mass = base.mass_scale * v
         else:
             scale[key] = scale.get(key, 1.0) * v
-    return replace(base, floor_friction=floor, servo_scale=scale, actuator=actuator)
+    return replace(base, floor_friction=floor, mass_scale=mass, servo_scale=scale, actuator=actuator)
 
 
 @dataclass(frozen=True)
@@ -167,7 +178,10 @@ class RobotProblem:
         unknown = [k for k in keys if k not in PARAMETERS]
         if unknown:
             raise ValueError(f"cannot fit {unknown}")
-        self.keys, self.base = tuple(keys), base or World()
+        self.keys = tuple(k for k in keys if not PARAMETERS[k].discrete)
+        #: The discrete keys' current values (the dead time): fixed in the local fit, scanned around it.
+        self.fixed = {k: PARAMETERS[k].start for k in keys if PARAMETERS[k].discrete}
+        self.base = base or World()
         self.physics, self.servo = physics or default_physics(), servo
         self.rollouts = 0
         dt = self.physics.timestep
@@ -185,8 +199,14 @@ class RobotProblem:
         self.upper = np.array([PARAMETERS[k].coord(PARAMETERS[k].hi) for k in self.keys])
         self._last: tuple[bytes, np.ndarray] | None = None
 
-    def values(self, x: np.ndarray) -> dict[str, float]:
-        return {k: PARAMETERS[k].value(float(v)) for k, v in zip(self.keys, x)}
+    def values(self, x: np.ndarray, fixed: dict[str, float] | None = None) -> dict[str, float]:
+        out = {k: PARAMETERS[k].value(float(v)) for k, v in zip(self.keys, x)}
+        return out | self.fixed | (fixed or {})
+
+    def delays(self) -> list[float]:
+        """The dead times to scan: every physics step from 0 up to the bound (s)."""
+        dt, hi = self.physics.timestep, PARAMETERS["delay"].hi
+        return [round(k * dt, 9) for k in range(int(math.floor(hi / dt + 1e-9)) + 1)]
 
     def x0(self) -> np.ndarray:
         return np.array([PARAMETERS[k].coord(PARAMETERS[k].start) for k in self.keys])
@@ -206,13 +226,14 @@ class RobotProblem:
         parameter the plays do not show (a floor the robot never slips on) stays where it was."""
         return np.asarray((x - self.x0()) / PRIOR_SIGMA, dtype=float)
 
-    def costs(self, xs: Sequence[np.ndarray]) -> np.ndarray:
-        """½ Σ r² at each point, the prior's included (one batch)."""
-        data = np.sum(self.residuals([self.world(x) for x in xs]) ** 2, axis=1)
+    def costs(self, xs: Sequence[np.ndarray], fixed: Sequence[dict[str, float]] | None = None) -> np.ndarray:
+        """½ Σ r² at each point (with `fixed[i]`'s discrete values), the prior's included (one batch)."""
+        worlds = [self.world(x, f) for x, f in zip(xs, fixed or [{}] * len(xs))]
+        data = np.sum(self.residuals(worlds) ** 2, axis=1)
         return np.asarray(0.5 * (data + [float(np.sum(self.prior(x) ** 2)) for x in xs]), dtype=float)
 
-    def world(self, x: np.ndarray) -> World:
-        return world_of(self.base, self.values(x))
+    def world(self, x: np.ndarray, fixed: dict[str, float] | None = None) -> World:
+        return world_of(self.base, self.values(x, fixed))
 
     def _models(self, robot: RobotFile, worlds: Sequence[World]) -> tuple[list[mujoco.MjModel], TwinModel]:
         phenotype, start = robot.phenotype(), robot.wave_params()
@@ -224,25 +245,34 @@ class RobotProblem:
         over joints; simulated root XY (N, 2) at the track's times, or None)."""
         dt = self.physics.timestep
         out: list[list[tuple[np.ndarray, np.ndarray | None]]] = [[] for _ in worlds]
+        servo = self.servo or shipped_servo()
+        groups: dict[float, list[int]] = {}  # one rollout per dead time: each has its own state size
+        for i, w in enumerate(worlds):
+            groups.setdefault(w.servo(servo).delay, []).append(i)
         for r in self.replays:
-            models, built = self._models(r.robot, worlds)
-            root_adr = int(built.model.jnt_qposadr[built.model.body_jntadr[built.root_body]])
-            qpos0 = built.start_qpos.copy()
-            qpos0[built.qpos_adr] = r.controls[0]
-            state0 = initial_state(models[0], qpos0, r.controls[0])
-            qpos = rollout_qpos(models, state0, r.controls)[:, r.settle :]
-            self.rollouts += len(models)
-            for w in range(len(worlds)):
-                angles = [
-                    sample(qpos[w, :, adr], dt, t) for adr, t in zip(built.qpos_adr, r.play.sample_times) if t.size
-                ]
-                joints = np.concatenate(angles) if angles else np.empty(0)
-                xy = None
-                if r.play.track is not None:
-                    t = r.play.track[0]
-                    xy = np.column_stack([sample(qpos[w, :, root_adr + i], dt, t) for i in (0, 1)])
-                out[w].append((joints, xy))
+            for members in groups.values():
+                self._simulate(r, [worlds[i] for i in members], [out[i] for i in members], dt)
         return out
+
+    def _simulate(
+        self, r: _Replay, worlds: Sequence[World], out: Sequence[list[tuple[np.ndarray, np.ndarray | None]]], dt: float
+    ) -> None:
+        """One play under worlds that share a model size (one rollout), appended to `out`."""
+        models, built = self._models(r.robot, worlds)
+        root_adr = int(built.model.jnt_qposadr[built.model.body_jntadr[built.root_body]])
+        qpos0 = built.start_qpos.copy()
+        qpos0[built.qpos_adr] = r.controls[0]
+        state0 = initial_state(models[0], qpos0, r.controls[0])
+        qpos = rollout_qpos(models, state0, r.controls)[:, r.settle :]
+        self.rollouts += len(models)
+        for w in range(len(worlds)):
+            angles = [sample(qpos[w, :, adr], dt, t) for adr, t in zip(built.qpos_adr, r.play.sample_times) if t.size]
+            joints = np.concatenate(angles) if angles else np.empty(0)
+            xy = None
+            if r.play.track is not None:
+                t = r.play.track[0]
+                xy = np.column_stack([sample(qpos[w, :, root_adr + i], dt, t) for i in (0, 1)])
+            out[w].append((joints, xy))
 
     def residuals(self, worlds: Sequence[World]) -> np.ndarray:
         """(len(worlds), n) weighted residuals (the module docstring), every play in turn."""
@@ -322,8 +352,10 @@ def fit_world(
     costs = problem.costs(grid)
     before = float(costs[0])  # the prior is 0 there
     best, best_cost = grid[int(np.argmin(costs))], float(costs.min())
+    if problem.fixed:  # the dead time: every step at the grid's best point, the best kept
+        best_cost = _scan_delay(problem, best, problem.delays(), best_cost)
     step = problem.spacing()
-    for _ in range(REFINEMENTS):  # a pattern search around the best point, the step halved each round
+    for _ in range(REFINEMENTS if problem.keys else 0):  # a pattern search around the best point
         around = [
             np.clip(best + step * np.array(d), problem.lower, problem.upper)
             for d in itertools.product((-1, 0, 1), repeat=len(step))
@@ -333,23 +365,41 @@ def fit_world(
         if found.min() < best_cost:
             best, best_cost = around[int(np.argmin(found))], float(found.min())
         step = step / 2
-    result = least_squares(
-        problem.fun,
-        best,
-        jac=problem.jac,
-        bounds=(problem.lower, problem.upper),
-        method="trf",
-        x_scale=1.0,
-        max_nfev=max_evaluations,
-        xtol=1e-4,
-        ftol=1e-6,
-    )
-    x = np.asarray(result.x, dtype=float)
-    after = 0.5 * float(np.sum(problem.fun(x) ** 2))
-    if not after <= best_cost:  # the local fit may only improve on the search
-        x, after = best, best_cost
+    x, after, message = best, best_cost, "no continuous parameter"
+    if problem.keys:
+        result = least_squares(
+            problem.fun,
+            best,
+            jac=problem.jac,
+            bounds=(problem.lower, problem.upper),
+            method="trf",
+            x_scale=1.0,
+            max_nfev=max_evaluations,
+            xtol=1e-4,
+            ftol=1e-6,
+        )
+        x, message = np.asarray(result.x, dtype=float), str(result.message)
+        after = 0.5 * float(np.sum(problem.fun(x) ** 2))
+        if not after <= best_cost:  # the local fit may only improve on the search
+            x, after = best, best_cost
+    if problem.fixed:  # a step either side of the dead time, at the fitted point
+        d = problem.fixed["delay"]
+        dt = problem.physics.timestep
+        after = _scan_delay(problem, x, [v for v in (d - dt, d + dt) if -1e-12 <= v <= problem.delays()[-1]], after)
     if not after <= before:  # never hand back a world worse than the start
+        problem.fixed = {k: PARAMETERS[k].start for k in problem.fixed}
         x, after = x0, before
-    return RobotFit(
-        problem.values(x), problem.world(x), before, after, problem.rollouts, clock() - began, str(result.message)
-    )
+    return RobotFit(problem.values(x), problem.world(x), before, after, problem.rollouts, clock() - began, message)
+
+
+def _scan_delay(problem: RobotProblem, x: np.ndarray, delays: Sequence[float], cost: float) -> float:
+    """Try `delays` at `x` (one rollout per delay): the problem keeps the best (its cost returned)."""
+    others = [d for d in delays if d != problem.fixed["delay"]]
+    if not others:
+        return cost
+    found = problem.costs([x] * len(others), [{"delay": d} for d in others])
+    if found.min() < cost:
+        problem.fixed = {"delay": others[int(np.argmin(found))]}
+        problem._last = None
+        return float(found.min())
+    return cost

@@ -203,7 +203,8 @@ def _add_robot_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         metavar="KEYS",
         help="what to fit, comma-separated: friction (the floor's), stall_torque, no_load_speed, "
-        "compliance_slope (factors), frictionloss (N·m) (default: friction,stall_torque,no_load_speed)",
+        "compliance_slope, mass (factors), frictionloss (N·m), delay (s, on the physics step) "
+        "(default: friction,stall_torque,no_load_speed)",
     )
 
 

@@ -32,7 +32,7 @@ import pytest
 from helpers import assert_one_line_error, run_main
 from helpers.clock import FakeClock
 from modbot.assembly.robot_file import RobotFile, robot_from_genome, save_robot_file
-from modbot.calibration.robot import calibrate_from_recordings, split_plays
+from modbot.calibration.robot import calibrate_from_recordings, split_plays, world_document
 from modbot.calibration.robot_fit import World, load_world, parse_world
 from modbot.deploy.camera import CameraOutcome, PlayCamera
 from modbot.deploy.play_file import read_play
@@ -44,6 +44,7 @@ from modbot.hardware.emulator import FakeSerialFactory
 from modbot.twin.build import TwinBench, build_twin
 
 KNOWN = {"floor": {"friction_scale": 0.5}, "servo": {"scale": {"no_load_speed": 0.7}}}
+LATE_HEAVY = {"mass": {"scale": 1.2}, "servo": {"actuator": {"delay": 0.02}}}
 FAST = (
     ((1.0, 6.0, 0.0, 0.0), (0.8, 6.0, 1.5, 0.0)),
     ((0.9, 5.0, 0.5, 0.2), (1.0, 5.0, 2.5, 0.0)),
@@ -145,6 +146,32 @@ def test_the_fit_recovers_the_known_floor_and_servo(known: list[Path]) -> None:
     held = calibration.plays[2]
     assert not held.fitted and held.after.joints_rms < held.before.joints_rms / 3  # the play the fit never saw
     assert calibration.fit.cost_after < calibration.fit.cost_before / 10
+
+
+@pytest.fixture(scope="module")
+def late_heavy(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
+    """Plays of gaits inside the genome's ranges in a world with a dead time and heavier modules."""
+    d = tmp_path_factory.mktemp("late")
+    world = parse_world(LATE_HEAVY, "late and heavy")
+    return [record(inchworm(k, slow=True), world, d / f"play{k}.rrd") for k in range(len(SLOW))]
+
+
+@pytest.mark.slow
+def test_the_fit_recovers_a_known_dead_time_and_mass(late_heavy: list[Path], tmp_path: Path) -> None:
+    robots = [inchworm(k, slow=True) for k in range(len(SLOW))]
+    calibration = calibrate_from_recordings(
+        list(zip(robots[:1], late_heavy[:1])), [(robots[1], late_heavy[1])], keys=("mass", "delay"), max_evaluations=8
+    )
+    values = calibration.fit.values
+    assert values["delay"] == pytest.approx(0.02, abs=0.005 + 1e-9)  # on the 5 ms step grid, within one step
+    assert values["mass"] == pytest.approx(1.2, rel=0.1)
+    held = calibration.plays[1]
+    assert not held.fitted and held.after.joints_rms < held.before.joints_rms / 2
+    doc = world_document(values)  # what calibrate --robot writes, read back as --world reads it
+    world = parse_world(doc, "fitted")
+    assert world.actuator["delay"] == pytest.approx(values["delay"]) and world.mass_scale == pytest.approx(
+        values["mass"]
+    )
 
 
 @pytest.mark.slow
