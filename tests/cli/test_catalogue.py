@@ -492,8 +492,8 @@ CASES = [
     ),
     case(
         "calibrate-robot-fit-unknown",
-        "calibrate --robot {d}/r.yaml --plays {d}/p.rrd --fit friction,mass --out {d}/w.yaml",
-        "--fit: 'friction,mass'",
+        "calibrate --robot {d}/r.yaml --plays {d}/p.rrd --fit friction,inertia --out {d}/w.yaml",
+        "--fit: 'friction,inertia'",
     ),
     case(
         "calibrate-combine-nan-profile",
