@@ -97,7 +97,8 @@ def _robot(args: argparse.Namespace) -> int:
     for report in calibration.plays:
         print(report.line())
     fit = calibration.fit
-    values = ", ".join(f"{k} {v:.3g}" + ("" if k == "frictionloss" else "x") for k, v in fit.values.items())
+    units = {"frictionloss": " N·m", "delay": " s"}
+    values = ", ".join(f"{k} {v:.3g}{units.get(k, 'x')}" for k, v in fit.values.items())
     print(f"cost {fit.cost_before:.4g} -> {fit.cost_after:.4g} ({fit.rollouts} simulations, {fit.seconds:.1f} s)")
     print(f"fitted: {values}")
     from modbot.calibration.record import data_path
