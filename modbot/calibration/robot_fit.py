@@ -3,8 +3,9 @@
 Each play is replayed in MuJoCo as `play --with-sim` replays it (deploy/sim_replay.py): the
 robot's model as the search builds it, changed by a candidate world (twin/model.py
 `build_twin_model`, the one place a world is applied), holds its first goal for SETTLE_S so it
-stands on the floor, then holds every goal the bench sent from the physics step it had been
-written in (one `mujoco.rollout` for all candidates of a step). The residual of a play is
+stands on the floor, then holds every goal the bench sent from the physics step boundary
+nearest the time it had been written, as the twin acts on it (one `mujoco.rollout` for all
+candidates of a step). The residual of a play is
 
     [ (q_sim - q_meas) / JOINT_SCALE_RAD / sqrt(N_q),  (R p_meas + c - p_sim) / ROOT_SCALE_M / sqrt(N_p) ]
 
@@ -193,7 +194,7 @@ class RobotProblem:
             if play.track is not None:
                 ends.append(float(play.track[0].max()))
             settle = int(round(SETTLE_S / dt))
-            controls = goal_controls(play.sent, play.commanded, dt, max(ends) + dt)
+            controls = goal_controls(play.sent, play.commanded, dt, max(ends) + dt, nearest=True)
             self.replays.append(_Replay(robot, play, np.vstack([np.tile(controls[0], (settle, 1)), controls]), settle))
         self.lower = np.array([PARAMETERS[k].coord(PARAMETERS[k].lo) for k in self.keys])
         self.upper = np.array([PARAMETERS[k].coord(PARAMETERS[k].hi) for k in self.keys])

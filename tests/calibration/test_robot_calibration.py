@@ -19,10 +19,10 @@ walking robot's contacts amplify that difference (the replay with the true world
 off by 3 to 11 mm of path): the fit finds the true no-load speed to a few per cent, while the
 floor's friction, which shows only through the path, comes out within the grid's step of
 the truth (x 0.6 for x 0.5 here). So: no_load_speed within 10 %, friction within 40 %.
-A dead time is fitted on the physics step grid (5 ms) and comes back within one step (15 ms
-for the twin's 20 ms: the replay holds each goal from the step it was written in, the twin
-delays it on its own clock), the modules' mass factor within 10 % (x 1.12 for x 1.2: a
-2-joint robot's weight shows only in how its joints sag and lag).
+A dead time is fitted on the physics step grid (5 ms) and must come back within one step (it
+comes back exact, 20 ms: the replay and the twin both act on a goal from the step boundary
+nearest its arrival, so only the grid's quantisation is left), the modules' mass factor within
+10 % (x 1.12 for x 1.2: a 2-joint robot's weight shows only in how its joints sag and lag).
 """
 
 from __future__ import annotations
