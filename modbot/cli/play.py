@@ -217,7 +217,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="HOST:PORT",
         help="with --with-sim on the bench twin: the control address `modbot emulator --robot` printed; the "
         "replay starts from the twin's own physics state at the gait's start and holds each goal from when it "
-        "reached the twin (the search's model: a world file on the twin shows as its gap; docs/twin.md)",
+        "reached the twin (the search's model: a world file on the twin shows as its gap; docs/twin.md) "
+        "(default: none, the replay starts from the measured pose)",
     )
     add_servo_profile_argument(p, default="the run's servo for a cell or its robot file, else the shipped one")
     add_world_argument(p, default="the run's world for a cell or its robot file, else the shipped physics")
