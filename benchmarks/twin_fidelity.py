@@ -29,11 +29,11 @@ earlier or later. The same table follows with a world file (default
 sim_models/worlds/perturbed.yaml) on the twin (the replays stay the search's model: the gap
 the world makes), with the mean per-joint sim-vs-real RMS that `--with-sim` reports (with
 and without --twin-control). Last, real time: a 20-module robot on the twin with the camera
-at 640x480 and 10 fps while a play runs: the achieved real-time factor of the physics, its
+at 640x480 and 10 fps (--camera-fps) while a play runs: the achieved real-time factor of the physics, its
 largest backlog, and the camera's frame rate.
 
     python benchmarks/twin_fidelity.py [--run DIR] [--elites 10] [--world FILE]
-        [--skip-plain] [--skip-world] [--skip-realtime] [--nice -10]
+        [--skip-plain] [--skip-world] [--skip-realtime] [--camera-fps 10] [--nice -10]
 """
 
 from __future__ import annotations
@@ -255,10 +255,10 @@ def elapsed() -> Iterator[list[float]]:
     box[0] = time.monotonic() - box[0]
 
 
-def realtime(folder: Path) -> None:
+def realtime(folder: Path, fps_asked: float) -> None:
     robot = big_robot()
     path = save_robot_file(robot, folder / "big.yaml")
-    twin = TwinProcess(str(path), camera=("640x480", 10.0))
+    twin = TwinProcess(str(path), camera=("640x480", fps_asked))
     try:
         twin.control.status()
         frames0 = twin.control.status()["frames"]
@@ -269,7 +269,10 @@ def realtime(folder: Path) -> None:
     finally:
         twin.close()
     fps = (status["frames"] - frames0) / wall[0]
-    print(f"\nreal time: 20 modules ({len(robot.joints)} joints), camera 640x480 at 10 fps, a {DURATION:g} s play")
+    print(
+        f"\nreal time: 20 modules ({len(robot.joints)} joints), camera 640x480 at {fps_asked:g} fps asked, "
+        f"a {DURATION:g} s play"
+    )
     print(
         f"  physics real-time factor {status['rtf']:.3f} (since the twin started), largest backlog "
         f"{1000 * status['max_lag']:.1f} ms during the play; camera {fps:.1f} fps over {wall[0]:.1f} s"
@@ -284,6 +287,9 @@ def main() -> int:
     parser.add_argument("--elites", type=int, default=10)
     parser.add_argument("--world", type=Path, default=PERTURBED)
     parser.add_argument("--skip-realtime", action="store_true")
+    parser.add_argument(
+        "--camera-fps", type=float, default=10.0, help="the camera rate asked in the real-time part (default 10)"
+    )
     parser.add_argument("--skip-world", action="store_true", help="no table with the world file")
     parser.add_argument("--skip-plain", action="store_true", help="no table without a world file")
     parser.add_argument(
@@ -311,7 +317,7 @@ def main() -> int:
         if not args.skip_world:
             table(f"world {args.world.name}:", fidelity(run, cells, stored, args.world, folder), 0.02)
         if not args.skip_realtime:
-            realtime(folder)
+            realtime(folder, args.camera_fps)
     return 0
 
 
