@@ -136,7 +136,8 @@ def check_on_bus(
                         first.quantity,
                         first.value,
                     )
-            bus.enable_torque()
+            bus.cap_speed(speed)  # from torque-on: a joint past its limit comes in at it
+            bus.enable_torque()  # the ramps below cap the speed again and lift the cap at their ends
             zero = np.zeros(bus.n_joints)
             for step in steps:
                 if on_step is not None:

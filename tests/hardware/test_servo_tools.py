@@ -97,6 +97,16 @@ def test_a_bench_move_sets_the_speed_limit_and_refuses_non_finite_angles() -> No
     assert emulated.servo(1).torque_enabled is False
 
 
+def test_a_bench_move_from_past_the_joint_limit_never_writes_a_goal_outside_it() -> None:
+    """Goal := present at torque-on, but kept inside the limits (the limit's tick, 205 on an
+    AX-18A at -1.57 rad): the servo was turned by hand to its end stop at -2.62 rad."""
+    emulated, clock = _bench([1])
+    emulated.servo(1).turn_by_hand(0)
+    move(_link(emulated, clock), 1, 0.0, hold=0.0, speed=2.0)
+    goals = [v for name, v in emulated.servo(1).writes if name == "goal_position"]
+    assert goals[0] == 205 and min(goals) >= 205
+
+
 def test_a_bench_move_whose_release_is_not_acknowledged_says_the_servo_may_hold_torque() -> None:
     emulated, clock = _bench([1])
     link = _link(emulated, clock)

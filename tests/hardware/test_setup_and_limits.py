@@ -115,11 +115,15 @@ def test_a_servo_outside_its_range_is_brought_in_at_the_ramp_speed_never_stepped
     warnings: list[str] = []
     speeds: list[int] = []
     speed_writes: list[int] = []
+    order: list[str] = []
     write = servo.write
 
     def spy(address: int, data: bytes) -> None:
         if address == AX_18A.field("moving_speed")[0]:
             speed_writes.append(int.from_bytes(data[:2], "little"))
+            order.append(f"speed {speed_writes[-1]}")
+        if address == AX_18A.field("torque_enable")[0]:
+            order.append(f"torque {data[0]}")
         write(address, data)
 
     servo.write = spy  # type: ignore[method-assign]
@@ -137,10 +141,13 @@ def test_a_servo_outside_its_range_is_brought_in_at_the_ramp_speed_never_stepped
     assert any("outside the joint limits at start: ID 1 at -2.62 rad" in w for w in warnings)
     assert log.ramp_duration == pytest.approx(2.62 / 0.5, abs=0.05)  # the whole way at 0.5 rad/s
     goals = np.array([v for name, v in servo.writes if name == "goal_position"])
-    assert goals[0] == 0 and goals[1:].min() >= 205  # goal := present, then never past the joint limit
+    # goal := present kept inside the limit at torque-on (the limit's tick, 205), never past it
+    assert goals[0] == 205 and goals.min() >= 205
     ramp_units = round(0.5 * 60 / (2 * math.pi) / 0.111)
-    # the servo was held to the ramp speed while it came in, then released to its own speed
-    assert speed_writes == [ramp_units, 0]
+    # the servo was held to the ramp speed from before torque-on while it came in, then
+    # released to its own speed
+    assert set(speed_writes[:-1]) == {ramp_units} and speed_writes[-1] == 0
+    assert order.index(f"speed {ramp_units}") < order.index("torque 1")
     assert servo.get("moving_speed") == 0 and speeds and ramp_units not in speeds
     assert abs(log.measured[-1, 0]) < 0.05
 

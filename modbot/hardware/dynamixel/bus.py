@@ -96,6 +96,7 @@ class DynamixelBus(ServoBus):
         self.port, self.settings = port, settings
         self.speed_limit, self.torque_limit = settings.speed_limit, settings.torque_limit
         self.return_delay_us = settings.return_delay_us
+        self._speed_cap: float | None = None  # cap_speed's, written in place of speed_limit while set
         self.link = DynamixelLink(
             port,
             protocol=self.protocol,
@@ -182,18 +183,28 @@ class DynamixelBus(ServoBus):
             raise ServoSetupError(f"{self.port}: ID {channel.servo_id}: wrote {field} {value} but it reads {back}")
 
     def _prepare_for_torque(self) -> None:
-        """Goal := present position (no jump when torque comes on), then speed/torque limits."""
-        for channel in self.channels:
+        """Speed/torque limits, then goal := present position (no jump when torque comes on).
+
+        The goal is the present position kept inside the joint limits' ticks: a joint that
+        sagged or was turned past a limit gets that limit, never a goal outside it, and comes
+        in at the speed written first (cap_speed's while a cap is set, e.g. the ramp speed; a
+        protocol 1.0 servo may switch its torque on at a goal write, so the limits go first).
+        """
+        speed = self._speed_cap if self._speed_cap is not None else self.speed_limit
+        for k, channel in enumerate(self.channels):
             model, sid = channel.model, channel.servo_id
-            present = self.link.read(sid, model, "present_position", signed=True)
-            self.link.write(sid, model, "goal_position", present)
-            if self.speed_limit is not None:
-                self._write_checked(channel, model.speed_field, speed_units(model, self.speed_limit))
+            if speed is not None:
+                self._write_checked(channel, model.speed_field, speed_units(model, speed))
             if self.torque_limit is not None:
                 self._write_checked(channel, model.torque_field, max(1, round(self.torque_limit * model.torque_max)))
+            present = self.link.read(sid, model, "present_position", signed=True)
+            low, high = int(self.converter.tick_low[k]), int(self.converter.tick_high[k])
+            self.link.write(sid, model, "goal_position", min(max(present, low), high))
 
     def cap_speed(self, rad_s: float | None) -> None:
-        """Every servo's speed register to `rad_s` (None: back to the configured speed limit)."""
+        """Every servo's speed register to `rad_s` (None: back to the configured speed limit);
+        a cap set before torque comes on is the speed an out-of-limits joint comes in at."""
+        self._speed_cap = rad_s
         want = self.speed_limit if rad_s is None else rad_s
         for channel in self.channels:
             self.link.write(

@@ -238,9 +238,11 @@ def move(
     goal = int(conv.to_ticks(np.array([commanded]))[0])
     with StopSignals():
         try:
-            present = link.read(servo_id, model, "present_position", signed=True)
-            link.write(servo_id, model, "goal_position", present)
             link.write(servo_id, model, model.speed_field, speed_units(model, speed))
+            present = link.read(servo_id, model, "present_position", signed=True)
+            # no jump at torque-on, and never a goal outside the joint limits' ticks
+            held = min(max(present, int(conv.tick_low[0])), int(conv.tick_high[0]))
+            link.write(servo_id, model, "goal_position", held)
             link.write(servo_id, model, "torque_enable", 1)
             link.write(servo_id, model, "goal_position", goal)
             deadline = time.monotonic() + hold

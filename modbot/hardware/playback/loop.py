@@ -186,17 +186,18 @@ class ControlLoop:
                     first.value,
                 )
         self.torque_switched_on = True
+        bus.cap_speed(options.ramp_speed)  # from torque-on: a joint past its limit comes in at it
         bus.enable_torque()
         self.where = "during the ramp to the start pose"
         self._schedule = Schedule(bus, self.period)
         goal = bus.clamp(self.controller.start_pose())
         self._ramp = plan_ramp(bus, goal, options.ramp_speed, self.period, self._warn)
         if self._ramp is None:
+            bus.cap_speed(None)
             self._begin_wave()
             return
         self.phase = "ramp"
         self._schedule.rebase()  # the ramp starts now: the set-up's time is not part of it
-        self.bus.cap_speed(options.ramp_speed)
         self._ramp_began, self._ramp_first = self._schedule.now(), self._schedule.at
 
     def now(self) -> float:
