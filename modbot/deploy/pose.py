@@ -136,7 +136,7 @@ def check_on_bus(
                         first.quantity,
                         first.value,
                     )
-            bus.cap_speed(speed)  # from torque-on: a joint past its limit comes in at it
+            bus.cap_speed(speed)  # kept: a joint past its limit at torque-on comes in at it
             bus.enable_torque()  # the ramps below cap the speed again and lift the cap at their ends
             zero = np.zeros(bus.n_joints)
             for step in steps:

@@ -96,7 +96,8 @@ class DynamixelBus(ServoBus):
         self.port, self.settings = port, settings
         self.speed_limit, self.torque_limit = settings.speed_limit, settings.torque_limit
         self.return_delay_us = settings.return_delay_us
-        self._speed_cap: float | None = None  # cap_speed's, written in place of speed_limit while set
+        self._speed_cap: float | None = None  # cap_speed's rad/s while a cap is set
+        self._cap_written = False  # whether some speed register holds the cap (cap_speed(None) undoes it)
         self.link = DynamixelLink(
             port,
             protocol=self.protocol,
@@ -183,28 +184,40 @@ class DynamixelBus(ServoBus):
             raise ServoSetupError(f"{self.port}: ID {channel.servo_id}: wrote {field} {value} but it reads {back}")
 
     def _prepare_for_torque(self) -> None:
-        """Speed/torque limits, then goal := present position (no jump when torque comes on).
+        """Goal := present position (no jump when torque comes on), speed and torque limits.
 
-        The goal is the present position kept inside the joint limits' ticks: a joint that
-        sagged or was turned past a limit gets that limit, never a goal outside it, and comes
-        in at the speed written first (cap_speed's while a cap is set, e.g. the ramp speed; a
-        protocol 1.0 servo may switch its torque on at a goal write, so the limits go first).
+        No goal register ever receives a value outside the joint limits' ticks: a joint that
+        sagged or was turned past a limit gets that limit as its goal, after its speed register
+        (the cap set by cap_speed before torque-on, e.g. the ramp speed, else the configured
+        limit) and its torque limit, so it comes in at that speed (a protocol 1.0 servo may
+        switch its torque on at a goal write, so its limits go first).
         """
-        speed = self._speed_cap if self._speed_cap is not None else self.speed_limit
         for k, channel in enumerate(self.channels):
             model, sid = channel.model, channel.servo_id
+            present = self.link.read(sid, model, "present_position", signed=True)
+            low, high = int(self.converter.tick_low[k]), int(self.converter.tick_high[k])
+            inside = low <= present <= high
+            if inside:
+                self.link.write(sid, model, "goal_position", present)
+            capped = not inside and self._speed_cap is not None
+            speed = self._speed_cap if capped else self.speed_limit
+            self._cap_written |= capped
             if speed is not None:
                 self._write_checked(channel, model.speed_field, speed_units(model, speed))
             if self.torque_limit is not None:
                 self._write_checked(channel, model.torque_field, max(1, round(self.torque_limit * model.torque_max)))
-            present = self.link.read(sid, model, "present_position", signed=True)
-            low, high = int(self.converter.tick_low[k]), int(self.converter.tick_high[k])
-            self.link.write(sid, model, "goal_position", min(max(present, low), high))
+            if not inside:
+                self.link.write(sid, model, "goal_position", min(max(present, low), high))
 
     def cap_speed(self, rad_s: float | None) -> None:
-        """Every servo's speed register to `rad_s` (None: back to the configured speed limit);
-        a cap set before torque comes on is the speed an out-of-limits joint comes in at."""
+        """Every servo's speed register to `rad_s` (None: back to the configured speed limit).
+
+        Before torque is on, the cap is only kept: it is the speed a joint found past its limit
+        when torque comes on is brought in at (_prepare_for_torque)."""
         self._speed_cap = rad_s
+        if not self._torque_on or (rad_s is None and not self._cap_written):
+            return  # kept for torque-on, or no register holds a cap to undo
+        self._cap_written = rad_s is not None
         want = self.speed_limit if rad_s is None else rad_s
         for channel in self.channels:
             self.link.write(

@@ -186,7 +186,7 @@ class ControlLoop:
                     first.value,
                 )
         self.torque_switched_on = True
-        bus.cap_speed(options.ramp_speed)  # from torque-on: a joint past its limit comes in at it
+        bus.cap_speed(options.ramp_speed)  # kept: a joint past its limit at torque-on comes in at it
         bus.enable_torque()
         self.where = "during the ramp to the start pose"
         self._schedule = Schedule(bus, self.period)
@@ -198,6 +198,7 @@ class ControlLoop:
             return
         self.phase = "ramp"
         self._schedule.rebase()  # the ramp starts now: the set-up's time is not part of it
+        self.bus.cap_speed(options.ramp_speed)  # now written to every servo
         self._ramp_began, self._ramp_first = self._schedule.now(), self._schedule.at
 
     def now(self) -> float:
