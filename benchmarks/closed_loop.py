@@ -26,7 +26,7 @@ Figures (issue 22, "How good it must be"), each printed with the commands that m
   4 risk           `modbot cells --risk`'s ranking against the twin; a search with the bench's control path
 
     python benchmarks/closed_loop.py [--evaluations 300] [--seed 1] [--run RUN] [--workers 2]
-        [--tune-elites 2] [--tune-seeds 3] [--trials 30] [--figures 1,2,3,4] [--keep DIR]
+        [--tune-elites 2] [--tune-seeds 3] [--trials 30] [--search-seeds 3] [--figures 1,2,3,4] [--keep DIR]
 """
 
 from __future__ import annotations
@@ -77,8 +77,24 @@ PERTURBED_WORLD = {
 }
 #: A short MAP-Elites search: a small first generation, so N evaluations are N simulations.
 SEARCH = {"initial_population": 100, "batch_size": 50}
-#: The bench's control path for a search (evaluation.control_rate_hz / control_delay_s).
-BENCH_PATH = {"control_rate_hz": 50.0, "control_delay_s": 0.02}
+#: The dead time of a search on the bench's control path (s): about one tick of the shipped
+#: bench's bus (17.9 ms for 8 servos at 44.6 Hz).
+BENCH_DELAY_S = 0.02
+
+
+def bench_path() -> dict[str, Any]:
+    """The bench's control path for a search (evaluation.control_*): the shipped config's
+    rate, its speed and torque limits as its servos hold them, and BENCH_DELAY_S."""
+    config = parse_hardware_config(yaml.safe_load(HARDWARE.read_text()), HARDWARE.name)
+    speed, torque = config.register_limits()  # as the servos hold them (in the simulated servo's terms)
+    return {
+        "control_rate_hz": config.control_rate_hz,
+        "control_delay_s": BENCH_DELAY_S,
+        "control_speed_limit": speed,
+        "control_torque_limit": torque,
+    }
+
+
 #: Truth rows (100 Hz) per camera frame written into a recording: ~14 frames a second.
 FRAME_EVERY = 7
 ENV = {**os.environ, "PYTHONUNBUFFERED": "1", "RERUN_ANALYTICS": "off"}
@@ -335,8 +351,15 @@ def play_rows(title: str, plays: Sequence[Play]) -> None:
         print(f"  {p.name:>6} {p.fitness:10.4f} {p.distance:8.4f} {p.ratio:13.3f} {p.goals:>6}  {limits}{done}")
 
 
-def figure_risk(run: Path, plays: dict[tuple[int, int], Play], workers: int, bench_plays: Sequence[Play]) -> Figure:
-    """4: the risk check's ranking of the played elites, and the bench-path search's transfer."""
+def figure_risk(
+    run: Path,
+    plays: dict[tuple[int, int], Play],
+    workers: int,
+    bench_plays: Sequence[Play],
+    step_plays: Sequence[Play],
+) -> Figure:
+    """4: the risk check's ranking of the played elites, and the bench-path searches' transfer
+    against the per-step searches' (the 10 best of each seed, pooled)."""
     from modbot.hardware.dynamixel.config import load_hardware_config
     from modbot.search.evaluators import make_evaluator
     from modbot.storage import open_archive
@@ -354,12 +377,13 @@ def figure_risk(run: Path, plays: dict[tuple[int, int], Play], workers: int, ben
     print(f"  twin/fitness of the other {len(rest)}: {' '.join(f'{r:.3f}' for r in rest)}; median {median(rest):.3f}")
     ranks = abs(median(safe) - 1) < abs(median(rest) - 1)
     b = [abs(p.ratio - 1) for p in bench_plays]
-    s = [abs(p.ratio - 1) for p in plays.values()]
+    s = [abs(p.ratio - 1) for p in step_plays]
     path = median(b) < median(s)
     result = (
         f"risk-safest {half}: median twin/fitness {median(safe):.3f}, the other {len(rest)}: {median(rest):.3f} "
-        f"({'closer' if ranks else 'not closer'} to 1); the {len(b)} best of a search with 50 Hz + 20 ms: median "
-        f"abs(twin/fitness - 1) {median(b):.3f}, of the per-step search {median(s):.3f} "
+        f"({'closer' if ranks else 'not closer'} to 1); the {len(b)} best elites of searches on the bench's path "
+        f"(10 of each seed): median abs(twin/fitness - 1) {median(b):.3f}, of the {len(s)} of per-step searches "
+        f"{median(s):.3f} "
         f"({'closer' if path else 'not closer'})"
     )
     return Figure(4, "risk ranks transfer", result, ranks and path)
@@ -390,18 +414,22 @@ def figure_calibrate(
     print("  " + yaml.safe_dump(world_document(calibration.fit.values), sort_keys=False).replace("\n", "\n  "))
     for report in calibration.plays:
         print(f"  {report.line()}")
-    shipped, fitted, gain = predictions(run, check, plays, world, workers, bench_path=False)
-    on_path = predictions(run, check, plays, world, workers, bench_path=True)
+    shipped, fitted, gain = predictions(run, check, plays, world, workers, bench_path=True)
+    per_step = predictions(run, check, plays, world, workers, bench_path=False)
     result = (
-        f"held-out 5: median abs(simulated fitness - twin) {median(shipped):.4f} m with the shipped physics, "
-        f"{median(fitted):.4f} m with the fitted world: {gain:.2f}x smaller (both on the bench's control path: "
-        f"{median(on_path[0]):.4f} -> {median(on_path[1]):.4f} m, {on_path[2]:.2f}x)"
+        f"held-out 5, evaluated as the bench plays (its rate, dead time, speed and torque limits): median "
+        f"abs(simulated fitness - twin) {median(shipped):.4f} m with the shipped physics, {median(fitted):.4f} m "
+        f"with the fitted world: {gain:.2f}x smaller (with the paper's per-step control: "
+        f"{median(per_step[0]):.4f} -> {median(per_step[1]):.4f} m, {per_step[2]:.2f}x)"
     )
     fig = Figure(2, "calibrate --robot", result, gain >= 2.0)
     fig.commands = [
         "calibrate_from_recordings(5 plays of 5 robots, 5 held out) [modbot.calibration.robot; the CLI "
         "`modbot calibrate --robot ROBOT --plays ...` fits one robot's plays]",
-        *(f"modbot evaluate {m},{j} --run {run} --world {out}" for m, j in check),
+        *(
+            f"modbot evaluate {m},{j} --run {run} --world {out} (on the bench's control path: `cells --risk`'s)"
+            for m, j in check
+        ),
     ]
     return fig, out
 
@@ -437,7 +465,7 @@ def predictions(
             for w in (False, True):
                 settings = dataclasses.replace(base, control=path, world=world if w else None)
                 r = evaluator.evaluate([elite.genome], settings)[0]
-                predicted.append(r.fitness if r.valid else math.nan)
+                predicted.append(r.fitness if r.fitness is not None else math.nan)
                 errors[w].append(abs(predicted[-1] - p.distance))
             rows.append(f"  {p.name:>6} {p.distance:8.4f} {predicted[0]:18.4f} {predicted[1]:23.4f}")
     how = "the bench's control path" if bench_path else "the run's evaluation (per-step control)"
@@ -448,29 +476,47 @@ def predictions(
     return errors[False], errors[True], gain
 
 
+def played_search(
+    out: Path, seed: int, evaluation: dict[str, Any], n: int, world: Path, args: argparse.Namespace, *extra: str
+) -> tuple[str, list[Play]]:
+    """A short search at `out` (unless it is there) and its n best elites played on the twin."""
+    command = search(out, args.evaluations, seed, args.workers, evaluation, *extra)
+    cells = best_cells(out, n)
+    played = in_processes(play_job, [Job(out, c, world, out.parent) for c in cells], args.workers)
+    play_rows(f"the {len(cells)} best elites of {out} (seed {seed}) on the perturbed twin:", played)
+    return command, played
+
+
+def seeds(args: argparse.Namespace) -> list[int]:
+    return list(range(args.seed, args.seed + args.search_seeds))
+
+
 def figure_next_search(
     fitted: Path | None,
-    plays: dict[tuple[int, int], Play],
+    bench_plays: Sequence[Sequence[Play]],
     folder: Path,
     world: Path,
     args: argparse.Namespace,
 ) -> Figure:
-    """3: a search with the fitted world; its 5 best on the twin, against the shipped search's 5 best."""
+    """3: the search after calibrating, with the fitted world (on the bench's control path, as
+    the shipped-physics search it is compared with), for each seed; the 5 best of each on the
+    twin, pooled, against the 5 best of each seed's shipped-physics search."""
     if fitted is None:
         return missing(3, "next search transfers better", "no fitted world (figure 2 not measured)")
-    out = folder / "fitted-search"
-    command = search(out, args.evaluations, args.seed, args.workers, {}, "--world", str(fitted))
-    cells = best_cells(out, 5)
-    played = in_processes(play_job, [Job(out, c, world, folder) for c in cells], args.workers)
-    play_rows(f"[3] the {len(cells)} best elites of {out} (fitted world) on the perturbed twin:", played)
-    shipped = [p.ratio for p in list(plays.values())[:5]]
-    new = [p.ratio for p in played]
+    commands, new, shipped = [], [], []
+    for seed, others in zip(seeds(args), bench_plays):
+        out = folder / f"fitted-search-seed{seed}"
+        command, played = played_search(out, seed, bench_path(), 5, world, args, "--world", str(fitted))
+        commands.append(command)
+        new += [p.ratio for p in played]
+        shipped += [p.ratio for p in list(others)[:5]]
     closer = abs(median(new) - 1) < abs(median(shipped) - 1)
     result = (
-        f"5 best of the fitted-world search: median twin/fitness {median(new):.3f}; of the shipped search "
-        f"{median(shipped):.3f} ({'closer' if closer else 'not closer'} to 1)"
+        f"5 best of each of {len(commands)} fitted-world searches ({len(new)} elites): median twin/fitness "
+        f"{median(new):.3f}; of the same searches with the shipped physics {median(shipped):.3f} "
+        f"({'closer' if closer else 'not closer'} to 1); all on the bench's control path"
     )
-    return Figure(3, "next search transfers better", result, closer, [command])
+    return Figure(3, "next search transfers better", result, closer, commands)
 
 
 @dataclass(frozen=True)
@@ -603,6 +649,12 @@ def arguments() -> argparse.Namespace:
     ap.add_argument("--tune-elites", type=int, default=2, help="elites tuned (those the twin hurt most; default 2)")
     ap.add_argument("--tune-seeds", type=int, default=3, help="tunes of each elite (seeds 1..N; default 3)")
     ap.add_argument("--trials", type=int, default=30, help="trials of each tune, the untuned elite first (default 30)")
+    ap.add_argument(
+        "--search-seeds",
+        type=int,
+        default=3,
+        help="searches of figures 3 and 4b: seeds SEED..SEED+N-1, their elites pooled (default 3)",
+    )
     ap.add_argument("--figures", default="1,2,3,4", help="which figures (default 1,2,3,4)")
     ap.add_argument("--keep", type=Path, default=None, help="work in this folder and keep it (default: a temp dir)")
     return ap.parse_args()
@@ -632,13 +684,20 @@ def main() -> int:
         play_rows(f"the {len(cells)} best elites of {run} on the perturbed twin:", list(plays.values()))
         print(f"\n{speed_line(list(plays.values()))}; {len(plays)} plays in {t_plays:.0f} s on {args.workers} workers")
         figures: list[Figure] = []
+        bench_plays: list[list[Play]] = []  # per seed
+        step_plays: list[Play] = list(plays.values())
+        if wanted & {3, 4}:
+            for seed in seeds(args):
+                command, played = played_search(folder / f"bench-path-seed{seed}", seed, bench_path(), 10, world, args)
+                commands.append(command)
+                bench_plays.append(played)
         if 4 in wanted:
-            bench_run = folder / "bench-path"
-            commands.append(search(bench_run, args.evaluations, args.seed, args.workers, BENCH_PATH))
-            bench_cells = best_cells(bench_run, args.elites)
-            bench_plays = in_processes(play_job, [Job(bench_run, c, world, folder) for c in bench_cells], args.workers)
-            play_rows(f"the {len(bench_cells)} best elites of {bench_run} (50 Hz + 20 ms) on it:", bench_plays)
-            fig4 = figure_risk(run, plays, args.workers, bench_plays)
+            for seed in seeds(args)[1:]:
+                command, played = played_search(folder / f"shipped-seed{seed}", seed, {}, 10, world, args)
+                commands.append(command)
+                step_plays += played
+            pooled = [p for each in bench_plays for p in each]
+            fig4 = figure_risk(run, plays, args.workers, pooled, step_plays)
             fig4.commands = [*commands, f"modbot cells --run {run} --risk --hardware {HARDWARE} --top {len(cells)}"]
             figures.append(fig4)
         fitted: Path | None = None
@@ -647,7 +706,7 @@ def main() -> int:
             fig2.commands = [*commands[:1], *fig2.commands]
             figures += [fig2] if 2 in wanted else []
         if 3 in wanted:
-            figures.append(figure_next_search(fitted, plays, folder, world, args))
+            figures.append(figure_next_search(fitted, bench_plays, folder, world, args))
         if 1 in wanted:
             figures.append(figure_tune(run, plays, folder, args))
         print_table(figures)

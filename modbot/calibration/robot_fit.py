@@ -5,7 +5,9 @@ robot's model as the search builds it, changed by a candidate world (twin/model.
 `build_twin_model`, the one place a world is applied), holds its first goal for SETTLE_S so it
 stands on the floor, then holds every goal the bench sent from the physics step boundary
 nearest the time it had been written, as the twin acts on it (one `mujoco.rollout` for all
-candidates of a step). The residual of a play is
+candidates of a step), under the speed and torque limits the bench wrote to its servos (the
+play's facts say which: simulation/control_path.py `slew` and `limit_torque`), so that the
+fit does not put the bench's registers into the servo. The residual of a play is
 
     [ (q_sim - q_meas) / JOINT_SCALE_RAD / sqrt(N_q),  (R p_meas + c - p_sim) / ROOT_SCALE_M / sqrt(N_p) ]
 
@@ -39,6 +41,7 @@ from modbot.assembly.robot_file import RobotFile
 from modbot.deploy.play_file import RecordedPlay
 from modbot.deploy.sim_replay import SETTLE_S
 from modbot.genome.library import load_library
+from modbot.simulation.control_path import limit_torque, slew
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos, sample
 from modbot.simulation.servo import ServoParams, shipped_servo
@@ -195,7 +198,8 @@ class RobotProblem:
                 ends.append(float(play.track[0].max()))
             settle = int(round(SETTLE_S / dt))
             controls = goal_controls(play.sent, play.commanded, dt, max(ends) + dt, nearest=True)
-            self.replays.append(_Replay(robot, play, np.vstack([np.tile(controls[0], (settle, 1)), controls]), settle))
+            steps = slew(np.vstack([np.tile(controls[0], (settle, 1)), controls]), play.speed_limit, dt)
+            self.replays.append(_Replay(robot, play, steps, settle))
         self.lower = np.array([PARAMETERS[k].coord(PARAMETERS[k].lo) for k in self.keys])
         self.upper = np.array([PARAMETERS[k].coord(PARAMETERS[k].hi) for k in self.keys])
         self._last: tuple[bytes, np.ndarray] | None = None
@@ -236,9 +240,11 @@ class RobotProblem:
     def world(self, x: np.ndarray, fixed: dict[str, float] | None = None) -> World:
         return world_of(self.base, self.values(x, fixed))
 
-    def _models(self, robot: RobotFile, worlds: Sequence[World]) -> tuple[list[mujoco.MjModel], TwinModel]:
-        phenotype, start = robot.phenotype(), robot.wave_params()
+    def _models(self, r: _Replay, worlds: Sequence[World]) -> tuple[list[mujoco.MjModel], TwinModel]:
+        phenotype, start = r.robot.phenotype(), r.robot.wave_params()
         built = [build_twin_model(phenotype, w, self.physics, self.servo, start=start) for w in worlds]
+        for b in built:
+            limit_torque(b.model, r.play.torque_limit)
         return [b.model for b in built], built[0]
 
     def simulate(self, worlds: Sequence[World]) -> list[list[tuple[np.ndarray, np.ndarray | None]]]:
@@ -259,7 +265,7 @@ class RobotProblem:
         self, r: _Replay, worlds: Sequence[World], out: Sequence[list[tuple[np.ndarray, np.ndarray | None]]], dt: float
     ) -> None:
         """One play under worlds that share a model size (one rollout), appended to `out`."""
-        models, built = self._models(r.robot, worlds)
+        models, built = self._models(r, worlds)
         root_adr = int(built.model.jnt_qposadr[built.model.body_jntadr[built.root_body]])
         qpos0 = built.start_qpos.copy()
         qpos0[built.qpos_adr] = r.controls[0]

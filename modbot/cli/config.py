@@ -26,7 +26,8 @@ KEY_NOTES: dict[str, str] = {
     "controller_sigma": "sigma of that mutation, as a fraction of each parameter's range",
     "evaluation": "seconds of warm-up, seconds measured (fitness: XY distance of the root), physics step (s); "
     "control path: setpoints held at control_rate_hz (null: every physics step, the paper's) and applied "
-    "control_delay_s late (a bench plays at e.g. 50 Hz with 20 ms of dead time)",
+    "control_delay_s late (a bench plays at e.g. 50 Hz with 20 ms of dead time), with the servos' "
+    "control_speed_limit (rad/s) and control_torque_limit (fraction) registers (null: not written)",
     "limits": "body limits: most modules (eta) and deepest module (delta; the root is depth 0)",
 }
 

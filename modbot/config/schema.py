@@ -40,9 +40,21 @@ _TOP_KEYS = (
     "evaluation",
     "limits",
 )
-_EVALUATION_KEYS = ("warmup", "duration", "timestep", "servo_profile", "control_rate_hz", "control_delay_s", "world")
+_EVALUATION_KEYS = (
+    "warmup",
+    "duration",
+    "timestep",
+    "servo_profile",
+    "control_rate_hz",
+    "control_delay_s",
+    "control_speed_limit",
+    "control_torque_limit",
+    "world",
+)
 #: Longest control dead time a config may ask for (s).
 MAX_CONTROL_DELAY_S = 1.0
+#: Highest servo speed limit a config may ask for (rad/s): above it is a typo, not a servo.
+MAX_CONTROL_SPEED = 100.0
 _LIMITS_KEYS = ("max_modules", "max_depth")
 
 #: Config messages quote the key and use Python's type names, as they always have:
@@ -68,8 +80,10 @@ class EvaluationConfig:
     """How each robot is evaluated: warm-up and measured seconds, the physics step (s), the
     servo (None: the shipped one of sim_models/modules.yaml; else a calibrated profile), and
     the control path: setpoints held at `control_rate_hz` (None: every physics step, the
-    paper's) and applied `control_delay_s` late (a bench's dead time); `world` a world file
-    (floor friction, masses, servo values; None: the shipped physics, the paper's)."""
+    paper's) and applied `control_delay_s` late (a bench's dead time), with the speed limit
+    (rad/s) and torque limit (fraction) a bench writes to its servos (None: not written);
+    `world` a world file (floor friction, masses, servo values; None: the shipped physics,
+    the paper's)."""
 
     warmup: float
     duration: float
@@ -77,12 +91,15 @@ class EvaluationConfig:
     servo_profile: ServoProfile | None = None
     control_rate_hz: float | None = None
     control_delay_s: float = 0.0
+    control_speed_limit: float | None = None
+    control_torque_limit: float | None = None
     world: World | None = None
 
     @property
     def per_step_control(self) -> bool:
         """True for the paper's control path (then the stored config has no control keys)."""
-        return self.control_rate_hz is None and self.control_delay_s == 0.0
+        limits = (self.control_speed_limit, self.control_torque_limit)
+        return self.control_rate_hz is None and self.control_delay_s == 0.0 and limits == (None, None)
 
     def settings(self) -> EvalSettings:
         """The simulator's settings for these durations, this timestep, servo and control path."""
@@ -91,7 +108,11 @@ class EvaluationConfig:
         from modbot.simulation.physics import default_physics
 
         servo = self.servo_profile.actuator if self.servo_profile is not None else None
-        control = None if self.per_step_control else ControlPath(self.control_rate_hz, self.control_delay_s)
+        control = None
+        if not self.per_step_control:
+            control = ControlPath(
+                self.control_rate_hz, self.control_delay_s, self.control_speed_limit, self.control_torque_limit
+            )
         physics = default_physics().with_timestep(self.timestep)
         return EvalSettings(self.warmup, self.duration, physics, servo, control, world=self.world)
 
@@ -180,6 +201,9 @@ class RunConfig:
             d["evaluation"]["servo_profile"] = ev.servo_profile.to_dict()
         if explicit or not ev.per_step_control:
             d["evaluation"].update(control_rate_hz=ev.control_rate_hz, control_delay_s=ev.control_delay_s)
+        for key in ("control_speed_limit", "control_torque_limit"):  # only when set: stored configs compare equal
+            if explicit or getattr(ev, key) is not None:
+                d["evaluation"][key] = getattr(ev, key)
         if ev.world is not None:  # the whole world (absent without one: older stores compare equal)
             d["evaluation"]["world"] = ev.world.to_dict()
         d["limits"] = {"max_modules": self.limits.max_modules, "max_depth": self.limits.max_depth}
@@ -200,6 +224,8 @@ def _evaluation(value: Value) -> EvaluationConfig:
     timestep = s["timestep"].number(lo=0.0001, hi=0.005)
     rate = s.get("control_rate_hz")
     delay = s.get("control_delay_s")
+    speed = s.get("control_speed_limit")
+    torque = s.get("control_torque_limit")
     return EvaluationConfig(
         warmup=s["warmup"].number(lo=0.0, hi=60.0),
         duration=s["duration"].number(lo=0.001, hi=3600.0),
@@ -207,6 +233,8 @@ def _evaluation(value: Value) -> EvaluationConfig:
         servo_profile=_servo_profile(s.get("servo_profile")),
         control_rate_hz=None if rate.is_null else rate.number(lo=0.0, hi=1.0 / timestep, lo_open=True),
         control_delay_s=0.0 if delay.is_null else delay.number(lo=0.0, hi=MAX_CONTROL_DELAY_S),
+        control_speed_limit=None if speed.is_null else speed.number(lo=0.0, hi=MAX_CONTROL_SPEED, lo_open=True),
+        control_torque_limit=None if torque.is_null else torque.number(lo=0.0, hi=1.0, lo_open=True),
         world=_world(s.get("world")),
     )
 

@@ -13,6 +13,7 @@ recording, or of another robot, is a one-line ModbotError.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,6 +44,10 @@ class RecordedPlay:
     track: tuple[np.ndarray, np.ndarray, np.ndarray] | None
     ramp_s: float | None
     has_sent: bool
+    #: The speed (rad/s) and torque (fraction) limits the bench wrote to every servo (None:
+    #: none, or a recording made before plays said so).
+    speed_limit: float | None = None
+    torque_limit: float | None = None
 
 
 def _columns(path: Path) -> tuple[dict[str, tuple[list[float], list[float]]], dict[str, str]]:
@@ -76,10 +81,29 @@ def _sorted(stream: tuple[list[float], list[float]]) -> tuple[np.ndarray, np.nda
     return t[order], v[order]
 
 
-def _check_robot(path: Path, texts: dict[str, str], robot: RobotFile, root: str, name: str) -> float | None:
-    """The ramp (s) from the play's facts (None before they were recorded); refuses a
-    recording of another robot: another body or other servo IDs (a gait of the same body,
-    e.g. a tuned one, is the same robot: its goals are in the recording)."""
+#: Plausible ranges of the register limits a play's facts may state (a servo's speed in
+#: rad/s; a torque limit is a fraction of the maximum).
+_LIMIT_RANGES = {"speed_limit_rad_s": 100.0, "torque_limit": 1.0}
+
+
+def _limit(facts: dict[str, object], key: str) -> float | None:
+    value = facts.get(key)
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(key)
+    number = float(value)
+    if not (math.isfinite(number) and 0.0 < number <= _LIMIT_RANGES[key]):
+        raise ValueError(key)
+    return number
+
+
+def _check_robot(
+    path: Path, texts: dict[str, str], robot: RobotFile, root: str, name: str
+) -> tuple[float | None, float | None, float | None]:
+    """The ramp (s) and the register limits from the play's facts (None before they were
+    recorded); refuses a recording of another robot: another body or other servo IDs (a gait
+    of the same body, e.g. a tuned one, is the same robot: its goals are in the recording)."""
     structure = texts.get(f"{root}/robot/structure")
     if structure is None:
         raise ModbotError(f"{path}: not a recording of a bench play ({root}/robot/structure is missing)")
@@ -87,13 +111,13 @@ def _check_robot(path: Path, texts: dict[str, str], robot: RobotFile, root: str,
         raise ModbotError(f"{path}: a recording of another robot (not {name}); refused")
     facts_text = texts.get(f"{root}/play")
     if facts_text is None:
-        return None
+        return None, None, None
     try:
         facts = json.loads(facts_text)
         if facts["format"] != PLAY_FORMAT:
             raise ValueError
-        return float(facts["ramp_s"])
-    except (ValueError, KeyError, TypeError):
+        return float(facts["ramp_s"]), _limit(facts, "speed_limit_rad_s"), _limit(facts, "torque_limit")
+    except (ValueError, KeyError, TypeError, AttributeError):
         raise ModbotError(f"{path}: its {root}/play document is not a modbot play's") from None
 
 
@@ -108,7 +132,7 @@ def read_play(path: Path, robot: RobotFile, *, name: str = "the robot given", ro
     if path.stat().st_size > MAX_BYTES:
         raise ModbotError(f"{path}: larger than {MAX_BYTES >> 20} MB; not read")
     scalars, texts = _columns(path)
-    ramp = _check_robot(path, texts, robot, root, name)
+    ramp, speed_limit, torque_limit = _check_robot(path, texts, robot, root, name)
     names = [f"id{j.servo_id}" for j in robot.joints]
     goals = [scalars.get(f"{root}/joints/{n}/commanded") for n in names]
     if not names or any(g is None or not g[0] for g in goals):
@@ -145,5 +169,15 @@ def read_play(path: Path, robot: RobotFile, *, name: str = "the robot given", ro
     if not all(np.isfinite(commanded).all(axis=0)) or not np.isfinite(sent).all():
         raise ModbotError(f"{path}: the recorded goals are not finite numbers")
     return RecordedPlay(
-        path, times, sent, commanded, tuple(sample_times), tuple(measured), track, ramp, sent_stream is not None
+        path,
+        times,
+        sent,
+        commanded,
+        tuple(sample_times),
+        tuple(measured),
+        track,
+        ramp,
+        sent_stream is not None,
+        speed_limit,
+        torque_limit,
     )

@@ -155,10 +155,15 @@ class PlayRecorder:
                 )
         self.rec.log(f"{self.root}/tracking", rr.TextDocument(summary, media_type=rr.MediaType.MARKDOWN), static=True)
 
-    def log_play(self, log: PlaybackLog) -> None:
+    def log_play(
+        self, log: PlaybackLog, *, speed_limit: float | None = None, torque_limit: float | None = None
+    ) -> None:
         """What a replay of the play needs beyond the joint streams: when each tick's goals
         had been written (`<root>/bus/sent`, on the tick's time) and the play's facts as a
-        JSON document (`<root>/play`: format, robot, ramp, rate, ticks, completed)."""
+        JSON document (`<root>/play`: format, robot, ramp, ticks, completed, and the speed and
+        torque limits the bench wrote to every servo as the simulated servo takes them, rad/s
+        and a fraction of the factory torque (HardwareConfig.register_limits); null where it
+        wrote none)."""
         if len(log.times) and log.sent is not None:
             self.rec.send_columns(
                 f"{self.root}/bus/sent",
@@ -173,6 +178,8 @@ class PlayRecorder:
             "ramp_s": log.ramp_duration,
             "ticks": int(len(log.times)),
             "completed": bool(log.completed),
+            "speed_limit_rad_s": speed_limit,
+            "torque_limit": torque_limit,
         }
         self.rec.log(f"{self.root}/play", rr.TextDocument(json.dumps(facts)), static=True)
 

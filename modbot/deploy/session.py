@@ -227,12 +227,13 @@ def play_on_hardware(
             replay: SimReplay | None = None
             skipped: str | None = None
             if with_sim:
-                replay, skipped = _replay(robot, log, physics, servo, world, bench.channels, twin_control)
+                replay, skipped = _replay(robot, log, physics, servo, world, bench.channels, twin_control, config)
                 if replay is not None:
                     gap = sim_vs_real(log, replay, ids)
                     _record_replay(recorder.companion("sim"), log, replay)
             recorder.log_tracking(log.times, errors(log), _summary(tracking, gap))
-            recorder.log_play(log)
+            speed_limit, torque_limit = config.register_limits()
+            recorder.log_play(log, speed_limit=speed_limit, torque_limit=torque_limit)
         finally:
             StopSignals.hold()
             if camera is not None:
@@ -257,11 +258,19 @@ def _replay(
     world: World | None,
     channels: tuple[ServoChannel, ...],
     twin_control: str | None,
+    config: HardwareConfig,
 ) -> tuple[SimReplay | None, str | None]:
-    """(the simulated play, None), or (None, why it was skipped: the twin did not answer)."""
+    """(the simulated play, None), or (None, why it was skipped: the twin did not answer);
+    with the speed and torque limits the config wrote to the servos."""
     try:
         start = None if twin_control is None else fetch_twin_start(twin_control, log)
-        return replay_log(robot, log, physics, servo, world, twin=start, channels=channels), None
+        speed, torque = config.register_limits()
+        return (
+            replay_log(
+                robot, log, physics, servo, world, twin=start, channels=channels, speed_limit=speed, torque_limit=torque
+            ),
+            None,
+        )
     except (TwinControlError, TwinReplayError) as exc:
         return None, str(exc)
 

@@ -36,6 +36,7 @@ from modbot.errors import HardwareError
 from modbot.hardware.channels import ServoChannel, TickConverter
 from modbot.hardware.playback.loop import PlaybackLog
 from modbot.simulation.builder import build_model, start_pose_qpos
+from modbot.simulation.control_path import limit_torque, slew
 from modbot.simulation.phenotype import Phenotype
 from modbot.simulation.physics import PhysicsSettings, default_physics
 from modbot.simulation.replay import goal_controls, initial_state, rollout_qpos, sample
@@ -175,24 +176,29 @@ def replay_log(
     *,
     twin: TwinStart | None = None,
     channels: Sequence[ServoChannel] | None = None,
+    speed_limit: float | None = None,
+    torque_limit: float | None = None,
 ) -> SimReplay:
     """Simulate the robot under the goals of `log` (see the module docstring), in `world`
     (None: the shipped floor, masses and servo values): from the bench's measured pose, or
     from the `twin`'s own state with each goal held from when it reached the twin (the
-    goals as the bus wrote them, in the servos' ticks of `channels`)."""
+    goals as the bus wrote them, in the servos' ticks of `channels`); with the speed and
+    torque limits the bench wrote to its servos (simulation/control_path.py: `slew`,
+    `limit_torque`)."""
     ph = physics or default_physics()
     built = build_model(robot.phenotype(), ph, servo=servo, world=world)
     model, dt = built.model, ph.timestep
+    limit_torque(model, torque_limit)
     n = len(log.times)
     when = log.sampled if log.sampled is not None else np.broadcast_to(log.times[:, None], log.measured.shape)
     finite = when[np.isfinite(when)]
     end = max(float(finite.max()) if finite.size else 0.0, float(log.times.max()) if n else 0.0) + dt
     qadr = [int(model.jnt_qposadr[model.actuator_trnid[a, 0]]) for a in range(model.nu)]
     if twin is None:
-        qpos, shift, begin = _from_measured_pose(model, built.phenotype, log, qadr, dt, end)
+        qpos, shift, begin = _from_measured_pose(model, built.phenotype, log, qadr, dt, end, speed_limit)
         origin = "the joint angles measured after the ramp, the root as built"
     else:
-        qpos, shift = _from_twin(model, log, twin, channels, dt, end)
+        qpos, shift = _from_twin(model, log, twin, channels, dt, end, speed_limit)
         begin = qpos[0, qadr]
         origin = f"the twin's state at {twin.t:.3f} s (control channel {twin.address})"
     angles = np.full(log.measured.shape, np.nan)
@@ -215,7 +221,13 @@ def replay_log(
 
 
 def _from_measured_pose(
-    model: mujoco.MjModel, phenotype: Phenotype, log: PlaybackLog, qadr: list[int], dt: float, end: float
+    model: mujoco.MjModel,
+    phenotype: Phenotype,
+    log: PlaybackLog,
+    qadr: list[int],
+    dt: float,
+    end: float,
+    speed_limit: float | None,
 ) -> tuple[np.ndarray, float, np.ndarray]:
     """(qpos per step from the log's t = 0, 0, the joint angles it started from): from the
     angles the bench read after its ramp, settled for SETTLE_S holding the start pose."""
@@ -227,7 +239,8 @@ def _from_measured_pose(
     qpos0[qadr] = begin
     settle = int(round(SETTLE_S / dt))  # the robot comes to rest on the floor, holding the start pose
     held = np.tile(controls[0], (settle, 1))
-    qpos = rollout_qpos([model], initial_state(model, qpos0, controls[0]), np.vstack([held, controls]))[0][settle:]
+    steps = slew(np.vstack([held, controls]), speed_limit, dt)
+    qpos = rollout_qpos([model], initial_state(model, qpos0, controls[0]), steps)[0][settle:]
     return qpos, 0.0, begin
 
 
@@ -238,6 +251,7 @@ def _from_twin(
     channels: Sequence[ServoChannel] | None,
     dt: float,
     end: float,
+    speed_limit: float | None,
 ) -> tuple[np.ndarray, float]:
     """(qpos per step from the twin's state, the log's t = 0 on that clock): the twin's
     exact state, each goal (as the bus wrote it) held from the step it reached the twin in."""
@@ -252,7 +266,7 @@ def _from_twin(
         ticks = TickConverter(list(channels))
         goals = np.array([ticks.to_rad(ticks.to_ticks(g)) for g in goals]).reshape(goals.shape)
     shift = twin.offset - twin.t
-    controls = goal_controls(twin.arrivals - twin.t, goals, dt, end + shift, nearest=True)
+    controls = slew(goal_controls(twin.arrivals - twin.t, goals, dt, end + shift, nearest=True), speed_limit, dt)
     size = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
     physics, warm = twin.state[: twin.state.size - model.nv], twin.state[twin.state.size - model.nv :]
     if physics.size != size:  # a twin's world with another servo delay (its history): qpos and qvel carry over

@@ -149,6 +149,28 @@ class ServoModel:
     def rad_per_tick(self) -> float:
         return math.radians(self.span_deg) / self.ticks
 
+    def speed_register(self, rad_s: float | None) -> int:
+        """The speed-register value for `rad_s` (None or inf: 0, which means "no limit")."""
+        if rad_s is None or math.isinf(rad_s):
+            return 0
+        rpm = rad_s * 60.0 / (2.0 * math.pi)
+        return max(1, min(1023 if self.protocol == 1 else 32767, round(rpm / self.speed_unit_rpm)))
+
+    def torque_register(self, fraction: float) -> int:
+        """The Torque Limit (AX) / Goal PWM (X) value for `fraction` of the maximum."""
+        return max(1, round(fraction * self.torque_max))
+
+    def register_limits(self, speed_rad_s: float | None, torque: float | None) -> tuple[float | None, float | None]:
+        """What a speed limit (rad/s) and a torque limit (fraction of the maximum) are once
+        written to this servo's registers, in the simulated servo's terms: the speed its
+        register holds (rad/s), and the torque as a fraction of the factory value (the
+        torque the search's servo model has; what the bench twin scales its force by)."""
+        speed = None
+        if speed_rad_s is not None:
+            speed = self.speed_register(speed_rad_s) * self.speed_unit_rpm * 2.0 * math.pi / 60.0
+        scale = None if torque is None else min(self.torque_register(torque), self.torque_default) / self.torque_default
+        return speed, scale
+
     def field(self, name: str) -> tuple[int, int]:
         """(address, size) of a field; KeyError names the model when it has no such field."""
         try:

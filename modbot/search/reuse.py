@@ -35,6 +35,8 @@ def canonical_settings(settings: EvalSettings) -> str:
     full = dataclasses.asdict(dataclasses.replace(settings, physics=settings.resolved_physics(), world=None))
     if settings.world is not None:  # what it changes, not the file it was read from
         full["world"] = settings.world.content()
+    if full["control"] is not None:  # the register limits only when set: stored keys stay
+        full["control"] = {k: v for k, v in full["control"].items() if v is not None or k == "rate_hz"}
     for key in ("servo", "control", "perturbation", "world"):  # absent when default: stored keys stay
         if full[key] is None:
             del full[key]

@@ -135,6 +135,8 @@ def evaluate_phenotype(phenotype: Phenotype, settings: EvalSettings = EvalSettin
         robot = build_model(phenotype, ph, servo=settings.servo, world=settings.world)
         if settings.perturbation is not None:
             settings.perturbation.apply(robot.model)
+        if settings.control is not None:
+            settings.control.apply(robot.model)
         times, xyz, warned = root_trajectory(robot, settings)
     except Exception as exc:
         if interrupts.pending():  # the error is how a signal came out of MuJoCo: not the robot's

@@ -47,8 +47,9 @@ def perturbations(seed: int, tick_rad: float) -> tuple[Perturbation, ...]:
 
 def bench_control_path(config: HardwareConfig, n_servos: int, timestep: float) -> ControlPath:
     """How this bench plays a robot of n_servos: the rate its bus budget plans for the
-    config's control_rate_hz (at most the physics rate), and a dead time of one tick's bus
-    time (the goals of a tick reach the servos after the tick's transfers)."""
+    config's control_rate_hz (at most the physics rate), a dead time of one tick's bus
+    time (the goals of a tick reach the servos after the tick's transfers), and the speed
+    and torque limits the config writes to every servo."""
     budget = bus_budget(
         protocol=config.protocol,
         baudrate=config.baudrate,
@@ -58,7 +59,8 @@ def bench_control_path(config: HardwareConfig, n_servos: int, timestep: float) -
     )
     plan = plan_rate(budget, config.control_rate_hz)
     rate = min(plan.rate_hz, 1.0 / timestep)
-    return ControlPath(rate, min(budget.tick_s(plan.reads_per_tick), MAX_DELAY_S))
+    delay = min(budget.tick_s(plan.reads_per_tick), MAX_DELAY_S)
+    return ControlPath(rate, delay, *config.register_limits())
 
 
 @dataclass(frozen=True)
@@ -152,9 +154,8 @@ def risk_lines(risks: Sequence[EliteRisk], source: str) -> list[str]:
 
 def summary_line(risk: EliteRisk) -> str:
     """One elite's check in one line (the assembly guide's)."""
-    rate = f"{risk.path.rate_hz:.1f} Hz" if risk.path.rate_hz is not None else "per step"
     return (
-        f"transfer risk: on the bench's control path ({rate}, {1e3 * risk.path.delay_s:.1f} ms late) the fitness "
+        f"transfer risk: on the bench's control path ({risk.path.describe()}) the fitness "
         f"is x{risk.bench_ratio:.2f} of the simulated; in {len(risk.perturbed)} perturbed worlds worst "
         f"x{risk.worst:.2f}, median x{risk.median:.2f}"
     )

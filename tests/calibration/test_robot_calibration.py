@@ -27,6 +27,7 @@ nearest its arrival, so only the grid's quantisation is left), the modules' mass
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -37,13 +38,13 @@ from helpers import assert_one_line_error, run_main
 from helpers.clock import FakeClock
 from modbot.assembly.robot_file import RobotFile, robot_from_genome, save_robot_file
 from modbot.calibration.robot import calibrate_from_recordings, split_plays, world_document
-from modbot.calibration.robot_fit import World, load_world, parse_world
+from modbot.calibration.robot_fit import RobotProblem, World, load_world, parse_world, play_errors
 from modbot.deploy.camera import CameraOutcome, PlayCamera
 from modbot.deploy.play_file import read_play
 from modbot.deploy.recording import PlayRecorder
 from modbot.deploy.session import play_on_hardware
 from modbot.genome.tree import Genome, rect, servo
-from modbot.hardware.dynamixel.config import parse_hardware_config
+from modbot.hardware.dynamixel.config import HardwareConfig, parse_hardware_config
 from modbot.hardware.emulator import FakeSerialFactory
 from modbot.twin.build import TwinBench, build_twin
 
@@ -96,14 +97,24 @@ class TruthCamera(PlayCamera):
         return CameraOutcome(self.source, None, None, offset, 0.0, "twin truth", frames.size, frames.size, None)
 
 
-def record(robot: RobotFile, world: World, path: Path, *, camera: bool = True) -> Path:
+#: A bench that writes a speed and a torque limit the slow gaits run into (up to 3 rad/s).
+LIMITED = parse_hardware_config(
+    {
+        "port": "bench0", "model": "AX-18A", "latency_ms": 1, "servos": [{"id": 1}, {"id": 2}],
+        "speed_limit": 1.5, "torque_limit": 0.5,
+    },
+    "limited.yaml",
+)  # fmt: skip
+
+
+def record(robot: RobotFile, world: World, path: Path, *, camera: bool = True, config: HardwareConfig = CONFIG) -> Path:
     """Play `robot` on the twin in `world` (at rest on the floor first, as on a bench)."""
     clock = FakeClock(tick=1e-6)
     bench = build_twin(robot, world, clock)
     clock.advance(1.0)
     bench.twin.advance()
     play_on_hardware(
-        robot, "bench0", CONFIG, SECONDS, path, ramp_speed=5.0,
+        robot, "bench0", config, SECONDS, path, ramp_speed=5.0,
         serial_factory=FakeSerialFactory(bench.bus, clock=clock), clock=clock,
         camera=TruthCamera(bench, clock) if camera else None,
     )  # fmt: skip
@@ -129,6 +140,7 @@ def genome_plays(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
 def test_a_play_records_what_its_replay_needs(known: list[Path]) -> None:
     play = read_play(known[0], inchworm(0))
     assert play.has_sent and play.ramp_s is not None
+    assert play.speed_limit is None and play.torque_limit is None  # CONFIG writes neither
     ticks = int(round(SECONDS * CONFIG.control_rate_hz))
     assert abs(play.times.size - ticks) <= 1 and play.commanded.shape == (play.times.size, 2)
     assert np.all(play.sent >= play.times) and np.all(play.sent - play.times < 0.02)  # written after computed
@@ -208,6 +220,31 @@ def test_the_shipped_world_fitted_to_plays_in_the_shipped_world_stays_near_one(t
     assert 0.9 <= values["no_load_speed"] <= 1.1 and 0.8 <= values["stall_torque"] <= 1.25
     assert [r.fitted for r in calibration.plays] == [True, False]
     assert calibration.plays[1].before.joints_rms < 0.01  # the replay of the shipped world is the twin's
+
+
+@pytest.mark.slow
+def test_the_bench_registers_are_replayed_not_fitted_into_the_servo(tmp_path: Path) -> None:
+    """Plays on a bench whose speed limit (1.5 rad/s; the gaits ask up to 3) binds, in the
+    shipped world: the recording says what the bench wrote, the replay applies it (the shipped
+    world then replays the twin's joints to under a degree; without the registers it is off
+    by a quarter of a radian), and the fitted servo stays near the shipped one instead of
+    taking the register's place. It comes out a little slow (x0.78): the twin latches Present
+    Position at its last whole physics step, so the angles the bus reads lag the replay by up
+    to a step, which the setpoint's steady slew turns into a lag the damping can fit."""
+    robots = [inchworm(k, slow=True) for k in (0, 1)]
+    plays = [(r, record(r, World(), tmp_path / f"l{k}.rrd", config=LIMITED)) for k, r in enumerate(robots)]
+    played = [(r, read_play(p, r)) for r, p in plays]
+    # as the AX-18A holds them: 129 units of 0.111 rpm, and 512 of the factory 983
+    assert played[0][1].speed_limit == pytest.approx(1.4995, abs=1e-4)
+    assert played[0][1].torque_limit == pytest.approx(512 / 983)
+    with_registers = play_errors(RobotProblem(played, ("friction",)), World())
+    stripped = [(r, dataclasses.replace(p, speed_limit=None, torque_limit=None)) for r, p in played]
+    without = play_errors(RobotProblem(stripped, ("friction",)), World())
+    assert all(e.joints_rms < 0.015 for e in with_registers)
+    assert all(e.joints_rms > 0.1 for e in without)
+    calibration = calibrate_from_recordings(plays[:1], plays[1:], max_evaluations=5)
+    values = calibration.fit.values
+    assert 0.7 <= values["no_load_speed"] <= 1.1 and 0.8 <= values["stall_torque"] <= 1.25
 
 
 def test_a_play_without_a_camera_track_fits_the_joints_only(tmp_path: Path) -> None:

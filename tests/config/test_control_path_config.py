@@ -33,10 +33,23 @@ def test_a_bench_control_path_is_stored_and_read_back() -> None:
     assert explicit["control_rate_hz"] is None and explicit["control_delay_s"] == 0.0
 
 
+def test_the_register_limits_are_stored_only_when_set() -> None:
+    evaluation = {"control_rate_hz": 50, "control_delay_s": 0.02, "control_speed_limit": 6, "control_torque_limit": 0.8}
+    config = resolve_config("map-elites", {"evaluation": evaluation})
+    assert config.eval_settings.control == ControlPath(50.0, 0.02, 6.0, 0.8)
+    stored = config.to_dict()
+    assert stored["evaluation"]["control_speed_limit"] == 6.0 and resolve_config("map-elites", stored) == config
+    older = resolve_config("map-elites", {"evaluation": {"control_rate_hz": 50}}).to_dict()
+    assert "control_speed_limit" not in older["evaluation"] and "control_torque_limit" not in older["evaluation"]
+    only = resolve_config("ea", {"evaluation": {"control_torque_limit": 0.5}})
+    assert only.eval_settings.control == ControlPath(None, 0.0, None, 0.5)
+
+
 def test_config_show_writes_the_control_keys(tmp_path: Path) -> None:
     result = run_main("config", "show", "ea")
     assert result.returncode == 0, result.stderr
     assert "control_rate_hz: null" in result.stdout and "control_delay_s: 0.0" in result.stdout
+    assert "control_speed_limit: null" in result.stdout and "control_torque_limit: null" in result.stdout
     saved = tmp_path / "c.yaml"
     saved.write_text(result.stdout)
     assert run_main("config", "show", "--config", saved).stdout.endswith(result.stdout.split("\n", 2)[2])
@@ -53,6 +66,10 @@ def test_config_show_writes_the_control_keys(tmp_path: Path) -> None:
         ({"control_delay_s": -0.01}, "'evaluation.control_delay_s' = -0.01 is out of range"),
         ({"control_delay_s": 2}, "'evaluation.control_delay_s' = 2 is out of range"),
         ({"control_delay_s": float("inf")}, "'evaluation.control_delay_s' must be a finite float"),
+        ({"control_speed_limit": 0}, "'evaluation.control_speed_limit' = 0 is out of range"),
+        ({"control_speed_limit": 1e9}, "'evaluation.control_speed_limit' = 1000000000.0 is out of range"),
+        ({"control_torque_limit": 1.2}, "'evaluation.control_torque_limit' = 1.2 is out of range"),
+        ({"control_torque_limit": "max"}, "'evaluation.control_torque_limit' must be float"),
     ],
 )
 def test_a_bad_control_path_is_one_line_naming_the_key(evaluation: dict[str, object], fragment: str) -> None:

@@ -105,3 +105,15 @@ def test_channel_rejects_bad_ids_and_limits() -> None:
         ServoChannel(254, AX_18A)
     with pytest.raises(ValueError):
         ServoChannel(1, AX_18A, limits=(1.0, -1.0))
+
+
+def test_register_limits_are_what_the_servo_holds_in_the_simulated_servos_terms() -> None:
+    """A speed limit is held in the register's units, a torque limit relative to the factory
+    torque: the AX-18A's 983 (the servo the search simulates), the X series' PWM limit 885."""
+    speed, torque = AX_18A.register_limits(6.0, 0.8)
+    assert AX_18A.speed_register(6.0) == 516 and speed == pytest.approx(516 * 0.111 * 2 * math.pi / 60)
+    assert AX_18A.torque_register(0.8) == 818 and torque == pytest.approx(818 / 983)
+    assert AX_18A.register_limits(None, None) == (None, None)
+    assert AX_18A.register_limits(None, 1.0)[1] == 1.0  # 1023 is more than the factory 983: capped at it
+    assert XL430_W250.register_limits(None, 0.5)[1] == pytest.approx(442 / 885)
+    assert AX_18A.speed_register(None) == 0 and AX_18A.speed_register(math.inf) == 0

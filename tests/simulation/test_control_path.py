@@ -15,7 +15,7 @@ from modbot.control.wave import wave_setpoints
 from modbot.genome.tree import Genome, rect, servo
 from modbot.search.reuse import canonical_settings
 from modbot.simulation.builder import build_model
-from modbot.simulation.control_path import ControlPath, Perturbation, control_sequence
+from modbot.simulation.control_path import ControlPath, Perturbation, control_sequence, limit_torque, slew
 from modbot.simulation.evaluate import EvalSettings, evaluate, root_trajectory
 from modbot.simulation.phenotype import realise
 from modbot.simulation.physics import default_physics
@@ -106,9 +106,51 @@ def test_a_perturbation_is_seeded_and_changes_the_world() -> None:
     np.testing.assert_allclose(robot.model.geom_friction[:, 0], 1.25 * friction)
 
 
+def test_a_speed_limit_slews_the_setpoints_from_the_start_pose() -> None:
+    free = control_sequence(PARAMS, TIMES, ControlPath(50.0))
+    limited = control_sequence(PARAMS, TIMES, ControlPath(50.0, speed_limit=2.0))
+    steps = np.abs(np.diff(limited, axis=0))
+    assert steps.max() <= 2.0 * DT + 1e-12 and np.abs(np.diff(free, axis=0)).max() > 2.0 * DT
+    np.testing.assert_array_equal(limited[0], free[0])
+    # each step moves toward that step's goal by the limit, or reaches it
+    reached = np.isclose(limited[1:], free[1:], atol=1e-12)
+    full = np.isclose(steps, 2.0 * DT, atol=1e-12)
+    assert np.all(reached | full)
+    assert np.all(np.sign(limited[1:] - limited[:-1])[~reached] == np.sign(free[1:] - limited[:-1])[~reached])
+    slow = np.array([[0.0], [0.001], [0.002]])
+    assert slew(slow, 2.0, DT) is slow  # goals that never move faster come back as they are
+
+
+def test_a_torque_limit_scales_the_force_range_and_changes_the_fitness() -> None:
+    robot = build_model(realise(walker()), default_physics())
+    before = robot.model.actuator_forcerange.copy()
+    limit_torque(robot.model, 0.5)
+    np.testing.assert_allclose(robot.model.actuator_forcerange, 0.5 * before)
+    limit_torque(robot.model, None)
+    np.testing.assert_allclose(robot.model.actuator_forcerange, 0.5 * before)
+    nominal = evaluate(walker(), SHORT)
+    weak = evaluate(walker(), dataclasses.replace(SHORT, control=ControlPath(torque_limit=0.2)))
+    capped = evaluate(walker(), dataclasses.replace(SHORT, control=ControlPath(speed_limit=0.5)))
+    assert nominal.valid and weak.valid and capped.valid
+    assert weak.fitness != nominal.fitness and capped.fitness != nominal.fitness
+
+
+def test_the_register_limits_enter_the_result_keys_only_when_set() -> None:
+    assert not ControlPath(torque_limit=0.8).per_step and ControlPath().per_step
+    plain = canonical_settings(EvalSettings(control=ControlPath(50.0, 0.02)))
+    assert "speed_limit" not in plain and "torque_limit" not in plain  # stored runs keep their keys
+    limited = canonical_settings(EvalSettings(control=ControlPath(50.0, 0.02, 6.0, 0.8)))
+    assert limited != plain and '"speed_limit":6.0' in limited
+    assert ControlPath(44.6, 0.0179, 6.0, 0.8).describe() == "44.6 Hz, 17.9 ms late, speed 6 rad/s, torque x0.8"
+
+
 @pytest.mark.parametrize(
     "bad",
     [
+        lambda: ControlPath(speed_limit=0.0),
+        lambda: ControlPath(speed_limit=float("inf")),
+        lambda: ControlPath(torque_limit=1.5),
+        lambda: ControlPath(torque_limit=0.0),
         lambda: ControlPath(0.0),
         lambda: ControlPath(float("nan")),
         lambda: ControlPath(50.0, -0.001),

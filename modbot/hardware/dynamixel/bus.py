@@ -9,7 +9,6 @@ torque when the port goes away.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -37,10 +36,7 @@ def _field_value(model: ServoModel, block: Sequence[int], start: int, name: str,
 
 def speed_units(model: ServoModel, rad_s: float | None) -> int:
     """The speed-register value for `rad_s` (None or inf: 0, which means "no limit")."""
-    if rad_s is None or math.isinf(rad_s):
-        return 0
-    rpm = rad_s * 60.0 / (2.0 * math.pi)
-    return max(1, min(1023 if model.protocol == 1 else 32767, round(rpm / model.speed_unit_rpm)))
+    return model.speed_register(rad_s)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -205,7 +201,7 @@ class DynamixelBus(ServoBus):
             if speed is not None:
                 self._write_checked(channel, model.speed_field, speed_units(model, speed))
             if self.torque_limit is not None:
-                self._write_checked(channel, model.torque_field, max(1, round(self.torque_limit * model.torque_max)))
+                self._write_checked(channel, model.torque_field, model.torque_register(self.torque_limit))
             if not inside:
                 self.link.write(sid, model, "goal_position", min(max(present, low), high))
 

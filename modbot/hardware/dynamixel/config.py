@@ -69,6 +69,11 @@ class HardwareConfig:
     limits: SafetyLimits | None = None
     joint_limits: tuple[float, float] = JOINT_LIMITS  # of a servo the `servos` list does not name
 
+    def register_limits(self) -> tuple[float | None, float | None]:
+        """speed_limit and torque_limit as every servo will hold them (ServoModel.register_limits):
+        rad/s, and a fraction of the factory torque (the simulated servo's); None: not written."""
+        return self.servo_model.register_limits(self.speed_limit, self.torque_limit)
+
     @property
     def servo_model(self) -> ServoModel:
         return get_model(self.model)
