@@ -20,8 +20,8 @@ camera's track goes, which is what `calibrate --robot` reads back.
 
 Figures (issue 22, "How good it must be"), each printed with the commands that made it:
   1 tune           modbot.tuning.twin.tune_on_twin on the perturbed twin, 3 seeds per elite
-  2 calibrate      modbot.calibration.robot.calibrate_from_recordings on plays of 5 elites,
-                   the other 5 predicted by `modbot evaluate --world` against their fitness
+  2 calibrate      `modbot calibrate --robot` on the plays of 5 elites, the other 5 predicted
+                   on the bench's control path with the fitted world against their twin distance
   3 next search    `modbot evolve --world FITTED`, its 5 best on the twin, against the shipped search's
   4 risk           `modbot cells --risk`'s ranking against the twin; a search with the bench's control path
 
@@ -392,28 +392,24 @@ def figure_risk(
 def figure_calibrate(
     run: Path, plays: dict[tuple[int, int], Play], folder: Path, workers: int
 ) -> tuple[Figure, Path | None]:
-    """2: fit a world to the plays of the 1st, 3rd, ... best elites; predict the others."""
-    try:
-        from modbot.calibration.robot import calibrate_from_recordings, world_document
-        from modbot.simulation.world import for_evaluation
-    except ImportError as exc:
-        return missing(2, "calibrate --robot", f"robot-level calibration is not in this tree ({exc})"), None
+    """2: `modbot calibrate --robot` on the plays of the 1st, 3rd, ... best elites; predict the others."""
+    from modbot.simulation.world import for_evaluation
 
     cells = list(plays)
     fit, check = cells[0::2], cells[1::2]
-    robots = {c: robot_from_cell(c, run).robot for c in cells}
-    t0 = time.perf_counter()
-    calibration = calibrate_from_recordings(
-        [(robots[c], plays[c].recording) for c in fit], [(robots[c], plays[c].recording) for c in check]
-    )
-    fit_s = time.perf_counter() - t0
     out = folder / "fitted-world.yaml"
-    out.write_text(yaml.safe_dump(world_document(calibration.fit.values), sort_keys=False))
+    print(f"\n[2] fitted from the plays of {' '.join(f'{m},{j}' for m, j in fit)}:")
+    t0 = time.perf_counter()
+    command = modbot(
+        [
+            "calibrate", "--robot", *(f"{m},{j}" for m, j in fit + check), "--run", str(run),
+            "--plays", *(str(plays[c].recording) for c in fit),
+            "--validate", *(str(plays[c].recording) for c in check),
+            "--out", str(out),
+        ]
+    )  # fmt: skip
+    print(f"  ({time.perf_counter() - t0:.0f} s)\n  " + out.read_text().replace("\n", "\n  "))
     world = for_evaluation(load_world(out), str(out))
-    print(f"\n[2] fitted from the plays of {' '.join(f'{m},{j}' for m, j in fit)} in {fit_s:.0f} s:")
-    print("  " + yaml.safe_dump(world_document(calibration.fit.values), sort_keys=False).replace("\n", "\n  "))
-    for report in calibration.plays:
-        print(f"  {report.line()}")
     shipped, fitted, gain = predictions(run, check, plays, world, workers, bench_path=True)
     per_step = predictions(run, check, plays, world, workers, bench_path=False)
     result = (
@@ -424,8 +420,7 @@ def figure_calibrate(
     )
     fig = Figure(2, "calibrate --robot", result, gain >= 2.0)
     fig.commands = [
-        "calibrate_from_recordings(5 plays of 5 robots, 5 held out) [modbot.calibration.robot; the CLI "
-        "`modbot calibrate --robot ROBOT --plays ...` fits one robot's plays]",
+        command,
         *(
             f"modbot evaluate {m},{j} --run {run} --world {out} (on the bench's control path: `cells --risk`'s)"
             for m, j in check

@@ -35,7 +35,7 @@ from modbot.calibration.robot_fit import (
     parse_world,
     play_errors,
 )
-from modbot.deploy.play_file import RecordedPlay, read_play
+from modbot.deploy.play_file import RecordedPlay, read_play, read_play_of
 from modbot.errors import ModbotError
 from modbot.simulation.physics import PhysicsSettings
 from modbot.simulation.servo import ServoParams
@@ -169,6 +169,15 @@ def world_document(values: dict[str, float]) -> dict[str, Any]:
     return doc
 
 
+def _plays_of(robots: Sequence[tuple[RobotFile, str]], paths: Sequence[Path]) -> list[tuple[RobotFile, RecordedPlay]]:
+    """Each recording with the robot it is a play of (read_play_of)."""
+    out = []
+    for path in paths:
+        which, play = read_play_of(path, robots)
+        out.append((robots[which][0], play))
+    return out
+
+
 def check_world_outputs(out: Path) -> None:
     """Refuse a world path or its data file that cannot or must not be written (before any work)."""
     if out.is_dir():
@@ -232,11 +241,10 @@ def write_world(calibration: RobotCalibration, out: Path, plays: Sequence[Record
 
 
 def calibrate_robot(
-    robot: RobotFile,
+    robots: Sequence[tuple[RobotFile, str]],
     recordings: Sequence[Path],
     out: Path,
     *,
-    name: str,
     validate: Sequence[Path] = (),
     holdout: int | None = None,
     keys: Sequence[str] = DEFAULT_KEYS,
@@ -245,11 +253,12 @@ def calibrate_robot(
     max_evaluations: int = MAX_EVALUATIONS,
     on_info: Say | None = None,
 ) -> tuple[RobotCalibration, Path]:
-    """Check the outputs, read and split the plays, fit, write `out` and its data file."""
+    """Check the outputs, read and split the plays (each of the robot of `robots`, each with
+    its name, that it records), fit, write `out` and its data file."""
     check_world_outputs(out)
     fit_paths, check_paths = split_plays(recordings, validate, holdout)
-    plays = [(robot, read_play(p, robot, name=name)) for p in fit_paths]
-    checks = [(robot, read_play(p, robot, name=name)) for p in check_paths]
+    plays, checks = _plays_of(robots, fit_paths), _plays_of(robots, check_paths)
+    name = ", ".join(n for _, n in robots)
     left = ", ".join(p.name for p in check_paths) or "none"
     if on_info is not None:
         on_info(f"fitting {', '.join(keys)} to {len(plays)} play(s) of {name}; left out to check it: {left}")

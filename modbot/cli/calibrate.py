@@ -76,19 +76,30 @@ def _robot(args: argparse.Namespace) -> int:
     if args.out.is_dir():
         raise ModbotError(f"--out {args.out} is a folder; give a file name such as {args.out}/world.yaml")
     check_world_outputs(args.out)  # before anything is read
-    choice = choose_robot(args.robot, args.run)
-    for warning in choice.warnings:
-        print(f"modbot: warning: {warning}", flush=True)
+    choices = [choose_robot(robot, args.run) for robot in args.robot]
+    for choice in choices:
+        for warning in choice.warnings:
+            print(f"modbot: warning: {warning}", flush=True)
+    first = choices[0]
+    other = [
+        c.source or c.name
+        for c in choices
+        if (c.settings.physics, c.settings.servo) != (first.settings.physics, first.settings.servo)
+    ]
+    if other:
+        raise ModbotError(
+            f"{', '.join(other)}: simulated with other physics or another servo than {first.source or first.name}; "
+            "calibrate robots of one run (or of runs with the same evaluation) together"
+        )
     calibration, path = calibrate_robot(
-        choice.robot,
+        [(c.robot, c.source or c.name) for c in choices],
         args.plays,
         args.out,
-        name=choice.source or choice.name,
         validate=args.validate or (),
         holdout=args.holdout,
         keys=args.fit or DEFAULT_ROBOT_KEYS,
-        physics=choice.settings.resolved_physics(),
-        servo=choice.settings.servo,
+        physics=first.settings.resolved_physics(),
+        servo=first.settings.servo,
         max_evaluations=args.fit_evaluations or DEFAULT_ROBOT_EVALUATIONS,
         on_info=lambda line: print(line, flush=True),
     )
@@ -163,10 +174,12 @@ def _add_robot_arguments(p: argparse.ArgumentParser) -> None:
     robot = p.add_argument_group("robot-level calibration (docs/calibration.md)")
     robot.add_argument(
         "--robot",
+        nargs="+",
         default=None,
         metavar="ROBOT",
-        help="fit the simulated floor and servo under load to plays of this robot (a robot file, genome "
-        "file or cell M,J of --run) instead of identifying one servo (default: none, the servo mode)",
+        help="fit the simulated floor and servo under load to plays of these robots (robot files, genome "
+        "files or cells M,J of --run; each recording is matched to the robot it records) instead of "
+        "identifying one servo (default: none, the servo mode)",
     )
     robot.add_argument(
         "--run",
@@ -215,7 +228,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         usage="modbot calibrate --id N --hardware CONFIG --out PROFILE [--port PORT] [--load KG@M] [--seconds S]\n"
         "                        [--ramp-speed RAD_S] [--fit-evaluations N]\n"
         "       modbot calibrate --combine PROFILE [PROFILE ...] --out PROFILE\n"
-        "       modbot calibrate --robot ROBOT [--run DIR] --plays REC.rrd [REC.rrd ...] --out WORLD\n"
+        "       modbot calibrate --robot ROBOT [ROBOT ...] [--run DIR] --plays REC.rrd [REC.rrd ...] --out WORLD\n"
         "                        [--holdout N | --validate REC.rrd ...] [--fit KEYS] [--fit-evaluations N]",
         help="measure a servo on the bench and fit the simulated servo to it (a servo profile)",
         description="Bench identification of a servo: with the servo alone on the bench (unloaded, horn axis "

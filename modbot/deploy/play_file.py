@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -98,17 +99,24 @@ def _limit(facts: dict[str, object], key: str) -> float | None:
     return number
 
 
-def _check_robot(
-    path: Path, texts: dict[str, str], robot: RobotFile, root: str, name: str
-) -> tuple[float | None, float | None, float | None]:
-    """The ramp (s) and the register limits from the play's facts (None before they were
-    recorded); refuses a recording of another robot: another body or other servo IDs (a gait
-    of the same body, e.g. a tuned one, is the same robot: its goals are in the recording)."""
+def _which_robot(path: Path, texts: dict[str, str], robots: Sequence[tuple[RobotFile, str]], root: str) -> int:
+    """The index of the robot (of `robots`, each with its name) the recording is a play of:
+    the same body (modules, sockets and, where the recording says them, orientations) and
+    servo IDs (a gait of the same body, e.g. a tuned one, is the same robot: its goals are in
+    the recording); a recording of none of them is refused."""
     structure = texts.get(f"{root}/robot/structure")
     if structure is None:
         raise ModbotError(f"{path}: not a recording of a bench play ({root}/robot/structure is missing)")
-    if structure != structure_text(robot):
-        raise ModbotError(f"{path}: a recording of another robot (not {name}); refused")
+    for k, (robot, _) in enumerate(robots):
+        if structure in (structure_text(robot), structure_text(robot, orientations=False)):
+            return k
+    names = ", ".join(name for _, name in robots)
+    which = f"not {names}" if len(robots) == 1 else f"none of {names}"
+    raise ModbotError(f"{path}: a recording of another robot ({which}); refused")
+
+
+def _facts(path: Path, texts: dict[str, str], root: str) -> tuple[float | None, float | None, float | None]:
+    """The ramp (s) and the register limits from the play's facts (None before they were recorded)."""
     facts_text = texts.get(f"{root}/play")
     if facts_text is None:
         return None, None, None
@@ -123,6 +131,14 @@ def _check_robot(
 
 def read_play(path: Path, robot: RobotFile, *, name: str = "the robot given", root: str = "real") -> RecordedPlay:
     """The play of `robot` (called `name` in errors) recorded in `path` (see the module docstring)."""
+    return read_play_of(path, [(robot, name)], root=root)[1]
+
+
+def read_play_of(
+    path: Path, robots: Sequence[tuple[RobotFile, str]], *, root: str = "real"
+) -> tuple[int, RecordedPlay]:
+    """(which of `robots` played it, the play) of the recording at `path`: each robot with
+    its name for the errors; the recording is read once, whichever robot it is of."""
     path = Path(path)
     if not path.exists():
         raise ModbotError(f"{path}: no such recording")
@@ -132,7 +148,9 @@ def read_play(path: Path, robot: RobotFile, *, name: str = "the robot given", ro
     if path.stat().st_size > MAX_BYTES:
         raise ModbotError(f"{path}: larger than {MAX_BYTES >> 20} MB; not read")
     scalars, texts = _columns(path)
-    ramp, speed_limit, torque_limit = _check_robot(path, texts, robot, root, name)
+    which = _which_robot(path, texts, robots, root)
+    robot = robots[which][0]
+    ramp, speed_limit, torque_limit = _facts(path, texts, root)
     names = [f"id{j.servo_id}" for j in robot.joints]
     goals = [scalars.get(f"{root}/joints/{n}/commanded") for n in names]
     if not names or any(g is None or not g[0] for g in goals):
@@ -168,7 +186,7 @@ def read_play(path: Path, robot: RobotFile, *, name: str = "the robot given", ro
             track = (tt[ok], x[ok], y[ok])
     if not all(np.isfinite(commanded).all(axis=0)) or not np.isfinite(sent).all():
         raise ModbotError(f"{path}: the recorded goals are not finite numbers")
-    return RecordedPlay(
+    return which, RecordedPlay(
         path,
         times,
         sent,

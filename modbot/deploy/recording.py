@@ -50,12 +50,16 @@ def recording_id(robot: RobotFile) -> str:
     return f"robot-{digest[:16]}"
 
 
-def structure_text(robot: RobotFile) -> str:
-    """The robot's modules and servo IDs as the recording's `<root>/robot/structure` text."""
+def structure_text(robot: RobotFile, *, orientations: bool = True) -> str:
+    """The robot's modules, how each is turned on its socket, and the servo IDs as the
+    recording's `<root>/robot/structure` text (`orientations=False`: as recordings made before
+    the orientations were written say it, which a reader still accepts)."""
     phenotype = robot.phenotype()
     ids = {j.path: j.servo_id for j in robot.joints}
     return "\n".join(
-        f"{pm.index}: {pm.type} at {pm.path or 'root'}" + (f" (servo ID {ids[pm.path]})" if pm.path in ids else "")
+        f"{pm.index}: {pm.type} at {pm.path or 'root'}"
+        + (f" turned {pm.orientation}" if orientations else "")
+        + (f" (servo ID {ids[pm.path]})" if pm.path in ids else "")
         for pm in phenotype.modules
     )
 

@@ -268,6 +268,35 @@ def test_a_recording_of_another_robot_is_refused(genome_plays: list[Path], tmp_p
     assert not (tmp_path / "w.yaml").exists()
 
 
+@pytest.mark.slow
+def test_plays_of_several_robots_fit_one_world(genome_plays: list[Path], tmp_path: Path) -> None:
+    """`--robot A B`: each recording is matched to the robot it records (the inchworm and a
+    one-servo robot), the fit sees the plays of both, and a play of a third is refused."""
+    slow = save_robot_file(inchworm(0, slow=True), tmp_path / "slow.yaml")
+    single = robot_from_genome(Genome(rect(0, **{"+x": servo((1.5, 2.0, 0.0, 0.0), 3, **{"+x": rect()})})))
+    fast = save_robot_file(single, tmp_path / "single.yaml")
+    (tmp_path / "single").mkdir()
+    single_play = record(single, parse_world(KNOWN, "known"), tmp_path / "single" / "play0.rrd")
+    out = tmp_path / "w.yaml"
+    args = ("calibrate", "--robot", slow, fast, "--plays", genome_plays[0], single_play, "--validate", genome_plays[1])
+    result = run_main(*args, "--out", out, "--fit-evaluations", "5")
+    assert result.returncode == 0, result.stderr
+    assert f"2 play(s) of robot file {slow}, robot file {fast}; left out to check it: play1.rrd" in result.stdout
+    data = json.loads((tmp_path / "w.data.json").read_text())
+    assert [(p["recording"], p["fitted"]) for p in data["plays"]] == [
+        ("play0.rrd", True), ("play0.rrd", True), ("play1.rrd", False)
+    ]  # fmt: skip
+    assert load_world(out).servo_scale["no_load_speed"] == pytest.approx(0.7, rel=0.15)
+    other = save_robot_file(
+        robot_from_genome(Genome(rect(0, **{"+x": servo((0.5, 1.0, 0.0, 0.0), 1, **{"+x": rect()})}))),
+        tmp_path / "other.yaml",
+    )
+    refused = run_main("calibrate", "--robot", slow, other, "--plays", single_play, "--out", tmp_path / "x.yaml")
+    assert refused.returncode == 2
+    assert_one_line_error(refused, f"a recording of another robot (none of robot file {slow}, robot file {other})")
+    assert not (tmp_path / "x.yaml").exists()
+
+
 def test_robot_mode_options_are_checked_before_any_work(genome_plays: list[Path], tmp_path: Path) -> None:
     known = genome_plays
     robot = save_robot_file(inchworm(0, slow=True), tmp_path / "robot.yaml")
