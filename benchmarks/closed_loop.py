@@ -390,7 +390,7 @@ def figure_risk(
 
 
 def figure_calibrate(
-    run: Path, plays: dict[tuple[int, int], Play], folder: Path, workers: int
+    run: Path, plays: dict[tuple[int, int], Play], folder: Path, workers: int, fit_keys: str | None = None
 ) -> tuple[Figure, Path | None]:
     """2: `modbot calibrate --robot` on the plays of the 1st, 3rd, ... best elites; predict the others."""
     from modbot.simulation.world import for_evaluation
@@ -405,7 +405,7 @@ def figure_calibrate(
             "calibrate", "--robot", *(f"{m},{j}" for m, j in fit + check), "--run", str(run),
             "--plays", *(str(plays[c].recording) for c in fit),
             "--validate", *(str(plays[c].recording) for c in check),
-            "--out", str(out),
+            "--out", str(out), *(["--fit", fit_keys] if fit_keys else []),
         ]
     )  # fmt: skip
     print(f"  ({time.perf_counter() - t0:.0f} s)\n  " + out.read_text().replace("\n", "\n  "))
@@ -650,6 +650,7 @@ def arguments() -> argparse.Namespace:
         default=3,
         help="searches of figures 3 and 4b: seeds SEED..SEED+N-1, their elites pooled (default 3)",
     )
+    ap.add_argument("--fit", default=None, help="figure 2's `calibrate --robot --fit KEYS` (default: its default)")
     ap.add_argument("--figures", default="1,2,3,4", help="which figures (default 1,2,3,4)")
     ap.add_argument("--keep", type=Path, default=None, help="work in this folder and keep it (default: a temp dir)")
     return ap.parse_args()
@@ -697,7 +698,7 @@ def main() -> int:
             figures.append(fig4)
         fitted: Path | None = None
         if wanted & {2, 3}:
-            fig2, fitted = figure_calibrate(run, plays, folder, args.workers)
+            fig2, fitted = figure_calibrate(run, plays, folder, args.workers, args.fit)
             fig2.commands = [*commands[:1], *fig2.commands]
             figures += [fig2] if 2 in wanted else []
         if 3 in wanted:

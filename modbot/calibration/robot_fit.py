@@ -53,6 +53,8 @@ __all__ = ["PARAMETERS", "PlayErrors", "RobotFit", "World", "fit_world", "load_w
 #: Scales of the residual: a joint error of this many rad weighs as a root error of ROOT_SCALE_M.
 JOINT_SCALE_RAD = 0.02
 ROOT_SCALE_M = 0.01
+#: A play's cost (in those units) above which it counts less than quadratically (_robust).
+ROBUST_SCALE: float | None = 1.0
 
 
 @dataclass(frozen=True)
@@ -93,7 +95,7 @@ PARAMETERS: dict[str, Parameter] = {
     "mass": Parameter(0.5, 2.0, True),
     "delay": Parameter(0.0, 0.04, False, scale=0.005, start=0.0, grid=DELAY_GRID, discrete=True),
 }
-DEFAULT_KEYS = ("friction", "stall_torque", "no_load_speed")
+DEFAULT_KEYS = ("friction", "stall_torque", "no_load_speed", "mass", "delay")
 #: Step of the finite differences, in the fitted coordinates (log: 3 %), wide enough to see
 #: past the contacts' small discontinuities.
 DIFF_STEP = 0.1
@@ -287,12 +289,14 @@ class RobotProblem:
         for sims in self.simulate(worlds):
             parts = []
             for r, (joints, xy) in zip(self.replays, sims):
+                play = []
                 measured = np.concatenate([m for m in r.play.measured if m.size]) if r.joint_samples else np.empty(0)
                 if r.joint_samples:
-                    parts.append((joints - measured) / JOINT_SCALE_RAD / math.sqrt(r.joint_samples))
+                    play.append((joints - measured) / JOINT_SCALE_RAD / math.sqrt(r.joint_samples))
                 if xy is not None and r.play.track is not None:
                     seen = np.column_stack(r.play.track[1:])
-                    parts.append(((_align(seen, xy) - xy) / ROOT_SCALE_M / math.sqrt(len(xy))).ravel())
+                    play.append(((_align(seen, xy) - xy) / ROOT_SCALE_M / math.sqrt(len(xy))).ravel())
+                parts.append(_robust(np.concatenate(play)))
             rows.append(np.concatenate(parts))
         return np.vstack(rows)
 
@@ -310,6 +314,19 @@ class RobotProblem:
         base = self.fun(x)[: -len(x)]
         data = ((self.residuals([self.world(p) for p in xs]) - base[None, :]) / steps[:, None]).T
         return np.asarray(np.vstack([data, np.eye(len(x)) / PRIOR_SIGMA]), dtype=float)
+
+
+def _robust(r: np.ndarray) -> np.ndarray:
+    """One play's residuals scaled so that their sum of squares is ROBUST_SCALE * log(1 +
+    c / ROBUST_SCALE) for their plain sum of squares c (a Cauchy loss per play): a play no
+    world replays (a gait whose contacts diverge from the start) weighs little more than one
+    replayed badly, instead of deciding the fit alone; well-replayed plays weigh as before."""
+    if ROBUST_SCALE is None:
+        return r
+    c = float(np.sum(r**2))
+    if c <= 0.0:
+        return r
+    return np.asarray(r * math.sqrt(ROBUST_SCALE * math.log1p(c / ROBUST_SCALE) / c), dtype=float)
 
 
 def play_errors(problem: RobotProblem, world: World) -> list[PlayErrors]:

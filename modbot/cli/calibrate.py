@@ -11,7 +11,7 @@ from modbot.errors import ConfigError, ModbotError
 DEFAULT_SECONDS = 30.0
 DEFAULT_EVALUATIONS = 40
 #: The robot-level fit: default keys and budget (docs/calibration.md).
-DEFAULT_ROBOT_KEYS = ("friction", "stall_torque", "no_load_speed")
+DEFAULT_ROBOT_KEYS = ("friction", "stall_torque", "no_load_speed", "mass", "delay")
 DEFAULT_ROBOT_EVALUATIONS = 20
 
 
@@ -218,7 +218,7 @@ def _add_robot_arguments(p: argparse.ArgumentParser) -> None:
         metavar="KEYS",
         help="what to fit, comma-separated: friction (the floor's), stall_torque, no_load_speed, "
         "compliance_slope, mass (factors), frictionloss (N·m), delay (s, on the physics step) "
-        "(default: friction,stall_torque,no_load_speed)",
+        "(default: friction,stall_torque,no_load_speed,mass,delay)",
     )
 
 

@@ -61,13 +61,13 @@ class ControlPath:
         return self.speed_limit is None and self.torque_limit is None
 
     def describe(self) -> str:
-        """The path in a few words: '44.7 Hz, 17.9 ms late, speed 6 rad/s, torque x0.8'."""
+        """The path in a few words: '44.7 Hz, 17.9 ms late, speed 6 rad/s, torque x0.832'."""
         rate = f"{self.rate_hz:.1f} Hz" if self.rate_hz is not None else "per step"
         parts = [rate, f"{1e3 * self.delay_s:.1f} ms late"]
         if self.speed_limit is not None:
-            parts.append(f"speed {self.speed_limit:g} rad/s")
+            parts.append(f"speed {self.speed_limit:.3g} rad/s")
         if self.torque_limit is not None:
-            parts.append(f"torque x{self.torque_limit:g}")
+            parts.append(f"torque x{self.torque_limit:.3g}")
         return ", ".join(parts)
 
     def apply(self, model: mujoco.MjModel) -> None:

@@ -316,6 +316,27 @@ def test_robot_mode_options_are_checked_before_any_work(genome_plays: list[Path]
     assert not list(tmp_path.glob("w*"))
 
 
+def test_the_command_line_fits_what_the_library_fits_by_default() -> None:
+    from modbot.calibration.robot_fit import DEFAULT_KEYS
+    from modbot.cli.calibrate import DEFAULT_ROBOT_KEYS  # kept apart so that the CLI starts without scipy
+
+    assert DEFAULT_ROBOT_KEYS == DEFAULT_KEYS
+
+
+def test_one_play_no_world_replays_does_not_decide_the_fit() -> None:
+    """The per-play Cauchy loss: a well-replayed play weighs as its squares, a diverged one
+    (cost 100, say) as about 4.6 instead of 100."""
+    from modbot.calibration.robot_fit import ROBUST_SCALE, _robust
+
+    assert ROBUST_SCALE == 1.0
+    small = np.full(4, 0.05)
+    np.testing.assert_allclose(np.sum(_robust(small) ** 2), np.log1p(np.sum(small**2)))
+    assert np.sum(_robust(small) ** 2) == pytest.approx(np.sum(small**2), rel=0.01)
+    big = np.full(4, 5.0)
+    assert np.sum(_robust(big) ** 2) == pytest.approx(np.log1p(100.0))
+    np.testing.assert_array_equal(_robust(np.zeros(3)), np.zeros(3))
+
+
 def test_plays_left_out_are_the_last_or_the_validated_ones() -> None:
     a, b, c, v = (Path(n) for n in ("a.rrd", "b.rrd", "c.rrd", "v.rrd"))
     assert split_plays([a], [], None) == ([a], [])
