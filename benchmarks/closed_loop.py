@@ -22,11 +22,14 @@ Figures (issue 22, "How good it must be"), each printed with the commands that m
   1 tune           modbot.tuning.twin.tune_on_twin on the perturbed twin, 3 seeds per elite
   2 calibrate      `modbot calibrate --robot` on the plays of 5 elites, the other 5 predicted
                    on the bench's control path with the fitted world against their twin distance
-  3 next search    `modbot evolve --world FITTED`, its 5 best on the twin, against the shipped search's
-  4 risk           `modbot cells --risk`'s ranking against the twin; a search with the bench's control path
+  3 next search    `modbot evolve --world FITTED` on the bench's control path, seeds 1..3, the 5
+                   best of each on the twin, against the same searches with the shipped physics
+  4 risk           `modbot cells --risk`'s ranking against the twin; searches on the bench's
+                   control path against per-step searches, seeds 1..3, the 10 best of each
 
     python benchmarks/closed_loop.py [--evaluations 300] [--seed 1] [--run RUN] [--workers 2]
-        [--tune-elites 2] [--tune-seeds 3] [--trials 30] [--search-seeds 3] [--figures 1,2,3,4] [--keep DIR]
+        [--tune-elites 2] [--tune-seeds 3] [--trials 30] [--search-seeds 3] [--fit KEYS]
+        [--figures 1,2,3,4] [--keep DIR]
 """
 
 from __future__ import annotations

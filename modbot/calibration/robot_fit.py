@@ -14,7 +14,9 @@ fit does not put the bench's registers into the servo. The residual of a play is
 over every measured joint sample (N_q of them) and every camera frame that saw the marker
 (N_p): the cost is, per play, the mean square joint error in units of JOINT_SCALE_RAD plus the
 mean square root-position error in units of ROOT_SCALE_M, so a play's joints and its path
-weigh alike whatever their sample counts. The camera's floor frame is the board's, not the
+weigh alike whatever their sample counts; each play's cost c then counts as
+ROBUST_SCALE * log(1 + c / ROBUST_SCALE) (a Cauchy loss per play, `_robust`), so that one play
+no world replays does not decide the fit. The camera's floor frame is the board's, not the
 simulation's: the measured path is moved and turned onto the simulated one by the rigid motion
 that fits best (closed form), so its shape and length count, not where the board lay. Fitted
 with `scipy.optimize.least_squares` (trust region, bounded): factors on the floor's friction
