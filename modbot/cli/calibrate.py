@@ -84,7 +84,8 @@ def _robot(args: argparse.Namespace) -> int:
     other = [
         c.source or c.name
         for c in choices
-        if (c.settings.physics, c.settings.servo) != (first.settings.physics, first.settings.servo)
+        if (c.settings.resolved_physics(), c.settings.servo)
+        != (first.settings.resolved_physics(), first.settings.servo)
     ]
     if other:
         raise ModbotError(

@@ -344,3 +344,26 @@ def test_plays_left_out_are_the_last_or_the_validated_ones() -> None:
     assert split_plays([a, b, c], [], 2) == ([a], [b, c])
     assert split_plays([a, b], [], 0) == ([a, b], [])
     assert split_plays([a, b], [v], None) == ([a, b], [v])
+
+
+@pytest.mark.parametrize(
+    "facts",
+    [
+        '{"format": "modbot-play", "ramp_s": 1.0, "torque_limit": 1.5}',
+        '{"format": "modbot-play", "ramp_s": 1.0, "speed_limit_rad_s": "fast"}',
+        '{"format": "modbot-play", "ramp_s": 1.0, "speed_limit_rad_s": NaN}',
+        '{"format": "modbot-play", "ramp_s": 1.0, "speed_limit_rad_s": true}',
+        '["not", "a", "mapping"]',
+    ],
+)
+def test_a_play_whose_register_facts_are_not_numbers_in_range_is_one_line(facts: str) -> None:
+    from modbot.deploy.play_file import _facts
+    from modbot.errors import ModbotError
+
+    with pytest.raises(ModbotError, match=r"^rec\.rrd: its real/play document is not a modbot play's$"):
+        _facts(Path("rec.rrd"), {"real/play": facts}, "real")
+    assert _facts(Path("rec.rrd"), {"real/play": '{"format": "modbot-play", "ramp_s": 1.0}'}, "real") == (
+        1.0,
+        None,
+        None,
+    )
