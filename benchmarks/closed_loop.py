@@ -477,7 +477,7 @@ def predictions(
 def played_search(
     out: Path, seed: int, evaluation: dict[str, Any], n: int, world: Path, args: argparse.Namespace, *extra: str
 ) -> tuple[str, list[Play]]:
-    """A short search at `out` (unless it is there) and its n best elites played on the twin."""
+    """A short search at `out` and its n best elites played on the twin."""
     command = search(out, args.evaluations, seed, args.workers, evaluation, *extra)
     cells = best_cells(out, n)
     played = in_processes(play_job, [Job(out, c, world, out.parent) for c in cells], args.workers)
