@@ -14,6 +14,7 @@ register, a fraction of the maximum) scales the actuators' force range.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -117,17 +118,24 @@ def limit_torque(model: mujoco.MjModel, fraction: float | None) -> None:
 def slew(controls: np.ndarray, speed_limit: float | None, dt: float) -> np.ndarray:
     """`controls` (steps, joints) as a servo with this Moving Speed follows them: each step's
     setpoint moves toward the step's goal by at most speed_limit * dt, from the first goal
-    (None: the goals themselves). Where no goal moves faster, the goals come back unchanged."""
+    (None: the goals themselves). Where no goal moves faster, the goals come back unchanged.
+
+    Computed a held goal at a time (a bench's goals change once per control tick): within one,
+    the setpoint moves k steps' worth toward it, or reaches it."""
     if speed_limit is None or controls.shape[0] < 2:
         return controls
     step = speed_limit * dt
     if float(np.abs(np.diff(controls, axis=0)).max(initial=0.0)) <= step:
         return controls
-    out = np.empty_like(controls)
-    setpoint = controls[0].astype(float).copy()
-    for k, goal in enumerate(controls):
-        setpoint += np.clip(goal - setpoint, -step, step)
-        out[k] = setpoint
+    changes = np.flatnonzero(np.any(controls[1:] != controls[:-1], axis=1)) + 1
+    bounds = np.concatenate([[0], changes, [controls.shape[0]]])
+    out = np.empty(controls.shape, dtype=float)
+    setpoint = controls[0].astype(float)
+    for a, b in itertools.pairwise(bounds.tolist()):
+        gap = controls[a] - setpoint
+        moved = np.minimum(np.arange(1, b - a + 1)[:, None] * step, np.abs(gap))
+        out[a:b] = setpoint + np.sign(gap) * moved
+        setpoint = out[b - 1]
     return out
 
 
