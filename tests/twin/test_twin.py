@@ -340,7 +340,6 @@ def test_at_the_factory_registers_the_joint_is_the_searchs_servo_and_a_config_ch
     torque_limit) the actuators are the search's ServoParams exactly, with no speed cap or
     dead band; the shipped hardware config's speed and torque limits then act as a real
     servo's registers do (a slower, weaker servo than the search's: the bench's choice)."""
-    from modbot.hardware.dynamixel.bus import speed_units
     from modbot.hardware.dynamixel.config import load_hardware_config
 
     robot = robot_from_genome(walker().genome, model=model)
@@ -360,7 +359,7 @@ def test_at_the_factory_registers_the_joint_is_the_searchs_servo_and_a_config_ch
     assert config.speed_limit is not None and config.torque_limit is not None
     for s in bench.servos():
         spec = s.model
-        write(s, spec.speed_field, speed_units(spec, config.speed_limit))
+        write(s, spec.speed_field, spec.speed_register(config.speed_limit))
         write(s, spec.torque_field, max(1, round(config.torque_limit * spec.torque_max)))
     run(clock, bench.servos()[0], 0.05)
     assert np.allclose(tw.drives.speed_cap, config.speed_limit, rtol=0.02)

@@ -34,11 +34,6 @@ def _field_value(model: ServoModel, block: Sequence[int], start: int, name: str,
     return to_signed(value, size) if signed else value
 
 
-def speed_units(model: ServoModel, rad_s: float | None) -> int:
-    """The speed-register value for `rad_s` (None or inf: 0, which means "no limit")."""
-    return model.speed_register(rad_s)
-
-
 @dataclass(frozen=True, kw_only=True)
 class BusSettings:
     """How a Dynamixel bus talks and what it writes when torque comes on (one record, so the
@@ -199,7 +194,7 @@ class DynamixelBus(ServoBus):
             speed = self._speed_cap if capped else self.speed_limit
             self._cap_written |= capped
             if speed is not None:
-                self._write_checked(channel, model.speed_field, speed_units(model, speed))
+                self._write_checked(channel, model.speed_field, model.speed_register(speed))
             if self.torque_limit is not None:
                 self._write_checked(channel, model.torque_field, model.torque_register(self.torque_limit))
             if not inside:
@@ -217,7 +212,7 @@ class DynamixelBus(ServoBus):
         want = self.speed_limit if rad_s is None else rad_s
         for channel in self.channels:
             self.link.write(
-                channel.servo_id, channel.model, channel.model.speed_field, speed_units(channel.model, want)
+                channel.servo_id, channel.model, channel.model.speed_field, channel.model.speed_register(want)
             )
 
     def limit_torque(self, fraction: float) -> None:

@@ -26,7 +26,6 @@ from modbot.hardware.control_tables import (
     model_name,
     servo_id_problem,
 )
-from modbot.hardware.dynamixel.bus import speed_units
 from modbot.hardware.dynamixel.link import DynamixelLink
 from modbot.hardware.dynamixel.port import SUPPORTED_BAUDRATES, from_le, to_signed
 from modbot.hardware.errors import BusLostError, CommError, InvalidGoalError, ServoFaultError
@@ -238,7 +237,7 @@ def move(
     goal = int(conv.to_ticks(np.array([commanded]))[0])
     with StopSignals():
         try:
-            link.write(servo_id, model, model.speed_field, speed_units(model, speed))
+            link.write(servo_id, model, model.speed_field, model.speed_register(speed))
             present = link.read(servo_id, model, "present_position", signed=True)
             # no jump at torque-on, and never a goal outside the joint limits' ticks
             held = min(max(present, int(conv.tick_low[0])), int(conv.tick_high[0]))
