@@ -21,7 +21,7 @@ from modbot.validation import Section, Value, Wording, excerpt
 
 if TYPE_CHECKING:  # the simulation (MuJoCo) is imported only when a run needs its settings
     from modbot.simulation.evaluate import EvalSettings
-    from modbot.simulation.protection import ThermalProtection
+    from modbot.simulation.protection import BenchProtection
     from modbot.simulation.world import World
     from modbot.simulation.world_distribution import WorldDistribution
 
@@ -59,7 +59,7 @@ _EVALUATION_KEYS = (
     "statistic",
     "protection",
 )
-_PROTECTION_KEYS = ("stop_c", "start_c", "rise_c", "time_s")
+_PROTECTION_KEYS = ("stop_c", "start_c", "rise_c", "time_s", "min_voltage_v", "overload_s")
 #: Worlds a robot is evaluated in when a config gives `worlds` but no `robust` count.
 DEFAULT_ROBUST = 4
 #: Most worlds a config may ask each robot to be simulated in.
@@ -114,7 +114,7 @@ class EvaluationConfig:
     robust: int | None = None
     worlds_seed: int | None = None
     statistic: str | None = None
-    protection: ThermalProtection | None = None
+    protection: BenchProtection | None = None
 
     @property
     def robust_count(self) -> int:
@@ -257,11 +257,14 @@ class RunConfig:
         if ev.protection is not None:  # absent without it: older stores compare equal
             p = ev.protection
             d["evaluation"]["protection"] = {
-                "stop_c": p.stop_c,
-                "start_c": p.start_c,
-                "rise_c": p.model.rise_c,
-                "time_s": p.model.time_s,
+                "stop_c": p.thermal.stop_c,
+                "start_c": p.thermal.start_c,
+                "rise_c": p.thermal.model.rise_c,
+                "time_s": p.thermal.model.time_s,
             }
+            for key in ("min_voltage_v", "overload_s"):  # absent when not simulated: older stores compare equal
+                if getattr(p, key) is not None:
+                    d["evaluation"]["protection"][key] = getattr(p, key)
         d["limits"] = {"max_modules": self.limits.max_modules, "max_depth": self.limits.max_depth}
         return d
 
@@ -366,9 +369,11 @@ def _worlds(value: Value) -> WorldDistribution | None:
     )
 
 
-def _protection(value: Value, profile: ServoProfile | None) -> ThermalProtection | None:
+def _protection(value: Value, profile: ServoProfile | None) -> BenchProtection | None:
     """`protection:` false or null (none), true or a mapping over the servo model's defaults
-    (its thermal model, a stop 5 degC below its Temperature Limit, from 32 degC)."""
+    (its thermal model, a stop 5 degC below its Temperature Limit, from 32 degC; its minimum
+    voltage and overload alarm: a mapping without them is a run stored before they were
+    simulated, and simulates none)."""
     if value.is_null or value.raw is False:
         return None
     from modbot.simulation.protection import default_protection, protection_with
@@ -376,14 +381,25 @@ def _protection(value: Value, profile: ServoProfile | None) -> ThermalProtection
     base = default_protection(profile.actuator.model if profile is not None else "AX-18A")
     if value.raw is True:
         return base
-    m = value.mapping(allowed=_PROTECTION_KEYS, expected="false, true or a mapping of stop_c, start_c, rise_c, time_s")
-    stop = m.get("stop_c", base.stop_c).number(lo=0.0, hi=100.0)
-    start = m.get("start_c", base.start_c).number(lo=-20.0, hi=100.0)
+    m = value.mapping(
+        allowed=_PROTECTION_KEYS,
+        expected="false, true or a mapping of stop_c, start_c, rise_c, time_s, min_voltage_v, overload_s",
+    )
+    t = base.thermal
+    stop = m.get("stop_c", t.stop_c).number(lo=0.0, hi=100.0)
+    start = m.get("start_c", t.start_c).number(lo=-20.0, hi=100.0)
     if start >= stop:
         raise m.fail(f"start_c {start:g} must be below stop_c {stop:g}")
-    rise = m.get("rise_c", base.model.rise_c).number(lo=0.0, hi=1000.0)
-    time_s = m.get("time_s", base.model.time_s).number(lo=1.0, hi=36000.0)
-    return protection_with(stop_c=stop, start_c=start, rise_c=rise, time_s=time_s)
+    volts, overload = m.get("min_voltage_v"), m.get("overload_s")
+    return protection_with(
+        base,
+        stop_c=stop,
+        start_c=start,
+        rise_c=m.get("rise_c", t.model.rise_c).number(lo=0.0, hi=1000.0),
+        time_s=m.get("time_s", t.model.time_s).number(lo=1.0, hi=36000.0),
+        min_voltage_v=None if volts.is_null else volts.number(lo=0.0, hi=30.0),
+        overload_s=None if overload.is_null else overload.number(lo=0.0, hi=3600.0, lo_open=True),
+    )
 
 
 def _limits(value: Value) -> Limits:

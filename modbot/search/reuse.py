@@ -37,6 +37,8 @@ def canonical_settings(settings: EvalSettings) -> str:
     full = dataclasses.asdict(plain)
     if settings.world is not None:  # what it changes, not the file it was read from
         full["world"] = settings.world.content()
+    if settings.protection is not None:  # its numbers (a stored run's keys as they were before the voltage)
+        full["protection"] = settings.protection.canonical()
     if settings.worlds:  # every drawn world's content, and how their distances combine
         full["worlds"] = [w.content() for w in settings.worlds]
     else:

@@ -5,7 +5,8 @@ The controller is open loop, so the setpoints of the whole rollout are computed 
 vectorised call and `mujoco.rollout` runs every step in C. An unstable simulation gives
 an invalid result with a reason; nothing in here raises out of `evaluate`.
 
-With the bench's thermal protection (`EvalSettings.protection`, simulation/protection.py) a
+With the bench's protection (`EvalSettings.protection`, simulation/protection.py: heat, a
+sagging supply, the servos' overload alarm) a
 gait the bench would stop scores the distance it walked until the stop, and its result says
 why (a valid result's `reason`). With a world distribution's K sampled worlds
 (`EvalSettings.worlds`, simulation/robust.py) the robot is simulated in each and its fitness
@@ -17,7 +18,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -31,13 +31,10 @@ from modbot.simulation.control_path import ControlPath, Perturbation, control_se
 from modbot.simulation.dead_band import actuator_controls
 from modbot.simulation.phenotype import Phenotype, realise
 from modbot.simulation.physics import PhysicsSettings, default_physics
-from modbot.simulation.protection import add_load_sensors, stop_step
+from modbot.simulation.protection import BenchProtection, add_load_sensors, stop_step
 from modbot.simulation.robust import DEFAULT_STATISTIC, robust_outcome
 from modbot.simulation.servo import ServoParams
-from modbot.simulation.world import World
-
-if TYPE_CHECKING:
-    from modbot.hardware.thermal import ThermalProtection
+from modbot.simulation.world import Supply, World
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 #: What building and simulating a valid robot's model can raise: MuJoCo rejecting the model
@@ -61,7 +58,7 @@ class EvalSettings:
     shorten the durations. `control` is the control path (None: the paper's per-step
     setpoints) and `perturbation` a slightly changed world (the transfer-risk check);
     `world` a world file's floor, masses and servo (None: the shipped ones; a run with
-    `evaluation.world` sets it). `protection`: the bench's thermal protection (None: none, the
+    `evaluation.world` sets it). `protection`: the bench's protection (None: none, the
     paper's). `worlds`: K worlds drawn from a distribution (simulation/world_distribution.py;
     empty: the one world), the fitness their `statistic` (simulation/robust.py). `contacts`
     names modules (genome paths, "" for the root) whose duty factor the result carries (a
@@ -74,7 +71,7 @@ class EvalSettings:
     control: ControlPath | None = None
     perturbation: Perturbation | None = None
     world: World | None = None
-    protection: ThermalProtection | None = None
+    protection: BenchProtection | None = None
     worlds: tuple[World, ...] = ()
     statistic: str = DEFAULT_STATISTIC
     contacts: tuple[str, ...] = ()
@@ -234,11 +231,12 @@ def evaluate_in_world(phenotype: Phenotype, settings: EvalSettings) -> Evaluatio
     if reason:
         return EvaluationResult(None, m, j, phenotype.size, reason)
     n_contacts = sum(counts)
-    torques = sensordata[:, n_contacts:]
+    readings = sensordata[:, n_contacts:]
     stop, why = None, ""
-    if protection is not None and torques.size:
-        stall = _stall_torque(settings)
-        found = stop_step(protection, torques, stall, ph.timestep)
+    if protection is not None and readings.size:
+        limits = np.abs(robot.model.actuator_forcerange[: readings.shape[1] // 2]).max(axis=1)
+        supply = settings.world.supply if settings.world is not None else Supply()
+        found = stop_step(protection, readings, limits, _stall_torque(settings), dt=ph.timestep, supply=supply)
         if found is not None:
             stop, why = found
     fitness = fitness_from_trajectory(times, xyz, settings, stop)

@@ -1,69 +1,235 @@
-"""The bench's thermal protection in the evaluation: a gait the bench would stop scores the
-distance it walked until the stop, and says why.
+"""The bench's protection in the evaluation: a gait the bench would stop scores the distance it
+walked until the stop, and says why.
 
-The bench stops a play once a servo's temperature, estimated from its load by the one thermal
-model of modbot (hardware/thermal.py), reaches its hardware config's `max_temperature_c`
-(hardware/playback/limits.py). The evaluation runs the same estimate on every joint's
-simulated actuator torque (a `jointactuatorfrc` sensor a joint, recorded by the same
-`mujoco.rollout`, as a fraction of the servo's stall torque: what Present Load reads), from
-`start_c`, the temperature a servo starts a bench play at, and at the same stop temperature.
+A bench play stops for three things, and the evaluation simulates each the way the bench twin
+does, on every joint's simulated actuator torque and speed (a `jointactuatorfrc` and a
+`jointvel` sensor a joint, recorded by the same `mujoco.rollout`; the torque as a fraction of
+the servo's stall torque is what Present Load reads):
+
+- **heat**: a servo's temperature, estimated from its load by the one thermal model of modbot
+  (hardware/thermal.py), reaches its hardware config's `max_temperature_c`
+  (hardware/playback/limits.py), from `start_c`, the temperature a servo starts a bench play at;
+- **a sagging supply**: the servos share one supply of the world's open-circuit voltage and
+  series resistance, each drawing its idle current plus its stall current times its load (the
+  twin's model, twin/physics.py); the bench stops once a servo reads less than its
+  datasheet's minimum voltage (`min_voltage_v`, SafetyLimits' default). A gait that pushes many
+  servos at once is stopped on a weak supply, so a search whose worlds include one learns it;
+- **the servo's overload alarm**: a motor pushing at its output limit without moving for
+  `overload_s` raises its Overload Error and its shutdown drops the torque (the emulated
+  servo's rule, hardware/emulator/motion.py: the same threshold, the same speed of "not
+  moving", the same time).
+
+The supply and the overload are watched from SETTLE_S on: the evaluation starts from the
+assembled pose and its servos jump to the gait's first setpoints at full torque while the robot
+drops onto the floor, a moment no bench play has (the bench ramps to the start pose before it
+plays, hardware/playback/ramps.py). The heat counts from the first step (a moment adds nothing).
+
+Runs stored before the voltage and the overload were simulated keep only the heat
+(`min_voltage_v` / `overload_s` None), so their results and keys stay what they were.
 """
 
 from __future__ import annotations
+
+import math
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from modbot.hardware.control_tables import get_model
+from modbot.hardware.emulator.dynamics import OVERLOAD_AT_LIMIT, OVERLOAD_STILL_TICKS_S, dynamics_for
 from modbot.hardware.thermal import BENCH_START_C, ThermalModel, ThermalProtection, thermal_model_for
 from modbot.simulation.dead_band import PAIR_PREFIX
+from modbot.simulation.world import Supply
 
-__all__ = ["ThermalProtection", "add_load_sensors", "default_protection", "protection_with", "stop_step"]
+#: How long the evaluation's start (see the module docstring) is not watched for a sag or an overload (s).
+SETTLE_S = 0.25
+
+__all__ = [
+    "BenchProtection",
+    "ThermalProtection",
+    "add_load_sensors",
+    "default_protection",
+    "protection_with",
+    "stop_step",
+]
 
 #: How far below the servo's own Temperature Limit the bench stops it (hardware/playback/limits.py).
 STOP_BELOW_LIMIT_C = 5.0
 
 
-def default_protection(servo_model: str) -> ThermalProtection:
+@dataclass(frozen=True, kw_only=True)
+class BenchProtection:
+    """What stops a bench play, as numbers (the module docstring): the heat, the supply's
+    minimum voltage (None: not simulated), the overload alarm's time at the limit without
+    moving (None: not simulated) and the speed below which a joint is not moving (rad/s: one
+    position tick a second of the servo model)."""
+
+    thermal: ThermalProtection
+    min_voltage_v: float | None = None
+    overload_s: float | None = None
+    still_rad_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("min_voltage_v", "overload_s"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"protection {name} must be a finite number >= 0, got {value!r}")
+
+    @property
+    def stop_c(self) -> float:
+        return self.thermal.stop_c
+
+    def canonical(self) -> dict[str, object]:
+        """The numbers a result depends on (a reuse key's part): the thermal protection's as
+        they always were, the voltage and the overload only when simulated."""
+        t = self.thermal
+        out: dict[str, object] = {
+            "model": {"rise_c": t.model.rise_c, "time_s": t.model.time_s},
+            "start_c": t.start_c,
+            "stop_c": t.stop_c,
+        }
+        if self.min_voltage_v is not None:
+            out["min_voltage_v"] = self.min_voltage_v
+        if self.overload_s is not None:
+            out.update(overload_s=self.overload_s, still_rad_s=self.still_rad_s)
+        return out
+
+
+def default_protection(servo_model: str) -> BenchProtection:
     """The shipped bench's protection for servos of this model: its thermal model, a stop 5 °C
-    below its Temperature Limit (the hardware config's default), from BENCH_START_C."""
+    below its Temperature Limit (the hardware config's default) from BENCH_START_C, its
+    datasheet's minimum voltage and the emulated servo's overload alarm."""
+
     try:
-        limit = float(get_model(servo_model).temperature_limit_c)
+        model = get_model(servo_model)
     except KeyError:
-        limit = float(get_model("AX-18A").temperature_limit_c)
-    return ThermalProtection(
-        model=thermal_model_for(servo_model), stop_c=limit - STOP_BELOW_LIMIT_C, start_c=BENCH_START_C
+        model = get_model("AX-18A")
+    thermal = ThermalProtection(
+        model=thermal_model_for(model.name),
+        stop_c=float(model.temperature_limit_c) - STOP_BELOW_LIMIT_C,
+        start_c=BENCH_START_C,
+    )
+    return BenchProtection(
+        thermal=thermal,
+        min_voltage_v=float(model.supply_v[0]),
+        overload_s=float(dynamics_for(model).overload_s),
+        still_rad_s=OVERLOAD_STILL_TICKS_S * float(model.rad_per_tick),
     )
 
 
-def protection_with(*, stop_c: float, start_c: float, rise_c: float, time_s: float) -> ThermalProtection:
-    """A protection from its four numbers (a run config's `evaluation.protection`)."""
-    return ThermalProtection(model=ThermalModel(rise_c=rise_c, time_s=time_s), stop_c=stop_c, start_c=start_c)
+def protection_with(
+    base: BenchProtection,
+    *,
+    stop_c: float,
+    start_c: float,
+    rise_c: float,
+    time_s: float,
+    min_voltage_v: float | None,
+    overload_s: float | None,
+) -> BenchProtection:
+    """A protection from its numbers (a run config's `evaluation.protection`) over `base`'s
+    speed of not moving."""
+    thermal = ThermalProtection(model=ThermalModel(rise_c=rise_c, time_s=time_s), stop_c=stop_c, start_c=start_c)
+    return BenchProtection(
+        thermal=thermal, min_voltage_v=min_voltage_v, overload_s=overload_s, still_rad_s=base.still_rad_s
+    )
 
 
 def add_load_sensors(spec: mujoco.MjSpec) -> None:
     """One sensor of the actuators' torque on each servo joint (both halves of a dead band pair
-    together), in actuator order: what the protection reads."""
-    for actuator in list(spec.actuators):
-        if actuator.name.startswith(PAIR_PREFIX):
-            continue
-        sensor = spec.add_sensor()
-        sensor.name = f"load_{actuator.name}"
-        sensor.type = mujoco.mjtSensor.mjSENS_JOINTACTFRC
-        sensor.objtype = mujoco.mjtObj.mjOBJ_JOINT
-        sensor.objname = actuator.target
+    together), in actuator order, then one of each joint's speed: what the protection reads."""
+    joints = [a.target for a in spec.actuators if not a.name.startswith(PAIR_PREFIX)]
+    for kind, prefix in ((mujoco.mjtSensor.mjSENS_JOINTACTFRC, "load"), (mujoco.mjtSensor.mjSENS_JOINTVEL, "speed")):
+        for joint in joints:
+            sensor = spec.add_sensor()
+            sensor.name = f"{prefix}_{joint}"
+            sensor.type = kind
+            sensor.objtype = mujoco.mjtObj.mjOBJ_JOINT
+            sensor.objname = joint
 
 
 def stop_step(
-    protection: ThermalProtection, torques: np.ndarray, stall_torque: float, dt: float
+    protection: BenchProtection,
+    readings: np.ndarray,
+    limits: np.ndarray,
+    stall_torque: float,
+    *,
+    dt: float,
+    supply: Supply,
 ) -> tuple[int, str] | None:
-    """(the step after which the bench would stop, why) for joint torques (steps, joints), or None."""
-    found = protection.first_stop(np.clip(np.abs(torques) / stall_torque, 0.0, 1.0), dt)
-    if found is None:
+    """(the step after which the bench would stop, why) for the protection's sensor columns
+    (steps, 2 x joints: torques, then speeds), each joint's force limit (N·m) and the
+    world's supply; None: the play runs to its end."""
+    n = readings.shape[1] // 2
+    torques, speeds = readings[:, :n], readings[:, n:]
+    loads = np.clip(np.abs(torques) / stall_torque, 0.0, 1.0)
+    found: list[tuple[int, str]] = []
+    hot = protection.thermal.first_stop(loads, dt)
+    if hot is not None:
+        step, joint, temp = hot
+        words = f"joint {joint + 1} at {temp:.1f} °C (stop at {protection.stop_c:g} °C)"
+        found.append((step, f"the bench's thermal protection stops it at t = {(step + 1) * dt:.1f} s: {words}"))
+    settle = min(readings.shape[0], int(round(SETTLE_S / dt)))
+    if protection.min_voltage_v is not None:
+        found += [(settle + k, why) for k, why in _sag(protection.min_voltage_v, loads[settle:], supply, (settle, dt))]
+    if protection.overload_s is not None:
+        found += [
+            (settle + k, why)
+            for k, why in _overload(protection, torques[settle:], speeds[settle:], limits, (settle, dt))
+        ]
+    if not found:
         return None
-    step, joint, temp = found
-    why = (
-        f"the bench's thermal protection stops it at t = {(step + 1) * dt:.1f} s: joint {joint + 1} "
-        f"at {temp:.1f} °C (stop at {protection.stop_c:g} °C); fitness: the distance until then"
+    step, why = min(found, key=lambda f: f[0])
+    return step, f"{why}; fitness: the distance until then"
+
+
+def _sag(minimum: float, loads: np.ndarray, supply: Supply, clock: tuple[int, float]) -> list[tuple[int, str]]:
+    """The first step at which the shared supply sags below `minimum` (the twin's law)."""
+    total = loads.sum(axis=1)
+    current, volts = supply.current(loads.shape[1], total), supply.bus_voltage(loads.shape[1], total)
+    low = np.flatnonzero(volts < minimum)
+    if low.size == 0:
+        return []
+    step, (first, dt) = int(low[0]), clock
+    return [
+        (
+            step,
+            f"the bench's low-voltage stop at t = {(first + step + 1) * dt:.1f} s: the supply sagged to "
+            f"{volts[step]:.1f} V (minimum {minimum:g} V) with the servos drawing {current[step]:.1f} A "
+            f"through {supply.resistance:g} Ω",
+        )
+    ]
+
+
+def _overload(
+    protection: BenchProtection,
+    torques: np.ndarray,
+    speeds: np.ndarray,
+    limits: np.ndarray,
+    clock: tuple[int, float],
+) -> list[tuple[int, str]]:
+    """The first step at which a joint has pushed at its limit without moving for overload_s."""
+    assert protection.overload_s is not None
+    first, dt = clock
+    need = max(1, int(math.ceil(protection.overload_s / dt - 1e-9)))
+    driving = limits[None, :] > 0.0
+    stalled = (
+        driving & (np.abs(torques) >= OVERLOAD_AT_LIMIT * limits[None, :]) & (np.abs(speeds) < protection.still_rad_s)
     )
-    return step, why
+    if stalled.shape[0] < need or not stalled.any():
+        return []
+    steps = np.arange(stalled.shape[0])[:, None]
+    last_free = np.maximum.accumulate(np.where(stalled, -1, steps), axis=0)  # each joint's last step not stalled
+    long = (steps - last_free) >= need
+    if not long.any():
+        return []
+    step = int(np.argmax(long.any(axis=1)))
+    joint = int(np.argmax(long[step]))
+    return [
+        (
+            step,
+            f"joint {joint + 1}'s overload alarm stops it at t = {(first + step + 1) * dt:.1f} s: it pushed at "
+            f"its torque limit without moving for {protection.overload_s:g} s",
+        )
+    ]

@@ -57,6 +57,15 @@ class Supply:
     stall_current: float = 2.2
     idle_current: float = 0.05
 
+    def current(self, servos: int, total_load: np.ndarray | float) -> np.ndarray:
+        """The current (A) `servos` servos draw at these sums of their |load| (fractions)."""
+        return servos * self.idle_current + self.stall_current * np.asarray(total_load, dtype=float)
+
+    def bus_voltage(self, servos: int, total_load: np.ndarray | float) -> np.ndarray:
+        """What the servos read at these sums of their |load|: the supply less its sag (the
+        twin's bus and the evaluation's low-voltage stop, one law)."""
+        return np.maximum(0.0, self.voltage - self.resistance * self.current(servos, total_load))
+
 
 @dataclass(frozen=True)
 class World:

@@ -226,9 +226,7 @@ class Twin:
         load = np.clip(self.force / self._stall, -1.0, 1.0)
         dr = self.drives
         self.temperature = heat_step(self.temperature, dr.ambient_c, dr.heating_c, dr.thermal_time_s, load, dt)
-        s = self.world.supply
-        current = self.n * s.idle_current + s.stall_current * float(np.abs(load).sum())
-        self.bus_voltage = max(0.0, s.voltage - s.resistance * current)
+        self.bus_voltage = float(self.world.supply.bus_voltage(self.n, float(np.abs(load).sum())))
 
     def _sample_truth(self) -> None:
         if self.truth_start is None:

@@ -16,3 +16,6 @@ servo:
     delay: {range: [0.01, 0.035]}          # s of dead time from a goal to its effect (bus, firmware)
   backlash: {range: [0.0, 0.03]}           # rad of gear play
   deadband: {range: [0.0, 0.008]}          # rad of position error the servo ignores (compliance margin)
+supply:
+  voltage: {range: [11.2, 12.2]}           # V open-circuit: a bench supply or a charged 3S battery
+  resistance: {range: [0.12, 0.4]}         # ohm of the supply, its cables and connectors: the sag under load

@@ -22,6 +22,7 @@ from modbot.hardware.thermal import ThermalModel, ThermalProtection
 from modbot.search.evaluators import LocalPoolEvaluator, SerialEvaluator
 from modbot.search.reuse import canonical_settings
 from modbot.simulation.evaluate import EvalSettings, evaluate, root_trajectory
+from modbot.simulation.protection import BenchProtection
 from modbot.simulation.robust import combine
 from modbot.simulation.world import WorldError
 from modbot.simulation.world_distribution import load_world_distribution, parse_world_distribution
@@ -136,7 +137,7 @@ def test_every_robot_is_scored_over_the_same_k_worlds_whatever_the_workers() -> 
 def test_a_gait_the_protection_stops_scores_its_distance_at_the_stop() -> None:
     """A 24 times faster thermal law and a stop 1.3 °C above the start (a test covers minutes in a
     second): the fitness is the root's distance from the warm-up's end to the step it tripped at."""
-    hot = ThermalProtection(model=ThermalModel(rise_c=225.0, time_s=20.0), stop_c=33.3, start_c=32.0)
+    hot = BenchProtection(thermal=ThermalProtection(model=ThermalModel(rise_c=225.0, time_s=20.0), stop_c=33.3))
     settings = dataclasses.replace(EvalSettings(warmup=0.5, duration=3.0), protection=hot)
     result = evaluate(walker(), settings)
     assert result.fitness is not None and result.noted
@@ -154,7 +155,7 @@ def test_a_gait_the_protection_stops_scores_its_distance_at_the_stop() -> None:
     assert result.fitness == pytest.approx(float(np.linalg.norm(xyz[stop, :2] - xyz[start, :2])), abs=2e-3)
     free = evaluate(walker(), dataclasses.replace(settings, protection=None))
     assert free.reason == "" and free.fitness != result.fitness
-    cool = dataclasses.replace(hot, stop_c=80.0)  # a stop it does not reach: the whole window
+    cool = dataclasses.replace(hot, thermal=dataclasses.replace(hot.thermal, stop_c=80.0))  # a stop it does not reach: the whole window
     assert evaluate(walker(), dataclasses.replace(settings, protection=cool)) == free
 
 

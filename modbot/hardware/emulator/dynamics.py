@@ -31,6 +31,13 @@ X_SLOPE_TICKS_AT_DEFAULT_GAIN = 40.0
 X_DEFAULT_P_GAIN = 640
 
 
+#: The overload alarm's rule (motion.py, and the evaluation's protection: simulation/protection.py):
+#: a load within this fraction of the output limit is at the limit, and a horn slower than this
+#: many position ticks a second is not moving.
+OVERLOAD_AT_LIMIT = 0.999
+OVERLOAD_STILL_TICKS_S = 1.0
+
+
 @dataclass(frozen=True)
 class ServoDynamics:
     """Motion, load, thermal and supply parameters of one emulated servo.

@@ -21,6 +21,8 @@ from collections import deque
 
 from modbot.hardware.control_tables import ServoModel
 from modbot.hardware.emulator.dynamics import (
+    OVERLOAD_AT_LIMIT,
+    OVERLOAD_STILL_TICKS_S,
     X_DEFAULT_P_GAIN,
     X_SLOPE_TICKS_AT_DEFAULT_GAIN,
     ServoDynamics,
@@ -236,7 +238,7 @@ class ServoMotion:
     def _track_stall(self, h: float, tl: float) -> None:
         """A motor at its output limit that does not move is stalled; a stall that lasts
         overload_s is an Overload Error ("persistent load that exceeds maximum output")."""
-        stalled = tl > 0 and abs(self._load) >= tl * 0.999 and abs(self._vel) < 1.0
+        stalled = tl > 0 and abs(self._load) >= tl * OVERLOAD_AT_LIMIT and abs(self._vel) < OVERLOAD_STILL_TICKS_S
         self._stall_s = self._stall_s + h if stalled else 0.0
         if self._stall_s >= self.dynamics.overload_s:
             self._overloaded = True

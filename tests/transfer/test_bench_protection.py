@@ -1,0 +1,146 @@
+"""The bench's protection in the evaluation (issue 31, item 3): a sagging supply and the servos'
+overload alarm beside the heat, each by the rule the twin and the emulated servo follow, and
+what a run's config says about them."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from helpers import VirtualClock
+from modbot.config.schema import resolve_config
+from modbot.genome.tree import Genome, rect, servo
+from modbot.hardware.emulator.dynamics import OVERLOAD_AT_LIMIT
+from modbot.robot.file import robot_from_genome
+from modbot.search.reuse import canonical_settings
+from modbot.simulation.evaluate import EvalSettings, evaluate
+from modbot.simulation.protection import SETTLE_S, default_protection, stop_step
+from modbot.simulation.world import Supply, World, parse_world
+from modbot.twin.build import build_twin
+
+DT = 0.005
+PROTECTION = default_protection("AX-18A")  # 9 V minimum, 1 s overload alarm
+LIMITS = np.array([1.8, 1.8, 1.8])
+
+
+def readings(loads: np.ndarray, speeds: np.ndarray | float = 0.5) -> np.ndarray:
+    """Sensor columns (torques, then speeds) for loads as fractions of the 1.8 N·m limit."""
+    speed = np.broadcast_to(np.asarray(speeds, dtype=float), loads.shape)
+    return np.hstack([loads * LIMITS, speed])
+
+
+def stop(loads: np.ndarray, speeds: np.ndarray | float = 0.5, supply: Supply = Supply()) -> tuple[int, str] | None:
+    return stop_step(PROTECTION, readings(loads, speeds), LIMITS, 1.8, dt=DT, supply=supply)
+
+
+def test_the_supply_stops_at_the_first_step_below_its_minimum_after_the_start() -> None:
+    weak = Supply(voltage=11.0, resistance=0.5)  # 9 V at 4 A: the idle 0.15 A plus 2.2 A x 1.8 of load
+    loads = np.full((2000, 3), 0.3)
+    assert stop(loads, supply=weak) is None  # 0.9 of load: 10.0 V
+    loads[1200:, :] = 0.6  # 1.8 of load: 8.9 V from step 1200 on
+    step, why = stop(loads, supply=weak) or (None, "")
+    assert step == 1200
+    assert "low-voltage stop at t = 6.0 s: the supply sagged to 8.9 V (minimum 9 V)" in why
+    assert "4.1 A through 0.5 Ω" in why and why.endswith("fitness: the distance until then")
+    assert stop(loads, supply=Supply()) is None  # the shipped supply: 11.6 V
+    early = np.full((2000, 3), 0.3)
+    early[: int(SETTLE_S / DT)] = 1.0  # the evaluation's start (servos jumping to the first goals)
+    assert stop(early, supply=weak) is None
+
+
+def test_the_overload_alarm_trips_after_a_second_at_the_limit_without_moving() -> None:
+    loads = np.full((2000, 3), 0.4)
+    speeds = np.full((2000, 3), 0.5)
+    loads[600:, 1], speeds[600:, 1] = 1.0, 0.0  # joint 2 stalls from step 600
+    step, why = stop(loads, speeds) or (None, "")
+    assert step == 600 + 200 - 1  # 200 steps of 5 ms at the limit
+    assert "joint 2's overload alarm stops it at t = 4.0 s: it pushed at its torque limit without moving for 1 s" in why
+
+
+@pytest.mark.parametrize(
+    ("what", "at", "speed"),
+    [
+        ("a stance that pushes for 0.6 s and lets go", "stance", 0.0),
+        ("a joint at its limit that still moves", "always", 0.01),
+        ("a joint just under its limit", "under", 0.0),
+    ],
+)
+def test_what_is_no_stall_never_trips_the_alarm(what: str, at: str, speed: float) -> None:
+    loads = np.full((4000, 3), 0.2)
+    steps = np.arange(4000)
+    if at == "stance":
+        loads[(steps % 200) < 120, 0] = 1.0  # 0.6 s of every second
+    elif at == "always":
+        loads[:, 0] = 1.0
+    else:
+        loads[:, 0] = OVERLOAD_AT_LIMIT - 1e-4
+    assert stop(loads, np.full((4000, 3), speed)) is None, what
+
+
+def test_a_limp_joint_pushes_nothing_and_the_earliest_cause_is_the_stop() -> None:
+    torques = np.zeros((2000, 3))
+    limits = np.array([0.0, 1.8, 1.8])  # joint 1 has no torque (limp): no stall
+    found = stop_step(PROTECTION, np.hstack([torques, torques]), limits, 1.8, dt=DT, supply=Supply())
+    assert found is None
+    loads = np.full((2000, 3), 0.6)
+    speeds = np.full((2000, 3), 0.5)
+    loads[400:, 2], speeds[400:, 2] = 1.0, 0.0  # stalls at step 400 (alarm at 599)
+    sagging = Supply(voltage=11.0, resistance=0.5)
+    both = stop(loads, speeds, supply=sagging)
+    assert both is not None and both[0] == int(SETTLE_S / DT) and "low-voltage" in both[1]
+    assert (stop(loads, speeds) or (0, ""))[1].startswith("joint 3's overload alarm")
+
+
+def walker() -> Genome:
+    legs = {"+x": servo((0.8, 2.0, 0.0, 0.1), 1, **{"+x": rect()}), "-x": servo((0.8, 2.0, 1.5, 0.0), 1)}
+    return Genome(rect(0, **legs))
+
+
+def test_a_gait_on_a_weak_supply_scores_its_distance_until_the_sag() -> None:
+    settings = EvalSettings(warmup=0.5, duration=3.0, protection=PROTECTION)
+    free = evaluate(walker(), settings)
+    assert free.reason == "" and free.fitness is not None and free.fitness > 0.01
+    weak = parse_world({"supply": {"voltage": 9.3, "resistance": 0.5}}, "w")
+    sagged = evaluate(walker(), dataclasses.replace(settings, world=weak))
+    assert sagged.noted and "the bench's low-voltage stop at t = 0.3 s" in sagged.reason
+    assert sagged.fitness == 0.0  # stopped in the warm-up: nothing walked in the window
+    assert evaluate(walker(), dataclasses.replace(settings, world=weak, protection=None)) == free
+    older = dataclasses.replace(PROTECTION, min_voltage_v=None, overload_s=None)  # a run stored before them
+    assert evaluate(walker(), dataclasses.replace(settings, world=weak, protection=older)) == free
+
+
+def test_the_twin_reads_the_supply_the_evaluation_stops_on() -> None:
+    """The twin's bus voltage is the supply's law at the twin's own loads."""
+    world = World(supply=Supply(voltage=10.0, resistance=0.4))
+    clock = VirtualClock(tick=0.0)
+    bench = build_twin(robot_from_genome(walker()), world, clock)
+    servos, tw = bench.servos(), bench.twin
+    for s in servos:
+        address, size = s.model.field("torque_enable")
+        s.write(address, (1).to_bytes(size, "little"))
+    readings_v = []
+    for _ in range(40):
+        clock.advance(0.02)
+        servos[0].update()
+        load = np.abs(np.clip(tw.force / tw._stall, -1.0, 1.0)).sum()
+        readings_v.append((tw.bus_voltage, float(world.supply.bus_voltage(tw.n, load))))
+    assert all(abs(a - b) < 1e-12 for a, b in readings_v)
+    assert min(a for a, _ in readings_v) < 10.0 - 0.4 * 2 * 0.05  # it sagged under load, not only at idle
+
+
+def test_a_new_runs_config_has_the_whole_protection_and_an_older_one_keeps_its_own() -> None:
+    config = resolve_config("map-elites", {}, new_run=True)
+    p = config.evaluation.protection
+    assert p is not None and (p.min_voltage_v, p.overload_s) == (9.0, 1.0)
+    stored = config.to_dict()["evaluation"]["protection"]
+    assert stored["min_voltage_v"] == 9.0 and stored["overload_s"] == 1.0
+    older = {"evaluation": {"protection": {k: stored[k] for k in ("stop_c", "start_c", "rise_c", "time_s")}}}
+    old = resolve_config("map-elites", older).evaluation.protection
+    assert old is not None and old.min_voltage_v is None and old.overload_s is None
+    assert "min_voltage_v" not in resolve_config("map-elites", older).to_dict()["evaluation"]["protection"]
+    keys = {canonical_settings(EvalSettings(protection=q)) for q in (p, old)}
+    assert len(keys) == 2  # results simulated with the voltage and the alarm are not reused without
+    thermal_only = canonical_settings(EvalSettings(protection=old))
+    assert '"protection":{"model":{"rise_c":225.0,"time_s":480.0},"start_c":32.0,"stop_c":70.0}' in thermal_only
