@@ -29,8 +29,8 @@ KEY_NOTES: dict[str, str] = {
     "control path: setpoints held at control_rate_hz (null: every physics step, the paper's) and applied "
     "control_delay_s late (a bench plays at e.g. 50 Hz with 20 ms of dead time), with the servos' "
     "control_speed_limit (rad/s) and control_torque_limit (fraction) registers (null: not written); "
-    "protection: the bench's thermal protection (false: none; docs/simulation.md); worlds: a world "
-    "distribution, every robot simulated in robust of its worlds (docs/transfer.md)",
+    "protection: the bench's protection: heat, supply sag, overload alarm (false: none; docs/simulation.md); "
+    "worlds: a world distribution, every robot simulated in robust of its worlds (docs/transfer.md)",
     "limits": "body limits: most modules (eta) and deepest module (delta; the root is depth 0)",
 }
 

@@ -83,7 +83,9 @@ class TwinServo(EmulatedServo):
             self._vel = self.sign * v / self.model.rad_per_tick
             self._load = self.sign * load
             self._temp = float(self.twin.temperature[self.joint])
-            self._track_stall(dt, self._torque_available() if self._driving() else 0.0)
+            # at its output limit: the registers' share of what this (maybe damaged) motor can give
+            strength = float(self.twin.built.strength[self.joint])
+            self._track_stall(dt, self._torque_available() * strength if self._driving() else 0.0)
             self._follow_trajectory()
             self._publish()
 

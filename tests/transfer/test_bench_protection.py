@@ -31,7 +31,10 @@ def readings(loads: np.ndarray, speeds: np.ndarray | float = 0.5) -> np.ndarray:
     return np.hstack([loads * LIMITS, speed])
 
 
-def stop(loads: np.ndarray, speeds: np.ndarray | float = 0.5, supply: Supply = Supply()) -> tuple[int, str] | None:
+SHIPPED = Supply()
+
+
+def stop(loads: np.ndarray, speeds: np.ndarray | float = 0.5, supply: Supply = SHIPPED) -> tuple[int, str] | None:
     return stop_step(PROTECTION, readings(loads, speeds), LIMITS, 1.8, dt=DT, supply=supply)
 
 

@@ -155,7 +155,7 @@ def test_a_gait_the_protection_stops_scores_its_distance_at_the_stop() -> None:
     assert result.fitness == pytest.approx(float(np.linalg.norm(xyz[stop, :2] - xyz[start, :2])), abs=2e-3)
     free = evaluate(walker(), dataclasses.replace(settings, protection=None))
     assert free.reason == "" and free.fitness != result.fitness
-    cool = dataclasses.replace(hot, thermal=dataclasses.replace(hot.thermal, stop_c=80.0))  # a stop it does not reach: the whole window
+    cool = dataclasses.replace(hot, thermal=dataclasses.replace(hot.thermal, stop_c=80.0))  # never reached
     assert evaluate(walker(), dataclasses.replace(settings, protection=cool)) == free
 
 

@@ -187,3 +187,22 @@ def test_a_joint_or_module_the_robot_lacks_is_named(damage: dict[str, Any], name
             make()
         assert isinstance(info.value, ConfigError) and info.value.exit_code == 2
         assert "\n" not in str(info.value) and name in str(info.value) and "w.yaml" in str(info.value)
+
+
+def test_a_weak_servo_that_cannot_move_its_limb_raises_its_overload_alarm() -> None:
+    """At its output limit means at what this damaged motor can give (the evaluation's rule too):
+    a servo at 5 % of its torque pushing its limb into the floor without moving trips after 1 s."""
+    outcome = {}
+    for factor in (0.05, 1.0):
+        world = parse_world({"damage": [{"kind": "weak", "joint": "+x", "factor": factor}]}, "w")
+        clock = VirtualClock(tick=0.0)
+        servos = build_twin(walker(), world, clock).servos()
+        for s in servos:
+            write(s, "torque_enable", 1)
+        write(servos[0], "goal_position", 312)
+        run(clock, servos[0], 0.6)
+        before = servos[0]._overloaded
+        run(clock, servos[0], 1.0)
+        outcome[factor] = (before, servos[0]._overloaded, servos[0]._pos)
+    assert outcome[0.05][:2] == (False, True) and abs(outcome[0.05][2] - 512) < 2  # it never moved
+    assert outcome[1.0][:2] == (False, False) and outcome[1.0][2] < 400  # the intact one got there
