@@ -162,6 +162,12 @@ class Played:
         return f"{self.cell[0]},{self.cell[1]}"
 
 
+def walked_in_window(distance: float, stopped: str | None) -> float:
+    """The truth's distance over the window; a play the bench stopped before the window began
+    walked 0 m in it (its truth has no window: NaN)."""
+    return 0.0 if stopped is not None and math.isnan(distance) else distance
+
+
 def play_job(job: PlayJob) -> Played:
     """Play the cell's elite on the twin of test world `job.world_index` (closed_loop's bench)."""
     choice = robot_from_cell(job.cell, job.run)
@@ -195,7 +201,7 @@ def play_job(job: PlayJob) -> Played:
         job.cell,
         job.world_index,
         fitness,
-        truth.distance(),
+        walked_in_window(truth.distance(), stopped),
         stopped,
         hottest[0],
         recording,
