@@ -10,9 +10,11 @@ REPEATS interleaved repetitions):
   evaluate `modbot.simulation.evaluate.evaluate(genome)`: realise + build_model (MjSpec
            compile) + vectorised setpoints + `mujoco.rollout` + fitness / stability checks;
   naive    a per-step Python control loop: data.ctrl = WaveController.setpoints(t), mj_step;
+  protected `evaluate` with the bench's protection, as new runs evaluate (two sensors a
+           joint recorded by the rollout, the heat, supply and overload checks);
 
-and the ratios evaluate / raw (target <= 1.05) and naive / evaluate (speed-up). A
-breakdown of `evaluate` into its parts shows where any overhead goes.
+and the ratios evaluate / raw (target <= 1.05), naive / evaluate (speed-up) and
+protected / evaluate. A breakdown of `evaluate` into its parts shows where any overhead goes.
 
     python benchmarks/evaluation.py [--repeats 7]
 """
@@ -34,6 +36,7 @@ from modbot.genome.tree import Genome, rect, servo
 from modbot.simulation.builder import build_model
 from modbot.simulation.evaluate import EvalSettings, evaluate, fitness_from_trajectory
 from modbot.simulation.phenotype import realise
+from modbot.simulation.protection import default_protection
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -172,6 +175,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7, help="repetitions (median), default 7")
     args = parser.parse_args()
     settings = EvalSettings()
+    protected = EvalSettings(protection=default_protection("AX-18A"))  # what a new run evaluates with
     robots = [twenty_module_robot(), five_module_robot()]
 
     rows = []
@@ -185,6 +189,7 @@ def main() -> None:
         runs = {
             "raw": raw_steps(model, nstep, controller.start_pose()),
             "evaluate": lambda g=genome: evaluate(g, settings),
+            "protected": lambda g=genome: evaluate(g, protected),
             "naive": naive_loop(model, nstep, controller),
             "replay": replay_loop(model, control),
             "rollout_const": rollout_constant(model, nstep, controller.start_pose()),
@@ -246,6 +251,12 @@ def main() -> None:
             f"{label + f' ({ph.size} modules)':28s} rollout/raw {med['rollout_const'] / med['raw']:.3f}"
             f"  (rollout + fixed {fixed * 1e3:.1f} ms)/raw "
             f"{(med['rollout_const'] + fixed) / med['raw']:.3f}"
+        )
+    print("\nthe bench's protection (heat, supply, overload alarm: two sensors a joint and their checks), as new runs:")
+    for label, ph, _, _, med, *_ in rows:
+        print(
+            f"{label + f' ({ph.size} modules)':28s} protected {med['protected'] * 1e3:7.1f} ms  "
+            f"protected/evaluate {med['protected'] / med['evaluate']:.3f}"
         )
     print("\nbest of the repetitions (less sensitive to other load on the machine):")
     for label, ph, _, _, _, _, best, _ in rows:

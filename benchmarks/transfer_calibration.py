@@ -81,31 +81,34 @@ def true_value(key: str, values: dict[str, float]) -> float:
 def figure_calibration(
     run: Path, plays: Sequence[Played], worlds: list[dict[str, float]], n: int, workers: int
 ) -> Figure:
-    """6: on every test world, fit from the plays of the 1st, 3rd, ... of the n best, check the
-    intervals and the error predicting the others."""
+    """6: on every test world, fit from the plays of the 1st, 3rd, ... of the n best that ran to
+    their end there, check the intervals and the error predicting the others that did."""
     cells = best_cells(run, n)
-    fit_cells, check = cells[0::2], cells[1::2]
     by = {(p.cell, p.world): p for p in plays if p.run == run.name}
-    jobs = [
-        FitJob(
-            run, w, tuple((c, by[(c, w)].recording) for c in fit_cells), tuple((c, by[(c, w)].recording) for c in check)
-        )
-        for w in range(len(worlds))
-    ]
+    jobs = []
+    for w in range(len(worlds)):  # a bench calibrates from the plays that ran: those the bench stopped are out
+        ran = [c for c in cells if by[(c, w)].stopped is None]
+        fit_cells, check = ran[0::2], ran[1::2]
+        fit_plays, held_plays = (tuple((c, by[(c, w)].recording) for c in part) for part in (fit_cells, check))
+        jobs.append(FitJob(run, w, fit_plays, held_plays))
     t0 = time.perf_counter()
     fits: list[Fitted] = list(in_processes(fit_job, jobs, workers))
     print(f"\n[6] calibrate --robot on {len(fits)} test worlds ({time.perf_counter() - t0:.0f} s):")
     inside: dict[str, int] = {}
     gains = []
-    for f in fits:
+    for f, job in zip(fits, jobs, strict=True):
         truth = worlds[f.world]
+        check = [c for c, _ in job.held]
         marks = []
         for key, (lo, hi) in f.interval.items():
             t = true_value(key, truth)
             ok = lo - 1e-9 <= t <= hi + 1e-9
             inside[key] = inside.get(key, 0) + int(ok)
             marks.append(f"{key} {f.values[key]:.3g} ({lo:.3g}..{hi:.3g}; true {t:.3g}{'' if ok else ' OUTSIDE'})")
-        print(f"  world {f.world} ({f.seconds:.0f} s, {f.rollouts} simulations): " + ", ".join(marks))
+        print(
+            f"  world {f.world} ({len(job.fitted)} plays fitted, {len(check)} held out; {f.seconds:.0f} s, "
+            f"{f.rollouts} simulations): " + ", ".join(marks)
+        )
         strong = [f"{a}~{b} {c:+.2f}" for (a, b), c in f.correlation.items() if abs(c) >= 0.7]
         if strong:
             print(f"    correlated: {', '.join(strong)}")
