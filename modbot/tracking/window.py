@@ -61,6 +61,8 @@ class Window:
         return self.missed / self.frames if self.frames else 1.0
 
     def misses(self) -> str:
+        if not self.frames:  # a window shorter than the track's first frames: nothing to miss
+            return "no frame in the window"
         text = f"{self.missed} of {self.frames} frames missed the marker ({100 * self.miss_share:.0f} %"
         if self.rejected:
             text += f"; {self.rejected} rejected as outliers"

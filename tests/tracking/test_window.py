@@ -34,6 +34,13 @@ def test_a_track_that_ends_before_the_window_gives_none() -> None:
     assert "no distance over 2.00..22.00 s: the track ends at 12.00 s" in w.summary()
 
 
+def test_a_track_over_before_the_window_begins_says_so_without_a_share() -> None:
+    t, xy = _line(seconds=1.5)
+    w = window_over(t, xy, np.ones(t.size, dtype=bool), 2.0, 22.0)
+    assert w.distance_m is None and w.frames == 0
+    assert w.summary().endswith("; no frame in the window") and "0 of 0" not in w.summary()
+
+
 def test_a_missing_end_is_never_held() -> None:
     """The robot leaves the view in the window's last 2.7 s (15 % of the frames, under the 25 %
     allowed): no distance, where holding the last position gave 0.774 m for 0.900 m."""
