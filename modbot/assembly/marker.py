@@ -58,7 +58,10 @@ def marker_lines(place: MarkerPlace | None, root_name: str = "R1", facing: float
     offset = _offset_words(place.offset_m)
     if offset:
         lines.append(f"  its centre is then {offset} {root_name}'s centre: the track is moved back by that")
-    lift = f" (up to {(place.height_m + place.lift_m) * 1000:.0f} mm in the start pose)" if place.lift_m > 0.001 else ""
+    low, high = place.height_m - place.drop_m, place.height_m + place.lift_m
+    lift = (
+        f" ({low * 1000:.0f} to {high * 1000:.0f} mm in the start pose or slumped limp)" if high > low + 0.001 else ""
+    )
     lines.append(
         f"  it stands {place.height_m * 1000:.0f} mm above the floor{lift}: `play --camera` and `tune --camera` "
         "check --marker-mm against that height"

@@ -111,7 +111,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "re-evaluated as the bench plays it (the wave held at the rate the bus budget of --hardware allows, "
         "a tick of bus time late, its speed and torque limits) in worlds drawn from a world distribution "
         "(default sim_models/worlds/bench-spread.yaml: floor, masses, servo strength and speed, dead time, "
-        "backlash, dead band, supply), with each elite's predicted ratio and its interval, safest first (docs/assembly.md).",
+        "backlash, dead band, supply), with each elite's predicted ratio and its interval, safest first "
+        "(docs/assembly.md).",
     )
     p.add_argument(
         "--run",

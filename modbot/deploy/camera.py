@@ -123,7 +123,7 @@ def marker_mount(robot: RobotFile) -> MarkerMount | None:
     place = marker_place(phenotype, module_names(phenotype, {j.path: j.servo_id for j in robot.joints}))
     if place is None:
         return None
-    return MarkerMount(place.short_words(), place.height_m, place.offset_m, place.lift_m)
+    return MarkerMount(place.short_words(), place.height_m, place.offset_m, place.lift_m, place.drop_m)
 
 
 def robot_file_mount(path: Path) -> MarkerMount:

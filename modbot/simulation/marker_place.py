@@ -12,7 +12,9 @@ has nothing above it (the realised body, joints at zero) is taken, in this order
    half rigid with the root, reaching out over its moving half, away from its parent.
 
 The place's height above the floor (the robot resting on it, joints at zero; a start pose
-whose legs lift the root raises it, which is kept as a range) and its centre's offset from
+whose legs lift the root raises it, and the robot slumped on its limp servos, as it sits before
+a play turns the torque on and the camera is checked, tilts or lowers it: both kept as a
+range, LIMP_SETTLE_S of the limp body simulated) and its centre's offset from
 the root's centre (robot frame) are what tracking needs (modbot.tracking.mount, built by
 modbot.deploy.camera.marker_mount): the height bounds ``--marker-mm``, the offset is turned
 with the marker's heading and taken off, so the track is the root's. The assembly guide says
@@ -72,7 +74,8 @@ class MarkerPlace:
     words: str
     height_m: float
     offset_m: tuple[float, float]
-    lift_m: float = 0.0  # how much higher it stands in the start pose
+    lift_m: float = 0.0  # how much higher it may stand (the start pose, the servos limp)
+    drop_m: float = 0.0  # how much lower it may sit (the servos limp)
 
     @property
     def on_plate(self) -> bool:
@@ -199,9 +202,45 @@ def marker_place(phenotype: Phenotype, names: list[str], *, lift: bool = True) -
             words=c.words,
             height_m=float(c.centre[2] - low),
             offset_m=(float(shift[0]), float(shift[1])),
-            lift_m=max(0.0, start_lift(phenotype)) if lift else 0.0,
+            **(_height_range(phenotype, c.centre, float(c.centre[2] - low)) if lift else {}),
         )
     return None
+
+
+#: How long the limp body is left to slump (s): from the start pose, every servo without torque.
+LIMP_SETTLE_S = 2.0
+
+
+def _height_range(phenotype: Phenotype, centre: np.ndarray, height: float) -> dict[str, float]:
+    """`lift_m` and `drop_m` of a marker at `centre` (world, joints at zero) `height` above the
+    floor: the start pose's lift of the root, and where the marker sits once the body has
+    slumped on its limp servos (the pose a camera is checked in)."""
+    limp = limp_marker_height(phenotype, centre)
+    up = max(start_lift(phenotype), limp - height)
+    return {"lift_m": max(0.0, up), "drop_m": max(0.0, height - limp)}
+
+
+def limp_marker_height(phenotype: Phenotype, centre: np.ndarray) -> float:
+    """The height (m) of the point `centre` (world, joints at zero; rigid with the root) once the
+    robot, set down on the floor in its start pose (where the twin's reset and a tune's trials
+    leave it), has slumped for LIMP_SETTLE_S on servos without torque (the actuators off)."""
+    import mujoco
+
+    from modbot.simulation.builder import build_model, lift_onto_floor, start_pose_qpos
+
+    model = build_model(phenotype).model
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ACTUATION)
+    data = mujoco.MjData(model)
+    data.qpos[:] = lift_onto_floor(model, start_pose_qpos(model, phenotype)[0], 0.0)
+    root = phenotype.modules[0]
+    in_root = root.rotation.T.astype(float) @ (np.asarray(centre, dtype=float) - root.position)
+    for _ in range(int(round(LIMP_SETTLE_S / model.opt.timestep))):
+        mujoco.mj_step(model, data)
+    if not np.isfinite(data.qpos).all():
+        return float(data.qpos[2]) if np.isfinite(data.qpos[2]) else 0.0
+    rot = np.empty(9)
+    mujoco.mju_quat2Mat(rot, data.qpos[3:7])
+    return float(data.qpos[2] + (rot.reshape(3, 3) @ in_root)[2])
 
 
 def start_lift(phenotype: Phenotype) -> float:

@@ -36,7 +36,8 @@ class MarkerMount:
     where: str  # in the assembly guide's words: "on the top face of R1 (the root)"
     height_m: float  # its height above the floor, the robot resting on it with its joints at zero
     offset_m: tuple[float, float] = (0.0, 0.0)  # from the root's centre, in the robot's frame
-    lift_m: float = 0.0  # how much higher it may stand in the start pose (legs that lift the root)
+    lift_m: float = 0.0  # how much higher it may stand (legs that lift the root, the robot slumped limp)
+    drop_m: float = 0.0  # how much lower it may sit (the robot slumped on its limp servos)
 
     @property
     def offset_norm_m(self) -> float:
@@ -59,13 +60,17 @@ def check_height(
     seen = f"the robot marker looks {1000 * measured_m:.0f} mm above the floor"
     if mount is not None:
         tolerance = HEIGHT_TOLERANCE_M + HEIGHT_TOLERANCE_SHARE * camera_m
-        low, high = mount.height_m, mount.height_m + mount.lift_m
+        low, high = mount.height_m - mount.drop_m, mount.height_m + mount.lift_m
         if low - tolerance <= measured_m <= high + tolerance:
             return HeightCheck(None, None)
         nearest = low if measured_m < low else high
         expected_ratio = camera_m / max(camera_m - nearest, 1e-6)
         fits = marker_mm * ratio / expected_ratio
-        up = f"{1000 * low:.0f} mm" + (f" (up to {1000 * high:.0f} mm in its start pose)" if high > low + 0.001 else "")
+        up = f"{1000 * mount.height_m:.0f} mm" + (
+            f" ({1000 * low:.0f} to {1000 * high:.0f} mm in its start pose or slumped on limp servos)"
+            if high > low + 0.001
+            else ""
+        )
         return HeightCheck(
             f"{seen}, but it is {up} up {mount.where}: is --marker-mm {marker_mm:g} its printed size (the "
             f"board's scale says about {fits:.1f} mm), and was the board printed at actual size?",
