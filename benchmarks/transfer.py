@@ -222,6 +222,7 @@ def play_all(
             Played(
                 **{
                     **d,
+                    "distance": walked_in_window(d["distance"], d["stopped"]),
                     "cell": tuple(d["cell"]),
                     "recording": Path(d["recording"]),
                     "goals_outside": tuple(d["goals_outside"]),
