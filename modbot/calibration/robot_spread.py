@@ -9,7 +9,8 @@ mean cost a play is left with at the optimum (2 x cost / plays, at least 1: each
 residuals are normalised so it counts as about one observation, and a world that replays the
 plays to within the residual's scales is as good as these plays can tell). Intervals are +-2
 sd, in the key's own units. The dead time is discrete (the physics steps): its interval is
-every step whose cost is within 2 s^2 of the best (Delta chi^2 = 4). Two keys whose estimates
+every step whose cost is within 2 s^2 of the best (Delta chi^2 = 4); the dead band's is widened
+the same way over a grid (PROFILED), the Laplace approximation failing at its bound of 0. Two keys whose estimates
 correlate beyond 0.7 are, for these plays, one key; the suggestion names the play that tells
 them apart.
 """
@@ -28,6 +29,13 @@ from modbot.simulation.world_distribution import TRUNCATE_SD
 
 #: Standard deviations either side of the fitted value an interval spans.
 INTERVAL_SD = 2.0
+#: Keys whose interval is also scanned along a grid (as the dead time's): the dead band, which a
+#: fit often puts at its bound of 0, where the Laplace approximation's curvature says nothing of
+#: how flat the cost is above it (benchmarks/transfer.py: its interval held the truth on 0 of 5
+#: worlds without the scan). PROFILE_TOP: the grid's top; PROFILE_POINTS its values.
+PROFILED = ("deadband",)
+PROFILE_TOP = {"deadband": 0.04}
+PROFILE_POINTS = 9
 #: |correlation| above which two keys are reported as not told apart.
 CONFOUNDED = 0.7
 
@@ -121,9 +129,30 @@ def uncertainty(problem: RobotProblem, fit: RobotFit) -> Uncertainty:
             denom = sds[i] * sds[j]
             c = float(cov[i, j] / denom) if denom > 0 else 0.0
             correlation[tuple(sorted((keys[i], keys[j])))] = c  # type: ignore[index]
+    for k in PROFILED:
+        if k in keys:
+            interval[k] = _profile_interval(problem, x, keys.index(k), fit.values[k], interval[k], scale)
     if problem.fixed:
         interval["delay"], sd["delay"] = _delay_interval(problem, x, fit, scale)
     return Uncertainty(sd, interval, correlation, scale, _suggest(correlation, sd, keys))
+
+
+def _profile_interval(
+    problem: RobotProblem, x: np.ndarray, i: int, fitted: float, laplace: tuple[float, float], scale: float
+) -> tuple[float, float]:
+    """Key i's interval widened to every value of its profile grid whose cost (the others at
+    their fit) is within 2 s^2 of the best, as the dead time's (one rollout each)."""
+    p = PARAMETERS[problem.keys[i]]
+    values = np.linspace(p.lo, min(p.hi, PROFILE_TOP[problem.keys[i]]), PROFILE_POINTS)
+    xs = []
+    for v in values:
+        xv = x.copy()
+        xv[i] = p.coord(float(v))
+        xs.append(xv)
+    costs = problem.costs([*xs, x])
+    best = float(costs.min())
+    inside = [float(v) for v, c in zip([*values, fitted], costs, strict=True) if c <= best + 2.0 * scale]
+    return min(*inside, laplace[0]), max(*inside, laplace[1])
 
 
 def _delay_interval(

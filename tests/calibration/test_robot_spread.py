@@ -52,3 +52,32 @@ def test_the_lines_say_the_intervals_the_correlations_and_what_to_play() -> None
     assert lines[1] == "correlated: mass~stall_torque +0.91 (beyond ±0.7: these plays cannot tell them apart)"
     assert lines[2] == "to separate them, play: mass and stall_torque (correlation +0.91): a hold"
     assert SPREAD.to_dict()["correlation"] == {"mass,stall_torque": 0.91, "friction,mass": 0.1}
+
+
+class _FlatBand:
+    """A fit's cost that cannot tell a dead band under 0.02 rad from none, and rises fast above."""
+
+    keys = ("stall_torque", "deadband")
+
+    def costs(self, xs: list[object]) -> object:
+        import numpy as np
+
+        from modbot.calibration.robot_fit import PARAMETERS
+
+        band = np.array([PARAMETERS["deadband"].value(float(x[1])) for x in xs])  # type: ignore[index]
+        return 3.0 + 400.0 * np.maximum(band - 0.02, 0.0) / 0.005
+
+
+def test_a_dead_band_the_plays_cannot_pin_down_gets_the_interval_its_cost_allows() -> None:
+    """The fit at the bound 0 with a Laplace interval of 0..0.001 rad: the scan finds the cost
+    as low up to 0.02 rad, so the interval says so (the truth on a bench lay there, not at 0)."""
+    import numpy as np
+
+    from modbot.calibration.robot_fit import PARAMETERS
+    from modbot.calibration.robot_spread import _profile_interval
+
+    x = np.array([0.0, PARAMETERS["deadband"].coord(0.0)])
+    lo, hi = _profile_interval(_FlatBand(), x, 1, 0.0, (0.0, 0.001), scale=1.0)  # type: ignore[arg-type]
+    assert lo == 0.0 and hi == pytest.approx(0.02)
+    narrow = _profile_interval(_FlatBand(), x, 1, 0.0, (0.0, 0.03), scale=1.0)  # type: ignore[arg-type]
+    assert narrow == (0.0, 0.03)  # never narrower than the Laplace interval
