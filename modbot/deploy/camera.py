@@ -30,7 +30,7 @@ from modbot.errors import one_line
 if TYPE_CHECKING:
     from modbot.deploy.recording import PlayRecorder
     from modbot.robot.file import RobotFile
-    from modbot.tracking.live import LiveResult, LiveTracker
+    from modbot.tracking.live import FedTracker, LiveResult, LiveTracker
     from modbot.tracking.mount import MarkerMount
     from modbot.tracking.preflight import SourceCheck
     from modbot.tracking.track import Track, Window
@@ -153,7 +153,9 @@ class PlayCamera:
     before anything moves), tracks while it runs, and gives a :class:`CameraOutcome` after
     it, whatever happened. `mount` is where the robot carries the marker (its height bounds
     --marker-mm; an offset is taken back to the root); `window` the robot's fitness window
-    (s after the gait starts: its run's warm-up and end, the paper's 2..22 by default)."""
+    (s after the gait starts: its run's warm-up and end, the paper's 2..22 by default).
+    `live`: what tracks instead of a LiveTracker on `source` (a FedTracker its caller feeds
+    frames made as the play runs, on `clock`); the source is then not checked here."""
 
     def __init__(
         self,
@@ -164,7 +166,7 @@ class PlayCamera:
         mount: MarkerMount | None = None,
         window: tuple[float, float] = (2.0, 22.0),
         clock: Callable[[], float] = time.monotonic,
-        _live: LiveTracker | None = None,
+        live: LiveTracker | FedTracker | None = None,
     ) -> None:
         from modbot.tracking.live import LiveTracker
         from modbot.tracking.preflight import check_source
@@ -176,9 +178,9 @@ class PlayCamera:
             intrinsics = load(camera_file)
         self._clock = clock
         self.checked: SourceCheck | None = None
-        if _live is None:
+        if live is None:
             self.checked = check_source(source, marker_mm=marker_mm, intrinsics=intrinsics, mount=mount, clock=clock)
-        self.live = _live or LiveTracker(source, marker_mm=marker_mm, intrinsics=intrinsics, mount=mount, clock=clock)
+        self.live = live or LiveTracker(source, marker_mm=marker_mm, intrinsics=intrinsics, mount=mount, clock=clock)
         self.source = self.live.name
         self._samples: list[float] = []
         self._last_tick = -math.inf

@@ -6,6 +6,10 @@ file's by its own frame times from the moment it was opened, and it is read at t
 moment tracking stops are all read). Nothing the camera does
 reaches the caller as an exception: a source that stops, hangs or breaks mid-way ends the
 thread and leaves a one-line `failure`; :meth:`LiveTracker.stop` always returns.
+
+What the thread does with each frame is a :class:`FedTracker`'s, which a caller that makes
+its frames itself, as the play runs, feeds directly (the bench twin's camera on a virtual
+clock: benchmarks/adapt.py): the same tracker, kept frames and result, without a thread.
 """
 
 from __future__ import annotations
@@ -45,6 +49,62 @@ class LiveResult:
     failure: str | None = None
 
 
+class FedTracker:
+    """A Tracker fed by its caller, frame by frame with each frame's time on the caller's clock,
+    keeping a frame for the recording every KEEP_EVERY_S; :meth:`stop` gives the
+    :class:`LiveResult`. Like the thread's source, it never raises: a frame the tracker
+    refuses (a changed size) ends the tracking there and is the result's `failure`."""
+
+    def __init__(
+        self,
+        name: str,
+        *,
+        marker_mm: float = DEFAULT_MARKER_MM,
+        intrinsics: Intrinsics | None = None,
+        mount: MarkerMount | None = None,
+        timing: str = "the caller's frame times",
+    ) -> None:
+        self.name, self.timing = name, timing
+        self._tracker = Tracker(marker_mm=marker_mm, intrinsics=intrinsics, mount=mount)
+        self._frames: list[tuple[float, np.ndarray]] = []
+        self._last_kept = -np.inf
+        self.failure: str | None = None
+
+    def start(self) -> None:
+        """Nothing to open: the frames come from the caller."""
+
+    def feed(self, gray: np.ndarray, t: float) -> Observation | None:
+        """One grayscale frame taken at `t` (s, increasing); None once tracking has failed."""
+        if self.failure is not None:
+            return None
+        try:
+            obs = self._tracker.feed(gray, t)
+            if t - self._last_kept >= KEEP_EVERY_S:
+                self._last_kept = t
+                self._frames.append((t, _drawn(gray, obs)))
+        except TrackingError as exc:
+            self.failure = one_line(str(exc))
+            return None
+        except Exception as exc:  # noqa: BLE001 - a camera must never break the play beside it
+            self.failure = one_line(f"the camera {self.name} failed: {type(exc).__name__}: {exc}")
+            return None
+        return obs
+
+    def stop(self, failure: str | None = None) -> LiveResult:
+        """What was tracked; `failure` (the source's) is said before the tracker's own. Never raises."""
+        failure = failure or self.failure
+        read = len(self._tracker.observations)
+        try:
+            track: Track | None = self._tracker.finish()
+        except TrackingError as exc:
+            track = None
+            failure = failure or one_line(str(exc))
+        except Exception as exc:  # noqa: BLE001 - as in feed
+            track = None
+            failure = failure or one_line(f"tracking failed: {type(exc).__name__}: {exc}")
+        return LiveResult(track, list(self._frames), self.timing, read, failure)
+
+
 class LiveTracker:
     """Open the source now (a bad one is a TrackingError before anything starts), then track
     in a thread from :meth:`start` to :meth:`stop`."""
@@ -61,15 +121,16 @@ class LiveTracker:
     ) -> None:
         self._clock, self._sleep = clock, sleep
         self._source = VideoSource(source, clock=clock)
-        self._tracker = Tracker(marker_mm=marker_mm, intrinsics=intrinsics, mount=mount)
+        self.name = self._source.name.shown()
+        self._fed = FedTracker(
+            self.name, marker_mm=marker_mm, intrinsics=intrinsics, mount=mount, timing=self._source.timing
+        )
         self._stop = threading.Event()
         self._lock = threading.Lock()
         self._thread = threading.Thread(target=self._run, name="modbot-camera", daemon=True)
-        self._frames: list[tuple[float, np.ndarray]] = []
         self._failure: str | None = None
         self._opened = clock()
         self._until = float("inf")
-        self.name = self._source.name.shown()
 
     def start(self) -> None:
         self._opened = self._clock()
@@ -77,7 +138,6 @@ class LiveTracker:
 
     def _run(self) -> None:
         is_file = self._source.name.kind == "file"
-        last_kept = -np.inf
         try:
             while True:
                 if self._stop.is_set() and not is_file:
@@ -97,10 +157,9 @@ class LiveTracker:
                 else:  # its arrival time on the clock
                     t = (self._source.first_arrival or self._opened) + t
                 with self._lock:
-                    obs = self._tracker.feed(gray, t)
-                if t - last_kept >= KEEP_EVERY_S:
-                    last_kept = t
-                    self._frames.append((t, _drawn(gray, obs)))
+                    self._fed.feed(gray, t)
+                if self._fed.failure is not None:
+                    return
         except TrackingError as exc:
             self._failure = one_line(str(exc))
         except Exception as exc:  # noqa: BLE001 - a camera must never break the play beside it
@@ -127,18 +186,8 @@ class LiveTracker:
         if not stuck:
             self._source.close()
         failure = self._failure or (f"the camera {self.name} hung" if stuck else None)
-        timing = self._source.timing
         with self._lock:
-            read = len(self._tracker.observations)
-            try:
-                track: Track | None = self._tracker.finish()
-            except TrackingError as exc:
-                track = None
-                failure = failure or one_line(str(exc))
-            except Exception as exc:  # noqa: BLE001 - as in _run
-                track = None
-                failure = failure or one_line(f"tracking failed: {type(exc).__name__}: {exc}")
-        return LiveResult(track, list(self._frames), timing, read, failure)
+            return self._fed.stop(failure)
 
 
 def _drawn(gray: np.ndarray, obs: Observation) -> np.ndarray:

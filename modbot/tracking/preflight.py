@@ -12,8 +12,10 @@ afterwards.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+
+import numpy as np
 
 from modbot.errors import one_line
 from modbot.tracking.floor import Intrinsics
@@ -58,25 +60,41 @@ def check_source(
     clock: Callable[[], float] = time.monotonic,
 ) -> SourceCheck:
     """Read the first frames of `source` and check them (see the module); never moves anything."""
-    tracker = Tracker(marker_mm=marker_mm, intrinsics=intrinsics, mount=mount, board_views=1)
-    frames, last_t, sightings = 0, 0.0, 0
     with VideoSource(source, clock=clock) as video:
-        shown = video.name.shown()
-        try:
-            while frames < CHECK_FRAMES and last_t <= CHECK_S:
-                item = video.read()
-                if item is None:
+        return check_frames(
+            video.name.shown(), video.frames_for(), marker_mm=marker_mm, intrinsics=intrinsics, mount=mount
+        )
+
+
+def check_frames(
+    shown: str,
+    frames: Iterable[tuple[np.ndarray, float]],
+    *,
+    marker_mm: float,
+    intrinsics: Intrinsics | None = None,
+    mount: MarkerMount | None = None,
+) -> SourceCheck:
+    """The check of :func:`check_source` on the first of `frames` (grayscale, their times in s)
+    of the camera named `shown`: a camera whose frames its caller makes (the bench twin's on a
+    virtual clock). A TrackingError from the frames is said as the camera's."""
+    tracker = Tracker(marker_mm=marker_mm, intrinsics=intrinsics, mount=mount, board_views=1)
+    count, last_t, sightings = 0, 0.0, 0
+    items = iter(frames)
+    try:
+        while count < CHECK_FRAMES and last_t <= CHECK_S:
+            item = next(items, None)
+            if item is None:
+                break
+            gray, last_t = item
+            count += 1
+            seen = tracker.feed(gray, last_t).corners is not None
+            if tracker.floor is not None:
+                sightings += int(seen)
+                if sightings >= CHECK_SIGHTINGS:
                     break
-                gray, last_t = item
-                frames += 1
-                seen = tracker.feed(gray, last_t).corners is not None
-                if tracker.floor is not None:
-                    sightings += int(seen)
-                    if sightings >= CHECK_SIGHTINGS:
-                        break
-        except TrackingError as exc:
-            raise TrackingError(one_line(f"camera {shown}: {exc}")) from None
-    span = f"the first {frames} frames ({last_t:.1f} s)"
+    except TrackingError as exc:
+        raise TrackingError(one_line(f"camera {shown}: {exc}")) from None
+    span = f"the first {count} frames ({last_t:.1f} s)"
     if tracker.floor is None:
         raise TrackingError(
             f"camera {shown}: the floor board was not found in {span}: lay it flat in the view "
@@ -88,5 +106,5 @@ def check_source(
         raise TrackingError(one_line(f"camera {shown}, in {span}: {exc}")) from None
     assert tracker.size is not None
     return SourceCheck(
-        shown, tracker.size, frames, track.floor.square_px(), track.marker_height_m, tuple(track.warnings)
+        shown, tracker.size, count, track.floor.square_px(), track.marker_height_m, tuple(track.warnings)
     )

@@ -59,7 +59,7 @@ def _camera(video: Path, clock: VirtualClock) -> PlayCamera:
     from modbot.tracking.live import LiveTracker
 
     live = LiveTracker(str(video), clock=clock, sleep=lambda _s: time.sleep(0.0005))  # waits for the play's time
-    return PlayCamera(str(video), marker_mm=60.0, clock=clock, _live=live)
+    return PlayCamera(str(video), marker_mm=60.0, clock=clock, live=live)
 
 
 def test_the_camera_measures_the_distance_on_the_plays_clock(video: Path, robot: RobotFile, tmp_path: Path) -> None:

@@ -16,7 +16,7 @@ from helpers.hardware import robot_file
 from helpers.marker_scene import render_clip, spin, straight
 from helpers.mjpeg_server import jpeg, jpeg_part, serving, with_size
 from modbot.tracking.markers import TrackingError
-from modbot.tracking.preflight import check_source
+from modbot.tracking.preflight import check_frames, check_source
 
 cv2 = pytest.importorskip("cv2")
 pytest.importorskip("mujoco")
@@ -101,6 +101,21 @@ def test_a_marker_too_small_to_read_is_said_to_be(scenes: Scenes) -> None:
         check_source(str(scenes.tiny_file), marker_mm=12.0)
     message = str(caught.value)
     assert "was not found in any of 8 frames: it would be about 10 px wide in this view, too small" in message
+
+
+def test_frames_a_caller_makes_are_checked_as_a_source_is(scenes: Scenes) -> None:
+    """check_frames: the same check on frames handed over (the bench twin's on a virtual
+    clock), a refusal named by the camera the caller names."""
+    with serving([jpeg_part(jpeg(f)) for f in scenes.seen]) as url:
+        streamed = check_source(url, marker_mm=60.0)
+    checked = check_frames("the twin", ((f, 0.1 * k) for k, f in enumerate(scenes.seen)), marker_mm=60.0)
+    assert (checked.size, checked.frames, checked.warnings) == (streamed.size, streamed.frames, streamed.warnings)
+    assert checked.marker_height_m == pytest.approx(streamed.marker_height_m, abs=0.002)  # the JPEG's loss
+    assert checked.line().startswith("camera the twin: 640x480, the floor board seen")
+    with pytest.raises(TrackingError) as caught:
+        check_frames("the twin", ((f, 0.1 * k) for k, f in enumerate(scenes.away)), marker_mm=60.0)
+    message = str(caught.value)
+    assert message.startswith("camera the twin") and "robot marker (id 0) was not found in any of 8 frames" in message
 
 
 @pytest.mark.parametrize("command", ["play", "tune"])
