@@ -1,10 +1,10 @@
 """The twin's overhead camera: off-screen frames of the physics, served as MJPEG over HTTP.
 
-A renderer child process (camera_worker, started by `modbot.offscreen`: one GL backend tried
-after another) draws the scene from a copy of qpos; a feeder thread hands it the newest
-snapshot each frame slot and skips slots while the child is still busy, so frames
-drop when rendering falls behind and the physics never waits for them. An HTTP server on
-127.0.0.1:PORT serves every client at once:
+A renderer child process (:class:`FrameRenderer`: camera_worker, started by
+`modbot.offscreen`, one GL backend tried after another) draws the scene from a copy of qpos;
+a feeder thread hands it the newest snapshot each frame slot and skips slots while the child
+is still busy, so frames drop when rendering falls behind and the physics never waits for
+them. An HTTP server on 127.0.0.1:PORT serves every client at once:
 
     /stream.mjpg   multipart/x-mixed-replace MJPEG (what IP cameras serve; cv2.VideoCapture opens it)
     /frame.jpg     the newest frame
@@ -57,8 +57,11 @@ class CameraSettings:
             raise CameraError(f"camera port {self.port} is outside 0..65535")
 
 
-class _Renderer:
-    """The child process and its pipes."""
+class FrameRenderer:
+    """The camera's renderer: the child process and its pipes, one JPEG of a qpos per
+    :meth:`frame`. TwinCamera feeds it the twin's state at its frame rate; a caller that
+    makes frames on its own clock (the twin on a virtual one, benchmarks/adapt.py) calls it
+    itself, for the same picture: the scene, the marker, the board, the camera, the quality."""
 
     def __init__(self, model: mujoco.MjModel, settings: CameraSettings) -> None:
         self._dir = tempfile.TemporaryDirectory(prefix="modbot-twin-camera-")
@@ -78,6 +81,7 @@ class _Renderer:
             raise CameraError(f"cannot render off-screen ({exc})") from None
 
     def frame(self, qpos: bytes) -> bytes:
+        """The JPEG of the model in the pose `qpos` (nq float64), seen by the overhead camera."""
         stdin, stdout = self.proc.stdin, self.proc.stdout
         assert stdin is not None and stdout is not None
         stdin.write(qpos)
@@ -99,7 +103,7 @@ class _Renderer:
 def rendering_failure(model: mujoco.MjModel) -> str | None:
     """Why no off-screen backend can render `model` (None: one can), tried as the camera tries them."""
     try:
-        _Renderer(model, CameraSettings(port=0, width=64, height=48)).close()
+        FrameRenderer(model, CameraSettings(port=0, width=64, height=48)).close()
     except CameraError as exc:
         return str(exc)
     return None
@@ -123,7 +127,7 @@ class TwinCamera:
         self._jpeg: bytes | None = None
         self._cond = threading.Condition()
         self._stop = threading.Event()
-        self._renderer = _Renderer(twin.model, settings)
+        self._renderer = FrameRenderer(twin.model, settings)
         self.backend = self._renderer.backend
         owner = self
 

@@ -73,7 +73,7 @@ def test_the_twin_draws_the_marker_where_the_guide_puts_it(tmp_path: Path) -> No
     from modbot.simulation.world import World
     from modbot.tracking.track import Tracker
     from modbot.twin.build import build_twin
-    from modbot.twin.camera import CameraSettings, _Renderer
+    from modbot.twin.camera import CameraSettings, FrameRenderer
     from modbot.twin.scene import decorate_scene
 
     cv2 = pytest.importorskip("cv2")
@@ -81,7 +81,7 @@ def test_the_twin_draws_the_marker_where_the_guide_puts_it(tmp_path: Path) -> No
     mount = marker_mount(robot)
     assert mount is not None and mount.offset_norm_m > 0.07
     twin = build_twin(robot, World(), lambda: 0.0, decorate=decorate_scene(robot.phenotype(), World())).twin
-    renderer = _Renderer(twin.model, CameraSettings(port=0))
+    renderer = FrameRenderer(twin.model, CameraSettings(port=0))
     tracker, truth = Tracker(mount=mount), []
     start = twin.data.qpos.copy()
     try:
