@@ -34,9 +34,11 @@ def _rotations(quat: np.ndarray) -> np.ndarray:
     )
 
 
-def facing_up_share(phenotype: Phenotype, place: MarkerPlace, settings: EvalSettings | None = None) -> float:
+def facing_up_share(
+    phenotype: Phenotype, place: MarkerPlace, settings: EvalSettings | None = None, limit_deg: float = FACING_LIMIT_DEG
+) -> float:
     """The share (0..1) of the fitness window's steps in which the marker at `place` faces
-    within FACING_LIMIT_DEG of straight up, the gait simulated as the evaluation does it
+    within `limit_deg` of straight up, the gait simulated as the evaluation does it
     (`settings`: default the paper's 2 + 20 s in the shipped world)."""
     settings = settings or EvalSettings()
     robot = build_model(phenotype, settings.resolved_physics(), servo=settings.servo, world=settings.world)
@@ -49,4 +51,4 @@ def facing_up_share(phenotype: Phenotype, place: MarkerPlace, settings: EvalSett
     window = up[max(start, 0) : end + 1, 2]
     if window.size == 0 or not np.isfinite(window).all():
         return 0.0
-    return float(np.mean(window >= np.cos(np.radians(FACING_LIMIT_DEG))))
+    return float(np.mean(window >= np.cos(np.radians(limit_deg))))

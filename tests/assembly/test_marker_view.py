@@ -12,7 +12,7 @@ import numpy as np
 from modbot.assembly.marker import marker_facing, marker_lines, robot_marker
 from modbot.robot.source import choose_robot
 from modbot.simulation.evaluate import EvalSettings
-from modbot.simulation.marker_view import facing_up_share
+from modbot.simulation.marker_view import FACING_LIMIT_DEG, facing_up_share
 
 WALKER = Path(__file__).resolve().parents[2] / "examples" / "walker.json"
 SHORT = EvalSettings(warmup=0.5, duration=2.0)
@@ -34,3 +34,18 @@ def test_the_guide_warns_when_the_gait_turns_the_marker_away() -> None:
     warned = [line for line in marker_lines(place, facing=0.4) if "tilts the root" in line]
     assert len(warned) == 1 and "for 40 % of the 2..22 s fitness window only" in warned[0]
     assert "modbot gap add" in warned[0]
+
+
+def test_the_limit_is_the_callers_to_set() -> None:
+    """A face 20° from the root's top faces up within the guide's 50° all the time on the
+    walker, whose root rocks a little, less often within a tighter limit (a tracker's:
+    benchmarks/adapt.py) and never within 5°."""
+    robot = choose_robot(WALKER, None, None).robot
+    place = robot_marker(robot)
+    assert place is not None
+    tilt = np.radians(20.0)
+    tilted = dataclasses.replace(place, up_local=np.array([np.sin(tilt), 0.0, np.cos(tilt)]))
+    assert facing_up_share(robot.phenotype(), tilted, SHORT) == 1.0
+    assert facing_up_share(robot.phenotype(), tilted, SHORT, limit_deg=FACING_LIMIT_DEG) == 1.0
+    assert 0.0 < facing_up_share(robot.phenotype(), tilted, SHORT, limit_deg=30.0) < 1.0
+    assert facing_up_share(robot.phenotype(), tilted, SHORT, limit_deg=5.0) == 0.0
