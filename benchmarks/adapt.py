@@ -6,9 +6,10 @@
 
 1. a short MAP-Elites run (`modbot evolve`, seed 1) whose evaluation window is as long as a
    trial here (`--seconds`: 2 s warm-up, then the window), and its best 3 elites of 3-6 joints
-   whose marker a camera above can follow (on a face rigid with the root, not on a plate
-   beside it, and facing up for at least 80 % of the window in simulation: the assembly
-   guide's rule); an elite passed over is said, with why;
+   whose marker the camera can follow (on a face rigid with the root, not on a plate beside
+   it, and facing up for at least 80 % of the window in simulation, as the assembly guide
+   asks, but within the tilt the tracker takes, 32 deg, not the guide's 50); an elite passed
+   over is said, with why;
 2. a gait map of each (`modbot.gaits`, `--map-evaluations` simulations, the shipped AX-18A
    bench's joint limits);
 3. one twin world for each robot x damage, drawn at random (`--seed`, printed) as
@@ -17,12 +18,14 @@
    the supply), and the damage on top (a weak servo x0.3, a limp servo, a seized joint at
    0 deg: on the robot's first joint, nearest the root; a lost module: its last joint's
    module and what hangs below it);
-4. on each world, the robot's bench twin in this process on the real clock, as `modbot
-   emulator --robot --camera` serves it (its physics thread, its overhead camera serving
-   MJPEG with the marker and the floor board drawn), each trial played over its bus through
-   the play session and measured by the twin's camera through `modbot adapt --camera`'s
-   path (tuning.measure.CameraMeasure on a PlayCamera of the camera's URL, the robot's marker
-   mount, checked at every trial); the twin's truth over the same play is kept beside it,
+4. on each world, the robot's bench twin in this process on a virtual clock, each trial
+   played over its bus through the play session and measured by the twin's camera through
+   `modbot adapt --camera`'s path from the tracker on (tuning.measure.CameraMeasure of a
+   PlayCamera, the robot's marker mount, checked at every trial): the camera's frames are
+   rendered by the renderer `modbot emulator --robot --camera` serves its MJPEG from (the
+   same scene, marker, floor board, camera and JPEGs), at `--camera-fps` frames a simulated
+   second on the play's control ticks, and handed with their virtual times to the play
+   camera's tracker (see TwinFilm); the twin's truth over the same play is kept beside it,
    only to say how far the camera was from it. With the damage: the untuned elite (tune's
    trial 1), `tune` (CMA-ES) at 10 and at 30 trials, `adapt` within 10 trials (the paper's
    criterion may stop it earlier; its first trial is the map's best gait), and the ablation
@@ -32,10 +35,13 @@
    costs and how much of adapt's lead is the map, every goal checked against its limits,
    and every play a servo's protection ended, with the servo and whether it is the damaged one.
 
-The trials run in real time (the camera's frames are stamped on the host's clock, so no
-virtual clock): about 15 s of wall time per 8 s play, two twins at a time with --workers 2,
-about an hour and a half in all for the defaults (and some 1.2 MB of recording a trial in
-OUT). Not a timed test: it measures; what it prints goes into docs/adapt.md as measured.
+The trials take the time their computation takes, not the robot's, and measure the same
+whatever the machine's load (rendering and tracking take no simulated time: the same run
+twice gives the same figures to the last digit): about 1.2-3 s of wall time per 8 s play on
+a loaded 2-core machine, half of it rendering and tracking, two twins at a time with
+--workers 2, some 10-20 minutes in all for the defaults (and some 1.2 MB of recording a
+trial in OUT). Not a timed test: it measures; what it prints goes into docs/adapt.md as
+measured.
 """
 
 from __future__ import annotations
@@ -43,6 +49,7 @@ from __future__ import annotations
 import argparse
 import concurrent.futures as cf
 import json
+import math
 import multiprocessing
 import re
 import statistics
@@ -55,9 +62,11 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 import yaml
-from closed_loop import HARDWARE, GoalLog, bench_config, load_line, modbot, run_settings
+from closed_loop import HARDWARE, GoalLog, bench_config, load_line, modbot, run_settings, twin_bench
 
+from modbot.deploy.camera import PlayCamera
 from modbot.errors import ModbotError
 from modbot.events import Events
 from modbot.hardware.config import HardwareConfig
@@ -66,6 +75,11 @@ from modbot.robot.file import RobotFile
 from modbot.robot.source import robot_from_cell
 from modbot.simulation.world import World, parse_world
 from modbot.storage.tune_store import TuneStore, tune_store_path
+from modbot.tracking.live import FedTracker
+from modbot.tracking.markers import DEFAULT_MARKER_MM
+from modbot.tracking.mjpeg import decode_jpeg
+from modbot.tracking.preflight import CHECK_FRAMES, check_frames
+from modbot.tracking.track import SHAPE_TOL
 from modbot.tuning.measure import CameraMeasure, MeasurementLost, TruthWatcher
 from transfer import HEAVY_MODULE, TEST_RANGES, heavy_module, test_world_values, world_document
 
@@ -73,8 +87,11 @@ if TYPE_CHECKING:
     from modbot.deploy.camera import CameraOutcome, PlayWatcher
     from modbot.deploy.recording import PlayRecorder
     from modbot.deploy.session import PlayOutcome
+    from modbot.hardware.pacing import VirtualClock
+    from modbot.tracking.mount import MarkerMount
     from modbot.tuning.run import TuneResult
     from modbot.twin.build import TwinBench
+    from modbot.twin.camera import FrameRenderer
     from modbot.twin.physics import Twin
 
 DAMAGES = ("weak x0.3", "limp", "seized", "lost module")
@@ -148,43 +165,99 @@ def draw_worlds(run: Path, keys: list[Key], seed: int) -> dict[Key, Draw]:
 
 
 # --- the twin and its camera --------------------------------------------------------------
-@contextmanager
-def camera_twin(robot: RobotFile, world: World, config: HardwareConfig, size: tuple[int, int], fps: float
-) -> Iterator[tuple[TwinBench, str]]:  # fmt: skip
-    """The robot's twin in `world` on the real clock, as `modbot emulator --robot --camera`
-    serves it (twin/serve.py: the physics thread, the interpreter's switch interval, the
-    camera with the marker and the board), its bus timed like the config's adapter; yields
-    the bench and the camera's MJPEG URL."""
-    from modbot.hardware.emulator import BusTiming
-    from modbot.twin.build import build_twin
-    from modbot.twin.camera import CameraSettings, TwinCamera
-    from modbot.twin.scene import decorate_scene
-    from modbot.twin.serve import SWITCH_INTERVAL_S, PhysicsThread
+#: What the tracker calls the twin's camera in what it says.
+CAMERA_NAME = "the twin's camera"
+#: The most tilt from straight up at which the tracker takes the marker, whichever way it
+#: tilts: tilted about a diagonal, the other diagonal is foreshortened by cos(tilt), and a
+#: quad whose diagonals differ by more than SHAPE_TOL is refused as not the marker
+#: (tracking/track.py): 31.8 deg for 0.15, where the assembly guide's rule allows 50 deg
+#: (simulation/marker_view.py; about a side the tracker would take 42 deg).
+TRACKED_TILT_DEG = math.degrees(math.acos(1.0 - SHAPE_TOL))
 
-    decorate = decorate_scene(robot.phenotype(), world, size)
-    timing = BusTiming(latency_s=config.latency_ms / 1000.0)
-    bench = build_twin(robot, world, time.monotonic, timing=timing, decorate=decorate)
-    switch = sys.getswitchinterval()
-    sys.setswitchinterval(SWITCH_INTERVAL_S)
-    physics = PhysicsThread(bench.twin).start()
+
+@contextmanager
+def camera_twin(robot: RobotFile, world: World, config: HardwareConfig, size: tuple[int, int]
+) -> Iterator[tuple[TwinBench, VirtualClock, FrameRenderer]]:  # fmt: skip
+    """The robot's twin in `world` on a virtual clock, its bus timed like the config's adapter
+    (closed_loop.twin_bench), its scene as `modbot emulator --robot --camera` draws it
+    (twin.scene.decorate_scene: the overhead camera, the marker, the floor board) and the
+    renderer that camera serves its MJPEG from (twin.camera.FrameRenderer, frames of `size`)."""
+    from modbot.twin.camera import CameraSettings, FrameRenderer
+    from modbot.twin.scene import decorate_scene
+
+    bench, clock = twin_bench(robot, world, config, decorate_scene(robot.phenotype(), world, size))
+    renderer = FrameRenderer(bench.twin.model, CameraSettings(0, size[0], size[1]))
     try:
-        camera = TwinCamera(bench.twin, CameraSettings(0, size[0], size[1], fps)).start()
-        try:
-            yield bench, camera.url
-        finally:
-            camera.stop()
-        physics.check()
+        yield bench, clock, renderer
     finally:
-        physics.stop()
-        sys.setswitchinterval(switch)
+        renderer.close()
+
+
+class TwinFilm:
+    """The twin's camera on the play's virtual clock, measured from the tracker on as `modbot
+    adapt --camera` measures (tuning.measure.CameraMeasure of a PlayCamera): before each play,
+    frames of the robot at rest are checked as a camera is (tracking.preflight.check_frames,
+    a TrackingError before anything moves); during it, at the first control tick at or after
+    each of the camera's frame times (`fps` a simulated second), the twin's state is rendered
+    by the camera's renderer, its JPEG decoded as the MJPEG path decodes it and fed, stamped
+    with the tick's time on the clock, to the PlayCamera's tracker (a FedTracker), whose ticks
+    put it on the play's time and whose window gives the distance. Rendering takes no simulated
+    time: the frames are the same whatever the machine's load. `seconds`: the wall time spent
+    rendering and tracking."""
+
+    def __init__(
+        self, twin: Twin, clock: VirtualClock, renderer: FrameRenderer, fps: float, mount: MarkerMount | None
+    ) -> None:
+        self.twin, self.clock, self.renderer, self.mount = twin, clock, renderer, mount
+        self.period = 1.0 / fps
+        self.seconds = 0.0
+
+    def frame(self) -> np.ndarray:
+        """The twin's state now, as the camera's MJPEG gives it to the tracker (grayscale)."""
+        jpeg = self.renderer.frame(self.twin.snapshot().tobytes())
+        return decode_jpeg(jpeg, CAMERA_NAME)
+
+    def watcher(self) -> PlayWatcher:
+        """A fresh camera for one play, checked first (the robot at rest, as often as the check reads)."""
+        t0 = time.perf_counter()
+        still = self.frame()
+        frames = ((still, k * self.period) for k in range(CHECK_FRAMES))
+        check_frames(CAMERA_NAME, frames, marker_mm=DEFAULT_MARKER_MM, mount=self.mount)
+        fed = FedTracker(CAMERA_NAME, mount=self.mount, timing="the twin's virtual clock")
+        camera = PlayCamera(CAMERA_NAME, marker_mm=DEFAULT_MARKER_MM, mount=self.mount, clock=self.clock, live=fed)
+        self.seconds += time.perf_counter() - t0
+        return _Filmed(self, camera, fed)
+
+
+class _Filmed:
+    """One play filmed: a frame at the first tick at or after each frame time, then the camera's tick."""
+
+    def __init__(self, film: TwinFilm, camera: PlayCamera, fed: FedTracker) -> None:
+        self.film, self.camera, self.fed = film, camera, fed
+        self.due: float | None = None  # the next frame's time on the clock
+
+    def start(self) -> None:
+        self.camera.start()
+
+    def on_tick(self, t: float) -> None:
+        film, now = self.film, self.film.clock()
+        if self.due is None or now >= self.due:
+            t0 = time.perf_counter()
+            self.fed.feed(film.frame(), now)
+            film.seconds += time.perf_counter() - t0
+            due = now if self.due is None else self.due
+            self.due = due + film.period * (math.floor((now - due) / film.period) + 1)
+        self.camera.on_tick(t)
+
+    def finish(self, recorder: PlayRecorder | None = None) -> CameraOutcome:
+        return self.camera.finish(recorder)
 
 
 class CameraAndTruth:
     """`modbot adapt --camera`'s measure (the camera's distance is what each trial stores),
     with the twin's truth over the same play kept beside it: `pairs` holds (camera, truth, camera
     frames a second in the window) of every stored trial, `lost` counts the plays the camera
-    measured nothing of (not stored; the tune retries them), `lag_s` is the most the twin's
-    physics fell behind the clock at a tick (a loaded machine)."""
+    measured nothing of (not stored; the tune retries them)."""
 
     kind = "camera"
 
@@ -192,7 +265,6 @@ class CameraAndTruth:
         self.camera, self.twin = camera, twin
         self.pairs: list[tuple[float, float, float]] = []
         self.lost = 0
-        self.lag_s = 0.0
         self.truth: CameraOutcome | None = None
 
     def watcher(self) -> PlayWatcher | None:
@@ -225,7 +297,6 @@ class _Beside:
     def on_tick(self, t: float) -> None:
         self.camera.on_tick(t)
         self.truth.on_tick(t)
-        self.owner.lag_s = max(self.owner.lag_s, self.owner.twin.lag())
 
     def finish(self, recorder: PlayRecorder | None = None) -> CameraOutcome:
         self.owner.truth = self.truth.finish()
@@ -292,18 +363,17 @@ class Outcome:
     wall: float
     pairs: tuple[tuple[float, float, float], ...] = ()  # (camera, truth, fps) of each stored trial
     lost: int = 0
-    lag_s: float = 0.0
+    camera_s: float = 0.0  # wall time rendering and tracking the camera's frames
     ended: Ended | None = None
 
 
-def play_trials(job: Job, bench: TwinBench, config: HardwareConfig, measure: CameraAndTruth, events: Events
-) -> TuneResult:  # fmt: skip
+def play_trials(job: Job, bench: TwinBench, clock: VirtualClock, config: HardwareConfig, measure: CameraAndTruth,
+    events: Events) -> TuneResult:  # fmt: skip
     from modbot.adaptation import BayesSettings
     from modbot.gaits.stored import load_gait_map
-    from modbot.hardware.pacing import RealClock
     from modbot.tuning.twin import TuneBudget, TwinParts, adapt_on_twin, tune_on_twin
 
-    clock, given = RealClock(), job.budget
+    given = job.budget
     if job.what in ("tune", "untuned"):
         budget = TuneBudget(trials=given.tune_trials if job.what == "tune" else 1, seconds=given.seconds, seed=1)
         return tune_on_twin(bench, clock, job.folder, budget, config=config, measure=measure, events=events)
@@ -320,8 +390,6 @@ def play_trials(job: Job, bench: TwinBench, config: HardwareConfig, measure: Cam
 
 def run_job(job: Job) -> Outcome:
     from modbot.deploy.camera import marker_mount
-    from modbot.tracking.markers import DEFAULT_MARKER_MM
-    from modbot.tuning.measure import file_watcher
 
     robot = robot_from_cell(job.cell, job.run).robot
     config = bench_config(robot)
@@ -335,13 +403,13 @@ def run_job(job: Job) -> Outcome:
 
     t0 = time.perf_counter()
     width, height, fps = job.budget.camera
-    with camera_twin(robot, world, config, (width, height), fps) as (bench, url):
+    with camera_twin(robot, world, config, (width, height)) as (bench, clock, renderer):
         spy = GoalLog(bench)
-        opener = file_watcher(url, DEFAULT_MARKER_MM, None, marker_mount(robot))
-        measure = CameraAndTruth(CameraMeasure(opener), bench.twin)
+        film = TwinFilm(bench.twin, clock, renderer, fps, marker_mount(robot))
+        measure = CameraAndTruth(CameraMeasure(film.watcher), bench.twin)
         ended = None
         try:
-            result = play_trials(job, bench, config, measure, Events(info=say, warning=say))
+            result = play_trials(job, bench, clock, config, measure, Events(info=say, warning=say))
             distances, stopped = tuple(t.distance for t in result.trials), result.stopped is not None
         except ModbotError as exc:  # a protection, a lost camera: torque released, its stored trials count
             say(f"ended by {exc}")
@@ -352,18 +420,19 @@ def run_job(job: Job) -> Outcome:
                     distances = tuple(t.distance for t in store.trials(len(robot.joints)))
     wall = time.perf_counter() - t0
     outside = tuple(spy.outside(config, robot))
-    pairs, lost, lag = tuple(measure.pairs), measure.lost, measure.lag_s
-    return Outcome(job, distances or (0.0,), stopped, outside, wall, pairs, lost, lag, ended)
+    pairs, lost = tuple(measure.pairs), measure.lost
+    return Outcome(job, distances or (0.0,), stopped, outside, wall, pairs, lost, film.seconds, ended)
 
 
 # --- the robots and their maps ------------------------------------------------------------
 def best_elites(run: Path, n: int) -> list[tuple[int, int]]:
-    """The best n elites of 3-6 joints whose marker a camera above can follow: on a face
-    rigid with the root (a plate beside the root lies below the limbs that swing over it),
-    and facing up for at least the assembly guide's share of the run's fitness window in
-    simulation (assembly/marker.py). The others are passed over, and said."""
+    """The best n elites of 3-6 joints whose marker the camera can follow: on a face rigid
+    with the root (a plate beside the root lies below the limbs that swing over it), and
+    facing up within the tracker's tilt (TRACKED_TILT_DEG, not the assembly guide's 50 deg)
+    for at least the guide's share of the run's fitness window in simulation (assembly/marker.py).
+    The others are passed over, and said."""
     from modbot.assembly.marker import FACING_ENOUGH, robot_marker
-    from modbot.simulation.marker_view import facing_up_share
+    from modbot.simulation.marker_view import FACING_LIMIT_DEG, facing_up_share
     from modbot.storage import open_archive
 
     settings = run_settings(run)
@@ -373,10 +442,18 @@ def best_elites(run: Path, n: int) -> list[tuple[int, int]]:
             continue
         robot = robot_from_cell(cell, run).robot
         place = robot_marker(robot)
-        facing = facing_up_share(robot.phenotype(), place, settings) if place is not None else 0.0
-        if place is None or place.on_plate or facing < FACING_ENOUGH:
+        if place is None or place.on_plate:
             where = "no place for it" if place is None else place.words
-            print(f"  {cell}: passed over: the marker {where}, facing up {facing:.0%} of the window")
+            print(f"  {cell}: passed over: the marker {where}")
+            continue
+        facing = facing_up_share(robot.phenotype(), place, settings, limit_deg=TRACKED_TILT_DEG)
+        if facing < FACING_ENOUGH:
+            guide = facing_up_share(robot.phenotype(), place, settings)
+            print(
+                f"  {cell}: passed over: the marker {place.words} faces up within the tracker's "
+                f"{TRACKED_TILT_DEG:.0f} deg {facing:.0%} of the window, under {FACING_ENOUGH:.0%} "
+                f"(within the guide's {FACING_LIMIT_DEG:.0f} deg: {guide:.0%})"
+            )
             continue
         chosen.append(cell)
         if len(chosen) == n:
@@ -591,7 +668,8 @@ def camera_summary(outcomes: list[Outcome]) -> None:
     print(
         f"camera frames in the window: median {_median(fps):.1f} a second (min {min(fps, default=nan):.1f}); "
         f"plays the camera measured nothing of (not stored, retried): {sum(o.lost for o in outcomes)}; "
-        f"the twin's physics at most {1000 * max(o.lag_s for o in outcomes):.0f} ms behind the clock"
+        f"rendering and tracking its frames took {sum(o.camera_s for o in outcomes):.0f} s of the "
+        f"{sum(o.wall for o in outcomes):.0f} s of trial wall time"
     )
 
 

@@ -46,11 +46,12 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 import yaml
 
@@ -116,10 +117,14 @@ def bench_config(robot: RobotFile) -> HardwareConfig:
     return parse_hardware_config(doc, f"{HARDWARE.name} (the robot's servos)")
 
 
-def twin_bench(robot: RobotFile, world: World, config: HardwareConfig) -> tuple[TwinBench, VirtualClock]:
-    """The robot's twin in `world`, its bus timed like the config's adapter, on a virtual clock."""
+def twin_bench(
+    robot: RobotFile, world: World, config: HardwareConfig, decorate: Callable[[mujoco.MjSpec], None] | None = None
+) -> tuple[TwinBench, VirtualClock]:
+    """The robot's twin in `world`, its bus timed like the config's adapter, on a virtual clock
+    (`decorate`: the scene's, twin.scene.decorate_scene for its camera)."""
     clock = VirtualClock()
-    bench = build_twin(robot, world, clock, timing=BusTiming(latency_s=config.latency_ms / 1000.0))
+    timing = BusTiming(latency_s=config.latency_ms / 1000.0)
+    bench = build_twin(robot, world, clock, timing=timing, decorate=decorate)
     return bench, clock
 
 
