@@ -357,7 +357,7 @@ class Ended:
 @dataclass(frozen=True)
 class Outcome:
     job: Job
-    distances: tuple[float, ...]  # the camera's, as stored
+    distances: tuple[float, ...]  # the camera's, as stored (none stored: a 0)
     stopped: bool
     outside: tuple[str, ...]
     wall: float
@@ -365,6 +365,7 @@ class Outcome:
     lost: int = 0
     camera_s: float = 0.0  # wall time rendering and tracking the camera's frames
     ended: Ended | None = None
+    stored: int = 0  # trials stored
 
 
 def play_trials(job: Job, bench: TwinBench, clock: VirtualClock, config: HardwareConfig, measure: CameraAndTruth,
@@ -421,7 +422,7 @@ def run_job(job: Job) -> Outcome:
     wall = time.perf_counter() - t0
     outside = tuple(spy.outside(config, robot))
     pairs, lost = tuple(measure.pairs), measure.lost
-    return Outcome(job, distances or (0.0,), stopped, outside, wall, pairs, lost, film.seconds, ended)
+    return Outcome(job, distances or (0.0,), stopped, outside, wall, pairs, lost, film.seconds, ended, len(distances))
 
 
 # --- the robots and their maps ------------------------------------------------------------
@@ -647,7 +648,7 @@ def report(outcomes: list[Outcome], args: argparse.Namespace, wall: float) -> No
         f"adapt@{n_adapt} / its first trial (the map's best, damaged) {_ratios(rows, 'adapt', 'first'):.2f}"
     )
     endings(outcomes)
-    trials = sum(len(o.distances) for o in outcomes)
+    trials = sum(o.stored for o in outcomes)
     print(f"{trials} trials, {sum(o.wall for o in outcomes):.0f} s of trial wall time; {wall:.0f} s in all")
     print(load_line())
 
@@ -682,12 +683,12 @@ def endings(outcomes: list[Outcome]) -> None:
     undamaged = sum(not e.damaged for _, e in protection)
     print(f"ended by a servo's protection: {len(protection)}; stopped on an undamaged servo: {undamaged}")
     for o, e in protection:
-        print(f"  {o.job.cell} {o.job.damage} {o.job.what} after {len(o.distances)} trials ({e.who()}): {e.line}")
+        print(f"  {o.job.cell} {o.job.damage} {o.job.what} after {o.stored} trials ({e.who()}): {e.line}")
     other = [(o, e) for o, e in ended if not e.protection]
     if other:
         print(f"ended otherwise (a lost camera, ...): {len(other)}")
     for o, e in other:
-        print(f"  {o.job.cell} {o.job.damage} {o.job.what} after {len(o.distances)} trials: {e.line}")
+        print(f"  {o.job.cell} {o.job.damage} {o.job.what} after {o.stored} trials: {e.line}")
 
 
 if __name__ == "__main__":
