@@ -170,8 +170,8 @@ CAMERA_NAME = "the twin's camera"
 #: The most tilt from straight up at which the tracker takes the marker, whichever way it
 #: tilts: tilted about a diagonal, the other diagonal is foreshortened by cos(tilt), and a
 #: quad whose diagonals differ by more than SHAPE_TOL is refused as not the marker
-#: (tracking/track.py): 31.8 deg for 0.15, where the assembly guide's rule allows 50 deg
-#: (simulation/marker_view.py; about a side the tracker would take 42 deg).
+#: (tracking/track.py): 31.8 deg for 0.15 (the assembly guide's rule, 30 deg, is inside it:
+#: simulation/marker_view.py; about a side the tracker would take 42 deg).
 TRACKED_TILT_DEG = math.degrees(math.acos(1.0 - SHAPE_TOL))
 
 
@@ -429,7 +429,7 @@ def run_job(job: Job) -> Outcome:
 def best_elites(run: Path, n: int) -> list[tuple[int, int]]:
     """The best n elites of 3-6 joints whose marker the camera can follow: on a face rigid
     with the root (a plate beside the root lies below the limbs that swing over it), and
-    facing up within the tracker's tilt (TRACKED_TILT_DEG, not the assembly guide's 50 deg)
+    facing up within the tracker's tilt (TRACKED_TILT_DEG; the assembly guide's 30 deg is inside it)
     for at least the guide's share of the run's fitness window in simulation (assembly/marker.py).
     The others are passed over, and said."""
     from modbot.assembly.marker import FACING_ENOUGH, robot_marker

@@ -4,9 +4,13 @@ a gait that rolls or pitches the root turns it away from the camera. Measured on
 own rollout (the evaluation's), over the fitness window: the share of the steps in which the
 marker's face is within `FACING_LIMIT_DEG` of straight up.
 
-The limit is an estimate, not a measurement: at 50 degrees a square marker is foreshortened
-to cos(50°) = 0.64 of its side across the tilt, about 16 px for the 60 mm marker at the 25 px
-of board square that docs/tracking.md asks for, where ArUco's corner fit starts to miss."""
+The limit is the tracker's (modbot.tracking.track, whose square check this module cannot import:
+tests/assembly/test_marker_view.py keeps the two together): a marker tilted about a diagonal
+by t has its other diagonal foreshortened to cos(t), and the tracker refuses a quad whose
+diagonals differ by more than its SHAPE_TOL of 0.15, so it takes a tilt up to acos(0.85) =
+31.8° whichever way the root rocks (42° about a side); the guide's 30° stays inside it.
+(It was 50°, an estimate of where ArUco's corner fit misses; the tracker refused such frames
+first, and a robot the guide passed lost the camera: benchmarks/adapt.py found it.)"""
 
 from __future__ import annotations
 
@@ -18,7 +22,7 @@ from modbot.simulation.marker_place import MarkerPlace
 from modbot.simulation.phenotype import Phenotype
 
 #: Most tilt (degrees from facing straight up) at which a camera above is taken to see the marker.
-FACING_LIMIT_DEG = 50.0
+FACING_LIMIT_DEG = 30.0
 
 
 def _rotations(quat: np.ndarray) -> np.ndarray:

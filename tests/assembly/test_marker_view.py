@@ -37,15 +37,24 @@ def test_the_guide_warns_when_the_gait_turns_the_marker_away() -> None:
 
 
 def test_the_limit_is_the_callers_to_set() -> None:
-    """A face 20° from the root's top faces up within the guide's 50° all the time on the
-    walker, whose root rocks a little, less often within a tighter limit (a tracker's:
-    benchmarks/adapt.py) and never within 5°."""
+    """A face 20° from the root's top faces up within 45° all the time on the walker, whose
+    root rocks a little, less often within the guide's 30° and never within 5°."""
     robot = choose_robot(WALKER, None, None).robot
     place = robot_marker(robot)
     assert place is not None
     tilt = np.radians(20.0)
     tilted = dataclasses.replace(place, up_local=np.array([np.sin(tilt), 0.0, np.cos(tilt)]))
-    assert facing_up_share(robot.phenotype(), tilted, SHORT) == 1.0
-    assert facing_up_share(robot.phenotype(), tilted, SHORT, limit_deg=FACING_LIMIT_DEG) == 1.0
-    assert 0.0 < facing_up_share(robot.phenotype(), tilted, SHORT, limit_deg=30.0) < 1.0
+    assert facing_up_share(robot.phenotype(), tilted, SHORT, limit_deg=45.0) == 1.0
+    assert 0.0 < facing_up_share(robot.phenotype(), tilted, SHORT) < 1.0
+    assert facing_up_share(robot.phenotype(), tilted, SHORT, limit_deg=FACING_LIMIT_DEG) < 1.0
     assert facing_up_share(robot.phenotype(), tilted, SHORT, limit_deg=5.0) == 0.0
+
+
+def test_the_guides_limit_is_inside_the_tilt_the_tracker_takes() -> None:
+    """simulation does not import tracking: the guide's limit is checked against the tracker's
+    square check (a diagonal foreshortened to cos(tilt) within SHAPE_TOL)."""
+    import math
+
+    from modbot.tracking.track import SHAPE_TOL
+
+    assert FACING_LIMIT_DEG <= math.degrees(math.acos(1.0 - SHAPE_TOL)) <= FACING_LIMIT_DEG + 5.0
