@@ -30,6 +30,7 @@ Runs stored before the voltage and the overload were simulated keep only the hea
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -83,12 +84,7 @@ class BenchProtection:
     def canonical(self) -> dict[str, object]:
         """The numbers a result depends on (a reuse key's part): the thermal protection's as
         they always were, the voltage and the overload only when simulated."""
-        t = self.thermal
-        out: dict[str, object] = {
-            "model": {"rise_c": t.model.rise_c, "time_s": t.model.time_s},
-            "start_c": t.start_c,
-            "stop_c": t.stop_c,
-        }
+        out: dict[str, object] = dataclasses.asdict(self.thermal)  # what a thermal-only key always held
         if self.min_voltage_v is not None:
             out["min_voltage_v"] = self.min_voltage_v
         if self.overload_s is not None:
@@ -100,7 +96,6 @@ def default_protection(servo_model: str) -> BenchProtection:
     """The shipped bench's protection for servos of this model: its thermal model, a stop 5 °C
     below its Temperature Limit (the hardware config's default) from BENCH_START_C, its
     datasheet's minimum voltage and the emulated servo's overload alarm."""
-
     try:
         model = get_model(servo_model)
     except KeyError:
