@@ -50,18 +50,6 @@ class Fitted:
     rollouts: int
 
 
-def recorded_goals(run: Path, cell: tuple[int, int], recording: Path) -> bool:
-    """Whether a play's recording holds goals to replay (a play the bench stopped in its ramp has none)."""
-    from modbot.deploy.play_file import read_play
-    from modbot.errors import ModbotError
-
-    try:
-        read_play(recording, robot_from_cell(cell, run).robot)
-    except ModbotError:
-        return False
-    return True
-
-
 def fit_job(job: FitJob) -> Fitted:
     def robot(cell: tuple[int, int]):  # type: ignore[no-untyped-def]
         return robot_from_cell(cell, job.run).robot
@@ -93,14 +81,15 @@ def true_value(key: str, values: dict[str, float]) -> float:
 def figure_calibration(
     run: Path, plays: Sequence[Played], worlds: list[dict[str, float]], n: int, workers: int
 ) -> Figure:
-    """6: on every test world, fit from the plays of the 1st, 3rd, ... of the n best whose
-    recording holds goals there (the play reached its gait), check the intervals and the error
-    predicting the others."""
+    """6: on every test world, fit from the plays of the 1st, 3rd, ... of the n best that ran to
+    their end there, check the intervals and the error predicting the others that did (fitted
+    from every recording with goals, stopped ones too, the held-out error fell 1.28x median
+    where from whole plays it fell 2.07x: a stop and its ramp-down are no gait to fit)."""
     cells = best_cells(run, n)
     by = {(p.cell, p.world): p for p in plays if p.run == run.name}
     jobs = []
-    for w in range(len(worlds)):  # a bench calibrates from the recordings it has (none: stopped in its ramp)
-        ran = [c for c in cells if recorded_goals(run, c, by[(c, w)].recording)]
+    for w in range(len(worlds)):  # whole plays: one the bench stopped holds its stop and ramp-down, or nothing
+        ran = [c for c in cells if by[(c, w)].stopped is None]
         fit_cells, check = ran[0::2], ran[1::2]
         fit_plays, held_plays = (tuple((c, by[(c, w)].recording) for c in part) for part in (fit_cells, check))
         jobs.append(FitJob(run, w, fit_plays, held_plays))
