@@ -5,11 +5,7 @@ from __future__ import annotations
 
 from modbot.robot.file import RobotFile, module_names
 from modbot.simulation.marker_place import PLATE_SIDE_M, PLATE_THICKNESS_M, MarkerPlace, marker_place
-from modbot.simulation.marker_view import FACING_LIMIT_DEG
-
-#: Below this share of the fitness window facing the camera the guide warns (the tracker
-#: gives no distance once more than a quarter of the window's frames miss the marker).
-FACING_ENOUGH = 0.8
+from modbot.simulation.marker_view import FACING_ENOUGH, FACING_LIMIT_DEG
 
 
 def robot_marker(robot: RobotFile) -> MarkerPlace | None:

@@ -23,6 +23,10 @@ from modbot.simulation.phenotype import Phenotype
 
 #: Most tilt (degrees from facing straight up) at which a camera above is taken to see the marker.
 FACING_LIMIT_DEG = 30.0
+#: Below this share of the fitness window facing the camera a gait is one a camera cannot
+#: measure (the tracker gives no distance once more than a quarter of the window's frames
+#: miss the marker): the assembly guide warns, an adaptation measured by a camera leaves it out.
+FACING_ENOUGH = 0.8
 
 
 def _rotations(quat: np.ndarray) -> np.ndarray:

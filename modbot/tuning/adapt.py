@@ -134,11 +134,40 @@ def candidates(gaits: StoredGaitMap, bounds: Bounds) -> tuple[int, ...]:
     return tuple(k for k, e in enumerate(gaits.elites) if bounds.contains(np.asarray(e.params, dtype=float)))
 
 
+def camera_followable(gaits: StoredGaitMap, robot: RobotFile, chosen: tuple[int, ...]) -> tuple[int, ...]:
+    """The gaits of `chosen` that keep the robot marker facing a camera above for FACING_ENOUGH
+    of the fitness window in simulation (simulation/marker_view.py, the assembly guide's rule):
+    a gait that rocks the marker away gives the camera no distance, and the twin and a
+    careful bench replay it alike, so its retries fail too and end the adaptation. All of
+    them when the robot has no place for the marker."""
+    from modbot.robot.file import module_names, robot_with
+    from modbot.simulation.marker_place import marker_place
+    from modbot.simulation.marker_view import FACING_ENOUGH, facing_up_share
+
+    phenotype = robot.phenotype()
+    place = marker_place(phenotype, module_names(phenotype, {}), lift=False)
+    if place is None:
+        return chosen
+    shares = [
+        facing_up_share(robot_with(robot, np.asarray(gaits.elites[k].params, dtype=float)).phenotype(), place)
+        for k in chosen
+    ]
+    return tuple(k for k, share in zip(chosen, shares, strict=True) if share >= FACING_ENOUGH)
+
+
 def map_proposer(
-    gaits: StoredGaitMap, robot: RobotFile, bounds: Bounds, settings: BayesSettings, seed: int, events: Events
+    gaits: StoredGaitMap,
+    robot: RobotFile,
+    bounds: Bounds,
+    settings: BayesSettings,
+    seed: int,
+    events: Events,
+    *,
+    camera: bool = False,
 ) -> tuple[MapTrials, tuple[int, ...]]:
-    """The proposer over the gaits of `gaits` that `robot`'s bench (`bounds`) can play, and
-    their indices in the map; refused for a map of another body or with no such gait."""
+    """The proposer over the gaits of `gaits` that `robot`'s bench (`bounds`) can play (and,
+    measured by a `camera`, that the camera can follow: camera_followable), and their indices in
+    the map; refused for a map of another body or with no such gait."""
     if not same_body(gaits.robot, robot):
         raise ModbotError(f"{gaits.path}: this gait map is of another body than ROBOT: make one with `modbot gaits`")
     chosen = candidates(gaits, bounds)
@@ -149,6 +178,17 @@ def map_proposer(
             f"adapt: {len(gaits.elites) - len(chosen)} of the map's {len(gaits.elites)} gaits leave the bench's joint "
             "limits and are left out (make the map with --hardware)"
         )
+    if camera:
+        followed = camera_followable(gaits, robot, chosen)
+        if not followed:
+            events.warning("adapt: every gait of the map rocks the robot marker away from a camera above: all kept")
+        elif len(followed) < len(chosen):
+            events.warning(
+                f"adapt: {len(chosen) - len(followed)} of {len(chosen)} gaits rock the robot marker away from a camera "
+                "above for more than a fifth of the window (in simulation) and are left out: the camera could not "
+                "measure them"
+            )
+            chosen = followed
     index = list(chosen)
     params = np.array([gaits.elites[k].params for k in index], dtype=float)
     proposer = MapTrials(params, gaits.descriptors()[index], gaits.fitness()[index], settings, seed)
@@ -161,6 +201,8 @@ def adapt(request: AdaptRequest, events: Events = SILENT, ask: Ask | None = None
     """Put the adaptation together (tune's paths, the map's proposer; see the module) and run it."""
     gaits = load_gait_map(Path(os.fspath(request.gaits)))
     plan, choice = plan_trials(request, events, ask, what="adapt")
-    proposer, chosen = map_proposer(gaits, plan.robot, plan.bounds, request.settings(), request.seed, events)
+    camera = plan.measure.kind == "camera"
+    settings = request.settings()
+    proposer, chosen = map_proposer(gaits, plan.robot, plan.bounds, settings, request.seed, events, camera=camera)
     plan.proposer = proposer
     return Adapted(plan.run(), choice, gaits, chosen)

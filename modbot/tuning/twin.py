@@ -133,5 +133,6 @@ def adapt_on_twin(
     config, measure = parts.config or twin_config(bench), parts.measure
     bounds = wave_bounds([c.limits for c in robot_channels(bench.robot, config)])
     chosen = settings or BayesSettings(max_trials=budget.trials)
-    proposer, _ = map_proposer(gaits, bench.robot, bounds, chosen, budget.seed, events)
+    camera = measure is not None and measure.kind == "camera"
+    proposer, _ = map_proposer(gaits, bench.robot, bounds, chosen, budget.seed, events, camera=camera)
     return tune_on_twin(bench, clock, out, budget, config=config, measure=measure, events=events, proposer=proposer)

@@ -280,3 +280,44 @@ def test_a_fault_or_a_lost_measurement_mid_adaptation(tmp_path: Path, gait_map: 
     with TuneStore.open(tmp_path / "l", read_only=True) as store:
         assert store.failures() == [(2, "the camera lost the marker")]
     assert (tmp_path / "l" / "trial-002-retry1.rrd").is_file()
+
+
+def test_measured_by_a_camera_an_adaptation_leaves_out_the_gaits_that_rock_the_marker_away(
+    gait_map: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A gait whose marker faces a camera above for under 80 % of the window (simulation) would
+    give the camera no distance, and its retries fail alike: left out, said, and the candidates
+    (so a resume measured otherwise is refused by the map's fingerprint)."""
+    import modbot.simulation.marker_view as view
+    from modbot.simulation.marker_view import FACING_ENOUGH, facing_up_share
+    from modbot.tuning.adapt import camera_followable, map_proposer
+    from modbot.tuning.search import wave_bounds
+
+    gaits = load_gait_map(gait_map)
+    robot = choice().robot
+    everything = tuple(range(len(gaits.elites)))
+    real = camera_followable(gaits, robot, everything)
+    from modbot.assembly.marker import robot_marker
+    from modbot.robot.file import robot_with
+
+    for k in everything:  # the guide's own share, on its own path, agrees with what is kept
+        played = robot_with(robot, np.asarray(gaits.elites[k].params, dtype=float))
+        place = robot_marker(played)
+        assert place is not None
+        assert (facing_up_share(played.phenotype(), place) >= FACING_ENOUGH) == (k in real)
+    rocking = {k for k in everything if k % 3 == 0}  # say every third gait rocks the root
+    shares = {gaits.elites[k].params[0][0]: (0.2 if k in rocking else 1.0) for k in everything}
+    monkeypatch.setattr(view, "facing_up_share", lambda phenotype, place: shares[phenotype.wave_params()[0][0]])
+    warned: list[str] = []
+    from modbot.events import Events
+
+    events = Events(info=lambda _: None, warning=warned.append)
+    bounds = wave_bounds([(-2.6, 2.6)] * len(robot.joints))
+    proposer, kept = map_proposer(gaits, robot, bounds, BayesSettings(), 1, events, camera=True)
+    assert set(kept) == set(everything) - rocking
+    assert warned == [
+        f"adapt: {len(rocking)} of {len(everything)} gaits rock the robot marker away from a camera above for more "
+        "than a fifth of the window (in simulation) and are left out: the camera could not measure them"
+    ]
+    plain, every = map_proposer(gaits, robot, bounds, BayesSettings(), 1, events, camera=False)
+    assert every == everything and plain.settings() != proposer.settings()
