@@ -84,6 +84,24 @@ def test_a_hot_or_under_voltage_servo_is_refused_before_start(setting, words) ->
     assert not any(on for s in emulated.servos for _, on in s.torque_log)
 
 
+def test_a_supply_that_sags_during_a_play_stops_it_with_what_to_change() -> None:
+    """The sag under load, unlike a wrong supply before the start, says what draws the current
+    and what to change (issue 31: which servo, what it measured, what to change)."""
+    from modbot.hardware.bus import JointState
+    from modbot.hardware.playback.limits import LimitGuard
+
+    guard = LimitGuard(AX_LIMITS, [1, 2, 3])
+    ok = JointState(np.zeros(3), np.array([0.2, -0.3, 0.1]), np.full(3, 11.4), np.full(3, 35.0), 1.0)
+    assert guard.check(ok, 1.0) is None
+    sagged = JointState(np.zeros(3), np.array([0.6, -0.9, 0.5]), np.array([9.1, 8.8, 9.0]), np.full(3, 35.0), 1.02)
+    breach = guard.check(sagged, 1.02)
+    assert breach is not None and breach.servo_id == 2 and breach.quantity == "voltage"
+    assert breach.message().startswith("ID 2 is supplied 8.8 V (minimum 9 V): the supply sags under the servos'")
+    assert (
+        "(3 servos at 2.0 of full load together" in breach.message() and "`supply:` in a world file" in breach.message()
+    )
+
+
 def test_heating_during_a_play_ramps_down_releases_torque_and_names_the_servo() -> None:
     emulated, bus, _clock = timed_bench([1, 2], latency_s=0.001, torque_limit=1.0)
     hot = emulated.servo(2)

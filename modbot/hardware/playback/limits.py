@@ -108,6 +108,18 @@ def thermal_advice(limits: SafetyLimits) -> str:
     )
 
 
+def supply_advice(state: JointState) -> str:
+    """What to change when the supply sags under the servos during a play (the end of its line)."""
+    loads = [abs(float(x)) for x in state.load if math.isfinite(float(x))]
+    drawn = f"{len(loads)} servos at {sum(loads):.1f} of full load together: " if loads else ""
+    return (
+        f"the supply sags under the servos' current ({drawn}a supply's and its cable's resistance "
+        "drop its voltage): use a supply rated for the servos' stall currents together, a shorter or "
+        "thicker cable, or a gait that loads fewer servos at once; a search simulates your supply "
+        "with `supply:` in a world file (docs/transfer.md)"
+    )
+
+
 class LimitGuard:
     """Checks each state read during a play; the first breach stops it.
 
@@ -154,6 +166,9 @@ class LimitGuard:
             first = found[0]
             if first.quantity == "temperature":
                 return LimitBreach(first.servo_id, first.quantity, first.value, f"{first.words}: {self._advice()}")
+            if first.value < self.limits.min_voltage_v:
+                words = f"{first.words}: {supply_advice(state)}"
+                return LimitBreach(first.servo_id, first.quantity, first.value, words)
             return first
         for j, estimate in enumerate(self.estimate):
             if math.isfinite(estimate) and estimate >= self.limits.max_temperature_c:
