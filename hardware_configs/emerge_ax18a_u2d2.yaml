@@ -14,7 +14,8 @@ latency_ms: 16           # the U2D2's FTDI latency timer (factory 16 ms); after
 return_delay_us: 500     # the servos' Return Delay Time, written at set-up (factory 500; 0 is faster)
 limits:                  # stop a play (ramp down, release torque); the datasheet defaults:
   max_temperature_c: 70  # 5 °C below the AX-18A's own Temperature Limit (75): read, or estimated from load
-  min_voltage_v: 9.0     # the AX-18A's input range is 9.0-12.0 V
+  min_voltage_v: 9.0     # the AX-18A's input range is 9.0-12.0 V: stop once a servo averages under it
+  sag_window_s: 1.0      #   over 1 s (a stance's dip is no harm); one read under its own 6 V alarm stops at once
   max_voltage_v: 12.6
   thermal:               # how an AX-18A heats under load (modbot/hardware/thermal.py, docs/hardware.md):
     rise_c: 225          #   steady rise at stall: 12 V x 2.2 A (e-Manual) x 8.5 K/W (its 32x50x40 mm case)

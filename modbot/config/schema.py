@@ -59,7 +59,7 @@ _EVALUATION_KEYS = (
     "statistic",
     "protection",
 )
-_PROTECTION_KEYS = ("stop_c", "start_c", "rise_c", "time_s", "min_voltage_v", "overload_s")
+_PROTECTION_KEYS = ("stop_c", "start_c", "rise_c", "time_s", "min_voltage_v", "sag_window_s", "overload_s")
 #: Worlds a robot is evaluated in when a config gives `worlds` but no `robust` count.
 DEFAULT_ROBUST = 4
 #: Most worlds a config may ask each robot to be simulated in.
@@ -262,7 +262,7 @@ class RunConfig:
                 "rise_c": p.thermal.model.rise_c,
                 "time_s": p.thermal.model.time_s,
             }
-            for key in ("min_voltage_v", "overload_s"):  # absent when not simulated: older stores compare equal
+            for key in ("min_voltage_v", "sag_window_s", "overload_s"):  # absent when not simulated: older stores equal
                 if getattr(p, key) is not None:
                     d["evaluation"]["protection"][key] = getattr(p, key)
         d["limits"] = {"max_modules": self.limits.max_modules, "max_depth": self.limits.max_depth}
@@ -372,8 +372,9 @@ def _worlds(value: Value) -> WorldDistribution | None:
 def _protection(value: Value, profile: ServoProfile | None) -> BenchProtection | None:
     """`protection:` false or null (none), true or a mapping over the servo model's defaults
     (its thermal model, a stop 5 degC below its Temperature Limit, from 32 degC; its minimum
-    voltage and overload alarm: a mapping without them is a run stored before they were
-    simulated, and simulates none)."""
+    voltage, averaged over sag_window_s, and overload alarm: a mapping without them is a run
+    stored before they were simulated, and simulates none; one without sag_window_s stops on
+    a single step below the minimum, as runs stored before it did)."""
     if value.is_null or value.raw is False:
         return None
     from modbot.simulation.protection import default_protection, protection_with
@@ -383,14 +384,14 @@ def _protection(value: Value, profile: ServoProfile | None) -> BenchProtection |
         return base
     m = value.mapping(
         allowed=_PROTECTION_KEYS,
-        expected="false, true or a mapping of stop_c, start_c, rise_c, time_s, min_voltage_v, overload_s",
+        expected="false, true or a mapping of stop_c, start_c, rise_c, time_s, min_voltage_v, sag_window_s, overload_s",
     )
     t = base.thermal
     stop = m.get("stop_c", t.stop_c).number(lo=0.0, hi=100.0)
     start = m.get("start_c", t.start_c).number(lo=-20.0, hi=100.0)
     if start >= stop:
         raise m.fail(f"start_c {start:g} must be below stop_c {stop:g}")
-    volts, overload = m.get("min_voltage_v"), m.get("overload_s")
+    volts, window, overload = m.get("min_voltage_v"), m.get("sag_window_s"), m.get("overload_s")
     return protection_with(
         base,
         stop_c=stop,
@@ -398,6 +399,7 @@ def _protection(value: Value, profile: ServoProfile | None) -> BenchProtection |
         rise_c=m.get("rise_c", t.model.rise_c).number(lo=0.0, hi=1000.0),
         time_s=m.get("time_s", t.model.time_s).number(lo=1.0, hi=36000.0),
         min_voltage_v=None if volts.is_null else volts.number(lo=0.0, hi=30.0),
+        sag_window_s=None if window.is_null else window.number(lo=0.0, hi=60.0),
         overload_s=None if overload.is_null else overload.number(lo=0.0, hi=3600.0, lo_open=True),
     )
 

@@ -92,6 +92,13 @@ class ServoModel:
         return max(-1.0, min(1.0, value * self.current_unit_ma / 1000.0 / self.stall_current_a))
 
     @property
+    def voltage_alarm_v(self) -> float:
+        """The factory Min Voltage Limit (V): below it the servo raises its own Input Voltage
+        Error (0 for a model whose table has none)."""
+        found = self.fields.get("min_voltage_limit")
+        return found.initial * self.voltage_unit if found is not None and found.initial is not None else 0.0
+
+    @property
     def max_tick(self) -> int:
         return self.ticks - 1
 

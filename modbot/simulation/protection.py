@@ -11,9 +11,11 @@ the servo's stall torque is what Present Load reads):
   (hardware/playback/limits.py), from `start_c`, the temperature a servo starts a bench play at;
 - **a sagging supply**: the servos share one supply of the world's open-circuit voltage and
   series resistance, each drawing its idle current plus its stall current times its load (the
-  twin's model, twin/physics.py); the bench stops once a servo reads less than its
-  datasheet's minimum voltage (`min_voltage_v`, SafetyLimits' default). A gait that pushes many
-  servos at once is stopped on a weak supply, so a search whose worlds include one learns it;
+  twin's model, twin/physics.py); the bench stops once the voltage averages less than the
+  datasheet's minimum (`min_voltage_v`, SafetyLimits' default) over `sag_window_s`, or dips
+  below the servo's own input-voltage alarm (`alarm_v`), the bench's rule
+  (hardware/supply_sag.py). A gait that loads many servos at once for long is stopped on a weak
+  supply, so a search whose worlds include one learns it;
 - **the servo's overload alarm**: a motor pushing at its output limit without moving for
   `overload_s` raises its Overload Error and its shutdown drops the torque (the emulated
   servo's rule, hardware/emulator/motion.py: the same threshold, the same speed of "not
@@ -25,7 +27,9 @@ drops onto the floor, a moment no bench play has (the bench ramps to the start p
 plays, hardware/playback/ramps.py). The heat counts from the first step (a moment adds nothing).
 
 Runs stored before the voltage and the overload were simulated keep only the heat
-(`min_voltage_v` / `overload_s` None), so their results and keys stay what they were.
+(`min_voltage_v` / `overload_s` None), and those stored before the sag was averaged stop on a
+single step below the minimum (`sag_window_s` None), so their results and keys stay what they
+were.
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ import numpy as np
 
 from modbot.hardware.control_tables import get_model
 from modbot.hardware.emulator.dynamics import OVERLOAD_AT_LIMIT, OVERLOAD_STILL_TICKS_S, dynamics_for
+from modbot.hardware.supply_sag import SAG_WINDOW_S, first_sag
 from modbot.hardware.thermal import BENCH_START_C, ThermalModel, ThermalProtection, thermal_model_for
 from modbot.simulation.dead_band import PAIR_PREFIX
 from modbot.simulation.world import Supply
@@ -62,17 +67,20 @@ STOP_BELOW_LIMIT_C = 5.0
 @dataclass(frozen=True, kw_only=True)
 class BenchProtection:
     """What stops a bench play, as numbers (the module docstring): the heat, the supply's
-    minimum voltage (None: not simulated), the overload alarm's time at the limit without
-    moving (None: not simulated) and the speed below which a joint is not moving (rad/s: one
-    position tick a second of the servo model)."""
+    minimum voltage (None: not simulated), how long the supply must average below it
+    (None: a single step), the servo's own input-voltage alarm (V), the overload alarm's time
+    at the limit without moving (None: not simulated) and the speed below which a joint is not
+    moving (rad/s: one position tick a second of the servo model)."""
 
     thermal: ThermalProtection
     min_voltage_v: float | None = None
+    sag_window_s: float | None = None
+    alarm_v: float = 0.0
     overload_s: float | None = None
     still_rad_s: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("min_voltage_v", "overload_s"):
+        for name in ("min_voltage_v", "sag_window_s", "alarm_v", "overload_s"):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"protection {name} must be a finite number >= 0, got {value!r}")
@@ -87,6 +95,8 @@ class BenchProtection:
         out: dict[str, object] = dataclasses.asdict(self.thermal)  # what a thermal-only key always held
         if self.min_voltage_v is not None:
             out["min_voltage_v"] = self.min_voltage_v
+            if self.sag_window_s is not None:
+                out.update(sag_window_s=self.sag_window_s, alarm_v=self.alarm_v)
         if self.overload_s is not None:
             out.update(overload_s=self.overload_s, still_rad_s=self.still_rad_s)
         return out
@@ -108,6 +118,8 @@ def default_protection(servo_model: str) -> BenchProtection:
     return BenchProtection(
         thermal=thermal,
         min_voltage_v=float(model.supply_v[0]),
+        sag_window_s=SAG_WINDOW_S,
+        alarm_v=model.voltage_alarm_v,
         overload_s=float(dynamics_for(model).overload_s),
         still_rad_s=OVERLOAD_STILL_TICKS_S * float(model.rad_per_tick),
     )
@@ -121,13 +133,19 @@ def protection_with(
     rise_c: float,
     time_s: float,
     min_voltage_v: float | None,
+    sag_window_s: float | None,
     overload_s: float | None,
 ) -> BenchProtection:
     """A protection from its numbers (a run config's `evaluation.protection`) over `base`'s
-    speed of not moving."""
+    servo alarm and speed of not moving."""
     thermal = ThermalProtection(model=ThermalModel(rise_c=rise_c, time_s=time_s), stop_c=stop_c, start_c=start_c)
     return BenchProtection(
-        thermal=thermal, min_voltage_v=min_voltage_v, overload_s=overload_s, still_rad_s=base.still_rad_s
+        thermal=thermal,
+        min_voltage_v=min_voltage_v,
+        sag_window_s=sag_window_s,
+        alarm_v=base.alarm_v,
+        overload_s=overload_s,
+        still_rad_s=base.still_rad_s,
     )
 
 
@@ -167,7 +185,7 @@ def stop_step(
         found.append((step, f"the bench's thermal protection stops it at t = {(step + 1) * dt:.1f} s: {words}"))
     settle = min(readings.shape[0], int(round(SETTLE_S / dt)))
     if protection.min_voltage_v is not None:
-        found += [(settle + k, why) for k, why in _sag(protection.min_voltage_v, loads[settle:], supply, (settle, dt))]
+        found += [(settle + k, why) for k, why in _sag(protection, loads[settle:], supply, (settle, dt))]
     if protection.overload_s is not None:
         found += [
             (settle + k, why)
@@ -179,20 +197,34 @@ def stop_step(
     return step, f"{why}; fitness: the distance until then"
 
 
-def _sag(minimum: float, loads: np.ndarray, supply: Supply, clock: tuple[int, float]) -> list[tuple[int, str]]:
-    """The first step at which the shared supply sags below `minimum` (the twin's law)."""
+def _sag(
+    protection: BenchProtection, loads: np.ndarray, supply: Supply, clock: tuple[int, float]
+) -> list[tuple[int, str]]:
+    """The first step at which the shared supply (the twin's law) stops the play, by the
+    bench's rule (hardware/supply_sag.py) or, for a run stored before it, at one step below."""
+    minimum = protection.min_voltage_v
+    assert minimum is not None
     total = loads.sum(axis=1)
     current, volts = supply.current(loads.shape[1], total), supply.bus_voltage(loads.shape[1], total)
-    low = np.flatnonzero(volts < minimum)
-    if low.size == 0:
+    first, dt = clock
+    window = protection.sag_window_s
+    times = (first + np.arange(1, volts.size + 1)) * dt
+    step = first_sag(times, volts, minimum, protection.alarm_v if window is not None else 0.0, window or 0.0)
+    if step is None:
         return []
-    step, (first, dt) = int(low[0]), clock
+    if window is None or volts[step] < protection.alarm_v:
+        what = f"the supply sagged to {volts[step]:.1f} V (" + (
+            f"minimum {minimum:g} V)" if window is None else f"the servos' own alarm at {protection.alarm_v:g} V)"
+        )
+    else:
+        held = times > times[step] - window
+        held &= times <= times[step]
+        what = f"the supply averaged {float(volts[held].mean()):.2f} V over {window:g} s (minimum {minimum:g} V)"
     return [
         (
             step,
-            f"the bench's low-voltage stop at t = {(first + step + 1) * dt:.1f} s: the supply sagged to "
-            f"{volts[step]:.1f} V (minimum {minimum:g} V) with the servos drawing {current[step]:.1f} A "
-            f"through {supply.resistance:g} Ω",
+            f"the bench's low-voltage stop at t = {(first + step + 1) * dt:.1f} s: {what} with the servos drawing "
+            f"{current[step]:.1f} A through {supply.resistance:g} Ω",
         )
     ]
 

@@ -91,15 +91,28 @@ def test_a_supply_that_sags_during_a_play_stops_it_with_what_to_change() -> None
     from modbot.hardware.playback.limits import LimitGuard
 
     guard = LimitGuard(AX_LIMITS, [1, 2, 3])
-    ok = JointState(np.zeros(3), np.array([0.2, -0.3, 0.1]), np.full(3, 11.4), np.full(3, 35.0), 1.0)
-    assert guard.check(ok, 1.0) is None
-    sagged = JointState(np.zeros(3), np.array([0.6, -0.9, 0.5]), np.array([9.1, 8.8, 9.0]), np.full(3, 35.0), 1.02)
-    breach = guard.check(sagged, 1.02)
-    assert breach is not None and breach.servo_id == 2 and breach.quantity == "voltage"
-    assert breach.message().startswith("ID 2 is supplied 8.8 V (minimum 9 V): the supply sags under the servos'")
+    t = 1.0
+    ok = JointState(np.zeros(3), np.array([0.2, -0.3, 0.1]), np.full(3, 11.4), np.full(3, 35.0), t)
+    for _ in range(50):  # a second at rest
+        assert guard.check(ok, t) is None
+        t += 0.02
+    sagged = JointState(np.zeros(3), np.array([0.6, -0.9, 0.5]), np.array([9.1, 8.8, 9.0]), np.full(3, 35.0), t)
+    for _ in range(15):  # a 0.3 s stance dips the supply: no harm, no stop
+        assert guard.check(sagged, t) is None
+        t += 0.02
+    # the sag held: ID 2's mean over its last second falls under 9 V
+    found = [(k, b) for k in range(50) if (b := guard.check(sagged, t + 0.02 * k)) is not None]
+    k, breach = found[0]
+    assert breach.servo_id == 2 and breach.quantity == "voltage" and 20 < k < 40
+    assert breach.message().startswith("ID 2 is supplied 8.96 V on average over 1 s (minimum 9 V): the supply sags")
     assert (
         "(3 servos at 2.0 of full load together" in breach.message() and "`supply:` in a world file" in breach.message()
     )
+    dip = JointState(np.zeros(3), np.zeros(3), np.array([11.4, 5.8, 11.4]), np.full(3, 35.0), t)
+    fresh = LimitGuard(AX_LIMITS, [1, 2, 3])
+    assert fresh.check(ok, 0.0) is None
+    once = fresh.check(dip, 0.02)  # a read under the AX's own 6.0 V alarm stops it at once
+    assert once is not None and once.message().startswith("ID 2 is supplied 5.8 V, below its own input-voltage alarm")
 
 
 def test_heating_during_a_play_ramps_down_releases_torque_and_names_the_servo() -> None:

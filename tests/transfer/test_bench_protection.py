@@ -38,19 +38,50 @@ def stop(loads: np.ndarray, speeds: np.ndarray | float = 0.5, supply: Supply = S
     return stop_step(PROTECTION, readings(loads, speeds), LIMITS, 1.8, dt=DT, supply=supply)
 
 
-def test_the_supply_stops_at_the_first_step_below_its_minimum_after_the_start() -> None:
+def test_the_supply_stops_once_it_averages_below_its_minimum_for_a_second() -> None:
     weak = Supply(voltage=11.0, resistance=0.5)  # 9 V at 4 A: the idle 0.15 A plus 2.2 A x 1.8 of load
     loads = np.full((2000, 3), 0.3)
-    assert stop(loads, supply=weak) is None  # 0.9 of load: 10.0 V
-    loads[1200:, :] = 0.6  # 1.8 of load: 8.9 V from step 1200 on
+    assert stop(loads, supply=weak) is None  # 0.9 of load: 9.94 V
+    loads[1200:, :] = 0.6  # 1.8 of load: 8.95 V from step 1200 on
     step, why = stop(loads, supply=weak) or (None, "")
-    assert step == 1200
-    assert "low-voltage stop at t = 6.0 s: the supply sagged to 8.9 V (minimum 9 V)" in why
+    # the 1 s window (200 steps) averages below 9 V once 189 of its steps are at 8.95 V
+    high, low = (float(weak.bus_voltage(3, x)) for x in (0.9, 1.8))
+    needed = int(np.floor(200 * (high - 9.0) / (high - low))) + 1
+    assert needed == 189 and step == 1200 + needed - 1
+    assert "low-voltage stop at t = 6.9 s: the supply averaged 9.00 V over 1 s (minimum 9 V)" in why
     assert "4.1 A through 0.5 Ω" in why and why.endswith("fitness: the distance until then")
     assert stop(loads, supply=Supply()) is None  # the shipped supply: 11.6 V
     early = np.full((2000, 3), 0.3)
     early[: int(SETTLE_S / DT)] = 1.0  # the evaluation's start (servos jumping to the first goals)
     assert stop(early, supply=weak) is None
+    older = dataclasses.replace(PROTECTION, sag_window_s=None)  # a run stored before the window
+    assert (stop_step(older, readings(loads), LIMITS, 1.8, dt=DT, supply=weak) or (0, ""))[0] == 1200
+
+
+def test_a_stance_dips_the_supply_without_a_stop_but_not_below_the_servos_own_alarm() -> None:
+    weak = Supply(voltage=11.0, resistance=0.5)
+    loads = np.full((2000, 3), 0.3)
+    steps = np.arange(2000)
+    loads[(steps % 200) < 60, :] = 0.8  # 0.3 s of every second at 2.4 of load: 8.3 V
+    assert float(weak.bus_voltage(3, 2.4)) < 9.0 and stop(loads, supply=weak) is None
+    thin = Supply(voltage=11.0, resistance=1.5)  # the same dips reach 2.9 V, under the AX's 6.0 V alarm
+    step, why = stop(loads, supply=thin) or (None, "")
+    assert PROTECTION.alarm_v == 6.0 and step == int(SETTLE_S / DT)  # the first dip watched
+    assert "the supply sagged to 2.9 V (the servos' own alarm at 6 V)" in why
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_bench_and_the_evaluation_stop_on_the_same_read(seed: int) -> None:
+    """One rule: the bench's per-read watch and the evaluation's whole-play search agree."""
+    from modbot.hardware.supply_sag import SagWatch, first_sag
+
+    rng = np.random.default_rng(seed)
+    times = np.cumsum(rng.uniform(0.005, 0.05, 400))
+    volts = 9.6 + 0.8 * np.sin(times * rng.uniform(0.5, 4.0)) + rng.normal(0.0, 0.3, times.size)
+    volts[rng.integers(100, 400)] -= rng.uniform(0.0, 4.0)
+    watch = SagWatch(9.0, 6.0, 1.0)
+    per_read = next((k for k, (t, v) in enumerate(zip(times, volts, strict=True)) if watch.add(t, v)), None)
+    assert per_read == first_sag(times, volts, 9.0, 6.0, 1.0)
 
 
 def test_the_overload_alarm_trips_after_a_second_at_the_limit_without_moving() -> None:
@@ -92,7 +123,7 @@ def test_a_limp_joint_pushes_nothing_and_the_earliest_cause_is_the_stop() -> Non
     loads[400:, 2], speeds[400:, 2] = 1.0, 0.0  # stalls at step 400 (alarm at 599)
     sagging = Supply(voltage=11.0, resistance=0.5)
     both = stop(loads, speeds, supply=sagging)
-    assert both is not None and both[0] == int(SETTLE_S / DT) and "low-voltage" in both[1]
+    assert both is not None and both[0] == int(SETTLE_S / DT) + 200 and "low-voltage" in both[1]  # a whole second
     assert (stop(loads, speeds) or (0, ""))[1].startswith("joint 3's overload alarm")
 
 
@@ -107,8 +138,8 @@ def test_a_gait_on_a_weak_supply_scores_its_distance_until_the_sag() -> None:
     assert free.reason == "" and free.fitness is not None and free.fitness > 0.01
     weak = parse_world({"supply": {"voltage": 9.3, "resistance": 0.5}}, "w")
     sagged = evaluate(walker(), dataclasses.replace(settings, world=weak))
-    assert sagged.noted and "the bench's low-voltage stop at t = 0.3 s" in sagged.reason
-    assert sagged.fitness == 0.0  # stopped in the warm-up: nothing walked in the window
+    assert sagged.noted and "the bench's low-voltage stop at t = 1.3 s" in sagged.reason  # 1 s after the start's
+    assert sagged.fitness is not None and 0.0 < sagged.fitness < free.fitness / 2  # the window until the stop
     assert evaluate(walker(), dataclasses.replace(settings, world=weak, protection=None)) == free
     older = dataclasses.replace(PROTECTION, min_voltage_v=None, overload_s=None)  # a run stored before them
     assert evaluate(walker(), dataclasses.replace(settings, world=weak, protection=older)) == free
@@ -136,9 +167,14 @@ def test_the_twin_reads_the_supply_the_evaluation_stops_on() -> None:
 def test_a_new_runs_config_has_the_whole_protection_and_an_older_one_keeps_its_own() -> None:
     config = resolve_config("map-elites", {}, new_run=True)
     p = config.evaluation.protection
-    assert p is not None and (p.min_voltage_v, p.overload_s) == (9.0, 1.0)
+    assert p is not None and (p.min_voltage_v, p.sag_window_s, p.overload_s) == (9.0, 1.0, 1.0)
     stored = config.to_dict()["evaluation"]["protection"]
-    assert stored["min_voltage_v"] == 9.0 and stored["overload_s"] == 1.0
+    assert stored["min_voltage_v"] == 9.0 and stored["overload_s"] == 1.0 and stored["sag_window_s"] == 1.0
+    single = {"evaluation": {"protection": {k: v for k, v in stored.items() if k != "sag_window_s"}}}
+    stepwise = resolve_config("map-elites", single).evaluation.protection  # stored before the window
+    assert stepwise is not None and stepwise.sag_window_s is None and stepwise.min_voltage_v == 9.0
+    assert "sag_window_s" not in resolve_config("map-elites", single).to_dict()["evaluation"]["protection"]
+    assert canonical_settings(EvalSettings(protection=stepwise)) != canonical_settings(EvalSettings(protection=p))
     older = {"evaluation": {"protection": {k: stored[k] for k in ("stop_c", "start_c", "rise_c", "time_s")}}}
     old = resolve_config("map-elites", older).evaluation.protection
     assert old is not None and old.min_voltage_v is None and old.overload_s is None

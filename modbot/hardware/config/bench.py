@@ -41,7 +41,7 @@ _TOP_KEYS = (
     "torque_limit",
 )
 _SERVO_KEYS = ("id", "inverted", "limits", "offset")
-_LIMIT_KEYS = ("max_temperature_c", "max_voltage_v", "min_voltage_v", "thermal")
+_LIMIT_KEYS = ("max_temperature_c", "max_voltage_v", "min_voltage_v", "sag_window_s", "thermal")
 _THERMAL_KEYS = ("rise_c", "time_s")
 #: Keys of the 2 s load window the thermal protection replaced (refused with the way forward).
 _REPLACED = ("max_load", "max_load_s")
@@ -166,6 +166,8 @@ def _limits(value: Value, model: ServoModel) -> SafetyLimits:
         max_voltage_v=m.get("max_voltage_v", base.max_voltage_v).number(lo=0.0, hi=30.0),
         thermal=thermal,
         servo_limit_c=base.servo_limit_c,
+        sag_window_s=m.get("sag_window_s", base.sag_window_s).number(lo=0.0, hi=60.0),
+        alarm_v=base.alarm_v,
     )
     if limits.min_voltage_v >= limits.max_voltage_v:
         raise value.fail(f"min_voltage_v {limits.min_voltage_v:g} must be below max_voltage_v {limits.max_voltage_v:g}")

@@ -2,7 +2,9 @@
 
 Defaults come from the datasheets: stop 5 deg C below the servo's own Temperature Limit (so
 modbot stops it gently before the servo's alarm shutdown drops it) and refuse an input
-voltage outside the datasheet's range (its top widened by 5 % for a bench supply).
+voltage outside the datasheet's range (its top widened by 5 % for a bench supply). During a
+play the supply stops it when it stays low, not when a stance dips it for a moment
+(`modbot.hardware.supply_sag`, the evaluation's rule too).
 
 The temperature that counts is the higher of what the servo reads and what its load says it
 is (`modbot.hardware.thermal`: the one thermal model of the bench, the twin and the
@@ -24,6 +26,7 @@ import numpy as np
 
 from modbot.hardware.bus import JointState
 from modbot.hardware.control_tables import ServoModel
+from modbot.hardware.supply_sag import SAG_WINDOW_S, SagWatch
 from modbot.hardware.thermal import ThermalModel, thermal_model_for
 
 #: How far back the mean load a thermal stop reports reaches (s).
@@ -35,13 +38,17 @@ class SafetyLimits:
     """Thresholds of one bench; see :meth:`for_model` for the datasheet defaults.
 
     `thermal`: how the servo heats under load (the model's published estimate by default);
-    `servo_limit_c`: the servo's own Temperature Limit (where it shuts itself down)."""
+    `servo_limit_c`: the servo's own Temperature Limit (where it shuts itself down);
+    `sag_window_s`: how long the supply must average below `min_voltage_v` to stop a play;
+    `alarm_v`: the servo's own input-voltage alarm, which a single read below stops it."""
 
     max_temperature_c: float
     min_voltage_v: float
     max_voltage_v: float
     thermal: ThermalModel
     servo_limit_c: float = 75.0
+    sag_window_s: float = SAG_WINDOW_S
+    alarm_v: float = 0.0
 
     @classmethod
     def for_model(cls, model: ServoModel) -> SafetyLimits:
@@ -52,6 +59,7 @@ class SafetyLimits:
             max_voltage_v=round(high * 1.05, 1),
             thermal=thermal_model_for(model.name),
             servo_limit_c=float(model.temperature_limit_c),
+            alarm_v=model.voltage_alarm_v,
         )
 
 
@@ -68,7 +76,8 @@ class LimitBreach:
         return f"ID {self.servo_id} {self.words}"
 
 
-def _breaches(limits: SafetyLimits, ids: Sequence[int], state: JointState) -> list[LimitBreach]:
+def _breaches(limits: SafetyLimits, ids: Sequence[int], state: JointState, *, low: bool) -> list[LimitBreach]:
+    """Every threshold a read crosses; `low`: a read under the minimum voltage counts (at rest)."""
     out = []
     for sid, temp, volt in zip(ids, state.temperature, state.voltage):
         if math.isfinite(temp) and temp >= limits.max_temperature_c:
@@ -77,7 +86,7 @@ def _breaches(limits: SafetyLimits, ids: Sequence[int], state: JointState) -> li
                     sid, "temperature", float(temp), f"is at {temp:.0f} °C (limit {limits.max_temperature_c:g} °C)"
                 )
             )
-        if math.isfinite(volt) and volt < limits.min_voltage_v:
+        if low and math.isfinite(volt) and volt < limits.min_voltage_v:
             out.append(
                 LimitBreach(
                     sid, "voltage", float(volt), f"is supplied {volt:.1f} V (minimum {limits.min_voltage_v:g} V)"
@@ -94,7 +103,7 @@ def _breaches(limits: SafetyLimits, ids: Sequence[int], state: JointState) -> li
 
 def preflight(limits: SafetyLimits, ids: Sequence[int], state: JointState) -> list[LimitBreach]:
     """Every servo too hot or outside the voltage range before a play starts."""
-    return _breaches(limits, ids, state)
+    return _breaches(limits, ids, state, low=True)
 
 
 def thermal_advice(limits: SafetyLimits) -> str:
@@ -123,7 +132,9 @@ def supply_advice(state: JointState) -> str:
 class LimitGuard:
     """Checks each state read during a play; the first breach stops it.
 
-    Each servo's temperature is also estimated from its loads (`limits.thermal`), from the
+    A servo's voltage stops it averaged over `limits.sag_window_s` of its reads, or below its
+    own alarm in one (`modbot.hardware.supply_sag`). Each servo's temperature is also
+    estimated from its loads (`limits.thermal`), from the
     first read that gave its temperature (its start and its ambient), each load held until
     the next read of it (measured times, so a rotating read-back is judged on the reads it has).
     """
@@ -138,6 +149,7 @@ class LimitGuard:
         self._since = np.full(n, np.nan)  # when the estimate was last advanced
         self._heat = np.zeros(n)  # load^2 x s over the last LOAD_MEMORY_S (for the message)
         self._seconds = np.zeros(n)
+        self._sag = [SagWatch(limits.min_voltage_v, limits.alarm_v, limits.sag_window_s) for _ in self.ids]
 
     def _advance(self, state: JointState, t: float) -> None:
         model = self.limits.thermal
@@ -160,7 +172,7 @@ class LimitGuard:
                 self._load[j] = abs(load)
 
     def check(self, state: JointState, t: float) -> LimitBreach | None:
-        found = _breaches(self.limits, self.ids, state)
+        found = _breaches(self.limits, self.ids, state, low=False) + self._sagged(state, t)
         self._advance(state, t)
         if found:
             first = found[0]
@@ -174,6 +186,20 @@ class LimitGuard:
             if math.isfinite(estimate) and estimate >= self.limits.max_temperature_c:
                 return self._thermal_breach(j, float(estimate), float(state.temperature[j]))
         return None
+
+    def _sagged(self, state: JointState, t: float) -> list[LimitBreach]:
+        out = []
+        for sid, watch, volt in zip(self.ids, self._sag, state.voltage, strict=True):
+            if not math.isfinite(volt) or not watch.add(t, float(volt)):
+                continue
+            if volt < self.limits.alarm_v:
+                words = f"is supplied {volt:.1f} V, below its own input-voltage alarm ({self.limits.alarm_v:g} V)"
+                out.append(LimitBreach(sid, "voltage", float(volt), words))
+            else:
+                mean, span = watch.mean(), self.limits.sag_window_s
+                words = f"is supplied {mean:.2f} V on average over {span:g} s (minimum {self.limits.min_voltage_v:g} V)"
+                out.append(LimitBreach(sid, "voltage", mean, words))
+        return out
 
     def _thermal_breach(self, j: int, estimate: float, read: float) -> LimitBreach:
         rms = math.sqrt(self._heat[j] / self._seconds[j]) if self._seconds[j] > 0 else float(self._load[j])
