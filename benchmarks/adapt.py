@@ -16,8 +16,10 @@
    benchmarks/transfer.py draws its test worlds (its ranges and Latin hypercube: friction,
    masses with one module x1.3, stall torque, no-load speed, dead time, backlash, dead band,
    the supply), and the damage on top (a weak servo x0.3, a limp servo, a seized joint at
-   0 deg: on the robot's first joint, nearest the root; a lost module: its last joint's
-   module and what hangs below it);
+   0 deg: on the joint whose limp servo costs the elite the most distance in simulation, on
+   the search's world; a lost module: the one whose loss, with what hangs below it, costs
+   it the most there, of those that leave at least half of its joints: a damage that costs
+   nothing asks no adaptation);
 4. on each world, the robot's bench twin in this process on a virtual clock, each trial
    played over its bus through the play session and measured by the twin's camera through
    `modbot adapt --camera`'s path from the tracker on (tuning.measure.CameraMeasure of a
@@ -102,22 +104,59 @@ DEFAULT_SEED = 29
 
 
 # --- the worlds ---------------------------------------------------------------------------
-def damage_entry(robot: RobotFile, kind: str) -> dict[str, object]:
-    """The damage `kind` on this robot (see the module docstring)."""
+@dataclass(frozen=True)
+class Target:
+    """Where a robot's damages strike: the joint whose servo, made limp, costs its elite the most
+    distance in simulation (the weak, limp and seized servo's), and the module whose loss costs it
+    the most among those that leave at least half of its joints (the lost module's); chosen on
+    the search's own world, before any twin world is drawn, with what each costs there."""
+
+    joint: str
+    module: str
+    words: str
+
+
+def harm_targets(run: Path, cell: tuple[int, int]) -> Target:
+    """The damages' target on this elite (see Target): one simulation a joint and a module."""
+    import dataclasses
+
+    from modbot.simulation.evaluate import evaluate
+    from modbot.storage import open_archive
+
+    settings = run_settings(run)
+    robot = robot_from_cell(cell, run).robot
+    genome = open_archive(run).elite(cell).genome
     joints = robot.phenotype().joints
-    first = joints[0].path or "root"
+
+    def walked(entry: dict[str, object]) -> float:
+        world = parse_world({"damage": [entry]}, f"the damage {entry}")
+        return evaluate(genome, dataclasses.replace(settings, world=world)).fitness or 0.0
+
+    whole = evaluate(genome, settings).fitness or 0.0
+    limp = min((walked({"kind": "limp", "joint": j.path or "root"}), j.path or "root") for j in joints)
+    left = {j.path: sum(1 for k in joints if not (k.path == j.path or k.path.startswith(f"{j.path}/"))) for j in joints}
+    lost = min((walked({"kind": "lost", "module": p}), p) for p, n in left.items() if p and 2 * n >= len(joints))
+    words = (
+        f"undamaged {whole:.3f} m in simulation; limp {limp[1]} {limp[0]:.3f} m (the costliest joint), "
+        f"lost {lost[1]} {lost[0]:.3f} m (the costliest module that leaves half of the joints)"
+    )
+    return Target(limp[1], lost[1], words)
+
+
+def damage_entry(target: Target, kind: str) -> dict[str, object]:
+    """The damage `kind` at its target (see the module docstring)."""
     if kind == "weak x0.3":
-        return {"kind": "weak", "joint": first, "factor": 0.3}
+        return {"kind": "weak", "joint": target.joint, "factor": 0.3}
     if kind == "limp":
-        return {"kind": "limp", "joint": first}
+        return {"kind": "limp", "joint": target.joint}
     if kind == "seized":
-        return {"kind": "seized", "joint": first, "angle": 0.0}
-    return {"kind": "lost", "module": joints[-1].path}
+        return {"kind": "seized", "joint": target.joint, "angle": 0.0}
+    return {"kind": "lost", "module": target.module}
 
 
-def damaged_servos(robot: RobotFile, kind: str) -> frozenset[int]:
+def damaged_servos(robot: RobotFile, target: Target, kind: str) -> frozenset[int]:
     """The IDs of the servos the damage `kind` harms (a lost module's: all of those below it)."""
-    entry = damage_entry(robot, kind)
+    entry = damage_entry(target, kind)
     if entry["kind"] == "lost":
         lost = str(entry["module"])
         below = [j for j in robot.joints if not lost or j.path == lost or j.path.startswith(f"{lost}/")]
@@ -133,12 +172,13 @@ class Draw:
     index: int
     values: dict[str, float]
     heavy: str
+    target: Target
 
-    def document(self, robot: RobotFile, damage: str | None) -> dict[str, Any]:
+    def document(self, damage: str | None) -> dict[str, Any]:
         """The world file (docs/twin.md): the draw, and `damage` on top (None: undamaged)."""
         doc = world_document(self.values, self.heavy)
         if damage is not None:
-            doc["damage"] = [damage_entry(robot, damage)]
+            doc["damage"] = [damage_entry(self.target, damage)]
         return doc
 
     def line(self) -> str:
@@ -154,13 +194,13 @@ class Draw:
 Key = tuple[tuple[int, int], str]  # (cell, damage)
 
 
-def draw_worlds(run: Path, keys: list[Key], seed: int) -> dict[Key, Draw]:
+def draw_worlds(run: Path, keys: list[Key], seed: int, targets: dict[tuple[int, int], Target]) -> dict[Key, Draw]:
     """One world per robot x damage, drawn from `seed` (the heavy module too, from the seed and the world's place)."""
     values = test_world_values(len(keys), seed)
     draws = {}
     for i, ((cell, damage), v) in enumerate(zip(keys, values)):
         robot = robot_from_cell(cell, run).robot
-        draws[(cell, damage)] = Draw(i, v, heavy_module(robot, 1000 * seed + i))
+        draws[(cell, damage)] = Draw(i, v, heavy_module(robot, 1000 * seed + i), targets[cell])
     return draws
 
 
@@ -396,7 +436,7 @@ def run_job(job: Job) -> Outcome:
     config = bench_config(robot)
     damage = job.damage if job.what in DAMAGED else None
     source = f"world {job.draw.index}" + (f" + {damage}" if damage else "")
-    world = parse_world(job.draw.document(robot, damage), source)
+    world = parse_world(job.draw.document(damage), source)
     name = f"{job.cell[0]},{job.cell[1]} {job.damage} {job.what}"
 
     def say(line: str) -> None:
@@ -414,7 +454,7 @@ def run_job(job: Job) -> Outcome:
             distances, stopped = tuple(t.distance for t in result.trials), result.stopped is not None
         except ModbotError as exc:  # a protection, a lost camera: torque released, its stored trials count
             say(f"ended by {exc}")
-            harmed = damaged_servos(robot, job.damage) if damage else frozenset()
+            harmed = damaged_servos(robot, job.draw.target, job.damage) if damage else frozenset()
             ended, stopped, distances = Ended.of(exc, harmed), False, ()
             if tune_store_path(job.folder).exists():
                 with TuneStore.open(job.folder, read_only=True) as store:
@@ -526,7 +566,11 @@ def main() -> None:
             f"best {float(stored.fitness().max()):.3f} m"
         )
     keys = [(c, d) for c in cells for d in DAMAGES[: args.damages]]
-    draws = draw_worlds(run, keys, args.seed)
+    targets = {c: harm_targets(run, c) for c in cells}
+    print("\nwhere the damages strike (each robot's costliest joint and module, in simulation):")
+    for cell, target in targets.items():
+        print(f"  {cell}: {target.words}")
+    draws = draw_worlds(run, keys, args.seed, targets)
     ranges = ", ".join(f"{k} {lo:g}..{hi:g}" for k, (lo, hi) in TEST_RANGES.items())
     print(f"\ntwin worlds, drawn with --seed {args.seed} (benchmarks/transfer.py's test worlds: {ranges}):")
     for (cell, damage), draw in draws.items():
