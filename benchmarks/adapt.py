@@ -2,7 +2,7 @@
 
     python benchmarks/adapt.py [--evaluations 1000] [--map-evaluations 1000] [--seconds 8] [--seed 29]
         [--robots 3] [--damages 4] [--tune-trials 30] [--adapt-trials 10] [--camera-fps 15]
-        [--workers 2] [--out DIR]
+        [--workers 2] [--out DIR] [--report]
 
 1. a short MAP-Elites run (`modbot evolve`, seed 1) whose evaluation window is as long as a
    trial here (`--seconds`: 2 s warm-up, then the window), and its best 3 elites of 3-6 joints
@@ -537,7 +537,35 @@ def arguments() -> argparse.Namespace:
     p.add_argument("--camera-fps", type=float, default=15.0, help="the twin camera's rate (default: 15)")
     p.add_argument("--workers", type=int, default=2, help="processes for the run, the maps and the twins")
     p.add_argument("--out", type=Path, default=None)
+    p.add_argument("--report", action="store_true", help="with --out: the table again from OUT/outcomes.json, no play")
     return p.parse_args()
+
+
+def load_outcomes(path: Path) -> list[Outcome]:
+    """The outcomes a run kept (`OUT/outcomes.json`), to print its report again."""
+    outcomes = []
+    for o in json.loads(path.read_text()):
+        j, d, b = o["job"], o["job"]["draw"], o["job"]["budget"]
+        draw = Draw(d["index"], d["values"], d["heavy"], Target(**d["target"]))
+        budget = Budget(b["seconds"], b["tune_trials"], b["adapt_trials"], tuple(b["camera"]))
+        job = Job(
+            Path(j["run"]), tuple(j["cell"]), j["damage"], j["what"], Path(j["out"]), Path(j["gaits"]), draw, budget
+        )
+        outcomes.append(
+            Outcome(
+                job,
+                tuple(o["distances"]),
+                o["stopped"],
+                tuple(o["outside"]),
+                o["wall"],
+                tuple(tuple(p) for p in o["pairs"]),
+                o["lost"],
+                o["camera_s"],
+                Ended(**o["ended"]) if o["ended"] else None,
+                o["stored"],
+            )
+        )
+    return outcomes
 
 
 def main() -> None:
@@ -545,6 +573,9 @@ def main() -> None:
     out = args.out or Path(tempfile.mkdtemp(prefix="modbot-adapt-bench-"))
     out.mkdir(parents=True, exist_ok=True)
     t_all = time.perf_counter()
+    if args.report:
+        report(load_outcomes(out / "outcomes.json"), args, 0.0)
+        return
     print(load_line())
     run = out / "run"
     cfg = out / "run.yaml"
@@ -683,6 +714,16 @@ def report(outcomes: list[Outcome], args: argparse.Namespace, wall: float) -> No
     print(f"median adapt@{n_adapt} / untuned elite: {_ratios(rows, 'adapt', 'untuned'):.2f} (the issue asks >= 1.5)")
     ahead_tune, ahead_abl = sum(r.adapt > r.tune(10) for r in rows), sum(r.adapt > r.ablation for r in rows)
     print(f"adapt ahead of tune at 10 trials: {ahead_tune} of {n}; ahead of the ablation: {ahead_abl} of {n}")
+    at10 = {
+        "adapt": [r.adapt for r in rows],
+        "tune": [r.tune(10) for r in rows],
+        "ablation": [r.ablation for r in rows],
+    }
+    paired = {k: _median([a / b if b > 0 else math.inf for a, b in zip(at10["adapt"], v)]) for k, v in at10.items()}
+    print(
+        "at 10 trials, the median distance: " + ", ".join(f"{k} {_median(v):.3f} m" for k, v in at10.items())
+        + f"; median adapt / tune {paired['tune']:.2f}, adapt / ablation {paired['ablation']:.2f}"
+    )  # fmt: skip
     print(
         f"what the damage costs: median untuned damaged / undamaged {_ratios(rows, 'untuned', 'clean'):.2f}; "
         f"the map's best damaged / undamaged {_ratios(rows, 'first', 'clean_map'):.2f}"
@@ -693,7 +734,8 @@ def report(outcomes: list[Outcome], args: argparse.Namespace, wall: float) -> No
     )
     endings(outcomes)
     trials = sum(o.stored for o in outcomes)
-    print(f"{trials} trials, {sum(o.wall for o in outcomes):.0f} s of trial wall time; {wall:.0f} s in all")
+    whole = f"; {wall:.0f} s in all" if wall > 0 else " (reported again from outcomes.json)"
+    print(f"{trials} trials, {sum(o.wall for o in outcomes):.0f} s of trial wall time{whole}")
     print(load_line())
 
 

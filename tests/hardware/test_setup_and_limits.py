@@ -108,6 +108,10 @@ def test_a_supply_that_sags_during_a_play_stops_it_with_what_to_change() -> None
     assert (
         "(3 servos at 2.0 of full load together" in breach.message() and "`supply:` in a world file" in breach.message()
     )
+    from modbot.hardware.playback.limits import supply_advice
+
+    rotating = JointState(np.zeros(3), np.array([np.nan, 0.6, np.nan]), np.full(3, 8.9), np.full(3, 35.0), t)
+    assert supply_advice(rotating).startswith("the supply sags under the servos' current (1 of the 3 servos read this")
     dip = JointState(np.zeros(3), np.zeros(3), np.array([11.4, 5.8, 11.4]), np.full(3, 35.0), t)
     fresh = LimitGuard(AX_LIMITS, [1, 2, 3])
     assert fresh.check(ok, 0.0) is None

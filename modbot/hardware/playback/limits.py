@@ -120,7 +120,13 @@ def thermal_advice(limits: SafetyLimits) -> str:
 def supply_advice(state: JointState) -> str:
     """What to change when the supply sags under the servos during a play (the end of its line)."""
     loads = [abs(float(x)) for x in state.load if math.isfinite(float(x))]
-    drawn = f"{len(loads)} servos at {sum(loads):.1f} of full load together: " if loads else ""
+    n, k = len(state.load), len(loads)
+    if k == n:
+        drawn = f"{n} servos at {sum(loads):.1f} of full load together: "
+    elif loads:  # a rotating read-back reads some servos a tick
+        drawn = f"{k} of the {n} servos read this tick, at {sum(loads):.1f} of full load: "
+    else:
+        drawn = ""
     return (
         f"the supply sags under the servos' current ({drawn}a supply's and its cable's resistance "
         "drop its voltage): use a supply rated for the servos' stall currents together, a shorter or "
