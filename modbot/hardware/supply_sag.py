@@ -3,7 +3,7 @@
 A foot pushing through its stance draws several servos' stall currents for a moment, and a
 bench supply behind its cable sags under it for that moment. The dip does no harm: a servo
 runs, weaker, down to its own input-voltage alarm (its factory Min Voltage Limit: 6.0 V on the
-AX-12A/18A and the XL430, 9.5 V on the X series' 14.8 V models), and the AX's factory Alarm
+AX-12A/18A and the XL430, 9.5 V on the XM430 and XM540), and the AX's factory Alarm
 Shutdown does not even drop the torque there. What the datasheet's input range (AX 9-12 V)
 protects is rated performance, sustained: a servo supplied below its minimum for a while is
 weak through the whole gait, and a supply held there is overloaded. So a play stops when the
