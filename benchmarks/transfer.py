@@ -416,7 +416,8 @@ def searches(args: argparse.Namespace, folder: Path) -> tuple[list[Path], list[P
                 print(f"reusing {out}")
                 continue
             t0 = time.perf_counter()
-            commands.append(search(out, args.evaluations, seed, args.workers, bench_path(), *extra))
+            scored = {"statistic": args.statistic} if kind == "robust" and args.statistic else {}
+            commands.append(search(out, args.evaluations, seed, args.workers, {**bench_path(), **scored}, *extra))
             costs[kind].append((time.perf_counter() - t0, simulations(out)))
     return nominal, robust, costs, commands
 
@@ -447,6 +448,7 @@ def arguments() -> argparse.Namespace:
     ap.add_argument("--evaluations", type=int, default=1200, help="simulations of every search (default 1200)")
     ap.add_argument("--robust", type=int, default=4, help="worlds a robot of the robust search (default 4)")
     ap.add_argument("--elites", type=int, default=10, help="elites played of each run (default 10)")
+    ap.add_argument("--statistic", default=None, help="the robust search's statistic of its K (default: the config's)")
     ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     ap.add_argument("--figures", default="1,2,3,4,5,6,7", help="which figures (default all)")
     ap.add_argument("--keep", type=Path, default=None, help="work in this folder and keep it (default: a temp dir)")

@@ -466,5 +466,14 @@ def resolve_config(
     if new_run and isinstance(merged.get("evaluation"), dict):
         merged["evaluation"].setdefault("protection", True)
     if given and user:  # the file's own values are checked too, also those an option replaces
-        RunConfig.from_mapping(merged, source)
+        RunConfig.from_mapping(_with_option_worlds(merged, user, given), source)
     return RunConfig.from_mapping(_merge(merged, given), source)
+
+
+def _with_option_worlds(merged: dict[str, Any], user: dict[str, Any], given: dict[str, Any]) -> dict[str, Any]:
+    """The file's config for its own check, with the distribution of `--worlds` when the file
+    has none: its `robust`, `worlds_seed` or `statistic` go with the option's worlds."""
+    options, mine = given.get("evaluation"), user.get("evaluation")
+    if not isinstance(options, dict) or "worlds" not in options or (isinstance(mine, dict) and "worlds" in mine):
+        return merged
+    return _merge(merged, {"evaluation": {"worlds": options["worlds"]}})

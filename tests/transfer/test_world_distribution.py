@@ -117,6 +117,22 @@ def test_the_config_draws_k_worlds_from_the_runs_seed_and_keys_them(tmp_path: Pa
             resolve_config("ea", {"evaluation": bad})
 
 
+def test_a_configs_statistic_goes_with_the_worlds_an_option_gives(tmp_path: Path) -> None:
+    """`evolve --config c.yaml --worlds d.yaml` with `statistic:` in the file: the file's
+    values are checked alone, but its statistic goes with the option's distribution."""
+    path = tmp_path / "d.yaml"
+    path.write_text(yaml.safe_dump(DIST))
+    options = {"evaluation": {"worlds": str(path), "robust": 2}}
+    config = resolve_config("map-elites", {"evaluation": {"statistic": "mean"}}, options)
+    assert config.evaluation.statistic == "mean" and config.evaluation.robust_count == 2
+    with pytest.raises(ConfigError, match=r"'evaluation\.statistic' goes with 'worlds'"):
+        resolve_config("map-elites", {"evaluation": {"statistic": "mean"}}, {"evaluations": 100})
+    with pytest.raises(ConfigError, match=r"'evaluation\.statistic' must be one of"):
+        resolve_config("map-elites", {"evaluation": {"statistic": "median"}}, options)
+    with pytest.raises(ConfigError, match="range"):  # the file's own worlds are checked though the option's win
+        resolve_config("map-elites", {"evaluation": {"worlds": {"mass": {"scale": {"range": [1.2, 0.8]}}}}}, options)
+
+
 def test_every_robot_is_scored_over_the_same_k_worlds_whatever_the_workers() -> None:
     dist = parse_world_distribution(DIST, "d.yaml")
     worlds = dist.draw(11, 3)
