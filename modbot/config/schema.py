@@ -60,8 +60,10 @@ _EVALUATION_KEYS = (
     "protection",
 )
 _PROTECTION_KEYS = ("stop_c", "start_c", "rise_c", "time_s", "min_voltage_v", "sag_window_s", "overload_s")
-#: Worlds a robot is evaluated in when a config gives `worlds` but no `robust` count.
-DEFAULT_ROBUST = 4
+#: Worlds a robot is evaluated in when a config gives `worlds` but no `robust` count: 3 (the
+#: mean of the worse 2) met benchmarks/transfer.py's figures 1 and 2 as 4 did and walked as far
+#: as the nominal search in 2 of 3 seeds where 4 did in 1 (docs/transfer.md).
+DEFAULT_ROBUST = 3
 #: Most worlds a config may ask each robot to be simulated in.
 MAX_ROBUST = 64
 #: Longest control dead time a config may ask for (s).
