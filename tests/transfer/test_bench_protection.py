@@ -81,6 +81,7 @@ def test_the_bench_and_the_evaluation_stop_on_the_same_read(seed: int) -> None:
     volts[rng.integers(100, 400)] -= rng.uniform(0.0, 4.0)
     watch = SagWatch(9.0, 6.0, 1.0)
     per_read = next((k for k, (t, v) in enumerate(zip(times, volts, strict=True)) if watch.add(t, v)), None)
+    assert per_read is not None  # each trace stops (seed 1 on the alarm): agreeing on "never" proves nothing
     assert per_read == first_sag(times, volts, 9.0, 6.0, 1.0)
 
 
