@@ -10,11 +10,13 @@ REPEATS interleaved repetitions):
   evaluate `modbot.simulation.evaluate.evaluate(genome)`: realise + build_model (MjSpec
            compile) + vectorised setpoints + `mujoco.rollout` + fitness / stability checks;
   naive    a per-step Python control loop: data.ctrl = WaveController.setpoints(t), mj_step;
-  protected `evaluate` with the bench's protection, as new runs evaluate (two sensors a
-           joint recorded by the rollout, the heat, supply and overload checks);
+  protected `evaluate` with the bench's protection (two sensors a joint recorded by the
+           rollout, the heat, supply and overload checks);
+  new run  `evaluate` as new runs evaluate: the protection and the bench's start (slumped
+           limp for 1 s, ramped to the start pose at 0.5 rad/s, then the gait);
 
-and the ratios evaluate / raw (target <= 1.05), naive / evaluate (speed-up) and
-protected / evaluate. A breakdown of `evaluate` into its parts shows where any overhead goes.
+and the ratios evaluate / raw (target <= 1.05), naive / evaluate (speed-up),
+protected / evaluate and new run / evaluate. A breakdown of `evaluate` into its parts shows where any overhead goes.
 
     python benchmarks/evaluation.py [--repeats 7]
 """
@@ -33,6 +35,7 @@ from mujoco import rollout
 from modbot.control.wave import WaveController, wave_setpoints
 from modbot.genome.operators import random_genome
 from modbot.genome.tree import Genome, rect, servo
+from modbot.simulation.bench_start import BenchStart
 from modbot.simulation.builder import build_model
 from modbot.simulation.evaluate import EvalSettings, evaluate, fitness_from_trajectory
 from modbot.simulation.phenotype import realise
@@ -175,7 +178,8 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7, help="repetitions (median), default 7")
     args = parser.parse_args()
     settings = EvalSettings()
-    protected = EvalSettings(protection=default_protection("AX-18A"))  # what a new run evaluates with
+    protected = EvalSettings(protection=default_protection("AX-18A"))
+    new_run = EvalSettings(protection=default_protection("AX-18A"), start=BenchStart())  # what a new run evaluates
     robots = [twenty_module_robot(), five_module_robot()]
 
     rows = []
@@ -190,6 +194,7 @@ def main() -> None:
             "raw": raw_steps(model, nstep, controller.start_pose()),
             "evaluate": lambda g=genome: evaluate(g, settings),
             "protected": lambda g=genome: evaluate(g, protected),
+            "new run": lambda g=genome: evaluate(g, new_run),
             "naive": naive_loop(model, nstep, controller),
             "replay": replay_loop(model, control),
             "rollout_const": rollout_constant(model, nstep, controller.start_pose()),
@@ -252,11 +257,13 @@ def main() -> None:
             f"  (rollout + fixed {fixed * 1e3:.1f} ms)/raw "
             f"{(med['rollout_const'] + fixed) / med['raw']:.3f}"
         )
-    print("\nthe bench's protection (heat, supply, overload alarm: two sensors a joint and their checks), as new runs:")
+    print("\nthe bench's protection (heat, supply, overload alarm: two sensors a joint and their checks), and with")
+    print("the bench's start too (1 s slumped, the ramp to the start pose), as new runs evaluate:")
     for label, ph, _, _, med, *_ in rows:
         print(
             f"{label + f' ({ph.size} modules)':28s} protected {med['protected'] * 1e3:7.1f} ms  "
-            f"protected/evaluate {med['protected'] / med['evaluate']:.3f}"
+            f"protected/evaluate {med['protected'] / med['evaluate']:.3f}  new run {med['new run'] * 1e3:7.1f} ms  "
+            f"new run/evaluate {med['new run'] / med['evaluate']:.3f}"
         )
     print("\nbest of the repetitions (less sensitive to other load on the machine):")
     for label, ph, _, _, _, _, best, _ in rows:

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
+from modbot.config.bench_keys import protection_key, start_key
 from modbot.config.servo_profile import ServoProfile, load_simulated_profile, parse_servo_profile
 from modbot.errors import ConfigError
 from modbot.genome.operators import Limits
@@ -20,6 +21,7 @@ from modbot.userfiles import parse_yaml, read_user_file
 from modbot.validation import Section, Value, Wording, excerpt
 
 if TYPE_CHECKING:  # the simulation (MuJoCo) is imported only when a run needs its settings
+    from modbot.simulation.bench_start import BenchStart
     from modbot.simulation.evaluate import EvalSettings
     from modbot.simulation.protection import BenchProtection
     from modbot.simulation.world import World
@@ -58,8 +60,8 @@ _EVALUATION_KEYS = (
     "worlds_seed",
     "statistic",
     "protection",
+    "start",
 )
-_PROTECTION_KEYS = ("stop_c", "start_c", "rise_c", "time_s", "min_voltage_v", "sag_window_s", "overload_s")
 #: Worlds a robot is evaluated in when a config gives `worlds` but no `robust` count: 3 (the
 #: mean of the worse 2) met benchmarks/transfer.py's figures 1 and 2 as 4 did and walked as far
 #: as the nominal search in 2 of 3 seeds where 4 did in 1 (docs/transfer.md).
@@ -101,7 +103,10 @@ class EvaluationConfig:
     the paper's). `worlds`: a world distribution (docs/transfer.md): every robot is simulated
     in `robust` worlds drawn from it with `worlds_seed` (the run's seed; the same worlds for
     every robot of the run) and scores their `statistic`. `protection`: the bench's thermal
-    protection (None: none; new runs have it, stored runs without the key keep none)."""
+    protection (None: none; new runs have it, stored runs without the key keep none). `start`:
+    the bench's start (simulation/bench_start.py: slumped limp, ramped to the start pose, then
+    the gait; None: the paper's drop into the gait; new runs have it, stored runs without the
+    key keep the drop)."""
 
     warmup: float
     duration: float
@@ -117,6 +122,7 @@ class EvaluationConfig:
     worlds_seed: int | None = None
     statistic: str | None = None
     protection: BenchProtection | None = None
+    start: BenchStart | None = None
 
     @property
     def robust_count(self) -> int:
@@ -154,7 +160,7 @@ class EvaluationConfig:
             )
         physics = default_physics().with_timestep(self.timestep)
         settings = EvalSettings(self.warmup, self.duration, physics, servo, control, world=self.world)
-        settings = dataclasses.replace(settings, protection=self.protection)
+        settings = dataclasses.replace(settings, protection=self.protection, start=self.start)
         if self.worlds is None:
             return settings
         drawn = self.worlds.draw(self.worlds_seed or 0, self.robust_count)
@@ -267,6 +273,8 @@ class RunConfig:
             for key in ("min_voltage_v", "sag_window_s", "overload_s"):  # absent when not simulated: older stores equal
                 if getattr(p, key) is not None:
                     d["evaluation"]["protection"][key] = getattr(p, key)
+        if ev.start is not None:  # absent with the drop: older stores compare equal
+            d["evaluation"]["start"] = {"slump_s": ev.start.slump_s, "ramp_speed": ev.start.ramp_speed}
         d["limits"] = {"max_modules": self.limits.max_modules, "max_depth": self.limits.max_depth}
         return d
 
@@ -299,7 +307,8 @@ def _evaluation(value: Value) -> EvaluationConfig:
         control_torque_limit=None if torque.is_null else torque.number(lo=0.0, hi=1.0, lo_open=True),
         world=_world(s.get("world")),
         **_robust(s),
-        protection=_protection(s.get("protection"), profile),
+        protection=protection_key(s.get("protection"), profile),
+        start=start_key(s.get("start")),
     )
 
 
@@ -371,41 +380,6 @@ def _worlds(value: Value) -> WorldDistribution | None:
     )
 
 
-def _protection(value: Value, profile: ServoProfile | None) -> BenchProtection | None:
-    """`protection:` false or null (none), true or a mapping over the servo model's defaults
-    (its thermal model, a stop 5 degC below its Temperature Limit, from 32 degC; its minimum
-    voltage, averaged over sag_window_s, and overload alarm: a mapping without them is a run
-    stored before they were simulated, and simulates none; one without sag_window_s stops on
-    a single step below the minimum, as runs stored before it did)."""
-    if value.is_null or value.raw is False:
-        return None
-    from modbot.simulation.protection import default_protection, protection_with
-
-    base = default_protection(profile.actuator.model if profile is not None else "AX-18A")
-    if value.raw is True:
-        return base
-    m = value.mapping(
-        allowed=_PROTECTION_KEYS,
-        expected="false, true or a mapping of stop_c, start_c, rise_c, time_s, min_voltage_v, sag_window_s, overload_s",
-    )
-    t = base.thermal
-    stop = m.get("stop_c", t.stop_c).number(lo=0.0, hi=100.0)
-    start = m.get("start_c", t.start_c).number(lo=-20.0, hi=100.0)
-    if start >= stop:
-        raise m.fail(f"start_c {start:g} must be below stop_c {stop:g}")
-    volts, window, overload = m.get("min_voltage_v"), m.get("sag_window_s"), m.get("overload_s")
-    return protection_with(
-        base,
-        stop_c=stop,
-        start_c=start,
-        rise_c=m.get("rise_c", t.model.rise_c).number(lo=0.0, hi=1000.0),
-        time_s=m.get("time_s", t.model.time_s).number(lo=1.0, hi=36000.0),
-        min_voltage_v=None if volts.is_null else volts.number(lo=0.0, hi=30.0),
-        sag_window_s=None if window.is_null else window.number(lo=0.0, hi=60.0),
-        overload_s=None if overload.is_null else overload.number(lo=0.0, hi=3600.0, lo_open=True),
-    )
-
-
 def _limits(value: Value) -> Limits:
     s = value.mapping(allowed=_LIMITS_KEYS)
     return Limits(max_modules=s["max_modules"].integer(lo=1, hi=20), max_depth=s["max_depth"].integer(lo=0, hi=4))
@@ -467,6 +441,7 @@ def resolve_config(
     given = {k: v for k, v in (overrides or {}).items() if v is not None}
     if new_run and isinstance(merged.get("evaluation"), dict):
         merged["evaluation"].setdefault("protection", True)
+        merged["evaluation"].setdefault("start", "bench")
     if given and user:  # the file's own values are checked too, also those an option replaces
         RunConfig.from_mapping(_with_option_worlds(merged, user, given), source)
     return RunConfig.from_mapping(_merge(merged, given), source)

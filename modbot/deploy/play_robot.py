@@ -139,7 +139,7 @@ def _settings(settings: EvalSettings, request: PlayRequest, profile: ServoProfil
 
 
 def _play_in_mujoco(request: PlayRequest, choice: RobotChoice, settings: EvalSettings) -> Played:
-    """The run's 2 + 20 s by default, at the physics rate, no ramp: as the evaluation."""
+    """The run's 2 + 20 s by default, at the physics rate, from the run's start: as the evaluation."""
     seconds = request.duration if request.duration is not None else settings.total
     path = recording_path(as_path(request.recording), choice.name, "sim")
     play = SimPlay(
@@ -151,6 +151,7 @@ def _play_in_mujoco(request: PlayRequest, choice: RobotChoice, settings: EvalSet
         spawn=request.spawn,
         ramp_speed=request.ramp_speed,
         sim=SimSetup(settings.resolved_physics(), settings.servo, settings.world),
+        start=settings.start,
     )
     try:
         outcome = play_in_simulation(play)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from modbot.hardware.config import HardwareConfig
 from modbot.robot.file import RobotFile
+from modbot.simulation.bench_start import BenchStart
 from modbot.simulation.physics import PhysicsSettings
 from modbot.simulation.servo import ServoParams
 from modbot.simulation.world import World
@@ -51,9 +52,10 @@ class BenchPlay:
 @dataclass(frozen=True, kw_only=True)
 class SimPlay:
     """A play of `robot` through the MuJoCo backend for `duration` s, recorded to `recording`:
-    at `rate_hz` (None: the physics rate) with a ramp at `ramp_speed` (None: none), exactly
-    like the evaluation by default, so the root's displacement from `warmup` to the end is
-    the fitness."""
+    at `rate_hz` (None: the physics rate) with a ramp at `ramp_speed` (None: the start's, or
+    none), from the run's `start` (simulation/bench_start.py: slumped limp, then ramped to the
+    start pose; None: the robot as built), exactly like the evaluation by default, so the
+    root's displacement from `warmup` to the end is the fitness."""
 
     robot: RobotFile
     duration: float
@@ -63,3 +65,4 @@ class SimPlay:
     spawn: bool = False
     ramp_speed: float | None = None
     sim: SimSetup = field(default_factory=SimSetup)
+    start: BenchStart | None = None

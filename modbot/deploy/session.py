@@ -48,6 +48,7 @@ from modbot.hardware.playback.tracking import JointTracking, errors, track
 from modbot.hardware.twin_control import TwinControlError
 from modbot.robot.channels import expected_models, robot_channels
 from modbot.robot.file import RobotFile
+from modbot.simulation.bench_start import slumped_state
 from modbot.simulation.builder import build_model
 from modbot.simulation.bus import MujocoBus
 from modbot.simulation.physics import default_physics
@@ -325,9 +326,11 @@ def play_in_simulation(play: SimPlay) -> PlayOutcome:
     """Play through the MuJoCo backend and record joints, module poses and the root's path;
     `play.sim` says how the robot is simulated (a calibrated servo, a run's or --world's world).
 
-    By default the control rate is the physics rate and there is no ramp, exactly like the
-    fitness evaluation, so the root's displacement between `warmup` and the end is the
-    elite's fitness. A hardware-like play (e.g. 50 Hz with a ramp) is one option away.
+    By default the control rate is the physics rate and the play starts as the run's
+    evaluation does (`play.start`: slumped limp in the start pose, then ramped to it at the
+    start's speed; None: the robot as built, no ramp), so the root's displacement between
+    `warmup` and the end is the elite's fitness. A hardware-like play (e.g. 50 Hz with a
+    ramp) is one option away.
     """
     ph = play.sim.physics or default_physics()
     robot_model = build_model(play.robot.phenotype(), ph, servo=play.sim.servo, world=play.sim.world)
@@ -345,13 +348,18 @@ def play_in_simulation(play: SimPlay) -> PlayOutcome:
 
         try:
             with bus:
+                controller = WaveController(play.robot.wave_params())
+                ramp = play.ramp_speed
+                if play.start is not None:  # the run's start: where the evaluation's gait began
+                    bus.set_state(slumped_state(robot_model.model, controller.setpoints(0.0), play.start.slump_s))
+                    ramp = ramp or play.start.ramp_speed
                 log = run_playback(
                     bus,
-                    WaveController(play.robot.wave_params()),
+                    controller,
                     PlayOptions(
                         duration=play.duration,
                         control_rate_hz=rate,
-                        ramp_speed=play.ramp_speed or float("inf"),
+                        ramp_speed=ramp or float("inf"),
                         expected=expected_models(play.robot),
                         on_tick=on_tick,
                     ),

@@ -45,7 +45,7 @@ def canonical_settings(settings: EvalSettings) -> str:
         del full["worlds"], full["statistic"]
     if full["control"] is not None:  # the register limits only when set: stored keys stay
         full["control"] = {k: v for k, v in full["control"].items() if v is not None or k == "rate_hz"}
-    for key in ("servo", "control", "perturbation", "world", "protection"):  # absent when default: stored keys stay
+    for key in ("servo", "control", "perturbation", "world", "protection", "start"):  # absent when default: keys stay
         if full[key] is None:
             del full[key]
     if not full["contacts"]:  # no duty factors measured: the plain evaluation's key

@@ -49,6 +49,15 @@ class MujocoBus(ServoBus):
             mujoco.mj_forward(self.model, self.data)
             self._steps = 0
 
+    def set_state(self, state: np.ndarray) -> None:
+        """Start from this full physics state (simulation/bench_start.py: the slumped robot),
+        at robot time 0."""
+        d = self._d()
+        mujoco.mj_setState(self.model, d, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        d.time = 0.0
+        mujoco.mj_forward(self.model, d)
+        self._steps = 0
+
     def close(self) -> None:
         """Drop the simulation state."""
         self.data = None

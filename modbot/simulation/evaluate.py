@@ -25,13 +25,14 @@ from mujoco import rollout
 
 from modbot.genome.tree import Genome
 from modbot.simulation import interrupts
+from modbot.simulation.bench_start import BenchStart, bench_start
 from modbot.simulation.builder import RobotModel, build_model
 from modbot.simulation.contacts import add_contact_sensors, contact_sensors, duty_factors, touching
 from modbot.simulation.control_path import ControlPath, Perturbation, control_sequence
 from modbot.simulation.dead_band import actuator_controls
 from modbot.simulation.phenotype import Phenotype, realise
 from modbot.simulation.physics import PhysicsSettings, default_physics
-from modbot.simulation.protection import BenchProtection, add_load_sensors, stop_step
+from modbot.simulation.protection import SETTLE_S, BenchProtection, add_load_sensors, stop_step
 from modbot.simulation.robust import DEFAULT_STATISTIC, robust_outcome
 from modbot.simulation.servo import ServoParams
 from modbot.simulation.world import Supply, World
@@ -57,6 +58,8 @@ class EvalSettings:
     is (None: the shipped one; a run with a calibrated servo profile sets it); tests may
     shorten the durations. `control` is the control path (None: the paper's per-step
     setpoints) and `perturbation` a slightly changed world (the transfer-risk check);
+    `start` the bench's start (simulation/bench_start.py: limp in the start pose, a ramp to
+    it, then the gait; None: the paper's, the robot as built dropped into the gait);
     `world` a world file's floor, masses and servo (None: the shipped ones; a run with
     `evaluation.world` sets it). `protection`: the bench's protection (None: none, the
     paper's). `worlds`: K worlds drawn from a distribution (simulation/world_distribution.py;
@@ -72,6 +75,7 @@ class EvalSettings:
     perturbation: Perturbation | None = None
     world: World | None = None
     protection: BenchProtection | None = None
+    start: BenchStart | None = None
     worlds: tuple[World, ...] = ()
     statistic: str = DEFAULT_STATISTIC
     contacts: tuple[str, ...] = ()
@@ -126,26 +130,35 @@ def root_poses(robot: RobotModel, settings: EvalSettings) -> tuple[np.ndarray, n
 
 
 def _rollout(robot: RobotModel, settings: EvalSettings) -> tuple[np.ndarray, np.ndarray, bool, np.ndarray]:
-    """(times, root xyz and quaternion per step, warning) and the model's sensor data per step."""
+    """(times, root xyz and quaternion per step, warning) and the model's sensor data per step.
+    With the bench's start, its slump and ramp come first and are not returned: times, poses
+    and sensors begin where the gait does, as a bench play's clock and read-back do."""
     model = robot.model
     dt = model.opt.timestep
     nstep = int(round(settings.total / dt))
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    state0 = np.empty(mujoco.mj_stateSize(model, _STATE))
-    mujoco.mj_getState(model, data, state0, _STATE)
     # The control of step k acts over [k dt, (k+1) dt): the setpoint at its start time
     # (per step), or the one the control path holds then.
     times = np.arange(nstep) * dt
     goals = control_sequence(robot.phenotype.wave_params(), times, settings.control, settings.perturbation)
+    if settings.start is not None and goals.shape[1]:
+        state0, ramp = bench_start(model, goals[0], settings.start)
+        goals = np.concatenate([ramp, goals])
+    else:
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        state0 = np.empty(mujoco.mj_stateSize(model, _STATE))
+        mujoco.mj_getState(model, data, state0, _STATE)
+        ramp = goals[:0]
+    skip, total = ramp.shape[0], goals.shape[0]
     control = actuator_controls(model, goals)[None]
-    state = np.empty((1, nstep, state0.size))
-    sensors = np.empty((1, nstep, model.nsensordata)) if model.nsensordata else None
-    rollout.rollout(model, data, state0[None], control, nstep=nstep, state=state, sensordata=sensors)
+    data = mujoco.MjData(model)
+    state = np.empty((1, total, state0.size))
+    sensors = np.empty((1, total, model.nsensordata)) if model.nsensordata else None
+    rollout.rollout(model, data, state0[None], control, nstep=total, state=state, sensordata=sensors)
     warned = any(data.warning[w].number > 0 for w in _BAD_WARNINGS)
     # FULLPHYSICS state: [time, qpos..., qvel..., ...]; the root's free joint comes first.
-    loads = sensors[0] if sensors is not None else np.empty((nstep, 0))
-    return state[0, :, 0], state[0, :, 1:8], warned, loads
+    loads = sensors[0, skip:] if sensors is not None else np.empty((nstep, 0))
+    return state[0, skip:, 0] - skip * dt, state[0, skip:, 1:8], warned, loads
 
 
 def _instability(times: np.ndarray, xyz: np.ndarray, warned: bool, ph: PhysicsSettings, dt: float) -> str:
@@ -236,7 +249,9 @@ def evaluate_in_world(phenotype: Phenotype, settings: EvalSettings) -> Evaluatio
     if protection is not None and readings.size:
         limits = np.abs(robot.model.actuator_forcerange[: readings.shape[1] // 2]).max(axis=1)
         supply = settings.world.supply if settings.world is not None else Supply()
-        found = stop_step(protection, readings, limits, _stall_torque(settings), dt=ph.timestep, supply=supply)
+        settle = 0.0 if settings.start is not None else SETTLE_S
+        stall = _stall_torque(settings)
+        found = stop_step(protection, readings, limits, stall, dt=ph.timestep, supply=supply, settle_s=settle)
         if found is not None:
             stop, why = found
     fitness = fitness_from_trajectory(times, xyz, settings, stop)

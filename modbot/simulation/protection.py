@@ -24,7 +24,9 @@ the servo's stall torque is what Present Load reads):
 The supply and the overload are watched from SETTLE_S on: the evaluation starts from the
 assembled pose and its servos jump to the gait's first setpoints at full torque while the robot
 drops onto the floor, a moment no bench play has (the bench ramps to the start pose before it
-plays, hardware/playback/ramps.py). The heat counts from the first step (a moment adds nothing).
+plays, hardware/playback/ramps.py); an evaluation with the bench's start
+(simulation/bench_start.py) has that ramp and is watched from its first step, as the bench is.
+The heat counts from the first step (a moment adds nothing).
 
 Runs stored before the voltage and the overload were simulated keep only the heat
 (`min_voltage_v` / `overload_s` None), and those stored before the sag was averaged stop on a
@@ -170,10 +172,12 @@ def stop_step(
     *,
     dt: float,
     supply: Supply,
+    settle_s: float = SETTLE_S,
 ) -> tuple[int, str] | None:
     """(the step after which the bench would stop, why) for the protection's sensor columns
     (steps, 2 x joints: torques, then speeds), each joint's force limit (N·m) and the
-    world's supply; None: the play runs to its end."""
+    world's supply; None: the play runs to its end. The supply and the overload are watched
+    from `settle_s` on (0 after the bench's start: a bench play watches from its first read)."""
     n = readings.shape[1] // 2
     torques, speeds = readings[:, :n], readings[:, n:]
     loads = np.clip(np.abs(torques) / stall_torque, 0.0, 1.0)
@@ -183,7 +187,7 @@ def stop_step(
         step, joint, temp = hot
         words = f"joint {joint + 1} at {temp:.1f} °C (stop at {protection.stop_c:g} °C)"
         found.append((step, f"the bench's thermal protection stops it at t = {(step + 1) * dt:.1f} s: {words}"))
-    settle = min(readings.shape[0], int(round(SETTLE_S / dt)))
+    settle = min(readings.shape[0], int(round(settle_s / dt)))
     if protection.min_voltage_v is not None:
         found += [(settle + k, why) for k, why in _sag(protection, loads[settle:], supply, (settle, dt))]
     if protection.overload_s is not None:

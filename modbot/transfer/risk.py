@@ -2,9 +2,11 @@
 
 Koos, Mouret and Doncieux (2013, "The transferability approach") rank controllers by how
 well their simulated behaviour is expected to hold on the robot. Here each elite is
-re-evaluated as the bench plays it (its control path: the wave held at the rate the bus
-budget allows for its number of servos, applied one tick of bus time late, under the speed
-and torque limits the hardware config writes) in N worlds drawn from a world distribution:
+re-evaluated as the bench plays it (its start: set down in its start pose, slumped on limp
+servos while the play sets up, ramped back to the start pose, simulation/bench_start.py; its
+control path: the wave held at the rate the bus budget allows for its number of servos,
+applied one tick of bus time late, under the speed and torque limits the hardware config
+writes) in N worlds drawn from a world distribution:
 by default `sim_models/worlds/bench-spread.yaml` (floor friction, masses, servo stall torque
 and no-load speed, dead time, backlash and dead band, each a range: what every real bench has
 in some measure), or a distribution of the user's (`--worlds`, e.g. the one `calibrate
@@ -31,6 +33,7 @@ from modbot.hardware.config import HardwareConfig
 from modbot.hardware.playback.budget import bus_budget, plan_rate
 from modbot.repertoire import Cell, Elite
 from modbot.search.evaluators import Evaluator
+from modbot.simulation.bench_start import BenchStart
 from modbot.simulation.control_path import MAX_DELAY_S, ControlPath
 from modbot.simulation.evaluate import EvalSettings, EvaluationResult
 from modbot.simulation.world_distribution import WorldDistribution, load_world_distribution
@@ -159,7 +162,7 @@ def assess(
     for joints, members in sorted(by_joints.items()):
         path = paths[joints] = bench_control_path(config, joints, timestep)
         genomes = [elites[i].genome for i in members]
-        on_path = dataclasses.replace(one, control=path)
+        on_path = dataclasses.replace(one, control=path, start=BenchStart())
         for i, r in zip(members, evaluator.evaluate(genomes, on_path), strict=True):
             bench[i] = _fitness(r)
         for world in worlds:

@@ -1,7 +1,8 @@
 """A robot simulated step by step exactly as `evaluate` simulates it, for eyes to follow.
 
 `RobotSim` owns the physics step (the wave controller's setpoint at the step's start time,
-then `mj_step`), the fitness window (t = warmup .. warmup + duration) and the root's path.
+then `mj_step`; after the run's bench start, when it has one), the fitness window
+(t = warmup .. warmup + duration) and the root's path.
 Stepped to t = warmup + duration it measures the same fitness as `evaluate`. `LiveSession`
 adds what a person at the viewer needs: real-time pacing against an injected clock, pause
 and reset. Neither needs a display; the viewer and the video renderer drive them.
@@ -17,6 +18,7 @@ import mujoco
 import numpy as np
 
 from modbot.control.wave import WaveController
+from modbot.simulation.bench_start import bench_start
 from modbot.simulation.builder import RobotModel
 from modbot.simulation.dead_band import actuator_controls
 from modbot.simulation.evaluate import EvalSettings
@@ -69,8 +71,18 @@ class RobotSim:
         self.reset()
 
     def reset(self) -> None:
-        """Back to t = 0: the robot as built, joints straight, the path empty."""
+        """Back to t = 0: the robot as built, joints straight (or, with the run's bench start,
+        slumped and ramped back to its start pose, simulation/bench_start.py: where the
+        evaluation's gait begins), the path empty."""
         mujoco.mj_resetData(self.model, self.data)
+        start = self.settings.start
+        if start is not None and self.model.nu:
+            state, ramp = bench_start(self.model, self.controller.setpoints(0.0), start)
+            mujoco.mj_setState(self.model, self.data, state, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+            for goals in ramp:  # before the gait's clock starts, as the evaluation's ramp
+                self.data.ctrl[:] = actuator_controls(self.model, goals)
+                mujoco.mj_step(self.model, self.data)
+            self.data.time = 0.0
         mujoco.mj_forward(self.model, self.data)
         self.steps = 0
         self.window_start: np.ndarray | None = None

@@ -11,6 +11,7 @@ The frames x pixels of one video are bounded by MAX_PIXELS, refused before rende
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -108,6 +109,7 @@ def video_job(
         # the run's servo and world, so the video moves as the evaluation did (absent: shipped)
         **({"servo": settings.servo.to_dict()} if settings.servo is not None else {}),
         **({"world": settings.world.to_dict()} if settings.world is not None else {}),
+        **({"start": dataclasses.asdict(settings.start)} if settings.start is not None else {}),
     }
 
 

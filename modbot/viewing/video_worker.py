@@ -31,7 +31,8 @@ def _camera_distance(phenotype: Any) -> float:
 
 
 def _settings(job: dict[str, Any]) -> EvalSettings:
-    """The job's evaluation settings: durations, timestep, and the run's servo and world."""
+    """The job's evaluation settings: durations, timestep, and the run's servo, world and start."""
+    from modbot.simulation.bench_start import BenchStart
     from modbot.simulation.evaluate import EvalSettings
     from modbot.simulation.physics import default_physics
     from modbot.simulation.servo import ServoParams
@@ -43,6 +44,7 @@ def _settings(job: dict[str, Any]) -> EvalSettings:
         default_physics().with_timestep(float(job["timestep"])),
         servo=ServoParams.from_dict(job["servo"]) if "servo" in job else None,
         world=parse_world(job["world"], "video job") if "world" in job else None,
+        start=BenchStart(**job["start"]) if "start" in job else None,
     )
 
 

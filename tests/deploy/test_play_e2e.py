@@ -116,9 +116,15 @@ def test_play_on_the_emulated_bus_end_to_end(assembled, emulator, tmp_path: Path
     assert played is not None, r.stdout
     sent = int(played.group(1)) + int(played.group(2))
     assert 0 < sent <= 50
+    # a robot of more servos than the bus can read each tick reads them in turn (the plan says
+    # how many a tick): each is read on its share of the ticks, none skipped
+    rotating = re.search(r"state of (\d+) servos per tick, in turn", r.stdout)
+    per_tick = int(rotating.group(1)) if rotating else len(ids)
+    measured = [rows[f"/real/joints/id{i}/measured"] for i in ids]
     for i in ids:
         assert rows[f"/real/joints/id{i}/commanded"] == sent
-        assert rows[f"/real/joints/id{i}/measured"] == sent
+    assert sum(measured) == sent * per_tick, r.stdout
+    assert max(measured) - min(measured) <= 1 and (rotating is not None or measured[0] == sent)
     assert rows["/real/robot/structure"] == 1
 
 

@@ -36,8 +36,8 @@ def test_sigterm_inside_a_simulation_is_an_interrupt_never_a_stored_result(
     calls = {"n": 0}
 
     def rollout(*args: Any, **kwargs: Any) -> Any:
-        calls["n"] += 1
-        if calls["n"] == 25:  # in generation 1 (batches of 20): generation 0 is committed
+        calls["n"] += "sensordata" in kwargs  # the evaluation's rollout (not the bench start's slump)
+        if calls["n"] == 25 and "sensordata" in kwargs:  # in generation 1 (batches of 20): generation 0 is committed
             try:
                 signal.raise_signal(signal.SIGTERM)  # the handler runs before this returns
             except KeyboardInterrupt:

@@ -156,15 +156,17 @@ def test_a_world_reaches_pool_workers_intact() -> None:
     assert all(r.fitness is not None and math.isfinite(r.fitness) for r in serial)
 
 
-def test_a_video_job_carries_the_runs_servo_and_world() -> None:
+def test_a_video_job_carries_the_runs_servo_world_and_start() -> None:
     from pathlib import Path
 
+    from modbot.simulation.bench_start import BenchStart
     from modbot.simulation.servo import shipped_servo
     from modbot.viewing.video import VideoSpec, video_job
     from modbot.viewing.video_worker import _settings
 
     world = _evaluation_world({"floor": {"friction_scale": 0.3}})
-    settings = dataclasses.replace(SHORT, servo=dataclasses.replace(shipped_servo(), delay=0.01), world=world)
+    servo = dataclasses.replace(shipped_servo(), delay=0.01)
+    settings = dataclasses.replace(SHORT, servo=servo, world=world, start=BenchStart(ramp_speed=0.3))
     job = json.loads(
         json.dumps(
             video_job(walker(), settings, VideoSpec(seconds=1.0, fps=10, width=64, height=64), [Path("v.gif")], "t")
@@ -176,7 +178,7 @@ def test_a_video_job_carries_the_runs_servo_and_world() -> None:
             video_job(walker(), SHORT, VideoSpec(seconds=1.0, fps=10, width=64, height=64), [Path("v.gif")], "t")
         )
     )
-    assert "world" not in plain and "servo" not in plain
+    assert "world" not in plain and "servo" not in plain and "start" not in plain
 
 
 def test_the_transfer_risk_check_simulates_in_the_runs_world() -> None:

@@ -3,6 +3,8 @@ window's phases, real-time pacing on a fake clock, pause and reset."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ import pytest
 from helpers import VirtualClock
 from modbot.control.wave import wave_setpoints
 from modbot.genome.tree import Genome, rect, servo
+from modbot.simulation.bench_start import BenchStart
 from modbot.simulation.builder import build_model
 from modbot.simulation.evaluate import EvalSettings, evaluate_phenotype
 from modbot.simulation.phenotype import realise
@@ -42,7 +45,7 @@ def sim(settings: EvalSettings = SHORT, decorate: bool = True) -> RobotSim:
     return RobotSim(build_model(realise(walker()), decorate=decorate_spec if decorate else None), settings)
 
 
-@pytest.mark.parametrize("settings", [SHORT, EvalSettings()])
+@pytest.mark.parametrize("settings", [SHORT, EvalSettings(), dataclasses.replace(SHORT, start=BenchStart())])
 def test_stepped_to_the_end_it_measures_the_evaluations_fitness(settings: EvalSettings) -> None:
     expected = evaluate_phenotype(realise(walker()), settings)
     assert expected.fitness is not None and expected.fitness > 0.01
