@@ -140,18 +140,17 @@ def _rollout(robot: RobotModel, settings: EvalSettings) -> tuple[np.ndarray, np.
     # (per step), or the one the control path holds then.
     times = np.arange(nstep) * dt
     goals = control_sequence(robot.phenotype.wave_params(), times, settings.control, settings.perturbation)
+    data = mujoco.MjData(model)
     if settings.start is not None and goals.shape[1]:
         state0, ramp = bench_start(model, goals[0], settings.start)
         goals = np.concatenate([ramp, goals])
     else:
-        data = mujoco.MjData(model)
         mujoco.mj_forward(model, data)
         state0 = np.empty(mujoco.mj_stateSize(model, _STATE))
         mujoco.mj_getState(model, data, state0, _STATE)
         ramp = goals[:0]
     skip, total = ramp.shape[0], goals.shape[0]
     control = actuator_controls(model, goals)[None]
-    data = mujoco.MjData(model)
     state = np.empty((1, total, state0.size))
     sensors = np.empty((1, total, model.nsensordata)) if model.nsensordata else None
     rollout.rollout(model, data, state0[None], control, nstep=total, state=state, sensordata=sensors)

@@ -3,7 +3,8 @@
 Koos, Mouret and Doncieux (2013, "The transferability approach") rank controllers by how
 well their simulated behaviour is expected to hold on the robot. Here each elite is
 re-evaluated as the bench plays it (its start: set down in its start pose, slumped on limp
-servos while the play sets up, ramped back to the start pose, simulation/bench_start.py; its
+servos while the play sets up, ramped back to the start pose, simulation/bench_start.py: the
+run's own start, or the bench's defaults for a run stored with the drop; its
 control path: the wave held at the rate the bus budget allows for its number of servos,
 applied one tick of bus time late, under the speed and torque limits the hardware config
 writes) in N worlds drawn from a world distribution:
@@ -162,7 +163,7 @@ def assess(
     for joints, members in sorted(by_joints.items()):
         path = paths[joints] = bench_control_path(config, joints, timestep)
         genomes = [elites[i].genome for i in members]
-        on_path = dataclasses.replace(one, control=path, start=BenchStart())
+        on_path = dataclasses.replace(one, control=path, start=base.start or BenchStart())
         for i, r in zip(members, evaluator.evaluate(genomes, on_path), strict=True):
             bench[i] = _fitness(r)
         for world in worlds:

@@ -86,6 +86,25 @@ def test_a_distribution_of_ones_own_is_drawn_from(tiny_run: Path) -> None:
     assert risk.sampled != again.sampled and risk.bench == again.bench  # the bench path is the run's world
 
 
+def test_each_elite_is_played_from_the_bench_start(tiny_run: Path) -> None:
+    """From the bench's start (slumped, ramped back), a stored run's drop or not; the run's own
+    start when it has one."""
+    from modbot.simulation.bench_start import BenchStart
+    from modbot.simulation.evaluate import evaluate
+
+    archive = open_archive(tiny_run)
+    with RunStore.open(tiny_run) as store:
+        settings = resolve_config(store.algorithm, store.config()).eval_settings
+    elite = next(archive.elite(c) for c in archive.filled() if c[1] >= 2)
+    path = bench_control_path(AX, elite.cell[1], settings.resolved_physics().timestep)
+    for start, expected in ((None, BenchStart()), (BenchStart(ramp_speed=0.2), BenchStart(ramp_speed=0.2))):
+        base = dataclasses.replace(settings, start=start)
+        risk = assess([elite], base, AX, SerialEvaluator(), RiskOptions(samples=1))[0]
+        played = evaluate(elite.genome, dataclasses.replace(base, control=path, start=expected))
+        dropped = evaluate(elite.genome, dataclasses.replace(base, control=path, start=None))
+        assert risk.bench == played.fitness and played.fitness != dropped.fitness
+
+
 def test_cells_risk_prints_the_ranking(tiny_run: Path) -> None:
     r = run_main(
         "cells",
