@@ -9,10 +9,13 @@ mean cost a play is left with at the optimum (2 x cost / plays, at least 1: each
 residuals are normalised so it counts as about one observation, and a world that replays the
 plays to within the residual's scales is as good as these plays can tell). Intervals are +-2
 sd, in the key's own units. The dead time is discrete (the physics steps): its interval is
-every step whose cost is within 2 s^2 of the best (Delta chi^2 = 4); the dead band's is widened
-the same way over a grid (PROFILED), the Laplace approximation failing at its bound of 0. Two keys whose estimates
-correlate beyond 0.7 are, for these plays, one key; the suggestion names the play that tells
-them apart.
+every step whose cost is within 2 s^2 of the best (Delta chi^2 = 4); every other key's is
+widened the same way over a grid of its values, the others at their fit (PROFILE_GRID): the
+Laplace approximation fails at a bound (the dead band's 0) and where the contacts make the
+cost rough a step away. A widened interval widens the key's sd with it (a quarter of the
+interval, in the fit's coordinate), so the distribution written has the interval's spread. Two
+keys whose estimates correlate beyond 0.7 are, for these plays, one key; the suggestion names
+the play that tells them apart.
 """
 
 from __future__ import annotations
@@ -29,13 +32,22 @@ from modbot.simulation.world_distribution import TRUNCATE_SD
 
 #: Standard deviations either side of the fitted value an interval spans.
 INTERVAL_SD = 2.0
-#: Keys whose interval is also scanned along a grid (as the dead time's): the dead band, which a
-#: fit often puts at its bound of 0, where the Laplace approximation's curvature says nothing of
-#: how flat the cost is above it (benchmarks/transfer.py: its interval held the truth on 0 of 5
-#: worlds without the scan). PROFILE_TOP: the grid's top; PROFILE_POINTS its values.
-PROFILED = ("deadband",)
-PROFILE_TOP = {"deadband": 0.04}
-PROFILE_POINTS = 9
+#: Each key's interval is also scanned along a grid of its values (as the dead time's), the
+#: others at their fit: every value whose cost is within 2 s^2 of the best is inside. A walking
+#: robot's contacts make the cost rough, and the Laplace approximation's curvature, taken over
+#: one finite-difference step, can say a key is pinned where the cost is flat a step further:
+#: the dead band at its bound of 0 (its interval held the truth on 0 of 5 of
+#: benchmarks/transfer.py's worlds without the scan), and the mass, which the coarse grid
+#: does not vary (2 of 5 with the Laplace interval alone). PROFILE_GRID: the values scanned,
+#: inside each key's bounds (factors: steps of 12 to 26 %, the whole range a bench has).
+PROFILE_GRID: dict[str, tuple[float, ...]] = {
+    "deadband": tuple(float(v) for v in np.linspace(0.0, 0.04, 9)),
+    "friction": tuple(float(v) for v in np.geomspace(0.25, 4.0, 13)),
+    "stall_torque": tuple(float(v) for v in np.geomspace(0.4, 2.5, 13)),
+    "no_load_speed": tuple(float(v) for v in np.geomspace(0.4, 2.5, 13)),
+    "mass": tuple(float(v) for v in np.geomspace(0.5, 2.0, 13)),
+}
+PROFILED = tuple(PROFILE_GRID)
 #: |correlation| above which two keys are reported as not told apart.
 CONFOUNDED = 0.7
 
@@ -132,6 +144,9 @@ def uncertainty(problem: RobotProblem, fit: RobotFit) -> Uncertainty:
     for k in PROFILED:
         if k in keys:
             interval[k] = _profile_interval(problem, x, keys.index(k), fit.values[k], interval[k], scale)
+            p, (lo, hi) = PARAMETERS[k], interval[k]
+            if lo > 0 or not p.log:  # the spread the distribution is written with: the interval's
+                sd[k] = max(sd[k], (p.coord(hi) - p.coord(lo)) / (2.0 * INTERVAL_SD))
     if problem.fixed:
         interval["delay"], sd["delay"] = _delay_interval(problem, x, fit, scale)
     return Uncertainty(sd, interval, correlation, scale, _suggest(correlation, sd, keys))
@@ -143,7 +158,7 @@ def _profile_interval(
     """Key i's interval widened to every value of its profile grid whose cost (the others at
     their fit) is within 2 s^2 of the best, as the dead time's (one rollout each)."""
     p = PARAMETERS[problem.keys[i]]
-    values = np.linspace(p.lo, min(p.hi, PROFILE_TOP[problem.keys[i]]), PROFILE_POINTS)
+    values = [v for v in PROFILE_GRID[problem.keys[i]] if p.lo <= v <= p.hi]
     xs = []
     for v in values:
         xv = x.copy()

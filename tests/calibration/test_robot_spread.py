@@ -81,3 +81,47 @@ def test_a_dead_band_the_plays_cannot_pin_down_gets_the_interval_its_cost_allows
     assert lo == 0.0 and hi == pytest.approx(0.02)
     narrow = _profile_interval(_FlatBand(), x, 1, 0.0, (0.0, 0.03), scale=1.0)  # type: ignore[arg-type]
     assert narrow == (0.0, 0.03)  # never narrower than the Laplace interval
+
+
+class _FlatMass:
+    """A fit's cost that is as low for a mass x0.75 to x1.35 as at x1 (plays that do not weigh the
+    robot), and rises outside; its curvature at x1 is steep (the contacts' roughness)."""
+
+    keys = ("mass",)
+    fixed = ()  # no dead time scanned
+    replays = (object(), object(), object())
+
+    def costs(self, xs: list[object]) -> object:
+        import numpy as np
+
+        from modbot.calibration.robot_fit import PARAMETERS
+
+        mass = np.array([PARAMETERS["mass"].value(float(x[0])) for x in xs])  # type: ignore[index]
+        return 1.5 + 500.0 * (np.maximum(0.75 - mass, 0.0) + np.maximum(mass - 1.35, 0.0))
+
+    def jac(self, x: object) -> object:
+        import numpy as np
+
+        return np.array([[40.0], [0.5]])  # a steep finite difference: sd 0.025 in log mass
+
+
+def test_a_mass_the_plays_cannot_weigh_gets_the_interval_its_cost_allows_and_its_spread() -> None:
+    """The Laplace interval from the steep step says x0.95..x1.05; the scan finds the cost as low
+    from x0.75 to x1.35 and the interval and the distribution's spread say so."""
+    import math
+
+    from modbot.calibration.robot_fit import RobotFit
+    from modbot.calibration.robot_spread import PROFILE_GRID, distribution_document, uncertainty
+    from modbot.simulation.world import World
+
+    fit = RobotFit(
+        values={"mass": 1.0}, world=World(), cost_before=3.0, cost_after=1.5, rollouts=0, seconds=0.0, message=""
+    )
+    spread = uncertainty(_FlatMass(), fit)  # type: ignore[arg-type]
+    lo, hi = spread.interval["mass"]
+    inside = [v for v in PROFILE_GRID["mass"] if 0.75 <= v <= 1.35]
+    assert (lo, hi) == (min(inside), max(inside)) and lo < 0.85 and hi > 1.25
+    assert spread.sd["mass"] == (math.log(hi) - math.log(lo)) / 4.0
+    assert distribution_document(fit.values, spread)["mass"]["scale"] == {
+        "lognormal": [1.0, round(spread.sd["mass"], 6)]
+    }
