@@ -51,6 +51,8 @@ def _evaluate(args: argparse.Namespace) -> int:
     if choice.recorded_fitness is not None:
         s = choice.settings
         servo = "" if done.runs_servo else ", with the run's own servo"
+        if s.start is not None:
+            servo = ", from the bench's start" + servo
         if not done.runs_world:
             servo += ", in the run's own world"
         print(

@@ -77,7 +77,8 @@ def test_evaluate_a_cell_reproduces_the_recorded_fitness(tiny_run: Path, tmp_pat
     printed = float(re.match(r"fitness (\d+\.\d+) m", r.stdout).group(1))  # type: ignore[union-attr]
     recorded = open_archive(tiny_run).entries[cell].fitness
     assert printed == pytest.approx(recorded, abs=5e-5)
-    assert f"fitness recorded by its run: {recorded:.4f} m" in r.stdout and "0.2 s warm-up + 0.5 s" in r.stdout
+    assert f"fitness recorded by its run: {recorded:.4f} m" in r.stdout
+    assert "0.2 s warm-up + 0.5 s, from the bench's start" in r.stdout  # a new run's evaluation
     # the robot file assemble writes evaluates the same
     robot = choose_robot(f"{cell[0]},{cell[1]}", tiny_run).robot
     save_robot_file(robot, tmp_path / "robot.yaml")
