@@ -13,9 +13,11 @@ start: on a weak supply, that decides whether the bench stops the play at its fi
 
 `BenchStart` simulates that start the way the twin does: the limp joints keep their damping and
 friction (twin/physics.py: Torque Enable off zeroes the actuator's gain, simulation/dead_band.py
-`set_drive`), the ramp's goals go straight from the slumped angles (clamped into the joints'
-range, as the bus clamps them) to the gait's first goals, no joint faster than `ramp_speed`,
-and the evaluation's clock, its protection and its fitness window start where the gait does.
+`set_drive`; `copy.copy` of a model is a deep copy), the ramp's goals go straight from the
+slumped angles to the gait's first goals, no joint faster than `ramp_speed`, each clamped to
+the joint limits as the bus clamps it (the playback loop's ramp, step for step: `play --sim`
+from this start measures the fitness), and the evaluation's clock, its protection and its
+fitness window start where the gait does.
 """
 
 from __future__ import annotations
