@@ -8,7 +8,7 @@ from pathlib import Path
 
 from modbot.analysis.loading import display_name, load_run
 from modbot.analysis.terminal import render_heatmap
-from modbot.analysis.transfer import run_servo_text, run_simulator_text, run_world_text
+from modbot.analysis.transfer import run_servo_text, run_simulator_text, run_start_text, run_world_text
 from modbot.errors import one_line
 from modbot.storage.discovery import resolve_run
 
@@ -51,6 +51,7 @@ def summary_lines(run_dir: Path, *, colour: bool = False, truecolour: bool = Fal
         f"QD-score   {run.qd_score[-1]:.4f}",
         f"servo      {run_servo_text(run_dir)}",
         f"world      {run_world_text(run_dir)}",
+        f"start      {run_start_text(run_dir)}",
         f"simulator  {run_simulator_text(run_dir)}",
     ]
     if run.stop_reason:  # text from the store: one line whatever it holds

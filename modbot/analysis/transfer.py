@@ -120,6 +120,20 @@ def run_world_text(run_dir: Path) -> str:
     return f"world {one_line(str(world.get('source') or 'inline'), 200)} (changes: {changed})"
 
 
+def run_start_text(run_dir: Path) -> str:
+    """How a run started each robot, in a few words (simulation/bench_start.py; 'unreadable'
+    when its store cannot say)."""
+    try:
+        with RunStore.open(run_dir, check=False) as store:
+            start = store.config().get("evaluation", {}).get("start")
+    except ModbotError:
+        return "unreadable"
+    if not isinstance(start, dict):
+        return "the paper's: the robot as built, dropped into its gait"
+    slump, speed = start.get("slump_s"), start.get("ramp_speed")
+    return f"the bench's: {slump} s slumped on limp servos, ramped to the start pose at {speed} rad/s, then the gait"
+
+
 def transfer_table(run_dirs: Sequence[Path]) -> Table | None:
     """The bench logs of these runs as one table (None when no run has one)."""
     rows: list[list[object]] = []

@@ -5,11 +5,13 @@ fitness window from where the gait begins; and what a run's config says about it
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from helpers import VirtualClock
+from helpers import VirtualClock, run_main
+from helpers.search import make_run
 from modbot.config.schema import resolve_config
 from modbot.control.wave import wave_setpoints
 from modbot.errors import ConfigError
@@ -145,3 +147,13 @@ def test_a_bad_start_is_one_line_naming_the_key(value: object, words: str) -> No
         resolve_config("map-elites", {"evaluation": {"start": value}}, new_run=True)
     message = str(err.value)
     assert words in message and "\n" not in message
+
+
+def test_show_says_how_a_run_started_its_robots(tiny_run: Path, tmp_path: Path) -> None:
+    shown = run_main("show", tiny_run)
+    assert shown.returncode == 0, shown.stderr
+    assert "start      the bench's: 1.0 s slumped on limp servos, ramped to the start pose at 0.5 rad/s" in shown.stdout
+    drop = make_run(
+        Path(str(tmp_path)) / "drop", evaluations=20, evaluation={"warmup": 0.2, "duration": 0.5, "start": "drop"}
+    )
+    assert "start      the paper's: the robot as built, dropped into its gait" in run_main("show", drop).stdout
