@@ -81,11 +81,12 @@ def check_manifest(out: Path, manifest: dict[str, Any], *, write: bool = True) -
         except ConfigError:
             raise ConfigError(f"{path} is unreadable; move it away to start a new campaign there") from None
         if old != manifest:
-            if _without_protection(manifest) == old:
-                raise ConfigError(
-                    f"{out} holds a campaign started before the thermal protection ({path}): to continue it "
-                    "as it was, give a --config with 'evaluation: {protection: false}'"
-                )
+            for keys, what, given in _OLDER:
+                if _without(manifest, keys) == old:
+                    raise ConfigError(
+                        f"{out} holds a campaign started before {what} ({path}): to continue it as it was, give a "
+                        f"--config with 'evaluation: {{{given}}}'"
+                    )
             raise ConfigError(f"{out} holds a campaign with other settings ({path}); use another --out")
         return
     if not write:
@@ -95,10 +96,19 @@ def check_manifest(out: Path, manifest: dict[str, Any], *, write: bool = True) -
     )
 
 
-def _without_protection(manifest: dict[str, Any]) -> dict[str, Any]:
-    """The manifest as a modbot without the thermal protection wrote it (the configs' `protection` gone)."""
+#: What older modbots left out of a campaign's configs, what that was, and the config that goes on
+#: as they did: a campaign restarted by a newer modbot is refused with the way to finish it as begun.
+_OLDER: tuple[tuple[tuple[str, ...], str, str], ...] = (
+    (("start",), "the bench's start", "start: drop"),
+    (("protection", "start"), "the thermal protection and the bench's start", "protection: false, start: drop"),
+    (("protection",), "the thermal protection", "protection: false"),
+)
+
+
+def _without(manifest: dict[str, Any], keys: tuple[str, ...]) -> dict[str, Any]:
+    """The manifest as a modbot without these evaluation keys wrote it (the configs' `keys` gone)."""
     configs = {
-        name: {**c, "evaluation": {k: v for k, v in c.get("evaluation", {}).items() if k != "protection"}}
+        name: {**c, "evaluation": {k: v for k, v in c.get("evaluation", {}).items() if k not in keys}}
         for name, c in manifest.get("configs", {}).items()
     }
     return {**manifest, "configs": configs}

@@ -185,3 +185,32 @@ def test_bad_concurrency_is_one_line(tmp_path: Path) -> None:
     assert_one_line_error(r, "--concurrent must be at least 1")
     r = run_main(*_experiment_args(cfg, tmp_path / "b", 40, "--workers", "1", "--concurrent", "2"))
     assert_one_line_error(r, "--concurrent 2 needs --workers 2 or more")
+
+
+@pytest.mark.parametrize(
+    ("left_out", "given"),
+    [
+        (("start",), "'evaluation: {start: drop}'"),
+        (("protection", "start"), "'evaluation: {protection: false, start: drop}'"),
+    ],
+)
+def test_a_campaign_an_older_modbot_began_is_refused_with_the_way_to_finish_it(
+    tmp_path: Path, left_out: tuple[str, ...], given: str
+) -> None:
+    """Restarted by this modbot, a campaign whose configs have no bench's start (or no protection
+    either) would mix runs; it is refused, saying which config goes on as it began."""
+    import json
+
+    from modbot.config import resolve_config
+    from modbot.errors import ConfigError
+    from modbot.search.campaign import MANIFEST, check_manifest
+
+    config = resolve_config("ea", {}, new_run=True).to_dict()
+    manifest = {"kind": "experiment", "configs": {"ea": config}}
+    older = {**config, "evaluation": {k: v for k, v in config["evaluation"].items() if k not in left_out}}
+    (tmp_path / MANIFEST).write_text(json.dumps({**manifest, "configs": {"ea": older}}))
+    with pytest.raises(ConfigError) as err:
+        check_manifest(tmp_path, manifest)
+    assert "holds a campaign started before" in str(err.value) and given in str(err.value)
+    (tmp_path / MANIFEST).write_text(json.dumps(manifest))
+    check_manifest(tmp_path, manifest)  # the same campaign goes on
