@@ -99,7 +99,7 @@ def test_an_evaluation_with_the_bench_start_differs_from_the_drop_and_is_reprodu
     assert drop.fitness is not None and bench.fitness is not None
     assert bench == again and bench.fitness != drop.fitness
     slower = evaluate(walker(), dataclasses.replace(SHORT, start=BenchStart(ramp_speed=0.2)))
-    assert slower.fitness is not None  # another start, another start state
+    assert slower.fitness is not None and slower.fitness != bench.fitness  # another ramp, another start state
 
 
 def test_after_the_bench_start_the_protection_watches_from_the_first_step() -> None:
