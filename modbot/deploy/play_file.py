@@ -61,13 +61,17 @@ class RecordedPlay:
     torque_limit: float | None = None
     #: What is wrong with the recording but did not stop it being read (one line each).
     warnings: tuple[str, ...] = ()
+    #: The last tick's time exactly (s; None: a recording made before plays said so, whose
+    #: timeline's whole nanoseconds stand in for it).
+    last_tick_s: float | None = None
 
     def fitness_window(self) -> tuple[float, float]:
         """The window the play's camera measured its distance over: 2 s after the gait
         started to the play's last tick (at most 22 s)."""
         from modbot.tracking.window import WINDOW_END_S, WINDOW_START_S
 
-        return WINDOW_START_S, min(WINDOW_END_S, float(self.times.max()))
+        last = self.last_tick_s if self.last_tick_s is not None else float(self.times.max())
+        return WINDOW_START_S, min(WINDOW_END_S, last)
 
     def window_distance(self, xy: np.ndarray | None = None) -> float | None:
         """The root's straight-line distance over :meth:`fitness_window`, taken as the play's
@@ -202,16 +206,24 @@ def _which_robot(path: Path, texts: dict[str, str], robots: Sequence[tuple[Robot
     raise ModbotError(f"{path}: a recording of another robot ({which}); refused")
 
 
-def _facts(path: Path, texts: dict[str, str], root: str) -> tuple[float | None, float | None, float | None]:
-    """The ramp (s) and the register limits from the play's facts (None before they were recorded)."""
+def _facts(
+    path: Path, texts: dict[str, str], root: str
+) -> tuple[float | None, float | None, float | None, float | None]:
+    """The ramp (s), the register limits and the last tick's time (s) from the play's facts
+    (None before they were recorded)."""
     facts_text = texts.get(f"{root}/play")
     if facts_text is None:
-        return None, None, None
+        return None, None, None, None
     try:
         facts = json.loads(facts_text)
         if facts["format"] != PLAY_FORMAT:
             raise ValueError
-        return float(facts["ramp_s"]), _limit(facts, "speed_limit_rad_s"), _limit(facts, "torque_limit")
+        last = facts.get("last_tick_s")
+        last = None if last is None else float(last)
+        if last is not None and not math.isfinite(last):
+            raise ValueError
+        limits = _limit(facts, "speed_limit_rad_s"), _limit(facts, "torque_limit")
+        return float(facts["ramp_s"]), *limits, last
     except (ValueError, KeyError, TypeError, AttributeError):
         raise ModbotError(f"{path}: its {root}/play document is not a modbot play's") from None
 
@@ -231,7 +243,7 @@ def read_play_of(
     scalars, texts, said = _columns(path)
     which = _which_robot(path, texts, robots, root)
     robot = robots[which][0]
-    ramp, speed_limit, torque_limit = _facts(path, texts, root)
+    ramp, speed_limit, torque_limit, last_tick = _facts(path, texts, root)
     names = [f"id{j.servo_id}" for j in robot.joints]
     times, commanded, sent, has_sent = _goals(path, scalars, names, root)
     sample_times, measured = _measured(scalars, names, root)
@@ -248,6 +260,7 @@ def read_play_of(
         speed_limit,
         torque_limit,
         said,
+        last_tick,
     )
 
 

@@ -173,7 +173,7 @@ class PlayRecorder:
     ) -> None:
         """What a replay of the play needs beyond the joint streams: when each tick's goals
         had been written (`<root>/bus/sent`, on the tick's time) and the play's facts as a
-        JSON document (`<root>/play`: format, robot, ramp, ticks, completed, and the speed and
+        JSON document (`<root>/play`: format, robot, ramp, ticks, completed, the last tick's time, and the speed and
         torque limits the bench wrote to every servo as the simulated servo takes them, rad/s
         and a fraction of the factory torque (HardwareConfig.register_limits); null where it
         wrote none)."""
@@ -191,6 +191,8 @@ class PlayRecorder:
             "ramp_s": log.ramp_duration,
             "ticks": int(len(log.times)),
             "completed": bool(log.completed),
+            # exact: the timeline keeps whole nanoseconds, and the camera's window ends here
+            "last_tick_s": float(log.times[-1]) if len(log.times) else None,
             "speed_limit_rad_s": speed_limit,
             "torque_limit": torque_limit,
         }

@@ -378,6 +378,8 @@ def test_plays_left_out_are_the_last_or_the_validated_ones() -> None:
         '{"format": "modbot-play", "ramp_s": 1.0, "speed_limit_rad_s": NaN}',
         '{"format": "modbot-play", "ramp_s": 1.0, "speed_limit_rad_s": true}',
         '["not", "a", "mapping"]',
+        '{"format": "modbot-play", "ramp_s": 1.0, "last_tick_s": "late"}',
+        '{"format": "modbot-play", "ramp_s": 1.0, "last_tick_s": Infinity}',
     ],
 )
 def test_a_play_whose_register_facts_are_not_numbers_in_range_is_one_line(facts: str) -> None:
@@ -390,7 +392,10 @@ def test_a_play_whose_register_facts_are_not_numbers_in_range_is_one_line(facts:
         1.0,
         None,
         None,
+        None,
     )
+    last = '{"format": "modbot-play", "ramp_s": 1.0, "last_tick_s": 3.9851809999948955}'
+    assert _facts(Path("rec.rrd"), {"real/play": last}, "real")[3] == 3.9851809999948955
 
 
 def test_a_recording_cut_short_is_one_modbot_warning_and_nothing_of_rerun_reaches_stderr(

@@ -90,7 +90,7 @@ def test_the_camera_measures_the_distance_on_the_plays_clock(video: Path, robot:
     assert t.size == int(camera.track.detected[camera.track.t >= 0].sum())  # the frames that saw the marker
     assert float(x[-1] - x[0]) == pytest.approx(SPEED * (t[-1] - t[0]), rel=0.1)
     # calibrate --robot's "distance measured" is the camera's: over the same window, the same way
-    assert played.fitness_window() == pytest.approx((window.start, window.end))
+    assert played.fitness_window() == (window.start, window.end)  # exactly: the facts keep the last tick
     assert played.window_distance() == pytest.approx(camera.distance_m, rel=1e-6)
 
 
