@@ -24,7 +24,7 @@ Figures (issue 31, "How good it must be"):
     of 5 worlds; the held-out error on the bench's control path falls >= 2x
   7 the cost: simulations per second and wall time of the robust search and the nominal one
 
-    python benchmarks/transfer.py [--quick] [--worlds 5] [--seeds 3] [--evaluations 1200] [--robust 3]
+    python benchmarks/transfer.py [--quick] [--worlds 5] [--seeds 3] [--evaluations 1200] [--robust 2]
         [--elites 10] [--workers 2] [--figures 1,2,3,4,5,6,7] [--keep DIR]
 """
 
@@ -446,7 +446,7 @@ def arguments() -> argparse.Namespace:
     ap.add_argument("--worlds", type=int, default=5, help="test worlds (default 5)")
     ap.add_argument("--seeds", type=int, default=3, help="search seeds 1..N (default 3)")
     ap.add_argument("--evaluations", type=int, default=1200, help="simulations of every search (default 1200)")
-    ap.add_argument("--robust", type=int, default=3, help="worlds a robot of the robust search (default 3)")
+    ap.add_argument("--robust", type=int, default=2, help="worlds a robot of the robust search (default 2)")
     ap.add_argument("--elites", type=int, default=10, help="elites played of each run (default 10)")
     ap.add_argument("--statistic", default=None, help="the robust search's statistic of its K (default: the config's)")
     ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")

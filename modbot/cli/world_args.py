@@ -50,7 +50,7 @@ def add_worlds_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="K",
         help="with --worlds: how many worlds each robot is simulated in, K simulations a robot "
-        "(default: the config's evaluation.robust, else 3)",
+        "(default: the config's evaluation.robust, else 2)",
     )
 
 

@@ -62,10 +62,11 @@ _EVALUATION_KEYS = (
     "protection",
     "start",
 )
-#: Worlds a robot is evaluated in when a config gives `worlds` but no `robust` count: 3 (the
-#: mean of the worse 2) met benchmarks/transfer.py's figures 1 and 2 as 4 did and walked as far
-#: as the nominal search in 2 of 3 seeds where 4 did in 1 (docs/transfer.md).
-DEFAULT_ROBUST = 3
+#: Worlds a robot is evaluated in when a config gives `worlds` but no `robust` count: 2 (the
+#: lower half is then the worse of the two). With the bench's start in the evaluation it met
+#: benchmarks/transfer.py's figures 1 and 2 as 3 did, and its best walked x0.87 of the nominal
+#: best's distance in the two seeds where K = 3's walked x0.68 and x0.48 (docs/transfer.md).
+DEFAULT_ROBUST = 2
 #: Most worlds a config may ask each robot to be simulated in.
 MAX_ROBUST = 64
 #: Longest control dead time a config may ask for (s).

@@ -87,6 +87,12 @@ def check_manifest(out: Path, manifest: dict[str, Any], *, write: bool = True) -
                         f"{out} holds a campaign started before {what} ({path}): to continue it as it was, give a "
                         f"--config with 'evaluation: {{{given}}}'"
                     )
+            k = _robust_of(old)
+            if k is not None and _with_robust(manifest, k) == old:
+                raise ConfigError(
+                    f"{out} holds a campaign whose robots are simulated in {k} worlds each ({path}), the default "
+                    f"before K = 2: to continue it as it was, give --robust {k}"
+                )
             raise ConfigError(f"{out} holds a campaign with other settings ({path}); use another --out")
         return
     if not write:
@@ -109,6 +115,22 @@ def _without(manifest: dict[str, Any], keys: tuple[str, ...]) -> dict[str, Any]:
     """The manifest as a modbot without these evaluation keys wrote it (the configs' `keys` gone)."""
     configs = {
         name: {**c, "evaluation": {k: v for k, v in c.get("evaluation", {}).items() if k not in keys}}
+        for name, c in manifest.get("configs", {}).items()
+    }
+    return {**manifest, "configs": configs}
+
+
+def _robust_of(manifest: dict[str, Any]) -> int | None:
+    """The K every config of a manifest simulates a robot in, when they share one (None: none)."""
+    counts = {c.get("evaluation", {}).get("robust") for c in manifest.get("configs", {}).values()}
+    k = counts.pop() if len(counts) == 1 else None
+    return k if isinstance(k, int) and not isinstance(k, bool) else None
+
+
+def _with_robust(manifest: dict[str, Any], k: int) -> dict[str, Any]:
+    """The manifest with every robust config's K set to `k` (what an older default wrote)."""
+    configs = {
+        name: {**c, "evaluation": {**c["evaluation"], "robust": k}} if "robust" in c.get("evaluation", {}) else c
         for name, c in manifest.get("configs", {}).items()
     }
     return {**manifest, "configs": configs}

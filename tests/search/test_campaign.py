@@ -214,3 +214,29 @@ def test_a_campaign_an_older_modbot_began_is_refused_with_the_way_to_finish_it(
     assert "holds a campaign started before" in str(err.value) and given in str(err.value)
     (tmp_path / MANIFEST).write_text(json.dumps(manifest))
     check_manifest(tmp_path, manifest)  # the same campaign goes on
+
+
+def test_a_campaign_begun_with_the_older_default_k_is_refused_with_its_k(tmp_path: Path) -> None:
+    """A robust campaign begun when K defaulted to 3, restarted under the default 2, would mix
+    runs of 3 and 2 worlds a robot; it is refused, naming the --robust that goes on as it began."""
+    import json
+
+    from modbot.config import resolve_config
+    from modbot.errors import ConfigError
+    from modbot.search.campaign import MANIFEST, check_manifest
+
+    worlds = str(Path(__file__).resolve().parents[2] / "sim_models" / "worlds" / "bench-spread.yaml")
+    now = resolve_config("map-elites", {"evaluation": {"worlds": worlds}}, new_run=True).to_dict()
+    assert now["evaluation"]["robust"] == 2
+    begun = resolve_config("map-elites", {"evaluation": {"worlds": worlds, "robust": 3}}, new_run=True).to_dict()
+    (tmp_path / MANIFEST).write_text(json.dumps({"kind": "experiment", "configs": {"map-elites": begun}}))
+    with pytest.raises(ConfigError) as err:
+        check_manifest(tmp_path, {"kind": "experiment", "configs": {"map-elites": now}})
+    assert "simulated in 3 worlds each" in str(err.value) and "give --robust 3" in str(err.value)
+    check_manifest(tmp_path, {"kind": "experiment", "configs": {"map-elites": begun}})  # --robust 3 goes on
+    other = resolve_config(
+        "map-elites", {"evaluation": {"worlds": worlds, "robust": 3, "statistic": "mean"}}, new_run=True
+    )
+    with pytest.raises(ConfigError) as err:  # a campaign that differs in more than K is only "other settings"
+        check_manifest(tmp_path, {"kind": "experiment", "configs": {"map-elites": other.to_dict()}})
+    assert "other settings" in str(err.value)
