@@ -90,8 +90,8 @@ def check_manifest(out: Path, manifest: dict[str, Any], *, write: bool = True) -
             k = _robust_of(old)
             if k is not None and _with_robust(manifest, k) == old:
                 raise ConfigError(
-                    f"{out} holds a campaign whose robots are simulated in {k} worlds each ({path}), the default "
-                    f"before K = 2: to continue it as it was, give --robust {k}"
+                    f"{out} holds a campaign whose robots are simulated in {k} worlds each ({path}; K now "
+                    f"defaults to 2): to continue it as it was, give --robust {k}"
                 )
             raise ConfigError(f"{out} holds a campaign with other settings ({path}); use another --out")
         return
@@ -120,11 +120,20 @@ def _without(manifest: dict[str, Any], keys: tuple[str, ...]) -> dict[str, Any]:
     return {**manifest, "configs": configs}
 
 
-def _robust_of(manifest: dict[str, Any]) -> int | None:
-    """The K every config of a manifest simulates a robot in, when they share one (None: none)."""
-    counts = {c.get("evaluation", {}).get("robust") for c in manifest.get("configs", {}).values()}
-    k = counts.pop() if len(counts) == 1 else None
-    return k if isinstance(k, int) and not isinstance(k, bool) else None
+def _robust_of(manifest: Any) -> int | None:
+    """The K every config of a manifest read from its file simulates a robot in, when they all
+    give the same one (None: not so, or not a manifest this modbot wrote)."""
+    configs = manifest.get("configs") if isinstance(manifest, dict) else None
+    if not isinstance(configs, dict):
+        return None
+    counts = set()
+    for c in configs.values():
+        evaluation = c.get("evaluation") if isinstance(c, dict) else None
+        k = evaluation.get("robust") if isinstance(evaluation, dict) else None
+        if not isinstance(k, int) or isinstance(k, bool):
+            return None
+        counts.add(k)
+    return counts.pop() if len(counts) == 1 else None
 
 
 def _with_robust(manifest: dict[str, Any], k: int) -> dict[str, Any]:

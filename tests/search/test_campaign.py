@@ -240,3 +240,13 @@ def test_a_campaign_begun_with_the_older_default_k_is_refused_with_its_k(tmp_pat
     with pytest.raises(ConfigError) as err:  # a campaign that differs in more than K is only "other settings"
         check_manifest(tmp_path, {"kind": "experiment", "configs": {"map-elites": other.to_dict()}})
     assert "other settings" in str(err.value)
+    for broken in (
+        [1],
+        {"configs": [begun]},
+        {"configs": {"a": 3}},
+        {"configs": {"a": {"evaluation": {"robust": [3]}}}},
+    ):
+        (tmp_path / MANIFEST).write_text(json.dumps(broken))  # a manifest edited by hand: one line, no traceback
+        with pytest.raises(ConfigError) as err:
+            check_manifest(tmp_path, {"kind": "experiment", "configs": {"map-elites": now}})
+        assert "other settings" in str(err.value) and "\n" not in str(err.value)
