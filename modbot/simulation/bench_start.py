@@ -33,7 +33,7 @@ from mujoco import rollout
 from modbot.control.wave import JOINT_LIMITS
 from modbot.simulation.builder import lift_onto_floor
 from modbot.simulation.dead_band import actuator_controls, joint_count, set_drive
-from modbot.simulation.replay import initial_state
+from modbot.simulation.replay import holding_state, initial_state
 
 #: How long the robot sits limp before torque comes on (s): a bench play's checks and set-up
 #: (the twin's reset to its first torque enable takes 2 s; the slump is over in well under 1).
@@ -90,15 +90,7 @@ def slumped_state(model: mujoco.MjModel, first_goals: np.ndarray, slump_s: float
         state = out[0, -1]
     mujoco.mj_setState(model, data, state, _STATE)
     data.time = 0.0
-    held = actuator_controls(model, np.clip(slumped_angles(model, data.qpos), *JOINT_LIMITS))
-    data.ctrl[:] = held
-    for a in range(model.nu):
-        if int(model.actuator_history[a, 0]):
-            mujoco.mj_initCtrlHistory(model, data, a, None, np.full((int(model.actuator_history[a, 0]), 1), held[a]))
-    mujoco.mj_forward(model, data)
-    result = np.empty(mujoco.mj_stateSize(model, _STATE))
-    mujoco.mj_getState(model, data, result, _STATE)
-    return result
+    return holding_state(model, data, np.clip(slumped_angles(model, data.qpos), *JOINT_LIMITS))
 
 
 def slumped_angles(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:

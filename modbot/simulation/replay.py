@@ -41,12 +41,18 @@ def initial_state(model: mujoco.MjModel, qpos: np.ndarray, held: np.ndarray) -> 
     delayed servo's) holding `held`, as if those goals had been held for a long time."""
     data = mujoco.MjData(model)
     data.qpos[:] = qpos
-    held = actuator_controls(model, held)
-    data.ctrl[:] = held
+    return holding_state(model, data, held)
+
+
+def holding_state(model: mujoco.MjModel, data: mujoco.MjData, held: np.ndarray) -> np.ndarray:
+    """`data`'s full physics state with every actuator's control, and a delayed one's whole
+    control history, at the goals `held` (joint angles), as if held for a long time."""
+    controls = actuator_controls(model, held)
+    data.ctrl[:] = controls
     for a in range(model.nu):
         n = int(model.actuator_history[a, 0])
         if n:
-            mujoco.mj_initCtrlHistory(model, data, a, None, np.full((n, 1), float(held[a])))
+            mujoco.mj_initCtrlHistory(model, data, a, None, np.full((n, 1), float(controls[a])))
     mujoco.mj_forward(model, data)
     state = np.empty(mujoco.mj_stateSize(model, _STATE))
     mujoco.mj_getState(model, data, state, _STATE)
