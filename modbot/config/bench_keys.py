@@ -4,6 +4,7 @@ defaults, and refused with one line naming the key when it is not one."""
 
 from __future__ import annotations
 
+import dataclasses
 from typing import TYPE_CHECKING
 
 from modbot.config.servo_profile import ServoProfile
@@ -14,7 +15,16 @@ if TYPE_CHECKING:  # the simulation (MuJoCo) is imported only when a run needs i
     from modbot.simulation.protection import BenchProtection
 
 _START_KEYS = ("slump_s", "ramp_speed")
-_PROTECTION_KEYS = ("stop_c", "start_c", "rise_c", "time_s", "min_voltage_v", "sag_window_s", "overload_s")
+_PROTECTION_KEYS = (
+    "stop_c",
+    "start_c",
+    "rise_c",
+    "time_s",
+    "min_voltage_v",
+    "sag_window_s",
+    "overload_s",
+    "watch_ramp",
+)
 
 
 def protection_key(value: Value, profile: ServoProfile | None) -> BenchProtection | None:
@@ -22,7 +32,8 @@ def protection_key(value: Value, profile: ServoProfile | None) -> BenchProtectio
     (its thermal model, a stop 5 degC below its Temperature Limit, from 32 degC; its minimum
     voltage, averaged over sag_window_s, and overload alarm: a mapping without them is a run
     stored before they were simulated, and simulates none; one without sag_window_s stops on
-    a single step below the minimum, as runs stored before it did)."""
+    a single step below the minimum, and one without watch_ramp watches the overload alarm
+    from the gait's first step, as runs stored before them did)."""
     if value.is_null or value.raw is False:
         return None
     from modbot.simulation.protection import default_protection, protection_with
@@ -32,15 +43,15 @@ def protection_key(value: Value, profile: ServoProfile | None) -> BenchProtectio
         return base
     m = value.mapping(
         allowed=_PROTECTION_KEYS,
-        expected="false, true or a mapping of stop_c, start_c, rise_c, time_s, min_voltage_v, sag_window_s, overload_s",
+        expected="false, true or a mapping of " + ", ".join(_PROTECTION_KEYS),
     )
     t = base.thermal
     stop = m.get("stop_c", t.stop_c).number(lo=0.0, hi=100.0)
     start = m.get("start_c", t.start_c).number(lo=-20.0, hi=100.0)
     if start >= stop:
         raise m.fail(f"start_c {start:g} must be below stop_c {stop:g}")
-    volts, window, overload = m.get("min_voltage_v"), m.get("sag_window_s"), m.get("overload_s")
-    return protection_with(
+    volts, window, overload, ramp = (m.get(k) for k in ("min_voltage_v", "sag_window_s", "overload_s", "watch_ramp"))
+    numbers = protection_with(
         base,
         stop_c=stop,
         start_c=start,
@@ -50,6 +61,7 @@ def protection_key(value: Value, profile: ServoProfile | None) -> BenchProtectio
         sag_window_s=None if window.is_null else window.number(lo=0.0, hi=60.0),
         overload_s=None if overload.is_null else overload.number(lo=0.0, hi=3600.0, lo_open=True),
     )
+    return dataclasses.replace(numbers, watch_ramp=False if ramp.is_null else ramp.boolean())
 
 
 def start_key(value: Value) -> BenchStart | None:

@@ -274,6 +274,8 @@ class RunConfig:
             for key in ("min_voltage_v", "sag_window_s", "overload_s"):  # absent when not simulated: older stores equal
                 if getattr(p, key) is not None:
                     d["evaluation"]["protection"][key] = getattr(p, key)
+            if p.watch_ramp:  # absent when not watched: older stores equal
+                d["evaluation"]["protection"]["watch_ramp"] = True
         if ev.start is not None:  # absent with the drop: older stores compare equal
             d["evaluation"]["start"] = {"slump_s": ev.start.slump_s, "ramp_speed": ev.start.ramp_speed}
         d["limits"] = {"max_modules": self.limits.max_modules, "max_depth": self.limits.max_depth}

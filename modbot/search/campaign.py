@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from modbot.config.schema import ALGORITHMS, RunConfig, resolve_config
 from modbot.errors import ConfigError, ModbotError
@@ -81,12 +82,13 @@ def check_manifest(out: Path, manifest: dict[str, Any], *, write: bool = True) -
         except ConfigError:
             raise ConfigError(f"{path} is unreadable; move it away to start a new campaign there") from None
         if old != manifest:
-            for keys, what, given in _OLDER:
-                if _without(manifest, keys) == old:
-                    raise ConfigError(
-                        f"{out} holds a campaign started before {what} ({path}): to continue it as it was, give a "
-                        f"--config with 'evaluation: {{{given}}}'"
-                    )
+            older = _older(manifest, old)
+            if older is not None:
+                what, given = older
+                raise ConfigError(
+                    f"{out} holds a campaign started before {what} ({path}): to continue it as it was, give a "
+                    f"--config with 'evaluation: {{{given}}}'"
+                )
             k = _robust_of(old)
             if k is not None and _with_robust(manifest, k) == old:
                 raise ConfigError(
@@ -109,6 +111,47 @@ _OLDER: tuple[tuple[tuple[str, ...], str, str], ...] = (
     (("protection", "start"), "the thermal protection and the bench's start", "protection: false, start: drop"),
     (("protection",), "the thermal protection", "protection: false"),
 )
+
+
+def _older(manifest: dict[str, Any], old: Any) -> tuple[str, str] | None:
+    """(what an older modbot's campaign `old` lacks, the evaluation config that goes on as it
+    began), when `manifest` is it with only newer keys added; None otherwise."""
+    variants: list[tuple[dict[str, Any], tuple[str, ...], tuple[str, ...]]] = [(manifest, (), ())]
+    unwatched = _without_ramp_watch(manifest)
+    begun = _protection_of(old)
+    if unwatched != manifest and begun is not None:
+        given = "protection: " + yaml.safe_dump(begun, default_flow_style=True, width=10**6).strip()
+        variants.append((unwatched, ("the overload alarm was watched through the bench's ramp",), (given,)))
+    for candidate, whats, givens in variants:
+        if whats and candidate == old:
+            return whats[0], givens[0]
+        for keys, what, given in _OLDER:
+            if _without(candidate, keys) == old and not (givens and "protection" in keys):
+                return " and ".join((what, *whats)), ", ".join((*givens, given))
+    return None
+
+
+def _without_ramp_watch(manifest: dict[str, Any]) -> dict[str, Any]:
+    """The manifest as a modbot that watched the overload alarm from the gait's first step wrote it."""
+    configs = {}
+    for name, c in manifest.get("configs", {}).items():
+        protection = c.get("evaluation", {}).get("protection")
+        if isinstance(protection, dict) and "watch_ramp" in protection:
+            lean = {k: v for k, v in protection.items() if k != "watch_ramp"}
+            c = {**c, "evaluation": {**c["evaluation"], "protection": lean}}
+        configs[name] = c
+    return {**manifest, "configs": configs}
+
+
+def _protection_of(manifest: Any) -> dict[str, Any] | None:
+    """The protection mapping the first config of a manifest read from its file has (None: none)."""
+    configs = manifest.get("configs") if isinstance(manifest, dict) else None
+    for c in configs.values() if isinstance(configs, dict) else ():
+        evaluation = c.get("evaluation") if isinstance(c, dict) else None
+        protection = evaluation.get("protection") if isinstance(evaluation, dict) else None
+        if isinstance(protection, dict):
+            return protection
+    return None
 
 
 def _without(manifest: dict[str, Any], keys: tuple[str, ...]) -> dict[str, Any]:

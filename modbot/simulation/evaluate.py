@@ -118,21 +118,22 @@ def root_trajectory(robot: RobotModel, settings: EvalSettings) -> tuple[np.ndarr
     times[k] is the simulated time after step k+1; warning is True when MuJoCo reported
     a bad (NaN / huge) acceleration, position or velocity and reset the state.
     """
-    times, pose, warned, _ = _rollout(robot, settings)
+    times, pose, warned, _, _ = _rollout(robot, settings)
     return times, pose[:, :3], warned
 
 
 def root_poses(robot: RobotModel, settings: EvalSettings) -> tuple[np.ndarray, np.ndarray]:
     """The wave controller's rollout as root poses: (times, (steps, 7) xyz and orientation
     quaternion w, x, y, z per step), as `root_trajectory` simulates it."""
-    times, pose, _, _ = _rollout(robot, settings)
+    times, pose, _, _, _ = _rollout(robot, settings)
     return times, pose
 
 
-def _rollout(robot: RobotModel, settings: EvalSettings) -> tuple[np.ndarray, np.ndarray, bool, np.ndarray]:
-    """(times, root xyz and quaternion per step, warning) and the model's sensor data per step.
-    With the bench's start, its slump and ramp come first and are not returned: times, poses
-    and sensors begin where the gait does, as a bench play's clock and read-back do."""
+def _rollout(robot: RobotModel, settings: EvalSettings) -> tuple[np.ndarray, np.ndarray, bool, np.ndarray, np.ndarray]:
+    """(times, root xyz and quaternion per step, warning) and the model's sensor data per step,
+    then the sensor data of the bench's ramp. With the bench's start, its slump and ramp come
+    first: times, poses and sensors begin where the gait does, as a bench play's clock and
+    read-back do, and the ramp's sensors are apart (what the servos' own alarm sees there)."""
     model = robot.model
     dt = model.opt.timestep
     nstep = int(round(settings.total / dt))
@@ -156,8 +157,8 @@ def _rollout(robot: RobotModel, settings: EvalSettings) -> tuple[np.ndarray, np.
     rollout.rollout(model, data, state0[None], control, nstep=total, state=state, sensordata=sensors)
     warned = any(data.warning[w].number > 0 for w in _BAD_WARNINGS)
     # FULLPHYSICS state: [time, qpos..., qvel..., ...]; the root's free joint comes first.
-    loads = sensors[0, skip:] if sensors is not None else np.empty((nstep, 0))
-    return state[0, skip:, 0] - skip * dt, state[0, skip:, 1:8], warned, loads
+    read = sensors[0] if sensors is not None else np.empty((total, 0))
+    return state[0, skip:, 0] - skip * dt, state[0, skip:, 1:8], warned, read[skip:], read[:skip]
 
 
 def _instability(times: np.ndarray, xyz: np.ndarray, warned: bool, ph: PhysicsSettings, dt: float) -> str:
@@ -231,7 +232,7 @@ def evaluate_in_world(phenotype: Phenotype, settings: EvalSettings) -> Evaluatio
             settings.perturbation.apply(robot.model)
         if settings.control is not None:
             settings.control.apply(robot.model)
-        times, pose, warned, sensordata = _rollout(robot, settings)
+        times, pose, warned, sensordata, ramp = _rollout(robot, settings)
         xyz = pose[:, :3]
     except Exception as exc:
         if interrupts.pending():  # the error is how a signal came out of MuJoCo: not the robot's
@@ -250,7 +251,16 @@ def evaluate_in_world(phenotype: Phenotype, settings: EvalSettings) -> Evaluatio
         supply = settings.world.supply if settings.world is not None else Supply()
         settle = 0.0 if settings.start is not None else SETTLE_S
         stall = _stall_torque(settings)
-        found = stop_step(protection, readings, limits, stall, dt=ph.timestep, supply=supply, settle_s=settle)
+        found = stop_step(
+            protection,
+            readings,
+            limits,
+            stall,
+            dt=ph.timestep,
+            supply=supply,
+            settle_s=settle,
+            ramp=ramp[:, n_contacts:],
+        )
         if found is not None:
             stop, why = found
     fitness = fitness_from_trajectory(times, xyz, settings, stop)

@@ -26,12 +26,17 @@ assembled pose and its servos jump to the gait's first setpoints at full torque 
 drops onto the floor, a moment no bench play has (the bench ramps to the start pose before it
 plays, hardware/playback/ramps.py); an evaluation with the bench's start
 (simulation/bench_start.py) has that ramp and is watched from its first step, as the bench is.
-The heat counts from the first step (a moment adds nothing).
+The overload alarm is watched through that ramp too (`watch_ramp`): a servo's firmware raises
+it whether or not the bench reads, and a servo that cannot lift its robot to the start pose
+raises it there, so the bench's first read after the ramp stops the play before its gait (the
+twin does: benchmarks/transfer.py). The heat counts from the first step (a moment adds
+nothing), and the sag from the first read (the bench reads nothing while it ramps).
 
 Runs stored before the voltage and the overload were simulated keep only the heat
-(`min_voltage_v` / `overload_s` None), and those stored before the sag was averaged stop on a
-single step below the minimum (`sag_window_s` None), so their results and keys stay what they
-were.
+(`min_voltage_v` / `overload_s` None), those stored before the sag was averaged stop on a
+single step below the minimum (`sag_window_s` None), and those stored before the ramp was
+watched watch from the gait's first step (`watch_ramp` False), so their results and keys stay
+what they were.
 """
 
 from __future__ import annotations
@@ -71,8 +76,10 @@ class BenchProtection:
     """What stops a bench play, as numbers (the module docstring): the heat, the supply's
     minimum voltage (None: not simulated), how long the supply must average below it
     (None: a single step), the servo's own input-voltage alarm (V), the overload alarm's time
-    at the limit without moving (None: not simulated) and the speed below which a joint is not
-    moving (rad/s: one position tick a second of the servo model)."""
+    at the limit without moving (None: not simulated), the speed below which a joint is not
+    moving (rad/s: one position tick a second of the servo model) and whether the overload
+    alarm is watched through the bench's ramp too (False: from the gait's first step, as runs
+    stored before it were)."""
 
     thermal: ThermalProtection
     min_voltage_v: float | None = None
@@ -80,6 +87,7 @@ class BenchProtection:
     alarm_v: float = 0.0
     overload_s: float | None = None
     still_rad_s: float = 0.0
+    watch_ramp: bool = False
 
     def __post_init__(self) -> None:
         for name in ("min_voltage_v", "sag_window_s", "alarm_v", "overload_s"):
@@ -101,13 +109,16 @@ class BenchProtection:
                 out.update(sag_window_s=self.sag_window_s, alarm_v=self.alarm_v)
         if self.overload_s is not None:
             out.update(overload_s=self.overload_s, still_rad_s=self.still_rad_s)
+        if self.watch_ramp:
+            out["watch_ramp"] = True
         return out
 
 
 def default_protection(servo_model: str) -> BenchProtection:
     """The shipped bench's protection for servos of this model: its thermal model, a stop 5 °C
     below its Temperature Limit (the hardware config's default) from BENCH_START_C, its
-    datasheet's minimum voltage and the emulated servo's overload alarm."""
+    datasheet's minimum voltage and the emulated servo's overload alarm, watched through the
+    bench's ramp (a servo's firmware raises it whether or not the bench reads)."""
     try:
         model = get_model(servo_model)
     except KeyError:
@@ -124,6 +135,7 @@ def default_protection(servo_model: str) -> BenchProtection:
         alarm_v=model.voltage_alarm_v,
         overload_s=float(dynamics_for(model).overload_s),
         still_rad_s=OVERLOAD_STILL_TICKS_S * float(model.rad_per_tick),
+        watch_ramp=True,
     )
 
 
@@ -173,11 +185,14 @@ def stop_step(
     dt: float,
     supply: Supply,
     settle_s: float = SETTLE_S,
+    ramp: np.ndarray | None = None,
 ) -> tuple[int, str] | None:
     """(the step after which the bench would stop, why) for the protection's sensor columns
     (steps, 2 x joints: torques, then speeds), each joint's force limit (N·m) and the
     world's supply; None: the play runs to its end. The supply and the overload are watched
-    from `settle_s` on (0 after the bench's start: a bench play watches from its first read)."""
+    from `settle_s` on (0 after the bench's start: a bench play watches from its first read);
+    `ramp`, the same columns through the bench's ramp before the gait, is watched for the
+    overload alarm when the protection says so (an alarm there stops the play at its step 0)."""
     n = readings.shape[1] // 2
     torques, speeds = readings[:, :n], readings[:, n:]
     loads = np.clip(np.abs(torques) / stall_torque, 0.0, 1.0)
@@ -191,9 +206,11 @@ def stop_step(
     if protection.min_voltage_v is not None:
         found += [(settle + k, why) for k, why in _sag(protection, loads[settle:], supply, (settle, dt))]
     if protection.overload_s is not None:
+        before = ramp if protection.watch_ramp and ramp is not None else readings[:0]
+        pushed = np.vstack([before[:, :n], torques[settle:]])
+        moved = np.vstack([before[:, n:], speeds[settle:]])
         found += [
-            (settle + k, why)
-            for k, why in _overload(protection, torques[settle:], speeds[settle:], limits, (settle, dt))
+            (settle + k, why) for k, why in _overload(protection, pushed, moved, limits, (settle, dt), before.shape[0])
         ]
     if not found:
         return None
@@ -239,8 +256,11 @@ def _overload(
     speeds: np.ndarray,
     limits: np.ndarray,
     clock: tuple[int, float],
+    ramp_steps: int = 0,
 ) -> list[tuple[int, str]]:
-    """The first step at which a joint has pushed at its limit without moving for overload_s."""
+    """The first step of the gait at which a joint has pushed at its limit without moving for
+    overload_s: the arrays' first `ramp_steps` rows are the bench's ramp (an alarm there is a
+    stop at the gait's first step)."""
     assert protection.overload_s is not None
     first, dt = clock
     need = max(1, int(math.ceil(protection.overload_s / dt - 1e-9)))
@@ -255,12 +275,10 @@ def _overload(
     long = (steps - last_free) >= need
     if not long.any():
         return []
-    step = int(np.argmax(long.any(axis=1)))
-    joint = int(np.argmax(long[step]))
-    return [
-        (
-            step,
-            f"joint {joint + 1}'s overload alarm stops it at t = {(first + step + 1) * dt:.1f} s: it pushed at "
-            f"its torque limit without moving for {protection.overload_s:g} s",
-        )
-    ]
+    row = int(np.argmax(long.any(axis=1)))
+    joint, step = int(np.argmax(long[row])), row - ramp_steps
+    pushed = f"it pushed at its torque limit without moving for {protection.overload_s:g} s"
+    if step < 0:
+        into = f"{(row + 1) * dt:.1f} s into the bench's ramp to the start pose"
+        return [(0, f"joint {joint + 1}'s overload alarm stops it before its gait begins: {pushed}, {into}")]
+    return [(step, f"joint {joint + 1}'s overload alarm stops it at t = {(first + step + 1) * dt:.1f} s: {pushed}")]

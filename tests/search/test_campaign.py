@@ -212,6 +212,34 @@ def test_a_campaign_an_older_modbot_began_is_refused_with_the_way_to_finish_it(
     with pytest.raises(ConfigError) as err:
         check_manifest(tmp_path, manifest)
     assert "holds a campaign started before" in str(err.value) and given in str(err.value)
+
+
+@pytest.mark.parametrize("also", [(), ("start",)])
+def test_a_campaign_begun_before_the_ramp_was_watched_is_refused_with_its_protection(
+    tmp_path: Path, also: tuple[str, ...]
+) -> None:
+    """Its protection mapping had no watch_ramp: the hint gives that mapping back (a mapping
+    without it watches from the gait's first step), and the config it names goes on."""
+    import json
+
+    from modbot.config import resolve_config
+    from modbot.errors import ConfigError
+    from modbot.search.campaign import MANIFEST, check_manifest
+
+    config = resolve_config("ea", {}, new_run=True).to_dict()
+    manifest = {"kind": "experiment", "configs": {"ea": config}}
+    evaluation = {k: v for k, v in config["evaluation"].items() if k not in also}
+    evaluation["protection"] = {k: v for k, v in evaluation["protection"].items() if k != "watch_ramp"}
+    (tmp_path / MANIFEST).write_text(json.dumps({**manifest, "configs": {"ea": {**config, "evaluation": evaluation}}}))
+    with pytest.raises(ConfigError) as err:
+        check_manifest(tmp_path, manifest)
+    words = str(err.value)
+    assert "the overload alarm was watched through the bench's ramp" in words and "\n" not in words
+    assert "protection: {min_voltage_v: 9.0, overload_s: 1.0, rise_c: 225.0, sag_window_s: 1.0" in words
+    assert ("start: drop" in words) == bool(also)
+    given = {"protection": evaluation["protection"], **({"start": "drop"} if also else {})}
+    goes_on = resolve_config("ea", {"evaluation": given}, new_run=True).to_dict()
+    check_manifest(tmp_path, {"kind": "experiment", "configs": {"ea": goes_on}})  # as it began
     (tmp_path / MANIFEST).write_text(json.dumps(manifest))
     check_manifest(tmp_path, manifest)  # the same campaign goes on
 

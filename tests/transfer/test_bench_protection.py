@@ -5,6 +5,7 @@ what a run's config says about them."""
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,11 +16,13 @@ from modbot.genome.tree import Genome, rect, servo
 from modbot.hardware.emulator.dynamics import OVERLOAD_AT_LIMIT
 from modbot.robot.file import robot_from_genome
 from modbot.search.reuse import canonical_settings
+from modbot.simulation.control_path import ControlPath
 from modbot.simulation.evaluate import EvalSettings, evaluate
 from modbot.simulation.protection import SETTLE_S, default_protection, stop_step
 from modbot.simulation.world import Supply, World, parse_world
 from modbot.twin.build import build_twin
 
+ROOT = Path(__file__).resolve().parents[2]
 DT = 0.005
 PROTECTION = default_protection("AX-18A")  # 9 V minimum, 1 s overload alarm
 LIMITS = np.array([1.8, 1.8, 1.8])
@@ -184,3 +187,85 @@ def test_a_new_runs_config_has_the_whole_protection_and_an_older_one_keeps_its_o
     assert len(keys) == 2  # results simulated with the voltage and the alarm are not reused without
     thermal_only = canonical_settings(EvalSettings(protection=old))
     assert '"protection":{"model":{"rise_c":225.0,"time_s":480.0},"start_c":32.0,"stop_c":70.0}' in thermal_only
+    assert p.watch_ramp and stored["watch_ramp"] is True  # a new run watches the ramp too
+    unwatched = {"evaluation": {"protection": {k: v for k, v in stored.items() if k != "watch_ramp"}}}
+    before = resolve_config("map-elites", unwatched)
+    q = before.evaluation.protection
+    assert q is not None and not q.watch_ramp and "watch_ramp" not in before.to_dict()["evaluation"]["protection"]
+    assert canonical_settings(EvalSettings(protection=q)) != canonical_settings(EvalSettings(protection=p))
+    assert '"watch_ramp"' not in canonical_settings(EvalSettings(protection=q))  # its results keep their keys
+
+
+def test_the_overload_alarm_is_watched_through_the_benchs_ramp() -> None:
+    """A servo's firmware raises its alarm whether or not the bench reads: a stall in the ramp
+    stops the play at the gait's first step, and one that began there counts on into the gait."""
+    ramp = readings(np.full((300, 3), 0.4))
+    ramp[100:, 1], ramp[100:, 4] = LIMITS[1], 0.0  # joint 2 stalls 0.5 s into a 1.5 s ramp
+    gait = readings(np.full((2000, 3), 0.4))
+    found = stop_step(PROTECTION, gait, LIMITS, 1.8, dt=DT, supply=SHIPPED, settle_s=0.0, ramp=ramp)
+    assert PROTECTION.watch_ramp and found is not None and found[0] == 0
+    assert "joint 2's overload alarm stops it before its gait begins" in found[1]
+    assert "without moving for 1 s, 1.5 s into the bench's ramp to the start pose" in found[1]
+    late = ramp.copy()
+    late[:250, 1], late[:250, 4] = 0.4 * LIMITS[1], 0.5  # the last 0.25 s of the ramp stalled
+    stalled = gait.copy()
+    stalled[:, 1], stalled[:, 4] = LIMITS[1], 0.0
+    found = stop_step(PROTECTION, stalled, LIMITS, 1.8, dt=DT, supply=SHIPPED, settle_s=0.0, ramp=late)
+    assert found is not None and found[0] == 200 - 50 - 1 and "at t = 0.8 s" in found[1]
+    unwatched = dataclasses.replace(PROTECTION, watch_ramp=False)  # a run stored before it
+    assert stop_step(unwatched, gait, LIMITS, 1.8, dt=DT, supply=SHIPPED, settle_s=0.0, ramp=ramp) is None
+
+
+#: A six-module robot whose -y servo cannot lift it to its start pose on weak servos (found
+#: among random genomes; the benchmark's twins stopped elites of real runs the same way).
+SLUMPED = {
+    "type": "rect", "orientation": 0, "children": {
+        "-y": {"type": "servo", "orientation": 3, "controller": {"amplitude": -1.1153, "frequency": 1.4673,
+               "phase": 2.3961, "offset": -0.4386}, "children": {
+            "-z": {"type": "servo", "orientation": 3, "controller": {"amplitude": -1.409, "frequency": 1.9618,
+                   "phase": 5.9139, "offset": 1.0001}, "children": {
+                "-z": {"type": "servo", "orientation": 0, "controller": {"amplitude": -0.6101, "frequency": 1.2868,
+                       "phase": 2.2472, "offset": -1.1252}, "children": {}},
+                "+x": {"type": "rect", "orientation": 3, "children": {}}}}}},
+        "-x": {"type": "servo", "orientation": 0, "controller": {"amplitude": -0.1006, "frequency": 1.0215,
+               "phase": 0.8072, "offset": -1.4696}, "children": {}}}}  # fmt: skip
+
+
+def test_a_robot_its_servos_cannot_lift_scores_nothing_as_the_twin_stops_it_after_the_ramp(tmp_path: Path) -> None:
+    """The evaluation with the shipped bench's path and the twin with its config agree: the
+    bench stops the play at its first write after the ramp, the evaluation before the gait."""
+    import yaml
+
+    from modbot.deploy.plays import BenchPlay
+    from modbot.deploy.session import play_on_hardware
+    from modbot.errors import HardwareError
+    from modbot.genome.io import genome_from_dict
+    from modbot.hardware.config import parse_hardware_config
+    from modbot.hardware.emulator import FakeSerialFactory
+    from modbot.hardware.emulator.timing import BusTiming
+    from modbot.hardware.pacing import VirtualClock as PacingClock
+    from modbot.simulation.bench_start import BenchStart
+
+    genome = genome_from_dict({"format": "modbot-genome", "version": 1, "robot": SLUMPED})
+    robot = robot_from_genome(genome)
+    doc = yaml.safe_load((ROOT / "hardware_configs" / "emerge_ax18a_u2d2.yaml").read_text())
+    doc.update(port="twin", servos=[{"id": j.servo_id} for j in robot.joints])
+    config = parse_hardware_config(doc, "shipped")
+    speed, torque = config.register_limits()
+    world = parse_world({"servo": {"scale": {"stall_torque": 0.6}}}, "weak")
+    settings = EvalSettings(
+        warmup=2.0, duration=4.0, protection=PROTECTION, start=BenchStart(), world=world,
+        control=ControlPath(config.control_rate_hz, 0.02, speed, torque),
+    )  # fmt: skip
+    result = evaluate(genome, settings)
+    assert result.fitness == 0.0 and "overload alarm stops it before its gait begins" in result.reason
+    unwatched = evaluate(
+        genome, dataclasses.replace(settings, protection=dataclasses.replace(PROTECTION, watch_ramp=False))
+    )
+    assert unwatched.reason == "" and unwatched.fitness is not None and unwatched.fitness > 0.0
+    clock = PacingClock()
+    bench = build_twin(robot, world, clock, timing=BusTiming(latency_s=config.latency_ms / 1000.0))
+    play = BenchPlay(robot=robot, port="twin", config=config, duration=2.0, recording=tmp_path / "r.rrd")
+    with pytest.raises(HardwareError, match=r"ID \d reports overload \(write moving_speed\)"):  # after the ramp
+        play_on_hardware(play, serial_factory=FakeSerialFactory(bench.bus, clock=clock), clock=clock)
+    assert not any(s.torque_enabled for s in bench.servos())
