@@ -1,7 +1,7 @@
 # A world distribution (docs/transfer.md): how a bench differs from the shipped model, in some
 # measure, in every one of these. The transfer-risk check's default (modbot cells --risk) and a
 # starting point for a search that should walk on benches it has not seen:
-#   modbot evolve --algorithm map-elites --worlds sim_models/worlds/bench-spread.yaml --robust 4
+#   modbot evolve --algorithm map-elites --worlds sim_models/worlds/bench-spread.yaml --robust 2
 # Each value is a range (uniform); a fitted world from `modbot calibrate --robot` is narrower.
 format: modbot-twin-world
 floor:

@@ -5,6 +5,7 @@ what a run's config says about them."""
 from __future__ import annotations
 
 import dataclasses
+import re
 from pathlib import Path
 
 import numpy as np
@@ -266,6 +267,11 @@ def test_a_robot_its_servos_cannot_lift_scores_nothing_as_the_twin_stops_it_afte
     clock = PacingClock()
     bench = build_twin(robot, world, clock, timing=BusTiming(latency_s=config.latency_ms / 1000.0))
     play = BenchPlay(robot=robot, port="twin", config=config, duration=2.0, recording=tmp_path / "r.rrd")
-    with pytest.raises(HardwareError, match=r"ID \d reports overload \(write moving_speed\)"):  # after the ramp
+    with pytest.raises(HardwareError) as stopped:  # at the first write after the ramp
         play_on_hardware(play, serial_factory=FakeSerialFactory(bench.bus, clock=clock), clock=clock)
     assert not any(s.torque_enabled for s in bench.servos())
+    words = str(stopped.value)
+    assert re.search(
+        r"ID \d reports overload \(write moving_speed\) during the ramp to the start pose: it pushed", words
+    )
+    assert "cannot lift the robot there; set the robot in its start pose by hand" in words and "\n" not in words

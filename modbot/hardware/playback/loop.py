@@ -36,7 +36,7 @@ import numpy as np
 
 from modbot.errors import ModbotError
 from modbot.hardware.bus import JointState, ServoBus
-from modbot.hardware.errors import BusLostError, CommError, LimitExceededError, PlaybackInterrupted
+from modbot.hardware.errors import BusLostError, CommError, LimitExceededError, PlaybackInterrupted, ServoFaultError
 from modbot.hardware.playback.failures import MAX_FAILED_READS, ServoFailures, torque_words
 from modbot.hardware.playback.limits import LimitGuard, SafetyLimits, preflight
 from modbot.hardware.playback.log import LogRows, PlaybackLog
@@ -188,7 +188,7 @@ class ControlLoop:
         self.torque_switched_on = True
         bus.cap_speed(options.ramp_speed)  # kept: a joint past its limit at torque-on comes in at it
         bus.enable_torque()
-        self.where = "during the ramp to the start pose"
+        self.where = IN_THE_RAMP
         self._schedule = Schedule(bus, self.period)
         goal = bus.clamp(self.controller.start_pose())
         self._ramp = plan_ramp(bus, goal, options.ramp_speed, self.period, self._warn)
@@ -374,10 +374,27 @@ def play(bus: ServoBus, controller: Setpoints, options: PlayOptions) -> Playback
         except BaseException as exc:  # noqa: BLE001 - every way out ramps down and releases, then re-raises
             StopSignals.hold()  # from here on nothing may interrupt the ramp-down and release
             loop.stop(exc)
-            raise torque_ending(bus, exc, loop.where) from None
+            raise torque_ending(bus, ramp_fault_advice(exc, loop.where), loop.where) from None
         StopSignals.hold()
         loop.stop()
     return loop.log()
+
+
+#: Where a play is from torque-on until its wave begins (what an error there says).
+IN_THE_RAMP = "during the ramp to the start pose"
+
+
+def ramp_fault_advice(exc: BaseException, where: str) -> BaseException:
+    """A servo's overload alarm raised in the ramp says what it means and what to change: the
+    servo could not lift the robot from its slump to the start pose."""
+    if isinstance(exc, ServoFaultError) and "overload" in exc.words and where == IN_THE_RAMP:
+        exc.args = (
+            f"{exc} {where}: it pushed at its torque limit without reaching its pose, so it cannot lift the "
+            "robot there; set the robot in its start pose by hand as the play begins, raise the hardware "
+            "config's torque_limit, or play an elite of a run that watches the ramp (its evaluation scores "
+            "such a gait 0 m: docs/simulation.md)",
+        )
+    return exc
 
 
 def torque_ending(bus: ServoBus, exc: BaseException, where: str) -> BaseException:
