@@ -406,7 +406,7 @@ def searches(args: argparse.Namespace, folder: Path) -> tuple[list[Path], list[P
     """The nominal and robust search of every seed (bench path both); their cost and commands."""
     nominal, robust, commands = [], [], []
     costs: dict[str, list[Any]] = {"nominal": [], "robust": []}
-    for seed in range(1, args.seeds + 1):
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
         for kind, out, extra in (
             ("nominal", folder / f"nominal-seed{seed}", ()),
             ("robust", folder / f"robust-seed{seed}", ("--worlds", str(SEARCH_WORLDS), "--robust", str(args.robust))),
@@ -445,6 +445,7 @@ def arguments() -> argparse.Namespace:
     ap.add_argument("--quick", action="store_true", help="2 worlds, 1 seed, 300 simulations, 5 elites")
     ap.add_argument("--worlds", type=int, default=5, help="test worlds (default 5)")
     ap.add_argument("--seeds", type=int, default=3, help="search seeds 1..N (default 3)")
+    ap.add_argument("--first-seed", type=int, default=1, help="the first seed (default 1): other seeds, other runs")
     ap.add_argument("--evaluations", type=int, default=1200, help="simulations of every search (default 1200)")
     ap.add_argument("--robust", type=int, default=2, help="worlds a robot of the robust search (default 2)")
     ap.add_argument("--elites", type=int, default=10, help="elites played of each run (default 10)")
