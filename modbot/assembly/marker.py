@@ -65,10 +65,14 @@ def marker_lines(place: MarkerPlace | None, root_name: str = "R1", facing: float
     if place.on_plate:
         lines.append("  turn every joint through its range by hand once: nothing may strike the plate")
     if facing is not None and facing < FACING_ENOUGH:
+        share = (
+            f"for {100 * facing:.0f} % of the 2..22 s fitness window only, so a camera will miss it much of the time"
+            if round(100 * facing) > 0
+            else "at no time of the 2..22 s fitness window, so a camera will not see it"
+        )
         lines.append(
             f"  its gait tilts the root: in simulation the marker faces a camera above (within "
-            f"{FACING_LIMIT_DEG:.0f}° of straight up) for {100 * facing:.0f} % of the 2..22 s fitness window only, so "
-            "a camera will miss it much of the time and `play --camera` may give no distance: measure this robot "
-            "with a tape (`modbot gap add`) or the twin's truth"
+            f"{FACING_LIMIT_DEG:.0f}° of straight up) {share} and `play --camera` may give no distance: measure "
+            "this robot with a tape (`modbot gap add`) or the twin's truth"
         )
     return lines

@@ -34,6 +34,8 @@ def test_the_guide_warns_when_the_gait_turns_the_marker_away() -> None:
     warned = [line for line in marker_lines(place, facing=0.4) if "tilts the root" in line]
     assert len(warned) == 1 and "for 40 % of the 2..22 s fitness window only" in warned[0]
     assert "modbot gap add" in warned[0]
+    (never,) = [line for line in marker_lines(place, facing=0.004) if "tilts the root" in line]
+    assert "at no time of the 2..22 s fitness window, so a camera will not see it" in never and "0 %" not in never
 
 
 def test_the_limit_is_the_callers_to_set() -> None:
