@@ -4,7 +4,9 @@ Koos, Mouret and Doncieux (2013, "The transferability approach") rank controller
 well their simulated behaviour is expected to hold on the robot. Here each elite is
 re-evaluated as the bench plays it (its start: set down in its start pose, slumped on limp
 servos while the play sets up, ramped back to the start pose, simulation/bench_start.py: the
-run's own start, or the bench's defaults for a run stored with the drop; its
+run's own start, or the bench's defaults for a run stored with the drop; the run's
+protection, its servos' overload alarm watched through the ramp as the bench's is, also for a
+run stored before the evaluation watched it; its
 control path: the wave held at the rate the bus budget allows for its number of servos,
 applied one tick of bus time late, under the speed and torque limits the hardware config
 writes) in N worlds drawn from a world distribution:
@@ -154,6 +156,7 @@ def assess(
     timestep = base.resolved_physics().timestep
     worlds = options.distribution().draw(options.seed, options.samples)
     one = dataclasses.replace(base, worlds=(), perturbation=None)  # one world at a time
+    protection = base.protection and dataclasses.replace(base.protection, watch_ramp=True)  # the bench watches it
     by_joints: dict[int, list[int]] = {}
     for i, e in enumerate(elites):
         by_joints.setdefault(e.cell[1], []).append(i)
@@ -163,7 +166,7 @@ def assess(
     for joints, members in sorted(by_joints.items()):
         path = paths[joints] = bench_control_path(config, joints, timestep)
         genomes = [elites[i].genome for i in members]
-        on_path = dataclasses.replace(one, control=path, start=base.start or BenchStart())
+        on_path = dataclasses.replace(one, control=path, start=base.start or BenchStart(), protection=protection)
         for i, r in zip(members, evaluator.evaluate(genomes, on_path), strict=True):
             bench[i] = _fitness(r)
         for world in worlds:

@@ -1,4 +1,5 @@
-"""A small body and tiny gait maps for tests: each map costs well under a second."""
+"""Small bodies and gaits for tests (one its servos cannot lift) and tiny gait maps (each map
+costs well under a second)."""
 
 from __future__ import annotations
 
@@ -22,3 +23,18 @@ def body() -> Genome:
 
 def choice(genome: Genome | None = None) -> RobotChoice:
     return RobotChoice(robot_from_genome(genome or body()), "body", SHORT, None, "test body")
+
+
+#: A six-module robot whose -y servo cannot lift it to its start pose on weak servos (found
+#: among random genomes; the benchmark's twins stopped elites of real runs the same way).
+SLUMPED = {
+    "type": "rect", "orientation": 0, "children": {
+        "-y": {"type": "servo", "orientation": 3, "controller": {"amplitude": -1.1153, "frequency": 1.4673,
+               "phase": 2.3961, "offset": -0.4386}, "children": {
+            "-z": {"type": "servo", "orientation": 3, "controller": {"amplitude": -1.409, "frequency": 1.9618,
+                   "phase": 5.9139, "offset": 1.0001}, "children": {
+                "-z": {"type": "servo", "orientation": 0, "controller": {"amplitude": -0.6101, "frequency": 1.2868,
+                       "phase": 2.2472, "offset": -1.1252}, "children": {}},
+                "+x": {"type": "rect", "orientation": 3, "children": {}}}}}},
+        "-x": {"type": "servo", "orientation": 0, "controller": {"amplitude": -0.1006, "frequency": 1.0215,
+               "phase": 0.8072, "offset": -1.4696}, "children": {}}}}  # fmt: skip

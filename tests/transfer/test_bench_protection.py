@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from helpers import VirtualClock
+from helpers.gaits import SLUMPED
 from modbot.config.schema import resolve_config
 from modbot.genome.tree import Genome, rect, servo
 from modbot.hardware.emulator.dynamics import OVERLOAD_AT_LIMIT
@@ -215,21 +216,6 @@ def test_the_overload_alarm_is_watched_through_the_benchs_ramp() -> None:
     assert found is not None and found[0] == 200 - 50 - 1 and "at t = 0.8 s" in found[1]
     unwatched = dataclasses.replace(PROTECTION, watch_ramp=False)  # a run stored before it
     assert stop_step(unwatched, gait, LIMITS, 1.8, dt=DT, supply=SHIPPED, settle_s=0.0, ramp=ramp) is None
-
-
-#: A six-module robot whose -y servo cannot lift it to its start pose on weak servos (found
-#: among random genomes; the benchmark's twins stopped elites of real runs the same way).
-SLUMPED = {
-    "type": "rect", "orientation": 0, "children": {
-        "-y": {"type": "servo", "orientation": 3, "controller": {"amplitude": -1.1153, "frequency": 1.4673,
-               "phase": 2.3961, "offset": -0.4386}, "children": {
-            "-z": {"type": "servo", "orientation": 3, "controller": {"amplitude": -1.409, "frequency": 1.9618,
-                   "phase": 5.9139, "offset": 1.0001}, "children": {
-                "-z": {"type": "servo", "orientation": 0, "controller": {"amplitude": -0.6101, "frequency": 1.2868,
-                       "phase": 2.2472, "offset": -1.1252}, "children": {}},
-                "+x": {"type": "rect", "orientation": 3, "children": {}}}}}},
-        "-x": {"type": "servo", "orientation": 0, "controller": {"amplitude": -0.1006, "frequency": 1.0215,
-               "phase": 0.8072, "offset": -1.4696}, "children": {}}}}  # fmt: skip
 
 
 def test_a_robot_its_servos_cannot_lift_scores_nothing_as_the_twin_stops_it_after_the_ramp(tmp_path: Path) -> None:

@@ -158,3 +158,26 @@ def test_bad_input_is_one_line_exit_2(tiny_run: Path, tmp_path: Path, argv: tupl
     r = run_main("cells", "--run", tiny_run, *(a.replace("{d}", str(tmp_path)) for a in argv))
     assert r.returncode == 2
     assert_one_line_error(r, words)
+
+
+def test_the_ramp_is_watched_as_the_bench_watches_it_also_for_an_older_run() -> None:
+    """A run stored before the evaluation watched the ramp: its elite that cannot lift itself
+    is still predicted to keep nothing on the bench's path, as the bench stops it there."""
+    from helpers.gaits import SLUMPED
+    from modbot.genome.io import genome_from_dict
+    from modbot.repertoire._elite import Elite
+    from modbot.simulation.bench_start import BenchStart
+    from modbot.simulation.evaluate import EvalSettings, evaluate
+    from modbot.simulation.protection import default_protection
+    from modbot.simulation.world import parse_world
+
+    genome = genome_from_dict({"format": "modbot-genome", "version": 1, "robot": SLUMPED})
+    weak = parse_world({"servo": {"scale": {"stall_torque": 0.6}}}, "weak")
+    older = dataclasses.replace(default_protection("AX-18A"), watch_ramp=False)
+    base = EvalSettings(warmup=2.0, duration=4.0, protection=older, start=BenchStart(), world=weak)
+    path = bench_control_path(AX, 4, base.resolved_physics().timestep)
+    as_stored = evaluate(genome, dataclasses.replace(base, control=path))
+    assert as_stored.fitness is not None and as_stored.fitness > 0.0 and as_stored.reason == ""
+    elite = Elite(cell=(2, 4), fitness=0.01, generation=0, genome=genome)
+    (risk,) = assess([elite], base, AX, SerialEvaluator(), RiskOptions(samples=1))
+    assert risk.bench == 0.0
