@@ -116,19 +116,27 @@ _OLDER: tuple[tuple[tuple[str, ...], str, str], ...] = (
 def _older(manifest: dict[str, Any], old: Any) -> tuple[str, str] | None:
     """(what an older modbot's campaign `old` lacks, the evaluation config that goes on as it
     began), when `manifest` is it with only newer keys added; None otherwise."""
-    variants: list[tuple[dict[str, Any], tuple[str, ...], tuple[str, ...]]] = [(manifest, (), ())]
-    unwatched = _without_ramp_watch(manifest)
-    begun = _protection_of(old)
-    if unwatched != manifest and begun is not None:
-        given = "protection: " + yaml.safe_dump(begun, default_flow_style=True, width=10**6).strip()
-        variants.append((unwatched, ("the overload alarm was watched through the bench's ramp",), (given,)))
-    for candidate, whats, givens in variants:
-        if whats and candidate == old:
-            return whats[0], givens[0]
-        for keys, what, given in _OLDER:
-            if _without(candidate, keys) == old and not (givens and "protection" in keys):
-                return " and ".join((what, *whats)), ", ".join((*givens, given))
+    for keys, what, given in _OLDER:
+        if _without(manifest, keys) == old:
+            return what, given
+    unwatched, begun = _without_ramp_watch(manifest), _protection_of(old)
+    if unwatched == manifest or begun is None:
+        return None
+    what = "the overload alarm was watched through the bench's ramp"
+    given = "protection: " + yaml.safe_dump(begun, default_flow_style=True, width=10**6).strip()
+    if unwatched == old:
+        return what, given
+    if _without(unwatched, ("start",)) == old:
+        return f"the bench's start and {what}", f"{given}, start: drop"
     return None
+
+
+def _evaluations(manifest: Any) -> list[Any] | None:
+    """Each config's `evaluation` of a manifest read from its file (None: not a manifest's configs)."""
+    configs = manifest.get("configs") if isinstance(manifest, dict) else None
+    if not isinstance(configs, dict):
+        return None
+    return [c.get("evaluation") if isinstance(c, dict) else None for c in configs.values()]
 
 
 def _without_ramp_watch(manifest: dict[str, Any]) -> dict[str, Any]:
@@ -145,9 +153,7 @@ def _without_ramp_watch(manifest: dict[str, Any]) -> dict[str, Any]:
 
 def _protection_of(manifest: Any) -> dict[str, Any] | None:
     """The protection mapping the first config of a manifest read from its file has (None: none)."""
-    configs = manifest.get("configs") if isinstance(manifest, dict) else None
-    for c in configs.values() if isinstance(configs, dict) else ():
-        evaluation = c.get("evaluation") if isinstance(c, dict) else None
+    for evaluation in _evaluations(manifest) or []:
         protection = evaluation.get("protection") if isinstance(evaluation, dict) else None
         if isinstance(protection, dict):
             return protection
@@ -166,12 +172,11 @@ def _without(manifest: dict[str, Any], keys: tuple[str, ...]) -> dict[str, Any]:
 def _robust_of(manifest: Any) -> int | None:
     """The K every config of a manifest read from its file simulates a robot in, when they all
     give the same one (None: not so, or not a manifest this modbot wrote)."""
-    configs = manifest.get("configs") if isinstance(manifest, dict) else None
-    if not isinstance(configs, dict):
+    evaluations = _evaluations(manifest)
+    if evaluations is None:
         return None
     counts = set()
-    for c in configs.values():
-        evaluation = c.get("evaluation") if isinstance(c, dict) else None
+    for evaluation in evaluations:
         k = evaluation.get("robust") if isinstance(evaluation, dict) else None
         if not isinstance(k, int) or isinstance(k, bool):
             return None
