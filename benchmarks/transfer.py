@@ -364,13 +364,15 @@ def statistic_check(robust: list[Path], plays: list[Played], n: int, workers: in
     errors: dict[str, list[float]] = {name: [] for name in STATISTICS}
     with make_evaluator(workers) as evaluator:
         for run in robust:
-            settings, archive = run_settings(run), open_archive(run)
-            cells = best_cells(run, n)
-            genomes = [archive.elite(c).genome for c in cells]
-            one = dataclasses.replace(settings, worlds=())
-            per_world = [evaluator.evaluate(genomes, dataclasses.replace(one, world=w)) for w in settings.worlds]
-            for i, c in enumerate(cells):
-                distances = [r[i].fitness or 0.0 for r in per_world]
+            evaluation, archive = run_evaluation(run), open_archive(run)
+            for c in best_cells(run, n):
+                elite = archive.elite(c)
+                settings = evaluation.settings(elite.generation)  # the K worlds it was scored in
+                one = dataclasses.replace(settings, worlds=())
+                each = [
+                    evaluator.evaluate([elite.genome], dataclasses.replace(one, world=w))[0] for w in settings.worlds
+                ]
+                distances = [r.fitness or 0.0 for r in each]
                 twin = median([p.distance for p in by[(run.name, c)]])
                 for name in STATISTICS:
                     value = combine(distances, name)
@@ -417,17 +419,34 @@ def searches(args: argparse.Namespace, folder: Path) -> tuple[list[Path], list[P
                 continue
             t0 = time.perf_counter()
             scored = {"statistic": args.statistic} if kind == "robust" and args.statistic else {}
+            if kind == "robust" and args.redraw:
+                scored["redraw"] = True
             commands.append(search(out, args.evaluations, seed, args.workers, {**bench_path(), **scored}, *extra))
             costs[kind].append((time.perf_counter() - t0, simulations(out)))
     return nominal, robust, costs, commands
 
 
+def run_evaluation(run: Path) -> Any:
+    """The stored run's evaluation config (its `settings(generation)` are a generation's)."""
+    from modbot.config.schema import resolve_config
+    from modbot.storage import RunStore
+
+    with RunStore.open(run) as store:
+        return resolve_config(store.algorithm, store.config(), source=str(store.path)).evaluation
+
+
 def never_sampled(robust: list[Path], worlds: list[dict[str, float]]) -> int:
-    """How many test worlds a robust search drew (0: none, as it must be)."""
+    """How many test worlds a robust search drew, in any generation (0: none, as it must be)."""
+    from modbot.storage import RunStore
+
     drawn = set()
     for run in robust:
-        for w in run_settings(run).worlds:
-            drawn.add(yaml.safe_dump(w.content(), sort_keys=True))
+        with RunStore.open(run) as store:
+            generations = len(store.generations())
+        evaluation = run_evaluation(run)
+        for gen in range(generations if evaluation.redraw else 1):
+            for w in evaluation.settings(gen).worlds:
+                drawn.add(yaml.safe_dump(w.content(), sort_keys=True))
     mine = {yaml.safe_dump(parse_world(world_document(v), "t").content(), sort_keys=True) for v in worlds}
     return len(drawn & mine)
 
@@ -450,6 +469,11 @@ def arguments() -> argparse.Namespace:
     ap.add_argument("--robust", type=int, default=2, help="worlds a robot of the robust search (default 2)")
     ap.add_argument("--elites", type=int, default=10, help="elites played of each run (default 10)")
     ap.add_argument("--statistic", default=None, help="the robust search's statistic of its K (default: the config's)")
+    ap.add_argument(
+        "--redraw",
+        action="store_true",
+        help="the robust search draws its K worlds afresh every generation (redraw: true), not once for the run",
+    )
     ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     ap.add_argument("--figures", default="1,2,3,4,5,6,7", help="which figures (default all)")
     ap.add_argument("--keep", type=Path, default=None, help="work in this folder and keep it (default: a temp dir)")

@@ -108,12 +108,14 @@ def run_world_text(run_dir: Path) -> str:
     try:
         with RunStore.open(run_dir, check=False) as store:
             world, worlds = store.world(), store.worlds()
-            robust = store.config().get("evaluation", {}).get("robust")
+            evaluation = store.config().get("evaluation", {})
+            robust, redraw = evaluation.get("robust"), evaluation.get("redraw") is True
     except ModbotError:
         return "unreadable"
     if worlds is not None:
         name = one_line(str(worlds.get("source") or "inline"), 200)
-        return f"world distribution {name} ({robust} worlds a robot; docs/transfer.md)"
+        drawn = ", drawn afresh every generation" if redraw else ""
+        return f"world distribution {name} ({robust} worlds a robot{drawn}; docs/transfer.md)"
     if world is None:
         return "shipped physics (sim_models/)"
     changed = ", ".join(k for k in world if k not in ("format", "source")) or "nothing"

@@ -36,7 +36,9 @@ def _evaluate(args: argparse.Namespace) -> int:
             print(f"  note: {result.reason}")
         if done.settings.worlds:
             worlds = done.settings.worlds
-            print(f"  the {done.settings.statistic} of its distances in its run's {len(worlds)} worlds")
+            gen = choice.worlds_generation
+            where = "" if gen is None else f" of generation {gen}, where it was scored (drawn afresh every generation)"
+            print(f"  the {done.settings.statistic} of its distances in its run's {len(worlds)} worlds{where}")
     else:
         print(f"fitness invalid ({result.reason})  descriptors (m, j) = ({m}, {j})  realised modules {result.size}")
     for path, why in done.phenotype.dropped:

@@ -59,6 +59,7 @@ _EVALUATION_KEYS = (
     "robust",
     "worlds_seed",
     "statistic",
+    "redraw",
     "protection",
     "start",
 )
@@ -102,8 +103,10 @@ class EvaluationConfig:
     (rad/s) and torque limit (fraction) a bench writes to its servos (None: not written);
     `world` a world file (floor friction, masses, servo values; None: the shipped physics,
     the paper's). `worlds`: a world distribution (docs/transfer.md): every robot is simulated
-    in `robust` worlds drawn from it with `worlds_seed` (the run's seed; the same worlds for
-    every robot of the run) and scores their `statistic`. `protection`: the bench's thermal
+    in `robust` worlds drawn from it with `worlds_seed` (the run's seed) and scores their
+    `statistic`: the same K worlds for every robot of the run, or with `redraw` K others every
+    generation, the same for every robot of a generation (docs/transfer.md measured both: at
+    the benchmark's budgets the redraw's best kept less of its fitness). `protection`: the bench's thermal
     protection (None: none; new runs have it, stored runs without the key keep none). `start`:
     the bench's start (simulation/bench_start.py: slumped limp, ramped to the start pose, then
     the gait; None: the paper's drop into the gait; new runs have it, stored runs without the
@@ -122,6 +125,7 @@ class EvaluationConfig:
     robust: int | None = None
     worlds_seed: int | None = None
     statistic: str | None = None
+    redraw: bool = False
     protection: BenchProtection | None = None
     start: BenchStart | None = None
 
@@ -136,8 +140,9 @@ class EvaluationConfig:
             return "one world"
         from modbot.simulation.robust import DEFAULT_STATISTIC
 
+        drawn = "drawn afresh every generation" if self.redraw else "drawn once"
         return (
-            f"{self.worlds.label()}: {self.robust_count} worlds a robot (drawn with seed {self.worlds_seed or 0}), "
+            f"{self.worlds.label()}: {self.robust_count} worlds a robot ({drawn}, with seed {self.worlds_seed or 0}), "
             f"fitness the {self.statistic or DEFAULT_STATISTIC} of their distances; varies {self.worlds.describe()}"
         )
 
@@ -147,8 +152,10 @@ class EvaluationConfig:
         limits = (self.control_speed_limit, self.control_torque_limit)
         return self.control_rate_hz is None and self.control_delay_s == 0.0 and limits == (None, None)
 
-    def settings(self) -> EvalSettings:
-        """The simulator's settings for these durations, this timestep, servo and control path."""
+    def settings(self, generation: int | None = None) -> EvalSettings:
+        """The simulator's settings for these durations, this timestep, servo and control path;
+        in a run that redraws its worlds, `generation`'s K worlds (None: the run's own draw,
+        which names the distribution, seed and K in the result-reuse key)."""
         from modbot.simulation.control_path import ControlPath
         from modbot.simulation.evaluate import EvalSettings
         from modbot.simulation.physics import default_physics
@@ -164,7 +171,11 @@ class EvaluationConfig:
         settings = dataclasses.replace(settings, protection=self.protection, start=self.start)
         if self.worlds is None:
             return settings
-        drawn = self.worlds.draw(self.worlds_seed or 0, self.robust_count)
+        seed = self.worlds_seed or 0
+        if self.redraw and generation is not None:
+            drawn = self.worlds.draw_generation(seed, generation, self.robust_count)
+        else:
+            drawn = self.worlds.draw(seed, self.robust_count)
         return dataclasses.replace(
             settings, world=self.worlds.centre(), worlds=drawn, statistic=self.statistic or settings.statistic
         )
@@ -263,6 +274,8 @@ class RunConfig:
             d["evaluation"].update(worlds=ev.worlds.to_dict(), robust=ev.robust_count, worlds_seed=ev.worlds_seed or 0)
             if ev.statistic is not None:
                 d["evaluation"]["statistic"] = ev.statistic
+            if ev.redraw:  # absent when drawn once: older stores compare equal
+                d["evaluation"]["redraw"] = True
         if ev.protection is not None:  # absent without it: older stores compare equal
             p = ev.protection
             d["evaluation"]["protection"] = {
@@ -345,10 +358,10 @@ def _world(value: Value) -> World | None:
 
 
 def _robust(s: Section) -> dict[str, Any]:
-    """worlds, robust, worlds_seed and statistic (each only with `worlds`)."""
+    """worlds, robust, worlds_seed, statistic and redraw (each only with `worlds`)."""
     worlds = _worlds(s.get("worlds"))
     if worlds is None:
-        for key in ("robust", "worlds_seed", "statistic"):
+        for key in ("robust", "worlds_seed", "statistic", "redraw"):
             if key in s and not s[key].is_null:
                 raise s[key].fail("goes with 'worlds' (a world distribution, docs/transfer.md)")
         return {"worlds": None}
@@ -360,11 +373,13 @@ def _robust(s: Section) -> dict[str, Any]:
     from modbot.simulation.robust import STATISTICS
 
     robust, seed, statistic = s.get("robust"), s.get("worlds_seed"), s.get("statistic")
+    redraw = s.get("redraw")
     return {
         "worlds": worlds,
         "robust": None if robust.is_null else robust.integer(lo=1, hi=MAX_ROBUST),
         "worlds_seed": None if seed.is_null else seed.integer(lo=0, hi=2**32 - 1),
         "statistic": None if statistic.is_null else statistic.choice(tuple(STATISTICS)),
+        "redraw": False if redraw.is_null else redraw.boolean(),
     }
 
 
@@ -433,7 +448,8 @@ def resolve_config(
     (the user file with the defaults first, so a bad value in it is an error even where a
     command-line option overrides it). `new_run`: the config of a run about to start, which
     has the bench's thermal protection unless it says `protection: false` (a stored config
-    without the key is a run from before it, and keeps none)."""
+    without the key is a run from before it, and keeps none), and the bench's start unless it
+    says `start: drop`."""
     user = dict(user or {})
     algo = algorithm or user.get("algorithm")
     if algo is None:

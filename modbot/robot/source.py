@@ -58,6 +58,9 @@ class RobotChoice:
     warnings: tuple[str, ...] = ()
     #: the genome or robot file it was read from (None: a cell of a run)
     file: Path | None = None
+    #: a run that draws its worlds afresh every generation: the generation whose K worlds
+    #: `settings` holds, where the robot was scored (None: a run that draws them once, or none)
+    worlds_generation: int | None = None
 
     def title(self) -> str:
         """One line saying which robot this is and the fitness its run recorded."""
@@ -73,8 +76,9 @@ def is_file_argument(text: str) -> bool:
     return p.suffix.lower() in FILE_SUFFIXES or p.is_file()
 
 
-def _run_settings(run_dir: str | Path) -> tuple[EvalSettings, tuple[str, ...]]:
-    """The evaluation settings of the run a robot came from.
+def _run_settings(run_dir: str | Path, generation: int | None) -> tuple[EvalSettings, tuple[str, ...], int | None]:
+    """The evaluation settings of the run a robot came from (a run that draws its worlds
+    afresh every generation: the worlds of `generation`, where the robot was scored).
 
     A robot file outlives the run it was taken from: when that run is gone, the paper's
     defaults are used and a warning says so. A run that is there but cannot be read (a
@@ -82,11 +86,15 @@ def _run_settings(run_dir: str | Path) -> tuple[EvalSettings, tuple[str, ...]]:
     fallback: the robot would be evaluated differently from how its run did.
     """
     if not is_run(Path(run_dir)):
-        return EvalSettings(), (
-            f"the robot's run {run_dir} is not there: using the default evaluation settings (2 s + 20 s)",
+        return (
+            EvalSettings(),
+            (f"the robot's run {run_dir} is not there: using the default evaluation settings (2 s + 20 s)",),
+            None,
         )
     with RunStore.open(run_dir) as store:
-        return resolve_config(store.algorithm, store.config(), source=str(store.path)).eval_settings, ()
+        config = resolve_config(store.algorithm, store.config(), source=str(store.path))
+    redrawn = generation if config.evaluation.redraw and config.evaluation.worlds is not None else None
+    return config.evaluation.settings(generation), (), redrawn
 
 
 def _is_robot_json(path: Path) -> bool:
@@ -108,7 +116,7 @@ def robot_from_file(path: Path, model: str = DEFAULT_MODEL) -> RobotChoice:
     prov = robot.provenance
     if prov is None:
         return RobotChoice(robot, path.stem, EvalSettings(), None, f"robot file {path}", file=path)
-    settings, warnings = _run_settings(prov.run)
+    settings, warnings, redrawn = _run_settings(prov.run, prov.generation)
     return RobotChoice(
         robot,
         f"{Path(prov.run).name}-cell-{prov.cell[0]}-{prov.cell[1]}",
@@ -118,6 +126,7 @@ def robot_from_file(path: Path, model: str = DEFAULT_MODEL) -> RobotChoice:
         prov.cell,
         warnings,
         file=path,
+        worlds_generation=redrawn,
     )
 
 
@@ -133,7 +142,7 @@ def robot_from_cell(
         str(archive.run_dir.resolve()), archive.algorithm, archive.seed, wanted, elite.fitness, elite.generation
     )
     robot = robot_from_genome(elite.genome, prov, model=model)
-    settings, warnings = _run_settings(archive.run_dir)
+    settings, warnings, redrawn = _run_settings(archive.run_dir, elite.generation)
     if run is None and archive.status == RUNNING:  # the newest run was taken: say it is not done
         warnings += (f"no --run given: took the newest run, {archive.run_dir}, which is still running",)
     return RobotChoice(
@@ -144,6 +153,7 @@ def robot_from_cell(
         f"cell {wanted[0]},{wanted[1]} of {archive.run_dir}",
         wanted,
         warnings,
+        worlds_generation=redrawn,
     )
 
 

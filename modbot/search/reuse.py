@@ -6,7 +6,10 @@ with sorted keys (floats written as Python's shortest round-trip repr, so every 
 controller parameter counts) together with the evaluation settings (durations, every
 physics setting, the simulated servo when a calibrated profile replaces the shipped
 one, the world's content when the run has one, the content of each of the K worlds drawn
-from its world distribution and their statistic, the thermal protection). The simulation is deterministic, so
+from its world distribution and their statistic, the thermal protection). A run that draws
+its K worlds afresh every generation keys its robots by its own draw (the distribution, its
+seed and K) and says it redraws: a child identical to a robot simulated in an earlier
+generation takes that result, as in every run, and is not simulated again. The simulation is deterministic, so
 an identical robot would get the identical result; simulating it again would only spend
 budget. The cache of one run is rebuilt from its store's ``results`` table on resume, so
 a resumed run reuses exactly what an uninterrupted one would.
@@ -29,10 +32,11 @@ from modbot.storage import ResultRow
 KEY_BYTES = 16
 
 
-def canonical_settings(settings: EvalSettings) -> str:
+def canonical_settings(settings: EvalSettings, *, redraw: bool = False) -> str:
     """The evaluation settings as canonical JSON (the physics resolved to its values; the
     servo's parameters when a calibrated profile replaces the shipped one, nothing for the
-    shipped servo, so the keys of runs stored before servo profiles stay what they were)."""
+    shipped servo, so the keys of runs stored before servo profiles stay what they were);
+    `redraw`: the run draws its worlds afresh every generation (said in the key)."""
     plain = dataclasses.replace(settings, physics=settings.resolved_physics(), world=None, worlds=())
     full = dataclasses.asdict(plain)
     if settings.world is not None:  # what it changes, not the file it was read from
@@ -50,6 +54,8 @@ def canonical_settings(settings: EvalSettings) -> str:
             del full[key]
     if not full["contacts"]:  # no duty factors measured: the plain evaluation's key
         del full["contacts"]
+    if redraw:
+        full["redraw"] = True
     return json.dumps(full, sort_keys=True, separators=(",", ":"))
 
 
@@ -85,8 +91,8 @@ class BatchPlan:
 class ResultCache:
     """The results of every distinct robot a run simulated, by key."""
 
-    def __init__(self, settings: EvalSettings, enabled: bool = True) -> None:
-        self._settings_text = canonical_settings(settings)
+    def __init__(self, settings: EvalSettings, enabled: bool = True, *, redraw: bool = False) -> None:
+        self._settings_text = canonical_settings(settings, redraw=redraw)
         self._results: dict[bytes, EvaluationResult] = {}
         #: False only to measure the cost of simulating every child (benchmarks/search_throughput.py).
         self.enabled = enabled

@@ -119,7 +119,7 @@ class EvolutionRun:
         self.repertoire = Repertoire(max_modules=config.limits.max_modules)
         self.rng = np.random.default_rng(seed)
         self.algorithm: SearchAlgorithm = ALGORITHM_CLASSES[config.algorithm](config, self.rng, self.repertoire)
-        self.cache = ResultCache(config.eval_settings, enabled=reuse)
+        self.cache = ResultCache(config.eval_settings, enabled=reuse, redraw=config.evaluation.redraw)
         self.gen = 0
         self.evaluations = 0
         self.children = 0
@@ -218,7 +218,8 @@ class EvolutionRun:
             if on_evaluation:
                 on_evaluation(EvaluationProgress(gen, base + finished * cost, budget, finished, todo))
 
-        return evaluator.evaluate([batch[i] for i in plan.simulate], self.config.eval_settings, report)
+        settings = self.config.evaluation.settings(gen)  # a redrawing run: this generation's K worlds
+        return evaluator.evaluate([batch[i] for i in plan.simulate], settings, report)
 
     @property
     def _cost(self) -> int:

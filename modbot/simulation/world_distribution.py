@@ -36,6 +36,8 @@ KINDS = ("range", "normal", "lognormal")
 TRUNCATE_SD = 2.0
 #: The stream of the seed the draws use (apart from a run's own RNG, so they change nothing else).
 _STREAM = 0x5D15
+#: ... and the stream of a generation's draw (another set of worlds than the run's own draw).
+_GENERATIONS = 0x6E4
 
 
 @dataclass(frozen=True)
@@ -160,6 +162,13 @@ class WorldDistribution:
         """The k worlds of this seed: the same wherever and whenever it runs."""
         rng = np.random.default_rng([int(seed), _STREAM])
         return tuple(self.sample(rng, f"{self.source} (draw {i + 1} of seed {seed})") for i in range(k))
+
+    def draw_generation(self, seed: int, generation: int, k: int) -> tuple[World, ...]:
+        """The k worlds of one generation of a run of this seed (a run that draws afresh every
+        generation): the same wherever and whenever it runs, another set every generation."""
+        rng = np.random.default_rng([int(seed), _STREAM, _GENERATIONS, int(generation)])
+        label = f"{self.source} (draw {{}} of seed {seed}, generation {generation})"
+        return tuple(self.sample(rng, label.format(i + 1)) for i in range(k))
 
     def content(self) -> dict[str, Any]:
         """What the distribution is, without `format` and `source` (the resume check and the

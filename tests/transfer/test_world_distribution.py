@@ -1,5 +1,6 @@
 """World distributions (issue 31, item 1): parsing and seeded draws, the same K worlds for every
-robot of a run whatever the workers, the fitness their statistic, the reuse key and the stored
+robot of a run whatever the workers (or, with `redraw`, of a generation, K others every
+generation), the fitness their statistic, the reuse key and the stored
 run keep them, a resume with another distribution is refused; and the bench's thermal
 protection in the evaluation (item 3): a gait it stops scores its distance at the stop."""
 
@@ -14,7 +15,7 @@ import pytest
 import yaml
 
 from helpers import assert_one_line_error, run_main
-from helpers.search import evolve_ok, experiment_stores, store_contents, write_config
+from helpers.search import TINY, evolve_ok, experiment_stores, store_contents, write_config
 from modbot.config.schema import resolve_config
 from modbot.errors import ConfigError
 from modbot.genome.tree import Genome, rect, servo
@@ -181,7 +182,7 @@ def test_a_robust_run_stores_its_distribution_and_refuses_another_on_resume(tmp_
     cfg = write_config(tmp_path / "c.yaml", evaluations=40)
     common = ("--algorithm", "map-elites", "--config", cfg, "--seed", "4", "--worlds", dist, "--robust", "2")
     said = evolve_ok(*common, "--out", tmp_path / "run")
-    assert f"worlds {dist}: 2 worlds a robot (drawn with seed 4)" in said
+    assert f"worlds {dist}: 2 worlds a robot (drawn once, with seed 4)" in said
     contents = store_contents(tmp_path / "run")
     assert contents["generations"][-1][1] >= 40 and contents["generations"][0][1] == 2 * contents["generations"][0][9]
     evolve_ok(*common, "--out", tmp_path / "again", "--workers", "2")
@@ -193,7 +194,7 @@ def test_a_robust_run_stores_its_distribution_and_refuses_another_on_resume(tmp_
     r = run_main("evolve", "--resume", "--out", tmp_path / "run", "--evaluations", "80", "--robust", "3")
     assert_one_line_error(r, "--robust cannot change a run being resumed")
     shown = run_main("show", tmp_path / "run")
-    assert f"world distribution {dist} (2 worlds a robot" in shown.stdout
+    assert f"world distribution {dist} (2 worlds a robot;" in shown.stdout
 
 
 def test_an_experiment_draws_each_repetitions_worlds_from_its_own_seed(tmp_path: Path) -> None:
@@ -213,3 +214,67 @@ def test_an_experiment_draws_each_repetitions_worlds_from_its_own_seed(tmp_path:
               "--worlds", dist, "--robust", "2")  # fmt: skip
     ours, theirs = store_contents(runs[1]), store_contents(alone)
     assert {k: v for k, v in ours.items() if k != "meta"} == {k: v for k, v in theirs.items() if k != "meta"}
+
+
+def test_redraw_draws_k_worlds_afresh_every_generation_and_keys_them_by_the_runs_seed(tmp_path: Path) -> None:
+    """`redraw: true`: every robot of a generation shares its K worlds, the next generation has
+    others; without it (the default, and every run stored before) one draw for the run; the
+    reuse key names the run's seed and that it redraws, not a generation's worlds."""
+    path = tmp_path / "d.yaml"
+    path.write_text(yaml.safe_dump(DIST))
+    given = {"evaluation": {"worlds": str(path), "worlds_seed": 5, "redraw": True}}
+    new = resolve_config("map-elites", given, new_run=True)
+    assert new.evaluation.redraw and new.to_dict()["evaluation"]["redraw"] is True
+    dist = load_world_distribution(path)
+    contents = [[w.content() for w in new.evaluation.settings(g).worlds] for g in range(4)]
+    assert contents[2] == [w.content() for w in dist.draw_generation(5, 2, 2)]
+    assert len({yaml.safe_dump(c) for c in contents}) == 4  # another pair every generation
+    assert [w.content() for w in new.eval_settings.worlds] == [w.content() for w in dist.draw(5, 2)]
+    stored = new.to_dict()
+    del stored["evaluation"]["redraw"]  # without the key: one draw for the whole run
+    before = resolve_config("map-elites", stored)
+    assert not before.evaluation.redraw and "redraw" not in before.to_dict()["evaluation"]
+    assert [w.content() for w in before.evaluation.settings(3).worlds] == [w.content() for w in dist.draw(5, 2)]
+    assert canonical_settings(before.eval_settings) != canonical_settings(new.eval_settings, redraw=True)
+    assert "drawn once" in before.evaluation.worlds_line()
+    assert "drawn afresh every generation" in new.evaluation.worlds_line()
+    once = {k: v for k, v in given["evaluation"].items() if k != "redraw"}
+    assert not resolve_config("map-elites", {"evaluation": once}, new_run=True).evaluation.redraw  # the default
+    with pytest.raises(ConfigError, match=r"'evaluation\.redraw' goes with 'worlds'"):
+        resolve_config("map-elites", {"evaluation": {"redraw": True}})
+    with pytest.raises(ConfigError, match=r"'evaluation\.redraw' must be"):
+        resolve_config("map-elites", {"evaluation": {**given["evaluation"], "redraw": "sometimes"}})
+
+
+def test_each_elite_of_a_redrawing_run_is_scored_in_its_generations_worlds(tmp_path: Path) -> None:
+    """With `redraw`, every elite's fitness is the statistic of its distances in the K worlds of the generation
+    it was simulated in (not another generation's), whatever the workers; `evaluate` of a cell
+    says which and gives the recorded fitness back."""
+    from modbot.config.schema import resolve_config as resolve
+    from modbot.storage import open_archive
+
+    dist = tmp_path / "d.yaml"
+    dist.write_text(yaml.safe_dump(DIST))
+    cfg = write_config(tmp_path / "c.yaml", evaluations=48, evaluation={**TINY["evaluation"], "redraw": True})
+    common = ("--algorithm", "map-elites", "--config", cfg, "--seed", "6", "--worlds", dist, "--robust", "2")
+    evolve_ok(*common, "--out", tmp_path / "run", "--workers", "2")
+    evolve_ok(*common, "--out", tmp_path / "serial", "--workers", "1")
+    assert store_contents(tmp_path / "run") == store_contents(tmp_path / "serial")
+    with RunStore.open(tmp_path / "run") as store:
+        evaluation = resolve(store.algorithm, store.config()).evaluation
+    assert evaluation.redraw
+    archive = open_archive(tmp_path / "run")
+    elites = [archive.elite(c) for c in archive.filled()]
+    later = [e for e in elites if e.generation > 0]
+    assert later  # elites of later generations, scored in other worlds than the first's
+    elsewhere = 0
+    for e in elites:
+        assert evaluate(e.genome, evaluation.settings(e.generation)).fitness == e.fitness
+        other = evaluate(e.genome, evaluation.settings(e.generation + 1)).fitness
+        elsewhere += other != e.fitness
+    assert elsewhere  # another generation's worlds score them otherwise
+    e = max(later, key=lambda e: e.fitness)
+    said = run_main("evaluate", f"{e.cell[0]},{e.cell[1]}", "--run", tmp_path / "run")
+    assert said.returncode == 0, said.stderr
+    assert f"fitness {e.fitness:.4f} m" in said.stdout
+    assert f"in its run's 2 worlds of generation {e.generation}, where it was scored" in said.stdout
