@@ -364,19 +364,21 @@ def statistic_check(robust: list[Path], plays: list[Played], n: int, workers: in
     errors: dict[str, list[float]] = {name: [] for name in STATISTICS}
     with make_evaluator(workers) as evaluator:
         for run in robust:
-            evaluation, archive = run_evaluation(run), open_archive(run)
+            (evaluation, _), archive = run_evaluation(run), open_archive(run)
+            by_draw: dict[int, list[tuple[int, int]]] = {}  # the elites scored in the same K worlds
             for c in best_cells(run, n):
-                elite = archive.elite(c)
-                settings = evaluation.settings(elite.generation)  # the K worlds it was scored in
+                by_draw.setdefault(archive.elite(c).generation if evaluation.redraw else 0, []).append(c)
+            for gen, cells in sorted(by_draw.items()):
+                settings = evaluation.settings(gen)
+                genomes = [archive.elite(c).genome for c in cells]
                 one = dataclasses.replace(settings, worlds=())
-                each = [
-                    evaluator.evaluate([elite.genome], dataclasses.replace(one, world=w))[0] for w in settings.worlds
-                ]
-                distances = [r.fitness or 0.0 for r in each]
-                twin = median([p.distance for p in by[(run.name, c)]])
-                for name in STATISTICS:
-                    value = combine(distances, name)
-                    errors[name].append(abs(math.log(twin / value)) if value > 0 and twin > 0 else math.inf)
+                per_world = [evaluator.evaluate(genomes, dataclasses.replace(one, world=w)) for w in settings.worlds]
+                for i, c in enumerate(cells):
+                    distances = [r[i].fitness or 0.0 for r in per_world]
+                    twin = median([p.distance for p in by[(run.name, c)]])
+                    for name in STATISTICS:
+                        value = combine(distances, name)
+                        errors[name].append(abs(math.log(twin / value)) if value > 0 and twin > 0 else math.inf)
     print("\nthe K search worlds' statistics of the robust runs' best against the twin (median |log twin/statistic|):")
     for name, e in errors.items():
         close = sum(1 for v in e if v < math.log(1.25))
@@ -426,24 +428,22 @@ def searches(args: argparse.Namespace, folder: Path) -> tuple[list[Path], list[P
     return nominal, robust, costs, commands
 
 
-def run_evaluation(run: Path) -> Any:
-    """The stored run's evaluation config (its `settings(generation)` are a generation's)."""
+def run_evaluation(run: Path) -> tuple[Any, int]:
+    """The stored run's evaluation config (its `settings(generation)` are a generation's) and
+    how many generations it ran."""
     from modbot.config.schema import resolve_config
     from modbot.storage import RunStore
 
     with RunStore.open(run) as store:
-        return resolve_config(store.algorithm, store.config(), source=str(store.path)).evaluation
+        config = resolve_config(store.algorithm, store.config(), source=str(store.path))
+        return config.evaluation, len(store.generations())
 
 
 def never_sampled(robust: list[Path], worlds: list[dict[str, float]]) -> int:
     """How many test worlds a robust search drew, in any generation (0: none, as it must be)."""
-    from modbot.storage import RunStore
-
     drawn = set()
     for run in robust:
-        with RunStore.open(run) as store:
-            generations = len(store.generations())
-        evaluation = run_evaluation(run)
+        evaluation, generations = run_evaluation(run)
         for gen in range(generations if evaluation.redraw else 1):
             for w in evaluation.settings(gen).worlds:
                 drawn.add(yaml.safe_dump(w.content(), sort_keys=True))
