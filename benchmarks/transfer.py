@@ -25,7 +25,8 @@ Figures (issue 31, "How good it must be"):
   7 the cost: simulations per second and wall time of the robust search and the nominal one
 
     python benchmarks/transfer.py [--quick] [--worlds 5] [--seeds 3] [--evaluations 1200] [--robust 2]
-        [--elites 10] [--workers 2] [--figures 1,2,3,4,5,6,7] [--keep DIR]
+        [--elites 10] [--workers 2] [--figures 1,2,3,4,5,6,7] [--keep DIR] [--reuse] [--first-seed N]
+        [--statistic S] [--redraw] [--score-stopped distance|zero]
 """
 
 from __future__ import annotations
@@ -423,6 +424,8 @@ def searches(args: argparse.Namespace, folder: Path) -> tuple[list[Path], list[P
             scored = {"statistic": args.statistic} if kind == "robust" and args.statistic else {}
             if kind == "robust" and args.redraw:
                 scored["redraw"] = True
+            if kind == "robust" and args.score_stopped:
+                scored["score_stopped"] = args.score_stopped
             commands.append(search(out, args.evaluations, seed, args.workers, {**bench_path(), **scored}, *extra))
             costs[kind].append((time.perf_counter() - t0, simulations(out)))
     return nominal, robust, costs, commands
@@ -473,6 +476,12 @@ def arguments() -> argparse.Namespace:
         "--redraw",
         action="store_true",
         help="the robust search draws its K worlds afresh every generation (redraw: true), not once for the run",
+    )
+    ap.add_argument(
+        "--score-stopped",
+        choices=("distance", "zero"),
+        default=None,
+        help="what a gait the protection stops scores in the robust search (default: the config's)",
     )
     ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     ap.add_argument("--figures", default="1,2,3,4,5,6,7", help="which figures (default all)")

@@ -29,7 +29,8 @@ KEY_NOTES: dict[str, str] = {
     "control path: setpoints held at control_rate_hz (null: every physics step, the paper's) and applied "
     "control_delay_s late (a bench plays at e.g. 50 Hz with 20 ms of dead time), with the servos' "
     "control_speed_limit (rad/s) and control_torque_limit (fraction) registers (null: not written); "
-    "protection: the bench's protection: heat, supply sag, overload alarm (false: none; docs/simulation.md); "
+    "protection: the bench's protection: heat, supply sag, overload alarm (false: none; docs/simulation.md), "
+    "score_stopped: what a gait it stops scores (distance, the default: the distance until the stop; zero); "
     "start: bench (the robot slumped on limp servos, ramped to its start pose, then the gait, as a bench plays; "
     "drop: the paper's, the robot as built dropped into the gait); "
     "worlds: a world distribution, every robot simulated in robust of its worlds (docs/transfer.md)",

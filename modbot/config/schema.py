@@ -61,6 +61,7 @@ _EVALUATION_KEYS = (
     "statistic",
     "redraw",
     "protection",
+    "score_stopped",
     "start",
 )
 #: Worlds a robot is evaluated in when a config gives `worlds` but no `robust` count: 2 (the
@@ -107,7 +108,8 @@ class EvaluationConfig:
     `statistic`: the same K worlds for every robot of the run, or with `redraw` K others every
     generation, the same for every robot of a generation (docs/transfer.md measured both: at
     the benchmark's budgets the redraw's best kept less of its fitness). `protection`: the bench's thermal
-    protection (None: none; new runs have it, stored runs without the key keep none). `start`:
+    protection (None: none; new runs have it, stored runs without the key keep none; its
+    `score_stopped` what a gait it stops scores, the distance until the stop or 0). `start`:
     the bench's start (simulation/bench_start.py: slumped limp, ramped to the start pose, then
     the gait; None: the paper's drop into the gait; new runs have it, stored runs without the
     key keep the drop)."""
@@ -289,6 +291,8 @@ class RunConfig:
                     d["evaluation"]["protection"][key] = getattr(p, key)
             if p.watch_ramp:  # absent when not watched: older stores equal
                 d["evaluation"]["protection"]["watch_ramp"] = True
+            if p.score_stopped != "distance":  # absent for the default: older stores equal
+                d["evaluation"]["score_stopped"] = p.score_stopped
         if ev.start is not None:  # absent with the drop: older stores compare equal
             d["evaluation"]["start"] = {"slump_s": ev.start.slump_s, "ramp_speed": ev.start.ramp_speed}
         d["limits"] = {"max_modules": self.limits.max_modules, "max_depth": self.limits.max_depth}
@@ -323,9 +327,24 @@ def _evaluation(value: Value) -> EvaluationConfig:
         control_torque_limit=None if torque.is_null else torque.number(lo=0.0, hi=1.0, lo_open=True),
         world=_world(s.get("world")),
         **_robust(s),
-        protection=protection_key(s.get("protection"), profile),
+        protection=_scored_protection(s, profile),
         start=start_key(s.get("start")),
     )
+
+
+def _scored_protection(s: Section, profile: ServoProfile | None) -> BenchProtection | None:
+    """`protection` with `score_stopped` (distance, the default, or zero: what a gait the
+    protection stops scores; simulation/protection.py), which needs a protection to act on."""
+    protection = protection_key(s.get("protection"), profile)
+    scored = s.get("score_stopped")
+    if scored.is_null:
+        return protection
+    from modbot.simulation.protection import SCORES_STOPPED
+
+    choice = scored.choice(SCORES_STOPPED)
+    if protection is None:
+        raise scored.fail("scores a gait the bench's protection stops, and this evaluation has no protection")
+    return dataclasses.replace(protection, score_stopped=choice)
 
 
 def _servo_profile(value: Value) -> ServoProfile | None:

@@ -264,6 +264,8 @@ def evaluate_in_world(phenotype: Phenotype, settings: EvalSettings) -> Evaluatio
         if found is not None:
             stop, why = found
     fitness = fitness_from_trajectory(times, xyz, settings, stop)
+    if stop is not None and protection is not None and protection.score_stopped == "zero":
+        fitness = 0.0  # only a gait that runs to its end scores (simulation/protection.py)
     if not math.isfinite(fitness):
         return EvaluationResult(None, m, j, phenotype.size, "unstable simulation (non-finite fitness)")
     if not contacts:

@@ -32,6 +32,13 @@ raises it there, so the bench's first read after the ramp stops the play before 
 twin does: benchmarks/transfer.py). The heat counts from the first step (a moment adds
 nothing), and the sag from the first read (the bench reads nothing while it ramps).
 
+What a stopped gait scores (`score_stopped`): by default the distance until the stop (a
+gait the bench would stop is worth what it walked); `zero` scores it 0 m, so that only gaits
+that run to their end score at all. A stop's time depends on everything (when a stance pins a
+servo, how far a supply sags), so the distance until it is the least predictable number a
+search can report: of the robust runs' 10 best in benchmarks/transfer.py, every elite its own
+evaluation stopped kept less than 70 % of it on the test twins (docs/transfer.md).
+
 Runs stored before the voltage and the overload were simulated keep only the heat
 (`min_voltage_v` / `overload_s` None), those stored before the sag was averaged stop on a
 single step below the minimum (`sag_window_s` None), and those stored before the ramp was
@@ -67,6 +74,8 @@ __all__ = [
     "stop_step",
 ]
 
+#: What a gait the protection stops may score (the module docstring): the distance until the stop, or 0 m.
+SCORES_STOPPED = ("distance", "zero")
 #: How far below the servo's own Temperature Limit the bench stops it (hardware/playback/limits.py).
 STOP_BELOW_LIMIT_C = 5.0
 
@@ -79,7 +88,7 @@ class BenchProtection:
     at the limit without moving (None: not simulated), the speed below which a joint is not
     moving (rad/s: one position tick a second of the servo model) and whether the overload
     alarm is watched through the bench's ramp too (False: from the gait's first step, as runs
-    stored before it were)."""
+    stored before it were); `score_stopped`, what a stopped gait scores (SCORES_STOPPED)."""
 
     thermal: ThermalProtection
     min_voltage_v: float | None = None
@@ -88,8 +97,11 @@ class BenchProtection:
     overload_s: float | None = None
     still_rad_s: float = 0.0
     watch_ramp: bool = False
+    score_stopped: str = "distance"
 
     def __post_init__(self) -> None:
+        if self.score_stopped not in SCORES_STOPPED:
+            raise ValueError(f"protection score_stopped must be one of {SCORES_STOPPED}, got {self.score_stopped!r}")
         for name in ("min_voltage_v", "sag_window_s", "alarm_v", "overload_s"):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value >= 0.0):
@@ -111,6 +123,8 @@ class BenchProtection:
             out.update(overload_s=self.overload_s, still_rad_s=self.still_rad_s)
         if self.watch_ramp:
             out["watch_ramp"] = True
+        if self.score_stopped != "distance":
+            out["score_stopped"] = self.score_stopped
         return out
 
 
@@ -215,6 +229,8 @@ def stop_step(
     if not found:
         return None
     step, why = min(found, key=lambda f: f[0])
+    if protection.score_stopped == "zero":
+        return step, f"{why}; fitness: 0 m (score_stopped: zero, only a gait that runs to its end scores)"
     return step, f"{why}; fitness: the distance until then"
 
 

@@ -1,7 +1,7 @@
 """The world file: how a world differs from the shipped physics and servo.
 
 A world file (YAML or JSON, ``format: modbot-twin-world``) changes the floor's friction,
-the modules' masses and inertias (all, or per module path), the servo (the servo-profile
+the modules' masses and inertias (all, per module path, or one module of any robot), the servo (the servo-profile
 actuator keys, factors on them, backlash and dead band), the supply, and where the robot
 starts. Every field is optional: an empty world (or none at all) is the shipped physics
 and servo. The bench twin uses every field; the search's evaluation (`evaluation.world`)
@@ -30,8 +30,9 @@ from modbot.validation import Section, Value
 FORMAT = "modbot-twin-world"
 _TOP = ("format", "source", "floor", "mass", "servo", "supply", "start", "damage")
 _FLOOR = ("friction", "friction_scale")
-_MASS = ("scale", "inertia_scale", "modules")
+_MASS = ("scale", "inertia_scale", "modules", "one_module")
 _MODULE = ("scale", "inertia_scale")
+_ONE_MODULE = ("scale", "pick")
 _SERVO = ("actuator", "scale", "backlash", "deadband")
 _SUPPLY = ("voltage", "resistance", "stall_current", "idle_current")
 _START = ("x", "y", "heading")
@@ -74,9 +75,11 @@ class World:
     floor_friction: (sliding, torsional, rolling) of the floor, or None for the search's;
     a world that sets it makes the floor's friction the contact's (geom priority).
     mass_scale / inertia_scale: factors on every module; per_module: path -> (mass, inertia)
-    factors on top. actuator: servo-profile keys that replace the search's servo values;
-    servo_scale: factors on them. backlash / deadband: rad of free play / of goal error
-    the servo ignores. start: (x, y, heading rad) of the root. damage: broken joints and
+    factors on top; one_module: (mass factor, pick in [0, 1]) of one module of any robot, the
+    pick's share of its modules in path order (robot-independent: a distribution draws it, so a
+    search meets a heavier module without naming paths). actuator: servo-profile keys that
+    replace the search's servo values; servo_scale: factors on them. backlash / deadband: rad
+    of free play / of goal error the servo ignores. start: (x, y, heading rad) of the root. damage: broken joints and
     lost modules (simulation/damage.py), the evaluation's and the twin's alike.
     """
 
@@ -92,6 +95,7 @@ class World:
     start: tuple[float, float, float] = (0.0, 0.0, 0.0)
     source: str = ""
     damage: tuple[Damage, ...] = ()
+    one_module: tuple[float, float] | None = None
 
     def servo(self, base: ServoParams) -> ServoParams:
         """The twin's servo: the search's `base` with this world's values and factors."""
@@ -119,6 +123,14 @@ class World:
         m, i = self.per_module.get(path, (1.0, 1.0))
         return self.mass_scale * m, self.inertia_scale * self.mass_scale * i * m
 
+    def picked_module(self, paths: list[str]) -> str | None:
+        """The path `one_module` makes heavier among a robot's module `paths` (None: no such key):
+        the pick's share of them in sorted order, so a pick of 0 is the root and 1 the last."""
+        if self.one_module is None or not paths:
+            return None
+        ordered = sorted(paths)
+        return ordered[min(len(ordered) - 1, int(self.one_module[1] * len(ordered)))]
+
     def to_dict(self) -> dict[str, Any]:
         """The world as a file holds it, deterministically (sorted, only what differs from the
         defaults, plus `source` when known); `parse_world` reads it back to an equal World."""
@@ -143,6 +155,8 @@ class World:
             mass["modules"] = {
                 path or ROOT_KEY: {"scale": m, "inertia_scale": i} for path, (m, i) in sorted(self.per_module.items())
             }
+        if self.one_module is not None:
+            mass["one_module"] = {"scale": self.one_module[0], "pick": self.one_module[1]}
         if mass:
             out["mass"] = mass
         servo: dict[str, Any] = {}
@@ -180,7 +194,8 @@ def _degrees(rad: float) -> float:
 
 def apply_world(spec: mujoco.MjSpec, phenotype: Phenotype, world: World) -> None:
     """Change a robot's spec (builder.build_spec) as `world` says: the floor's friction (made
-    the contact's by priority) and every module's mass and inertia. The servo is the world's
+    the contact's by priority) and every module's mass and inertia (`one_module`'s on top of its
+    module's factors, inertia following). The servo is the world's
     through `World.servo`, given to build_spec; the twin alone places the start. A
     `mass.modules` path the robot does not have is a WorldError naming it (never unused)."""
     _check_module_paths(phenotype, world)
@@ -188,8 +203,11 @@ def apply_world(spec: mujoco.MjSpec, phenotype: Phenotype, world: World) -> None
         floor = spec.geom("floor")
         floor.friction = list(world.floor_friction)
         floor.priority = 1  # the floor's friction is the contact's, whatever the modules'
+    heavier = world.picked_module([pm.path for pm in phenotype.modules])
     for pm in phenotype.modules:
         mass_k, inertia_k = world.mass_factors(pm.path)
+        if pm.path == heavier and world.one_module is not None:
+            mass_k, inertia_k = mass_k * world.one_module[0], inertia_k * world.one_module[0]
         if mass_k == 1.0 and inertia_k == 1.0:
             continue
         names = [f"m{pm.index}"] + ([f"m{pm.index}_moving"] if pm.movable else [])
@@ -218,6 +236,14 @@ def _check_module_paths(phenotype: Phenotype, world: World) -> None:
 
 def _factor(value: Value) -> float:
     return value.number(lo=0.0, hi=MAX_SCALE, lo_open=True)
+
+
+def _one_module(value: Value) -> tuple[float, float]:
+    """`mass.one_module: {scale: F, pick: P}`: F on one module's mass, P in [0, 1] which one."""
+    e = value.mapping(allowed=_ONE_MODULE)
+    if "scale" not in e:
+        raise value.fail("gives the factor on one module's mass as `scale` (and which module as `pick`, 0 to 1)")
+    return _factor(e["scale"]), e["pick"].number(lo=0.0, hi=1.0) if "pick" in e else 0.0
 
 
 def _floor(s: Section) -> tuple[float, float, float] | None:
@@ -255,6 +281,27 @@ def _servo(s: Section) -> tuple[dict[str, float], dict[str, float], float, float
     return actuator, scale, backlash, deadband
 
 
+def _mass(m: Section) -> tuple[float, float, dict[str, tuple[float, float]], tuple[float, float] | None]:
+    """`mass:` as (scale, inertia_scale, per module path (mass, inertia) factors, one_module)."""
+    per_module: dict[str, tuple[float, float]] = {}
+    if "modules" in m:
+        for key, item in m["modules"].mapping().entries():
+            if not isinstance(key, str):
+                raise item.fail("a module is named by its path as a string, e.g. '+x/+y' (the root: root)")
+            path = "" if key == ROOT_KEY else key
+            e = item.mapping(allowed=_MODULE)
+            per_module[path] = (
+                _factor(e["scale"]) if "scale" in e else 1.0,
+                _factor(e["inertia_scale"]) if "inertia_scale" in e else 1.0,
+            )
+    return (
+        _factor(m["scale"]) if "scale" in m else 1.0,
+        _factor(m["inertia_scale"]) if "inertia_scale" in m else 1.0,
+        per_module,
+        _one_module(m["one_module"]) if "one_module" in m else None,
+    )
+
+
 def parse_world(data: Any, source: str) -> World:
     """Validate a parsed world mapping (None or empty: the search's own world)."""
     if data is None:
@@ -265,22 +312,9 @@ def parse_world(data: Any, source: str) -> World:
     if "source" in top:  # a stored world names the file it was read from
         source = top["source"].string()
     floor = _floor(top["floor"].mapping(allowed=_FLOOR)) if "floor" in top else None
-    mass_scale = inertia_scale = 1.0
-    per_module: dict[str, tuple[float, float]] = {}
-    if "mass" in top:
-        m = top["mass"].mapping(allowed=_MASS)
-        mass_scale = _factor(m["scale"]) if "scale" in m else 1.0
-        inertia_scale = _factor(m["inertia_scale"]) if "inertia_scale" in m else 1.0
-        if "modules" in m:
-            for key, item in m["modules"].mapping().entries():
-                if not isinstance(key, str):
-                    raise item.fail("a module is named by its path as a string, e.g. '+x/+y' (the root: root)")
-                path = "" if key == ROOT_KEY else key
-                e = item.mapping(allowed=_MODULE)
-                per_module[path] = (
-                    _factor(e["scale"]) if "scale" in e else 1.0,
-                    _factor(e["inertia_scale"]) if "inertia_scale" in e else 1.0,
-                )
+    mass_scale, inertia_scale, per_module, one_module = (
+        _mass(top["mass"].mapping(allowed=_MASS)) if "mass" in top else (1.0, 1.0, {}, None)
+    )
     actuator, scale, backlash, deadband = (
         _servo(top["servo"].mapping(allowed=_SERVO)) if "servo" in top else ({}, {}, 0.0, 0.0)
     )
@@ -302,9 +336,8 @@ def parse_world(data: Any, source: str) -> World:
             math.radians(st["heading"].number(lo=-360.0, hi=360.0)) if "heading" in st else 0.0,
         )
     damage = parse_damage(top["damage"]) if "damage" in top else ()
-    return World(
-        floor, mass_scale, inertia_scale, per_module, actuator, scale, backlash, deadband, supply, start, source, damage
-    )
+    mass = (mass_scale, inertia_scale, per_module)
+    return World(floor, *mass, actuator, scale, backlash, deadband, supply, start, source, damage, one_module)
 
 
 def load_world(path: str | Path) -> World:

@@ -8,6 +8,9 @@ floor:
   friction_scale: {range: [0.6, 1.4]}      # floors: a waxed bench to a rubber mat
 mass:
   scale: {range: [0.9, 1.2]}               # cables, screws, glue; every inertia follows
+  one_module:                              # and one module of the robot heavier still
+    scale: {range: [1.0, 1.25]}            #   (a battery, a sensor, a denser print, a cable loom)
+    pick: {range: [0.0, 1.0]}              #   which: its share of the robot's modules in path order
 servo:
   scale:
     stall_torque: {range: [0.7, 1.0]}      # a servo weaker than its datasheet (supply, wear, heat)

@@ -30,7 +30,12 @@ from modbot.twin.model import build_twin_model
 SHORT = EvalSettings(warmup=0.5, duration=2.0)
 FULL = {
     "floor": {"friction": [0.5, 0.004, 0.0002], "friction_scale": 0.8},
-    "mass": {"scale": 1.2, "inertia_scale": 0.9, "modules": {"root": {"scale": 1.3}, "+x": {"inertia_scale": 2.0}}},
+    "mass": {
+        "scale": 1.2,
+        "inertia_scale": 0.9,
+        "modules": {"root": {"scale": 1.3}, "+x": {"inertia_scale": 2.0}},
+        "one_module": {"scale": 1.25, "pick": 0.4},
+    },
     "servo": {"actuator": {"delay": 0.02, "stall_torque": 1.5}, "scale": {"no_load_speed": 0.7}, "backlash": 0.01},
     "supply": {"voltage": 11.1, "resistance": 0.2},
     "start": {"x": 0.3, "y": -0.1, "heading": 33.3},
@@ -218,3 +223,55 @@ def test_a_mass_modules_path_the_robot_does_not_have_is_refused_naming_it(path: 
     # the robot's own paths (the root by its key) are taken
     fine = _evaluation_world({"mass": {"modules": {"root": {"scale": 1.3}, "-x/+x": {"scale": 1.1}}}})
     build_model(phenotype, default_physics(), world=fine)
+
+
+def _module_masses(world: World) -> dict[str, tuple[float, np.ndarray]]:
+    """Each module path's (mass, inertia) of its bodies in the evaluation's model of `world`."""
+    phenotype = realise(walker())
+    model = build_model(phenotype, default_physics(), world=world).model
+    out = {}
+    for pm in phenotype.modules:
+        names = [f"m{pm.index}"] + ([f"m{pm.index}_moving"] if pm.movable else [])
+        ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) for n in names]
+        out[pm.path] = (float(model.body_mass[ids].sum()), model.body_inertia[ids].copy())
+    return out
+
+
+def test_one_module_makes_the_module_its_pick_names_heavier_on_any_robot() -> None:
+    """`mass.one_module` is robot-independent: its pick, a share of the robot's modules in path
+    order, names one module, which is heavier by its scale (inertia following), on top of the
+    world's other mass factors; the twin's model is the same."""
+    plain = _module_masses(World())
+    paths = sorted(plain)
+    assert len(paths) == 5 and paths[0] == ""
+    for pick, expected in ((0.0, ""), (0.39, paths[1]), (0.5, paths[2]), (0.999, paths[-1]), (1.0, paths[-1])):
+        world = _evaluation_world({"mass": {"scale": 1.1, "one_module": {"scale": 1.3, "pick": pick}}})
+        assert world.picked_module(paths) == expected
+        heavier = _module_masses(world)
+        for path, (mass, inertia) in heavier.items():
+            k = 1.1 * (1.3 if path == expected else 1.0)
+            assert mass == pytest.approx(plain[path][0] * k, rel=1e-12), (pick, path)
+            np.testing.assert_allclose(inertia, plain[path][1] * k, rtol=1e-12)
+    world = _evaluation_world({"mass": {"one_module": {"scale": 1.3, "pick": 0.7}}})
+    phenotype = realise(walker())
+    twin = build_twin_model(phenotype, world).model
+    search = build_model(phenotype, default_physics(), world=world).model
+    np.testing.assert_array_equal(search.body_mass, twin.body_mass)
+    stored = parse_world(world.to_dict(), "again")
+    assert stored == world and world.content() == {"mass": {"one_module": {"scale": 1.3, "pick": 0.7}}}
+
+
+@pytest.mark.parametrize(
+    ("one_module", "message"),
+    [
+        ({"pick": 0.5}, r"mass\.one_module: gives the factor on one module's mass as `scale`"),
+        ({"scale": 1.3, "pick": 1.5}, r"mass\.one_module\.pick: 1\.5 is outside \[0, 1\]"),
+        ({"scale": 0.0}, r"mass\.one_module\.scale"),
+        ({"scale": 1.3, "which": 2}, r"which"),
+        (1.3, r"mass\.one_module: expected a mapping"),
+    ],
+)
+def test_a_bad_one_module_is_one_line_naming_the_key(one_module: object, message: str) -> None:
+    with pytest.raises(WorldError, match=message) as info:
+        _evaluation_world({"mass": {"one_module": one_module}})
+    assert "\n" not in str(info.value) and str(info.value).startswith("w.yaml: ")

@@ -14,6 +14,7 @@ import pytest
 from helpers import VirtualClock
 from helpers.gaits import SLUMPED
 from modbot.config.schema import resolve_config
+from modbot.errors import ConfigError
 from modbot.genome.tree import Genome, rect, servo
 from modbot.hardware.emulator.dynamics import OVERLOAD_AT_LIMIT
 from modbot.robot.file import robot_from_genome
@@ -149,6 +150,47 @@ def test_a_gait_on_a_weak_supply_scores_its_distance_until_the_sag() -> None:
     assert evaluate(walker(), dataclasses.replace(settings, world=weak, protection=None)) == free
     older = dataclasses.replace(PROTECTION, min_voltage_v=None, overload_s=None)  # a run stored before them
     assert evaluate(walker(), dataclasses.replace(settings, world=weak, protection=older)) == free
+
+
+def test_score_stopped_zero_scores_a_stopped_gait_nothing_and_a_free_one_its_distance() -> None:
+    """`evaluation.score_stopped: zero`: only a gait that runs to its end scores; in K worlds a
+    stop in one of them is 0 m there (the lower half of two is then 0)."""
+    settings = EvalSettings(warmup=0.5, duration=3.0, protection=PROTECTION)
+    zero = dataclasses.replace(PROTECTION, score_stopped="zero")
+    weak = parse_world({"supply": {"voltage": 9.3, "resistance": 0.5}}, "w")
+    sagged = evaluate(walker(), dataclasses.replace(settings, world=weak, protection=zero))
+    assert sagged.fitness == 0.0 and "the bench's low-voltage stop at t = 1.3 s" in sagged.reason
+    assert sagged.reason.endswith("fitness: 0 m (score_stopped: zero, only a gait that runs to its end scores)")
+    free = evaluate(walker(), settings)
+    assert evaluate(walker(), dataclasses.replace(settings, protection=zero)) == free  # nothing stops it
+    both = dataclasses.replace(settings, protection=zero, worlds=(World(), weak))
+    robust = evaluate(walker(), both)
+    assert robust.fitness == 0.0 and robust.reason.startswith("stopped in 1 of 2 worlds (world 2: ")
+    kept = evaluate(walker(), dataclasses.replace(both, protection=PROTECTION))
+    assert kept.fitness is not None and 0.0 < kept.fitness < free.fitness  # the distance until the sag
+
+
+def test_score_stopped_is_stored_keyed_and_checked_where_it_enters() -> None:
+    config = resolve_config("map-elites", {"evaluation": {"score_stopped": "zero"}}, new_run=True)
+    p = config.evaluation.protection
+    assert p is not None and p.score_stopped == "zero" and p.min_voltage_v == 9.0 and p.watch_ramp
+    stored = config.to_dict()
+    assert stored["evaluation"]["score_stopped"] == "zero"
+    again = resolve_config("map-elites", stored, source="run.sqlite")
+    assert again.to_dict() == stored and again.evaluation.protection == p
+    default = resolve_config("map-elites", {}, new_run=True)
+    assert "score_stopped" not in default.to_dict()["evaluation"]  # stored runs keep their form and keys
+    assert default.evaluation.protection is not None and default.evaluation.protection.score_stopped == "distance"
+    keys = [canonical_settings(c.evaluation.settings()) for c in (config, default)]
+    assert '"score_stopped":"zero"' in keys[0] and "score_stopped" not in keys[1]
+    for bad, words in (
+        ({"score_stopped": "half"}, "'evaluation.score_stopped' must be one of distance, zero, got 'half'"),
+        ({"score_stopped": True}, "'evaluation.score_stopped' must be one of distance, zero"),
+        ({"score_stopped": "zero", "protection": False}, "this evaluation has no protection"),
+    ):
+        with pytest.raises(ConfigError) as info:
+            resolve_config("map-elites", {"evaluation": bad}, source="c.yaml", new_run=True)
+        assert words in str(info.value) and str(info.value).startswith("c.yaml: ") and "\n" not in str(info.value)
 
 
 def test_the_twin_reads_the_supply_the_evaluation_stops_on() -> None:

@@ -74,6 +74,22 @@ def test_a_distribution_is_parsed_centred_and_drawn_from_its_seed() -> None:
     assert parse_world_distribution(dist.to_dict(), "elsewhere").content() == dist.content()
 
 
+def test_the_shipped_spread_makes_one_module_of_any_robot_heavier_in_each_world() -> None:
+    """bench-spread.yaml's `mass.one_module`: every draw picks a module by its share of the
+    robot's modules and makes it x1.0 to x1.25, so a search meets a heavier module (a battery,
+    a sensor) without naming paths, and its K worlds load different modules."""
+    dist = load_world_distribution("bench-spread")
+    assert {"mass.one_module.pick", "mass.one_module.scale"} <= set(dist.varied())
+    assert dist.centre().one_module == (1.125, 0.5)
+    worlds = dist.draw(5, 200)
+    picks = [w.one_module[1] for w in worlds if w.one_module is not None]
+    scales = [w.one_module[0] for w in worlds if w.one_module is not None]
+    assert len(picks) == 200 and min(picks) < 0.05 and max(picks) > 0.95
+    assert min(scales) >= 1.0 and max(scales) <= 1.25 and max(scales) - min(scales) > 0.2
+    paths = ["", "+x", "+x/+x", "-x"]
+    assert {w.picked_module(paths) for w in worlds} == set(paths)  # every module is picked by some world
+
+
 @pytest.mark.parametrize(
     "bad,words",
     [
