@@ -1,13 +1,13 @@
 """The world file: how a world differs from the shipped physics and servo.
 
-A world file (YAML or JSON, ``format: modbot-twin-world``) changes the floor's friction,
-the modules' masses and inertias (all, per module path, or one module of any robot), the servo (the servo-profile
-actuator keys, factors on them, backlash and dead band), the supply, and where the robot
-starts. Every field is optional: an empty world (or none at all) is the shipped physics
-and servo. The bench twin uses every field; the search's evaluation (`evaluation.world`)
-the floor, the masses and the servo (its values, factors, backlash and dead band: the same
-:func:`apply_world` and simulation/dead_band.py) and ignores supply and start (they do not
-change a distance). docs/twin.md documents each field.
+A world file (YAML or JSON, ``format: modbot-twin-world``) changes the floor's friction, the
+modules' masses and inertias (all, per module path, or one module of any robot), the servo
+(the servo-profile actuator keys, factors on them, backlash and dead band), the supply, and
+where the robot starts. Every field is optional: an empty world (or none at all) is the
+shipped physics and servo. The bench twin uses every field; the search's evaluation
+(`evaluation.world`) the floor, the masses and the servo (its values, factors, backlash and
+dead band: the same :func:`apply_world` and simulation/dead_band.py) and ignores supply and
+start (they do not change a distance). docs/twin.md documents each field.
 """
 
 from __future__ import annotations
@@ -79,8 +79,9 @@ class World:
     pick's share of its modules in path order (robot-independent: a distribution draws it, so a
     search meets a heavier module without naming paths). actuator: servo-profile keys that
     replace the search's servo values; servo_scale: factors on them. backlash / deadband: rad
-    of free play / of goal error the servo ignores. start: (x, y, heading rad) of the root. damage: broken joints and
-    lost modules (simulation/damage.py), the evaluation's and the twin's alike.
+    of free play / of goal error the servo ignores. start: (x, y, heading rad) of the root.
+    damage: broken joints and lost modules (simulation/damage.py), the evaluation's and the
+    twin's alike.
     """
 
     floor_friction: tuple[float, float, float] | None = None
@@ -195,8 +196,8 @@ def _degrees(rad: float) -> float:
 def apply_world(spec: mujoco.MjSpec, phenotype: Phenotype, world: World) -> None:
     """Change a robot's spec (builder.build_spec) as `world` says: the floor's friction (made
     the contact's by priority) and every module's mass and inertia (`one_module`'s on top of its
-    module's factors, inertia following). The servo is the world's
-    through `World.servo`, given to build_spec; the twin alone places the start. A
+    module's factors, inertia following). The servo is the world's through `World.servo`,
+    given to build_spec; the twin alone places the start. A
     `mass.modules` path the robot does not have is a WorldError naming it (never unused)."""
     _check_module_paths(phenotype, world)
     if world.floor_friction is not None:
