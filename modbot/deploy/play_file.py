@@ -132,15 +132,21 @@ def _decoded(path: Path) -> tuple[list[Any], list[str]]:
     return chunks, [str(w.message) for w in caught] + [line for line in said if line]
 
 
+#: What the reader says of a recording cut short: no footer (its end lost), or its last message
+#: incomplete (newer readers decode up to a cut inside a message).
+_CUT_WORDS = ("no footer", "incomplete last message", "truncated rrd")
+
+
 def _reader_warnings(path: Path, said: list[str]) -> tuple[str, ...]:
-    """The reader's words as the play's warnings: a missing footer is a recording cut short."""
+    """The reader's words as the play's warnings: a recording cut short is one warning."""
     out = []
-    if any("no footer" in line for line in said):
+    cut = [line for line in said if any(word in line.lower() for word in _CUT_WORDS)]
+    if cut:
         out.append(
-            f"{path}: the recording has no footer: cut short (a play killed, a copy not finished) or written by "
-            "an older Rerun; only what it holds is read"
+            f"{path}: the recording has no footer or ends inside a message: cut short (a play killed, a copy not "
+            "finished) or written by an older Rerun; only what it holds is read"
         )
-    other = [line for line in said if "no footer" not in line]
+    other = [line for line in said if line not in cut]
     if other:
         out.append(f"{path}: the Rerun reader said: {one_line(other[0])[:200]}")
     return tuple(out)

@@ -402,8 +402,9 @@ def test_a_recording_cut_short_is_one_modbot_warning_and_nothing_of_rerun_reache
     tmp_path: Path, capfd: pytest.CaptureFixture[str]
 ) -> None:
     """Issue 33: a truncated .rrd that still decodes is fitted with one `modbot: warning:` line;
-    one cut inside a message is refused in one line; the reader's RerunWarning (with its source
-    line) and the Rust SDK's log lines are silenced either way."""
+    one cut inside a message is refused in one line, or (a newer reader) fitted as far as it
+    decodes with that one warning; the reader's RerunWarning (with its source line) and the Rust
+    SDK's log lines are silenced either way."""
     whole = record(inchworm(1, slow=True), World(), tmp_path / "whole.rrd", camera=False)
     robot = save_robot_file(inchworm(0, slow=True), tmp_path / "robot.yaml")
     data = whole.read_bytes()
@@ -426,14 +427,21 @@ def test_a_recording_cut_short_is_one_modbot_warning_and_nothing_of_rerun_reache
     half = tmp_path / "half.rrd"
     half.write_bytes(data[: len(data) // 2])
     result = run_main("calibrate", "--robot", robot, "--plays", half, "--out", tmp_path / "x.yaml")
-    assert result.returncode == 2
-    line = assert_one_line_error(result, "half.rrd: not a")
-    # rerun-sdk 0.41 cannot decode half a file; newer ones decode its first chunks, without the play's
-    assert "not a readable Rerun recording" in line or "not a recording of a bench play" in line, line
-    assert "RerunWarning" not in result.stderr and "\x1b[" not in result.stderr
+    # rerun-sdk 0.41 cannot decode half a file; newer ones decode its chunks up to the cut, and
+    # where the cut falls among them depends on when the recorder flushed (wall-clock batches):
+    # without the play's own description it is refused, with it the part is fitted, cut short
+    if result.returncode == 2:
+        line = assert_one_line_error(result, "half.rrd: not a")
+        assert "not a readable Rerun recording" in line or "not a recording of a bench play" in line, line
+        assert not (tmp_path / "x.yaml").exists()
+    else:
+        assert result.returncode == 0, result.stderr
+        (line,) = result.stderr.strip().splitlines()
+        assert line.startswith("modbot: warning: ") and "half.rrd" in line and "cut short" in line, line
+        assert (tmp_path / "x.yaml").exists()
+    assert "RerunWarning" not in result.stderr and "\x1b[" not in result.stderr and "WARN" not in result.stderr
     seen = capfd.readouterr()
     assert "RerunWarning" not in seen.err and "\x1b[" not in seen.err
-    assert not (tmp_path / "x.yaml").exists()
 
 
 def test_a_folder_given_as_a_recording_is_one_line_saying_it_cannot_be_read(tmp_path: Path) -> None:
