@@ -66,6 +66,7 @@ from modbot.errors import HardwareError
 from modbot.hardware.emulator import FakeSerialFactory
 from modbot.robot.file import RobotFile
 from modbot.robot.source import robot_from_cell
+from modbot.simulation.protection import SCORES_STOPPED
 from modbot.simulation.world import parse_world
 from modbot.simulation.world_distribution import load_world_distribution
 
@@ -479,7 +480,7 @@ def arguments() -> argparse.Namespace:
     )
     ap.add_argument(
         "--score-stopped",
-        choices=("distance", "zero"),
+        choices=SCORES_STOPPED,
         default=None,
         help="what a gait the protection stops scores in the robust search (default: the config's)",
     )
