@@ -11,7 +11,9 @@ same K worlds drawn from the run's seed, its fitness the mean of the worse half 
 distances). The 10 best elites of each are played on the twin of each test world through
 `modbot play`'s own session (benchmarks/closed_loop.py's in-process twin on a virtual clock,
 the shipped hardware config, its thermal protection included); "twin" is the root's distance
-over 2-22 s of the gait (the twin's truth), "fitness" the number the run reports for the elite.
+over 2-22 s of the gait (the twin's truth), "fitness" the number the run reports for the elite:
+its search fitness, or, for a robust run with `--recheck M` (evaluation.recheck), the fitness its
+recheck found in M worlds its search never saw, its 10 best then the recheck's first 10.
 
 Figures (issue 31, "How good it must be"):
   1 the robust run's best keeps >= 80 % (median over worlds) in every seed, on every world in >= 2 of 3
@@ -26,7 +28,7 @@ Figures (issue 31, "How good it must be"):
 
     python benchmarks/transfer.py [--quick] [--worlds 5] [--seeds 3] [--evaluations 1200] [--robust 2]
         [--elites 10] [--workers 2] [--figures 1,2,3,4,5,6,7] [--keep DIR] [--reuse] [--first-seed N]
-        [--statistic S] [--redraw] [--score-stopped distance|zero]
+        [--statistic S] [--redraw] [--score-stopped distance|zero] [--recheck M]
 """
 
 from __future__ import annotations
@@ -134,9 +136,27 @@ def heavy_module(robot: RobotFile, world_index: int) -> str:
 class PlayJob:
     run: Path
     cell: tuple[int, int]
+    fitness: float
     values: dict[str, float]
     world_index: int
     folder: Path
+
+
+def reported(run: Path, n: int) -> list[tuple[tuple[int, int], float]]:
+    """The run's n best and their fitness as the run reports them: a run that rechecked its best
+    in the recheck's order with the recheck's fitness, any other by its search fitness."""
+    from modbot.storage import RunStore, open_archive
+
+    with RunStore.open(run) as store:
+        recheck = store.recheck()
+    if recheck is not None:
+        return [(e.cell, e.rechecked or 0.0) for e in recheck.elites[:n]]
+    archive = open_archive(run)
+    return [(c, archive.entries[c].fitness) for c in archive.filled()[:n]]
+
+
+def reported_cells(run: Path, n: int) -> list[tuple[int, int]]:
+    return [c for c, _ in reported(run, n)]
 
 
 @dataclass(frozen=True)
@@ -197,7 +217,7 @@ def play_job(job: PlayJob) -> Played:
         stopped = str(exc)
     wall = time.perf_counter() - t0
     outside = tuple(spy.outside(config, robot))
-    fitness = choice.recorded_fitness or 0.0
+    fitness = job.fitness
     return Played(
         job.run.name,
         job.cell,
@@ -215,13 +235,13 @@ def play_job(job: PlayJob) -> Played:
 def play_all(
     runs: Sequence[Path], n: int, worlds: list[dict[str, float]], folder: Path, workers: int, reuse: bool
 ) -> list[Played]:
-    """Every run's n best on every test world (kept in plays.json; --reuse reads them back)."""
+    """Every run's n best on every test world (kept in plays.json; with --reuse a play already
+    there, of the same run, cell, world and reported fitness, is read back instead of played)."""
     cache = folder / "plays.json"
+    kept: dict[tuple[str, tuple[int, int], int, float], Played] = {}
     if reuse and cache.exists():
-        print(f"reusing the plays of {cache}")
-        rows = json.loads(cache.read_text())
-        return [
-            Played(
+        for d in json.loads(cache.read_text()):
+            p = Played(
                 **{
                     **d,
                     "distance": walked_in_window(d["distance"], d["stopped"]),
@@ -230,10 +250,14 @@ def play_all(
                     "goals_outside": tuple(d["goals_outside"]),
                 }
             )
-            for d in rows
-        ]
-    jobs = [PlayJob(r, c, v, w, folder) for r in runs for c in best_cells(r, n) for w, v in enumerate(worlds)]
-    plays = list(in_processes(play_job, jobs, workers))
+            kept[(p.run, p.cell, p.world, p.fitness)] = p
+    jobs = [PlayJob(r, c, f, v, w, folder) for r in runs for c, f in reported(r, n) for w, v in enumerate(worlds)]
+    todo = [j for j in jobs if (j.run.name, j.cell, j.world_index, j.fitness) not in kept]
+    if kept:
+        print(f"reusing {len(jobs) - len(todo)} plays of {cache}")
+    for p in in_processes(play_job, todo, workers):
+        kept[(p.run, p.cell, p.world, p.fitness)] = p
+    plays = [kept[(j.run.name, j.cell, j.world_index, j.fitness)] for j in jobs]
     cache.write_text(json.dumps([{**dataclasses.asdict(p), "recording": str(p.recording)} for p in plays]))
     return plays
 
@@ -275,7 +299,7 @@ def elite_rows(title: str, plays: Sequence[Played], order: Sequence[tuple[str, t
 
 
 def ranked(run: Path, plays: Sequence[Played], n: int) -> list[tuple[str, tuple[int, int]]]:
-    return [(run.name, c) for c in best_cells(run, n)]
+    return [(run.name, c) for c in reported_cells(run, n)]
 
 
 def figure_robust(robust: list[Path], nominal: list[Path], plays: list[Played], n: int) -> list[Figure]:
@@ -283,11 +307,11 @@ def figure_robust(robust: list[Path], nominal: list[Path], plays: list[Played], 
     by = per_elite(plays)
     best_median, best_all, kept, farther, lines = [], [], [], [], []
     for r, s in zip(robust, nominal, strict=True):
-        rb, sb = best_cells(r, 1)[0], best_cells(s, 1)[0]
+        rb, sb = reported_cells(r, 1)[0], reported_cells(s, 1)[0]
         ratios = [p.ratio for p in by[(r.name, rb)]]
         best_median.append(median(ratios) >= 0.8)
         best_all.append(min(ratios) >= 0.8)
-        tens = [median([p.ratio for p in by[(r.name, c)]]) for c in best_cells(r, n)]
+        tens = [median([p.ratio for p in by[(r.name, c)]]) for c in reported_cells(r, n)]
         kept.append(sum(1 for t in tens if t >= 0.7))
         walks_r = median([p.distance for p in by[(r.name, rb)]])
         walks_s = median([p.distance for p in by[(s.name, sb)]])
@@ -308,6 +332,25 @@ def figure_robust(robust: list[Path], nominal: list[Path], plays: list[Played], 
             all(farther),
         ),
     ]
+
+
+def recheck_check(robust: list[Path], plays: list[Played], n: int) -> None:
+    """How close the number a robust run reports for each of its n best is to the twin: the
+    recheck's fitness against the search's for the same elites (runs with a recheck only)."""
+    from modbot.storage import open_archive
+
+    by = per_elite(plays)
+    errors: dict[str, list[float]] = {"rechecked": [], "search": []}
+    for run in robust:
+        archive = open_archive(run)
+        for cell, rechecked in reported(run, n):
+            twin = median([p.distance for p in by[(run.name, cell)]])
+            for name, value in (("rechecked", rechecked), ("search", archive.elite(cell).fitness)):
+                errors[name].append(abs(math.log(twin / value)) if value > 0 and twin > 0 else math.inf)
+    print("\nthe robust runs' reported best against the twin (median |log twin/fitness|), the same elites:")
+    for name, e in errors.items():
+        close = sum(1 for v in e if v < math.log(1.25))
+        print(f"  {name:>10}: {median(e):.3f} (the twin within x1.25 of it for {close} of {len(e)})")
 
 
 def figure_risk(nominal: list[Path], plays: list[Played], n: int, workers: int) -> tuple[Figure, Figure]:
@@ -368,7 +411,7 @@ def statistic_check(robust: list[Path], plays: list[Played], n: int, workers: in
         for run in robust:
             (evaluation, _), archive = run_evaluation(run), open_archive(run)
             by_draw: dict[int, list[tuple[int, int]]] = {}  # the elites scored in the same K worlds
-            for c in best_cells(run, n):
+            for c in reported_cells(run, n):
                 by_draw.setdefault(archive.elite(c).generation if evaluation.redraw else 0, []).append(c)
             for gen, cells in sorted(by_draw.items()):
                 settings = evaluation.settings(gen)
@@ -405,7 +448,8 @@ def simulations(run: Path) -> int:
     from modbot.storage import RunStore
 
     with RunStore.open(run) as store:
-        return int(store.generations()[-1]["evaluations"])
+        recheck = store.recheck()
+        return int(store.generations()[-1]["evaluations"]) + (0 if recheck is None else recheck.simulations)
 
 
 def searches(args: argparse.Namespace, folder: Path) -> tuple[list[Path], list[Path], dict[str, list[Any]], list[str]]:
@@ -427,6 +471,8 @@ def searches(args: argparse.Namespace, folder: Path) -> tuple[list[Path], list[P
                 scored["redraw"] = True
             if kind == "robust" and args.score_stopped:
                 scored["score_stopped"] = args.score_stopped
+            if kind == "robust" and args.recheck:
+                scored["recheck"] = args.recheck
             commands.append(search(out, args.evaluations, seed, args.workers, {**bench_path(), **scored}, *extra))
             costs[kind].append((time.perf_counter() - t0, simulations(out)))
     return nominal, robust, costs, commands
@@ -484,6 +530,13 @@ def arguments() -> argparse.Namespace:
         default=None,
         help="what a gait the protection stops scores in the robust search (default: the config's)",
     )
+    ap.add_argument(
+        "--recheck",
+        type=int,
+        default=None,
+        metavar="M",
+        help="the robust search rechecks its 20 best in M unseen worlds out of its budget (evaluation.recheck)",
+    )
     ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     ap.add_argument("--figures", default="1,2,3,4,5,6,7", help="which figures (default all)")
     ap.add_argument("--keep", type=Path, default=None, help="work in this folder and keep it (default: a temp dir)")
@@ -518,6 +571,8 @@ def main() -> int:
         figures = figure_robust(robust, nominal, plays, args.elites) if wanted & {1, 2, 3} else []
         if wanted & {1, 2, 3}:
             statistic_check(robust, plays, args.elites, args.workers)
+            if args.recheck:
+                recheck_check(robust, plays, args.elites)
         if wanted & {4, 5}:
             figures += list(figure_risk(nominal, plays, args.elites, args.workers))
         if 6 in wanted:

@@ -10,6 +10,7 @@ from modbot.analysis.loading import display_name, load_run
 from modbot.analysis.terminal import render_heatmap
 from modbot.analysis.transfer import run_servo_text, run_simulator_text, run_start_text, run_world_text
 from modbot.errors import one_line
+from modbot.storage import RunStore
 from modbot.storage.discovery import resolve_run
 
 
@@ -56,4 +57,9 @@ def summary_lines(run_dir: Path, *, colour: bool = False, truecolour: bool = Fal
     ]
     if run.stop_reason:  # text from the store: one line whatever it holds
         lines.insert(4, f"stopped    {one_line(run.stop_reason)}")
+    with RunStore.open(run_dir) as store:
+        recheck = store.recheck()
+    if recheck is not None:
+        after = next(i for i, x in enumerate(lines) if x.startswith("QD-score"))
+        lines.insert(after + 1, f"rechecked  {recheck.summary()}")
     return lines, render_heatmap(rep, run.max_modules, colour=colour, truecolour=truecolour)

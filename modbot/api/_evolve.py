@@ -39,7 +39,9 @@ def evolve(
     which must not hold a run; ``servo_profile`` / ``world`` a servo profile / world file (as
     ``--servo-profile`` / ``--world``); ``worlds`` a world distribution (a file, its content as
     a mapping, or a `WorldDistribution`; as ``--worlds``, docs/transfer.md) and ``robust`` the
-    K worlds drawn from it that every robot is simulated in (as ``--robust``); ``workers``
+    K worlds drawn from it that every robot is simulated in (as ``--robust``), ``recheck`` the
+    unseen worlds its best are simulated in again at the end (as ``--recheck``; `Run.recheck`
+    holds what it found); ``workers``
     processes (default: one per core), or a
     Dask ``cluster`` address. ``on_generation(progress)`` is called after each committed
     generation, ``on_info(line)`` with what the command prints as it starts, and

@@ -27,6 +27,7 @@ class EvolveOptions(TypedDict, total=False):
     world: PathArg | None
     worlds: PathArg | Mapping[str, Any] | WorldDistribution | None
     robust: int | None
+    recheck: int | None
     cluster: str | None
 
 
@@ -50,6 +51,7 @@ def evolve_request(algorithm: object, options: EvolveOptions, *, resume: bool = 
         world=as_optional_path(options.get("world"), "world"),
         worlds=_worlds(options.get("worlds")),
         robust=options.get("robust"),
+        recheck=options.get("recheck"),
         backend=backend,
     )
 

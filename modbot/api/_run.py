@@ -5,6 +5,7 @@ run.status, run.config.evaluations
 run.history(as_frame=True)        # a pandas DataFrame, one row per generation
 run.robot(run.best()).evaluate()
 run.risk(hardware="hardware_configs/emerge_ax18a_u2d2.yaml", top=10)   # the transfer-risk ranking
+run.recheck.best                  # a robust run's best, simulated again in worlds its search never saw
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from modbot.api._args import as_path
 if TYPE_CHECKING:
     from modbot.api._robot import Robot
     from modbot.config.schema import RunConfig
-    from modbot.repertoire import Elite, RunArchive
+    from modbot.repertoire import Elite, Recheck, RunArchive
     from modbot.search.runner import Progress
     from modbot.storage import RunStore
     from modbot.transfer.risk import EliteRisk
@@ -177,6 +178,16 @@ class Run:
     def best(self) -> tuple[int, int] | None:
         """The cell of the best elite, None when the run has none yet."""
         return self._archive().best()
+
+    @property
+    def recheck(self) -> Recheck | None:
+        """What the run's recheck found (``evaluation.recheck``): its best simulated again in
+        worlds its search never saw, best first, None when the run makes none or has not ended.
+
+        first = run.recheck.best          # .cell, .fitness (the search's), .rechecked
+        """
+        with self._store() as store:
+            return store.recheck()
 
     def elite(self, cell: tuple[int, int] | str) -> Elite:
         """The elite of a cell, ``(3, 2)`` or ``"3,2"``: fitness, generation, genome.

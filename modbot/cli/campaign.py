@@ -175,6 +175,7 @@ def _request_fields(args: argparse.Namespace) -> dict[str, Any]:
         "world": args.world,
         "worlds": args.worlds,
         "robust": args.robust,
+        "recheck": args.recheck,
     }
 
 

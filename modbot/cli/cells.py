@@ -122,7 +122,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "e.g. OUT/map-elites/rep-03",
     )
     p.add_argument(
-        "--sort", choices=("cell", "fitness"), default="cell", help="order of the listing (default: by cell)"
+        "--sort",
+        choices=("cell", "fitness", "rechecked"),
+        default="cell",
+        help="order of the listing: by cell, by fitness, or a rechecked run's recheck first (default: by cell)",
     )
     _add_risk_arguments(p)
     p.set_defaults(func=_cells)

@@ -53,6 +53,7 @@ def request_from_args(args: argparse.Namespace) -> EvolveRequest:
         world=args.world,
         worlds=args.worlds,
         robust=args.robust,
+        recheck=args.recheck,
         backend=backend,
     )
 
@@ -134,6 +135,8 @@ def print_summary(summary: RunSummary, out: Path, algorithm: str, seed: int) -> 
     )
     if summary.stopped_early:
         print(f"  stopped early: {summary.stopped_early}")
+    if summary.recheck is not None:
+        print(f"  rechecked {summary.recheck.summary()}")
     print(f"  run stored in {out}  (see it with: modbot show {out})")
 
 

@@ -1,5 +1,5 @@
 """`--world FILE`, the same option for every command that simulates a robot; `--worlds FILE`
-and `--robust K` for the commands that search (evolve, experiment).
+`--robust K` and `--recheck M` for the commands that search (evolve, experiment).
 
     add_world_argument(parser, default="...")   # --world FILE
     world = world_from_args(args)               # World or None
@@ -51,6 +51,15 @@ def add_worlds_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="K",
         help="with --worlds: how many worlds each robot is simulated in, K simulations a robot "
         "(default: the config's evaluation.robust, else 2)",
+    )
+    parser.add_argument(
+        "--recheck",
+        type=int,
+        default=None,
+        metavar="M",
+        help="with --worlds: at the end, simulate the run's 20 best again in M worlds its search never saw, "
+        "out of the same budget, and rank them by it (default: the config's evaluation.recheck, else none; "
+        "docs/transfer.md)",
     )
 
 

@@ -33,7 +33,8 @@ KEY_NOTES: dict[str, str] = {
     "score_stopped: what a gait it stops scores (distance, the default: the distance until the stop; zero); "
     "start: bench (the robot slumped on limp servos, ramped to its start pose, then the gait, as a bench plays; "
     "drop: the paper's, the robot as built dropped into the gait); "
-    "worlds: a world distribution, every robot simulated in robust of its worlds (docs/transfer.md)",
+    "worlds: a world distribution, every robot simulated in robust of its worlds, and with recheck M the "
+    "run's recheck_elites best simulated again at its end in M worlds its search never saw (docs/transfer.md)",
     "limits": "body limits: most modules (eta) and deepest module (delta; the root is depth 0)",
 }
 

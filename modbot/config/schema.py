@@ -15,6 +15,7 @@ import yaml
 
 from modbot.config.bench_keys import protection_key, start_key
 from modbot.config.servo_profile import ServoProfile, load_simulated_profile, parse_servo_profile
+from modbot.config.world_keys import DEFAULT_RECHECK_ELITES, DEFAULT_ROBUST, robust_keys, world_key
 from modbot.errors import ConfigError
 from modbot.genome.operators import Limits
 from modbot.userfiles import parse_yaml, read_user_file
@@ -60,17 +61,12 @@ _EVALUATION_KEYS = (
     "worlds_seed",
     "statistic",
     "redraw",
+    "recheck",
+    "recheck_elites",
     "protection",
     "score_stopped",
     "start",
 )
-#: Worlds a robot is evaluated in when a config gives `worlds` but no `robust` count: 2 (the
-#: lower half is then the worse of the two). With the bench's start in the evaluation it met
-#: benchmarks/transfer.py's figures 1 and 2 as 3 did, and its best walked x0.87 of the nominal
-#: best's distance in the two seeds where K = 3's walked x0.68 and x0.48 (docs/transfer.md).
-DEFAULT_ROBUST = 2
-#: Most worlds a config may ask each robot to be simulated in.
-MAX_ROBUST = 64
 #: Longest control dead time a config may ask for (s).
 MAX_CONTROL_DELAY_S = 1.0
 #: Highest servo speed limit a config may ask for (rad/s): above it is a typo, not a servo.
@@ -107,9 +103,12 @@ class EvaluationConfig:
     in `robust` worlds drawn from it with `worlds_seed` (the run's seed) and scores their
     `statistic`: the same K worlds for every robot of the run, or with `redraw` K others every
     generation, the same for every robot of a generation (docs/transfer.md measured both: at
-    the benchmark's budgets the redraw's best kept less of its fitness). `protection`: the bench's thermal
-    protection (None: none; new runs have it, stored runs without the key keep none; its
-    `score_stopped` what a gait it stops scores, the distance until the stop or 0). `start`:
+    the benchmark's budgets the redraw's best kept less of its fitness); with `recheck` M, the
+    `recheck_elites` best of the map are simulated again at the run's end in M worlds of the
+    distribution that the search never saw, out of the same budget (search/recheck.py).
+    `protection`: the bench's thermal protection (None: none; new runs have it, stored runs
+    without the key keep none; its `score_stopped` what a gait it stops scores, the distance
+    until the stop or 0). `start`:
     the bench's start (simulation/bench_start.py: slumped limp, ramped to the start pose, then
     the gait; None: the paper's drop into the gait; new runs have it, stored runs without the
     key keep the drop)."""
@@ -128,6 +127,8 @@ class EvaluationConfig:
     worlds_seed: int | None = None
     statistic: str | None = None
     redraw: bool = False
+    recheck: int = 0
+    recheck_elites: int = DEFAULT_RECHECK_ELITES
     protection: BenchProtection | None = None
     start: BenchStart | None = None
 
@@ -135,6 +136,18 @@ class EvaluationConfig:
     def robust_count(self) -> int:
         """How many worlds every robot is simulated in (1 without a distribution)."""
         return 0 if self.worlds is None else (self.robust or DEFAULT_ROBUST)
+
+    @property
+    def recheck_cost(self) -> int:
+        """Simulations the run keeps back from its search for the recheck (0: no recheck)."""
+        return self.recheck * self.recheck_elites
+
+    def recheck_settings(self) -> EvalSettings:
+        """The recheck's settings: the search's, in `recheck` worlds of the distribution drawn
+        from the run's worlds seed on a stream of their own (none of them a world the search drew)."""
+        assert self.worlds is not None and self.recheck > 0
+        drawn = self.worlds.draw_recheck(self.worlds_seed or 0, self.recheck)
+        return dataclasses.replace(self.settings(), worlds=drawn)
 
     def worlds_line(self) -> str:
         """What the run simulates each robot in, in one line (`evolve`, `show`)."""
@@ -146,6 +159,7 @@ class EvaluationConfig:
         return (
             f"{self.worlds.label()}: {self.robust_count} worlds a robot ({drawn}, with seed {self.worlds_seed or 0}), "
             f"fitness the {self.statistic or DEFAULT_STATISTIC} of their distances; varies {self.worlds.describe()}"
+            + (f"; its {self.recheck_elites} best rechecked in {self.recheck} unseen worlds" if self.recheck else "")
         )
 
     @property
@@ -238,6 +252,12 @@ class RunConfig:
                 f"{source}: for {algorithm} 'initial_population' must equal 'batch_size' "
                 f"(the population size), got {config.initial_population} and {config.batch_size}"
             )
+        cost = config.evaluation.recheck_cost
+        if cost >= config.evaluations:
+            raise ConfigError(
+                f"{source}: the recheck of the {config.evaluation.recheck_elites} best in {config.evaluation.recheck} "
+                f"worlds takes {cost} simulations of the budget of {config.evaluations}, leaving none for the search"
+            )
         return config
 
     def to_dict(self, *, explicit: bool = False) -> dict[str, Any]:
@@ -278,6 +298,8 @@ class RunConfig:
                 d["evaluation"]["statistic"] = ev.statistic
             if ev.redraw:  # absent when drawn once: older stores compare equal
                 d["evaluation"]["redraw"] = True
+            if ev.recheck:  # absent without a recheck: older stores compare equal
+                d["evaluation"].update(recheck=ev.recheck, recheck_elites=ev.recheck_elites)
         if ev.protection is not None:  # absent without it: older stores compare equal
             p = ev.protection
             d["evaluation"]["protection"] = {
@@ -325,8 +347,8 @@ def _evaluation(value: Value) -> EvaluationConfig:
         control_delay_s=0.0 if delay.is_null else delay.number(lo=0.0, hi=MAX_CONTROL_DELAY_S),
         control_speed_limit=None if speed.is_null else speed.number(lo=0.0, hi=MAX_CONTROL_SPEED, lo_open=True),
         control_torque_limit=None if torque.is_null else torque.number(lo=0.0, hi=1.0, lo_open=True),
-        world=_world(s.get("world")),
-        **_robust(s),
+        world=world_key(s.get("world")),
+        **robust_keys(s),
         protection=_scored_protection(s, profile),
         start=start_key(s.get("start")),
     )
@@ -358,62 +380,6 @@ def _servo_profile(value: Value) -> ServoProfile | None:
         return parse_servo_profile(value.raw, f"{value.source}: {value.path}", ConfigError)
     raise value.fail(
         f"must be a servo profile file (from modbot calibrate) or its content, got {type(value.raw).__name__}"
-    )
-
-
-def _world(value: Value) -> World | None:
-    """`world:` is a world file's path (read now, relative to the current folder) or, in a
-    stored config, the world's content; null or absent: the shipped physics and servo."""
-    if value.is_null:
-        return None
-    from modbot.simulation.world import load_world, parse_world
-
-    where = f"{value.source}: {value.path}"
-    if isinstance(value.raw, str):
-        return load_world(value.string(nonempty=True))  # the message names the file
-    if isinstance(value.raw, dict):
-        return parse_world(value.raw, where)
-    raise value.fail(f"must be a world file (docs/twin.md) or its content, got {type(value.raw).__name__}")
-
-
-def _robust(s: Section) -> dict[str, Any]:
-    """worlds, robust, worlds_seed, statistic and redraw (each only with `worlds`)."""
-    worlds = _worlds(s.get("worlds"))
-    if worlds is None:
-        for key in ("robust", "worlds_seed", "statistic", "redraw"):
-            if key in s and not s[key].is_null:
-                raise s[key].fail("goes with 'worlds' (a world distribution, docs/transfer.md)")
-        return {"worlds": None}
-    if "world" in s and not s["world"].is_null:
-        raise s["world"].fail(
-            "and 'worlds' both given: a run simulates one world or a distribution of them (a world "
-            "file is a distribution without spread: give it as 'worlds')"
-        )
-    from modbot.simulation.robust import STATISTICS
-
-    robust, seed, statistic = s.get("robust"), s.get("worlds_seed"), s.get("statistic")
-    redraw = s.get("redraw")
-    return {
-        "worlds": worlds,
-        "robust": None if robust.is_null else robust.integer(lo=1, hi=MAX_ROBUST),
-        "worlds_seed": None if seed.is_null else seed.integer(lo=0, hi=2**32 - 1),
-        "statistic": None if statistic.is_null else statistic.choice(tuple(STATISTICS)),
-        "redraw": False if redraw.is_null else redraw.boolean(),
-    }
-
-
-def _worlds(value: Value) -> WorldDistribution | None:
-    """`worlds:` is a world distribution file's path (read now) or, in a stored config, its content."""
-    if value.is_null:
-        return None
-    from modbot.simulation.world_distribution import load_world_distribution, parse_world_distribution
-
-    if isinstance(value.raw, str):
-        return load_world_distribution(value.string(nonempty=True))
-    if isinstance(value.raw, dict):
-        return parse_world_distribution(value.raw, f"{value.source}: {value.path}")
-    raise value.fail(
-        f"must be a world distribution file (docs/transfer.md) or its content, got {type(value.raw).__name__}"
     )
 
 

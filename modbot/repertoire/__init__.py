@@ -7,6 +7,8 @@
 - `Repertoire(*, max_modules)`: the in-memory best-per-cell archive; `add` / `add_batch`
   return `AddStatus` (NEW, IMPROVED, NOT_ADDED); `stats()` -> `ArchiveStats`
 - `RunArchive`: a run's stored repertoire with its provenance
+- `Recheck`, `RecheckedElite`: a run's best simulated again in worlds its search never saw
+  (`recheck_from_dict` reads the stored form, `ranked` orders them)
 
 It imports only `modbot.genome` (and `modbot.errors`): search, storage, analysis, assembly
 and the CLI import it, never the other way round.
@@ -36,6 +38,7 @@ from modbot.repertoire._cells import (
     parse_cell,
 )
 from modbot.repertoire._elite import Elite
+from modbot.repertoire._recheck import Recheck, RecheckedElite, ranked, recheck_from_dict
 from modbot.repertoire._run import RunArchive
 
 __all__ = [
@@ -48,6 +51,8 @@ __all__ = [
     "CellError",
     "Elite",
     "Evaluated",
+    "Recheck",
+    "RecheckedElite",
     "Repertoire",
     "RunArchive",
     "as_cell",
@@ -60,4 +65,6 @@ __all__ = [
     "is_feasible",
     "nearest_cells",
     "parse_cell",
+    "ranked",
+    "recheck_from_dict",
 ]

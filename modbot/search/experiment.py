@@ -68,7 +68,8 @@ class CampaignRequest:
     the runs' seeds derive from, runs in flight at once (``concurrent``; None: enough to keep
     every worker busy), the simulated servo and world, a world distribution ``worlds`` and the
     count ``robust`` of its worlds each robot is simulated in (every run draws its worlds from
-    its own seed), and the ``backend``."""
+    its own seed), ``recheck``: how many unseen worlds every run rechecks its best in
+    (search/recheck.py), and the ``backend``."""
 
     out: Path
     config: Path | Mapping[str, Any] | None = None
@@ -80,10 +81,12 @@ class CampaignRequest:
     world: Path | None = None
     worlds: Path | None = None
     robust: int | None = None
+    recheck: int | None = None
     backend: Backend = field(default_factory=Backend)
 
     def __post_init__(self) -> None:
         check_count(self.robust, "--robust")
+        check_count(self.recheck, "--recheck")
         if not isinstance(self.out, Path):
             raise ConfigError(f"out must be a campaign folder's path, got {type(self.out).__name__}")
         check_config_source(self.config)
@@ -101,9 +104,10 @@ class CampaignRequest:
         user = {} if config is None else dict(config) if isinstance(config, Mapping) else read_config_file(config)
         evaluation = user.get("evaluation", {})
         given = (("servo_profile", self.servo_profile), ("world", self.world), ("worlds", self.worlds))
-        for key, value in (*given, ("robust", self.robust)):
+        for key, value in (*given, ("robust", self.robust), ("recheck", self.recheck)):
             if value is not None and isinstance(evaluation, dict):
-                user = {**user, "evaluation": {**evaluation, key: value if key == "robust" else str(value)}}
+                counted = key in ("robust", "recheck")
+                user = {**user, "evaluation": {**evaluation, key: value if counted else str(value)}}
                 evaluation = user["evaluation"]
         return user
 

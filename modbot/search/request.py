@@ -38,7 +38,8 @@ def check_config_source(config: object) -> None:
 class EvolveRequest:
     """One run: a new one (the ``algorithm``'s defaults <- ``config`` <- ``evaluations``,
     ``servo_profile``, ``world``, a world distribution ``worlds`` (a file, or its content as a
-    mapping) and ``robust``, the K worlds each robot is simulated in; ``seed`` drawn when None;
+    mapping) and ``robust``, the K worlds each robot is simulated in, ``recheck`` the unseen
+    worlds its best are rechecked in at the end (search/recheck.py); ``seed`` drawn when None;
     ``out`` a new folder, by default under ./runs/) or, with ``resume``, the run in ``out``
     continued (its stored config and seed win; a larger ``evaluations`` extends it; another
     world, distribution or K is refused). ``backend``: where the simulations run."""
@@ -53,12 +54,14 @@ class EvolveRequest:
     world: Path | None = None
     worlds: Path | Mapping[str, Any] | None = None
     robust: int | None = None
+    recheck: int | None = None
     backend: Backend = field(default_factory=Backend)
 
     def __post_init__(self) -> None:
         check_config_source(self.config)
         check_count(self.evaluations, "--evaluations")
         check_count(self.robust, "--robust")
+        check_count(self.recheck, "--recheck")
         if self.worlds is not None and not isinstance(self.worlds, (Mapping, Path)):
             raise ConfigError(
                 f"worlds must be a world distribution file or a mapping, got {type(self.worlds).__name__}"

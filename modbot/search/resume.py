@@ -69,7 +69,7 @@ def check_unchanged(request: EvolveRequest, config: RunConfig, seed: int) -> Non
         raise ConfigError(f"{out} was started with --seed {seed}, not {request.seed}")
     _check_same_servo(request, config, out)
     _check_same_world(request, config, out)
-    conflict = resume_conflict(config, request.worlds, request.robust)
+    conflict = resume_conflict(config, request.worlds, request.robust, request.recheck)
     if conflict is not None:
         raise ConfigError(f"{out} {conflict}")
 
@@ -107,3 +107,4 @@ def extend(run: EvolutionRun, out: Path) -> None:
     if end is not None and end[1] is not None:  # it ended for another reason than its budget
         raise ConfigError(f"{out} cannot be extended: it {end[1]}")
     run.store.extend_budget(run.config.to_dict())
+    run.recheck = None  # the old end's; the extended run rechecks its own end

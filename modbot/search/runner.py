@@ -12,6 +12,11 @@ max_generations. The last generation may therefore overshoot the budget by less 
 own batch. Because of that, a finished run extended to a larger budget continues to
 exactly the run that was started with the larger budget.
 
+A robust run with a recheck (`evaluation.recheck`, search/recheck.py) stops its search
+`recheck_cost` simulations short of the budget and spends them, when the search has ended,
+simulating its best again in worlds the search never saw; the recheck is stored with the
+run's end, in the same transaction (a run killed during it rechecks again on resume).
+
 A run stops early, as STALLED, when STALL_GENERATIONS generations in a row simulated
 nothing (every child identical to a robot already evaluated, e.g. every variation
 probability 0): it cannot spend its budget, and looping would never end.
@@ -30,10 +35,11 @@ import numpy as np
 from modbot.config.schema import RunConfig
 from modbot.errors import GenomeError, StoreError
 from modbot.genome.tree import Genome
-from modbot.repertoire import IMPROVED, NEW, AddStatus, ArchiveStats, Cell, Elite, Repertoire
+from modbot.repertoire import IMPROVED, NEW, AddStatus, ArchiveStats, Cell, Elite, Recheck, Repertoire
 from modbot.search import ALGORITHM_CLASSES
 from modbot.search.base import SearchAlgorithm
 from modbot.search.evaluators import Evaluator
+from modbot.search.recheck import recheck_best
 from modbot.search.reuse import BatchPlan, ResultCache
 from modbot.simulation.evaluate import EvaluationResult
 from modbot.storage import FINISHED, RUNNING, STALLED, GenerationRecord, ResultRow, RunStore
@@ -77,9 +83,10 @@ class EvaluationProgress:
 class RunSummary:
     """How a run ended: its size, best fitness and repertoire, and where it resumed from.
 
-    ``evaluations`` counts simulations; ``children`` every child made (simulated or
-    reused). ``status`` is RUNNING when the run was stopped from outside (it continues on
-    resume); ``stop_reason`` says why an ended run stopped before its budget.
+    ``evaluations`` counts the search's simulations; ``children`` every child made (simulated
+    or reused). ``status`` is RUNNING when the run was stopped from outside (it continues on
+    resume); ``stop_reason`` says why an ended run stopped before its budget. ``recheck``: the
+    recheck of an ended run that makes one (its simulations are not in ``evaluations``).
     """
 
     generations: int
@@ -93,6 +100,7 @@ class RunSummary:
     reused: int = 0
     status: str = RUNNING
     stop_reason: str | None = None
+    recheck: Recheck | None = None
 
     @property
     def stalled(self) -> bool:
@@ -126,10 +134,12 @@ class EvolutionRun:
         self.reused = 0
         self.idle = 0
         self.resumed_from: int | None = None
+        self.recheck: Recheck | None = None
         cp = store.checkpoint()
         if cp is not None:
             self._restore(*cp)
             self.cache.load(store.results())
+            self.recheck = store.recheck()
 
     def _restore(self, gen: int, state: dict[str, Any]) -> None:
         try:
@@ -149,7 +159,7 @@ class EvolutionRun:
     def ending(self) -> tuple[str, str | None] | None:
         """(status, reason) once the run must stop, None while it continues."""
         c = self.config
-        if self.evaluations >= c.evaluations:
+        if self.evaluations >= c.evaluations - c.evaluation.recheck_cost:
             return FINISHED, None
         if self.idle >= STALL_GENERATIONS:
             return STALLED, self._stall_reason()
@@ -296,12 +306,29 @@ class EvolutionRun:
             if on_generation:
                 on_generation(p)
         status, reason = end
+        if self.config.evaluation.recheck:
+            self.recheck = self._recheck(evaluator, on_evaluation)
         if status == STALLED:
             assert reason is not None
-            self.store.mark_stalled(reason)
+            self.store.mark_stalled(reason, self.recheck)
         else:
-            self.store.mark_finished(reason)
+            self.store.mark_finished(reason, self.recheck)
         return self.summary()
+
+    def _recheck(self, evaluator: Evaluator, on_evaluation: Callable[[EvaluationProgress], None] | None) -> Recheck:
+        """Simulate the map's best again in the recheck's worlds (search/recheck.py)."""
+        ev = self.config.evaluation
+        base, todo = self.evaluations, min(ev.recheck_elites, len(self.repertoire))
+        finished = 0
+
+        def report(n: int) -> None:
+            nonlocal finished
+            finished += n
+            if on_evaluation:
+                done = base + finished * ev.recheck
+                on_evaluation(EvaluationProgress(self.gen, done, self.config.evaluations, finished, todo))
+
+        return recheck_best(self.repertoire, ev, self.evaluations, evaluator, report)
 
     def summary(self) -> RunSummary:
         """The run as it stands (after `run`, as it ended)."""
@@ -319,4 +346,5 @@ class EvolutionRun:
             reused=self.reused,
             status=RUNNING if end is None else end[0],
             stop_reason=None if end is None else end[1],
+            recheck=self.recheck,
         )

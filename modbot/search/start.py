@@ -90,8 +90,9 @@ def _user_config(request: EvolveRequest) -> tuple[dict[str, Any], dict[str, obje
         value = getattr(request, key)
         if value is not None:
             evaluation[key] = dict(value) if isinstance(value, Mapping) else os.fspath(value)
-    if request.robust is not None:
-        evaluation["robust"] = request.robust
+    for key in ("robust", "recheck"):
+        if getattr(request, key) is not None:
+            evaluation[key] = getattr(request, key)
     if evaluation:
         overrides["evaluation"] = evaluation
     return user, overrides
@@ -106,10 +107,13 @@ def with_worlds_seed(config: RunConfig, seed: int) -> RunConfig:
 
 
 def resume_conflict(
-    config: RunConfig, worlds: str | os.PathLike[str] | Mapping[str, Any] | None, robust: int | None
+    config: RunConfig,
+    worlds: str | os.PathLike[str] | Mapping[str, Any] | None,
+    robust: int | None,
+    recheck: int | None = None,
 ) -> str | None:
-    """Why a stored run cannot be resumed with this world distribution (a file or its content)
-    and count (None: it can: not given, or the same content and count)."""
+    """Why a stored run cannot be resumed with this world distribution (a file or its content),
+    count and recheck (None: it can: not given, or the same content and counts)."""
     from modbot.simulation.world_distribution import load_world_distribution, parse_world_distribution
 
     ev = config.evaluation
@@ -123,6 +127,8 @@ def resume_conflict(
             return f"simulates {kept}; --worlds cannot change a run being resumed"
     if robust is not None and robust != ev.robust_count:
         return f"simulates {kept}; --robust cannot change a run being resumed"
+    if recheck is not None and recheck != ev.recheck:
+        return f"rechecks its best in {ev.recheck} unseen worlds; --recheck cannot change a run being resumed"
     return None
 
 

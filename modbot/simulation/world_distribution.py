@@ -38,6 +38,8 @@ TRUNCATE_SD = 2.0
 _STREAM = 0x5D15
 #: ... and the stream of a generation's draw (another set of worlds than the run's own draw).
 _GENERATIONS = 0x6E4
+#: ... and the stream of a run's recheck (search/recheck.py: worlds its search never drew).
+_RECHECK = 0x7EC
 
 
 @dataclass(frozen=True)
@@ -169,6 +171,12 @@ class WorldDistribution:
         rng = np.random.default_rng([int(seed), _STREAM, _GENERATIONS, int(generation)])
         label = f"{self.source} (draw {{}} of seed {seed}, generation {generation})"
         return tuple(self.sample(rng, label.format(i + 1)) for i in range(k))
+
+    def draw_recheck(self, seed: int, k: int) -> tuple[World, ...]:
+        """The k worlds a run of this seed rechecks its best in (search/recheck.py): the same
+        wherever and whenever it runs, drawn apart from every world its search draws."""
+        rng = np.random.default_rng([int(seed), _STREAM, _RECHECK])
+        return tuple(self.sample(rng, f"{self.source} (recheck {i + 1} of seed {seed})") for i in range(k))
 
     def content(self) -> dict[str, Any]:
         """What the distribution is, without `format` and `source` (the resume check and the

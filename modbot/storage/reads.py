@@ -22,7 +22,7 @@ import numpy as np
 from modbot.errors import ModbotError, StoreError
 from modbot.genome.io import genome_from_dict
 from modbot.genome.library import MAX_MODULES
-from modbot.repertoire import Cell, Elite, Repertoire
+from modbot.repertoire import Cell, Elite, Recheck, Repertoire, recheck_from_dict
 from modbot.storage.rows import (
     EliteArrays,
     EvaluationRow,
@@ -133,6 +133,16 @@ class StoreReads:
     def stop_reason(self) -> str | None:
         """Why an ended run stopped before spending its budget (None when it did not)."""
         return self.meta().get("stop_reason")
+
+    def recheck(self) -> Recheck | None:
+        """The recheck of the run's best (search/recheck.py), None when it made none (yet)."""
+        raw = self.meta().get("recheck")
+        if raw is None:
+            return None
+        try:
+            return recheck_from_dict(json.loads(raw))
+        except (ValueError, KeyError, TypeError) as exc:
+            raise StoreError(f"{self.path}: the stored recheck is damaged ({excerpt(str(exc))})") from None
 
     @property
     def created(self) -> float | None:

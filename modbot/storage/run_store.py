@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any, Self
 
 from modbot.errors import StoreError, one_line
+from modbot.repertoire import Recheck
 from modbot.storage import writes
 from modbot.storage.atomic import already_a_run, build_atomically
 from modbot.storage.connect import TIMEOUT, connect_for_reading, lock_for_writing, refuse_read_only
@@ -212,15 +213,15 @@ class RunStore(StoreReads):
         """Write one generation atomically (all of it or nothing)."""
         writes.commit_generation(self._conn, self.path, rec)
 
-    def mark_finished(self, reason: str | None = None) -> None:
+    def mark_finished(self, reason: str | None = None, recheck: Recheck | None = None) -> None:
         """Record that the run ended as configured: it spent its budget (or, with ``reason``,
-        reached its max_generations)."""
-        writes.set_status(self._conn, FINISHED, reason)
+        reached its max_generations), with the recheck of its best when it made one."""
+        writes.set_status(self._conn, FINISHED, reason, None if recheck is None else recheck.to_dict())
         self._meta_cache = None
 
-    def mark_stalled(self, reason: str) -> None:
+    def mark_stalled(self, reason: str, recheck: Recheck | None = None) -> None:
         """Record that the run stopped because it could not make new robots (``reason`` says how)."""
-        writes.set_status(self._conn, STALLED, reason)
+        writes.set_status(self._conn, STALLED, reason, None if recheck is None else recheck.to_dict())
         self._meta_cache = None
 
     def extend_budget(self, config: dict[str, Any]) -> None:

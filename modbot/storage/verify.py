@@ -22,5 +22,6 @@ def verify(store: StoreReads) -> None:
     store.evaluations()
     store.population_array()
     store.elite_history()
+    store.recheck()
     if store.schema_version >= 2:
         store.results()

@@ -88,18 +88,24 @@ def commit_generation(conn: sqlite3.Connection, where: Path, rec: GenerationReco
         raise StoreError(f"{where}: cannot write generation {rec.gen} ({exc})") from None
 
 
-def set_status(conn: sqlite3.Connection, status: str, reason: str | None) -> None:
-    """Record the run's status and why it stopped (``reason``, None for none)."""
+def set_status(
+    conn: sqlite3.Connection, status: str, reason: str | None, recheck: dict[str, Any] | None = None
+) -> None:
+    """Record the run's status and why it stopped (``reason``, None for none), with the recheck
+    of its best when it made one (search/recheck.py), all at once."""
     with conn:
         conn.execute("UPDATE meta SET value = ? WHERE key = 'status'", (status,))
-        conn.execute("DELETE FROM meta WHERE key = 'stop_reason'")
+        conn.execute("DELETE FROM meta WHERE key IN ('stop_reason', 'recheck')")
         if reason is not None:
             conn.execute("INSERT INTO meta VALUES ('stop_reason', ?)", (reason,))
+        if recheck is not None:
+            conn.execute("INSERT INTO meta VALUES ('recheck', ?)", (json.dumps(recheck, sort_keys=True),))
 
 
 def store_config(conn: sqlite3.Connection, config: dict[str, Any]) -> None:
-    """Replace the stored config (a larger budget) and mark the run running again, at once."""
+    """Replace the stored config (a larger budget) and mark the run running again, at once
+    (a recheck of the old end goes: the extended run rechecks its own end)."""
     with conn:
         conn.execute("UPDATE meta SET value = ? WHERE key = 'config'", (json.dumps(config, sort_keys=True),))
         conn.execute("UPDATE meta SET value = ? WHERE key = 'status'", (RUNNING,))
-        conn.execute("DELETE FROM meta WHERE key = 'stop_reason'")
+        conn.execute("DELETE FROM meta WHERE key IN ('stop_reason', 'recheck')")
