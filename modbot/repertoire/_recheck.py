@@ -97,6 +97,10 @@ def _number(d: dict[str, Any], key: str, *, optional: bool = False) -> Any:
     return v
 
 
+def _float(v: float | None) -> float | None:
+    return None if v is None else float(v)
+
+
 def recheck_from_dict(data: Any) -> Recheck:
     """Read what `Recheck.to_dict` wrote; ValueError (or KeyError, TypeError) names what is wrong."""
     if not isinstance(data, dict) or not isinstance(data.get("elites"), list):
@@ -111,8 +115,7 @@ def recheck_from_dict(data: Any) -> Recheck:
         m, j, gen = (_number(d, k) for k in ("m", "j", "gen"))
         if any(int(v) != v or v < 0 for v in (m, j, gen)):
             raise ValueError(f"elite ({m}, {j}) of generation {gen} is not a cell of counts")
-        elites.append(
-            RecheckedElite((int(m), int(j)), int(gen), float(_number(d, "fitness")),
-                           _number(d, "rechecked", optional=True), d["reason"])
-        )  # fmt: skip
+        rechecked = _number(d, "rechecked", optional=True)
+        fitness = float(_number(d, "fitness"))
+        elites.append(RecheckedElite((int(m), int(j)), int(gen), fitness, _float(rechecked), d["reason"]))
     return Recheck(int(worlds), int(searched), ranked(elites))
