@@ -43,7 +43,7 @@ def cells_table(archive: RunArchive, sort: str = "cell", recheck: Recheck | None
         row = f"  {cell[0]:>2},{cell[1]:<3}  {e.fitness:>11.4f}  {e.generation:>10}{again}  {', '.join(marks)}"
         lines.append(row.rstrip())
     if recheck is not None:
-        lines.append(f"rechecked: {recheck.summary(0).split(':')[0]} (search/recheck.py, docs/transfer.md)")
+        lines.append(f"rechecked: {recheck.heading} (search/recheck.py, docs/transfer.md)")
     lines.append(f"build one with: modbot assemble M,J --run {archive.run_dir}")
     return lines
 

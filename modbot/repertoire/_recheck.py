@@ -66,9 +66,12 @@ class Recheck:
             got = "invalid" if e.rechecked is None else f"{e.rechecked:.4f} m"
             shown.append(f"{e.cell[0]},{e.cell[1]} {got} ({'search ' if i == 0 else ''}{e.fitness:.4f})")
         more = ", ..." if len(self.elites) > n else ""
-        return f"the {len(self.elites)} best in {self.worlds} unseen worlds ({self.simulations} simulations): " + (
-            ", ".join(shown) + more if shown else "no elite"
-        )
+        return f"{self.heading}: " + (", ".join(shown) + more if shown else "no elite")
+
+    @property
+    def heading(self) -> str:
+        """What was rechecked, e.g. `the 20 best in 4 unseen worlds (80 simulations)`."""
+        return f"the {len(self.elites)} best in {self.worlds} unseen worlds ({self.simulations} simulations)"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form (the run store keeps it; `recheck_from_dict` reads it back)."""
