@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from modbot.errors import ModbotError, StoreError
-from modbot.repertoire import cell_count
+from modbot.repertoire import Recheck, cell_count
 from modbot.storage import ENDED, STALLED, RunStore, Skipped, find_stores
 
 #: Algorithms in the order figures and tables list them; others follow alphabetically.
@@ -74,6 +74,7 @@ class RunData:
     elite_rows: np.ndarray = field(repr=False)  # (n, 3) int gen, m, j
     elite_fitness: np.ndarray = field(repr=False)  # (n,) float
     stop_reason: str | None = None
+    recheck: Recheck | None = None  # the run's recheck of its best (search/recheck.py)
 
     @property
     def finished(self) -> bool:
@@ -143,6 +144,7 @@ def load_run(path: str | Path) -> RunData:
         last = int(g.gen[-1])
         pop = store.population_array(up_to_gen=last)
         elites = store.elite_arrays(up_to_gen=last)
+        recheck = store.recheck()
     best = np.fmax.accumulate(g.max_fitness)  # nan only until the first valid robot
     return RunData(
         path=Path(path),
@@ -165,6 +167,7 @@ def load_run(path: str | Path) -> RunData:
         elite_rows=elites.rows,
         elite_fitness=elites.fitness,
         stop_reason=info.stop_reason,
+        recheck=recheck,
     )
 
 

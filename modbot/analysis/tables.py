@@ -61,8 +61,10 @@ def _fmt(v: object) -> str:
 
 
 def runs_table(runs: Sequence[RunData], at: int | None = None) -> Table:
-    """One row per run: its numbers, status, and whether it has data at the compared count."""
+    """One row per run: its numbers, status, whether it has data at the compared count and, when
+    some run rechecked its best, what its recheck ranks first."""
     rows: list[list[object]] = []
+    rechecked = any(r.recheck is not None for r in runs)
     for r in runs:
         row: list[object] = [
             str(r.path),
@@ -76,18 +78,34 @@ def runs_table(runs: Sequence[RunData], at: int | None = None) -> Table:
         ]
         if at is not None:
             row.append("yes" if r.gen_at(at) is not None else f"no data at {at} evaluations")
+        if rechecked:
+            row.append(_rechecked_best(r))
         rows.append(row)
     header = ["path", "algorithm", "seed", "evaluations (done / budget)", "simulated", "reused"]
     header += ["generations", "status"]
     if at is not None:
         header.append(f"data at {at} evaluations")
-    return Table(
-        "runs",
-        "The runs this report was made from. Evaluations are robots simulated; reused = children that "
-        "took the result of an identical robot already evaluated.",
-        header,
-        rows,
+    caption = (
+        "The runs this report was made from. Evaluations are simulations (a robust run simulates each "
+        "robot once in each of its worlds); simulated and reused count children: simulated, or given "
+        "the result of an identical robot already evaluated."
     )
+    if rechecked:
+        header.append("rechecked best (at the run's end)")
+        caption += (
+            " Rechecked best: the elite a run's recheck ranks first, its fitness in the recheck's unseen "
+            "worlds and (in brackets) the search's; the recheck's simulations are not in the evaluations."
+        )
+    return Table("runs", caption, header, rows)
+
+
+def _rechecked_best(r: RunData) -> str:
+    """The recheck's first as `4,6 0.3839 m (search 0.3539) in 8 worlds`, or why there is none."""
+    best = None if r.recheck is None else r.recheck.best
+    if r.recheck is None or best is None:
+        return "-" if r.recheck is None else "no elite rechecked"
+    got = "invalid" if best.rechecked is None else f"{best.rechecked:.4f} m"
+    return f"{best.cell[0]},{best.cell[1]} {got} (search {best.fitness:.4f}) in {r.recheck.worlds} worlds"
 
 
 def statistics_tables(st: Statistics, at: int, absent: Mapping[str, int] | None = None) -> list[Table]:

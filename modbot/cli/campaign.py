@@ -150,6 +150,8 @@ class CampaignDisplay:
             f"{s.evaluations} evaluations, {s.reused} of {s.children} children reused",
             err=False,
         )
+        if s.recheck is not None:
+            self._say(f"{self._tag(i)}: rechecked {s.recheck.summary(1)}", err=False)
         if s.stalled:
             self._say(f"{self._tag(i)}: stopped: {s.stop_reason}")
 

@@ -162,6 +162,12 @@ def test_a_damaged_stored_recheck_is_one_line_and_a_run_without_one_cannot_be_so
     plain = tmp_path / "plain"
     evolve_ok("--algorithm", "map-elites", "--config", cfg, "--seed", "3", "--out", plain)
     assert_one_line_error(run_main("cells", "--run", plain, "--sort", "rechecked"), "has no recheck")
+    from modbot.analysis.loading import load_runs
+
+    warned: list[str] = []
+    runs, skipped = load_runs([run, plain], warn=warned.append)  # the report skips it, saying why
+    assert [r.path.parent for r in runs] == [plain] and [s.path.parent for s in skipped] == [run]
+    assert len(warned) == 1 and "the stored recheck is damaged" in warned[0]
     assert "rechecked" not in run_main("show", plain).stdout
 
 
@@ -177,3 +183,46 @@ def test_the_recheck_ranks_invalid_elites_last_and_equal_ones_by_cell() -> None:
     recheck = Recheck(2, 100, ranked(elites))
     assert recheck.best is not None and recheck.best.cell == (1, 2) and recheck.of((9, 9)) is None
     assert "2,3 invalid (0.3000)" in recheck.summary(4) and recheck.summary(1).endswith(", ...")
+
+
+def test_a_campaign_says_each_runs_recheck_and_the_report_lists_it(tmp_path: Path) -> None:
+    """`modbot experiment` prints what each run's recheck ranks first as the run ends, and the
+    report's runs table gains a column with it (a run without a recheck shows "-")."""
+    from modbot.analysis.loading import load_runs
+    from modbot.analysis.tables import runs_table
+
+    cfg = write_config(tmp_path / "c.yaml", evaluations=60)
+    out = tmp_path / "campaign"
+    argv = ("experiment", "--config", cfg, "--repetitions", "1", "--algorithms", "map-elites", "--seed", "3")
+    argv += ("--out", out, "--worlds", _dist(tmp_path), "--robust", "2", "--recheck", "2", "--workers", "1")
+    r = run_main(*argv, "--quiet")
+    assert r.returncode == 0, r.stderr
+    (store,) = out.rglob("run.sqlite")
+    with RunStore.open(store.parent) as s:
+        recheck = s.recheck()
+    assert recheck is not None and recheck.best is not None and recheck.best.rechecked is not None
+    top = recheck.best
+    said = [line for line in r.stdout.splitlines() if ": rechecked " in line]
+    assert len(said) == 1 and said[0].startswith("[1/1] ")
+    assert f": rechecked {recheck.heading}: {top.cell[0]},{top.cell[1]} {top.rechecked:.4f} m (search " in said[0]
+    plain = tmp_path / "plain"
+    evolve_ok(
+        "--algorithm",
+        "map-elites",
+        "--config",
+        write_config(tmp_path / "p.yaml", evaluations=40),
+        "--seed",
+        "3",
+        "--out",
+        plain,
+    )
+    runs, _ = load_runs([out, plain], warn=lambda line: None)
+    table = runs_table(runs)
+    assert table.header[-1] == "rechecked best (at the run's end)"
+    column = {str(Path(str(row[0])).parent): row[-1] for row in table.rows}
+    assert column[str(plain)] == "-"
+    assert (
+        column[str(store.parent)]
+        == f"{top.cell[0]},{top.cell[1]} {top.rechecked:.4f} m (search {top.fitness:.4f}) in 2 worlds"
+    )
+    assert "rechecked" not in " ".join(runs_table([r for r in runs if r.recheck is None]).header)
