@@ -41,7 +41,8 @@ def evolve(
     a mapping, or a `WorldDistribution`; as ``--worlds``, docs/transfer.md) and ``robust`` the
     K worlds drawn from it that every robot is simulated in (as ``--robust``), ``recheck`` the
     unseen worlds its best are simulated in again at the end (as ``--recheck``; `Run.recheck`
-    holds what it found); ``workers``
+    holds what it found), ``prune`` whether a MAP-Elites robot that cannot enter the map skips
+    its other worlds (as ``--prune``); ``workers``
     processes (default: one per core), or a
     Dask ``cluster`` address. ``on_generation(progress)`` is called after each committed
     generation, ``on_info(line)`` with what the command prints as it starts, and

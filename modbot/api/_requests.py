@@ -28,6 +28,7 @@ class EvolveOptions(TypedDict, total=False):
     worlds: PathArg | Mapping[str, Any] | WorldDistribution | None
     robust: int | None
     recheck: int | None
+    prune: bool | None
     cluster: str | None
 
 
@@ -52,6 +53,7 @@ def evolve_request(algorithm: object, options: EvolveOptions, *, resume: bool = 
         worlds=_worlds(options.get("worlds")),
         robust=options.get("robust"),
         recheck=options.get("recheck"),
+        prune=options.get("prune"),
         backend=backend,
     )
 

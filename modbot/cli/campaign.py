@@ -178,6 +178,7 @@ def _request_fields(args: argparse.Namespace) -> dict[str, Any]:
         "worlds": args.worlds,
         "robust": args.robust,
         "recheck": args.recheck,
+        "prune": args.prune,
     }
 
 

@@ -54,6 +54,7 @@ def request_from_args(args: argparse.Namespace) -> EvolveRequest:
         worlds=args.worlds,
         robust=args.robust,
         recheck=args.recheck,
+        prune=args.prune,
         backend=backend,
     )
 

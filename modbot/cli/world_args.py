@@ -1,5 +1,5 @@
 """`--world FILE`, the same option for every command that simulates a robot; `--worlds FILE`
-`--robust K` and `--recheck M` for the commands that search (evolve, experiment).
+`--robust K`, `--recheck M` and `--prune` for the commands that search (evolve, experiment).
 
     add_world_argument(parser, default="...")   # --world FILE
     world = world_from_args(args)               # World or None
@@ -60,6 +60,15 @@ def add_worlds_arguments(parser: argparse.ArgumentParser) -> None:
         help="with --worlds: at the end, simulate the run's 20 best again in M worlds its search never saw, "
         "out of the same budget, and rank them by it (default: the config's evaluation.recheck, else none; "
         "docs/transfer.md)",
+    )
+    parser.add_argument(
+        "--prune",
+        action="store_const",
+        const=True,
+        default=None,
+        help="with --worlds, MAP-Elites under the lower-half or worst statistic: stop simulating a robot in more "
+        "worlds once it cannot beat its cell's elite; the same run, fewer simulations a generation "
+        "(default: the config's evaluation.prune, else off; docs/transfer.md)",
     )
 
 

@@ -63,6 +63,7 @@ _EVALUATION_KEYS = (
     "redraw",
     "recheck",
     "recheck_elites",
+    "prune",
     "protection",
     "score_stopped",
     "start",
@@ -105,7 +106,9 @@ class EvaluationConfig:
     generation, the same for every robot of a generation (docs/transfer.md measured both: at
     the benchmark's budgets the redraw's best kept less of its fitness); with `recheck` M, the
     `recheck_elites` best of the map are simulated again at the run's end in M worlds of the
-    distribution that the search never saw, out of the same budget (search/recheck.py).
+    distribution that the search never saw, out of the same budget (search/recheck.py); with
+    `prune`, a MAP-Elites robot stops being simulated in more worlds once it cannot beat its
+    cell's elite (search/pruning.py: the same run, cheaper).
     `protection`: the bench's thermal protection (None: none; new runs have it, stored runs
     without the key keep none; its `score_stopped` what a gait it stops scores, the distance
     until the stop or 0). `start`:
@@ -129,6 +132,7 @@ class EvaluationConfig:
     redraw: bool = False
     recheck: int = 0
     recheck_elites: int = DEFAULT_RECHECK_ELITES
+    prune: bool = False
     protection: BenchProtection | None = None
     start: BenchStart | None = None
 
@@ -159,6 +163,7 @@ class EvaluationConfig:
         return (
             f"{self.worlds.label()}: {self.robust_count} worlds a robot ({drawn}, with seed {self.worlds_seed or 0}), "
             f"fitness the {self.statistic or DEFAULT_STATISTIC} of their distances; varies {self.worlds.describe()}"
+            + ("; a robot that cannot beat its cell's elite is not simulated in more worlds" if self.prune else "")
             + (f"; its {self.recheck_elites} best rechecked in {self.recheck} unseen worlds" if self.recheck else "")
         )
 
@@ -252,6 +257,7 @@ class RunConfig:
                 f"{source}: for {algorithm} 'initial_population' must equal 'batch_size' "
                 f"(the population size), got {config.initial_population} and {config.batch_size}"
             )
+        _check_prune(config, source)
         cost = config.evaluation.recheck_cost
         if cost >= config.evaluations:
             raise ConfigError(
@@ -293,13 +299,7 @@ class RunConfig:
         if ev.world is not None:  # the whole world (absent without one: older stores compare equal)
             d["evaluation"]["world"] = ev.world.to_dict()
         if ev.worlds is not None:  # the whole distribution, and how it is drawn and scored
-            d["evaluation"].update(worlds=ev.worlds.to_dict(), robust=ev.robust_count, worlds_seed=ev.worlds_seed or 0)
-            if ev.statistic is not None:
-                d["evaluation"]["statistic"] = ev.statistic
-            if ev.redraw:  # absent when drawn once: older stores compare equal
-                d["evaluation"]["redraw"] = True
-            if ev.recheck:  # absent without a recheck: older stores compare equal
-                d["evaluation"].update(recheck=ev.recheck, recheck_elites=ev.recheck_elites)
+            d["evaluation"].update(_worlds_dict(ev))
         if ev.protection is not None:  # absent without it: older stores compare equal
             p = ev.protection
             d["evaluation"]["protection"] = {
@@ -449,6 +449,37 @@ def resolve_config(
     if given and user:  # the file's own values are checked too, also those an option replaces
         RunConfig.from_mapping(_with_option_worlds(merged, user, given), source)
     return RunConfig.from_mapping(_merge(merged, given), source)
+
+
+def _worlds_dict(ev: EvaluationConfig) -> dict[str, Any]:
+    """A robust run's keys as stored: each optional one only when set, so older stores compare equal."""
+    assert ev.worlds is not None
+    d: dict[str, Any] = {"worlds": ev.worlds.to_dict(), "robust": ev.robust_count, "worlds_seed": ev.worlds_seed or 0}
+    if ev.statistic is not None:
+        d["statistic"] = ev.statistic
+    if ev.redraw:  # absent when drawn once
+        d["redraw"] = True
+    if ev.recheck:  # absent without a recheck
+        d.update(recheck=ev.recheck, recheck_elites=ev.recheck_elites)
+    if ev.prune:  # absent without pruning
+        d["prune"] = True
+    return d
+
+
+def _check_prune(config: RunConfig, source: str) -> None:
+    """`prune` is exact only where a robot's fitness can be bounded from some of its worlds and
+    a robot that cannot beat its cell's elite is thrown away: MAP-Elites under `worst` or
+    `lower-half` (search/pruning.py)."""
+    ev = config.evaluation
+    if not ev.prune:
+        return
+    statistic = ev.statistic or "lower-half"
+    if config.algorithm != "map-elites" or statistic not in ("lower-half", "worst"):
+        raise ConfigError(
+            f"{source}: 'evaluation.prune' applies to MAP-Elites under the lower-half or worst statistic "
+            f"(this run is {config.algorithm} under {statistic}): only there can a robot's other worlds "
+            "be skipped without changing the run"
+        )
 
 
 def _with_option_worlds(merged: dict[str, Any], user: dict[str, Any], given: dict[str, Any]) -> dict[str, Any]:

@@ -1,6 +1,6 @@
 """The evaluation's world keys of a run config: `world` (one world file) and `worlds` (a world
 distribution) with how a robust run draws and scores its worlds (`robust`, `worlds_seed`,
-`statistic`, `redraw`) and rechecks its best (`recheck`, `recheck_elites`), each refused with
+`statistic`, `redraw`, `prune`) and rechecks its best (`recheck`, `recheck_elites`), each refused with
 one line naming the key when it is not one or does not go with the others."""
 
 from __future__ import annotations
@@ -44,10 +44,10 @@ def world_key(value: Value) -> World | None:
 
 
 def robust_keys(s: Section) -> dict[str, Any]:
-    """worlds, robust, worlds_seed, statistic, redraw and the recheck (each only with `worlds`)."""
+    """worlds, robust, worlds_seed, statistic, redraw, prune and the recheck (each only with `worlds`)."""
     worlds = worlds_key(s.get("worlds"))
     if worlds is None:
-        for key in ("robust", "worlds_seed", "statistic", "redraw", "recheck", "recheck_elites"):
+        for key in ("robust", "worlds_seed", "statistic", "redraw", "recheck", "recheck_elites", "prune"):
             if key in s and not s[key].is_null:
                 raise s[key].fail("goes with 'worlds' (a world distribution, docs/transfer.md)")
         return {"worlds": None}
@@ -59,7 +59,7 @@ def robust_keys(s: Section) -> dict[str, Any]:
     from modbot.simulation.robust import STATISTICS
 
     robust, seed, statistic = s.get("robust"), s.get("worlds_seed"), s.get("statistic")
-    redraw, recheck, elites = s.get("redraw"), s.get("recheck"), s.get("recheck_elites")
+    redraw, recheck, elites, prune = s.get("redraw"), s.get("recheck"), s.get("recheck_elites"), s.get("prune")
     if not elites.is_null and (recheck.is_null or recheck.raw == 0):
         raise elites.fail("goes with 'recheck' (how many unseen worlds the best are rechecked in)")
     return {
@@ -70,6 +70,7 @@ def robust_keys(s: Section) -> dict[str, Any]:
         "redraw": False if redraw.is_null else redraw.boolean(),
         "recheck": 0 if recheck.is_null else recheck.integer(lo=0, hi=MAX_ROBUST),
         "recheck_elites": DEFAULT_RECHECK_ELITES if elites.is_null else elites.integer(lo=1, hi=MAX_RECHECK_ELITES),
+        "prune": False if prune.is_null else prune.boolean(),
     }
 
 

@@ -39,7 +39,7 @@ from modbot.search.campaign import (
 from modbot.search.cluster import ClusterSecurity
 from modbot.search.concurrent import Event, default_concurrency, run_jobs
 from modbot.search.evaluators import Evaluator, WorkerLostError
-from modbot.search.request import check_config_source, check_count, check_seed
+from modbot.search.request import check_config_source, check_count, check_flag, check_seed
 from modbot.search.runner import RunSummary
 from modbot.search.stops import RunInterrupted, sigterm_as_interrupt
 from modbot.storage import store_path
@@ -69,7 +69,8 @@ class CampaignRequest:
     every worker busy), the simulated servo and world, a world distribution ``worlds`` and the
     count ``robust`` of its worlds each robot is simulated in (every run draws its worlds from
     its own seed), ``recheck``: how many unseen worlds every run rechecks its best in
-    (search/recheck.py), and the ``backend``."""
+    (search/recheck.py), ``prune``: whether the MAP-Elites runs skip the other worlds of a robot
+    that cannot enter the map (search/pruning.py), and the ``backend``."""
 
     out: Path
     config: Path | Mapping[str, Any] | None = None
@@ -82,11 +83,13 @@ class CampaignRequest:
     worlds: Path | None = None
     robust: int | None = None
     recheck: int | None = None
+    prune: bool | None = None
     backend: Backend = field(default_factory=Backend)
 
     def __post_init__(self) -> None:
         check_count(self.robust, "--robust")
         check_count(self.recheck, "--recheck")
+        check_flag(self.prune, "--prune")
         if not isinstance(self.out, Path):
             raise ConfigError(f"out must be a campaign folder's path, got {type(self.out).__name__}")
         check_config_source(self.config)
@@ -109,6 +112,12 @@ class CampaignRequest:
                 counted = key in ("robust", "recheck")
                 user = {**user, "evaluation": {**evaluation, key: value if counted else str(value)}}
                 evaluation = user["evaluation"]
+        if self.prune is not None:  # MAP-Elites' alone: its section's evaluation, else the shared one
+            own = user.get("map-elites", {})
+            if isinstance(own, dict):
+                base = own.get("evaluation", user.get("evaluation", {}))
+                if isinstance(base, dict):
+                    user = {**user, "map-elites": {**own, "evaluation": {**base, "prune": self.prune}}}
         return user
 
 

@@ -28,6 +28,12 @@ def check_count(value: object, what: str) -> None:
         raise ConfigError(f"{what} must be a whole number, got {str(value)[:40]!r}")
 
 
+def check_flag(value: object, what: str) -> None:
+    """A switch a request takes is True, False or None (not given)."""
+    if value is not None and not isinstance(value, bool):
+        raise ConfigError(f"{what} must be True or False, got {str(value)[:40]!r}")
+
+
 def check_config_source(config: object) -> None:
     """A run's config is a YAML file's path or a mapping over the algorithm's defaults."""
     if config is not None and not isinstance(config, (Mapping, Path)):
@@ -39,7 +45,8 @@ class EvolveRequest:
     """One run: a new one (the ``algorithm``'s defaults <- ``config`` <- ``evaluations``,
     ``servo_profile``, ``world``, a world distribution ``worlds`` (a file, or its content as a
     mapping) and ``robust``, the K worlds each robot is simulated in, ``recheck`` the unseen
-    worlds its best are rechecked in at the end (search/recheck.py); ``seed`` drawn when None;
+    worlds its best are rechecked in at the end (search/recheck.py), ``prune`` whether a robot
+    that cannot enter the map skips its other worlds (search/pruning.py); ``seed`` drawn when None;
     ``out`` a new folder, by default under ./runs/) or, with ``resume``, the run in ``out``
     continued (its stored config and seed win; a larger ``evaluations`` extends it; another
     world, distribution or K is refused). ``backend``: where the simulations run."""
@@ -55,6 +62,7 @@ class EvolveRequest:
     worlds: Path | Mapping[str, Any] | None = None
     robust: int | None = None
     recheck: int | None = None
+    prune: bool | None = None
     backend: Backend = field(default_factory=Backend)
 
     def __post_init__(self) -> None:
@@ -62,6 +70,7 @@ class EvolveRequest:
         check_count(self.evaluations, "--evaluations")
         check_count(self.robust, "--robust")
         check_count(self.recheck, "--recheck")
+        check_flag(self.prune, "--prune")
         if self.worlds is not None and not isinstance(self.worlds, (Mapping, Path)):
             raise ConfigError(
                 f"worlds must be a world distribution file or a mapping, got {type(self.worlds).__name__}"

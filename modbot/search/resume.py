@@ -69,7 +69,7 @@ def check_unchanged(request: EvolveRequest, config: RunConfig, seed: int) -> Non
         raise ConfigError(f"{out} was started with --seed {seed}, not {request.seed}")
     _check_same_servo(request, config, out)
     _check_same_world(request, config, out)
-    conflict = resume_conflict(config, request.worlds, request.robust, request.recheck)
+    conflict = resume_conflict(config, request.worlds, request.robust, request.recheck, request.prune)
     if conflict is not None:
         raise ConfigError(f"{out} {conflict}")
 

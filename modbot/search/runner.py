@@ -39,6 +39,7 @@ from modbot.repertoire import IMPROVED, NEW, AddStatus, ArchiveStats, Cell, Elit
 from modbot.search import ALGORITHM_CLASSES
 from modbot.search.base import SearchAlgorithm
 from modbot.search.evaluators import Evaluator
+from modbot.search.pruning import is_pruned, simulate_pruned
 from modbot.search.recheck import recheck_best
 from modbot.search.reuse import BatchPlan, ResultCache
 from modbot.simulation.evaluate import EvaluationResult
@@ -191,13 +192,13 @@ class EvolutionRun:
         gen = self.gen
         batch = self.algorithm.ask()
         plan = self.cache.plan(batch)
-        simulated = self._simulate(evaluator, batch, plan, on_evaluation)
+        simulated, spent = self._simulate(evaluator, batch, plan, on_evaluation)
         new_results = self.cache.complete(plan, simulated, gen)
         results = self.cache.results(plan, simulated)
         self.algorithm.tell(batch, results)
         statuses = self.repertoire.add_batch(batch, results, gen)
         todo = len(plan.simulate)
-        self.evaluations += todo * self._cost
+        self.evaluations += spent
         self.children += len(batch)
         self.reused += plan.reused
         self.idle = 0 if todo else self.idle + 1
@@ -217,19 +218,30 @@ class EvolutionRun:
         batch: list[Genome],
         plan: BatchPlan,
         on_evaluation: Callable[[EvaluationProgress], None] | None,
-    ) -> list[EvaluationResult]:
-        """Simulate the children the plan does not reuse, reporting each that finishes."""
+    ) -> tuple[list[EvaluationResult], int]:
+        """Simulate the children the plan does not reuse, reporting each that finishes; their
+        results and the simulations made (a pruning run counts each world, search/pruning.py)."""
         base, gen, budget, todo = self.evaluations, self.gen, self.config.evaluations, len(plan.simulate)
-        finished, cost = 0, self._cost
+        settings = self.config.evaluation.settings(gen)  # a redrawing run: this generation's K worlds
+        genomes = [batch[i] for i in plan.simulate]
+        pruning = self.config.evaluation.prune and not settings.contacts
+        finished, cost = 0, 1 if pruning else self._cost
+        planned = todo * self._cost if pruning else todo  # what `finished` counts to: worlds or robots
 
         def report(n: int) -> None:
             nonlocal finished
             finished += n
             if on_evaluation:
-                on_evaluation(EvaluationProgress(gen, base + finished * cost, budget, finished, todo))
+                on_evaluation(EvaluationProgress(gen, base + finished * cost, budget, finished, planned))
 
-        settings = self.config.evaluation.settings(gen)  # a redrawing run: this generation's K worlds
-        return evaluator.evaluate([batch[i] for i in plan.simulate], settings, report)
+        if pruning:
+            return simulate_pruned(evaluator, genomes, settings, self._elite_fitness, report)
+        return evaluator.evaluate(genomes, settings, report), todo * self._cost
+
+    def _elite_fitness(self, cell: Cell) -> float | None:
+        """The fitness of the map's elite of `cell` before this generation (None: empty)."""
+        elite = self.repertoire.cells.get(cell)
+        return None if elite is None else elite.fitness
 
     @property
     def _cost(self) -> int:
@@ -260,7 +272,7 @@ class EvolutionRun:
         wall_time: float,
     ) -> GenerationRecord:
         """The generation as the store commits it, in one transaction."""
-        valid = [r.fitness for r in results if r.fitness is not None]
+        valid = [r.fitness for r in results if r.fitness is not None and not is_pruned(r)]  # a bound is no fitness
         # The cells this batch improved, each with its final elite (a later robot of the
         # batch may have beaten an earlier one in the same cell).
         improved: set[Cell] = {(r.m, r.j) for r, s in zip(results, statuses) if s in (NEW, IMPROVED)}
@@ -273,7 +285,7 @@ class EvolutionRun:
             qd_score=stats.qd_score,
             coverage=stats.coverage,
             filled=stats.filled,
-            invalid=len(results) - len(valid),
+            invalid=sum(r.fitness is None for r in results),
             batch=len(batch),
             wall_time=wall_time,
             fitness_m_j=[(r.fitness, r.m, r.j) for r in results],

@@ -90,7 +90,7 @@ def _user_config(request: EvolveRequest) -> tuple[dict[str, Any], dict[str, obje
         value = getattr(request, key)
         if value is not None:
             evaluation[key] = dict(value) if isinstance(value, Mapping) else os.fspath(value)
-    for key in ("robust", "recheck"):
+    for key in ("robust", "recheck", "prune"):
         if getattr(request, key) is not None:
             evaluation[key] = getattr(request, key)
     if evaluation:
@@ -111,9 +111,10 @@ def resume_conflict(
     worlds: str | os.PathLike[str] | Mapping[str, Any] | None,
     robust: int | None,
     recheck: int | None = None,
+    prune: bool | None = None,
 ) -> str | None:
     """Why a stored run cannot be resumed with this world distribution (a file or its content),
-    count and recheck (None: it can: not given, or the same content and counts)."""
+    count, recheck and pruning (None: it can: not given, or the same content and counts)."""
     from modbot.simulation.world_distribution import load_world_distribution, parse_world_distribution
 
     ev = config.evaluation
@@ -129,6 +130,8 @@ def resume_conflict(
         return f"simulates {kept}; --robust cannot change a run being resumed"
     if recheck is not None and recheck != ev.recheck:
         return f"rechecks its best in {ev.recheck} unseen worlds; --recheck cannot change a run being resumed"
+    if prune is not None and prune != ev.prune:
+        return f"was started {'with' if ev.prune else 'without'} pruning; --prune cannot change a run being resumed"
     return None
 
 

@@ -18,6 +18,21 @@ TINY: dict[str, Any] = {
 }
 
 
+#: A small world distribution (friction, mass, stall torque) for the robust searches of the suite.
+SMALL_WORLDS: dict[str, Any] = {
+    "floor": {"friction_scale": {"range": [0.6, 1.4]}},
+    "mass": {"scale": {"range": [0.9, 1.2]}},
+    "servo": {"scale": {"stall_torque": {"range": [0.7, 1.0]}}},
+}
+
+
+def small_worlds(folder: Path) -> Path:
+    """SMALL_WORLDS as a world distribution file in `folder`."""
+    path = folder / "d.yaml"
+    path.write_text(yaml.safe_dump(SMALL_WORLDS))
+    return path
+
+
 def tiny_config(**overrides: object) -> dict[str, Any]:
     """TINY with `overrides` (top-level keys) on top."""
     return {**TINY, **overrides}

@@ -10,39 +10,37 @@ import sqlite3
 from pathlib import Path
 
 import pytest
-import yaml
 
 from helpers import assert_one_line_error, run_main
-from helpers.search import evolve_ok, store_contents, write_config
+from helpers.search import evolve_ok, small_worlds, store_contents, write_config
 from modbot.config.schema import resolve_config
 from modbot.errors import ConfigError, StoreError
 from modbot.repertoire import Recheck, RecheckedElite, ranked, recheck_from_dict
 from modbot.simulation.evaluate import evaluate
 from modbot.storage import RunStore, open_archive
 
-DIST = {
-    "floor": {"friction_scale": {"range": [0.6, 1.4]}},
-    "mass": {"scale": {"range": [0.9, 1.2]}},
-    "servo": {"scale": {"stall_torque": {"range": [0.7, 1.0]}}},
-}
-
-
-def _dist(tmp_path: Path) -> Path:
-    path = tmp_path / "d.yaml"
-    path.write_text(yaml.safe_dump(DIST))
-    return path
-
 
 def _run(tmp_path: Path, name: str, *extra: str | Path, evaluations: int = 60, workers: str = "1") -> Path:
     cfg = write_config(tmp_path / "c.yaml", evaluations=evaluations)
     out = tmp_path / name
-    argv = ("--algorithm", "map-elites", "--config", cfg, "--seed", "3", "--out", out, "--worlds", _dist(tmp_path))
+    argv = (
+        "--algorithm",
+        "map-elites",
+        "--config",
+        cfg,
+        "--seed",
+        "3",
+        "--out",
+        out,
+        "--worlds",
+        small_worlds(tmp_path),
+    )
     evolve_ok(*argv, "--robust", "2", "--recheck", "2", "--workers", workers, *extra)
     return out
 
 
 def test_the_config_keeps_the_recheck_only_when_given_and_refuses_what_cannot_apply(tmp_path: Path) -> None:
-    worlds = str(_dist(tmp_path))
+    worlds = str(small_worlds(tmp_path))
     given = resolve_config("map-elites", {"evaluation": {"worlds": worlds, "recheck": 4}}, new_run=True)
     ev = given.evaluation
     assert (ev.recheck, ev.recheck_elites, ev.recheck_cost) == (4, 20, 80)
@@ -67,7 +65,7 @@ def test_the_config_keeps_the_recheck_only_when_given_and_refuses_what_cannot_ap
 
 
 def test_the_recheck_worlds_are_the_seeds_own_and_none_the_search_draws(tmp_path: Path) -> None:
-    worlds = str(_dist(tmp_path))
+    worlds = str(small_worlds(tmp_path))
     config = resolve_config("map-elites", {"evaluation": {"worlds": worlds, "worlds_seed": 7, "recheck": 3}})
     ev = config.evaluation
     again = [w.content() for w in ev.recheck_settings().worlds]
@@ -103,7 +101,7 @@ def test_a_run_rechecks_its_best_in_unseen_worlds_out_of_its_budget(tmp_path: Pa
     assert scores == sorted(scores, reverse=True)
     pool = modbot.evolve(
         "map-elites", config=tmp_path / "c.yaml", evaluations=120, seed=3, out=tmp_path / "pool", workers=2,
-        worlds=_dist(tmp_path), robust=2, recheck=2, on_info=lambda line: None,
+        worlds=small_worlds(tmp_path), robust=2, recheck=2, on_info=lambda line: None,
     )  # fmt: skip
     assert store_contents(pool.path) == store_contents(run) and pool.recheck == recheck  # the API, 2 workers
     top = recheck.elites[0]
@@ -130,7 +128,7 @@ def test_a_run_killed_in_its_recheck_rechecks_on_resume_and_an_extension_recheck
     monkeypatch.setattr(runner, "recheck_best", killed)
     cfg = write_config(tmp_path / "c.yaml", evaluations=100)
     argv = ("evolve", "--algorithm", "map-elites", "--config", cfg, "--seed", "3", "--out", tmp_path / "killed")
-    argv += ("--worlds", _dist(tmp_path), "--robust", "2", "--recheck", "2", "--workers", "1", "--quiet")
+    argv += ("--worlds", small_worlds(tmp_path), "--robust", "2", "--recheck", "2", "--workers", "1", "--quiet")
     r = run_main(*argv)
     assert r.returncode == 130 and "Traceback" not in r.stderr
     with RunStore.open(tmp_path / "killed") as store:
@@ -194,7 +192,7 @@ def test_a_campaign_says_each_runs_recheck_and_the_report_lists_it(tmp_path: Pat
     cfg = write_config(tmp_path / "c.yaml", evaluations=60)
     out = tmp_path / "campaign"
     argv = ("experiment", "--config", cfg, "--repetitions", "1", "--algorithms", "map-elites", "--seed", "3")
-    argv += ("--out", out, "--worlds", _dist(tmp_path), "--robust", "2", "--recheck", "2", "--workers", "1")
+    argv += ("--out", out, "--worlds", small_worlds(tmp_path), "--robust", "2", "--recheck", "2", "--workers", "1")
     r = run_main(*argv, "--quiet")
     assert r.returncode == 0, r.stderr
     (store,) = out.rglob("run.sqlite")
