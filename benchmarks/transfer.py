@@ -28,7 +28,7 @@ Figures (issue 31, "How good it must be"):
 
     python benchmarks/transfer.py [--quick] [--worlds 5] [--seeds 3] [--evaluations 1200] [--robust 2]
         [--elites 10] [--workers 2] [--figures 1,2,3,4,5,6,7] [--keep DIR] [--reuse] [--first-seed N]
-        [--statistic S] [--redraw] [--score-stopped distance|zero] [--recheck M] [--prune]
+        [--statistic S] [--redraw] [--score-stopped distance|zero] [--recheck M] [--no-prune]
 """
 
 from __future__ import annotations
@@ -473,8 +473,8 @@ def searches(args: argparse.Namespace, folder: Path) -> tuple[list[Path], list[P
                 scored["score_stopped"] = args.score_stopped
             if kind == "robust" and args.recheck:
                 scored["recheck"] = args.recheck
-            if kind == "robust" and args.prune:
-                scored["prune"] = True
+            if kind == "robust" and args.no_prune:
+                scored["prune"] = False
             commands.append(search(out, args.evaluations, seed, args.workers, {**bench_path(), **scored}, *extra))
             costs[kind].append((time.perf_counter() - t0, simulations(out)))
     return nominal, robust, costs, commands
@@ -540,9 +540,10 @@ def arguments() -> argparse.Namespace:
         help="the robust search rechecks its 20 best in M unseen worlds out of its budget (evaluation.recheck)",
     )
     ap.add_argument(
-        "--prune",
+        "--no-prune",
         action="store_true",
-        help="the robust search skips the other worlds of a robot that cannot beat its cell's elite (evaluation.prune)",
+        help="the robust search simulates every robot in all its K worlds (evaluation.prune: false; the "
+        "releases before pruning)",
     )
     ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     ap.add_argument("--figures", default="1,2,3,4,5,6,7", help="which figures (default all)")

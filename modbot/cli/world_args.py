@@ -1,5 +1,5 @@
 """`--world FILE`, the same option for every command that simulates a robot; `--worlds FILE`
-`--robust K`, `--recheck M` and `--prune` for the commands that search (evolve, experiment).
+`--robust K`, `--recheck M` and `--prune/--no-prune` for the commands that search (evolve, experiment).
 
     add_world_argument(parser, default="...")   # --world FILE
     world = world_from_args(args)               # World or None
@@ -63,12 +63,11 @@ def add_worlds_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--prune",
-        action="store_const",
-        const=True,
+        action=argparse.BooleanOptionalAction,
         default=None,
         help="with --worlds, MAP-Elites under the lower-half or worst statistic: stop simulating a robot in more "
         "worlds once it cannot beat its cell's elite; the same run, fewer simulations a generation "
-        "(default: the config's evaluation.prune, else off; docs/transfer.md)",
+        "(default: the config's evaluation.prune, else on for a new run; docs/transfer.md)",
     )
 
 

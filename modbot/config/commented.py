@@ -34,8 +34,9 @@ KEY_NOTES: dict[str, str] = {
     "start: bench (the robot slumped on limp servos, ramped to its start pose, then the gait, as a bench plays; "
     "drop: the paper's, the robot as built dropped into the gait); "
     "worlds: a world distribution, every robot simulated in robust of its worlds, and with recheck M the "
-    "run's recheck_elites best simulated again at its end in M worlds its search never saw; with prune: "
-    "true (MAP-Elites) a robot that cannot beat its cell's elite skips its other worlds (docs/transfer.md)",
+    "run's recheck_elites best simulated again at its end in M worlds its search never saw; prune (a new "
+    "MAP-Elites run's default; false: every robot in all its worlds) a robot that cannot beat its cell's elite "
+    "skips its other worlds (docs/transfer.md)",
     "limits": "body limits: most modules (eta) and deepest module (delta; the root is depth 0)",
 }
 

@@ -15,7 +15,14 @@ import yaml
 
 from modbot.config.bench_keys import protection_key, start_key
 from modbot.config.servo_profile import ServoProfile, load_simulated_profile, parse_servo_profile
-from modbot.config.world_keys import DEFAULT_RECHECK_ELITES, DEFAULT_ROBUST, robust_keys, world_key
+from modbot.config.world_keys import (
+    DEFAULT_RECHECK_ELITES,
+    DEFAULT_ROBUST,
+    check_prune,
+    pruning_by_default,
+    robust_keys,
+    world_key,
+)
 from modbot.errors import ConfigError
 from modbot.genome.operators import Limits
 from modbot.userfiles import parse_yaml, read_user_file
@@ -257,7 +264,7 @@ class RunConfig:
                 f"{source}: for {algorithm} 'initial_population' must equal 'batch_size' "
                 f"(the population size), got {config.initial_population} and {config.batch_size}"
             )
-        _check_prune(config, source)
+        check_prune(config.algorithm, config.evaluation.prune, config.evaluation.statistic, source)
         cost = config.evaluation.recheck_cost
         if cost >= config.evaluations:
             raise ConfigError(
@@ -433,8 +440,9 @@ def resolve_config(
     (the user file with the defaults first, so a bad value in it is an error even where a
     command-line option overrides it). `new_run`: the config of a run about to start, which
     has the bench's thermal protection unless it says `protection: false` (a stored config
-    without the key is a run from before it, and keeps none), and the bench's start unless it
-    says `start: drop`."""
+    without the key is a run from before it, and keeps none), the bench's start unless it
+    says `start: drop`, and, robust MAP-Elites under lower-half or worst, pruning unless it says
+    `prune: false`."""
     user = dict(user or {})
     algo = algorithm or user.get("algorithm")
     if algo is None:
@@ -448,7 +456,8 @@ def resolve_config(
         merged["evaluation"].setdefault("start", "bench")
     if given and user:  # the file's own values are checked too, also those an option replaces
         RunConfig.from_mapping(_with_option_worlds(merged, user, given), source)
-    return RunConfig.from_mapping(_merge(merged, given), source)
+    final = _merge(merged, given)
+    return RunConfig.from_mapping(pruning_by_default(algo, final) if new_run else final, source)
 
 
 def _worlds_dict(ev: EvaluationConfig) -> dict[str, Any]:
@@ -464,22 +473,6 @@ def _worlds_dict(ev: EvaluationConfig) -> dict[str, Any]:
     if ev.prune:  # absent without pruning
         d["prune"] = True
     return d
-
-
-def _check_prune(config: RunConfig, source: str) -> None:
-    """`prune` is exact only where a robot's fitness can be bounded from some of its worlds and
-    a robot that cannot beat its cell's elite is thrown away: MAP-Elites under `worst` or
-    `lower-half` (search/pruning.py)."""
-    ev = config.evaluation
-    if not ev.prune:
-        return
-    statistic = ev.statistic or "lower-half"
-    if config.algorithm != "map-elites" or statistic not in ("lower-half", "worst"):
-        raise ConfigError(
-            f"{source}: 'evaluation.prune' applies to MAP-Elites under the lower-half or worst statistic "
-            f"(this run is {config.algorithm} under {statistic}): only there can a robot's other worlds "
-            "be skipped without changing the run"
-        )
 
 
 def _with_option_worlds(merged: dict[str, Any], user: dict[str, Any], given: dict[str, Any]) -> dict[str, Any]:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from modbot.errors import ConfigError
 from modbot.validation import Section, Value
 
 if TYPE_CHECKING:  # the simulation (MuJoCo) is imported only when a run needs it
@@ -26,6 +27,9 @@ MAX_ROBUST = 64
 DEFAULT_RECHECK_ELITES = 20
 #: Most elites a config may ask to recheck.
 MAX_RECHECK_ELITES = 1000
+#: The statistics under which a robot's fitness is bounded by some of its worlds, so that a
+#: MAP-Elites run can prune (search/pruning.py).
+PRUNABLE_STATISTICS = ("lower-half", "worst")
 
 
 def world_key(value: Value) -> World | None:
@@ -87,3 +91,29 @@ def worlds_key(value: Value) -> WorldDistribution | None:
     raise value.fail(
         f"must be a world distribution file (docs/transfer.md) or its content, got {type(value.raw).__name__}"
     )
+
+
+def pruning_by_default(algorithm: str, config: dict[str, Any]) -> dict[str, Any]:
+    """A new robust MAP-Elites run under lower-half or worst prunes unless it says `prune: false`
+    (search/pruning.py: the same run, fewer simulations; a stored config without the key keeps none)."""
+    ev = config.get("evaluation")
+    if algorithm != "map-elites" or not isinstance(ev, dict) or ev.get("worlds") is None or "prune" in ev:
+        return config
+    if (ev.get("statistic") or "lower-half") not in PRUNABLE_STATISTICS:
+        return config
+    return {**config, "evaluation": {**ev, "prune": True}}
+
+
+def check_prune(algorithm: str, prune: bool, statistic: str | None, source: str) -> None:
+    """`prune` is exact only where a robot's fitness can be bounded from some of its worlds and
+    a robot that cannot beat its cell's elite is thrown away: MAP-Elites under `worst` or
+    `lower-half` (search/pruning.py)."""
+    if not prune:
+        return
+    statistic = statistic or "lower-half"
+    if algorithm != "map-elites" or statistic not in PRUNABLE_STATISTICS:
+        raise ConfigError(
+            f"{source}: 'evaluation.prune' applies to MAP-Elites under the lower-half or worst statistic "
+            f"(this run is {algorithm} under {statistic}): only there can a robot's other worlds "
+            "be skipped without changing the run"
+        )

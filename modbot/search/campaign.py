@@ -110,6 +110,7 @@ _OLDER: tuple[tuple[tuple[str, ...], str, str], ...] = (
     (("start",), "the bench's start", "start: drop"),
     (("protection", "start"), "the thermal protection and the bench's start", "protection: false, start: drop"),
     (("protection",), "the thermal protection", "protection: false"),
+    (("prune",), "pruning", "prune: false"),
 )
 
 

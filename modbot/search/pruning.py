@@ -30,8 +30,6 @@ from modbot.search.evaluators import Evaluator, OnDone
 from modbot.simulation.evaluate import EvalSettings, EvaluationResult
 from modbot.simulation.robust import DEFAULT_STATISTIC, robust_outcome
 
-#: The statistics a robot's fitness can be bounded under from some of its worlds.
-PRUNABLE = ("lower-half", "worst")
 #: How a pruned result's reason begins.
 PRUNED = "pruned after "
 

@@ -131,7 +131,8 @@ def resume_conflict(
     if recheck is not None and recheck != ev.recheck:
         return f"rechecks its best in {ev.recheck} unseen worlds; --recheck cannot change a run being resumed"
     if prune is not None and prune != ev.prune:
-        return f"was started {'with' if ev.prune else 'without'} pruning; --prune cannot change a run being resumed"
+        option = "--prune" if prune else "--no-prune"
+        return f"was started {'with' if ev.prune else 'without'} pruning; {option} cannot change a run being resumed"
     return None
 
 

@@ -48,8 +48,8 @@ def test_a_pruned_run_is_the_unpruned_run_with_fewer_simulations(tmp_path: Path,
     """Generation by generation the same children, the same map; each pruned child's stored
     fitness is at least what the whole evaluation gave it; fewer simulations spent."""
     evaluation = {"warmup": 0.2, "duration": 0.5, "statistic": statistic, "robust": k}
-    full, _ = _evolve(tmp_path, "full", evaluation=evaluation)
-    pruned, said = _evolve(tmp_path, "pruned", "--prune", evaluation=evaluation)
+    full, _ = _evolve(tmp_path, "full", "--no-prune", evaluation=evaluation)
+    pruned, said = _evolve(tmp_path, "pruned", evaluation=evaluation)  # a new run prunes by default
     assert "a robot that cannot beat its cell's elite is not simulated in more worlds" in said
     a, b = store_contents(full), store_contents(pruned)
     for table in ("elites", "population"):
@@ -85,17 +85,26 @@ def test_an_extended_pruned_run_equals_one_started_with_the_larger_budget(tmp_pa
     assert store_contents(short) == store_contents(longer)
     r = run_main("evolve", "--resume", "--out", short, "--evaluations", "200", "--workers", "1", "--quiet", "--prune")
     assert r.returncode == 0, r.stderr  # the same pruning as stored: fine
-    plain, _ = _evolve(tmp_path, "plain", evaluation=evaluation, evaluations=60, max_generations=None)
+    r = run_main("evolve", "--resume", "--out", short, "--workers", "1", "--quiet", "--no-prune")
+    assert_one_line_error(r, "was started with pruning; --no-prune cannot change a run being resumed")
+    plain, _ = _evolve(tmp_path, "plain", "--no-prune", evaluation=evaluation, evaluations=60, max_generations=None)
     r = run_main("evolve", "--resume", "--out", plain, "--evaluations", "90", "--workers", "1", "--quiet", "--prune")
     assert_one_line_error(r, "was started without pruning; --prune cannot change a run being resumed")
 
 
 def test_pruning_is_refused_where_it_would_change_the_run(tmp_path: Path) -> None:
     worlds = str(small_worlds(tmp_path))
-    on = resolve_config("map-elites", {"evaluation": {"worlds": worlds, "prune": True}}, new_run=True)
-    assert on.evaluation.prune and on.to_dict()["evaluation"]["prune"] is True
-    off = resolve_config("map-elites", {"evaluation": {"worlds": worlds}}, new_run=True)
-    assert not off.evaluation.prune and "prune" not in off.to_dict()["evaluation"]  # older stores compare equal
+    on = resolve_config("map-elites", {"evaluation": {"worlds": worlds}}, new_run=True)
+    assert on.evaluation.prune and on.to_dict()["evaluation"]["prune"] is True  # a new run prunes
+    stored = resolve_config("map-elites", {"evaluation": {"worlds": worlds}})
+    assert not stored.evaluation.prune and "prune" not in stored.to_dict()["evaluation"]  # older stores: none
+    for algorithm, evaluation in (
+        ("map-elites", {"worlds": worlds, "prune": False}),
+        ("map-elites", {"worlds": worlds, "statistic": "mean"}),  # no bound: not pruned, no error
+        ("nsga2", {"worlds": worlds}),
+        ("map-elites", {}),
+    ):
+        assert not resolve_config(algorithm, {"evaluation": evaluation}, new_run=True).evaluation.prune
     bad = [
         ("map-elites", {"prune": True}, r"'evaluation\.prune' goes with 'worlds'"),
         ("map-elites", {"worlds": worlds, "prune": "yes"}, r"'evaluation\.prune' must be"),
@@ -108,7 +117,7 @@ def test_pruning_is_refused_where_it_would_change_the_run(tmp_path: Path) -> Non
     cfg = write_config(tmp_path / "c.yaml")
     argv = ("evolve", "--algorithm", "ea", "--config", cfg, "--out", tmp_path / "ea", "--worlds", worlds, "--prune")
     assert_one_line_error(run_main(*argv, "--quiet"), "'evaluation.prune' applies to MAP-Elites")
-    runs, _ = experiment_stores(cfg, tmp_path / "campaign", "--worlds", worlds, "--prune")
+    runs, _ = experiment_stores(cfg, tmp_path / "campaign", "--worlds", worlds)
     pruning = {}
     for run in runs:
         with RunStore.open(run, readonly=True) as store:
@@ -118,3 +127,19 @@ def test_pruning_is_refused_where_it_would_change_the_run(tmp_path: Path) -> Non
 
     with pytest.raises(ConfigError, match="--prune must be True or False"):
         modbot.evolve("map-elites", config=cfg, out=tmp_path / "x", worlds=worlds, prune="yes")  # type: ignore[arg-type]
+
+
+def test_a_campaign_begun_before_pruning_is_refused_with_the_config_that_goes_on(tmp_path: Path) -> None:
+    import json
+
+    from modbot.search.campaign import MANIFEST, check_manifest
+
+    worlds = str(small_worlds(tmp_path))
+    config = resolve_config("map-elites", {"evaluation": {"worlds": worlds}}, new_run=True).to_dict()
+    manifest = {"kind": "experiment", "configs": {"map-elites": config}}
+    older = {**config, "evaluation": {k: v for k, v in config["evaluation"].items() if k != "prune"}}
+    (tmp_path / MANIFEST).write_text(json.dumps({**manifest, "configs": {"map-elites": older}}))
+    with pytest.raises(ConfigError, match=r"started before pruning .*'evaluation: \{prune: false\}'"):
+        check_manifest(tmp_path, manifest)
+    goes_on = resolve_config("map-elites", {"evaluation": {"worlds": worlds, "prune": False}}, new_run=True)
+    check_manifest(tmp_path, {**manifest, "configs": {"map-elites": goes_on.to_dict()}})  # as it began
