@@ -33,6 +33,9 @@ MAX_MISS_SHARE = 0.25
 END_GAP_S = 0.3
 #: The sightings this close (s) to an end fix the line it is extrapolated along.
 END_FIT_S = 0.5
+#: Times this close are one time: a frame exactly END_FIT_S (or END_GAP_S) away counts whether
+#: its time is the tracker's float or the nanoseconds a recording keeps (play_file reads those).
+SAME_TIME_S = 1e-9
 #: The path's bins (s).
 SMOOTH_S = 0.25
 #: An extrapolation shorter than this (s) is not worth a word (a frame's spacing at 15 fps).
@@ -87,11 +90,11 @@ class Window:
 def end_position(t: np.ndarray, xy: np.ndarray, when: float) -> tuple[np.ndarray, float] | None:
     """The position at `when` from the sightings (t sorted, xy n × 2) within END_GAP_S of it,
     and how far it was extrapolated (0 when interpolated); None when there are none."""
-    before = np.flatnonzero((t <= when + 1e-9) & (t >= when - END_GAP_S))
-    after = np.flatnonzero((t >= when - 1e-9) & (t <= when + END_GAP_S))
+    before = np.flatnonzero((t <= when + SAME_TIME_S) & (t >= when - END_GAP_S - SAME_TIME_S))
+    after = np.flatnonzero((t >= when - SAME_TIME_S) & (t <= when + END_GAP_S + SAME_TIME_S))
     if before.size and after.size:
         i, j = before[-1], after[0]
-        if t[j] - t[i] < 1e-9:
+        if t[j] - t[i] < SAME_TIME_S:
             return xy[i].copy(), 0.0
         w = (when - t[i]) / (t[j] - t[i])
         return xy[i] + w * (xy[j] - xy[i]), 0.0
@@ -99,7 +102,7 @@ def end_position(t: np.ndarray, xy: np.ndarray, when: float) -> tuple[np.ndarray
     if not side.size:
         return None
     near = t[side[-1] if before.size else side[0]]
-    fit = np.flatnonzero(np.abs(t - near) <= END_FIT_S)
+    fit = np.flatnonzero(np.abs(t - near) <= END_FIT_S + SAME_TIME_S)
     fit = fit[(t[fit] <= when) if before.size else (t[fit] >= when)]
     if fit.size < 2 or np.ptp(t[fit]) < 1e-6:
         return xy[fit[0]].copy(), abs(when - near)

@@ -91,3 +91,23 @@ def test_a_turn_on_the_spot_has_a_path_of_its_jitter_floor() -> None:
     noisy = np.full((t.size, 2), 0.3) + rng.normal(0.0, 0.001, (t.size, 2))
     path, floor = smoothed_path(t, noisy, 2.0, 22.0)
     assert path == pytest.approx(floor, rel=0.5)  # all of it is jitter, and said to be
+
+
+def test_an_extrapolated_end_is_the_same_from_the_trackers_times_and_a_recordings_nanoseconds() -> None:
+    """At 8 frames a second a sighting lies exactly END_FIT_S before the last: whether it joins the
+    fit must not hang on the last bit of its time (the recording keeps times to the nanosecond,
+    play_file reads those back; a frame on the boundary used to flip in or out)."""
+    from modbot.tracking.window import END_FIT_S, end_position
+
+    t = 0.074378 + np.arange(32) / 8.0  # the frames of a 4 s play's camera
+    rng = np.random.default_rng(2)
+    xy = np.column_stack([0.06 * t + rng.normal(0, 1e-4, t.size), np.zeros(t.size)])
+    when = float(t[-1]) + 0.0358  # the play's last tick, after the last frame
+    assert any(abs((t[-1] - t[i]) - END_FIT_S) < 1e-12 for i in range(t.size))  # one on the boundary
+    got = end_position(t, xy, when)
+    assert got is not None
+    for nudge in (-3e-12, 3e-12):
+        moved = t.copy()
+        moved[-1 - 4] += nudge
+        again = end_position(moved, xy, when)
+        assert again is not None and again[0] == pytest.approx(got[0], abs=1e-9)
