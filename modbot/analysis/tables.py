@@ -101,9 +101,11 @@ def runs_table(runs: Sequence[RunData], at: int | None = None) -> Table:
 
 def _rechecked_best(r: RunData) -> str:
     """The recheck's first as `4,6 0.3839 m (search 0.3539) in 8 worlds`, or why there is none."""
-    best = None if r.recheck is None else r.recheck.best
-    if r.recheck is None or best is None:
-        return "-" if r.recheck is None else "no elite rechecked"
+    if r.recheck is None:
+        return "-"
+    best = r.recheck.best
+    if best is None:
+        return "no elite rechecked"
     got = "invalid" if best.rechecked is None else f"{best.rechecked:.4f} m"
     return f"{best.cell[0]},{best.cell[1]} {got} (search {best.fitness:.4f}) in {r.recheck.worlds} worlds"
 

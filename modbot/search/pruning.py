@@ -66,6 +66,7 @@ def simulate_pruned(
     k, h = len(worlds), counted_worlds(len(worlds), statistic)
     one = dataclasses.replace(settings, worlds=())
     done: list[list[EvaluationResult]] = [[] for _ in genomes]
+    dropped: dict[int, tuple[float, float]] = {}  # robot -> (bound, elite) when it was dropped
     alive, spent = list(range(len(genomes))), 0
     for w, world in enumerate(worlds):
         if not alive:
@@ -75,8 +76,12 @@ def simulate_pruned(
         for i, r in zip(alive, got):
             done[i].append(r)
         if h <= w + 1 < k:
-            alive = [i for i in alive if _bound_and_elite(done[i], h, elite_fitness) is None]
-    return [_outcome(r, k, h, statistic, elite_fitness) for r in done], spent
+            for i in alive:
+                found = _bound_and_elite(done[i], h, elite_fitness)
+                if found is not None:
+                    dropped[i] = found
+            alive = [i for i in alive if i not in dropped]
+    return [_outcome(r, k, statistic, dropped.get(i)) for i, r in enumerate(done)], spent
 
 
 def _distances(results: Sequence[EvaluationResult]) -> list[float]:
@@ -93,15 +98,15 @@ def _bound_and_elite(
 
 
 def _outcome(
-    results: list[EvaluationResult], k: int, h: int, statistic: str, elite_fitness: EliteFitness
+    results: list[EvaluationResult], k: int, statistic: str, dropped: tuple[float, float] | None
 ) -> EvaluationResult:
-    """The robot's result: over its K worlds as `evaluate` gives it, or its bound when pruned."""
+    """The robot's result: over its K worlds as `evaluate` gives it, or its bound when dropped
+    (`dropped`: its bound and its cell's elite)."""
     first = results[0]
-    if len(results) == k:
+    if dropped is None:
+        assert len(results) == k
         fitness, reason = robust_outcome([r.fitness for r in results], [r.reason for r in results], statistic)
         return EvaluationResult(fitness, first.m, first.j, first.size, reason)
-    found = _bound_and_elite(results, h, elite_fitness)
-    assert found is not None  # only robots that cannot enter stop short of their K worlds
-    bound, elite = found
+    bound, elite = dropped
     reason = f"{PRUNED}{len(results)} of {k} worlds: at most {bound:.4f} m, not above its cell's elite ({elite:.4f} m)"
     return EvaluationResult(bound, first.m, first.j, first.size, reason)

@@ -224,7 +224,7 @@ class EvolutionRun:
         base, gen, budget, todo = self.evaluations, self.gen, self.config.evaluations, len(plan.simulate)
         settings = self.config.evaluation.settings(gen)  # a redrawing run: this generation's K worlds
         genomes = [batch[i] for i in plan.simulate]
-        pruning = self.config.evaluation.prune and not settings.contacts
+        pruning = self.config.evaluation.prune
         finished, cost = 0, 1 if pruning else self._cost
         planned = todo * self._cost if pruning else todo  # what `finished` counts to: worlds or robots
 
