@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any, TypedDict, Unpack
 if TYPE_CHECKING:
     from modbot.api._run import Run
     from modbot.search.concurrent import Event
+    from modbot.simulation.world_distribution import WorldDistribution
 
 PathArg = str | os.PathLike[str]
 
@@ -29,6 +30,10 @@ class ExperimentOptions(TypedDict, total=False):
     cluster: str | None
     servo_profile: PathArg | None
     world: PathArg | None
+    worlds: PathArg | Mapping[str, Any] | WorldDistribution | None
+    robust: int | None
+    recheck: int | None
+    prune: bool | None
 
 
 def experiment(
@@ -47,17 +52,19 @@ def experiment(
         runs = modbot.experiment("runs/exp", repetitions=3, evaluations=2000)
         [(r.algorithm, r.seed, r.status) for r in runs]
 
-    ``config`` is a YAML file or a mapping (shared keys, plus optional sections named after
-    the algorithms); ``evaluations`` every run's budget; ``concurrent`` runs in flight at once
-    on the shared ``workers`` (or Dask ``cluster``); ``servo_profile`` / ``world`` as for
-    `modbot.evolve`. The same call again skips finished runs and continues unfinished ones (a
-    campaign with other settings in ``out`` is an error). ``on_event(event)`` hears each
-    run's start, progress and end (from the runs' threads), ``on_info`` how the campaign
-    runs, ``on_warning`` what a user should know (default: a Python warning). A run that
-    stalled is returned with ``status == "stalled"``. Runs `modbot report` can compare:
-    ``modbot report OUT --out REPORT``.
+    ``config`` is a YAML file or a mapping (shared keys, plus optional sections named after the
+    algorithms); ``evaluations`` every run's budget; ``concurrent`` runs in flight at once on
+    the shared ``workers`` (or Dask ``cluster``); ``servo_profile``, ``world``, ``worlds``,
+    ``robust``, ``recheck`` and ``prune`` as for `modbot.evolve` (every run draws its worlds
+    from its own seed; ``prune`` goes to the MAP-Elites runs alone). The same call again skips
+    finished runs and continues unfinished ones (a campaign with other settings in ``out`` is an
+    error). ``on_event(event)`` hears each run's start, progress and end (from the runs'
+    threads), ``on_info`` how the campaign runs, ``on_warning`` what a user should know
+    (default: a Python warning). A run that stalled is returned with ``status == "stalled"``.
+    Runs `modbot report` can compare: ``modbot report OUT --out REPORT``.
     """
     from modbot.api._args import ArgumentError, as_config, as_optional_path, as_path, check_keywords, events
+    from modbot.api._requests import worlds_source
     from modbot.api._run import Run
     from modbot.search.backend import Backend
     from modbot.search.experiment import CampaignHooks, ExperimentRequest, run_experiment
@@ -76,6 +83,10 @@ def experiment(
         concurrent=options.get("concurrent"),
         servo_profile=as_optional_path(options.get("servo_profile"), "servo_profile"),
         world=as_optional_path(options.get("world"), "world"),
+        worlds=worlds_source(options.get("worlds")),
+        robust=options.get("robust"),
+        recheck=options.get("recheck"),
+        prune=options.get("prune"),
         backend=Backend(workers=options.get("workers"), cluster=options.get("cluster")),
     )
     outcome = run_experiment(request, CampaignHooks(events(on_info, on_warning), on_event=on_event))

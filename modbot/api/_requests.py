@@ -50,7 +50,7 @@ def evolve_request(algorithm: object, options: EvolveOptions, *, resume: bool = 
         resume=resume,
         servo_profile=as_optional_path(options.get("servo_profile"), "servo_profile"),
         world=as_optional_path(options.get("world"), "world"),
-        worlds=_worlds(options.get("worlds")),
+        worlds=worlds_source(options.get("worlds")),
         robust=options.get("robust"),
         recheck=options.get("recheck"),
         prune=options.get("prune"),
@@ -58,7 +58,7 @@ def evolve_request(algorithm: object, options: EvolveOptions, *, resume: bool = 
     )
 
 
-def _worlds(given: object) -> Path | dict[str, Any] | None:
+def worlds_source(given: object) -> Path | dict[str, Any] | None:
     """A world distribution as the request takes it: a file's path or its content."""
     from modbot.api._args import as_config
     from modbot.simulation.world_distribution import WorldDistribution

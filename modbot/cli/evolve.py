@@ -123,10 +123,14 @@ class _ProgressBar:
         self.bar.close()
 
 
-def print_summary(summary: RunSummary, out: Path, algorithm: str, seed: int) -> None:
+def print_summary(summary: RunSummary, out: Path, algorithm: str, seed: int, worlds: int = 0) -> None:
+    """The run's end; `worlds`: the K worlds of a robust run (an evaluation is then one of a
+    robot's K simulations, fewer where pruning dropped it)."""
     best = "none valid" if summary.best is None else f"{summary.best:.4f} m"
+    robots = summary.children - summary.reused
+    simulated = f"{robots} robots in up to {worlds} worlds each" if worlds else "robots simulated"
     print(
-        f"{algorithm} seed {seed}: {summary.evaluations} evaluations (robots simulated) in "
+        f"{algorithm} seed {seed}: {summary.evaluations} evaluations ({simulated}) in "
         f"{counted(summary.generations, 'generation')}; {summary.reused} of "
         f"{counted(summary.children, 'child', 'children')} reused a result"
     )
@@ -159,7 +163,9 @@ def _evolve(args: argparse.Namespace) -> int:
             f"{outcome.config.evaluations} evaluations); nothing to do"
         )
         return 0
-    print_summary(outcome.summary, outcome.out, outcome.config.algorithm, outcome.seed)
+    print_summary(
+        outcome.summary, outcome.out, outcome.config.algorithm, outcome.seed, outcome.config.evaluation.robust_count
+    )
     if outcome.stalled:
         raise RunStalledError(f"{outcome.summary.stop_reason}; the run is kept in {outcome.out}")
     return 0

@@ -145,7 +145,7 @@ class EvaluationConfig:
 
     @property
     def robust_count(self) -> int:
-        """How many worlds every robot is simulated in (1 without a distribution)."""
+        """How many worlds every robot is simulated in (0 without a distribution: the one world)."""
         return 0 if self.worlds is None else (self.robust or DEFAULT_ROBUST)
 
     @property

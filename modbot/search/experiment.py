@@ -39,7 +39,7 @@ from modbot.search.campaign import (
 from modbot.search.cluster import ClusterSecurity
 from modbot.search.concurrent import Event, default_concurrency, run_jobs
 from modbot.search.evaluators import Evaluator, WorkerLostError
-from modbot.search.request import check_config_source, check_count, check_flag, check_seed
+from modbot.search.request import check_config_source, check_count, check_flag, check_seed, check_worlds_source
 from modbot.search.runner import RunSummary
 from modbot.search.stops import RunInterrupted, sigterm_as_interrupt
 from modbot.storage import store_path
@@ -66,7 +66,8 @@ class CampaignRequest:
     ``config`` (a YAML file or a mapping: shared keys plus optional sections named after the
     algorithms), the ``algorithms``, every run's ``evaluations`` budget, the master ``seed``
     the runs' seeds derive from, runs in flight at once (``concurrent``; None: enough to keep
-    every worker busy), the simulated servo and world, a world distribution ``worlds`` and the
+    every worker busy), the simulated servo and world, a world distribution ``worlds`` (a file,
+    or its content as a mapping) and the
     count ``robust`` of its worlds each robot is simulated in (every run draws its worlds from
     its own seed), ``recheck``: how many unseen worlds every run rechecks its best in
     (search/recheck.py), ``prune``: whether the MAP-Elites runs skip the other worlds of a robot
@@ -80,13 +81,14 @@ class CampaignRequest:
     concurrent: int | None = None
     servo_profile: Path | None = None
     world: Path | None = None
-    worlds: Path | None = None
+    worlds: Path | Mapping[str, Any] | None = None
     robust: int | None = None
     recheck: int | None = None
     prune: bool | None = None
     backend: Backend = field(default_factory=Backend)
 
     def __post_init__(self) -> None:
+        check_worlds_source(self.worlds)
         check_count(self.robust, "--robust")
         check_count(self.recheck, "--recheck")
         check_flag(self.prune, "--prune")
@@ -109,8 +111,8 @@ class CampaignRequest:
         given = (("servo_profile", self.servo_profile), ("world", self.world), ("worlds", self.worlds))
         for key, value in (*given, ("robust", self.robust), ("recheck", self.recheck)):
             if value is not None and isinstance(evaluation, dict):
-                counted = key in ("robust", "recheck")
-                user = {**user, "evaluation": {**evaluation, key: value if counted else str(value)}}
+                kept = value if isinstance(value, (int, Mapping)) else str(value)  # a count, a content, a path
+                user = {**user, "evaluation": {**evaluation, key: dict(kept) if isinstance(kept, Mapping) else kept}}
                 evaluation = user["evaluation"]
         if self.prune is not None:  # MAP-Elites' alone: its section's evaluation, else the shared one
             own = user.get("map-elites", {})

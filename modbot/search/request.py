@@ -40,6 +40,12 @@ def check_config_source(config: object) -> None:
         raise ConfigError(f"config must be a YAML file or a mapping, got {type(config).__name__} {str(config)[:40]}")
 
 
+def check_worlds_source(worlds: object) -> None:
+    """A world distribution is a file's path or its content as a mapping."""
+    if worlds is not None and not isinstance(worlds, (Mapping, Path)):
+        raise ConfigError(f"worlds must be a world distribution file or a mapping, got {type(worlds).__name__}")
+
+
 @dataclass(frozen=True, kw_only=True)
 class EvolveRequest:
     """One run: a new one (the ``algorithm``'s defaults <- ``config`` <- ``evaluations``,
@@ -71,10 +77,7 @@ class EvolveRequest:
         check_count(self.robust, "--robust")
         check_count(self.recheck, "--recheck")
         check_flag(self.prune, "--prune")
-        if self.worlds is not None and not isinstance(self.worlds, (Mapping, Path)):
-            raise ConfigError(
-                f"worlds must be a world distribution file or a mapping, got {type(self.worlds).__name__}"
-            )
+        check_worlds_source(self.worlds)
         if self.seed is not None:
             check_seed(self.seed)
         if self.resume and self.out is None:

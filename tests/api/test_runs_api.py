@@ -15,7 +15,7 @@ import pytest
 
 import modbot
 from helpers import run_main
-from helpers.search import copy_run, store_contents, tiny_config, write_config
+from helpers.search import SMALL_WORLDS, TINY, copy_run, small_worlds, store_contents, tiny_config, write_config
 from modbot.errors import ModbotError
 
 #: MAP-Elites whose first generation (20 robots) is larger than a budget of 10.
@@ -65,6 +65,31 @@ def test_experiment_runs_and_continues_a_campaign(tmp_path: Path) -> None:
         modbot.experiment(tmp_path / "exp", algorithms=["ea"], repetitions=3, evaluations=20, config=tiny_config())
     with pytest.raises(ModbotError, match="takes no keyword 'repetition'"):
         modbot.experiment(tmp_path / "x", repetition=2)  # type: ignore[call-arg]
+
+
+def test_a_robust_experiment_is_the_robust_command(tmp_path: Path) -> None:
+    """modbot.experiment(worlds=..., robust=K, recheck=M, prune=...) makes the runs `experiment
+    --worlds --robust --recheck --no-prune` makes; the distribution given as its content."""
+    config = tiny_config(evaluation={**TINY["evaluation"], "recheck_elites": 2})
+    options = {"algorithms": ["ea", "map-elites"], "repetitions": 1, "evaluations": 40, "seed": 3, "workers": 1}
+    runs = modbot.experiment(
+        tmp_path / "api", config=config, worlds=SMALL_WORLDS, robust=2, recheck=1, prune=False, **options
+    )  # type: ignore[arg-type]
+    r = run_main(
+        "experiment", "--config", write_config(tmp_path / "c.yaml", evaluation=config["evaluation"]),
+        "--algorithms", "ea,map-elites", "--repetitions", "1", "--evaluations", "40", "--seed", "3",
+        "--workers", "1", "--quiet", "--out", tmp_path / "cli", "--worlds", small_worlds(tmp_path),
+        "--robust", "2", "--recheck", "1", "--no-prune",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    for run in runs:
+        ours = store_contents(run.path)
+        theirs = store_contents(tmp_path / "cli" / run.path.relative_to(tmp_path / "api"))
+        assert {k: v for k, v in ours.items() if k != "meta"} == {k: v for k, v in theirs.items() if k != "meta"}
+        ev = run.config.evaluation
+        assert ev.robust_count == 2 and ev.recheck == 1 and not ev.prune and run.recheck is not None
+    with pytest.raises(ModbotError, match=r"worlds must be a YAML file.s path or a mapping, got int 3"):
+        modbot.experiment(tmp_path / "x", worlds=3, **options)  # type: ignore[arg-type]
 
 
 def test_risk_is_the_ranking_the_command_prints(tiny_run: Path) -> None:

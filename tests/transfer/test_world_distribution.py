@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -201,8 +202,13 @@ def test_a_robust_run_stores_its_distribution_and_refuses_another_on_resume(tmp_
     assert f"worlds {dist}: 2 worlds a robot (drawn once, with seed 4)" in said
     contents = store_contents(tmp_path / "run")
     assert contents["generations"][-1][1] >= 40 and contents["generations"][0][1] == 2 * contents["generations"][0][9]
-    evolve_ok(*common, "--out", tmp_path / "again", "--workers", "2")
+    again = run_main("evolve", "--quiet", *common, "--out", tmp_path / "again", "--workers", "2")
+    assert again.returncode == 0, again.stderr
     assert store_contents(tmp_path / "again") == contents
+    counts = re.search(r": (\d+) evaluations \((\d+) robots in up to 2 worlds each\)", again.stdout)
+    assert counts, again.stdout  # an evaluation is a simulation, a robot's are up to K of them
+    simulations, robots = int(counts[1]), int(counts[2])
+    assert simulations == contents["generations"][-1][1] and robots < simulations <= 2 * robots
     other = tmp_path / "o.yaml"
     other.write_text(yaml.safe_dump({**DIST, "mass": {"scale": {"range": [1.0, 1.3]}}}))
     r = run_main("evolve", "--resume", "--out", tmp_path / "run", "--evaluations", "80", "--worlds", other)
