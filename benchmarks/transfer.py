@@ -29,6 +29,10 @@ Figures (issue 31, "How good it must be"):
     python benchmarks/transfer.py [--quick] [--worlds 5] [--seeds 3] [--evaluations 1200] [--robust 2]
         [--elites 10] [--workers 2] [--figures 1,2,3,4,5,6,7] [--keep DIR] [--reuse] [--first-seed N]
         [--statistic S] [--redraw] [--score-stopped distance|zero] [--recheck M] [--no-prune]
+        [--test-seed N]
+
+`--test-seed N` draws other test worlds (default TEST_SEED, the worlds of docs/transfer.md's tables):
+a method that holds only on those five is not a result.
 """
 
 from __future__ import annotations
@@ -233,11 +237,18 @@ def play_job(job: PlayJob) -> Played:
 
 
 def play_all(
-    runs: Sequence[Path], n: int, worlds: list[dict[str, float]], folder: Path, workers: int, reuse: bool
+    runs: Sequence[Path],
+    n: int,
+    worlds: list[dict[str, float]],
+    folder: Path,
+    workers: int,
+    reuse: bool,
+    test_seed: int = TEST_SEED,
 ) -> list[Played]:
-    """Every run's n best on every test world (kept in plays.json; with --reuse a play already
-    there, of the same run, cell, world and reported fitness, is read back instead of played)."""
-    cache = folder / "plays.json"
+    """Every run's n best on every test world (kept in plays.json, or plays-testN.json for the
+    worlds of another test seed; with --reuse a play already there, of the same run, cell, world
+    and reported fitness, is read back instead of played)."""
+    cache = folder / ("plays.json" if test_seed == TEST_SEED else f"plays-test{test_seed}.json")
     kept: dict[tuple[str, tuple[int, int], int, float], Played] = {}
     if reuse and cache.exists():
         for d in json.loads(cache.read_text()):
@@ -251,7 +262,9 @@ def play_all(
                 }
             )
             kept[(p.run, p.cell, p.world, p.fitness)] = p
-    jobs = [PlayJob(r, c, f, v, w, folder) for r in runs for c, f in reported(r, n) for w, v in enumerate(worlds)]
+    recordings = folder if test_seed == TEST_SEED else folder / f"test{test_seed}"  # other worlds: other files
+    recordings.mkdir(exist_ok=True)
+    jobs = [PlayJob(r, c, f, v, w, recordings) for r in runs for c, f in reported(r, n) for w, v in enumerate(worlds)]
     todo = [j for j in jobs if (j.run.name, j.cell, j.world_index, j.fitness) not in kept]
     if kept:
         print(f"reusing {len(jobs) - len(todo)} plays of {cache}")
@@ -545,6 +558,9 @@ def arguments() -> argparse.Namespace:
         help="the robust search simulates every robot in all its K worlds (evaluation.prune: false; the "
         "releases before pruning)",
     )
+    ap.add_argument(
+        "--test-seed", type=int, default=TEST_SEED, help=f"the test worlds' seed (default {TEST_SEED}): other worlds"
+    )
     ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     ap.add_argument("--figures", default="1,2,3,4,5,6,7", help="which figures (default all)")
     ap.add_argument("--keep", type=Path, default=None, help="work in this folder and keep it (default: a temp dir)")
@@ -562,7 +578,8 @@ def main() -> int:
     wanted = {int(f) for f in args.figures.split(",")}
     started = time.perf_counter()
     print(load_line())
-    worlds = test_world_values(args.worlds)
+    worlds = test_world_values(args.worlds, args.test_seed)
+    print(f"test worlds drawn with seed {args.test_seed}" + (" (the default)" if args.test_seed == TEST_SEED else ""))
     print(f"search distribution {SEARCH_WORLDS.name}: {load_world_distribution(SEARCH_WORLDS).describe()}")
     for i, v in enumerate(worlds):
         print(f"test world {i}: {v} (one module of each robot x{HEAVY_MODULE})")
@@ -572,7 +589,7 @@ def main() -> int:
         nominal, robust, costs, commands = searches(args, folder)
         print(f"\ntest worlds a robust search drew: {never_sampled(robust, worlds)} (must be 0)")
         t0 = time.perf_counter()
-        plays = play_all([*nominal, *robust], args.elites, worlds, folder, args.workers, args.reuse)
+        plays = play_all([*nominal, *robust], args.elites, worlds, folder, args.workers, args.reuse, args.test_seed)
         print(f"\n{len(plays)} plays in {time.perf_counter() - t0:.0f} s on {args.workers} workers")
         for run in [*nominal, *robust]:
             elite_rows(f"{run.name} on the test twins:", plays, ranked(run, plays, args.elites))
