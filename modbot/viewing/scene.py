@@ -69,10 +69,15 @@ _ARROWS = (mujoco.mjtGeom.mjGEOM_ARROW, mujoco.mjtGeom.mjGEOM_ARROW1, mujoco.mjt
 
 
 def _free_slot(scn: mujoco.MjvScene) -> mujoco.MjvGeom | None:
+    """The scene's next geom, marked as no model object. mjv_initGeom leaves segid, objid and
+    objtype as the slot's memory had them (a freed scene's geom, say): a decoration would then
+    draw in some real geom's segmentation colour and take over its id (a module's pixels gone
+    from a build picture, now and then)."""
     if scn.ngeom >= scn.maxgeom:
         return None
     g = scn.geoms[scn.ngeom]
     scn.ngeom += 1
+    g.segid, g.objid, g.objtype = -1, -1, mujoco.mjtObj.mjOBJ_UNKNOWN
     return g
 
 
