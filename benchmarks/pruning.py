@@ -11,7 +11,10 @@ Printed per K: robots simulated, simulations, simulations a robot (also after th
 batch, whose cells are empty and so never pruned) and wall time, each run; then the pruned
 run's simulations and wall time against the other's for the same robots.
 
-    python benchmarks/pruning.py [--generations 12] [--robust 2,3] [--workers 2] [--seed 1]
+    python benchmarks/pruning.py [--generations 12] [--robust 2,3] [--workers 2] [--seed 1] [--dask]
+
+`--dask`: the workers are a Dask LocalCluster's (the `--cluster` backend), where a pruned
+generation's K batches are K round trips through the scheduler.
 """
 
 from __future__ import annotations
@@ -49,10 +52,10 @@ class Measured:
         )
 
 
-def measure(k: int, generations: int, workers: int, seed: int, root: Path) -> dict[str, Measured]:
+def measure(k: int, generations: int, workers: int, seed: int, root: Path, cluster: str | None) -> dict[str, Measured]:
     """Both runs, one generation each in turn."""
     out = {"all K": Measured(), "pruned": Measured()}
-    with make_evaluator(workers) as evaluator, ExitStack() as stack:
+    with make_evaluator(workers, cluster) as evaluator, ExitStack() as stack:
         runs = {}
         for name, prune in (("all K", False), ("pruned", True)):
             user = {"initial_population": 100, "evaluation": {"worlds": str(WORLDS), "robust": k, "prune": prune}}
@@ -79,14 +82,22 @@ def main() -> None:
     ap.add_argument("--robust", default="2,3", help="the K worlds a robot, comma-separated (default 2,3)")
     ap.add_argument("--workers", type=int, default=2, help="local workers (default 2)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--dask", action="store_true", help="the workers of a Dask LocalCluster (needs the dask extra)")
     args = ap.parse_args()
     print(
         f"map-elites, {args.generations} generations per run (a first batch of 100), K worlds of "
-        f"{WORLDS.name}, lower-half, the shipped evaluation, {args.workers} workers"
+        f"{WORLDS.name}, lower-half, the shipped evaluation, {args.workers} "
+        + ("workers of a Dask LocalCluster" if args.dask else "local workers")
     )
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, ExitStack() as stack:
+        cluster = None
+        if args.dask:
+            from dask.distributed import LocalCluster
+
+            local = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None)
+            cluster = stack.enter_context(local).scheduler_address
         for k in (int(x) for x in args.robust.split(",")):
-            r = measure(k, args.generations, args.workers, args.seed, Path(tmp))
+            r = measure(k, args.generations, args.workers, args.seed, Path(tmp), cluster)
             a, p = r["all K"], r["pruned"]
             print(f"K = {k}: the same run every generation: {'yes' if a.maps == p.maps else 'NO'}")
             print(a.line("all K"))
