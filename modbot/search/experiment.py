@@ -111,8 +111,8 @@ class CampaignRequest:
         given = (("servo_profile", self.servo_profile), ("world", self.world), ("worlds", self.worlds))
         for key, value in (*given, ("robust", self.robust), ("recheck", self.recheck)):
             if value is not None and isinstance(evaluation, dict):
-                kept = value if isinstance(value, (int, Mapping)) else str(value)  # a count, a content, a path
-                user = {**user, "evaluation": {**evaluation, key: dict(kept) if isinstance(kept, Mapping) else kept}}
+                kept = dict(value) if isinstance(value, Mapping) else value if isinstance(value, int) else str(value)
+                user = {**user, "evaluation": {**evaluation, key: kept}}  # a content, a count, a path
                 evaluation = user["evaluation"]
         if self.prune is not None:  # MAP-Elites' alone: its section's evaluation, else the shared one
             own = user.get("map-elites", {})
