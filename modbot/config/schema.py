@@ -19,7 +19,7 @@ from modbot.config.world_keys import (
     DEFAULT_RECHECK_ELITES,
     DEFAULT_ROBUST,
     check_prune,
-    pruning_by_default,
+    robust_by_default,
     robust_keys,
     world_key,
 )
@@ -71,6 +71,7 @@ _EVALUATION_KEYS = (
     "recheck",
     "recheck_elites",
     "prune",
+    "sampling",
     "protection",
     "score_stopped",
     "start",
@@ -115,7 +116,9 @@ class EvaluationConfig:
     `recheck_elites` best of the map are simulated again at the run's end in M worlds of the
     distribution that the search never saw, out of the same budget (search/recheck.py); with
     `prune`, a MAP-Elites robot stops being simulated in more worlds once it cannot beat its
-    cell's elite (search/pruning.py: the same run, cheaper).
+    cell's elite (search/pruning.py: the same run, cheaper); `sampling` how the K (and M)
+    worlds are drawn: `latin`, a Latin hypercube (new runs), or `independent` (stored runs
+    without the key).
     `protection`: the bench's thermal protection (None: none; new runs have it, stored runs
     without the key keep none; its `score_stopped` what a gait it stops scores, the distance
     until the stop or 0). `start`:
@@ -140,6 +143,7 @@ class EvaluationConfig:
     recheck: int = 0
     recheck_elites: int = DEFAULT_RECHECK_ELITES
     prune: bool = False
+    sampling: str = "independent"
     protection: BenchProtection | None = None
     start: BenchStart | None = None
 
@@ -147,6 +151,11 @@ class EvaluationConfig:
     def robust_count(self) -> int:
         """How many worlds every robot is simulated in (0 without a distribution: the one world)."""
         return 0 if self.worlds is None else (self.robust or DEFAULT_ROBUST)
+
+    @property
+    def latin(self) -> bool:
+        """True when the run draws its worlds as a Latin hypercube (`sampling: latin`)."""
+        return self.sampling == "latin"
 
     @property
     def recheck_cost(self) -> int:
@@ -157,7 +166,7 @@ class EvaluationConfig:
         """The recheck's settings: the search's, in `recheck` worlds of the distribution drawn
         from the run's worlds seed on a stream of their own (none of them a world the search drew)."""
         assert self.worlds is not None and self.recheck > 0
-        drawn = self.worlds.draw_recheck(self.worlds_seed or 0, self.recheck)
+        drawn = self.worlds.draw_recheck(self.worlds_seed or 0, self.recheck, latin=self.latin)
         return dataclasses.replace(self.settings(), worlds=drawn)
 
     def worlds_line(self) -> str:
@@ -166,7 +175,9 @@ class EvaluationConfig:
             return "one world"
         from modbot.simulation.robust import DEFAULT_STATISTIC
 
-        drawn = "drawn afresh every generation" if self.redraw else "drawn once"
+        drawn = ("drawn afresh every generation" if self.redraw else "drawn once") + (
+            " as a Latin hypercube" if self.latin else ""
+        )
         return (
             f"{self.worlds.label()}: {self.robust_count} worlds a robot ({drawn}, with seed {self.worlds_seed or 0}), "
             f"fitness the {self.statistic or DEFAULT_STATISTIC} of their distances; varies {self.worlds.describe()}"
@@ -201,9 +212,9 @@ class EvaluationConfig:
             return settings
         seed = self.worlds_seed or 0
         if self.redraw and generation is not None:
-            drawn = self.worlds.draw_generation(seed, generation, self.robust_count)
+            drawn = self.worlds.draw_generation(seed, generation, self.robust_count, latin=self.latin)
         else:
-            drawn = self.worlds.draw(seed, self.robust_count)
+            drawn = self.worlds.draw(seed, self.robust_count, latin=self.latin)
         return dataclasses.replace(
             settings, world=self.worlds.centre(), worlds=drawn, statistic=self.statistic or settings.statistic
         )
@@ -443,7 +454,8 @@ def resolve_config(
     command-line option overrides it). `new_run`: the config of a run about to start, which
     has the bench's thermal protection unless it says `protection: false` (a stored config
     without the key is a run from before it, and keeps none), the bench's start unless it
-    says `start: drop`, and, robust MAP-Elites under lower-half or worst, pruning unless it says
+    says `start: drop`, a robust run's Latin-hypercube draw unless it says `sampling:
+    independent`, and, robust MAP-Elites under lower-half or worst, pruning unless it says
     `prune: false`."""
     user = dict(user or {})
     algo = algorithm or user.get("algorithm")
@@ -459,7 +471,7 @@ def resolve_config(
     if given and user:  # the file's own values are checked too, also those an option replaces
         RunConfig.from_mapping(_with_option_worlds(merged, user, given), source)
     final = _merge(merged, given)
-    return RunConfig.from_mapping(pruning_by_default(algo, final) if new_run else final, source)
+    return RunConfig.from_mapping(robust_by_default(algo, final) if new_run else final, source)
 
 
 def _worlds_dict(ev: EvaluationConfig) -> dict[str, Any]:
@@ -474,6 +486,8 @@ def _worlds_dict(ev: EvaluationConfig) -> dict[str, Any]:
         d.update(recheck=ev.recheck, recheck_elites=ev.recheck_elites)
     if ev.prune:  # absent without pruning
         d["prune"] = True
+    if ev.latin:  # absent when drawn independently (as runs before it were)
+        d["sampling"] = "latin"
     return d
 
 

@@ -1,6 +1,6 @@
 """The evaluation's world keys of a run config: `world` (one world file) and `worlds` (a world
 distribution) with how a robust run draws and scores its worlds (`robust`, `worlds_seed`,
-`statistic`, `redraw`, `prune`) and rechecks its best (`recheck`, `recheck_elites`), each refused with
+`statistic`, `redraw`, `prune`, `sampling`) and rechecks its best (`recheck`, `recheck_elites`), each refused with
 one line naming the key when it is not one or does not go with the others."""
 
 from __future__ import annotations
@@ -27,6 +27,10 @@ MAX_ROBUST = 64
 DEFAULT_RECHECK_ELITES = 20
 #: Most elites a config may ask to recheck.
 MAX_RECHECK_ELITES = 1000
+#: How a run draws its K worlds (and its recheck's M): `latin`, a Latin hypercube (new runs:
+#: K worlds span each range, simulation/world_distribution.py), or `independent` (a stored
+#: config without the key: how runs before it drew, so their worlds are the same on resume).
+SAMPLINGS = ("latin", "independent")
 #: The statistics under which a robot's fitness is bounded by some of its worlds, so that a
 #: MAP-Elites run can prune (search/pruning.py).
 PRUNABLE_STATISTICS = ("lower-half", "worst")
@@ -48,10 +52,10 @@ def world_key(value: Value) -> World | None:
 
 
 def robust_keys(s: Section) -> dict[str, Any]:
-    """worlds, robust, worlds_seed, statistic, redraw, prune and the recheck (each only with `worlds`)."""
+    """worlds, robust, worlds_seed, statistic, redraw, prune, sampling and the recheck (each only with `worlds`)."""
     worlds = worlds_key(s.get("worlds"))
     if worlds is None:
-        for key in ("robust", "worlds_seed", "statistic", "redraw", "recheck", "recheck_elites", "prune"):
+        for key in ("robust", "worlds_seed", "statistic", "redraw", "recheck", "recheck_elites", "prune", "sampling"):
             if key in s and not s[key].is_null:
                 raise s[key].fail("goes with 'worlds' (a world distribution, docs/transfer.md)")
         return {"worlds": None}
@@ -64,6 +68,7 @@ def robust_keys(s: Section) -> dict[str, Any]:
 
     robust, seed, statistic = s.get("robust"), s.get("worlds_seed"), s.get("statistic")
     redraw, recheck, elites, prune = s.get("redraw"), s.get("recheck"), s.get("recheck_elites"), s.get("prune")
+    sampling = s.get("sampling")
     if not elites.is_null and (recheck.is_null or recheck.raw == 0):
         raise elites.fail("goes with 'recheck' (how many unseen worlds the best are rechecked in)")
     return {
@@ -75,6 +80,7 @@ def robust_keys(s: Section) -> dict[str, Any]:
         "recheck": 0 if recheck.is_null else recheck.integer(lo=0, hi=MAX_ROBUST),
         "recheck_elites": DEFAULT_RECHECK_ELITES if elites.is_null else elites.integer(lo=1, hi=MAX_RECHECK_ELITES),
         "prune": False if prune.is_null else prune.boolean(),
+        "sampling": "independent" if sampling.is_null else sampling.choice(SAMPLINGS),
     }
 
 
@@ -93,11 +99,18 @@ def worlds_key(value: Value) -> WorldDistribution | None:
     )
 
 
-def pruning_by_default(algorithm: str, config: dict[str, Any]) -> dict[str, Any]:
-    """A new robust MAP-Elites run under lower-half or worst prunes unless it says `prune: false`
-    (search/pruning.py: the same run, fewer simulations; a stored config without the key keeps none)."""
+def robust_by_default(algorithm: str, config: dict[str, Any]) -> dict[str, Any]:
+    """A new robust run draws its worlds as a Latin hypercube unless it says `sampling:
+    independent`, and a new robust MAP-Elites run under lower-half or worst prunes unless it
+    says `prune: false` (search/pruning.py: the same run, fewer simulations); a stored config
+    without a key keeps what runs before it did."""
     ev = config.get("evaluation")
-    if algorithm != "map-elites" or not isinstance(ev, dict) or ev.get("worlds") is None or "prune" in ev:
+    if not isinstance(ev, dict) or ev.get("worlds") is None:
+        return config
+    if "sampling" not in ev:
+        ev = {**ev, "sampling": "latin"}
+        config = {**config, "evaluation": ev}
+    if algorithm != "map-elites" or "prune" in ev:
         return config
     if (ev.get("statistic") or "lower-half") not in PRUNABLE_STATISTICS:
         return config

@@ -13,14 +13,19 @@ refused unless its lowest and highest values all make valid worlds). Its centre 
 middle, each normal's mean, each log-normal's median) is its nominal world; a plain world file
 is a distribution without spread. Draws are seeded: `draw(seed, k)` is the same k worlds
 wherever and whenever it runs (numpy's PCG64 from the seed and a stream of its own, the keys
-drawn in their sorted order).
+drawn in their sorted order). `draw(seed, k, latin=True)` draws the k worlds as a Latin hypercube
+(McKay, Beckman and Conover 1979): each value's distribution cut into k slices of equal
+probability, one draw in each, the slices shuffled apart for every value, so that k worlds span
+each range from its low end to its high end where k independent draws may all fall on one side
+of it (two worlds both slippery, both weak): with few worlds, a statistic of their distances
+then varies less from one seed's draw to another's.
 """
 
 from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -69,6 +74,16 @@ class Spread:
     @property
     def centre(self) -> float:
         return (self.a + self.b) / 2.0 if self.kind == "range" else self.a
+
+    def quantile(self, u: float) -> float:
+        """The value below which a share `u` (0..1) of this distribution's draws lie."""
+        if self.kind == "range":
+            return self.a + (self.b - self.a) * u
+        from scipy.special import ndtr, ndtri
+
+        lo, hi = ndtr(-TRUNCATE_SD), ndtr(TRUNCATE_SD)
+        z = float(ndtri(lo + (hi - lo) * u))
+        return self.a + self.b * z if self.kind == "normal" else self.a * math.exp(self.b * z)
 
     def sample(self, rng: np.random.Generator) -> float:
         if self.kind == "range":
@@ -160,23 +175,31 @@ class WorldDistribution:
         """One world drawn from the distribution (its keys in sorted order)."""
         return self._world([s.sample(rng) for _, s in self.spreads], label or f"{self.source} (drawn)")
 
-    def draw(self, seed: int, k: int) -> tuple[World, ...]:
+    def _draws(self, rng: np.random.Generator, k: int, latin: bool, label: Callable[[int], str]) -> tuple[World, ...]:
+        """k worlds from `rng`: independent, or a Latin hypercube (module docstring); `label`
+        names the i-th (from 1)."""
+        if not latin:
+            return tuple(self.sample(rng, label(i + 1)) for i in range(k))
+        shares = [(rng.permutation(k) + rng.uniform(size=k)) / k for _ in self.spreads]
+        rows = [[s.quantile(float(u[i])) for (_, s), u in zip(self.spreads, shares, strict=True)] for i in range(k)]
+        return tuple(self._world(values, label(i + 1)) for i, values in enumerate(rows))
+
+    def draw(self, seed: int, k: int, *, latin: bool = False) -> tuple[World, ...]:
         """The k worlds of this seed: the same wherever and whenever it runs."""
         rng = np.random.default_rng([int(seed), _STREAM])
-        return tuple(self.sample(rng, f"{self.source} (draw {i + 1} of seed {seed})") for i in range(k))
+        return self._draws(rng, k, latin, lambda i: f"{self.source} (draw {i} of seed {seed})")
 
-    def draw_generation(self, seed: int, generation: int, k: int) -> tuple[World, ...]:
+    def draw_generation(self, seed: int, generation: int, k: int, *, latin: bool = False) -> tuple[World, ...]:
         """The k worlds of one generation of a run of this seed (a run that draws afresh every
         generation): the same wherever and whenever it runs, another set every generation."""
         rng = np.random.default_rng([int(seed), _STREAM, _GENERATIONS, int(generation)])
-        label = f"{self.source} (draw {{}} of seed {seed}, generation {generation})"
-        return tuple(self.sample(rng, label.format(i + 1)) for i in range(k))
+        return self._draws(rng, k, latin, lambda i: f"{self.source} (draw {i} of seed {seed}, generation {generation})")
 
-    def draw_recheck(self, seed: int, k: int) -> tuple[World, ...]:
+    def draw_recheck(self, seed: int, k: int, *, latin: bool = False) -> tuple[World, ...]:
         """The k worlds a run of this seed rechecks its best in (search/recheck.py): the same
         wherever and whenever it runs, drawn apart from every world its search draws."""
         rng = np.random.default_rng([int(seed), _STREAM, _RECHECK])
-        return tuple(self.sample(rng, f"{self.source} (recheck {i + 1} of seed {seed})") for i in range(k))
+        return self._draws(rng, k, latin, lambda i: f"{self.source} (recheck {i} of seed {seed})")
 
     def content(self) -> dict[str, Any]:
         """What the distribution is, without `format` and `source` (the resume check and the
