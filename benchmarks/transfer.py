@@ -28,7 +28,8 @@ Figures (issue 31, "How good it must be"):
 
     python benchmarks/transfer.py [--quick] [--worlds 5] [--seeds 3] [--evaluations 1200] [--robust 2]
         [--elites 10] [--workers 2] [--figures 1,2,3,4,5,6,7] [--keep DIR] [--reuse] [--first-seed N]
-        [--statistic S] [--redraw] [--score-stopped distance|zero] [--recheck M] [--no-prune]
+        [--statistic S] [--redraw] [--sampling latin|independent] [--score-stopped distance|zero]
+        [--recheck M] [--no-prune]
         [--test-seed N]
 
 `--test-seed N` draws other test worlds (default TEST_SEED, the worlds of docs/transfer.md's tables):
@@ -66,6 +67,7 @@ from closed_loop import (
     twin_bench,
 )
 
+from modbot.config.world_keys import SAMPLINGS
 from modbot.deploy.plays import BenchPlay
 from modbot.deploy.session import play_on_hardware
 from modbot.errors import HardwareError
@@ -482,6 +484,8 @@ def searches(args: argparse.Namespace, folder: Path) -> tuple[list[Path], list[P
             scored = {"statistic": args.statistic} if kind == "robust" and args.statistic else {}
             if kind == "robust" and args.redraw:
                 scored["redraw"] = True
+            if kind == "robust" and args.sampling:
+                scored["sampling"] = args.sampling
             if kind == "robust" and args.score_stopped:
                 scored["score_stopped"] = args.score_stopped
             if kind == "robust" and args.recheck:
@@ -538,6 +542,12 @@ def arguments() -> argparse.Namespace:
         "--redraw",
         action="store_true",
         help="the robust search draws its K worlds afresh every generation (redraw: true), not once for the run",
+    )
+    ap.add_argument(
+        "--sampling",
+        choices=SAMPLINGS,
+        default=None,
+        help="how the robust search draws its K worlds (evaluation.sampling; default: the config's, independent)",
     )
     ap.add_argument(
         "--score-stopped",

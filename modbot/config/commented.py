@@ -36,7 +36,7 @@ KEY_NOTES: dict[str, str] = {
     "worlds: a world distribution, every robot simulated in robust of its worlds, and with recheck M the "
     "run's recheck_elites best simulated again at its end in M worlds its search never saw; prune (a new "
     "MAP-Elites run's default; false: every robot in all its worlds) a robot that cannot beat its cell's elite "
-    "skips its other worlds; sampling (latin, a new run's default: the K worlds a Latin hypercube; independent) "
+    "skips its other worlds; sampling (independent, the default; latin: the K worlds a Latin hypercube) "
     "how they are drawn (docs/transfer.md)",
     "limits": "body limits: most modules (eta) and deepest module (delta; the root is depth 0)",
 }

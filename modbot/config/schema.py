@@ -19,7 +19,7 @@ from modbot.config.world_keys import (
     DEFAULT_RECHECK_ELITES,
     DEFAULT_ROBUST,
     check_prune,
-    robust_by_default,
+    pruning_by_default,
     robust_keys,
     world_key,
 )
@@ -117,8 +117,7 @@ class EvaluationConfig:
     distribution that the search never saw, out of the same budget (search/recheck.py); with
     `prune`, a MAP-Elites robot stops being simulated in more worlds once it cannot beat its
     cell's elite (search/pruning.py: the same run, cheaper); `sampling` how the K (and M)
-    worlds are drawn: `latin`, a Latin hypercube (new runs), or `independent` (stored runs
-    without the key).
+    worlds are drawn: `independent` (the default) or `latin`, a Latin hypercube.
     `protection`: the bench's thermal protection (None: none; new runs have it, stored runs
     without the key keep none; its `score_stopped` what a gait it stops scores, the distance
     until the stop or 0). `start`:
@@ -454,8 +453,7 @@ def resolve_config(
     command-line option overrides it). `new_run`: the config of a run about to start, which
     has the bench's thermal protection unless it says `protection: false` (a stored config
     without the key is a run from before it, and keeps none), the bench's start unless it
-    says `start: drop`, a robust run's Latin-hypercube draw unless it says `sampling:
-    independent`, and, robust MAP-Elites under lower-half or worst, pruning unless it says
+    says `start: drop`, and, robust MAP-Elites under lower-half or worst, pruning unless it says
     `prune: false`."""
     user = dict(user or {})
     algo = algorithm or user.get("algorithm")
@@ -471,7 +469,7 @@ def resolve_config(
     if given and user:  # the file's own values are checked too, also those an option replaces
         RunConfig.from_mapping(_with_option_worlds(merged, user, given), source)
     final = _merge(merged, given)
-    return RunConfig.from_mapping(robust_by_default(algo, final) if new_run else final, source)
+    return RunConfig.from_mapping(pruning_by_default(algo, final) if new_run else final, source)
 
 
 def _worlds_dict(ev: EvaluationConfig) -> dict[str, Any]:
@@ -486,7 +484,7 @@ def _worlds_dict(ev: EvaluationConfig) -> dict[str, Any]:
         d.update(recheck=ev.recheck, recheck_elites=ev.recheck_elites)
     if ev.prune:  # absent without pruning
         d["prune"] = True
-    if ev.latin:  # absent when drawn independently (as runs before it were)
+    if ev.latin:  # absent when drawn independently (the default, and every run before the key)
         d["sampling"] = "latin"
     return d
 

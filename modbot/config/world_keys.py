@@ -27,9 +27,9 @@ MAX_ROBUST = 64
 DEFAULT_RECHECK_ELITES = 20
 #: Most elites a config may ask to recheck.
 MAX_RECHECK_ELITES = 1000
-#: How a run draws its K worlds (and its recheck's M): `latin`, a Latin hypercube (new runs:
-#: K worlds span each range, simulation/world_distribution.py), or `independent` (a stored
-#: config without the key: how runs before it drew, so their worlds are the same on resume).
+#: How a run draws its K worlds (and its recheck's M): `independent` (the default: each world
+#: on its own) or `latin`, a Latin hypercube (K worlds span each range,
+#: simulation/world_distribution.py; benchmarks/transfer.py measured it no better at K = 2).
 SAMPLINGS = ("latin", "independent")
 #: The statistics under which a robot's fitness is bounded by some of its worlds, so that a
 #: MAP-Elites run can prune (search/pruning.py).
@@ -99,18 +99,11 @@ def worlds_key(value: Value) -> WorldDistribution | None:
     )
 
 
-def robust_by_default(algorithm: str, config: dict[str, Any]) -> dict[str, Any]:
-    """A new robust run draws its worlds as a Latin hypercube unless it says `sampling:
-    independent`, and a new robust MAP-Elites run under lower-half or worst prunes unless it
-    says `prune: false` (search/pruning.py: the same run, fewer simulations); a stored config
-    without a key keeps what runs before it did."""
+def pruning_by_default(algorithm: str, config: dict[str, Any]) -> dict[str, Any]:
+    """A new robust MAP-Elites run under lower-half or worst prunes unless it says `prune: false`
+    (search/pruning.py: the same run, fewer simulations; a stored config without the key keeps none)."""
     ev = config.get("evaluation")
-    if not isinstance(ev, dict) or ev.get("worlds") is None:
-        return config
-    if "sampling" not in ev:
-        ev = {**ev, "sampling": "latin"}
-        config = {**config, "evaluation": ev}
-    if algorithm != "map-elites" or "prune" in ev:
+    if algorithm != "map-elites" or not isinstance(ev, dict) or ev.get("worlds") is None or "prune" in ev:
         return config
     if (ev.get("statistic") or "lower-half") not in PRUNABLE_STATISTICS:
         return config

@@ -125,15 +125,6 @@ def _older(manifest: dict[str, Any], old: Any) -> tuple[str, str] | None:
             added = _NEWER_PROTECTION[-newest:]
             lean = _without_protection_keys(manifest, tuple(key for key, _ in added))
             variants.append((lean, " and ".join(words for _, words in added), given))
-    variants += [  # and no sampling key (before the worlds were drawn as a Latin hypercube)
-        (
-            _without(lean, ("sampling",)),
-            f"{LATIN_WORDS} and {what}" if what else LATIN_WORDS,
-            f"sampling: independent, {given}" if given else "sampling: independent",
-        )
-        for lean, what, given in variants
-        if _without(lean, ("sampling",)) != lean
-    ]
     for lean, what, given in variants:
         if what and lean == old:
             return what, given
@@ -141,10 +132,6 @@ def _older(manifest: dict[str, Any], old: Any) -> tuple[str, str] | None:
             if _without(lean, keys) == old:
                 return (f"{more} and {what}" if what else more), (f"{given}, {hint}" if given else hint)
     return None
-
-
-#: What a campaign begun before the Latin-hypercube draw lacks (its configs' `sampling`).
-LATIN_WORDS = "the worlds were drawn as a Latin hypercube"
 
 
 #: Keys of a config's protection mapping that newer modbots added (oldest first), and what they began.

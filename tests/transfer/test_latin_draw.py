@@ -1,11 +1,10 @@
-"""The Latin-hypercube draw of a robust run's worlds: each value's distribution cut into K slices
-of equal probability with one world in each, seeded, a new run's default, a stored run's own
-draw kept (a config without `sampling` draws independently, as runs before it did), in the
-reuse key, and a campaign begun before it refused with the config that finishes it as begun."""
+"""The Latin-hypercube draw of a robust run's worlds (`sampling: latin`): each value's
+distribution cut into K slices of equal probability with one world in each, seeded, stored with
+the run and in the reuse key; a config without the key draws each world on its own (the
+default, and every run stored before the key)."""
 
 from __future__ import annotations
 
-import json
 import math
 import statistics
 from pathlib import Path
@@ -15,7 +14,6 @@ from scipy.special import ndtr
 
 from modbot.config.schema import resolve_config
 from modbot.errors import ConfigError
-from modbot.search.campaign import MANIFEST, check_manifest
 from modbot.search.reuse import canonical_settings
 from modbot.simulation.world import World, parse_world
 from modbot.simulation.world_distribution import TRUNCATE_SD, Spread, load_world_distribution, parse_world_distribution
@@ -76,8 +74,10 @@ def test_the_quantile_inverts_each_kind_and_spans_its_truncation() -> None:
 
 
 def test_two_latin_worlds_vary_less_from_seed_to_seed_than_two_independent_ones() -> None:
-    """Why a robust run draws so: the worse of its K = 2 worlds (its lower-half fitness) on a key
-    that decides a gait varies less from one run's draw to another's."""
+    """What the Latin draw is for: the worse of a run's K = 2 worlds (its lower-half fitness) on
+    a key that decides a gait varies less from one run's draw to another's, and on one key it
+    estimates the mean of that key's worse half (the lower half's own meaning), where two
+    independent worlds' worse lies between that and the median."""
     dist = load_world_distribution(WORLDS)
 
     def worse(latin: bool) -> list[float]:
@@ -93,31 +93,34 @@ def test_two_latin_worlds_vary_less_from_seed_to_seed_than_two_independent_ones(
         1 for seed in range(300) if all(w.servo_scale["stall_torque"] < 0.85 for w in dist.draw(seed, 2, latin=True))
     )
     assert both_low == 0  # one of the two is always in the stronger half
+    weaker = {
+        lat: [min(w.servo_scale["stall_torque"] for w in dist.draw(s, 2, latin=lat)) for s in range(300)]
+        for lat in (False, True)
+    }
+    assert statistics.mean(weaker[True]) == pytest.approx(0.775, abs=0.01)  # the mean of 0.7..0.85
+    assert statistics.mean(weaker[False]) == pytest.approx(0.8, abs=0.01)  # E[min of two in 0.7..1.0]
 
 
-def test_a_new_robust_run_draws_latin_a_stored_one_keeps_its_own_draw() -> None:
-    new = resolve_config("map-elites", {"evaluation": {"worlds": WORLDS, "worlds_seed": 5}}, new_run=True)
+def test_a_run_that_asks_draws_latin_and_keeps_it_others_draw_each_world_on_its_own() -> None:
     dist = load_world_distribution(WORLDS)
-    assert new.evaluation.sampling == "latin" and new.to_dict()["evaluation"]["sampling"] == "latin"
-    assert [w.content() for w in new.eval_settings.worlds] == [w.content() for w in dist.draw(5, 2, latin=True)]
-    assert "drawn once as a Latin hypercube" in new.evaluation.worlds_line()
-    stored = new.to_dict()
-    del stored["evaluation"]["sampling"]  # a run stored before the Latin draw
-    before = resolve_config("map-elites", stored)
-    assert before.evaluation.sampling == "independent" and "sampling" not in before.to_dict()["evaluation"]
-    assert [w.content() for w in before.eval_settings.worlds] == [w.content() for w in dist.draw(5, 2)]
-    assert canonical_settings(before.eval_settings) != canonical_settings(new.eval_settings)  # other worlds, other key
-    assert "Latin" not in before.evaluation.worlds_line()
-    chosen = resolve_config(
-        "ea", {"evaluation": {"worlds": WORLDS, "worlds_seed": 5, "sampling": "independent"}}, new_run=True
-    )
-    assert not chosen.evaluation.latin and "sampling" not in chosen.to_dict()["evaluation"]
+    given = {"worlds": WORLDS, "worlds_seed": 5}
+    plain = resolve_config("map-elites", {"evaluation": given}, new_run=True)
+    assert plain.evaluation.sampling == "independent" and "sampling" not in plain.to_dict()["evaluation"]
+    assert [w.content() for w in plain.eval_settings.worlds] == [w.content() for w in dist.draw(5, 2)]
+    assert "Latin" not in plain.evaluation.worlds_line()
+    latin = resolve_config("map-elites", {"evaluation": {**given, "sampling": "latin"}}, new_run=True)
+    stored = latin.to_dict()
+    assert latin.evaluation.latin and stored["evaluation"]["sampling"] == "latin"
+    assert [w.content() for w in latin.eval_settings.worlds] == [w.content() for w in dist.draw(5, 2, latin=True)]
+    assert "drawn once as a Latin hypercube" in latin.evaluation.worlds_line()
+    again = resolve_config("map-elites", stored)  # resumed from its store: the same worlds
+    assert [w.content() for w in again.eval_settings.worlds] == [w.content() for w in latin.eval_settings.worlds]
+    assert canonical_settings(plain.eval_settings) != canonical_settings(latin.eval_settings)  # other worlds, other key
     recheck = resolve_config(
-        "map-elites", {"evaluation": {"worlds": WORLDS, "worlds_seed": 5, "recheck": 3}}, new_run=True
-    )
-    drawn = recheck.evaluation.recheck_settings().worlds
-    assert [w.content() for w in drawn] == [w.content() for w in dist.draw_recheck(5, 3, latin=True)]
-    redraw = resolve_config("ea", {"evaluation": {"worlds": WORLDS, "worlds_seed": 5, "redraw": True}}, new_run=True)
+        "map-elites", {"evaluation": {**given, "sampling": "latin", "recheck": 3}}, new_run=True
+    ).evaluation.recheck_settings()
+    assert [w.content() for w in recheck.worlds] == [w.content() for w in dist.draw_recheck(5, 3, latin=True)]
+    redraw = resolve_config("ea", {"evaluation": {**given, "sampling": "latin", "redraw": True}}, new_run=True)
     generation = redraw.evaluation.settings(4).worlds
     assert [w.content() for w in generation] == [w.content() for w in dist.draw_generation(5, 4, 2, latin=True)]
 
@@ -133,23 +136,3 @@ def test_a_bad_sampling_is_one_line(evaluation: dict[str, object], words: str) -
     with pytest.raises(ConfigError) as err:
         resolve_config("map-elites", {"evaluation": evaluation}, new_run=True)
     assert words in str(err.value) and "\n" not in str(err.value)
-
-
-@pytest.mark.parametrize("also", [(), ("prune",)])
-def test_a_campaign_begun_before_the_latin_draw_is_refused_with_the_config_that_goes_on(
-    tmp_path: Path, also: tuple[str, ...]
-) -> None:
-    now = resolve_config("map-elites", {"evaluation": {"worlds": WORLDS}}, new_run=True).to_dict()
-    manifest = {"kind": "experiment", "configs": {"map-elites": now}}
-    lacked = ("sampling", *also)
-    begun = {**now, "evaluation": {k: v for k, v in now["evaluation"].items() if k not in lacked}}
-    (tmp_path / MANIFEST).write_text(json.dumps({**manifest, "configs": {"map-elites": begun}}))
-    with pytest.raises(ConfigError) as err:
-        check_manifest(tmp_path, manifest)
-    words = str(err.value)
-    assert "holds a campaign started before " in words and "\n" not in words
-    assert "the worlds were drawn as a Latin hypercube" in words
-    assert "sampling: independent" in words and ("prune: false" in words) == bool(also)
-    given = {"worlds": WORLDS, "sampling": "independent", **({"prune": False} if also else {})}
-    goes_on = resolve_config("map-elites", {"evaluation": given}, new_run=True).to_dict()
-    check_manifest(tmp_path, {"kind": "experiment", "configs": {"map-elites": goes_on}})  # as it began

@@ -199,7 +199,7 @@ def test_a_robust_run_stores_its_distribution_and_refuses_another_on_resume(tmp_
     cfg = write_config(tmp_path / "c.yaml", evaluations=40)
     common = ("--algorithm", "map-elites", "--config", cfg, "--seed", "4", "--worlds", dist, "--robust", "2")
     said = evolve_ok(*common, "--out", tmp_path / "run")
-    assert f"worlds {dist}: 2 worlds a robot (drawn once as a Latin hypercube, with seed 4)" in said
+    assert f"worlds {dist}: 2 worlds a robot (drawn once, with seed 4)" in said
     contents = store_contents(tmp_path / "run")
     assert contents["generations"][-1][1] >= 40 and contents["generations"][0][1] == 2 * contents["generations"][0][9]
     again = run_main("evolve", "--quiet", *common, "--out", tmp_path / "again", "--workers", "2")
@@ -249,15 +249,14 @@ def test_redraw_draws_k_worlds_afresh_every_generation_and_keys_them_by_the_runs
     assert new.evaluation.redraw and new.to_dict()["evaluation"]["redraw"] is True
     dist = load_world_distribution(path)
     contents = [[w.content() for w in new.evaluation.settings(g).worlds] for g in range(4)]
-    assert contents[2] == [w.content() for w in dist.draw_generation(5, 2, 2, latin=True)]
+    assert contents[2] == [w.content() for w in dist.draw_generation(5, 2, 2)]
     assert len({yaml.safe_dump(c) for c in contents}) == 4  # another pair every generation
-    assert [w.content() for w in new.eval_settings.worlds] == [w.content() for w in dist.draw(5, 2, latin=True)]
+    assert [w.content() for w in new.eval_settings.worlds] == [w.content() for w in dist.draw(5, 2)]
     stored = new.to_dict()
     del stored["evaluation"]["redraw"]  # without the key: one draw for the whole run
     before = resolve_config("map-elites", stored)
     assert not before.evaluation.redraw and "redraw" not in before.to_dict()["evaluation"]
-    one_draw = dist.draw(5, 2, latin=True)
-    assert [w.content() for w in before.evaluation.settings(3).worlds] == [w.content() for w in one_draw]
+    assert [w.content() for w in before.evaluation.settings(3).worlds] == [w.content() for w in dist.draw(5, 2)]
     assert canonical_settings(before.eval_settings) != canonical_settings(new.eval_settings, redraw=True)
     assert "drawn once" in before.evaluation.worlds_line()
     assert "drawn afresh every generation" in new.evaluation.worlds_line()
