@@ -110,11 +110,12 @@ def run_world_text(run_dir: Path) -> str:
             world, worlds = store.world(), store.worlds()
             evaluation = store.config().get("evaluation", {})
             robust, redraw = evaluation.get("robust"), evaluation.get("redraw") is True
+            latin = evaluation.get("sampling") == "latin"
     except ModbotError:
         return "unreadable"
     if worlds is not None:
         name = one_line(str(worlds.get("source") or "inline"), 200)
-        drawn = ", drawn afresh every generation" if redraw else ""
+        drawn = (", drawn afresh every generation" if redraw else "") + (", as a Latin hypercube" if latin else "")
         return f"world distribution {name} ({robust} worlds a robot{drawn}; docs/transfer.md)"
     if world is None:
         return "shipped physics (sim_models/)"

@@ -12,6 +12,8 @@ from pathlib import Path
 import pytest
 from scipy.special import ndtr
 
+from helpers import run_main
+from helpers.search import TINY, evolve_ok, small_worlds, store_contents, write_config
 from modbot.config.schema import resolve_config
 from modbot.errors import ConfigError
 from modbot.search.reuse import canonical_settings
@@ -136,3 +138,19 @@ def test_a_bad_sampling_is_one_line(evaluation: dict[str, object], words: str) -
     with pytest.raises(ConfigError) as err:
         resolve_config("map-elites", {"evaluation": evaluation}, new_run=True)
     assert words in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_latin_run_says_so_stores_it_and_is_the_same_on_two_workers(tmp_path: Path) -> None:
+    worlds = small_worlds(tmp_path)
+    cfg = write_config(tmp_path / "c.yaml", evaluations=40, evaluation={**TINY["evaluation"], "sampling": "latin"})
+    common = ("--algorithm", "map-elites", "--config", cfg, "--seed", "4", "--worlds", worlds, "--robust", "2")
+    said = evolve_ok(*common, "--out", tmp_path / "run")
+    assert "2 worlds a robot (drawn once as a Latin hypercube, with seed 4)" in said
+    contents = store_contents(tmp_path / "run")
+    again = run_main("evolve", "--quiet", *common, "--out", tmp_path / "again", "--workers", "2")
+    assert again.returncode == 0, again.stderr
+    assert store_contents(tmp_path / "again") == contents
+    shown = run_main("show", tmp_path / "run")
+    assert "(2 worlds a robot, as a Latin hypercube; docs/transfer.md)" in shown.stdout
+    plain = run_main("show", tmp_path / "again").stdout.replace(str(tmp_path / "again"), str(tmp_path / "run"))
+    assert plain == shown.stdout
