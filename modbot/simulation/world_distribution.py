@@ -83,13 +83,12 @@ class Spread:
 
         lo, hi = ndtr(-TRUNCATE_SD), ndtr(TRUNCATE_SD)
         z = float(ndtri(lo + (hi - lo) * u))
-        return self.a + self.b * z if self.kind == "normal" else self.a * math.exp(self.b * z)
+        return float(self.a + self.b * z) if self.kind == "normal" else float(self.a * math.exp(self.b * z))
 
     def sample(self, rng: np.random.Generator) -> float:
         if self.kind == "range":
             return float(rng.uniform(self.a, self.b))
-        z = _truncated_normal(rng)
-        return float(self.a + self.b * z) if self.kind == "normal" else float(self.a * math.exp(self.b * z))
+        return self.quantile(float(rng.random()))  # the draws of releases before, to the bit (one uniform each)
 
     def to_value(self) -> dict[str, list[float]]:
         return {self.kind: [self.a, self.b]}
@@ -98,13 +97,6 @@ class Spread:
         if self.kind == "range":
             return f"{self.a:g}..{self.b:g}"
         return f"{self.a:g} {'+-' if self.kind == 'normal' else 'x/ e^'}{self.b:g} ({self.low:.3g}..{self.high:.3g})"
-
-
-def _truncated_normal(rng: np.random.Generator) -> float:
-    from scipy.special import ndtr, ndtri
-
-    lo, hi = ndtr(-TRUNCATE_SD), ndtr(TRUNCATE_SD)
-    return float(ndtri(rng.uniform(lo, hi)))
 
 
 Path_ = tuple[Any, ...]

@@ -9,6 +9,7 @@ import math
 import statistics
 from pathlib import Path
 
+import numpy as np
 import pytest
 from scipy.special import ndtr
 
@@ -154,3 +155,17 @@ def test_a_latin_run_says_so_stores_it_and_is_the_same_on_two_workers(tmp_path: 
     assert "(2 worlds a robot, as a Latin hypercube; docs/transfer.md)" in shown.stdout
     plain = run_main("show", tmp_path / "again").stdout.replace(str(tmp_path / "again"), str(tmp_path / "run"))
     assert plain == shown.stdout
+
+
+def test_the_independent_draw_is_the_draw_of_releases_before_to_the_bit() -> None:
+    """A stored run redraws its worlds on resume: a normal or log-normal value is the truncated
+    normal draw it always was (one uniform in the truncation's share, through the inverse CDF)."""
+    from scipy.special import ndtri
+
+    lo, hi = ndtr(-TRUNCATE_SD), ndtr(TRUNCATE_SD)
+    for spread in (Spread("normal", 0.9, 0.05), Spread("lognormal", 1.0, 0.08)):
+        ours, before = np.random.default_rng(11), np.random.default_rng(11)
+        for _ in range(2000):
+            z = float(ndtri(before.uniform(lo, hi)))
+            then = spread.a + spread.b * z if spread.kind == "normal" else spread.a * math.exp(spread.b * z)
+            assert spread.sample(ours) == then
