@@ -30,10 +30,12 @@ Figures (issue 31, "How good it must be"):
         [--elites 10] [--workers 2] [--figures 1,2,3,4,5,6,7] [--keep DIR] [--reuse] [--first-seed N]
         [--statistic S] [--redraw] [--sampling latin|independent] [--score-stopped distance|zero]
         [--recheck M] [--no-prune]
-        [--test-seed N]
+        [--test-seed N] [--overload-s S]
 
 `--test-seed N` draws other test worlds (default TEST_SEED, the worlds of docs/transfer.md's tables):
-a method that holds only on those five is not a result.
+a method that holds only on those five is not a result. `--overload-s S` plays the twins with
+servos whose overload alarm waits S s instead of the emulator's 1 s (the searches are the
+runs' own): how much figure 5 hangs on that number, which no datasheet gives.
 """
 
 from __future__ import annotations
@@ -146,6 +148,7 @@ class PlayJob:
     values: dict[str, float]
     world_index: int
     folder: Path
+    overload_s: float | None = None  # the twin servos' overload alarm time (None: the emulator's)
 
 
 def reported(run: Path, n: int) -> list[tuple[tuple[int, int], float]]:
@@ -203,6 +206,9 @@ def play_job(job: PlayJob) -> Played:
     world = parse_world(world_document(job.values, heavy_module(robot, job.world_index)), f"test-{job.world_index}")
     config = bench_config(robot)
     bench, clock = twin_bench(robot, world, config)
+    if job.overload_s is not None:  # what the plays would be if the servos' firmware waited that long
+        for servo in bench.servos():
+            servo.dynamics = dataclasses.replace(servo.dynamics, overload_s=job.overload_s)
     spy = GoalLog(bench)
     truth = TruthTrack(bench.twin)
     hottest = [float(bench.twin.temperature.max())]
@@ -246,11 +252,15 @@ def play_all(
     workers: int,
     reuse: bool,
     test_seed: int = TEST_SEED,
+    overload_s: float | None = None,
 ) -> list[Played]:
-    """Every run's n best on every test world (kept in plays.json, or plays-testN.json for the
-    worlds of another test seed; with --reuse a play already there, of the same run, cell, world
-    and reported fitness, is read back instead of played)."""
-    cache = folder / ("plays.json" if test_seed == TEST_SEED else f"plays-test{test_seed}.json")
+    """Every run's n best on every test world (kept in plays.json, plays-testN.json for the
+    worlds of another test seed, and -overloadS before .json for twin servos whose overload
+    alarm waits S s; with --reuse a play already there, of the same run, cell, world and
+    reported fitness, is read back instead of played)."""
+    tag = "" if test_seed == TEST_SEED else f"-test{test_seed}"
+    tag += "" if overload_s is None else f"-overload{overload_s:g}"
+    cache = folder / f"plays{tag}.json"
     kept: dict[tuple[str, tuple[int, int], int, float], Played] = {}
     if reuse and cache.exists():
         for d in json.loads(cache.read_text()):
@@ -264,9 +274,14 @@ def play_all(
                 }
             )
             kept[(p.run, p.cell, p.world, p.fitness)] = p
-    recordings = folder if test_seed == TEST_SEED else folder / f"test{test_seed}"  # other worlds: other files
+    recordings = folder / tag.removeprefix("-") if tag else folder  # other worlds or servos: other files
     recordings.mkdir(exist_ok=True)
-    jobs = [PlayJob(r, c, f, v, w, recordings) for r in runs for c, f in reported(r, n) for w, v in enumerate(worlds)]
+    jobs = [
+        PlayJob(r, c, f, v, w, recordings, overload_s)
+        for r in runs
+        for c, f in reported(r, n)
+        for w, v in enumerate(worlds)
+    ]
     todo = [j for j in jobs if (j.run.name, j.cell, j.world_index, j.fitness) not in kept]
     if kept:
         print(f"reusing {len(jobs) - len(todo)} plays of {cache}")
@@ -571,6 +586,14 @@ def arguments() -> argparse.Namespace:
     ap.add_argument(
         "--test-seed", type=int, default=TEST_SEED, help=f"the test worlds' seed (default {TEST_SEED}): other worlds"
     )
+    ap.add_argument(
+        "--overload-s",
+        type=float,
+        default=None,
+        metavar="S",
+        help="the twin servos' overload alarm waits S s in the plays (default: the emulator's 1 s; the searches "
+        "keep their own): how much figure 5 hangs on that number",
+    )
     ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     ap.add_argument("--figures", default="1,2,3,4,5,6,7", help="which figures (default all)")
     ap.add_argument("--keep", type=Path, default=None, help="work in this folder and keep it (default: a temp dir)")
@@ -578,6 +601,8 @@ def arguments() -> argparse.Namespace:
         "--reuse", action="store_true", help="with --keep: reuse the searches and plays already there (development)"
     )
     args = ap.parse_args()
+    if args.overload_s is not None and not (math.isfinite(args.overload_s) and 0.0 < args.overload_s <= 3600.0):
+        ap.error(f"--overload-s must be a number of seconds in (0, 3600], got {args.overload_s:g}")
     if args.quick:
         args.worlds, args.seeds, args.evaluations, args.elites = 2, 1, 300, 5
     return args
@@ -590,6 +615,8 @@ def main() -> int:
     print(load_line())
     worlds = test_world_values(args.worlds, args.test_seed)
     print(f"test worlds drawn with seed {args.test_seed}" + (" (the default)" if args.test_seed == TEST_SEED else ""))
+    if args.overload_s is not None:
+        print(f"the twin servos' overload alarm waits {args.overload_s:g} s (the searches keep their own)")
     print(f"search distribution {SEARCH_WORLDS.name}: {load_world_distribution(SEARCH_WORLDS).describe()}")
     for i, v in enumerate(worlds):
         print(f"test world {i}: {v} (one module of each robot x{HEAVY_MODULE})")
@@ -599,7 +626,8 @@ def main() -> int:
         nominal, robust, costs, commands = searches(args, folder)
         print(f"\ntest worlds a robust search drew: {never_sampled(robust, worlds)} (must be 0)")
         t0 = time.perf_counter()
-        plays = play_all([*nominal, *robust], args.elites, worlds, folder, args.workers, args.reuse, args.test_seed)
+        runs = [*nominal, *robust]
+        plays = play_all(runs, args.elites, worlds, folder, args.workers, args.reuse, args.test_seed, args.overload_s)
         print(f"\n{len(plays)} plays in {time.perf_counter() - t0:.0f} s on {args.workers} workers")
         for run in [*nominal, *robust]:
             elite_rows(f"{run.name} on the test twins:", plays, ranked(run, plays, args.elites))

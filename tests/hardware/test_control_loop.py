@@ -44,7 +44,8 @@ def test_one_dead_servo_among_answering_ones_ends_the_play_within_its_failure_li
     assert info.value.servo_id == 3 and f"ID 3 failed {MAX_FAILED_READS + 1} reads in a row" in message
     assert _reads_of(read_back, 3) == MAX_FAILED_READS + 1  # every gap was servo 3's, and no more than the limit
     assert "servo 3 may still hold torque" in message and "switch its power off" in message
-    assert "the others ramped down and released" in message
+    assert message.startswith("servo 3 may still hold torque")  # first: a line the command line cuts keeps it
+    assert message.endswith("the others ramped down and released")
     assert bus.torque_maybe_on() == (3,)  # its torque-off went unacknowledged (a silent servo may still obey it)
     assert not any(emulated.servo(i).torque_enabled for i in (1, 2, 4))
     # ramped down: the torque limit faded to 0 before the release (and is not given back
@@ -82,7 +83,7 @@ def test_every_servo_silent_says_all_may_still_hold_torque() -> None:
         play(bus, _wave(4), PlayOptions(duration=5.0, ramp_speed=50.0, reads_per_tick=1, on_tick=silence))
     message = str(info.value)
     assert f"after {MAX_FAILED_READS + 1} failed ticks in a row" in message
-    assert "servos 1, 2, 3, 4 may still hold torque" in message and "switch their power off" in message
+    assert message.startswith("servos 1, 2, 3, 4 may still hold torque") and "switch their power off" in message
     assert info.value.exit_code == 3
 
 

@@ -12,6 +12,7 @@ import pytest
 
 from helpers.hardware import timed_bench
 from modbot.control.wave import WaveController
+from modbot.errors import MAX_LINE
 from modbot.hardware.channels import ServoChannel
 from modbot.hardware.config import parse_hardware_config
 from modbot.hardware.control_tables import AX_18A, XL430_W250, get_model
@@ -106,12 +107,17 @@ def test_a_supply_that_sags_during_a_play_stops_it_with_what_to_change() -> None
     assert breach.servo_id == 2 and breach.quantity == "voltage" and 20 < k < 40
     assert breach.message().startswith("ID 2 is supplied 8.96 V on average over 1 s (minimum 9 V): the supply sags")
     assert (
-        "(3 servos at 2.0 of full load together" in breach.message() and "`supply:` in a world file" in breach.message()
+        "(3 servos at 2.0 of full load together" in breach.message() and "`supply:` simulates yours" in breach.message()
     )
     from modbot.hardware.playback.limits import supply_advice
 
     rotating = JointState(np.zeros(3), np.array([np.nan, 0.6, np.nan]), np.full(3, 8.9), np.full(3, 35.0), t)
-    assert supply_advice(rotating).startswith("the supply sags under the servos' current (1 of the 3 servos read this")
+    assert supply_advice(rotating).startswith("the supply sags under the servos' current (1 of 3 servos read this")
+    many = JointState(np.zeros(12), np.r_[np.full(11, np.nan), 0.6], np.full(12, 8.9), np.full(12, 35.0), t)
+    words = breach.message().replace("ID 2 ", "ID 253 ").split(": the supply")[0] + ": " + supply_advice(many)
+    line = f"modbot: error: stopped at t = 1000.00 s: {words}; ramped down, torque released"
+    assert len(line) <= MAX_LINE, line  # what to change is not the part the command line cuts
+    assert supply_advice(JointState.unmeasured(3)).startswith("the supply sags under the servos' current: use a")
     dip = JointState(np.zeros(3), np.zeros(3), np.array([11.4, 5.8, 11.4]), np.full(3, 35.0), t)
     fresh = LimitGuard(AX_LIMITS, [1, 2, 3])
     assert fresh.check(ok, 0.0) is None
@@ -152,7 +158,8 @@ def test_a_stalled_servo_is_stopped_by_its_estimated_heat_before_its_sensor_show
     msg = str(err)
     assert "ID 1 is estimated at 70." in msg and "from its load (limit 70 °C; it reads 3" in msg
     assert "RMS load 8" in msg or "RMS load 9" in msg
-    assert "lower its amplitude or the load on it" in msg and "limits.thermal" in msg
+    assert "lower its amplitude or its load" in msg and "limits.thermal" in msg
+    assert len(f"modbot: error: {msg}") <= MAX_LINE  # what to change is not the part the command line cuts
     t_stop = float(msg.split("stopped at t = ")[1].split(" s")[0])
     expected = FAST.thermal.time_to(70.0, 32.0, 32.0, 0.8)  # the load a Torque Limit of 0.8 lets it hold
     assert 0.5 * expected < t_stop < 1.5 * FAST.thermal.time_to(70.0, 32.0, 32.0, 0.95)

@@ -361,4 +361,4 @@ def test_a_robot_its_servos_cannot_lift_scores_nothing_as_the_twin_stops_it_afte
     assert re.search(
         r"ID \d reports overload \(write moving_speed\) during the ramp to the start pose: it pushed", words
     )
-    assert "cannot lift the robot there; set the robot in its start pose by hand" in words and "\n" not in words
+    assert "it cannot lift the robot there; set the robot in its start pose by hand" in words and "\n" not in words

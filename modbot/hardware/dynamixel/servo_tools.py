@@ -29,7 +29,7 @@ from modbot.hardware.control_tables import (
 from modbot.hardware.dynamixel.link import DynamixelLink
 from modbot.hardware.dynamixel.port import SUPPORTED_BAUDRATES, from_le, to_signed
 from modbot.hardware.errors import BusLostError, CommError, InvalidGoalError, ServoFaultError
-from modbot.hardware.playback.failures import torque_words
+from modbot.hardware.playback.failures import with_torque_words
 from modbot.hardware.playback.signals import StopSignals
 
 MAX_ID = 253
@@ -260,9 +260,9 @@ def _release(link: DynamixelLink, servo_id: int, model: ServoModel) -> None:
     try:
         link.write(servo_id, model, "torque_enable", 0, check_errors=False)
     except BusLostError as exc:
-        raise BusLostError(f"{exc}; {torque_words((servo_id,))}") from None
+        raise BusLostError(with_torque_words(str(exc), (servo_id,))) from None
     except HardwareError as exc:
-        raise CommError(f"{exc}; {torque_words((servo_id,))}", servo_id) from None
+        raise CommError(with_torque_words(str(exc), (servo_id,)), servo_id) from None
 
 
 # ---- the control table in units ------------------------------------------------------------

@@ -39,3 +39,9 @@ def torque_words(held: Sequence[int]) -> str:
         f"servo{'s' if many else ''} {', '.join(map(str, held))} may still hold torque "
         f"(torque-off not acknowledged): switch {'their' if many else 'its'} power off"
     )
+
+
+def with_torque_words(message: str, held: Sequence[int]) -> str:
+    """`message` with what a user must know about torque: servos that may still hold it come
+    first (a line the command line cuts short keeps them), "no servo had torque on" last."""
+    return f"{torque_words(held)}: {message}" if held else f"{message}; {torque_words(held)}"

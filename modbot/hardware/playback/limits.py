@@ -107,31 +107,30 @@ def preflight(limits: SafetyLimits, ids: Sequence[int], state: JointState) -> li
 
 
 def thermal_advice(limits: SafetyLimits) -> str:
-    """What to change when a servo heats too much (the end of a thermal stop's line)."""
+    """What to change when a servo heats too much (the end of a thermal stop's line: the
+    whole line fits the command line's MAX_LINE)."""
     room = limits.servo_limit_c - 1
     return (
-        "the gait holds this joint near its torque limit: lower its amplitude or the load on it "
-        "(a lighter module, a shorter lever), let the servo cool before the next play, or, if your "
-        f"servos run cooler than modbot's estimate, set limits.thermal in the hardware config "
-        f"(limits.max_temperature_c may go up to {room:g} °C, below the servo's own {limits.servo_limit_c:g} °C)"
+        "the gait holds this joint near its torque limit: lower its amplitude or its load, let the servo cool, "
+        f"or, if your servos run cooler than modbot's estimate, set the config's limits.thermal (up to {room:g} °C)"
     )
 
 
 def supply_advice(state: JointState) -> str:
-    """What to change when the supply sags under the servos during a play (the end of its line)."""
+    """What to change when the supply sags under the servos during a play (the end of its
+    line: the whole line fits the command line's MAX_LINE)."""
     loads = [abs(float(x)) for x in state.load if math.isfinite(float(x))]
     n, k = len(state.load), len(loads)
     if k == n:
-        drawn = f"{n} servos at {sum(loads):.1f} of full load together: "
+        drawn = f" ({n} servos at {sum(loads):.1f} of full load together)"
     elif loads:  # a rotating read-back reads some servos a tick
-        drawn = f"{k} of the {n} servos read this tick, at {sum(loads):.1f} of full load: "
+        drawn = f" ({k} of {n} servos read this tick, at {sum(loads):.1f} of full load)"
     else:
         drawn = ""
     return (
-        f"the supply sags under the servos' current ({drawn}a supply's and its cable's resistance "
-        "drop its voltage): use a supply rated for the servos' stall currents together, a shorter or "
-        "thicker cable, or a gait that loads fewer servos at once; a search simulates your supply "
-        "with `supply:` in a world file (docs/transfer.md)"
+        f"the supply sags under the servos' current{drawn}: use a supply rated for their stall currents "
+        "together, a shorter or thicker cable, or a gait loading fewer servos at once (a world file's "
+        "`supply:` simulates yours)"
     )
 
 
@@ -209,7 +208,7 @@ class LimitGuard:
 
     def _thermal_breach(self, j: int, estimate: float, read: float) -> LimitBreach:
         rms = math.sqrt(self._heat[j] / self._seconds[j]) if self._seconds[j] > 0 else float(self._load[j])
-        seen = f"it reads {read:.0f} °C" if math.isfinite(read) else "its temperature was not read this tick"
+        seen = f"it reads {read:.0f} °C" if math.isfinite(read) else "not read this tick"
         words = (
             f"is estimated at {estimate:.1f} °C from its load (limit {self.limits.max_temperature_c:g} °C; "
             f"{seen}; RMS load {rms:.0%} over the last {min(self._seconds[j], LOAD_MEMORY_S):.0f} s): {self._advice()}"

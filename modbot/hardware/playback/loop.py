@@ -36,8 +36,9 @@ import numpy as np
 
 from modbot.errors import ModbotError
 from modbot.hardware.bus import JointState, ServoBus
-from modbot.hardware.errors import BusLostError, CommError, LimitExceededError, PlaybackInterrupted, ServoFaultError
-from modbot.hardware.playback.failures import MAX_FAILED_READS, ServoFailures, torque_words
+from modbot.hardware.errors import BusLostError, CommError, LimitExceededError, PlaybackInterrupted
+from modbot.hardware.playback.failures import MAX_FAILED_READS, ServoFailures, torque_words, with_torque_words
+from modbot.hardware.playback.fault_advice import IN_THE_RAMP, WAVE_AT, fault_advice
 from modbot.hardware.playback.limits import LimitGuard, SafetyLimits, preflight
 from modbot.hardware.playback.log import LogRows, PlaybackLog
 from modbot.hardware.playback.ramps import (
@@ -248,6 +249,11 @@ class ControlLoop:
         if faded and not bus.torque_maybe_on() and not isinstance(error, LimitExceededError):
             restore_torque_limit(bus)
 
+    @property
+    def rows(self) -> LogRows:
+        """The wave's rows so far (what an error's advice reads)."""
+        return self._rows
+
     def log(self) -> PlaybackLog:
         """Everything the wave sent and read, so far."""
         if self.report is None:
@@ -291,7 +297,7 @@ class ControlLoop:
         if t >= options.duration + options.max_lag:
             self._guard.skipped += self._slots - self._k
             return self._finish()
-        self.where = f"at t = {t:.2f} s of the wave"
+        self.where = WAVE_AT.format(t)
         commanded = bus.write_goals(self.controller.setpoints(t))  # clamps, once
         self._last_goal = commanded
         written = schedule.now() - self._t0 - t
@@ -374,27 +380,10 @@ def play(bus: ServoBus, controller: Setpoints, options: PlayOptions) -> Playback
         except BaseException as exc:  # noqa: BLE001 - every way out ramps down and releases, then re-raises
             StopSignals.hold()  # from here on nothing may interrupt the ramp-down and release
             loop.stop(exc)
-            raise torque_ending(bus, ramp_fault_advice(exc, loop.where), loop.where) from None
+            raise torque_ending(bus, fault_advice(exc, loop.where, loop.rows, bus.ids), loop.where) from None
         StopSignals.hold()
         loop.stop()
     return loop.log()
-
-
-#: Where a play is from torque-on until its wave begins (what an error there says).
-IN_THE_RAMP = "during the ramp to the start pose"
-
-
-def ramp_fault_advice(exc: BaseException, where: str) -> BaseException:
-    """A servo's overload alarm raised in the ramp says what it means and what to change: the
-    servo could not lift the robot from its slump to the start pose."""
-    if isinstance(exc, ServoFaultError) and "overload" in exc.words and where == IN_THE_RAMP:
-        exc.args = (
-            f"{exc} {where}: it pushed at its torque limit without reaching its pose, so it cannot lift the "
-            "robot there; set the robot in its start pose by hand as the play begins, raise the hardware "
-            "config's torque_limit, or play an elite of a run that watches the ramp (its evaluation scores "
-            "such a gait 0 m: docs/simulation.md)",
-        )
-    return exc
 
 
 def torque_ending(bus: ServoBus, exc: BaseException, where: str) -> BaseException:
@@ -411,8 +400,8 @@ def torque_ending(bus: ServoBus, exc: BaseException, where: str) -> BaseExceptio
         return PlaybackInterrupted(f"interrupted; {torque_words(held)}")
     if isinstance(exc, ModbotError):
         said = str(exc).removesuffix("; torque released").removesuffix(", torque released")
-        others = "the others ramped down and released; " if len(held) < bus.n_joints else ""
-        exc.args = (f"{said}; {others}{torque_words(held)}",)
+        others = "; the others ramped down and released" if len(held) < bus.n_joints else ""
+        exc.args = (with_torque_words(f"{said}{others}", held),)
     return exc
 
 
@@ -423,11 +412,11 @@ def release_or_say(bus: ServoBus) -> None:
     except BusLostError as exc:
         raise _bus_lost(bus, exc, "while releasing torque") from None
     except ModbotError as exc:
-        raise CommError(f"{exc}; {torque_words(bus.torque_maybe_on())}") from None
+        raise CommError(with_torque_words(str(exc), bus.torque_maybe_on())) from None
 
 
 def _bus_lost(bus: ServoBus, exc: BusLostError, where: str) -> BusLostError:
-    return BusLostError(f"lost the bus {where} ({exc}); {torque_words(bus.torque_maybe_on())}")
+    return BusLostError(with_torque_words(f"lost the bus {where} ({exc})", bus.torque_maybe_on()))
 
 
 def release_after_error(bus: ServoBus, exc: BaseException) -> None:
