@@ -3,6 +3,8 @@ play measured and what to change (issue 31, item 3), and torque is released."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -57,7 +59,7 @@ def test_a_stall_in_the_wave_says_when_what_was_read_and_what_to_change() -> Non
     assert load >= 95 and 0.0 < off < 0.1  # pushing with all it has, held just short of its goal
     assert "raise the config's torque_limit" in words and "`modbot cells --risk`" in words
     assert words.endswith("`modbot servos reboot` clears it")
-    worst = words.replace("bench0: ID 1 ", "/dev/ttyUSB0: ID 253 ").replace("t = 1", "t = 1000")
+    worst = re.sub(r"t = [\d.]+ s", "t = 1000.00 s", words.replace("bench0: ID 1 ", "/dev/ttyUSB0: ID 253 "))
     assert len(f"modbot: error: {worst}") <= MAX_LINE  # what to change is not the part the command line cuts
 
 

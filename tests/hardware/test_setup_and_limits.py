@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -159,7 +160,9 @@ def test_a_stalled_servo_is_stopped_by_its_estimated_heat_before_its_sensor_show
     assert "ID 1 is estimated at 70." in msg and "from its load (limit 70 °C; it reads 3" in msg
     assert "RMS load 8" in msg or "RMS load 9" in msg
     assert "lower its amplitude or its load" in msg and "limits.thermal" in msg
-    assert len(f"modbot: error: {msg}") <= MAX_LINE  # what to change is not the part the command line cuts
+    worst = re.sub(r"t = [\d.]+ s: ID \d+ ", "t = 1000.00 s: ID 253 ", msg)
+    worst = re.sub(r"it reads \d+ °C", "not read this tick", worst)
+    assert worst != msg and len(f"modbot: error: {worst}") <= MAX_LINE  # what to change is not the part cut off
     t_stop = float(msg.split("stopped at t = ")[1].split(" s")[0])
     expected = FAST.thermal.time_to(70.0, 32.0, 32.0, 0.8)  # the load a Torque Limit of 0.8 lets it hold
     assert 0.5 * expected < t_stop < 1.5 * FAST.thermal.time_to(70.0, 32.0, 32.0, 0.95)
