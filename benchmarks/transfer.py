@@ -629,7 +629,7 @@ def main() -> int:
         runs = [*nominal, *robust]
         plays = play_all(runs, args.elites, worlds, folder, args.workers, args.reuse, args.test_seed, args.overload_s)
         print(f"\n{len(plays)} plays in {time.perf_counter() - t0:.0f} s on {args.workers} workers")
-        for run in [*nominal, *robust]:
+        for run in runs:
             elite_rows(f"{run.name} on the test twins:", plays, ranked(run, plays, args.elites))
         figures = figure_robust(robust, nominal, plays, args.elites) if wanted & {1, 2, 3} else []
         if wanted & {1, 2, 3}:
